@@ -1,0 +1,101 @@
+//! The one error type of the BEM crate.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `turbo-bem`. Each variant carries the offending values.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BemError {
+    /// A scalar input was NaN or infinite.
+    #[error("{name} must be finite, got {value}")]
+    NonFinite { name: &'static str, value: f64 },
+
+    /// A scalar input was outside its allowed range.
+    #[error("{name} = {value} is out of range: {expected}")]
+    OutOfRange {
+        name: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+
+    /// Arrays that must have the same length do not.
+    #[error("shape mismatch: {what} (expected {expected}, got {got})")]
+    ShapeMismatch {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+
+    /// Blade geometry is inconsistent.
+    #[error("invalid blade geometry: {0}")]
+    Geometry(String),
+
+    /// A polar table is too short to fit.
+    #[error("polar {source_name}: table has {rows} rows, at least {min} are needed")]
+    PolarTooShort {
+        source_name: String,
+        rows: usize,
+        min: usize,
+    },
+
+    /// A polar table is not sorted by angle of attack.
+    #[error("polar {source_name}: alpha is not strictly increasing at row {row} ({prev_deg} deg then {next_deg} deg)")]
+    PolarUnsorted {
+        source_name: String,
+        row: usize,
+        prev_deg: f64,
+        next_deg: f64,
+    },
+
+    /// A polar value is not a finite number.
+    #[error("polar {source_name}: non-finite {column} at row {row}")]
+    PolarNonFinite {
+        source_name: String,
+        row: usize,
+        column: &'static str,
+    },
+
+    /// The spline fit of a polar failed.
+    #[error("polar {source_name}: {quantity} fit failed ({reason})")]
+    PolarFit {
+        source_name: String,
+        quantity: &'static str,
+        reason: String,
+    },
+
+    /// A file could not be parsed. `line` is 1-based.
+    #[error("{}:{line}: {message}", path.display())]
+    Parse {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// The BEM residual could not be bracketed at one blade node.
+    #[error("BEM did not converge at node {node} (r = {r_m} m): {reason}")]
+    Convergence {
+        node: usize,
+        r_m: f64,
+        reason: &'static str,
+    },
+}
+
+/// Result alias of the crate.
+pub type Result<T, E = BemError> = std::result::Result<T, E>;
+
+/// Fails with [`BemError::NonFinite`] unless `value` is finite.
+pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(BemError::NonFinite { name, value })
+    }
+}

@@ -1,0 +1,545 @@
+//! Rotor geometry, solver options and the BEM solution of a whole rotor.
+//!
+//! Frames and signs:
+//! - Blade coordinates follow CCBlade: `Vx` is the inflow normal to the rotor plane (positive
+//!   downwind), `Vy` the in-plane inflow seen by the moving blade (positive against the motion).
+//! - Azimuth is 0 with the reference blade pointing up and grows in the direction of rotation.
+//! - The hub frame is fixed to the (tilted, yawed) shaft but does not rotate with the rotor:
+//!   x along the shaft, downwind; z up at azimuth 0; y = z x x. The rotor spins positively
+//!   about +x, so the blade span direction is `R_x(azimuth) * z` and its direction of motion
+//!   `R_x(azimuth) * (-y)`.
+//! - Normal loads `Np` push downwind; tangential loads `Tp` drive the rotor (positive torque).
+
+use std::f64::consts::PI;
+
+use nalgebra::{Rotation3, Vector3};
+
+use crate::airfoil::Airfoil;
+use crate::error::{finite, BemError, Result};
+use crate::roots::brentq;
+
+/// One blade station (an element centre, as CCBlade and AeroDyn 13 use them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Section {
+    /// Distance from the rotor axis along the (un-coned) blade, m.
+    pub r_m: f64,
+    pub chord_m: f64,
+    /// Structural twist, positive towards feather, rad.
+    pub twist_rad: f64,
+    /// Index into the rotor's airfoil list.
+    pub airfoil: usize,
+}
+
+/// Solver options, named after CCBlade's (AeroDyn's in parentheses where they differ).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BemOptions {
+    /// Prandtl tip loss (`TipLoss`).
+    pub tip_loss: bool,
+    /// Prandtl hub loss (`HubLoss`).
+    pub hub_loss: bool,
+    /// Tangential induction (`TanInd`).
+    pub wake_rotation: bool,
+    /// Drag in the induction equations (`usecd`; AeroDyn's `AIDrag`/`TIDrag`).
+    pub use_cd: bool,
+    /// Precone, positive tilting the blades upwind (CCBlade's sign), rad.
+    pub precone_rad: f64,
+    /// Shaft tilt, rad.
+    pub tilt_rad: f64,
+    /// Yaw misalignment, rad.
+    pub yaw_rad: f64,
+    /// Power-law shear exponent of the inflow about the hub height.
+    pub shear_exp: f64,
+    pub hub_height_m: f64,
+    /// Azimuthal sectors to average over; `None` picks 1 for an axisymmetric case and 8 (CCBlade's
+    /// default) otherwise. An explicit value is always used as given.
+    pub n_sectors: Option<usize>,
+    pub air_density_kg_m3: f64,
+    pub dynamic_viscosity_pa_s: f64,
+}
+
+impl Default for BemOptions {
+    fn default() -> Self {
+        Self {
+            tip_loss: true,
+            hub_loss: true,
+            wake_rotation: true,
+            use_cd: true,
+            precone_rad: 0.0,
+            tilt_rad: 0.0,
+            yaw_rad: 0.0,
+            shear_exp: 0.0,
+            hub_height_m: 90.0,
+            n_sectors: None,
+            air_density_kg_m3: 1.225,
+            dynamic_viscosity_pa_s: 1.81206e-5,
+        }
+    }
+}
+
+impl BemOptions {
+    /// True when nothing varies with azimuth (no tilt, yaw or shear).
+    pub fn is_axisymmetric(&self) -> bool {
+        self.tilt_rad == 0.0 && self.yaw_rad == 0.0 && self.shear_exp == 0.0
+    }
+
+    /// The sector count actually used.
+    pub fn sectors(&self) -> usize {
+        self.n_sectors.unwrap_or(if self.is_axisymmetric() { 1 } else { 8 })
+    }
+
+    fn validate(&self, tip_radius_m: f64) -> Result<()> {
+        let quarter = PI / 2.0;
+        for (name, v) in [("precone", self.precone_rad), ("tilt", self.tilt_rad), ("yaw", self.yaw_rad)] {
+            finite(name, v)?;
+            if v.abs() >= quarter {
+                return Err(BemError::OutOfRange { name, value: v.to_degrees(), expected: "strictly between -90 and 90 deg" });
+            }
+        }
+        finite("shear_exp", self.shear_exp)?;
+        finite("hub_height", self.hub_height_m)?;
+        if self.shear_exp != 0.0 && self.hub_height_m <= tip_radius_m {
+            return Err(BemError::OutOfRange {
+                name: "hub_height",
+                value: self.hub_height_m,
+                expected: "above the tip radius when shear is on (the lowest blade tip must stay above ground)",
+            });
+        }
+        if self.n_sectors == Some(0) {
+            return Err(BemError::OutOfRange { name: "n_sectors", value: 0.0, expected: ">= 1" });
+        }
+        for (name, v) in [("air_density", self.air_density_kg_m3), ("dynamic_viscosity", self.dynamic_viscosity_pa_s)] {
+            if !(finite(name, v)? > 0.0) {
+                return Err(BemError::OutOfRange { name, value: v, expected: "> 0" });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Inflow and control state of the rotor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OperatingPoint {
+    /// Free-stream speed at hub height, m/s.
+    pub wind_speed_m_s: f64,
+    pub rotor_speed_rad_s: f64,
+    /// Collective blade pitch, positive towards feather, rad.
+    pub pitch_rad: f64,
+}
+
+impl OperatingPoint {
+    pub fn validate(&self) -> Result<()> {
+        if !(finite("wind_speed", self.wind_speed_m_s)? > 0.0) {
+            return Err(BemError::OutOfRange { name: "wind_speed", value: self.wind_speed_m_s, expected: "> 0 m/s" });
+        }
+        if finite("rotor_speed", self.rotor_speed_rad_s)? < 0.0 {
+            return Err(BemError::OutOfRange { name: "rotor_speed", value: self.rotor_speed_rad_s, expected: ">= 0 rad/s" });
+        }
+        finite("pitch", self.pitch_rad)?;
+        Ok(())
+    }
+}
+
+/// The converged state and loads of one node.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NodeState {
+    pub phi_rad: f64,
+    pub alpha_rad: f64,
+    /// Axial induction factor.
+    pub a: f64,
+    /// Tangential induction factor.
+    pub ap: f64,
+    pub cl: f64,
+    pub cd: f64,
+    /// Relative inflow speed, m/s.
+    pub w_m_s: f64,
+    pub reynolds: f64,
+    /// Normal (out-of-plane) load per unit length, N/m.
+    pub np_n_m: f64,
+    /// Tangential (in-plane) load per unit length, N/m.
+    pub tp_n_m: f64,
+    /// Combined Prandtl tip and hub loss factor.
+    pub loss_factor: f64,
+    /// Brent converged to tolerance (false only if it ran out of iterations).
+    pub converged: bool,
+}
+
+/// Integrated loads of one blade at one azimuth.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BladeIntegrals {
+    /// Force along the shaft, N.
+    pub axial_n: f64,
+    /// Force along the blade span (from precone), N.
+    pub radial_n: f64,
+    /// In-plane force in the direction of motion, N.
+    pub tangential_n: f64,
+    /// Torque about the shaft, N m.
+    pub torque_nm: f64,
+    /// Blade-root out-of-plane (flapwise) moment, from `Np`, N m.
+    pub flap_moment_nm: f64,
+    /// Blade-root in-plane (edgewise) moment, from `Tp`, N m.
+    pub edge_moment_nm: f64,
+}
+
+/// Rotor totals, averaged over the azimuth sectors.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RotorTotals {
+    pub thrust_n: f64,
+    pub torque_nm: f64,
+    pub power_w: f64,
+    pub cp: f64,
+    pub ct: f64,
+    pub cq: f64,
+    /// Blade-root flapwise moment of one blade, sector average, N m.
+    pub flap_moment_nm: f64,
+    /// Blade-root edgewise moment of one blade, sector average, N m.
+    pub edge_moment_nm: f64,
+}
+
+/// One blade's loads at an azimuth, with its force resolved in the hub frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BladeLoads {
+    pub azimuth_rad: f64,
+    pub nodes: Vec<NodeState>,
+    pub integrals: BladeIntegrals,
+    /// The blade's aerodynamic force in the hub frame (x, y, z), N.
+    pub hub_force_n: [f64; 3],
+}
+
+/// A rotor: blade stations, airfoils, hub and tip radii, blade count and solver options.
+#[derive(Clone, Debug)]
+pub struct Rotor {
+    sections: Vec<Section>,
+    airfoils: Vec<Airfoil>,
+    hub_radius_m: f64,
+    tip_radius_m: f64,
+    n_blades: usize,
+    options: BemOptions,
+}
+
+impl Rotor {
+    /// Builds a rotor after checking every input once.
+    pub fn new(sections: Vec<Section>, airfoils: Vec<Airfoil>, hub_radius_m: f64, tip_radius_m: f64, n_blades: usize, options: BemOptions) -> Result<Self> {
+        if !(finite("hub_radius", hub_radius_m)? > 0.0) {
+            return Err(BemError::OutOfRange { name: "hub_radius", value: hub_radius_m, expected: "> 0 m" });
+        }
+        if finite("tip_radius", tip_radius_m)? <= hub_radius_m {
+            return Err(BemError::OutOfRange { name: "tip_radius", value: tip_radius_m, expected: "> hub_radius" });
+        }
+        if n_blades == 0 {
+            return Err(BemError::OutOfRange { name: "n_blades", value: 0.0, expected: ">= 1" });
+        }
+        if sections.is_empty() {
+            return Err(BemError::Geometry("a blade needs at least one station".to_owned()));
+        }
+        for (i, s) in sections.iter().enumerate() {
+            finite("station radius", s.r_m)?;
+            finite("chord", s.chord_m)?;
+            finite("twist", s.twist_rad)?;
+            if !(s.r_m > hub_radius_m && s.r_m < tip_radius_m) {
+                return Err(BemError::Geometry(format!(
+                    "station {i} at r = {} m lies outside the open interval hub..tip ({hub_radius_m}..{tip_radius_m} m)",
+                    s.r_m
+                )));
+            }
+            if i > 0 && s.r_m <= sections[i - 1].r_m {
+                return Err(BemError::Geometry(format!("station radii must increase; station {i} at r = {} m", s.r_m)));
+            }
+            if !(s.chord_m > 0.0) {
+                return Err(BemError::Geometry(format!("station {i} has chord {} m; chords must be > 0", s.chord_m)));
+            }
+            if s.airfoil >= airfoils.len() {
+                return Err(BemError::Geometry(format!(
+                    "station {i} uses airfoil {} but only {} are given",
+                    s.airfoil,
+                    airfoils.len()
+                )));
+            }
+        }
+        options.validate(tip_radius_m)?;
+        Ok(Self { sections, airfoils, hub_radius_m, tip_radius_m, n_blades, options })
+    }
+
+    pub fn sections(&self) -> &[Section] {
+        &self.sections
+    }
+    pub fn airfoils(&self) -> &[Airfoil] {
+        &self.airfoils
+    }
+    pub fn hub_radius_m(&self) -> f64 {
+        self.hub_radius_m
+    }
+    pub fn tip_radius_m(&self) -> f64 {
+        self.tip_radius_m
+    }
+    pub fn n_blades(&self) -> usize {
+        self.n_blades
+    }
+    pub fn options(&self) -> &BemOptions {
+        &self.options
+    }
+
+    /// The same blade with other options.
+    pub fn with_options(&self, options: BemOptions) -> Result<Self> {
+        options.validate(self.tip_radius_m)?;
+        Ok(Self { options, ..self.clone() })
+    }
+
+    /// Rotor radius in the rotor plane (the tip radius shortened by precone), m.
+    pub fn radius_m(&self) -> f64 {
+        self.tip_radius_m * self.options.precone_rad.cos()
+    }
+
+    /// Swept area, m^2.
+    pub fn swept_area_m2(&self) -> f64 {
+        PI * self.radius_m().powi(2)
+    }
+
+    /// Solves every node of one blade at `azimuth_rad` into `nodes` (length = station count).
+    pub fn solve_blade(&self, op: &OperatingPoint, azimuth_rad: f64, nodes: &mut [NodeState]) -> Result<()> {
+        if nodes.len() != self.sections.len() {
+            return Err(BemError::ShapeMismatch { what: "node buffer", expected: self.sections.len(), got: nodes.len() });
+        }
+        let o = &self.options;
+        let (sy, cy) = o.yaw_rad.sin_cos();
+        let (st, ct) = o.tilt_rad.sin_cos();
+        let (sa, ca) = azimuth_rad.sin_cos();
+        let (sc, cc) = o.precone_rad.sin_cos();
+        for (i, (sec, node)) in self.sections.iter().zip(nodes.iter_mut()).enumerate() {
+            // CCBlade's windComponents, without precurve or presweep.
+            let x_az = -sec.r_m * sc;
+            let z_az = sec.r_m * cc;
+            let height = z_az * ca * ct - x_az * st;
+            let v = if o.shear_exp == 0.0 {
+                op.wind_speed_m_s
+            } else {
+                op.wind_speed_m_s * (1.0 + height / o.hub_height_m).powf(o.shear_exp)
+            };
+            let vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);
+            let vy = v * (cy * st * sa - sy * ca) + op.rotor_speed_rad_s * z_az;
+            *node = self.solve_node(i, sec, vx, vy, op)?;
+        }
+        Ok(())
+    }
+
+    fn solve_node(&self, i: usize, sec: &Section, vx: f64, vy: f64, op: &OperatingPoint) -> Result<NodeState> {
+        let airfoil = &self.airfoils[sec.airfoil];
+        let o = &self.options;
+        let rho_c_mu = o.air_density_kg_m3 * sec.chord_m / o.dynamic_viscosity_pa_s;
+        // CCBlade (iterRe = 1) evaluates the polar at the Reynolds number of the undisturbed inflow.
+        let weights = airfoil.reynolds_weights(rho_c_mu * vx.hypot(vy));
+        let b = self.n_blades as f64;
+        let s = Strip {
+            sigma_p: b / 2.0 / PI * sec.chord_m / sec.r_m,
+            tip_factor: if o.tip_loss { Some(b / 2.0 * (self.tip_radius_m - sec.r_m) / sec.r_m) } else { None },
+            hub_factor: if o.hub_loss { Some(b / 2.0 * (sec.r_m - self.hub_radius_m) / self.hub_radius_m) } else { None },
+            theta: sec.twist_rad + op.pitch_rad,
+            lambda_r: vy / vx,
+            use_cd: o.use_cd,
+            wake_rotation: o.wake_rotation,
+        };
+        let residual = |phi: f64| s.induction(phi, airfoil.cl_cd(phi - s.theta, weights)).fzero;
+
+        let mut converged = true;
+        let phi = if op.rotor_speed_rad_s == 0.0 {
+            PI / 2.0
+        } else {
+            // Ning (2014): the residual has a root in one of three brackets.
+            const EPS: f64 = 1e-6;
+            let candidates = [(EPS, PI / 2.0), (-PI / 4.0, -EPS), (PI / 2.0, PI - EPS)];
+            let mut found = None;
+            for (k, &(lo, hi)) in candidates.iter().enumerate() {
+                let (flo, fhi) = (residual(lo), residual(hi));
+                // CCBlade takes the brake region only with f(-pi/4) < 0 < f(-eps).
+                let ok = if k == 1 { flo < 0.0 && fhi > 0.0 } else { flo * fhi <= 0.0 };
+                if ok {
+                    found = brentq(residual, lo, hi, flo, fhi, 2e-12, 4.0 * f64::EPSILON, 100);
+                    if found.is_some() {
+                        break;
+                    }
+                }
+            }
+            let root = found.ok_or(BemError::Convergence { node: i, r_m: sec.r_m, reason: "no sign change of the residual in any of Ning's brackets" })?;
+            converged = root.converged;
+            root.x
+        };
+
+        let (cl0, cd0) = airfoil.cl_cd(phi - s.theta, weights);
+        let (a, ap, loss) = if op.rotor_speed_rad_s == 0.0 {
+            (0.0, 0.0, 1.0)
+        } else {
+            let ind = s.induction(phi, (cl0, cd0));
+            (ind.a, ind.ap, ind.loss)
+        };
+        let (sphi, cphi) = phi.sin_cos();
+        let w = if a.abs() > 10.0 {
+            vy * (1.0 + ap) / cphi
+        } else if ap.abs() > 10.0 {
+            vx * (1.0 - a) / sphi
+        } else {
+            (vx * (1.0 - a)).hypot(vy * (1.0 + ap))
+        };
+        let re = rho_c_mu * w;
+        // Loads use the polar at the induced Reynolds number, and always include drag.
+        let (cl, cd) = airfoil.cl_cd(phi - s.theta, airfoil.reynolds_weights(re));
+        let q_c = 0.5 * o.air_density_kg_m3 * w * w * sec.chord_m;
+        Ok(NodeState {
+            phi_rad: phi,
+            alpha_rad: phi - s.theta,
+            a,
+            ap,
+            cl,
+            cd,
+            w_m_s: w,
+            reynolds: re,
+            np_n_m: (cl * cphi + cd * sphi) * q_c,
+            tp_n_m: (cl * sphi - cd * cphi) * q_c,
+            loss_factor: loss,
+            converged,
+        })
+    }
+
+    /// Integrates one blade's node loads (trapezoidal, with zero load at hub and tip, as CCBlade).
+    pub fn integrate(&self, nodes: &[NodeState]) -> BladeIntegrals {
+        let (sc, cc) = self.options.precone_rad.sin_cos();
+        let mut out = BladeIntegrals::default();
+        // (span from the root, Np, Tp) at the previous point, starting at the hub.
+        let (mut s0, mut np0, mut tp0) = (0.0, 0.0, 0.0);
+        let mut r0 = self.hub_radius_m;
+        let tip = NodeState::default();
+        let ends = self.sections.iter().map(|s| s.r_m).zip(nodes.iter()).chain(std::iter::once((self.tip_radius_m, &tip)));
+        for (r1, n) in ends {
+            let s1 = r1 - self.hub_radius_m;
+            let (np1, tp1) = (n.np_n_m, n.tp_n_m);
+            let h = 0.5 * (s1 - s0);
+            out.axial_n += h * (np0 + np1) * cc;
+            out.radial_n += h * (np0 + np1) * sc;
+            out.tangential_n += h * (tp0 + tp1);
+            out.torque_nm += h * (tp0 * r0 + tp1 * r1) * cc;
+            out.flap_moment_nm += h * (np0 * s0 + np1 * s1);
+            out.edge_moment_nm += h * (tp0 * s0 + tp1 * s1);
+            (s0, np0, tp0, r0) = (s1, np1, tp1, r1);
+        }
+        out
+    }
+
+    /// Rotor totals averaged over the sectors, reusing `scratch` for the node states.
+    pub fn totals_with(&self, op: &OperatingPoint, scratch: &mut [NodeState]) -> Result<RotorTotals> {
+        op.validate()?;
+        let n_sec = self.options.sectors();
+        let mut acc = BladeIntegrals::default();
+        for j in 0..n_sec {
+            let azimuth = 2.0 * PI * j as f64 / n_sec as f64;
+            self.solve_blade(op, azimuth, scratch)?;
+            let b = self.integrate(scratch);
+            acc.axial_n += b.axial_n;
+            acc.torque_nm += b.torque_nm;
+            acc.flap_moment_nm += b.flap_moment_nm;
+            acc.edge_moment_nm += b.edge_moment_nm;
+        }
+        let per = 1.0 / n_sec as f64;
+        let blades = self.n_blades as f64;
+        let thrust = blades * acc.axial_n * per;
+        let torque = blades * acc.torque_nm * per;
+        let power = torque * op.rotor_speed_rad_s;
+        let u = op.wind_speed_m_s;
+        let q = 0.5 * self.options.air_density_kg_m3 * u * u;
+        let area = self.swept_area_m2();
+        Ok(RotorTotals {
+            thrust_n: thrust,
+            torque_nm: torque,
+            power_w: power,
+            cp: power / (q * area * u),
+            ct: thrust / (q * area),
+            cq: torque / (q * self.radius_m() * area),
+            flap_moment_nm: acc.flap_moment_nm * per,
+            edge_moment_nm: acc.edge_moment_nm * per,
+        })
+    }
+
+    /// Rotor totals and the reference blade's nodes at azimuth 0.
+    pub fn evaluate(&self, op: &OperatingPoint) -> Result<(RotorTotals, Vec<NodeState>)> {
+        let mut nodes = vec![NodeState::default(); self.sections.len()];
+        let totals = self.totals_with(op, &mut nodes)?;
+        if self.options.sectors() > 1 {
+            self.solve_blade(op, 0.0, &mut nodes)?;
+        }
+        Ok((totals, nodes))
+    }
+
+    /// One blade at `azimuth_rad`, with its force in the hub frame.
+    pub fn blade_loads(&self, op: &OperatingPoint, azimuth_rad: f64) -> Result<BladeLoads> {
+        op.validate()?;
+        finite("azimuth", azimuth_rad)?;
+        let mut nodes = vec![NodeState::default(); self.sections.len()];
+        self.solve_blade(op, azimuth_rad, &mut nodes)?;
+        let integrals = self.integrate(&nodes);
+        let spin = Rotation3::from_axis_angle(&Vector3::x_axis(), azimuth_rad);
+        let span = spin * Vector3::z();
+        let motion = spin * -Vector3::y();
+        let f = Vector3::x() * integrals.axial_n + span * integrals.radial_n + motion * integrals.tangential_n;
+        Ok(BladeLoads { azimuth_rad, nodes, integrals, hub_force_n: [f.x, f.y, f.z] })
+    }
+}
+
+/// Per-node constants of the BEM residual.
+struct Strip {
+    sigma_p: f64,
+    tip_factor: Option<f64>,
+    hub_factor: Option<f64>,
+    theta: f64,
+    lambda_r: f64,
+    use_cd: bool,
+    wake_rotation: bool,
+}
+
+struct Induction {
+    fzero: f64,
+    a: f64,
+    ap: f64,
+    loss: f64,
+}
+
+impl Strip {
+    /// Ning's residual and induction factors at inflow angle `phi` (CCBlade's `inductionFactors`,
+    /// with Buhl's high-induction correction).
+    #[inline]
+    fn induction(&self, phi: f64, (cl, cd): (f64, f64)) -> Induction {
+        let (sphi, cphi) = phi.sin_cos();
+        let (cn, ct) = if self.use_cd { (cl * cphi + cd * sphi, cl * sphi - cd * cphi) } else { (cl * cphi, cl * sphi) };
+        let prandtl = |f: f64| 2.0 / PI * (-f / sphi.abs()).exp().acos();
+        let f_tip = self.tip_factor.map_or(1.0, prandtl);
+        let f_hub = self.hub_factor.map_or(1.0, prandtl);
+        let f = f_tip * f_hub;
+        let k = self.sigma_p * cn / 4.0 / f / sphi / sphi;
+        let mut kp = self.sigma_p * ct / 4.0 / f / sphi / cphi;
+        let a = if phi > 0.0 {
+            if k <= 2.0 / 3.0 {
+                k / (1.0 + k)
+            } else {
+                let g1 = 2.0 * f * k - (10.0 / 9.0 - f);
+                let g2 = 2.0 * f * k - f * (4.0 / 3.0 - f);
+                let g3 = 2.0 * f * k - (25.0 / 9.0 - 2.0 * f);
+                if g3.abs() < 1e-6 {
+                    1.0 - 1.0 / 2.0 / g2.sqrt()
+                } else {
+                    (g1 - g2.sqrt()) / g3
+                }
+            }
+        } else if k > 1.0 {
+            k / (k - 1.0)
+        } else {
+            0.0
+        };
+        let mut ap = kp / (1.0 - kp);
+        if !self.wake_rotation {
+            ap = 0.0;
+            kp = 0.0;
+        }
+        let fzero = if phi > 0.0 {
+            sphi / (1.0 - a) - cphi / self.lambda_r * (1.0 - kp)
+        } else {
+            sphi * (1.0 - k) - cphi / self.lambda_r * (1.0 - kp)
+        };
+        Induction { fzero, a, ap, loss: f }
+    }
+}

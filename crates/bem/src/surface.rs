@@ -1,0 +1,236 @@
+//! Cp/Ct/Cq surfaces over (tip-speed ratio, pitch): computed in parallel, looked up bilinearly,
+//! and saved in ROSCO's `Cp_Ct_Cq.*.txt` format.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use rayon::prelude::*;
+
+use crate::error::{finite, BemError, Result};
+use crate::rotor::{NodeState, OperatingPoint, Rotor};
+
+/// Rotor coefficients on a rectangular grid. Arrays are row-major, `tsr` along rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CpSurface {
+    pub tsr: Vec<f64>,
+    pub pitch_rad: Vec<f64>,
+    pub wind_speed_m_s: f64,
+    pub cp: Vec<f64>,
+    pub ct: Vec<f64>,
+    pub cq: Vec<f64>,
+    /// Free-text provenance lines (solver and options); written as `#` comments.
+    pub notes: Vec<String>,
+}
+
+fn check_axis(name: &'static str, v: &[f64]) -> Result<()> {
+    if v.len() < 2 {
+        return Err(BemError::ShapeMismatch { what: if name == "tsr" { "tsr axis needs at least 2 values" } else { "pitch axis needs at least 2 values" }, expected: 2, got: v.len() });
+    }
+    for w in v.windows(2) {
+        finite(name, w[0])?;
+        finite(name, w[1])?;
+        if w[1] <= w[0] {
+            return Err(BemError::OutOfRange { name, value: w[1], expected: "strictly increasing axis values" });
+        }
+    }
+    Ok(())
+}
+
+impl CpSurface {
+    /// Checks axes and table shapes.
+    pub fn new(tsr: Vec<f64>, pitch_rad: Vec<f64>, wind_speed_m_s: f64, cp: Vec<f64>, ct: Vec<f64>, cq: Vec<f64>, notes: Vec<String>) -> Result<Self> {
+        check_axis("tsr", &tsr)?;
+        check_axis("pitch", &pitch_rad)?;
+        finite("wind_speed", wind_speed_m_s)?;
+        let n = tsr.len() * pitch_rad.len();
+        for (what, len) in [("cp table size vs tsr x pitch", cp.len()), ("ct table size vs tsr x pitch", ct.len()), ("cq table size vs tsr x pitch", cq.len())] {
+            if len != n {
+                return Err(BemError::ShapeMismatch { what, expected: n, got: len });
+            }
+        }
+        Ok(Self { tsr, pitch_rad, wind_speed_m_s, cp, ct, cq, notes })
+    }
+
+    /// Solves the rotor at every (tsr, pitch) at `wind_speed_m_s`, in parallel.
+    pub fn compute(rotor: &Rotor, tsr: &[f64], pitch_rad: &[f64], wind_speed_m_s: f64) -> Result<Self> {
+        check_axis("tsr", tsr)?;
+        check_axis("pitch", pitch_rad)?;
+        if tsr[0] < 0.0 {
+            return Err(BemError::OutOfRange { name: "tsr", value: tsr[0], expected: ">= 0" });
+        }
+        let np = pitch_rad.len();
+        let radius = rotor.radius_m();
+        let n_nodes = rotor.sections().len();
+        let points: Vec<[f64; 3]> = (0..tsr.len() * np)
+            .into_par_iter()
+            .with_min_len(8)
+            .map_init(
+                || vec![NodeState::default(); n_nodes],
+                |scratch, idx| {
+                    let op = OperatingPoint { wind_speed_m_s, rotor_speed_rad_s: tsr[idx / np] * wind_speed_m_s / radius, pitch_rad: pitch_rad[idx % np] };
+                    rotor.totals_with(&op, scratch).map(|t| [t.cp, t.ct, t.cq])
+                },
+            )
+            .collect::<Result<_>>()?;
+        let o = rotor.options();
+        let fits: Vec<&str> = rotor.airfoils().iter().map(|a| a.fit().name()).collect();
+        let notes = vec![format!(
+            "turbo BEM: polar_fit={} tip_loss={} hub_loss={} wake_rotation={} use_cd={} precone_deg={} tilt_deg={} yaw_deg={} shear_exp={} hub_height_m={} n_sectors={} rho_kg_m3={} mu_pa_s={}",
+            fits.first().copied().unwrap_or("none"),
+            o.tip_loss,
+            o.hub_loss,
+            o.wake_rotation,
+            o.use_cd,
+            o.precone_rad.to_degrees(),
+            o.tilt_rad.to_degrees(),
+            o.yaw_rad.to_degrees(),
+            o.shear_exp,
+            o.hub_height_m,
+            o.sectors(),
+            o.air_density_kg_m3,
+            o.dynamic_viscosity_pa_s
+        )];
+        Ok(Self {
+            tsr: tsr.to_vec(),
+            pitch_rad: pitch_rad.to_vec(),
+            wind_speed_m_s,
+            cp: points.iter().map(|p| p[0]).collect(),
+            ct: points.iter().map(|p| p[1]).collect(),
+            cq: points.iter().map(|p| p[2]).collect(),
+            notes,
+        })
+    }
+
+    /// Bilinear lookup of `[cp, ct, cq]`; points outside the grid take the nearest edge value.
+    #[inline]
+    pub fn lookup(&self, tsr: f64, pitch_rad: f64) -> [f64; 3] {
+        let (i, fx) = bracket(&self.tsr, tsr);
+        let (j, fy) = bracket(&self.pitch_rad, pitch_rad);
+        let np = self.pitch_rad.len();
+        let at = |t: &[f64]| {
+            let (a, b) = (t[i * np + j], t[i * np + j + 1]);
+            let (c, d) = (t[(i + 1) * np + j], t[(i + 1) * np + j + 1]);
+            let lo = a + fy * (b - a);
+            let hi = c + fy * (d - c);
+            lo + fx * (hi - lo)
+        };
+        [at(&self.cp), at(&self.ct), at(&self.cq)]
+    }
+
+    /// Vectorised [`lookup`](Self::lookup) into preallocated outputs.
+    pub fn lookup_into(&self, tsr: &[f64], pitch_rad: &[f64], cp: &mut [f64], ct: &mut [f64], cq: &mut [f64]) -> Result<()> {
+        let n = tsr.len();
+        for (what, len) in [("pitch array vs tsr array", pitch_rad.len()), ("cp output", cp.len()), ("ct output", ct.len()), ("cq output", cq.len())] {
+            if len != n {
+                return Err(BemError::ShapeMismatch { what, expected: n, got: len });
+            }
+        }
+        for k in 0..n {
+            finite("tsr", tsr[k])?;
+            finite("pitch", pitch_rad[k])?;
+            let [p, t, q] = self.lookup(tsr[k], pitch_rad[k]);
+            cp[k] = p;
+            ct[k] = t;
+            cq[k] = q;
+        }
+        Ok(())
+    }
+
+    /// The ROSCO text format (`rosco.toolbox.utilities.load_from_txt` reads it back).
+    pub fn to_rosco_string(&self, turbine_name: &str) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "# ----- Rotor performance tables for the {turbine_name} wind turbine ----- ");
+        let _ = writeln!(s, "# ------------ Written by turbo {} ------------ ", env!("CARGO_PKG_VERSION"));
+        for n in &self.notes {
+            let _ = writeln!(s, "# {n}");
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "# Pitch angle vector, {} entries - x axis (matrix columns) (deg)", self.pitch_rad.len());
+        let _ = writeln!(s, "{}", join(self.pitch_rad.iter().map(|p| p.to_degrees())));
+        let _ = writeln!(s, "# TSR vector, {} entries - y axis (matrix rows) (-)", self.tsr.len());
+        let _ = writeln!(s, "{}", join(self.tsr.iter().copied()));
+        let _ = writeln!(s, "# Wind speed vector - z axis (m/s)");
+        let _ = writeln!(s, "{}", fmt_num(self.wind_speed_m_s));
+        let np = self.pitch_rad.len();
+        for (title, table) in [("# Power coefficient", &self.cp), ("#  Thrust coefficient", &self.ct), ("# Torque coefficient", &self.cq)] {
+            let _ = writeln!(s, "\n{title}\n");
+            for row in table.chunks(np) {
+                let _ = writeln!(s, "{}", row.iter().map(|v| format!("{v:.8}")).collect::<Vec<_>>().join("   "));
+            }
+        }
+        s
+    }
+
+    /// Parses the ROSCO text format.
+    pub fn from_rosco_str(text: &str, path: &Path) -> Result<Self> {
+        let lines: Vec<&str> = text.lines().collect();
+        let err = |line: usize, message: String| BemError::Parse { path: path.to_owned(), line, message };
+        let row_after = |i: usize| -> Result<(usize, Vec<f64>)> {
+            let (k, l) = lines.iter().enumerate().skip(i + 1).find(|(_, l)| !l.trim().is_empty()).ok_or_else(|| err(i + 1, "unexpected end of file".into()))?;
+            let v: Option<Vec<f64>> = l.split_whitespace().map(|x| x.parse().ok()).collect();
+            v.map(|v| (k, v)).ok_or_else(|| err(k + 1, format!("expected numbers, got `{}`", l.trim())))
+        };
+        let find = |key: &str| lines.iter().position(|l| l.starts_with('#') && l.contains(key)).ok_or_else(|| err(lines.len(), format!("missing `{key}` section")));
+        let (_, pitch_deg) = row_after(find("Pitch angle")?)?;
+        let (_, tsr) = row_after(find("TSR")?)?;
+        let (_, wind) = row_after(find("Wind speed")?)?;
+        let mut tables = Vec::with_capacity(3);
+        for key in ["Power", "Thrust", "Torque"] {
+            let mut at = find(key)?;
+            let mut t = Vec::with_capacity(tsr.len() * pitch_deg.len());
+            for _ in 0..tsr.len() {
+                let (k, row) = row_after(at)?;
+                if row.len() != pitch_deg.len() {
+                    return Err(err(k + 1, format!("{key} row has {} values, the pitch axis {}", row.len(), pitch_deg.len())));
+                }
+                t.extend(row);
+                at = k;
+            }
+            tables.push(t);
+        }
+        let notes = lines.iter().filter_map(|l| l.strip_prefix("# turbo")).map(|l| format!("turbo{l}")).collect();
+        let [cp, ct, cq]: [Vec<f64>; 3] = tables.try_into().map_err(|_| err(0, "internal: three tables expected".into()))?;
+        let wind = wind.first().copied().ok_or_else(|| err(0, "empty wind speed vector".into()))?;
+        Self::new(tsr, pitch_deg.iter().map(|d| d.to_radians()).collect(), wind, cp, ct, cq, notes)
+    }
+
+    pub fn save(&self, path: &Path, turbine_name: &str) -> Result<()> {
+        std::fs::write(path, self.to_rosco_string(turbine_name)).map_err(|source| BemError::Io { path: path.to_owned(), source })
+    }
+
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| BemError::Io { path: path.to_owned(), source })?;
+        Self::from_rosco_str(&text, path)
+    }
+
+    /// Grid maximum of Cp: `(cp, tsr, pitch_rad)`.
+    pub fn cp_max(&self) -> (f64, f64, f64) {
+        let np = self.pitch_rad.len();
+        let (k, &cp) = self.cp.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap_or((0, &f64::NAN));
+        (cp, self.tsr[k / np], self.pitch_rad[k % np])
+    }
+}
+
+fn fmt_num(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0');
+    s.strip_suffix('.').map_or_else(|| s.to_owned(), |t| format!("{t}.0"))
+}
+
+fn join(v: impl Iterator<Item = f64>) -> String {
+    v.map(fmt_num).collect::<Vec<_>>().join("   ")
+}
+
+/// Interval index and fraction of `x` on axis `v`, clamped to the ends.
+#[inline]
+fn bracket(v: &[f64], x: f64) -> (usize, f64) {
+    let n = v.len();
+    if x <= v[0] {
+        return (0, 0.0);
+    }
+    if x >= v[n - 1] {
+        return (n - 2, 1.0);
+    }
+    let i = v.partition_point(|&a| a <= x) - 1;
+    (i, (x - v[i]) / (v[i + 1] - v[i]))
+}
