@@ -222,7 +222,8 @@ impl Stall {
 #[derive(Clone, Debug)]
 struct FittedTable {
     ln_re: f64,
-    curves: PiecewisePoly<3>,
+    lift_drag: PiecewisePoly<2>,
+    moment: PiecewisePoly<1>,
 }
 
 /// A fitted airfoil: one or more tables over Reynolds number, each full-circle in alpha.
@@ -276,7 +277,8 @@ impl Airfoil {
                 let cm = fit_curve(&t.alpha_rad, &t.cm, fit, 2, name)?;
                 Ok(FittedTable {
                     ln_re: t.reynolds.map_or(0.0, f64::ln),
-                    curves: PiecewisePoly::from_bsplines([&cl, &cd, &cm]),
+                    lift_drag: PiecewisePoly::from_bsplines([&cl, &cd]),
+                    moment: PiecewisePoly::from_bsplines([&cm]),
                 })
             })
             .collect::<Result<Vec<_>>>()?;
@@ -318,14 +320,13 @@ impl Airfoil {
     /// `[cl, cd, cm]` at `alpha_rad` (any angle; wrapped to -pi..pi) and Reynolds number `re`.
     #[inline]
     pub fn coefficients(&self, alpha_rad: f64, re: f64) -> [f64; 3] {
+        let weights = self.reynolds_weights(re);
+        let (cl, cd) = self.cl_cd(alpha_rad, weights);
         let a = wrap_pi(alpha_rad);
-        let (i, j, w) = self.reynolds_weights(re);
-        let lo = self.tables[i].curves.eval(a);
-        if w == 0.0 {
-            return lo;
-        }
-        let hi = self.tables[j].curves.eval(a);
-        [lo[0] + w * (hi[0] - lo[0]), lo[1] + w * (hi[1] - lo[1]), lo[2] + w * (hi[2] - lo[2])]
+        let (i, j, w) = weights;
+        let lo = self.tables[i].moment.eval(a)[0];
+        let cm = if w == 0.0 { lo } else { lo + w * (self.tables[j].moment.eval(a)[0] - lo) };
+        [cl, cd, cm]
     }
 
     /// `(cl, cd)` with precomputed Reynolds weights (the BEM hot path).
@@ -333,11 +334,11 @@ impl Airfoil {
     pub(crate) fn cl_cd(&self, alpha_rad: f64, weights: (usize, usize, f64)) -> (f64, f64) {
         let a = wrap_pi(alpha_rad);
         let (i, j, w) = weights;
-        let lo = self.tables[i].curves.eval(a);
+        let lo = self.tables[i].lift_drag.eval(a);
         if w == 0.0 {
             return (lo[0], lo[1]);
         }
-        let hi = self.tables[j].curves.eval(a);
+        let hi = self.tables[j].lift_drag.eval(a);
         (lo[0] + w * (hi[0] - lo[0]), lo[1] + w * (hi[1] - lo[1]))
     }
 }

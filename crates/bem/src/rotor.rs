@@ -10,13 +10,14 @@
 //!   `R_x(azimuth) * (-y)`.
 //! - Normal loads `Np` push downwind; tangential loads `Tp` drive the rotor (positive torque).
 
+use std::cell::Cell;
 use std::f64::consts::PI;
 
 use nalgebra::{Rotation3, Vector3};
 
 use crate::airfoil::Airfoil;
 use crate::error::{finite, BemError, Result};
-use crate::roots::brentq;
+use crate::roots::{brentq, Root};
 
 /// One blade station (an element centre, as CCBlade and AeroDyn 13 use them).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -334,41 +335,42 @@ impl Rotor {
             hub_factor: if o.hub_loss { Some(b / 2.0 * (sec.r_m - self.hub_radius_m) / self.hub_radius_m) } else { None },
             theta: sec.twist_rad + op.pitch_rad,
             lambda_r: vy / vx,
+            inv_lambda_r: vx / vy,
             use_cd: o.use_cd,
             wake_rotation: o.wake_rotation,
         };
-        let residual = |phi: f64| s.induction(phi, airfoil.cl_cd(phi - s.theta, weights)).fzero;
+        // The last evaluation is kept, so that the converged state needs no extra solve.
+        let last = Cell::new((f64::NAN, Induction::default(), 0.0, 0.0));
+        let residual = |phi: f64| {
+            let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
+            let ind = s.induction(phi, (cl, cd));
+            last.set((phi, ind, cl, cd));
+            ind.fzero
+        };
 
         let mut converged = true;
         let phi = if op.rotor_speed_rad_s == 0.0 {
             PI / 2.0
         } else {
-            // Ning (2014): the residual has a root in one of three brackets.
-            const EPS: f64 = 1e-6;
-            let candidates = [(EPS, PI / 2.0), (-PI / 4.0, -EPS), (PI / 2.0, PI - EPS)];
-            let mut found = None;
-            for (k, &(lo, hi)) in candidates.iter().enumerate() {
-                let (flo, fhi) = (residual(lo), residual(hi));
-                // CCBlade takes the brake region only with f(-pi/4) < 0 < f(-eps).
-                let ok = if k == 1 { flo < 0.0 && fhi > 0.0 } else { flo * fhi <= 0.0 };
-                if ok {
-                    found = brentq(residual, lo, hi, flo, fhi, 2e-12, 4.0 * f64::EPSILON, 100);
-                    if found.is_some() {
-                        break;
-                    }
-                }
-            }
-            let root = found.ok_or(BemError::Convergence { node: i, r_m: sec.r_m, reason: "no sign change of the residual in any of Ning's brackets" })?;
+            let root = self.bracket_and_solve(&residual, s.lambda_r).ok_or(BemError::Convergence {
+                node: i,
+                r_m: sec.r_m,
+                reason: "no sign change of the residual in any of Ning's brackets",
+            })?;
             converged = root.converged;
             root.x
         };
 
-        let (cl0, cd0) = airfoil.cl_cd(phi - s.theta, weights);
-        let (a, ap, loss) = if op.rotor_speed_rad_s == 0.0 {
-            (0.0, 0.0, 1.0)
+        let (phi_last, ind_last, cl_last, cd_last) = last.get();
+        let (a, ap, loss, cl0, cd0) = if op.rotor_speed_rad_s == 0.0 {
+            let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
+            (0.0, 0.0, 1.0, cl, cd)
+        } else if phi_last == phi {
+            (ind_last.a, ind_last.ap, ind_last.loss, cl_last, cd_last)
         } else {
-            let ind = s.induction(phi, (cl0, cd0));
-            (ind.a, ind.ap, ind.loss)
+            let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
+            let ind = s.induction(phi, (cl, cd));
+            (ind.a, ind.ap, ind.loss, cl, cd)
         };
         let (sphi, cphi) = phi.sin_cos();
         let w = if a.abs() > 10.0 {
@@ -380,7 +382,8 @@ impl Rotor {
         };
         let re = rho_c_mu * w;
         // Loads use the polar at the induced Reynolds number, and always include drag.
-        let (cl, cd) = airfoil.cl_cd(phi - s.theta, airfoil.reynolds_weights(re));
+        let final_weights = airfoil.reynolds_weights(re);
+        let (cl, cd) = if final_weights == weights { (cl0, cd0) } else { airfoil.cl_cd(phi - s.theta, final_weights) };
         let q_c = 0.5 * o.air_density_kg_m3 * w * w * sec.chord_m;
         Ok(NodeState {
             phi_rad: phi,
@@ -396,6 +399,44 @@ impl Rotor {
             loss_factor: loss,
             converged,
         })
+    }
+
+    /// Finds the inflow angle. A first evaluation at the momentum guess `tan(phi) = (2/3) / lambda_r`
+    /// (a = 1/3, no swirl) shrinks Ning's first bracket `(eps, pi/2]` to the side that holds the
+    /// root; where that fails, CCBlade's full sequence of brackets is tried.
+    fn bracket_and_solve(&self, residual: &impl Fn(f64) -> f64, lambda_r: f64) -> Option<Root> {
+        const EPS: f64 = 1e-6;
+        const XTOL: f64 = 2e-12;
+        const RTOL: f64 = 4.0 * f64::EPSILON;
+        const MAX_ITER: u32 = 100;
+        let half = PI / 2.0;
+        if lambda_r > 0.0 {
+            let guess = (2.0_f64 / 3.0).atan2(lambda_r).clamp(0.01, half - 0.01);
+            let fg = residual(guess);
+            if fg == 0.0 {
+                return Some(Root { x: guess, converged: true, evaluations: 1 });
+            }
+            let (lo, hi) = if fg < 0.0 { (guess, half) } else { (EPS, guess) };
+            let (flo, fhi) = if fg < 0.0 { (fg, residual(half)) } else { (residual(EPS), fg) };
+            if flo < 0.0 && fhi > 0.0 {
+                if let Some(root) = brentq(residual, lo, hi, flo, fhi, XTOL, RTOL, MAX_ITER) {
+                    return Some(root);
+                }
+            }
+        }
+        // Ning (2014): the residual has a root in one of three brackets; CCBlade takes the
+        // brake region only with f(-pi/4) < 0 < f(-eps).
+        let candidates = [(EPS, half), (-PI / 4.0, -EPS), (half, PI - EPS)];
+        for (k, &(lo, hi)) in candidates.iter().enumerate() {
+            let (flo, fhi) = (residual(lo), residual(hi));
+            let ok = if k == 1 { flo < 0.0 && fhi > 0.0 } else { flo * fhi <= 0.0 };
+            if ok {
+                if let Some(root) = brentq(residual, lo, hi, flo, fhi, XTOL, RTOL, MAX_ITER) {
+                    return Some(root);
+                }
+            }
+        }
+        None
     }
 
     /// Integrates one blade's node loads (trapezoidal, with zero load at hub and tip, as CCBlade).
@@ -488,10 +529,12 @@ struct Strip {
     hub_factor: Option<f64>,
     theta: f64,
     lambda_r: f64,
+    inv_lambda_r: f64,
     use_cd: bool,
     wake_rotation: bool,
 }
 
+#[derive(Clone, Copy, Debug, Default)]
 struct Induction {
     fzero: f64,
     a: f64,
@@ -505,22 +548,34 @@ impl Strip {
     #[inline]
     fn induction(&self, phi: f64, (cl, cd): (f64, f64)) -> Induction {
         let (sphi, cphi) = phi.sin_cos();
+        let (inv_s, inv_c) = (1.0 / sphi, 1.0 / cphi);
         let (cn, ct) = if self.use_cd { (cl * cphi + cd * sphi, cl * sphi - cd * cphi) } else { (cl * cphi, cl * sphi) };
-        let prandtl = |f: f64| 2.0 / PI * (-f / sphi.abs()).exp().acos();
+        let inv_abs_s = inv_s.abs();
+        let prandtl = |f: f64| {
+            let x = f * inv_abs_s;
+            // Past x = 40, exp(-x) < 5e-18 and the factor rounds to exactly 1.0.
+            if x > 40.0 {
+                1.0
+            } else {
+                2.0 / PI * (-x).exp().acos()
+            }
+        };
         let f_tip = self.tip_factor.map_or(1.0, prandtl);
         let f_hub = self.hub_factor.map_or(1.0, prandtl);
         let f = f_tip * f_hub;
-        let k = self.sigma_p * cn / 4.0 / f / sphi / sphi;
-        let mut kp = self.sigma_p * ct / 4.0 / f / sphi / cphi;
+        let q = 0.25 * self.sigma_p / f * inv_s;
+        let k = q * cn * inv_s;
+        let mut kp = q * ct * inv_c;
         let a = if phi > 0.0 {
             if k <= 2.0 / 3.0 {
                 k / (1.0 + k)
             } else {
+                // Buhl's empirical high-induction correction.
                 let g1 = 2.0 * f * k - (10.0 / 9.0 - f);
                 let g2 = 2.0 * f * k - f * (4.0 / 3.0 - f);
                 let g3 = 2.0 * f * k - (25.0 / 9.0 - 2.0 * f);
                 if g3.abs() < 1e-6 {
-                    1.0 - 1.0 / 2.0 / g2.sqrt()
+                    1.0 - 0.5 / g2.sqrt()
                 } else {
                     (g1 - g2.sqrt()) / g3
                 }
@@ -536,9 +591,9 @@ impl Strip {
             kp = 0.0;
         }
         let fzero = if phi > 0.0 {
-            sphi / (1.0 - a) - cphi / self.lambda_r * (1.0 - kp)
+            sphi / (1.0 - a) - cphi * self.inv_lambda_r * (1.0 - kp)
         } else {
-            sphi * (1.0 - k) - cphi / self.lambda_r * (1.0 - kp)
+            sphi * (1.0 - k) - cphi * self.inv_lambda_r * (1.0 - kp)
         };
         Induction { fzero, a, ap, loss: f }
     }
