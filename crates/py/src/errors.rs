@@ -1,0 +1,54 @@
+//! Maps `turbo-bem` errors onto the Python exception classes of `turbo.errors`.
+//!
+//! The classes are defined in Python, so that each can also subclass the matching builtin
+//! (`ValueError`, `OSError`, `ArithmeticError`); `import_exception!` binds them here.
+
+use pyo3::{import_exception, PyErr};
+use turbo_bem::BemError;
+
+import_exception!(turbo.errors, TurboError);
+import_exception!(turbo.errors, NonFiniteError);
+import_exception!(turbo.errors, OutOfRangeError);
+import_exception!(turbo.errors, ShapeError);
+import_exception!(turbo.errors, GeometryError);
+import_exception!(turbo.errors, PolarError);
+import_exception!(turbo.errors, ParseError);
+import_exception!(turbo.errors, TurboFileError);
+import_exception!(turbo.errors, ConvergenceError);
+import_exception!(turbo.errors, ConfigError);
+
+/// A core error on its way to Python.
+pub struct CoreError(pub BemError);
+
+impl From<BemError> for CoreError {
+    fn from(e: BemError) -> Self {
+        Self(e)
+    }
+}
+
+impl From<CoreError> for PyErr {
+    fn from(CoreError(e): CoreError) -> Self {
+        let msg = e.to_string();
+        match e {
+            BemError::NonFinite { .. } => NonFiniteError::new_err(msg),
+            BemError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
+            BemError::ShapeMismatch { .. } => ShapeError::new_err(msg),
+            BemError::Geometry(_) => GeometryError::new_err(msg),
+            BemError::PolarTooShort { .. } | BemError::PolarUnsorted { .. } | BemError::PolarNonFinite { .. } | BemError::PolarFit { .. } => {
+                PolarError::new_err(msg)
+            }
+            BemError::Parse { .. } => ParseError::new_err(msg),
+            BemError::Io { .. } => TurboFileError::new_err(msg),
+            BemError::Convergence { .. } => ConvergenceError::new_err(msg),
+            // `BemError` is non-exhaustive: a variant added later still reaches Python as a TurboError.
+            #[allow(unreachable_patterns)]
+            _ => TurboError::new_err(msg),
+        }
+    }
+}
+
+/// An error raised for bad arguments that never reach the core (unknown option names, ...).
+pub fn config_error(msg: impl Into<String>) -> PyErr {
+    ConfigError::new_err(msg.into())
+}
+

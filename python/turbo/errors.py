@@ -1,0 +1,65 @@
+"""The turbo exception hierarchy. Every error raised by turbo derives from `TurboError`.
+
+Each class also derives from the builtin that fits it, so existing ``except ValueError``
+code keeps working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "TurboError",
+    "InputError",
+    "NonFiniteError",
+    "OutOfRangeError",
+    "ShapeError",
+    "GeometryError",
+    "PolarError",
+    "ParseError",
+    "TurboFileError",
+    "ConvergenceError",
+    "ConfigError",
+]
+
+
+class TurboError(Exception):
+    """Base class of every turbo error."""
+
+
+class InputError(TurboError, ValueError):
+    """An argument has a value turbo cannot use."""
+
+
+class NonFiniteError(InputError):
+    """A NaN or infinite value where a finite number is needed."""
+
+
+class OutOfRangeError(InputError):
+    """A value outside its allowed range (zero or negative wind, a precone of 90 deg, ...)."""
+
+
+class ShapeError(InputError):
+    """Arrays whose lengths or shapes do not match."""
+
+
+class GeometryError(InputError):
+    """Inconsistent blade geometry (stations outside hub..tip, unsorted radii, ...)."""
+
+
+class PolarError(TurboError, ValueError):
+    """An airfoil polar that is too short, unsorted, non-finite or cannot be fitted."""
+
+
+class ParseError(TurboError, ValueError):
+    """A malformed input file; the message starts with `path:line:`."""
+
+
+class TurboFileError(TurboError, OSError):
+    """A file that cannot be read or written."""
+
+
+class ConvergenceError(TurboError, ArithmeticError):
+    """A solver that found no solution."""
+
+
+class ConfigError(TurboError, ValueError):
+    """An unknown option name, or an option of the wrong type."""
