@@ -9,7 +9,11 @@ use turbo_bem::{BemOptions, CpSurface, NodeState, OperatingPoint, PolarFit, Roto
 
 fn operating_point() -> OperatingPoint {
     // U = 10.5 m/s at the Cp-optimal tip-speed ratio 7.55 (omega = 7.55 * 10.5 / 63).
-    OperatingPoint { wind_speed_m_s: 10.5, rotor_speed_rad_s: 7.55 * 10.5 / 63.0, pitch_rad: 0.0 }
+    OperatingPoint {
+        wind_speed_m_s: 10.5,
+        rotor_speed_rad_s: 7.55 * 10.5 / 63.0,
+        pitch_rad: 0.0,
+    }
 }
 
 fn bench_solve(c: &mut Criterion) {
@@ -20,11 +24,20 @@ fn bench_solve(c: &mut Criterion) {
         b.iter(|| rotor.totals_with(black_box(&op), &mut nodes).unwrap());
     });
 
-    let opts = BemOptions { precone_rad: 2.5_f64.to_radians(), tilt_rad: 5.0_f64.to_radians(), shear_exp: 0.2, n_sectors: Some(8), ..default_options() };
+    let opts = BemOptions {
+        precone_rad: 2.5_f64.to_radians(),
+        tilt_rad: 5.0_f64.to_radians(),
+        shear_exp: 0.2,
+        n_sectors: Some(8),
+        ..default_options()
+    };
     let rotor8 = Rotor::nrel5mw(opts, PolarFit::CCBLADE).unwrap();
-    c.bench_function("solve one operating point (8 sectors, precone 2.5, tilt 5, shear 0.2)", |b| {
-        b.iter(|| rotor8.totals_with(black_box(&op), &mut nodes).unwrap());
-    });
+    c.bench_function(
+        "solve one operating point (8 sectors, precone 2.5, tilt 5, shear 0.2)",
+        |b| {
+            b.iter(|| rotor8.totals_with(black_box(&op), &mut nodes).unwrap());
+        },
+    );
 
     let tsr: Vec<f64> = (0..25).map(|i| 2.0 + 0.5 * f64::from(i)).collect();
     let pitch: Vec<f64> = (-2..=24).map(|d| f64::from(d).to_radians()).collect();
@@ -33,11 +46,18 @@ fn bench_solve(c: &mut Criterion) {
     });
 
     let surf = CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap();
-    let xs: Vec<f64> = (0..4096).map(|i| 2.0 + 12.0 * f64::from(i) / 4096.0).collect();
-    let ps: Vec<f64> = (0..4096).map(|i| (f64::from(i) / 4096.0 * 20.0).to_radians()).collect();
+    let xs: Vec<f64> = (0..4096)
+        .map(|i| 2.0 + 12.0 * f64::from(i) / 4096.0)
+        .collect();
+    let ps: Vec<f64> = (0..4096)
+        .map(|i| (f64::from(i) / 4096.0 * 20.0).to_radians())
+        .collect();
     let (mut cp, mut ct, mut cq) = (vec![0.0; 4096], vec![0.0; 4096], vec![0.0; 4096]);
     c.bench_function("surface lookup, 4096 points", |b| {
-        b.iter(|| surf.lookup_into(black_box(&xs), black_box(&ps), &mut cp, &mut ct, &mut cq).unwrap());
+        b.iter(|| {
+            surf.lookup_into(black_box(&xs), black_box(&ps), &mut cp, &mut ct, &mut cq)
+                .unwrap()
+        });
     });
 }
 

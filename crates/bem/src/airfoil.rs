@@ -22,13 +22,25 @@ impl PolarTable {
     /// airfoil or file in errors.
     pub fn validate(&self, source_name: &str) -> Result<()> {
         let n = self.alpha_rad.len();
-        for (what, len) in [("cl", self.cl.len()), ("cd", self.cd.len()), ("cm", self.cm.len())] {
+        for (what, len) in [
+            ("cl", self.cl.len()),
+            ("cd", self.cd.len()),
+            ("cm", self.cm.len()),
+        ] {
             if len != n {
-                return Err(BemError::ShapeMismatch { what: polar_len_name(what), expected: n, got: len });
+                return Err(BemError::ShapeMismatch {
+                    what: polar_len_name(what),
+                    expected: n,
+                    got: len,
+                });
             }
         }
         if n < 2 {
-            return Err(BemError::PolarTooShort { source_name: source_name.to_owned(), rows: n, min: 2 });
+            return Err(BemError::PolarTooShort {
+                source_name: source_name.to_owned(),
+                rows: n,
+                min: 2,
+            });
         }
         for i in 0..n {
             for (column, v) in [
@@ -38,7 +50,11 @@ impl PolarTable {
                 ("cm", self.cm[i]),
             ] {
                 if !v.is_finite() {
-                    return Err(BemError::PolarNonFinite { source_name: source_name.to_owned(), row: i + 1, column });
+                    return Err(BemError::PolarNonFinite {
+                        source_name: source_name.to_owned(),
+                        row: i + 1,
+                        column,
+                    });
                 }
             }
             if i > 0 && self.alpha_rad[i] <= self.alpha_rad[i - 1] {
@@ -52,7 +68,11 @@ impl PolarTable {
         }
         if let Some(re) = self.reynolds {
             if !(re.is_finite() && re > 0.0) {
-                return Err(BemError::OutOfRange { name: "reynolds", value: re, expected: "finite and > 0" });
+                return Err(BemError::OutOfRange {
+                    name: "reynolds",
+                    value: re,
+                    expected: "finite and > 0",
+                });
             }
         }
         Ok(())
@@ -61,7 +81,8 @@ impl PolarTable {
     /// True when the table spans the full circle, -180..180 deg.
     pub fn is_full_circle(&self) -> bool {
         const TOL: f64 = 1e-6;
-        self.alpha_rad.first().is_some_and(|&a| a <= -PI + TOL) && self.alpha_rad.last().is_some_and(|&a| a >= PI - TOL)
+        self.alpha_rad.first().is_some_and(|&a| a <= -PI + TOL)
+            && self.alpha_rad.last().is_some_and(|&a| a >= PI - TOL)
     }
 }
 
@@ -88,7 +109,11 @@ pub enum PolarFit {
 impl PolarFit {
     /// The smoothing that CCBlade applies: its `RectBivariateSpline` (s = 0.01, 0.001, 0.0001 over
     /// a duplicated single-Re column) equals a 1-D `splrep` with half those factors.
-    pub const CCBLADE: Self = Self::Smoothing { s_cl: 0.005, s_cd: 0.0005, s_cm: 0.00005 };
+    pub const CCBLADE: Self = Self::Smoothing {
+        s_cl: 0.005,
+        s_cd: 0.0005,
+        s_cm: 0.00005,
+    };
 
     /// The mode's name, as used by the Python API and file headers.
     pub fn name(&self) -> &'static str {
@@ -116,13 +141,19 @@ pub struct Viterna {
 
 impl Default for Viterna {
     fn default() -> Self {
-        Self { cd_max: 1.11 + 0.018 * 10.0 }
+        Self {
+            cd_max: 1.11 + 0.018 * 10.0,
+        }
     }
 }
 
 /// Extends `table` to -180..180 deg with the Viterna method wherever it stops short. Full-circle
 /// tables come back unchanged.
-pub fn extrapolate_viterna(table: &PolarTable, viterna: Viterna, source_name: &str) -> Result<PolarTable> {
+pub fn extrapolate_viterna(
+    table: &PolarTable,
+    viterna: Viterna,
+    source_name: &str,
+) -> Result<PolarTable> {
     if table.is_full_circle() {
         return Ok(table.clone());
     }
@@ -141,14 +172,24 @@ pub fn extrapolate_viterna(table: &PolarTable, viterna: Viterna, source_name: &s
         });
     }
     if !(viterna.cd_max.is_finite() && viterna.cd_max > 0.0) {
-        return Err(BemError::OutOfRange { name: "cd_max", value: viterna.cd_max, expected: "finite and > 0" });
+        return Err(BemError::OutOfRange {
+            name: "cd_max",
+            value: viterna.cd_max,
+            expected: "finite and > 0",
+        });
     }
     let hi = Stall::new(a_hi, table.cl[n - 1], table.cd[n - 1], viterna.cd_max);
     // The low side is the mirror image: a stall at -a_lo with lift -cl_lo.
     let lo = Stall::new(-a_lo, -table.cl[0], table.cd[0], viterna.cd_max);
     let step = 1.0_f64.to_radians();
 
-    let mut out = PolarTable { reynolds: table.reynolds, alpha_rad: vec![], cl: vec![], cd: vec![], cm: vec![] };
+    let mut out = PolarTable {
+        reynolds: table.reynolds,
+        alpha_rad: vec![],
+        cl: vec![],
+        cd: vec![],
+        cm: vec![],
+    };
     let mut push = |a: f64, cl: f64, cd: f64, cm: f64| {
         out.alpha_rad.push(a);
         out.cl.push(cl);
@@ -167,7 +208,11 @@ pub fn extrapolate_viterna(table: &PolarTable, viterna: Viterna, source_name: &s
     }
     let n_hi = ((PI - a_hi) / step).ceil() as usize;
     for i in 1..=n_hi {
-        let a = if i == n_hi { PI } else { a_hi + (PI - a_hi) * i as f64 / n_hi as f64 };
+        let a = if i == n_hi {
+            PI
+        } else {
+            a_hi + (PI - a_hi) * i as f64 / n_hi as f64
+        };
         let (cl, cd) = hi.mirrored(a);
         push(a, cl, cd, 0.0);
     }
@@ -192,13 +237,24 @@ impl Stall {
         let a1 = b1 / 2.0;
         let b2 = (cd_s - cd_max * s * s) / c;
         let a2 = (cl_s - cd_max * s * c) * s / (c * c);
-        Self { alpha_s, cl_s, cd_s, a1, a2, b1, b2 }
+        Self {
+            alpha_s,
+            cl_s,
+            cd_s,
+            a1,
+            a2,
+            b1,
+            b2,
+        }
     }
 
     /// Viterna on `alpha_s..=90 deg`.
     fn viterna(&self, a: f64) -> (f64, f64) {
         let (s, c) = a.sin_cos();
-        (self.a1 * (2.0 * a).sin() + self.a2 * c * c / s, self.b1 * s * s + self.b2 * c)
+        (
+            self.a1 * (2.0 * a).sin() + self.a2 * c * c / s,
+            self.b1 * s * s + self.b2 * c,
+        )
     }
 
     /// The full positive half, `alpha_s..=180 deg`: Viterna up to 90 deg, its mirror scaled by
@@ -238,14 +294,27 @@ pub struct Airfoil {
 impl Airfoil {
     /// Validates, extends (Viterna) and fits `tables`. Several tables must all carry distinct
     /// Reynolds numbers; they are interpolated linearly in ln(Re), clamped at the ends.
-    pub fn new(name: &str, tables: Vec<PolarTable>, fit: PolarFit, viterna: Viterna) -> Result<Self> {
+    pub fn new(
+        name: &str,
+        tables: Vec<PolarTable>,
+        fit: PolarFit,
+        viterna: Viterna,
+    ) -> Result<Self> {
         if tables.is_empty() {
-            return Err(BemError::PolarTooShort { source_name: name.to_owned(), rows: 0, min: 2 });
+            return Err(BemError::PolarTooShort {
+                source_name: name.to_owned(),
+                rows: 0,
+                min: 2,
+            });
         }
         if let PolarFit::Smoothing { s_cl, s_cd, s_cm } = fit {
             for (n, v) in [("s_cl", s_cl), ("s_cd", s_cd), ("s_cm", s_cm)] {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(BemError::OutOfRange { name: n, value: v, expected: "finite and >= 0" });
+                    return Err(BemError::OutOfRange {
+                        name: n,
+                        value: v,
+                        expected: "finite and >= 0",
+                    });
                 }
             }
         }
@@ -255,7 +324,11 @@ impl Airfoil {
             raw.push(extrapolate_viterna(t, viterna, name)?);
         }
         if raw.len() > 1 {
-            raw.sort_by(|a, b| a.reynolds.unwrap_or(f64::NAN).total_cmp(&b.reynolds.unwrap_or(f64::NAN)));
+            raw.sort_by(|a, b| {
+                a.reynolds
+                    .unwrap_or(f64::NAN)
+                    .total_cmp(&b.reynolds.unwrap_or(f64::NAN))
+            });
             for w in raw.windows(2) {
                 match (w[0].reynolds, w[1].reynolds) {
                     (Some(a), Some(b)) if b > a => {}
@@ -282,7 +355,12 @@ impl Airfoil {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(Self { name: name.to_owned(), fit, tables: fitted, raw })
+        Ok(Self {
+            name: name.to_owned(),
+            fit,
+            tables: fitted,
+            raw,
+        })
     }
 
     pub fn name(&self) -> &str {
@@ -325,7 +403,11 @@ impl Airfoil {
         let a = wrap_pi(alpha_rad);
         let (i, j, w) = weights;
         let lo = self.tables[i].moment.eval(a)[0];
-        let cm = if w == 0.0 { lo } else { lo + w * (self.tables[j].moment.eval(a)[0] - lo) };
+        let cm = if w == 0.0 {
+            lo
+        } else {
+            lo + w * (self.tables[j].moment.eval(a)[0] - lo)
+        };
         [cl, cd, cm]
     }
 
@@ -376,9 +458,17 @@ fn fit_curve(x: &[f64], y: &[f64], fit: PolarFit, which: usize, name: &str) -> R
         quantity,
         reason: e.to_string(),
     })?;
-    let spline = BSpline { t: curve.t, c: curve.c, k: 3 };
+    let spline = BSpline {
+        t: curve.t,
+        c: curve.c,
+        k: 3,
+    };
     if spline.c.iter().any(|v| !v.is_finite()) {
-        return Err(BemError::PolarFit { source_name: name.to_owned(), quantity, reason: "non-finite coefficients".to_owned() });
+        return Err(BemError::PolarFit {
+            source_name: name.to_owned(),
+            quantity,
+            reason: "non-finite coefficients".to_owned(),
+        });
     }
     Ok(spline)
 }
@@ -392,7 +482,13 @@ mod tests {
         let cl: Vec<f64> = alpha_deg.iter().map(|a| 0.11 * a + 0.2).collect();
         let cd: Vec<f64> = alpha_deg.iter().map(|a| 0.008 + 0.0002 * a * a).collect();
         let n = cl.len();
-        PolarTable { reynolds: None, alpha_rad: alpha_deg.iter().map(|a| a.to_radians()).collect(), cl, cd, cm: vec![0.0; n] }
+        PolarTable {
+            reynolds: None,
+            alpha_rad: alpha_deg.iter().map(|a| a.to_radians()).collect(),
+            cl,
+            cd,
+            cm: vec![0.0; n],
+        }
     }
 
     #[test]
@@ -402,12 +498,20 @@ mod tests {
         assert!(e.is_full_circle());
         e.validate("test").unwrap();
         // cd at 90 deg is cd_max; drag stays positive everywhere.
-        let i90 = e.alpha_rad.iter().position(|&a| (a - PI / 2.0).abs() < 0.01).unwrap();
+        let i90 = e
+            .alpha_rad
+            .iter()
+            .position(|&a| (a - PI / 2.0).abs() < 0.01)
+            .unwrap();
         assert!((e.cd[i90] - Viterna::default().cd_max).abs() < 0.02);
         assert!(e.cd.iter().all(|&c| c > 0.0));
         // The first extrapolated point beyond the table continues its last value smoothly.
         let last = t.alpha_rad.len() - 1;
-        let j = e.alpha_rad.iter().position(|&a| a == t.alpha_rad[last]).unwrap();
+        let j = e
+            .alpha_rad
+            .iter()
+            .position(|&a| a == t.alpha_rad[last])
+            .unwrap();
         assert!((e.cl[j + 1] - e.cl[j]).abs() < 0.1);
         assert!((e.cd[j + 1] - e.cd[j]).abs() < 0.05);
     }
@@ -430,7 +534,10 @@ mod tests {
         let mut t = short_table();
         t.alpha_rad.swap(3, 4);
         let err = Airfoil::new("foil", vec![t], PolarFit::Linear, Viterna::default()).unwrap_err();
-        assert!(matches!(err, BemError::PolarUnsorted { row: 5, .. }), "{err}");
+        assert!(
+            matches!(err, BemError::PolarUnsorted { row: 5, .. }),
+            "{err}"
+        );
     }
 
     #[test]

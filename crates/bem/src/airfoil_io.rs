@@ -9,17 +9,25 @@ use crate::error::{BemError, Result};
 /// Reads a polar file, detecting its format: AeroDyn 15 when it has a `NumTabs` entry, CSV when
 /// the name ends in `.csv`, AeroDyn 13 otherwise.
 pub fn read_polar_file(path: &Path) -> Result<Vec<PolarTable>> {
-    let text = std::fs::read_to_string(path).map_err(|source| BemError::Io { path: path.to_owned(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| BemError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
     parse_polar(&text, path)
 }
 
 /// Parses polar text; `path` is used for format detection and in errors only.
 pub fn parse_polar(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
-    let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let is_csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv {
         return parse_csv(text, path).map(|t| vec![t]);
     }
-    if text.lines().any(|l| key_of(l).is_some_and(|k| k.eq_ignore_ascii_case("NumTabs"))) {
+    if text
+        .lines()
+        .any(|l| key_of(l).is_some_and(|k| k.eq_ignore_ascii_case("NumTabs")))
+    {
         parse_aerodyn15(text, path)
     } else {
         parse_aerodyn13(text, path)
@@ -27,7 +35,11 @@ pub fn parse_polar(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
 }
 
 fn parse_err(path: &Path, line: usize, message: impl Into<String>) -> BemError {
-    BemError::Parse { path: PathBuf::from(path), line, message: message.into() }
+    BemError::Parse {
+        path: PathBuf::from(path),
+        line,
+        message: message.into(),
+    }
 }
 
 /// The key of an AeroDyn `value  Key  ! comment` line.
@@ -43,7 +55,11 @@ fn key_of(line: &str) -> Option<&str> {
 
 fn numbers(line: &str) -> Option<Vec<f64>> {
     let body = line.split('!').next().unwrap_or("");
-    let v: Option<Vec<f64>> = body.split(|c: char| c.is_whitespace() || c == ',').filter(|s| !s.is_empty()).map(|s| s.parse().ok()).collect();
+    let v: Option<Vec<f64>> = body
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().ok())
+        .collect();
     v.filter(|v| !v.is_empty())
 }
 
@@ -60,7 +76,13 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
             .ok_or_else(|| parse_err(path, lines.len(), format!("missing `{key}` entry")))
     };
     let (i_tabs, v) = find(0, "NumTabs")?;
-    let n_tabs: usize = v.parse().map_err(|_| parse_err(path, i_tabs + 1, format!("NumTabs must be a positive integer, got `{v}`")))?;
+    let n_tabs: usize = v.parse().map_err(|_| {
+        parse_err(
+            path,
+            i_tabs + 1,
+            format!("NumTabs must be a positive integer, got `{v}`"),
+        )
+    })?;
     if n_tabs == 0 {
         return Err(parse_err(path, i_tabs + 1, "NumTabs is 0"));
     }
@@ -68,20 +90,56 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
     let mut tables = Vec::with_capacity(n_tabs);
     for t in 0..n_tabs {
         let (i_re, v) = find(at, "Re")?;
-        let re_millions: f64 = v.parse().map_err(|_| parse_err(path, i_re + 1, format!("table {}: Re must be a number, got `{v}`", t + 1)))?;
+        let re_millions: f64 = v.parse().map_err(|_| {
+            parse_err(
+                path,
+                i_re + 1,
+                format!("table {}: Re must be a number, got `{v}`", t + 1),
+            )
+        })?;
         let (i_n, v) = find(i_re + 1, "NumAlf")?;
-        let n_alf: usize = v.parse().map_err(|_| parse_err(path, i_n + 1, format!("table {}: NumAlf must be an integer, got `{v}`", t + 1)))?;
+        let n_alf: usize = v.parse().map_err(|_| {
+            parse_err(
+                path,
+                i_n + 1,
+                format!("table {}: NumAlf must be an integer, got `{v}`", t + 1),
+            )
+        })?;
         let mut rows = Vec::with_capacity(n_alf);
         let mut i = i_n + 1;
         while rows.len() < n_alf {
             let Some(line) = lines.get(i) else {
-                return Err(parse_err(path, i, format!("table {}: NumAlf = {n_alf} but only {} rows follow", t + 1, rows.len())));
+                return Err(parse_err(
+                    path,
+                    i,
+                    format!(
+                        "table {}: NumAlf = {n_alf} but only {} rows follow",
+                        t + 1,
+                        rows.len()
+                    ),
+                ));
             };
             let trimmed = line.trim_start();
             if !(trimmed.is_empty() || trimmed.starts_with('!')) {
-                let nums = numbers(line).ok_or_else(|| parse_err(path, i + 1, format!("expected numbers (alpha, cl, cd[, cm]), got `{}`", line.trim())))?;
+                let nums = numbers(line).ok_or_else(|| {
+                    parse_err(
+                        path,
+                        i + 1,
+                        format!(
+                            "expected numbers (alpha, cl, cd[, cm]), got `{}`",
+                            line.trim()
+                        ),
+                    )
+                })?;
                 if nums.len() < 3 {
-                    return Err(parse_err(path, i + 1, format!("expected at least 3 columns (alpha, cl, cd), got {}", nums.len())));
+                    return Err(parse_err(
+                        path,
+                        i + 1,
+                        format!(
+                            "expected at least 3 columns (alpha, cl, cd), got {}",
+                            nums.len()
+                        ),
+                    ));
                 }
                 rows.push((i + 1, nums));
             }
@@ -98,12 +156,27 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
 pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
     let lines: Vec<&str> = text.lines().collect();
     let first_num = |i: usize| -> Result<f64> {
-        let line = lines.get(i).ok_or_else(|| parse_err(path, i + 1, "unexpected end of file in the header"))?;
-        line.split_whitespace().next().and_then(|s| s.parse().ok()).ok_or_else(|| parse_err(path, i + 1, format!("expected a number, got `{}`", line.trim())))
+        let line = lines
+            .get(i)
+            .ok_or_else(|| parse_err(path, i + 1, "unexpected end of file in the header"))?;
+        line.split_whitespace()
+            .next()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| {
+                parse_err(
+                    path,
+                    i + 1,
+                    format!("expected a number, got `{}`", line.trim()),
+                )
+            })
     };
     let n_tabs_f = first_num(2)?;
     if !(n_tabs_f >= 1.0 && n_tabs_f.fract() == 0.0) {
-        return Err(parse_err(path, 3, format!("number of tables must be a positive integer, got {n_tabs_f}")));
+        return Err(parse_err(
+            path,
+            3,
+            format!("number of tables must be a positive integer, got {n_tabs_f}"),
+        ));
     }
     let n_tabs = n_tabs_f as usize;
     let ids = numbers(lines.get(3).unwrap_or(&"")).unwrap_or_default();
@@ -116,18 +189,30 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
         if t.to_ascii_uppercase().starts_with("EOT") {
             break;
         }
-        let nums = numbers(line).ok_or_else(|| parse_err(path, i + 1, format!("expected numbers, got `{t}`")))?;
+        let nums = numbers(line)
+            .ok_or_else(|| parse_err(path, i + 1, format!("expected numbers, got `{t}`")))?;
         rows.push((i + 1, nums));
     }
     let Some((_, first)) = rows.first() else {
-        return Err(parse_err(path, lines.len(), "no polar rows after the header"));
+        return Err(parse_err(
+            path,
+            lines.len(),
+            "no polar rows after the header",
+        ));
     };
     let per = if first.len() == 1 + 3 * n_tabs {
         3
     } else if first.len() == 1 + 2 * n_tabs {
         2
     } else {
-        return Err(parse_err(path, rows[0].0, format!("{n_tabs} table(s) need 1 + 2 or 1 + 3 columns per table, got {}", first.len())));
+        return Err(parse_err(
+            path,
+            rows[0].0,
+            format!(
+                "{n_tabs} table(s) need 1 + 2 or 1 + 3 columns per table, got {}",
+                first.len()
+            ),
+        ));
     };
     (0..n_tabs)
         .map(|t| {
@@ -135,15 +220,23 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
                 .iter()
                 .map(|(ln, r)| {
                     if r.len() != first.len() {
-                        return Err(parse_err(path, *ln, format!("expected {} columns, got {}", first.len(), r.len())));
+                        return Err(parse_err(
+                            path,
+                            *ln,
+                            format!("expected {} columns, got {}", first.len(), r.len()),
+                        ));
                     }
                     let mut v = vec![r[0]];
-                    v.extend_from_slice(&r[1 + per * t..1 + per * (t + 1)]);
+                    v.extend_from_slice(&r[(1 + per * t)..=(per * (t + 1))]);
                     Ok((*ln, v))
                 })
                 .collect::<Result<_>>()?;
             // In multi-table files the table ID is the Reynolds number in millions.
-            let re = if n_tabs > 1 { ids.get(t).map(|m| m * 1e6) } else { None };
+            let re = if n_tabs > 1 {
+                ids.get(t).map(|m| m * 1e6)
+            } else {
+                None
+            };
             table_from_rows(&cols, re, path)
         })
         .collect()
@@ -161,23 +254,56 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<PolarTable> {
         let parsed: Option<Vec<f64>> = fields.iter().map(|s| s.parse().ok()).collect();
         match parsed {
             Some(v) if v.len() >= 3 => rows.push((i + 1, v)),
-            Some(v) => return Err(parse_err(path, i + 1, format!("expected alpha_deg, cl, cd[, cm], got {} columns", v.len()))),
-            None if rows.is_empty() && fields.first().is_some_and(|f| f.to_ascii_lowercase().starts_with("alpha")) => {}
-            None => return Err(parse_err(path, i + 1, format!("expected numbers, got `{t}`"))),
+            Some(v) => {
+                return Err(parse_err(
+                    path,
+                    i + 1,
+                    format!("expected alpha_deg, cl, cd[, cm], got {} columns", v.len()),
+                ))
+            }
+            None if rows.is_empty()
+                && fields
+                    .first()
+                    .is_some_and(|f| f.to_ascii_lowercase().starts_with("alpha")) => {}
+            None => {
+                return Err(parse_err(
+                    path,
+                    i + 1,
+                    format!("expected numbers, got `{t}`"),
+                ))
+            }
         }
     }
     table_from_rows(&rows, None, path)
 }
 
-fn table_from_rows(rows: &[(usize, Vec<f64>)], reynolds: Option<f64>, path: &Path) -> Result<PolarTable> {
-    let mut t = PolarTable { reynolds, alpha_rad: vec![], cl: vec![], cd: vec![], cm: vec![] };
+fn table_from_rows(
+    rows: &[(usize, Vec<f64>)],
+    reynolds: Option<f64>,
+    path: &Path,
+) -> Result<PolarTable> {
+    let mut t = PolarTable {
+        reynolds,
+        alpha_rad: vec![],
+        cl: vec![],
+        cd: vec![],
+        cm: vec![],
+    };
     for (ln, r) in rows {
         if r.iter().any(|v| !v.is_finite()) {
             return Err(parse_err(path, *ln, "non-finite value"));
         }
         if let Some(&prev) = t.alpha_rad.last() {
             if r[0].to_radians() <= prev {
-                return Err(parse_err(path, *ln, format!("alpha must increase strictly: {} deg after {} deg", r[0], prev.to_degrees())));
+                return Err(parse_err(
+                    path,
+                    *ln,
+                    format!(
+                        "alpha must increase strictly: {} deg after {} deg",
+                        r[0],
+                        prev.to_degrees()
+                    ),
+                ));
             }
         }
         t.alpha_rad.push(r[0].to_radians());
@@ -186,7 +312,11 @@ fn table_from_rows(rows: &[(usize, Vec<f64>)], reynolds: Option<f64>, path: &Pat
         t.cm.push(r.get(3).copied().unwrap_or(0.0));
     }
     if t.alpha_rad.len() < 2 {
-        return Err(BemError::PolarTooShort { source_name: path.display().to_string(), rows: t.alpha_rad.len(), min: 2 });
+        return Err(BemError::PolarTooShort {
+            source_name: path.display().to_string(),
+            rows: t.alpha_rad.len(),
+            min: 2,
+        });
     }
     Ok(t)
 }
@@ -204,7 +334,10 @@ pub struct AeroDynBladeNode {
 
 /// Reads an AeroDyn 15 blade definition (`NumBlNds`, two header lines, then node rows).
 pub fn read_aerodyn_blade(path: &Path) -> Result<Vec<AeroDynBladeNode>> {
-    let text = std::fs::read_to_string(path).map_err(|source| BemError::Io { path: path.to_owned(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| BemError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
     parse_aerodyn_blade(&text, path)
 }
 
@@ -216,20 +349,54 @@ pub fn parse_aerodyn_blade(text: &str, path: &Path) -> Result<Vec<AeroDynBladeNo
         .find(|(_, l)| key_of(l).is_some_and(|k| k.eq_ignore_ascii_case("NumBlNds")))
         .ok_or_else(|| parse_err(path, lines.len(), "missing `NumBlNds` entry"))?;
     let v = line.split_whitespace().next().unwrap_or("");
-    let n: usize = v.parse().map_err(|_| parse_err(path, i_n + 1, format!("NumBlNds must be an integer, got `{v}`")))?;
+    let n: usize = v.parse().map_err(|_| {
+        parse_err(
+            path,
+            i_n + 1,
+            format!("NumBlNds must be an integer, got `{v}`"),
+        )
+    })?;
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let i = i_n + 3 + k;
-        let line = lines.get(i).ok_or_else(|| parse_err(path, i + 1, format!("NumBlNds = {n} but the file ends after {k} nodes")))?;
-        let nums = numbers(line).ok_or_else(|| parse_err(path, i + 1, format!("expected node numbers, got `{}`", line.trim())))?;
+        let line = lines.get(i).ok_or_else(|| {
+            parse_err(
+                path,
+                i + 1,
+                format!("NumBlNds = {n} but the file ends after {k} nodes"),
+            )
+        })?;
+        let nums = numbers(line).ok_or_else(|| {
+            parse_err(
+                path,
+                i + 1,
+                format!("expected node numbers, got `{}`", line.trim()),
+            )
+        })?;
         if nums.len() < 7 {
-            return Err(parse_err(path, i + 1, format!("expected at least 7 columns (BlSpn .. BlAFID), got {}", nums.len())));
+            return Err(parse_err(
+                path,
+                i + 1,
+                format!(
+                    "expected at least 7 columns (BlSpn .. BlAFID), got {}",
+                    nums.len()
+                ),
+            ));
         }
         let id = nums[6];
         if !(id >= 1.0 && id.fract() == 0.0) {
-            return Err(parse_err(path, i + 1, format!("BlAFID must be a positive integer, got {id}")));
+            return Err(parse_err(
+                path,
+                i + 1,
+                format!("BlAFID must be a positive integer, got {id}"),
+            ));
         }
-        out.push(AeroDynBladeNode { span_m: nums[0], twist_rad: nums[4].to_radians(), chord_m: nums[5], airfoil_id: id as usize });
+        out.push(AeroDynBladeNode {
+            span_m: nums[0],
+            twist_rad: nums[4].to_radians(),
+            chord_m: nums[5],
+            airfoil_id: id as usize,
+        });
     }
     Ok(out)
 }
@@ -240,14 +407,22 @@ mod tests {
 
     #[test]
     fn csv_with_header_and_comment() {
-        let t = parse_csv("# polar\nalpha_deg,cl,cd,cm\n-5,-0.3,0.01,0\n0,0.2,0.008,0\n5,0.7,0.01,0\n", Path::new("p.csv")).unwrap();
+        let t = parse_csv(
+            "# polar\nalpha_deg,cl,cd,cm\n-5,-0.3,0.01,0\n0,0.2,0.008,0\n5,0.7,0.01,0\n",
+            Path::new("p.csv"),
+        )
+        .unwrap();
         assert_eq!(t.alpha_rad.len(), 3);
         assert!((t.cl[2] - 0.7).abs() < 1e-15);
     }
 
     #[test]
     fn csv_errors_name_the_line() {
-        let err = parse_csv("alpha_deg,cl,cd\n0,0.1,0.01\n1,x,0.01\n", Path::new("bad.csv")).unwrap_err();
+        let err = parse_csv(
+            "alpha_deg,cl,cd\n0,0.1,0.01\n1,x,0.01\n",
+            Path::new("bad.csv"),
+        )
+        .unwrap_err();
         let msg = err.to_string();
         assert!(msg.starts_with("bad.csv:3:"), "{msg}");
         let err = parse_csv("0,0.1,0.01\n-1,0.1,0.01\n", Path::new("u.csv")).unwrap_err();

@@ -19,7 +19,11 @@ impl BSpline {
         t.push(x[0]);
         t.extend_from_slice(x);
         t.push(x[x.len() - 1]);
-        Self { t, c: y.to_vec(), k: 1 }
+        Self {
+            t,
+            c: y.to_vec(),
+            k: 1,
+        }
     }
 
     /// First and last point of the support.
@@ -42,7 +46,11 @@ impl BSpline {
             for j in (r..=k).rev() {
                 let i = l + j - k;
                 let denom = self.t[i + k + 1 - r] - self.t[i];
-                let a = if denom > 0.0 { (x - self.t[i]) / denom } else { 0.0 };
+                let a = if denom > 0.0 {
+                    (x - self.t[i]) / denom
+                } else {
+                    0.0
+                };
                 d[j] = (1.0 - a) * d[j - 1] + a * d[j];
             }
         }
@@ -50,10 +58,15 @@ impl BSpline {
     }
 
     /// The derivative spline (degree `k - 1`); a constant zero for `k == 0`.
+    #[must_use]
     pub fn derivative(&self) -> Self {
         let k = self.k;
         if k == 0 {
-            return Self { t: self.t.clone(), c: vec![0.0; self.c.len()], k: 0 };
+            return Self {
+                t: self.t.clone(),
+                c: vec![0.0; self.c.len()],
+                k: 0,
+            };
         }
         let n = self.c.len();
         let c = (0..n - 1)
@@ -66,7 +79,11 @@ impl BSpline {
                 }
             })
             .collect();
-        Self { t: self.t[1..self.t.len() - 1].to_vec(), c, k: k - 1 }
+        Self {
+            t: self.t[1..self.t.len() - 1].to_vec(),
+            c,
+            k: k - 1,
+        }
     }
 
     /// Distinct knots inside the support (the polynomial pieces' ends).
@@ -124,7 +141,12 @@ impl<const C: usize> PiecewisePoly<C> {
             mids.push(m);
             let mut piece = [[0.0; 4]; C];
             for (p, d) in piece.iter_mut().zip(&derivs) {
-                *p = [d[0].eval(m), d[1].eval(m), d[2].eval(m) / 2.0, d[3].eval(m) / 6.0];
+                *p = [
+                    d[0].eval(m),
+                    d[1].eval(m),
+                    d[2].eval(m) / 2.0,
+                    d[3].eval(m) / 6.0,
+                ];
             }
             coefs.push(piece);
         }
@@ -138,7 +160,14 @@ impl<const C: usize> PiecewisePoly<C> {
                 i.min(mids.len() - 1) as u32
             })
             .collect();
-        Self { breaks, mids, coefs, lo, inv_bucket, bucket_first }
+        Self {
+            breaks,
+            mids,
+            coefs,
+            lo,
+            inv_bucket,
+            bucket_first,
+        }
     }
 
     /// Index of the piece containing `x` (end pieces extend outwards).

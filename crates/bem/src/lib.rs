@@ -19,5 +19,7 @@ pub mod surface;
 
 pub use airfoil::{Airfoil, PolarFit, PolarTable, Viterna};
 pub use error::{BemError, Result};
-pub use rotor::{BemOptions, BladeIntegrals, BladeLoads, NodeState, OperatingPoint, Rotor, RotorTotals, Section};
+pub use rotor::{
+    BemOptions, BladeIntegrals, BladeLoads, NodeState, OperatingPoint, Rotor, RotorTotals, Section,
+};
 pub use surface::CpSurface;

@@ -18,14 +18,38 @@ const BLADE_CSV: &str = include_str!("../data/nrel5mw/blade.csv");
 
 /// Airfoil names in AeroDyn's `AFNames` order, with their data.
 pub const AIRFOILS: [(&str, &str); 8] = [
-    ("Cylinder1", include_str!("../data/nrel5mw/airfoils/Cylinder1.csv")),
-    ("Cylinder2", include_str!("../data/nrel5mw/airfoils/Cylinder2.csv")),
-    ("DU40_A17", include_str!("../data/nrel5mw/airfoils/DU40_A17.csv")),
-    ("DU35_A17", include_str!("../data/nrel5mw/airfoils/DU35_A17.csv")),
-    ("DU30_A17", include_str!("../data/nrel5mw/airfoils/DU30_A17.csv")),
-    ("DU25_A17", include_str!("../data/nrel5mw/airfoils/DU25_A17.csv")),
-    ("DU21_A17", include_str!("../data/nrel5mw/airfoils/DU21_A17.csv")),
-    ("NACA64_A17", include_str!("../data/nrel5mw/airfoils/NACA64_A17.csv")),
+    (
+        "Cylinder1",
+        include_str!("../data/nrel5mw/airfoils/Cylinder1.csv"),
+    ),
+    (
+        "Cylinder2",
+        include_str!("../data/nrel5mw/airfoils/Cylinder2.csv"),
+    ),
+    (
+        "DU40_A17",
+        include_str!("../data/nrel5mw/airfoils/DU40_A17.csv"),
+    ),
+    (
+        "DU35_A17",
+        include_str!("../data/nrel5mw/airfoils/DU35_A17.csv"),
+    ),
+    (
+        "DU30_A17",
+        include_str!("../data/nrel5mw/airfoils/DU30_A17.csv"),
+    ),
+    (
+        "DU25_A17",
+        include_str!("../data/nrel5mw/airfoils/DU25_A17.csv"),
+    ),
+    (
+        "DU21_A17",
+        include_str!("../data/nrel5mw/airfoils/DU21_A17.csv"),
+    ),
+    (
+        "NACA64_A17",
+        include_str!("../data/nrel5mw/airfoils/NACA64_A17.csv"),
+    ),
 ];
 
 /// Reynolds number of every shipped table (AeroDyn files: 0.75 million).
@@ -54,31 +78,51 @@ pub fn sections() -> Result<Vec<Section>> {
         .map(|(i, line)| {
             let f: Vec<&str> = line.split(',').collect();
             let num = |k: usize| -> Result<f64> {
-                f.get(k).and_then(|s| s.trim().parse().ok()).ok_or_else(|| BemError::Parse {
+                f.get(k)
+                    .and_then(|s| s.trim().parse().ok())
+                    .ok_or_else(|| BemError::Parse {
+                        path: path.to_owned(),
+                        line: i + 1,
+                        message: format!("column {k} is not a number"),
+                    })
+            };
+            let name = f.get(4).map_or("", |s| s.trim());
+            let airfoil = AIRFOILS
+                .iter()
+                .position(|(n, _)| *n == name)
+                .ok_or_else(|| BemError::Parse {
                     path: path.to_owned(),
                     line: i + 1,
-                    message: format!("column {k} is not a number"),
-                })
-            };
-            let name = f.get(4).map(|s| s.trim()).unwrap_or("");
-            let airfoil = AIRFOILS.iter().position(|(n, _)| *n == name).ok_or_else(|| BemError::Parse {
-                path: path.to_owned(),
-                line: i + 1,
-                message: format!("unknown airfoil `{name}`"),
-            })?;
-            Ok(Section { r_m: num(0)?, chord_m: num(2)?, twist_rad: num(3)?.to_radians(), airfoil })
+                    message: format!("unknown airfoil `{name}`"),
+                })?;
+            Ok(Section {
+                r_m: num(0)?,
+                chord_m: num(2)?,
+                twist_rad: num(3)?.to_radians(),
+                airfoil,
+            })
         })
         .collect()
 }
 
 /// NREL 5-MW defaults for the options: hub height 90 m, everything else [`BemOptions::default`].
 pub fn default_options() -> BemOptions {
-    BemOptions { hub_height_m: HUB_HEIGHT_M, ..BemOptions::default() }
+    BemOptions {
+        hub_height_m: HUB_HEIGHT_M,
+        ..BemOptions::default()
+    }
 }
 
 impl Rotor {
     /// The NREL 5-MW rotor with the given options and polar fit.
     pub fn nrel5mw(options: BemOptions, fit: PolarFit) -> Result<Self> {
-        Rotor::new(sections()?, airfoils(fit)?, HUB_RADIUS_M, TIP_RADIUS_M, N_BLADES, options)
+        Rotor::new(
+            sections()?,
+            airfoils(fit)?,
+            HUB_RADIUS_M,
+            TIP_RADIUS_M,
+            N_BLADES,
+            options,
+        )
     }
 }

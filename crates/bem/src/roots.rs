@@ -12,16 +12,33 @@ pub struct Root {
 
 /// Finds a root of `f` in `[xa, xb]` given `fa = f(xa)` and `fb = f(xb)` of opposite sign.
 /// Returns `None` when the values do not bracket a root.
-pub fn brentq(mut f: impl FnMut(f64) -> f64, xa: f64, xb: f64, fa: f64, fb: f64, xtol: f64, rtol: f64, max_iter: u32) -> Option<Root> {
+pub fn brentq(
+    mut f: impl FnMut(f64) -> f64,
+    xa: f64,
+    xb: f64,
+    fa: f64,
+    fb: f64,
+    xtol: f64,
+    rtol: f64,
+    max_iter: u32,
+) -> Option<Root> {
     let (mut xpre, mut xcur, mut fpre, mut fcur) = (xa, xb, fa, fb);
     if fpre * fcur > 0.0 || fpre.is_nan() || fcur.is_nan() {
         return None;
     }
     if fpre == 0.0 {
-        return Some(Root { x: xpre, converged: true, evaluations: 0 });
+        return Some(Root {
+            x: xpre,
+            converged: true,
+            evaluations: 0,
+        });
     }
     if fcur == 0.0 {
-        return Some(Root { x: xcur, converged: true, evaluations: 0 });
+        return Some(Root {
+            x: xcur,
+            converged: true,
+            evaluations: 0,
+        });
     }
     let (mut xblk, mut fblk, mut spre, mut scur) = (0.0, 0.0, 0.0, 0.0);
     for it in 0..max_iter {
@@ -39,10 +56,14 @@ pub fn brentq(mut f: impl FnMut(f64) -> f64, xa: f64, xb: f64, fa: f64, fb: f64,
             fcur = fblk;
             fblk = fpre;
         }
-        let delta = (xtol + rtol * xcur.abs()) / 2.0;
+        let delta = f64::midpoint(xtol, rtol * xcur.abs());
         let sbis = (xblk - xcur) / 2.0;
         if fcur == 0.0 || sbis.abs() < delta {
-            return Some(Root { x: xcur, converged: true, evaluations: it });
+            return Some(Root {
+                x: xcur,
+                converged: true,
+                evaluations: it,
+            });
         }
         if spre.abs() > delta && fcur.abs() < fpre.abs() {
             let stry = if xpre == xblk {
@@ -72,7 +93,11 @@ pub fn brentq(mut f: impl FnMut(f64) -> f64, xa: f64, xb: f64, fa: f64, fb: f64,
         }
         fcur = f(xcur);
     }
-    Some(Root { x: xcur, converged: false, evaluations: max_iter })
+    Some(Root {
+        x: xcur,
+        converged: false,
+        evaluations: max_iter,
+    })
 }
 
 #[cfg(test)]

@@ -85,15 +85,24 @@ impl BemOptions {
 
     /// The sector count actually used.
     pub fn sectors(&self) -> usize {
-        self.n_sectors.unwrap_or(if self.is_axisymmetric() { 1 } else { 8 })
+        self.n_sectors
+            .unwrap_or(if self.is_axisymmetric() { 1 } else { 8 })
     }
 
     fn validate(&self, tip_radius_m: f64) -> Result<()> {
         let quarter = PI / 2.0;
-        for (name, v) in [("precone", self.precone_rad), ("tilt", self.tilt_rad), ("yaw", self.yaw_rad)] {
+        for (name, v) in [
+            ("precone", self.precone_rad),
+            ("tilt", self.tilt_rad),
+            ("yaw", self.yaw_rad),
+        ] {
             finite(name, v)?;
             if v.abs() >= quarter {
-                return Err(BemError::OutOfRange { name, value: v.to_degrees(), expected: "strictly between -90 and 90 deg" });
+                return Err(BemError::OutOfRange {
+                    name,
+                    value: v.to_degrees(),
+                    expected: "strictly between -90 and 90 deg",
+                });
             }
         }
         finite("shear_exp", self.shear_exp)?;
@@ -106,11 +115,22 @@ impl BemOptions {
             });
         }
         if self.n_sectors == Some(0) {
-            return Err(BemError::OutOfRange { name: "n_sectors", value: 0.0, expected: ">= 1" });
+            return Err(BemError::OutOfRange {
+                name: "n_sectors",
+                value: 0.0,
+                expected: ">= 1",
+            });
         }
-        for (name, v) in [("air_density", self.air_density_kg_m3), ("dynamic_viscosity", self.dynamic_viscosity_pa_s)] {
+        for (name, v) in [
+            ("air_density", self.air_density_kg_m3),
+            ("dynamic_viscosity", self.dynamic_viscosity_pa_s),
+        ] {
             if !(finite(name, v)? > 0.0) {
-                return Err(BemError::OutOfRange { name, value: v, expected: "> 0" });
+                return Err(BemError::OutOfRange {
+                    name,
+                    value: v,
+                    expected: "> 0",
+                });
             }
         }
         Ok(())
@@ -130,10 +150,18 @@ pub struct OperatingPoint {
 impl OperatingPoint {
     pub fn validate(&self) -> Result<()> {
         if !(finite("wind_speed", self.wind_speed_m_s)? > 0.0) {
-            return Err(BemError::OutOfRange { name: "wind_speed", value: self.wind_speed_m_s, expected: "> 0 m/s" });
+            return Err(BemError::OutOfRange {
+                name: "wind_speed",
+                value: self.wind_speed_m_s,
+                expected: "> 0 m/s",
+            });
         }
         if finite("rotor_speed", self.rotor_speed_rad_s)? < 0.0 {
-            return Err(BemError::OutOfRange { name: "rotor_speed", value: self.rotor_speed_rad_s, expected: ">= 0 rad/s" });
+            return Err(BemError::OutOfRange {
+                name: "rotor_speed",
+                value: self.rotor_speed_rad_s,
+                expected: ">= 0 rad/s",
+            });
         }
         finite("pitch", self.pitch_rad)?;
         Ok(())
@@ -219,18 +247,39 @@ pub struct Rotor {
 
 impl Rotor {
     /// Builds a rotor after checking every input once.
-    pub fn new(sections: Vec<Section>, airfoils: Vec<Airfoil>, hub_radius_m: f64, tip_radius_m: f64, n_blades: usize, options: BemOptions) -> Result<Self> {
+    pub fn new(
+        sections: Vec<Section>,
+        airfoils: Vec<Airfoil>,
+        hub_radius_m: f64,
+        tip_radius_m: f64,
+        n_blades: usize,
+        options: BemOptions,
+    ) -> Result<Self> {
         if !(finite("hub_radius", hub_radius_m)? > 0.0) {
-            return Err(BemError::OutOfRange { name: "hub_radius", value: hub_radius_m, expected: "> 0 m" });
+            return Err(BemError::OutOfRange {
+                name: "hub_radius",
+                value: hub_radius_m,
+                expected: "> 0 m",
+            });
         }
         if finite("tip_radius", tip_radius_m)? <= hub_radius_m {
-            return Err(BemError::OutOfRange { name: "tip_radius", value: tip_radius_m, expected: "> hub_radius" });
+            return Err(BemError::OutOfRange {
+                name: "tip_radius",
+                value: tip_radius_m,
+                expected: "> hub_radius",
+            });
         }
         if n_blades == 0 {
-            return Err(BemError::OutOfRange { name: "n_blades", value: 0.0, expected: ">= 1" });
+            return Err(BemError::OutOfRange {
+                name: "n_blades",
+                value: 0.0,
+                expected: ">= 1",
+            });
         }
         if sections.is_empty() {
-            return Err(BemError::Geometry("a blade needs at least one station".to_owned()));
+            return Err(BemError::Geometry(
+                "a blade needs at least one station".to_owned(),
+            ));
         }
         for (i, s) in sections.iter().enumerate() {
             finite("station radius", s.r_m)?;
@@ -243,10 +292,16 @@ impl Rotor {
                 )));
             }
             if i > 0 && s.r_m <= sections[i - 1].r_m {
-                return Err(BemError::Geometry(format!("station radii must increase; station {i} at r = {} m", s.r_m)));
+                return Err(BemError::Geometry(format!(
+                    "station radii must increase; station {i} at r = {} m",
+                    s.r_m
+                )));
             }
             if !(s.chord_m > 0.0) {
-                return Err(BemError::Geometry(format!("station {i} has chord {} m; chords must be > 0", s.chord_m)));
+                return Err(BemError::Geometry(format!(
+                    "station {i} has chord {} m; chords must be > 0",
+                    s.chord_m
+                )));
             }
             if s.airfoil >= airfoils.len() {
                 return Err(BemError::Geometry(format!(
@@ -257,7 +312,14 @@ impl Rotor {
             }
         }
         options.validate(tip_radius_m)?;
-        Ok(Self { sections, airfoils, hub_radius_m, tip_radius_m, n_blades, options })
+        Ok(Self {
+            sections,
+            airfoils,
+            hub_radius_m,
+            tip_radius_m,
+            n_blades,
+            options,
+        })
     }
 
     pub fn sections(&self) -> &[Section] {
@@ -282,7 +344,10 @@ impl Rotor {
     /// The same blade with other options.
     pub fn with_options(&self, options: BemOptions) -> Result<Self> {
         options.validate(self.tip_radius_m)?;
-        Ok(Self { options, ..self.clone() })
+        Ok(Self {
+            options,
+            ..self.clone()
+        })
     }
 
     /// Rotor radius in the rotor plane (the tip radius shortened by precone), m.
@@ -296,9 +361,18 @@ impl Rotor {
     }
 
     /// Solves every node of one blade at `azimuth_rad` into `nodes` (length = station count).
-    pub fn solve_blade(&self, op: &OperatingPoint, azimuth_rad: f64, nodes: &mut [NodeState]) -> Result<()> {
+    pub fn solve_blade(
+        &self,
+        op: &OperatingPoint,
+        azimuth_rad: f64,
+        nodes: &mut [NodeState],
+    ) -> Result<()> {
         if nodes.len() != self.sections.len() {
-            return Err(BemError::ShapeMismatch { what: "node buffer", expected: self.sections.len(), got: nodes.len() });
+            return Err(BemError::ShapeMismatch {
+                what: "node buffer",
+                expected: self.sections.len(),
+                got: nodes.len(),
+            });
         }
         let o = &self.options;
         let (sy, cy) = o.yaw_rad.sin_cos();
@@ -322,7 +396,14 @@ impl Rotor {
         Ok(())
     }
 
-    fn solve_node(&self, i: usize, sec: &Section, vx: f64, vy: f64, op: &OperatingPoint) -> Result<NodeState> {
+    fn solve_node(
+        &self,
+        i: usize,
+        sec: &Section,
+        vx: f64,
+        vy: f64,
+        op: &OperatingPoint,
+    ) -> Result<NodeState> {
         let airfoil = &self.airfoils[sec.airfoil];
         let o = &self.options;
         let rho_c_mu = o.air_density_kg_m3 * sec.chord_m / o.dynamic_viscosity_pa_s;
@@ -331,8 +412,16 @@ impl Rotor {
         let b = self.n_blades as f64;
         let s = Strip {
             sigma_p: b / 2.0 / PI * sec.chord_m / sec.r_m,
-            tip_factor: if o.tip_loss { Some(b / 2.0 * (self.tip_radius_m - sec.r_m) / sec.r_m) } else { None },
-            hub_factor: if o.hub_loss { Some(b / 2.0 * (sec.r_m - self.hub_radius_m) / self.hub_radius_m) } else { None },
+            tip_factor: if o.tip_loss {
+                Some(b / 2.0 * (self.tip_radius_m - sec.r_m) / sec.r_m)
+            } else {
+                None
+            },
+            hub_factor: if o.hub_loss {
+                Some(b / 2.0 * (sec.r_m - self.hub_radius_m) / self.hub_radius_m)
+            } else {
+                None
+            },
             theta: sec.twist_rad + op.pitch_rad,
             lambda_r: vy / vx,
             inv_lambda_r: vx / vy,
@@ -352,11 +441,12 @@ impl Rotor {
         let phi = if op.rotor_speed_rad_s == 0.0 {
             PI / 2.0
         } else {
-            let root = self.bracket_and_solve(&residual, s.lambda_r).ok_or(BemError::Convergence {
-                node: i,
-                r_m: sec.r_m,
-                reason: "no sign change of the residual in any of Ning's brackets",
-            })?;
+            let root =
+                Self::bracket_and_solve(&residual, s.lambda_r).ok_or(BemError::Convergence {
+                    node: i,
+                    r_m: sec.r_m,
+                    reason: "no sign change of the residual in any of Ning's brackets",
+                })?;
             converged = root.converged;
             root.x
         };
@@ -383,7 +473,11 @@ impl Rotor {
         let re = rho_c_mu * w;
         // Loads use the polar at the induced Reynolds number, and always include drag.
         let final_weights = airfoil.reynolds_weights(re);
-        let (cl, cd) = if final_weights == weights { (cl0, cd0) } else { airfoil.cl_cd(phi - s.theta, final_weights) };
+        let (cl, cd) = if final_weights == weights {
+            (cl0, cd0)
+        } else {
+            airfoil.cl_cd(phi - s.theta, final_weights)
+        };
         let q_c = 0.5 * o.air_density_kg_m3 * w * w * sec.chord_m;
         Ok(NodeState {
             phi_rad: phi,
@@ -404,7 +498,7 @@ impl Rotor {
     /// Finds the inflow angle. A first evaluation at the momentum guess `tan(phi) = (2/3) / lambda_r`
     /// (a = 1/3, no swirl) shrinks Ning's first bracket `(eps, pi/2]` to the side that holds the
     /// root; where that fails, CCBlade's full sequence of brackets is tried.
-    fn bracket_and_solve(&self, residual: &impl Fn(f64) -> f64, lambda_r: f64) -> Option<Root> {
+    fn bracket_and_solve(residual: &impl Fn(f64) -> f64, lambda_r: f64) -> Option<Root> {
         const EPS: f64 = 1e-6;
         const XTOL: f64 = 2e-12;
         const RTOL: f64 = 4.0 * f64::EPSILON;
@@ -414,10 +508,22 @@ impl Rotor {
             let guess = (2.0_f64 / 3.0).atan2(lambda_r).clamp(0.01, half - 0.01);
             let fg = residual(guess);
             if fg == 0.0 {
-                return Some(Root { x: guess, converged: true, evaluations: 1 });
+                return Some(Root {
+                    x: guess,
+                    converged: true,
+                    evaluations: 1,
+                });
             }
-            let (lo, hi) = if fg < 0.0 { (guess, half) } else { (EPS, guess) };
-            let (flo, fhi) = if fg < 0.0 { (fg, residual(half)) } else { (residual(EPS), fg) };
+            let (lo, hi) = if fg < 0.0 {
+                (guess, half)
+            } else {
+                (EPS, guess)
+            };
+            let (flo, fhi) = if fg < 0.0 {
+                (fg, residual(half))
+            } else {
+                (residual(EPS), fg)
+            };
             if flo < 0.0 && fhi > 0.0 {
                 if let Some(root) = brentq(residual, lo, hi, flo, fhi, XTOL, RTOL, MAX_ITER) {
                     return Some(root);
@@ -429,7 +535,11 @@ impl Rotor {
         let candidates = [(EPS, half), (-PI / 4.0, -EPS), (half, PI - EPS)];
         for (k, &(lo, hi)) in candidates.iter().enumerate() {
             let (flo, fhi) = (residual(lo), residual(hi));
-            let ok = if k == 1 { flo < 0.0 && fhi > 0.0 } else { flo * fhi <= 0.0 };
+            let ok = if k == 1 {
+                flo < 0.0 && fhi > 0.0
+            } else {
+                flo * fhi <= 0.0
+            };
             if ok {
                 if let Some(root) = brentq(residual, lo, hi, flo, fhi, XTOL, RTOL, MAX_ITER) {
                     return Some(root);
@@ -447,7 +557,12 @@ impl Rotor {
         let (mut s0, mut np0, mut tp0) = (0.0, 0.0, 0.0);
         let mut r0 = self.hub_radius_m;
         let tip = NodeState::default();
-        let ends = self.sections.iter().map(|s| s.r_m).zip(nodes.iter()).chain(std::iter::once((self.tip_radius_m, &tip)));
+        let ends = self
+            .sections
+            .iter()
+            .map(|s| s.r_m)
+            .zip(nodes.iter())
+            .chain(std::iter::once((self.tip_radius_m, &tip)));
         for (r1, n) in ends {
             let s1 = r1 - self.hub_radius_m;
             let (np1, tp1) = (n.np_n_m, n.tp_n_m);
@@ -464,7 +579,11 @@ impl Rotor {
     }
 
     /// Rotor totals averaged over the sectors, reusing `scratch` for the node states.
-    pub fn totals_with(&self, op: &OperatingPoint, scratch: &mut [NodeState]) -> Result<RotorTotals> {
+    pub fn totals_with(
+        &self,
+        op: &OperatingPoint,
+        scratch: &mut [NodeState],
+    ) -> Result<RotorTotals> {
         op.validate()?;
         let n_sec = self.options.sectors();
         let mut acc = BladeIntegrals::default();
@@ -511,7 +630,13 @@ impl Rotor {
     pub fn totals_many(&self, ops: &[OperatingPoint]) -> Result<Vec<RotorTotals>> {
         use rayon::prelude::*;
         let n_nodes = self.sections.len();
-        ops.par_iter().with_min_len(4).map_init(|| vec![NodeState::default(); n_nodes], |scratch, op| self.totals_with(op, scratch)).collect()
+        ops.par_iter()
+            .with_min_len(4)
+            .map_init(
+                || vec![NodeState::default(); n_nodes],
+                |scratch, op| self.totals_with(op, scratch),
+            )
+            .collect()
     }
 
     /// A rotor from an AeroDyn 15 blade file and its airfoil files (`BlAFID` indexes
@@ -532,11 +657,16 @@ impl Rotor {
             .iter()
             .map(|p| {
                 let tables = crate::airfoil_io::read_polar_file(p)?;
-                let name = p.file_stem().map_or_else(|| p.display().to_string(), |s| s.to_string_lossy().into_owned());
+                let name = p.file_stem().map_or_else(
+                    || p.display().to_string(),
+                    |s| s.to_string_lossy().into_owned(),
+                );
                 Airfoil::new(&name, tables, fit, viterna)
             })
             .collect::<Result<Vec<_>>>()?;
-        let last = nodes.last().ok_or_else(|| BemError::Geometry(format!("{}: no blade nodes", blade_path.display())))?;
+        let last = nodes.last().ok_or_else(|| {
+            BemError::Geometry(format!("{}: no blade nodes", blade_path.display()))
+        })?;
         let tip_radius_m = hub_radius_m + last.span_m;
         let mut sections = Vec::with_capacity(nodes.len());
         for n in &nodes {
@@ -551,10 +681,22 @@ impl Rotor {
                 )));
             }
             if r > hub_radius_m && r < tip_radius_m {
-                sections.push(Section { r_m: r, chord_m: n.chord_m, twist_rad: n.twist_rad, airfoil: n.airfoil_id - 1 });
+                sections.push(Section {
+                    r_m: r,
+                    chord_m: n.chord_m,
+                    twist_rad: n.twist_rad,
+                    airfoil: n.airfoil_id - 1,
+                });
             }
         }
-        Self::new(sections, airfoils, hub_radius_m, tip_radius_m, n_blades, options)
+        Self::new(
+            sections,
+            airfoils,
+            hub_radius_m,
+            tip_radius_m,
+            n_blades,
+            options,
+        )
     }
 
     /// One blade at `azimuth_rad`, with its force in the hub frame.
@@ -567,8 +709,15 @@ impl Rotor {
         let spin = Rotation3::from_axis_angle(&Vector3::x_axis(), azimuth_rad);
         let span = spin * Vector3::z();
         let motion = spin * -Vector3::y();
-        let f = Vector3::x() * integrals.axial_n + span * integrals.radial_n + motion * integrals.tangential_n;
-        Ok(BladeLoads { azimuth_rad, nodes, integrals, hub_force_n: [f.x, f.y, f.z] })
+        let f = Vector3::x() * integrals.axial_n
+            + span * integrals.radial_n
+            + motion * integrals.tangential_n;
+        Ok(BladeLoads {
+            azimuth_rad,
+            nodes,
+            integrals,
+            hub_force_n: [f.x, f.y, f.z],
+        })
     }
 }
 
@@ -599,7 +748,11 @@ impl Strip {
     fn induction(&self, phi: f64, (cl, cd): (f64, f64)) -> Induction {
         let (sphi, cphi) = phi.sin_cos();
         let (inv_s, inv_c) = (1.0 / sphi, 1.0 / cphi);
-        let (cn, ct) = if self.use_cd { (cl * cphi + cd * sphi, cl * sphi - cd * cphi) } else { (cl * cphi, cl * sphi) };
+        let (cn, ct) = if self.use_cd {
+            (cl * cphi + cd * sphi, cl * sphi - cd * cphi)
+        } else {
+            (cl * cphi, cl * sphi)
+        };
         let inv_abs_s = inv_s.abs();
         let prandtl = |f: f64| {
             let x = f * inv_abs_s;
@@ -645,6 +798,11 @@ impl Strip {
         } else {
             sphi * (1.0 - k) - cphi * self.inv_lambda_r * (1.0 - kp)
         };
-        Induction { fzero, a, ap, loss: f }
+        Induction {
+            fzero,
+            a,
+            ap,
+            loss: f,
+        }
     }
 }

@@ -24,13 +24,25 @@ pub struct CpSurface {
 
 fn check_axis(name: &'static str, v: &[f64]) -> Result<()> {
     if v.len() < 2 {
-        return Err(BemError::ShapeMismatch { what: if name == "tsr" { "tsr axis needs at least 2 values" } else { "pitch axis needs at least 2 values" }, expected: 2, got: v.len() });
+        return Err(BemError::ShapeMismatch {
+            what: if name == "tsr" {
+                "tsr axis needs at least 2 values"
+            } else {
+                "pitch axis needs at least 2 values"
+            },
+            expected: 2,
+            got: v.len(),
+        });
     }
     for w in v.windows(2) {
         finite(name, w[0])?;
         finite(name, w[1])?;
         if w[1] <= w[0] {
-            return Err(BemError::OutOfRange { name, value: w[1], expected: "strictly increasing axis values" });
+            return Err(BemError::OutOfRange {
+                name,
+                value: w[1],
+                expected: "strictly increasing axis values",
+            });
         }
     }
     Ok(())
@@ -38,25 +50,58 @@ fn check_axis(name: &'static str, v: &[f64]) -> Result<()> {
 
 impl CpSurface {
     /// Checks axes and table shapes.
-    pub fn new(tsr: Vec<f64>, pitch_rad: Vec<f64>, wind_speed_m_s: f64, cp: Vec<f64>, ct: Vec<f64>, cq: Vec<f64>, notes: Vec<String>) -> Result<Self> {
+    pub fn new(
+        tsr: Vec<f64>,
+        pitch_rad: Vec<f64>,
+        wind_speed_m_s: f64,
+        cp: Vec<f64>,
+        ct: Vec<f64>,
+        cq: Vec<f64>,
+        notes: Vec<String>,
+    ) -> Result<Self> {
         check_axis("tsr", &tsr)?;
         check_axis("pitch", &pitch_rad)?;
         finite("wind_speed", wind_speed_m_s)?;
         let n = tsr.len() * pitch_rad.len();
-        for (what, len) in [("cp table size vs tsr x pitch", cp.len()), ("ct table size vs tsr x pitch", ct.len()), ("cq table size vs tsr x pitch", cq.len())] {
+        for (what, len) in [
+            ("cp table size vs tsr x pitch", cp.len()),
+            ("ct table size vs tsr x pitch", ct.len()),
+            ("cq table size vs tsr x pitch", cq.len()),
+        ] {
             if len != n {
-                return Err(BemError::ShapeMismatch { what, expected: n, got: len });
+                return Err(BemError::ShapeMismatch {
+                    what,
+                    expected: n,
+                    got: len,
+                });
             }
         }
-        Ok(Self { tsr, pitch_rad, wind_speed_m_s, cp, ct, cq, notes })
+        Ok(Self {
+            tsr,
+            pitch_rad,
+            wind_speed_m_s,
+            cp,
+            ct,
+            cq,
+            notes,
+        })
     }
 
     /// Solves the rotor at every (tsr, pitch) at `wind_speed_m_s`, in parallel.
-    pub fn compute(rotor: &Rotor, tsr: &[f64], pitch_rad: &[f64], wind_speed_m_s: f64) -> Result<Self> {
+    pub fn compute(
+        rotor: &Rotor,
+        tsr: &[f64],
+        pitch_rad: &[f64],
+        wind_speed_m_s: f64,
+    ) -> Result<Self> {
         check_axis("tsr", tsr)?;
         check_axis("pitch", pitch_rad)?;
         if tsr[0] < 0.0 {
-            return Err(BemError::OutOfRange { name: "tsr", value: tsr[0], expected: ">= 0" });
+            return Err(BemError::OutOfRange {
+                name: "tsr",
+                value: tsr[0],
+                expected: ">= 0",
+            });
         }
         let np = pitch_rad.len();
         let radius = rotor.radius_m();
@@ -67,7 +112,11 @@ impl CpSurface {
             .map_init(
                 || vec![NodeState::default(); n_nodes],
                 |scratch, idx| {
-                    let op = OperatingPoint { wind_speed_m_s, rotor_speed_rad_s: tsr[idx / np] * wind_speed_m_s / radius, pitch_rad: pitch_rad[idx % np] };
+                    let op = OperatingPoint {
+                        wind_speed_m_s,
+                        rotor_speed_rad_s: tsr[idx / np] * wind_speed_m_s / radius,
+                        pitch_rad: pitch_rad[idx % np],
+                    };
                     rotor.totals_with(&op, scratch).map(|t| [t.cp, t.ct, t.cq])
                 },
             )
@@ -118,11 +167,27 @@ impl CpSurface {
     }
 
     /// Vectorised [`lookup`](Self::lookup) into preallocated outputs.
-    pub fn lookup_into(&self, tsr: &[f64], pitch_rad: &[f64], cp: &mut [f64], ct: &mut [f64], cq: &mut [f64]) -> Result<()> {
+    pub fn lookup_into(
+        &self,
+        tsr: &[f64],
+        pitch_rad: &[f64],
+        cp: &mut [f64],
+        ct: &mut [f64],
+        cq: &mut [f64],
+    ) -> Result<()> {
         let n = tsr.len();
-        for (what, len) in [("pitch array vs tsr array", pitch_rad.len()), ("cp output", cp.len()), ("ct output", ct.len()), ("cq output", cq.len())] {
+        for (what, len) in [
+            ("pitch array vs tsr array", pitch_rad.len()),
+            ("cp output", cp.len()),
+            ("ct output", ct.len()),
+            ("cq output", cq.len()),
+        ] {
             if len != n {
-                return Err(BemError::ShapeMismatch { what, expected: n, got: len });
+                return Err(BemError::ShapeMismatch {
+                    what,
+                    expected: n,
+                    got: len,
+                });
             }
         }
         for k in 0..n {
@@ -139,23 +204,49 @@ impl CpSurface {
     /// The ROSCO text format (`rosco.toolbox.utilities.load_from_txt` reads it back).
     pub fn to_rosco_string(&self, turbine_name: &str) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "# ----- Rotor performance tables for the {turbine_name} wind turbine ----- ");
-        let _ = writeln!(s, "# ------------ Written by turbo {} ------------ ", env!("CARGO_PKG_VERSION"));
+        let _ = writeln!(
+            s,
+            "# ----- Rotor performance tables for the {turbine_name} wind turbine ----- "
+        );
+        let _ = writeln!(
+            s,
+            "# ------------ Written by turbo {} ------------ ",
+            env!("CARGO_PKG_VERSION")
+        );
         for n in &self.notes {
             let _ = writeln!(s, "# {n}");
         }
         let _ = writeln!(s);
-        let _ = writeln!(s, "# Pitch angle vector, {} entries - x axis (matrix columns) (deg)", self.pitch_rad.len());
+        let _ = writeln!(
+            s,
+            "# Pitch angle vector, {} entries - x axis (matrix columns) (deg)",
+            self.pitch_rad.len()
+        );
         let _ = writeln!(s, "{}", join(self.pitch_rad.iter().map(|p| p.to_degrees())));
-        let _ = writeln!(s, "# TSR vector, {} entries - y axis (matrix rows) (-)", self.tsr.len());
+        let _ = writeln!(
+            s,
+            "# TSR vector, {} entries - y axis (matrix rows) (-)",
+            self.tsr.len()
+        );
         let _ = writeln!(s, "{}", join(self.tsr.iter().copied()));
         let _ = writeln!(s, "# Wind speed vector - z axis (m/s)");
         let _ = writeln!(s, "{}", fmt_num(self.wind_speed_m_s));
         let np = self.pitch_rad.len();
-        for (title, table) in [("# Power coefficient", &self.cp), ("#  Thrust coefficient", &self.ct), ("# Torque coefficient", &self.cq)] {
+        for (title, table) in [
+            ("# Power coefficient", &self.cp),
+            ("#  Thrust coefficient", &self.ct),
+            ("# Torque coefficient", &self.cq),
+        ] {
             let _ = writeln!(s, "\n{title}\n");
             for row in table.chunks(np) {
-                let _ = writeln!(s, "{}", row.iter().map(|v| format!("{v:.8}")).collect::<Vec<_>>().join("   "));
+                let _ = writeln!(
+                    s,
+                    "{}",
+                    row.iter()
+                        .map(|v| format!("{v:.8}"))
+                        .collect::<Vec<_>>()
+                        .join("   ")
+                );
             }
         }
         s
@@ -164,13 +255,28 @@ impl CpSurface {
     /// Parses the ROSCO text format.
     pub fn from_rosco_str(text: &str, path: &Path) -> Result<Self> {
         let lines: Vec<&str> = text.lines().collect();
-        let err = |line: usize, message: String| BemError::Parse { path: path.to_owned(), line, message };
-        let row_after = |i: usize| -> Result<(usize, Vec<f64>)> {
-            let (k, l) = lines.iter().enumerate().skip(i + 1).find(|(_, l)| !l.trim().is_empty()).ok_or_else(|| err(i + 1, "unexpected end of file".into()))?;
-            let v: Option<Vec<f64>> = l.split_whitespace().map(|x| x.parse().ok()).collect();
-            v.map(|v| (k, v)).ok_or_else(|| err(k + 1, format!("expected numbers, got `{}`", l.trim())))
+        let err = |line: usize, message: String| BemError::Parse {
+            path: path.to_owned(),
+            line,
+            message,
         };
-        let find = |key: &str| lines.iter().position(|l| l.starts_with('#') && l.contains(key)).ok_or_else(|| err(lines.len(), format!("missing `{key}` section")));
+        let row_after = |i: usize| -> Result<(usize, Vec<f64>)> {
+            let (k, l) = lines
+                .iter()
+                .enumerate()
+                .skip(i + 1)
+                .find(|(_, l)| !l.trim().is_empty())
+                .ok_or_else(|| err(i + 1, "unexpected end of file".into()))?;
+            let v: Option<Vec<f64>> = l.split_whitespace().map(|x| x.parse().ok()).collect();
+            v.map(|v| (k, v))
+                .ok_or_else(|| err(k + 1, format!("expected numbers, got `{}`", l.trim())))
+        };
+        let find = |key: &str| {
+            lines
+                .iter()
+                .position(|l| l.starts_with('#') && l.contains(key))
+                .ok_or_else(|| err(lines.len(), format!("missing `{key}` section")))
+        };
         let (_, pitch_deg) = row_after(find("Pitch angle")?)?;
         let (_, tsr) = row_after(find("TSR")?)?;
         let (_, wind) = row_after(find("Wind speed")?)?;
@@ -181,32 +287,67 @@ impl CpSurface {
             for _ in 0..tsr.len() {
                 let (k, row) = row_after(at)?;
                 if row.len() != pitch_deg.len() {
-                    return Err(err(k + 1, format!("{key} row has {} values, the pitch axis {}", row.len(), pitch_deg.len())));
+                    return Err(err(
+                        k + 1,
+                        format!(
+                            "{key} row has {} values, the pitch axis {}",
+                            row.len(),
+                            pitch_deg.len()
+                        ),
+                    ));
                 }
                 t.extend(row);
                 at = k;
             }
             tables.push(t);
         }
-        let notes = lines.iter().filter_map(|l| l.strip_prefix("# turbo")).map(|l| format!("turbo{l}")).collect();
-        let [cp, ct, cq]: [Vec<f64>; 3] = tables.try_into().map_err(|_| err(0, "internal: three tables expected".into()))?;
-        let wind = wind.first().copied().ok_or_else(|| err(0, "empty wind speed vector".into()))?;
-        Self::new(tsr, pitch_deg.iter().map(|d| d.to_radians()).collect(), wind, cp, ct, cq, notes)
+        let notes = lines
+            .iter()
+            .filter_map(|l| l.strip_prefix("# turbo"))
+            .map(|l| format!("turbo{l}"))
+            .collect();
+        let [cp, ct, cq]: [Vec<f64>; 3] = tables
+            .try_into()
+            .map_err(|_| err(0, "internal: three tables expected".into()))?;
+        let wind = wind
+            .first()
+            .copied()
+            .ok_or_else(|| err(0, "empty wind speed vector".into()))?;
+        Self::new(
+            tsr,
+            pitch_deg.iter().map(|d| d.to_radians()).collect(),
+            wind,
+            cp,
+            ct,
+            cq,
+            notes,
+        )
     }
 
     pub fn save(&self, path: &Path, turbine_name: &str) -> Result<()> {
-        std::fs::write(path, self.to_rosco_string(turbine_name)).map_err(|source| BemError::Io { path: path.to_owned(), source })
+        std::fs::write(path, self.to_rosco_string(turbine_name)).map_err(|source| BemError::Io {
+            path: path.to_owned(),
+            source,
+        })
     }
 
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| BemError::Io { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| BemError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
         Self::from_rosco_str(&text, path)
     }
 
     /// Grid maximum of Cp: `(cp, tsr, pitch_rad)`.
     pub fn cp_max(&self) -> (f64, f64, f64) {
         let np = self.pitch_rad.len();
-        let (k, &cp) = self.cp.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap_or((0, &f64::NAN));
+        let (k, &cp) = self
+            .cp
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap_or((0, &f64::NAN));
         (cp, self.tsr[k / np], self.pitch_rad[k % np])
     }
 }
@@ -214,7 +355,8 @@ impl CpSurface {
 fn fmt_num(v: f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0');
-    s.strip_suffix('.').map_or_else(|| s.to_owned(), |t| format!("{t}.0"))
+    s.strip_suffix('.')
+        .map_or_else(|| s.to_owned(), |t| format!("{t}.0"))
 }
 
 fn join(v: impl Iterator<Item = f64>) -> String {

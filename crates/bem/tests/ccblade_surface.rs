@@ -7,10 +7,13 @@ use turbo_bem::{CpSurface, PolarFit, Rotor};
 
 fn reference() -> Vec<[f64; 5]> {
     let text = include_str!("../../../tests/data/ccblade_nrel5mw_axisym_surface.csv");
-    text.lines().skip(1).map(|l| {
-        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-        [v[0], v[1], v[2], v[3], v[4]]
-    }).collect()
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2], v[3], v[4]]
+        })
+        .collect()
 }
 
 #[test]
@@ -23,7 +26,9 @@ fn surface_matches_ccblade() {
     let mut max_dct: f64 = 0.0;
     for (k, r) in reference().iter().enumerate() {
         let (cp, ct) = (surf.cp[k], surf.ct[k]);
-        assert!((tsr[k / 27] - r[0]).abs() < 1e-9 && (pitch[k % 27].to_degrees() - r[1]).abs() < 1e-9);
+        assert!(
+            (tsr[k / 27] - r[0]).abs() < 1e-9 && (pitch[k % 27].to_degrees() - r[1]).abs() < 1e-9
+        );
         if r[2] > 0.0 {
             max_dcp = max_dcp.max((cp - r[2]).abs());
         }

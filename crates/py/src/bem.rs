@@ -3,7 +3,10 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
+    PyReadonlyArray1, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple};
@@ -21,12 +24,21 @@ fn polar_fit(name: &str) -> PyResult<PolarFit> {
         "smoothing" | "ccblade" => Ok(PolarFit::CCBLADE),
         "linear" => Ok(PolarFit::Linear),
         "cubic" => Ok(PolarFit::Cubic),
-        other => Err(config_error(format!("polar_fit must be 'smoothing', 'cubic' or 'linear', got {other:?}"))),
+        other => Err(config_error(format!(
+            "polar_fit must be 'smoothing', 'cubic' or 'linear', got {other:?}"
+        ))),
     }
 }
 
 fn slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
-    a.as_slice().map_err(|_| core::<()>(Err(BemError::ShapeMismatch { what: contiguous_name(name), expected: 1, got: 0 })).unwrap_err())
+    a.as_slice().map_err(|_| {
+        core::<()>(Err(BemError::ShapeMismatch {
+            what: contiguous_name(name),
+            expected: 1,
+            got: 0,
+        }))
+        .unwrap_err()
+    })
 }
 
 fn contiguous_name(name: &'static str) -> &'static str {
@@ -58,8 +70,14 @@ fn apply_options(base: BemOptions, kwargs: Option<&Bound<'_, PyDict>>) -> PyResu
     let Some(kwargs) = kwargs else { return Ok(o) };
     for (k, v) in kwargs.iter() {
         let key: String = k.extract()?;
-        let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> { v.extract::<f64>().map_err(|_| config_error(format!("option {key} must be a number"))) };
-        let flag = |v: &Bound<'_, PyAny>| -> PyResult<bool> { v.extract::<bool>().map_err(|_| config_error(format!("option {key} must be True or False"))) };
+        let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
+            v.extract::<f64>()
+                .map_err(|_| config_error(format!("option {key} must be a number")))
+        };
+        let flag = |v: &Bound<'_, PyAny>| -> PyResult<bool> {
+            v.extract::<bool>()
+                .map_err(|_| config_error(format!("option {key} must be True or False")))
+        };
         match key.as_str() {
             "tip_loss" => o.tip_loss = flag(&v)?,
             "hub_loss" => o.hub_loss = flag(&v)?,
@@ -71,16 +89,26 @@ fn apply_options(base: BemOptions, kwargs: Option<&Bound<'_, PyDict>>) -> PyResu
             "shear_exp" => o.shear_exp = num(&v)?,
             "hub_height" => o.hub_height_m = num(&v)?,
             "n_sectors" => {
-                o.n_sectors = if v.is_none() {
-                    None
-                } else {
-                    let n: i64 = v.extract().map_err(|_| config_error("option n_sectors must be an integer or None"))?;
-                    Some(usize::try_from(n).map_err(|_| config_error(format!("n_sectors must be >= 1, got {n}")))?)
-                }
+                o.n_sectors =
+                    if v.is_none() {
+                        None
+                    } else {
+                        let n: i64 = v.extract().map_err(|_| {
+                            config_error("option n_sectors must be an integer or None")
+                        })?;
+                        Some(usize::try_from(n).map_err(|_| {
+                            config_error(format!("n_sectors must be >= 1, got {n}"))
+                        })?)
+                    }
             }
             "air_density" => o.air_density_kg_m3 = num(&v)?,
             "dynamic_viscosity" => o.dynamic_viscosity_pa_s = num(&v)?,
-            other => return Err(config_error(format!("unknown BEM option {other:?}; known options: {}", OPTION_NAMES.join(", ")))),
+            other => {
+                return Err(config_error(format!(
+                    "unknown BEM option {other:?}; known options: {}",
+                    OPTION_NAMES.join(", ")
+                )))
+            }
         }
     }
     Ok(o)
@@ -103,7 +131,11 @@ fn options_dict<'py>(py: Python<'py>, o: &BemOptions) -> PyResult<Bound<'py, PyD
     Ok(d)
 }
 
-fn nodes_frame<'py>(py: Python<'py>, radius: &[f64], nodes: &[NodeState]) -> PyResult<Bound<'py, PyAny>> {
+fn nodes_frame<'py>(
+    py: Python<'py>,
+    radius: &[f64],
+    nodes: &[NodeState],
+) -> PyResult<Bound<'py, PyAny>> {
     let col = |f: fn(&NodeState) -> f64| nodes.iter().map(f).collect::<Vec<f64>>().into_pyarray(py);
     let d = PyDict::new(py);
     d.set_item("r", radius.to_vec().into_pyarray(py))?;
@@ -118,7 +150,10 @@ fn nodes_frame<'py>(py: Python<'py>, radius: &[f64], nodes: &[NodeState]) -> PyR
     d.set_item("np", col(|n| n.np_n_m))?;
     d.set_item("tp", col(|n| n.tp_n_m))?;
     d.set_item("loss_factor", col(|n| n.loss_factor))?;
-    d.set_item("converged", nodes.iter().map(|n| n.converged).collect::<Vec<bool>>())?;
+    d.set_item(
+        "converged",
+        nodes.iter().map(|n| n.converged).collect::<Vec<bool>>(),
+    )?;
     py.import("polars")?.getattr("DataFrame")?.call1((d,))
 }
 
@@ -140,10 +175,15 @@ impl Airfoil {
         let fit = self::polar_fit(polar_fit)?;
         let inner = run(py, || {
             let tables = core_bem::airfoil_io::read_polar_file(&path)?;
-            let name = path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned());
+            let name = path.file_stem().map_or_else(
+                || path.display().to_string(),
+                |s| s.to_string_lossy().into_owned(),
+            );
             core_bem::Airfoil::new(&name, tables, fit, core_bem::Viterna { cd_max })
         })?;
-        Ok(Self { inner: Arc::new(inner) })
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
     }
 
     /// An airfoil from one table; angles in degrees.
@@ -161,7 +201,10 @@ impl Airfoil {
         cd_max: f64,
     ) -> PyResult<Self> {
         let fit = self::polar_fit(polar_fit)?;
-        let alpha_rad: Vec<f64> = slice("alpha_deg", &alpha_deg)?.iter().map(|a| a.to_radians()).collect();
+        let alpha_rad: Vec<f64> = slice("alpha_deg", &alpha_deg)?
+            .iter()
+            .map(|a| a.to_radians())
+            .collect();
         let n = alpha_rad.len();
         let table = core_bem::PolarTable {
             reynolds,
@@ -173,8 +216,12 @@ impl Airfoil {
                 None => vec![0.0; n],
             },
         };
-        let inner = run(py, || core_bem::Airfoil::new(name, vec![table], fit, core_bem::Viterna { cd_max }))?;
-        Ok(Self { inner: Arc::new(inner) })
+        let inner = run(py, || {
+            core_bem::Airfoil::new(name, vec![table], fit, core_bem::Viterna { cd_max })
+        })?;
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
     }
 
     #[getter]
@@ -189,13 +236,26 @@ impl Airfoil {
 
     /// `(cl, cd, cm)` arrays at `alpha_deg` (any shape) and Reynolds number `reynolds`.
     #[pyo3(signature = (alpha_deg, reynolds = 1.0e6))]
-    fn evaluate<'py>(&self, py: Python<'py>, alpha_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>, reynolds: f64) -> PyResult<Bound<'py, PyTuple>> {
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        alpha_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        reynolds: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let shape = alpha_deg.shape().to_vec();
         let a = alpha_deg.as_array();
-        let mut out = [Vec::with_capacity(a.len()), Vec::with_capacity(a.len()), Vec::with_capacity(a.len())];
-        for &x in a.iter() {
+        let mut out = [
+            Vec::with_capacity(a.len()),
+            Vec::with_capacity(a.len()),
+            Vec::with_capacity(a.len()),
+        ];
+        for &x in &a {
             if !x.is_finite() {
-                return Err(core::<()>(Err(BemError::NonFinite { name: "alpha_deg", value: x })).unwrap_err());
+                return Err(core::<()>(Err(BemError::NonFinite {
+                    name: "alpha_deg",
+                    value: x,
+                }))
+                .unwrap_err());
             }
             let c = self.inner.coefficients(x.to_radians(), reynolds);
             for k in 0..3 {
@@ -203,7 +263,9 @@ impl Airfoil {
             }
         }
         let [cl, cd, cm] = out;
-        let to = |v: Vec<f64>| -> PyResult<Bound<'py, PyArrayDyn<f64>>> { Ok(v.into_pyarray(py).reshape(shape.clone())?) };
+        let to = |v: Vec<f64>| -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+            v.into_pyarray(py).reshape(shape.clone())
+        };
         PyTuple::new(py, [to(cl)?, to(cd)?, to(cm)?])
     }
 
@@ -214,7 +276,14 @@ impl Airfoil {
             .iter()
             .map(|t| {
                 let d = PyDict::new(py);
-                d.set_item("alpha_deg", t.alpha_rad.iter().map(|a| a.to_degrees()).collect::<Vec<_>>().into_pyarray(py))?;
+                d.set_item(
+                    "alpha_deg",
+                    t.alpha_rad
+                        .iter()
+                        .map(|a| a.to_degrees())
+                        .collect::<Vec<_>>()
+                        .into_pyarray(py),
+                )?;
                 d.set_item("cl", t.cl.clone().into_pyarray(py))?;
                 d.set_item("cd", t.cd.clone().into_pyarray(py))?;
                 d.set_item("cm", t.cm.clone().into_pyarray(py))?;
@@ -225,7 +294,12 @@ impl Airfoil {
     }
 
     fn __repr__(&self) -> String {
-        format!("Airfoil({:?}, tables={}, polar_fit={:?})", self.inner.name(), self.inner.tables().len(), self.inner.fit().name())
+        format!(
+            "Airfoil({:?}, tables={}, polar_fit={:?})",
+            self.inner.name(),
+            self.inner.tables().len(),
+            self.inner.fit().name()
+        )
     }
 }
 
@@ -257,27 +331,56 @@ impl Rotor {
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let opts = apply_options(core_bem::nrel5mw::default_options(), options)?;
-        let (r, chord, twist) = (slice("r", &r)?, slice("chord", &chord)?, slice("twist_deg", &twist_deg)?);
+        let (r, chord, twist) = (
+            slice("r", &r)?,
+            slice("chord", &chord)?,
+            slice("twist_deg", &twist_deg)?,
+        );
         let n = r.len();
-        for (what, len) in [("chord length vs r", chord.len()), ("twist_deg length vs r", twist.len()), ("airfoil_index length vs r", airfoil_index.len())] {
+        for (what, len) in [
+            ("chord length vs r", chord.len()),
+            ("twist_deg length vs r", twist.len()),
+            ("airfoil_index length vs r", airfoil_index.len()),
+        ] {
             if len != n {
-                return core(Err(BemError::ShapeMismatch { what, expected: n, got: len }));
+                return core(Err(BemError::ShapeMismatch {
+                    what,
+                    expected: n,
+                    got: len,
+                }));
             }
         }
-        let sections = (0..n).map(|i| core_bem::Section { r_m: r[i], chord_m: chord[i], twist_rad: twist[i].to_radians(), airfoil: airfoil_index[i] }).collect();
+        let sections = (0..n)
+            .map(|i| core_bem::Section {
+                r_m: r[i],
+                chord_m: chord[i],
+                twist_rad: twist[i].to_radians(),
+                airfoil: airfoil_index[i],
+            })
+            .collect();
         let foils: Vec<core_bem::Airfoil> = airfoils.iter().map(|a| (*a.inner).clone()).collect();
-        let inner = run(py, || core_bem::Rotor::new(sections, foils, hub_radius, tip_radius, n_blades, opts))?;
-        Ok(Self { inner: Arc::new(inner) })
+        let inner = run(py, || {
+            core_bem::Rotor::new(sections, foils, hub_radius, tip_radius, n_blades, opts)
+        })?;
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
     }
 
     /// The NREL 5-MW rotor (17 stations, 8 polars), shipped with turbo.
     #[staticmethod]
     #[pyo3(signature = (*, polar_fit = "smoothing", **options))]
-    fn nrel5mw(py: Python<'_>, polar_fit: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn nrel5mw(
+        py: Python<'_>,
+        polar_fit: &str,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let fit = self::polar_fit(polar_fit)?;
         let opts = apply_options(core_bem::nrel5mw::default_options(), options)?;
         let inner = run(py, || core_bem::Rotor::nrel5mw(opts, fit))?;
-        Ok(Self { inner: Arc::new(inner) })
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
     }
 
     /// A rotor from an AeroDyn 15 blade file and the airfoil files its `BlAFID` column indexes.
@@ -295,15 +398,29 @@ impl Rotor {
     ) -> PyResult<Self> {
         let fit = self::polar_fit(polar_fit)?;
         let opts = apply_options(BemOptions::default(), options)?;
-        let inner = run(py, || core_bem::Rotor::from_aerodyn(&blade_file, &airfoil_files, hub_radius, n_blades, fit, core_bem::Viterna { cd_max }, opts))?;
-        Ok(Self { inner: Arc::new(inner) })
+        let inner = run(py, || {
+            core_bem::Rotor::from_aerodyn(
+                &blade_file,
+                &airfoil_files,
+                hub_radius,
+                n_blades,
+                fit,
+                core_bem::Viterna { cd_max },
+                opts,
+            )
+        })?;
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
     }
 
     /// The same blade with some options changed.
     #[pyo3(signature = (**options))]
     fn with_options(&self, options: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let opts = apply_options(*self.inner.options(), options)?;
-        Ok(Self { inner: Arc::new(core(self.inner.with_options(opts))?) })
+        Ok(Self {
+            inner: Arc::new(core(self.inner.with_options(opts))?),
+        })
     }
 
     /// Solver options as a dict (the keyword names the constructors take).
@@ -341,30 +458,65 @@ impl Rotor {
     /// Station radii, m.
     #[getter]
     fn r<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.sections().iter().map(|s| s.r_m).collect::<Vec<_>>().into_pyarray(py)
+        self.inner
+            .sections()
+            .iter()
+            .map(|s| s.r_m)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
     }
 
     #[getter]
     fn chord<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.sections().iter().map(|s| s.chord_m).collect::<Vec<_>>().into_pyarray(py)
+        self.inner
+            .sections()
+            .iter()
+            .map(|s| s.chord_m)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
     }
 
     #[getter]
     fn twist_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.sections().iter().map(|s| s.twist_rad.to_degrees()).collect::<Vec<_>>().into_pyarray(py)
+        self.inner
+            .sections()
+            .iter()
+            .map(|s| s.twist_rad.to_degrees())
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
     }
 
     #[getter]
     fn airfoils(&self) -> Vec<Airfoil> {
-        self.inner.airfoils().iter().map(|a| Airfoil { inner: Arc::new(a.clone()) }).collect()
+        self.inner
+            .airfoils()
+            .iter()
+            .map(|a| Airfoil {
+                inner: Arc::new(a.clone()),
+            })
+            .collect()
     }
 
     /// Solves one operating point: wind speed (m/s), rotor speed (rad/s), pitch (deg).
     #[pyo3(signature = (wind_speed, rotor_speed, pitch_deg = 0.0))]
-    fn evaluate(&self, wind_speed: f64, rotor_speed: f64, pitch_deg: f64) -> PyResult<OperatingPoint> {
-        let op = core_bem::OperatingPoint { wind_speed_m_s: wind_speed, rotor_speed_rad_s: rotor_speed, pitch_rad: pitch_deg.to_radians() };
+    fn evaluate(
+        &self,
+        wind_speed: f64,
+        rotor_speed: f64,
+        pitch_deg: f64,
+    ) -> PyResult<OperatingPoint> {
+        let op = core_bem::OperatingPoint {
+            wind_speed_m_s: wind_speed,
+            rotor_speed_rad_s: rotor_speed,
+            pitch_rad: pitch_deg.to_radians(),
+        };
         let (totals, nodes) = core(self.inner.evaluate(&op))?;
-        Ok(OperatingPoint { rotor: Arc::clone(&self.inner), totals, nodes, frame: PyOnceLock::new() })
+        Ok(OperatingPoint {
+            rotor: Arc::clone(&self.inner),
+            totals,
+            nodes,
+            frame: PyOnceLock::new(),
+        })
     }
 
     /// Solves many operating points in parallel; returns a dict of 1-D arrays
@@ -376,18 +528,37 @@ impl Rotor {
         rotor_speed: PyReadonlyArray1<'py, f64>,
         pitch_deg: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (u, w, p) = (slice("wind_speed", &wind_speed)?, slice("rotor_speed", &rotor_speed)?, slice("pitch_deg", &pitch_deg)?);
+        let (u, w, p) = (
+            slice("wind_speed", &wind_speed)?,
+            slice("rotor_speed", &rotor_speed)?,
+            slice("pitch_deg", &pitch_deg)?,
+        );
         let n = u.len();
-        for (what, len) in [("rotor_speed length vs wind_speed", w.len()), ("pitch_deg length vs wind_speed", p.len())] {
+        for (what, len) in [
+            ("rotor_speed length vs wind_speed", w.len()),
+            ("pitch_deg length vs wind_speed", p.len()),
+        ] {
             if len != n {
-                return core(Err(BemError::ShapeMismatch { what, expected: n, got: len }));
+                return core(Err(BemError::ShapeMismatch {
+                    what,
+                    expected: n,
+                    got: len,
+                }));
             }
         }
-        let ops: Vec<_> = (0..n).map(|i| core_bem::OperatingPoint { wind_speed_m_s: u[i], rotor_speed_rad_s: w[i], pitch_rad: p[i].to_radians() }).collect();
+        let ops: Vec<_> = (0..n)
+            .map(|i| core_bem::OperatingPoint {
+                wind_speed_m_s: u[i],
+                rotor_speed_rad_s: w[i],
+                pitch_rad: p[i].to_radians(),
+            })
+            .collect();
         let rotor = Arc::clone(&self.inner);
         let totals = run(py, move || rotor.totals_many(&ops))?;
         let d = PyDict::new(py);
-        let col = |f: fn(&RotorTotals) -> f64| totals.iter().map(f).collect::<Vec<f64>>().into_pyarray(py);
+        let col = |f: fn(&RotorTotals) -> f64| {
+            totals.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
+        };
         d.set_item("power", col(|t| t.power_w))?;
         d.set_item("thrust", col(|t| t.thrust_n))?;
         d.set_item("torque", col(|t| t.torque_nm))?;
@@ -401,20 +572,47 @@ impl Rotor {
 
     /// One blade at `azimuth_deg` (0 = pointing up), with its force in the hub frame.
     #[pyo3(signature = (wind_speed, rotor_speed, pitch_deg = 0.0, azimuth_deg = 0.0))]
-    fn blade_loads(&self, wind_speed: f64, rotor_speed: f64, pitch_deg: f64, azimuth_deg: f64) -> PyResult<BladeLoads> {
-        let op = core_bem::OperatingPoint { wind_speed_m_s: wind_speed, rotor_speed_rad_s: rotor_speed, pitch_rad: pitch_deg.to_radians() };
+    fn blade_loads(
+        &self,
+        wind_speed: f64,
+        rotor_speed: f64,
+        pitch_deg: f64,
+        azimuth_deg: f64,
+    ) -> PyResult<BladeLoads> {
+        let op = core_bem::OperatingPoint {
+            wind_speed_m_s: wind_speed,
+            rotor_speed_rad_s: rotor_speed,
+            pitch_rad: pitch_deg.to_radians(),
+        };
         let inner = core(self.inner.blade_loads(&op, azimuth_deg.to_radians()))?;
-        Ok(BladeLoads { rotor: Arc::clone(&self.inner), inner })
+        Ok(BladeLoads {
+            rotor: Arc::clone(&self.inner),
+            inner,
+        })
     }
 
     /// Cp/Ct/Cq over a (tsr, pitch_deg) grid at `wind_speed`, computed in parallel.
     #[pyo3(signature = (tsr, pitch_deg, *, wind_speed = 10.5))]
-    fn surface(&self, py: Python<'_>, tsr: PyReadonlyArray1<'_, f64>, pitch_deg: PyReadonlyArray1<'_, f64>, wind_speed: f64) -> PyResult<CpSurface> {
+    fn surface(
+        &self,
+        py: Python<'_>,
+        tsr: PyReadonlyArray1<'_, f64>,
+        pitch_deg: PyReadonlyArray1<'_, f64>,
+        wind_speed: f64,
+    ) -> PyResult<CpSurface> {
         let tsr = slice("tsr", &tsr)?.to_vec();
-        let pitch: Vec<f64> = slice("pitch_deg", &pitch_deg)?.iter().map(|d| d.to_radians()).collect();
+        let pitch: Vec<f64> = slice("pitch_deg", &pitch_deg)?
+            .iter()
+            .map(|d| d.to_radians())
+            .collect();
         let rotor = Arc::clone(&self.inner);
         let inner = run(py, move || {
-            core_bem::OperatingPoint { wind_speed_m_s: wind_speed, rotor_speed_rad_s: 0.0, pitch_rad: 0.0 }.validate()?;
+            core_bem::OperatingPoint {
+                wind_speed_m_s: wind_speed,
+                rotor_speed_rad_s: 0.0,
+                pitch_rad: 0.0,
+            }
+            .validate()?;
             core_bem::CpSurface::compute(&rotor, &tsr, &pitch, wind_speed)
         })?;
         Ok(CpSurface { inner })
@@ -497,7 +695,10 @@ impl OperatingPoint {
     }
 
     fn __repr__(&self) -> String {
-        format!("OperatingPoint(power={:.1}, thrust={:.1}, cp={:.5}, ct={:.5})", self.totals.power_w, self.totals.thrust_n, self.totals.cp, self.totals.ct)
+        format!(
+            "OperatingPoint(power={:.1}, thrust={:.1}, cp={:.5}, ct={:.5})",
+            self.totals.power_w, self.totals.thrust_n, self.totals.cp, self.totals.ct
+        )
     }
 }
 
@@ -552,8 +753,13 @@ pub struct CpSurface {
     inner: core_bem::CpSurface,
 }
 
-fn grid<'py>(py: Python<'py>, v: &[f64], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    Ok(v.to_vec().into_pyarray(py).reshape([rows, cols])?)
+fn grid<'py>(
+    py: Python<'py>,
+    v: &[f64],
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    v.to_vec().into_pyarray(py).reshape([rows, cols])
 }
 
 impl CpSurface {
@@ -564,11 +770,19 @@ impl CpSurface {
         pitch_deg: &PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     ) -> PyResult<(Vec<usize>, [Vec<f64>; 3])> {
         if tsr.shape() != pitch_deg.shape() {
-            return core(Err(BemError::ShapeMismatch { what: "pitch_deg size vs tsr size (shapes must match)", expected: tsr.len(), got: pitch_deg.len() }));
+            return core(Err(BemError::ShapeMismatch {
+                what: "pitch_deg size vs tsr size (shapes must match)",
+                expected: tsr.len(),
+                got: pitch_deg.len(),
+            }));
         }
         let shape = tsr.shape().to_vec();
         let t: Vec<f64> = tsr.as_array().iter().copied().collect();
-        let p: Vec<f64> = pitch_deg.as_array().iter().map(|d| d.to_radians()).collect();
+        let p: Vec<f64> = pitch_deg
+            .as_array()
+            .iter()
+            .map(|d| d.to_radians())
+            .collect();
         let n = t.len();
         let (mut cp, mut ct, mut cq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let s = &self.inner;
@@ -590,16 +804,29 @@ impl CpSurface {
         cq: numpy::PyReadonlyArray2<'_, f64>,
         wind_speed: f64,
     ) -> PyResult<Self> {
-        let flat = |a: &numpy::PyReadonlyArray2<'_, f64>| -> Vec<f64> { a.as_array().iter().copied().collect() };
+        let flat = |a: &numpy::PyReadonlyArray2<'_, f64>| -> Vec<f64> {
+            a.as_array().iter().copied().collect()
+        };
         let (nt, np) = (tsr.len(), pitch_deg.len());
-        for (what, a) in [("cp rows vs len(tsr)", &cp), ("ct rows vs len(tsr)", &ct), ("cq rows vs len(tsr)", &cq)] {
+        for (what, a) in [
+            ("cp rows vs len(tsr)", &cp),
+            ("ct rows vs len(tsr)", &ct),
+            ("cq rows vs len(tsr)", &cq),
+        ] {
             if a.shape()[0] != nt || a.shape()[1] != np {
-                return core(Err(BemError::ShapeMismatch { what, expected: nt * np, got: a.len() }));
+                return core(Err(BemError::ShapeMismatch {
+                    what,
+                    expected: nt * np,
+                    got: a.len(),
+                }));
             }
         }
         let inner = core(core_bem::CpSurface::new(
             slice("tsr", &tsr)?.to_vec(),
-            slice("pitch_deg", &pitch_deg)?.iter().map(|d| d.to_radians()).collect(),
+            slice("pitch_deg", &pitch_deg)?
+                .iter()
+                .map(|d| d.to_radians())
+                .collect(),
             wind_speed,
             flat(&cp),
             flat(&ct),
@@ -612,7 +839,9 @@ impl CpSurface {
     /// Reads ROSCO's `Cp_Ct_Cq.*.txt` format.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        Ok(Self { inner: run(py, || core_bem::CpSurface::load(&path))? })
+        Ok(Self {
+            inner: run(py, || core_bem::CpSurface::load(&path))?,
+        })
     }
 
     /// Writes ROSCO's `Cp_Ct_Cq.*.txt` format, with the solver options in the header.
@@ -628,7 +857,12 @@ impl CpSurface {
     }
     #[getter]
     fn pitch_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.pitch_rad.iter().map(|p| p.to_degrees()).collect::<Vec<_>>().into_pyarray(py)
+        self.inner
+            .pitch_rad
+            .iter()
+            .map(|p| p.to_degrees())
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
     }
     #[getter]
     fn wind_speed(&self) -> f64 {
@@ -636,15 +870,30 @@ impl CpSurface {
     }
     #[getter]
     fn cp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        grid(py, &self.inner.cp, self.inner.tsr.len(), self.inner.pitch_rad.len())
+        grid(
+            py,
+            &self.inner.cp,
+            self.inner.tsr.len(),
+            self.inner.pitch_rad.len(),
+        )
     }
     #[getter]
     fn ct<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        grid(py, &self.inner.ct, self.inner.tsr.len(), self.inner.pitch_rad.len())
+        grid(
+            py,
+            &self.inner.ct,
+            self.inner.tsr.len(),
+            self.inner.pitch_rad.len(),
+        )
     }
     #[getter]
     fn cq<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        grid(py, &self.inner.cq, self.inner.tsr.len(), self.inner.pitch_rad.len())
+        grid(
+            py,
+            &self.inner.cq,
+            self.inner.tsr.len(),
+            self.inner.pitch_rad.len(),
+        )
     }
     /// Provenance lines (solver and options).
     #[getter]
@@ -660,32 +909,59 @@ impl CpSurface {
 
     /// Bilinear `(cp, ct, cq)` at `tsr` and `pitch_deg` (arrays of one shape, or scalars);
     /// points outside the grid take the nearest edge value.
-    fn lookup<'py>(&self, py: Python<'py>, tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>, pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyTuple>> {
+    fn lookup<'py>(
+        &self,
+        py: Python<'py>,
+        tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let (shape, [cp, ct, cq]) = self.lookup_channel(py, &tsr, &pitch_deg)?;
-        let to = |v: Vec<f64>| -> PyResult<Bound<'py, PyArrayDyn<f64>>> { Ok(v.into_pyarray(py).reshape(shape.clone())?) };
+        let to = |v: Vec<f64>| -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+            v.into_pyarray(py).reshape(shape.clone())
+        };
         PyTuple::new(py, [to(cp)?, to(ct)?, to(cq)?])
     }
 
     /// Bilinear Cp at `tsr`, `pitch_deg`.
-    fn cp_at<'py>(&self, py: Python<'py>, tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>, pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn cp_at<'py>(
+        &self,
+        py: Python<'py>,
+        tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (shape, [cp, _, _]) = self.lookup_channel(py, &tsr, &pitch_deg)?;
-        Ok(cp.into_pyarray(py).reshape(shape)?)
+        cp.into_pyarray(py).reshape(shape)
     }
 
     /// Bilinear Ct at `tsr`, `pitch_deg`.
-    fn ct_at<'py>(&self, py: Python<'py>, tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>, pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn ct_at<'py>(
+        &self,
+        py: Python<'py>,
+        tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (shape, [_, ct, _]) = self.lookup_channel(py, &tsr, &pitch_deg)?;
-        Ok(ct.into_pyarray(py).reshape(shape)?)
+        ct.into_pyarray(py).reshape(shape)
     }
 
     /// Bilinear Cq at `tsr`, `pitch_deg`.
-    fn cq_at<'py>(&self, py: Python<'py>, tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>, pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn cq_at<'py>(
+        &self,
+        py: Python<'py>,
+        tsr: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        pitch_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (shape, [_, _, cq]) = self.lookup_channel(py, &tsr, &pitch_deg)?;
-        Ok(cq.into_pyarray(py).reshape(shape)?)
+        cq.into_pyarray(py).reshape(shape)
     }
 
     fn __repr__(&self) -> String {
         let (cp, t, p) = self.inner.cp_max();
-        format!("CpSurface({} tsr x {} pitch, cp_max={cp:.4} at tsr={t}, pitch={:.2} deg)", self.inner.tsr.len(), self.inner.pitch_rad.len(), p.to_degrees())
+        format!(
+            "CpSurface({} tsr x {} pitch, cp_max={cp:.4} at tsr={t}, pitch={:.2} deg)",
+            self.inner.tsr.len(),
+            self.inner.pitch_rad.len(),
+            p.to_degrees()
+        )
     }
 }

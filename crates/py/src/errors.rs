@@ -34,9 +34,10 @@ impl From<CoreError> for PyErr {
             BemError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
             BemError::ShapeMismatch { .. } => ShapeError::new_err(msg),
             BemError::Geometry(_) => GeometryError::new_err(msg),
-            BemError::PolarTooShort { .. } | BemError::PolarUnsorted { .. } | BemError::PolarNonFinite { .. } | BemError::PolarFit { .. } => {
-                PolarError::new_err(msg)
-            }
+            BemError::PolarTooShort { .. }
+            | BemError::PolarUnsorted { .. }
+            | BemError::PolarNonFinite { .. }
+            | BemError::PolarFit { .. } => PolarError::new_err(msg),
             BemError::Parse { .. } => ParseError::new_err(msg),
             BemError::Io { .. } => TurboFileError::new_err(msg),
             BemError::Convergence { .. } => ConvergenceError::new_err(msg),
@@ -51,4 +52,3 @@ impl From<CoreError> for PyErr {
 pub fn config_error(msg: impl Into<String>) -> PyErr {
     ConfigError::new_err(msg.into())
 }
-

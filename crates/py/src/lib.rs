@@ -9,7 +9,10 @@ use pyo3::prelude::*;
 use crate::errors::CoreError;
 
 /// Releases the GIL, runs the core closure and maps its error, in one call.
-pub(crate) fn run<T: Send>(py: Python<'_>, f: impl FnOnce() -> turbo_bem::Result<T> + Send) -> PyResult<T> {
+pub(crate) fn run<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce() -> turbo_bem::Result<T> + Send,
+) -> PyResult<T> {
     py.detach(f).map_err(|e| CoreError(e).into())
 }
 
