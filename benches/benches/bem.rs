@@ -56,7 +56,7 @@ fn bench_solve(c: &mut Criterion) {
     c.bench_function("surface lookup, 4096 points", |b| {
         b.iter(|| {
             surf.lookup_into(black_box(&xs), black_box(&ps), &mut cp, &mut ct, &mut cq)
-                .unwrap()
+                .unwrap();
         });
     });
 }

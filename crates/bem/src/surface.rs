@@ -9,17 +9,18 @@ use rayon::prelude::*;
 use crate::error::{finite, BemError, Result};
 use crate::rotor::{NodeState, OperatingPoint, Rotor};
 
-/// Rotor coefficients on a rectangular grid. Arrays are row-major, `tsr` along rows.
+/// Rotor coefficients on a rectangular grid. Arrays are row-major, `tsr` along rows. Fields are
+/// private so that the shapes checked at construction stay consistent.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CpSurface {
-    pub tsr: Vec<f64>,
-    pub pitch_rad: Vec<f64>,
-    pub wind_speed_m_s: f64,
-    pub cp: Vec<f64>,
-    pub ct: Vec<f64>,
-    pub cq: Vec<f64>,
+    tsr: Vec<f64>,
+    pitch_rad: Vec<f64>,
+    wind_speed_m_s: f64,
+    cp: Vec<f64>,
+    ct: Vec<f64>,
+    cq: Vec<f64>,
     /// Free-text provenance lines (solver and options); written as `#` comments.
-    pub notes: Vec<String>,
+    notes: Vec<String>,
 }
 
 fn check_axis(name: &'static str, v: &[f64]) -> Result<()> {
@@ -87,6 +88,29 @@ impl CpSurface {
         })
     }
 
+    pub fn tsr(&self) -> &[f64] {
+        &self.tsr
+    }
+    pub fn pitch_rad(&self) -> &[f64] {
+        &self.pitch_rad
+    }
+    pub fn wind_speed_m_s(&self) -> f64 {
+        self.wind_speed_m_s
+    }
+    /// Row-major `len(tsr) x len(pitch)`.
+    pub fn cp(&self) -> &[f64] {
+        &self.cp
+    }
+    pub fn ct(&self) -> &[f64] {
+        &self.ct
+    }
+    pub fn cq(&self) -> &[f64] {
+        &self.cq
+    }
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
     /// Solves the rotor at every (tsr, pitch) at `wind_speed_m_s`, in parallel.
     pub fn compute(
         rotor: &Rotor,
@@ -150,7 +174,8 @@ impl CpSurface {
         })
     }
 
-    /// Bilinear lookup of `[cp, ct, cq]`; points outside the grid take the nearest edge value.
+    /// Bilinear lookup of `[cp, ct, cq]`; points outside the grid take the nearest edge value,
+    /// NaN gives NaN.
     #[inline]
     pub fn lookup(&self, tsr: f64, pitch_rad: f64) -> [f64; 3] {
         let (i, fx) = bracket(&self.tsr, tsr);
@@ -367,6 +392,9 @@ fn join(v: impl Iterator<Item = f64>) -> String {
 #[inline]
 fn bracket(v: &[f64], x: f64) -> (usize, f64) {
     let n = v.len();
+    if x.is_nan() {
+        return (0, f64::NAN);
+    }
     if x <= v[0] {
         return (0, 0.0);
     }
@@ -375,4 +403,28 @@ fn bracket(v: &[f64], x: f64) -> (usize, f64) {
     }
     let i = v.partition_point(|&a| a <= x) - 1;
     (i, (x - v[i]) / (v[i + 1] - v[i]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lookup_interpolates_clamps_and_propagates_nan() {
+        let s = CpSurface::new(
+            vec![1.0, 2.0],
+            vec![0.0, 1.0],
+            10.0,
+            vec![0.0, 1.0, 2.0, 3.0],
+            vec![0.0; 4],
+            vec![0.0; 4],
+            vec![],
+        )
+        .unwrap();
+        assert_eq!(s.lookup(1.5, 0.5)[0], 1.5);
+        assert_eq!(s.lookup(0.0, -1.0)[0], 0.0);
+        assert_eq!(s.lookup(9.0, 9.0)[0], 3.0);
+        assert!(s.lookup(f64::NAN, 0.5)[0].is_nan());
+        assert!(s.lookup(1.5, f64::NAN)[0].is_nan());
+    }
 }

@@ -25,7 +25,7 @@ fn surface_matches_ccblade() {
     let mut max_dcp: f64 = 0.0;
     let mut max_dct: f64 = 0.0;
     for (k, r) in reference().iter().enumerate() {
-        let (cp, ct) = (surf.cp[k], surf.ct[k]);
+        let (cp, ct) = (surf.cp()[k], surf.ct()[k]);
         assert!(
             (tsr[k / 27] - r[0]).abs() < 1e-9 && (pitch[k % 27].to_degrees() - r[1]).abs() < 1e-9
         );

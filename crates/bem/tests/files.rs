@@ -42,12 +42,12 @@ fn rosco_round_trip_and_rosco_file() {
     let s = CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap();
     let text = s.to_rosco_string("test");
     let back = CpSurface::from_rosco_str(&text, Path::new("mem.txt")).unwrap();
-    for (a, b) in s.cp.iter().zip(&back.cp) {
+    for (a, b) in s.cp().iter().zip(back.cp()) {
         assert!((a - b).abs() < 1e-8);
     }
-    assert_eq!(back.notes, s.notes);
+    assert_eq!(back.notes(), s.notes());
     let rosco = CpSurface::load(&data("rosco_Cp_Ct_Cq.NREL5MW.txt")).unwrap();
-    assert_eq!((rosco.tsr.len(), rosco.pitch_rad.len()), (26, 36));
+    assert_eq!((rosco.tsr().len(), rosco.pitch_rad().len()), (26, 36));
 }
 
 #[test]

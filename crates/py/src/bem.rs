@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyTuple};
 use turbo_bem as core_bem;
 use turbo_bem::{BemError, BemOptions, NodeState, PolarFit, RotorTotals};
 
-use crate::errors::config_error;
+use crate::errors::{config_error, shape_error, CoreError};
 use crate::{core, run};
 
 // ---------------------------------------------------------------------------------------------
@@ -30,23 +30,12 @@ fn polar_fit(name: &str) -> PyResult<PolarFit> {
     }
 }
 
-fn slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
+fn slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
     a.as_slice().map_err(|_| {
-        core::<()>(Err(BemError::ShapeMismatch {
-            what: contiguous_name(name),
-            expected: 1,
-            got: 0,
-        }))
-        .unwrap_err()
+        shape_error(format!(
+            "{name} must be a contiguous 1-D float64 array (np.ascontiguousarray makes one)"
+        ))
     })
-}
-
-fn contiguous_name(name: &'static str) -> &'static str {
-    match name {
-        "tsr" => "tsr must be a contiguous 1-D float64 array",
-        "pitch_deg" => "pitch_deg must be a contiguous 1-D float64 array",
-        _ => "argument must be a contiguous 1-D float64 array",
-    }
 }
 
 const OPTION_NAMES: [&str; 12] = [
@@ -251,11 +240,11 @@ impl Airfoil {
         ];
         for &x in &a {
             if !x.is_finite() {
-                return Err(core::<()>(Err(BemError::NonFinite {
+                return Err(CoreError(BemError::NonFinite {
                     name: "alpha_deg",
                     value: x,
-                }))
-                .unwrap_err());
+                })
+                .into());
             }
             let c = self.inner.coefficients(x.to_radians(), reynolds);
             for k in 0..3 {
@@ -853,12 +842,12 @@ impl CpSurface {
 
     #[getter]
     fn tsr<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.tsr.clone().into_pyarray(py)
+        self.inner.tsr().to_vec().into_pyarray(py)
     }
     #[getter]
     fn pitch_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner
-            .pitch_rad
+            .pitch_rad()
             .iter()
             .map(|p| p.to_degrees())
             .collect::<Vec<_>>()
@@ -866,39 +855,39 @@ impl CpSurface {
     }
     #[getter]
     fn wind_speed(&self) -> f64 {
-        self.inner.wind_speed_m_s
+        self.inner.wind_speed_m_s()
     }
     #[getter]
     fn cp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         grid(
             py,
-            &self.inner.cp,
-            self.inner.tsr.len(),
-            self.inner.pitch_rad.len(),
+            self.inner.cp(),
+            self.inner.tsr().len(),
+            self.inner.pitch_rad().len(),
         )
     }
     #[getter]
     fn ct<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         grid(
             py,
-            &self.inner.ct,
-            self.inner.tsr.len(),
-            self.inner.pitch_rad.len(),
+            self.inner.ct(),
+            self.inner.tsr().len(),
+            self.inner.pitch_rad().len(),
         )
     }
     #[getter]
     fn cq<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         grid(
             py,
-            &self.inner.cq,
-            self.inner.tsr.len(),
-            self.inner.pitch_rad.len(),
+            self.inner.cq(),
+            self.inner.tsr().len(),
+            self.inner.pitch_rad().len(),
         )
     }
     /// Provenance lines (solver and options).
     #[getter]
     fn notes(&self) -> Vec<String> {
-        self.inner.notes.clone()
+        self.inner.notes().to_vec()
     }
     /// Grid maximum `(cp, tsr, pitch_deg)`.
     #[getter]
@@ -959,8 +948,8 @@ impl CpSurface {
         let (cp, t, p) = self.inner.cp_max();
         format!(
             "CpSurface({} tsr x {} pitch, cp_max={cp:.4} at tsr={t}, pitch={:.2} deg)",
-            self.inner.tsr.len(),
-            self.inner.pitch_rad.len(),
+            self.inner.tsr().len(),
+            self.inner.pitch_rad().len(),
             p.to_degrees()
         )
     }

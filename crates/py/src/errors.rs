@@ -52,3 +52,8 @@ impl From<CoreError> for PyErr {
 pub fn config_error(msg: impl Into<String>) -> PyErr {
     ConfigError::new_err(msg.into())
 }
+
+/// Arrays that cannot be read as they are (non-contiguous views, ...).
+pub fn shape_error(msg: impl Into<String>) -> PyErr {
+    ShapeError::new_err(msg.into())
+}
