@@ -68,8 +68,10 @@ def test_blades_around_the_rotor_sum_to_the_rotor() -> None:
     rotor = Rotor.nrel5mw(tilt_deg=5.0, shear_exp=0.2, n_sectors=3)
     op = rotor.evaluate(10.5, OMEGA_OPT, 0.0)
     blades = [rotor.blade_loads(10.5, OMEGA_OPT, 0.0, az) for az in (0.0, 120.0, 240.0)]
-    assert sum(b.thrust for b in blades) == pytest.approx(op.thrust, rel=1e-12)
-    assert sum(b.torque for b in blades) == pytest.approx(op.torque, rel=1e-12)
+    # evaluate() starts each sector's root search from the previous sector; blade_loads() starts
+    # cold. The roots agree to the solver tolerance (2e-12 rad), the loads to about 1e-9.
+    assert sum(b.thrust for b in blades) == pytest.approx(op.thrust, rel=1e-8)
+    assert sum(b.torque for b in blades) == pytest.approx(op.torque, rel=1e-8)
     # With shear the blade pointing up sees more wind and drives harder: a net in-plane force.
     f = np.array([b.hub_force for b in blades])
     assert np.linalg.norm(f[0, 1:]) > 1.2 * np.linalg.norm(f[1, 1:])

@@ -1,5 +1,5 @@
-//! Brent's bracketed root finder (Brent 1973), in the variant SciPy's `brentq` uses, so that the
-//! iterates match CCBlade's. Written out here because the BEM hot path calls it 17 times per
+//! Brent's bracketed root finder (Brent 1973), in the variant SciPy's `brentq` uses (the one
+//! CCBlade calls), with one more way to stop: see the comment in the loop. Written out here because the BEM hot path calls it 17 times per
 //! operating point and must not allocate or box closures.
 
 /// Outcome of [`brentq`].
@@ -74,6 +74,16 @@ pub fn brentq(
                 -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
             };
             if 2.0 * stry.abs() < spre.abs().min(3.0 * sbis.abs() - delta) {
+                // An accepted interpolation step below the tolerance means `xcur` is already
+                // within it of the root: stop here rather than spend an evaluation closing the
+                // bracket (SciPy's brentq steps by `delta` instead).
+                if stry.abs() < delta {
+                    return Some(Root {
+                        x: xcur,
+                        converged: true,
+                        evaluations: it,
+                    });
+                }
                 spre = scur;
                 scur = stry;
             } else {

@@ -367,6 +367,28 @@ impl Rotor {
         azimuth_rad: f64,
         nodes: &mut [NodeState],
     ) -> Result<()> {
+        self.solve_blade_from(op, azimuth_rad, nodes, false)
+    }
+
+    /// As [`solve_blade`](Self::solve_blade), starting each node's root search from the inflow
+    /// angle already in `nodes` (a neighbouring azimuth, or the previous time step). The root
+    /// is the same to the solver tolerance (2e-12 rad); the search needs fewer evaluations.
+    pub fn solve_blade_warm(
+        &self,
+        op: &OperatingPoint,
+        azimuth_rad: f64,
+        nodes: &mut [NodeState],
+    ) -> Result<()> {
+        self.solve_blade_from(op, azimuth_rad, nodes, true)
+    }
+
+    fn solve_blade_from(
+        &self,
+        op: &OperatingPoint,
+        azimuth_rad: f64,
+        nodes: &mut [NodeState],
+        warm: bool,
+    ) -> Result<()> {
         if nodes.len() != self.sections.len() {
             return Err(BemError::ShapeMismatch {
                 what: "node buffer",
@@ -391,7 +413,8 @@ impl Rotor {
             };
             let vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);
             let vy = v * (cy * st * sa - sy * ca) + op.rotor_speed_rad_s * z_az;
-            *node = self.solve_node(i, sec, vx, vy, op)?;
+            let start = if warm { Some(node.phi_rad) } else { None };
+            *node = self.solve_node(i, sec, vx, vy, op, start)?;
         }
         Ok(())
     }
@@ -403,6 +426,7 @@ impl Rotor {
         vx: f64,
         vy: f64,
         op: &OperatingPoint,
+        start: Option<f64>,
     ) -> Result<NodeState> {
         let airfoil = &self.airfoils[sec.airfoil];
         let o = &self.options;
@@ -441,12 +465,13 @@ impl Rotor {
         let phi = if op.rotor_speed_rad_s == 0.0 {
             PI / 2.0
         } else {
-            let root =
-                Self::bracket_and_solve(&residual, s.lambda_r).ok_or(BemError::Convergence {
+            let root = Self::bracket_and_solve(&residual, s.lambda_r, start).ok_or(
+                BemError::Convergence {
                     node: i,
                     r_m: sec.r_m,
                     reason: "no sign change of the residual in any of Ning's brackets",
-                })?;
+                },
+            )?;
             converged = root.converged;
             root.x
         };
@@ -495,40 +520,27 @@ impl Rotor {
         })
     }
 
-    /// Finds the inflow angle. A first evaluation at the momentum guess `tan(phi) = (2/3) / lambda_r`
-    /// (a = 1/3, no swirl) shrinks Ning's first bracket `(eps, pi/2]` to the side that holds the
-    /// root; where that fails, CCBlade's full sequence of brackets is tried.
-    fn bracket_and_solve(residual: &impl Fn(f64) -> f64, lambda_r: f64) -> Option<Root> {
-        const EPS: f64 = 1e-6;
-        const XTOL: f64 = 2e-12;
-        const RTOL: f64 = 4.0 * f64::EPSILON;
-        const MAX_ITER: u32 = 100;
+    /// Finds the inflow angle. The search starts at `start` (a previous solution) or else at
+    /// the momentum guess `tan(phi) = (2/3) / lambda_r` (a = 1/3, no swirl), and walks towards
+    /// the sign change inside Ning's first bracket `(eps, pi/2]` with growing steps; Brent then
+    /// works on the small bracket found. Where that fails, CCBlade's full sequence of brackets is
+    /// tried.
+    fn bracket_and_solve(
+        residual: &impl Fn(f64) -> f64,
+        lambda_r: f64,
+        start: Option<f64>,
+    ) -> Option<Root> {
         let half = PI / 2.0;
-        if lambda_r > 0.0 {
-            let guess = (2.0_f64 / 3.0).atan2(lambda_r).clamp(0.01, half - 0.01);
-            let fg = residual(guess);
-            if fg == 0.0 {
-                return Some(Root {
-                    x: guess,
-                    converged: true,
-                    evaluations: 1,
-                });
+        let from = match start {
+            Some(phi) if phi > EPS && phi < half => Some((phi, (0.1 * phi).max(1e-4))),
+            _ if lambda_r > 0.0 => {
+                let guess = (2.0_f64 / 3.0).atan2(lambda_r).clamp(0.01, half - 0.01);
+                Some((guess, 0.3 * guess))
             }
-            let (lo, hi) = if fg < 0.0 {
-                (guess, half)
-            } else {
-                (EPS, guess)
-            };
-            let (flo, fhi) = if fg < 0.0 {
-                (fg, residual(half))
-            } else {
-                (residual(EPS), fg)
-            };
-            if flo < 0.0 && fhi > 0.0 {
-                if let Some(root) = brentq(residual, lo, hi, flo, fhi, XTOL, RTOL, MAX_ITER) {
-                    return Some(root);
-                }
-            }
+            _ => None,
+        };
+        if let Some(root) = from.and_then(|(x, h)| walk_to_root(residual, x, h)) {
+            return Some(root);
         }
         // Ning (2014): the residual has a root in one of three brackets; CCBlade takes the
         // brake region only with f(-pi/4) < 0 < f(-eps).
@@ -589,7 +601,8 @@ impl Rotor {
         let mut acc = BladeIntegrals::default();
         for j in 0..n_sec {
             let azimuth = 2.0 * PI * j as f64 / n_sec as f64;
-            self.solve_blade(op, azimuth, scratch)?;
+            // Each sector starts from the one before: the inflow changes little between them.
+            self.solve_blade_from(op, azimuth, scratch, j > 0)?;
             let b = self.integrate(scratch);
             acc.axial_n += b.axial_n;
             acc.torque_nm += b.torque_nm;
@@ -718,6 +731,52 @@ impl Rotor {
             integrals,
             hub_force_n: [f.x, f.y, f.z],
         })
+    }
+}
+
+const EPS: f64 = 1e-6;
+const XTOL: f64 = 2e-12;
+const RTOL: f64 = 4.0 * f64::EPSILON;
+const MAX_ITER: u32 = 100;
+
+/// From `x` with residual rising through the root (Ning's first bracket), steps towards the sign
+/// change, quadrupling the step each time, and hands the bracket to Brent. `None` when the
+/// walk reaches the edge of `(eps, pi/2]` without a sign change.
+fn walk_to_root(residual: &impl Fn(f64) -> f64, x: f64, step: f64) -> Option<Root> {
+    let half = PI / 2.0;
+    let (mut x0, mut f0, mut h) = (x, residual(x), step);
+    if f0 == 0.0 {
+        return Some(Root {
+            x: x0,
+            converged: true,
+            evaluations: 1,
+        });
+    }
+    let up = f0 < 0.0;
+    loop {
+        let x1 = if up {
+            (x0 + h).min(half)
+        } else {
+            (x0 - h).max(EPS)
+        };
+        let f1 = residual(x1);
+        if f1 == 0.0 {
+            return Some(Root {
+                x: x1,
+                converged: true,
+                evaluations: 1,
+            });
+        }
+        if up && f1 > 0.0 {
+            return brentq(residual, x0, x1, f0, f1, XTOL, RTOL, MAX_ITER);
+        }
+        if !up && f1 < 0.0 {
+            return brentq(residual, x1, x0, f1, f0, XTOL, RTOL, MAX_ITER);
+        }
+        if x1 == half || x1 == EPS || f1.is_nan() {
+            return None;
+        }
+        (x0, f0, h) = (x1, f1, 4.0 * h);
     }
 }
 

@@ -82,3 +82,22 @@ fn batch_equals_scalar() {
         assert_eq!(rotor.evaluate(op).unwrap().0, *b);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn warm_start_finds_the_same_root(u in 3.0f64..25.0, tsr in 1.0f64..14.0, pitch_deg in -2.0f64..30.0, az0 in 0.0f64..6.3, az1 in 0.0f64..6.3) {
+        let rotor = &rotors()[1];
+        let op = OperatingPoint { wind_speed_m_s: u, rotor_speed_rad_s: tsr * u / 63.0, pitch_rad: pitch_deg.to_radians() };
+        let n = rotor.sections().len();
+        let mut cold = vec![NodeState::default(); n];
+        rotor.solve_blade(&op, az1, &mut cold).unwrap();
+        let mut warm = vec![NodeState::default(); n];
+        rotor.solve_blade(&op, az0, &mut warm).unwrap();
+        rotor.solve_blade_warm(&op, az1, &mut warm).unwrap();
+        for (c, w) in cold.iter().zip(&warm) {
+            prop_assert!((c.phi_rad - w.phi_rad).abs() < 1e-10, "{} vs {}", c.phi_rad, w.phi_rad);
+        }
+    }
+}
