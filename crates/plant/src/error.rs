@@ -1,0 +1,68 @@
+//! The one error type of the plant crate.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `turbo-plant`. Variants carry the offending values.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlantError {
+    /// An error of the aerodynamics core.
+    #[error(transparent)]
+    Bem(#[from] turbo_bem::BemError),
+
+    #[error("{name} must be finite, got {value}")]
+    NonFinite { name: &'static str, value: f64 },
+
+    #[error("{name} = {value} is out of range: {expected}")]
+    OutOfRange {
+        name: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+
+    #[error("shape mismatch: {what} (expected {expected}, got {got})")]
+    ShapeMismatch {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+
+    /// A configuration file could not be parsed.
+    #[error("{}: {message}", path.display())]
+    Config { path: PathBuf, message: String },
+
+    /// A wind file is malformed; `offset` is a 1-based line for text files, a byte offset for
+    /// binary ones.
+    #[error("{}: {unit} {offset}: {message}", path.display())]
+    WindFile {
+        path: PathBuf,
+        unit: &'static str,
+        offset: u64,
+        message: String,
+    },
+
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+pub type Result<T, E = PlantError> = std::result::Result<T, E>;
+
+pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(PlantError::NonFinite { name, value })
+    }
+}
+
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
+    if finite(name, value)? > 0.0 {
+        Ok(value)
+    } else {
+        Err(PlantError::OutOfRange { name, value, expected: "> 0" })
+    }
+}

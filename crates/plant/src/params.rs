@@ -1,0 +1,147 @@
+//! Turbine parameters, as a typed struct that loads from TOML or JSON.
+//!
+//! NREL 5-MW values: Jonkman et al. 2009, NREL/TP-500-38060 (Tables 1-1, 5-1, 7-1); users with
+//! an OpenFAST deck take them from ElastoDyn (`RotSpeed`, `GBRatio`, `HubIner`, `GenIner`, blade
+//! inertia) and ServoDyn (`GenEff`, `VS_RtGnSp`, `VS_RtTq`, `VS_MaxRat`, `PitchRate`).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{positive, PlantError, Result};
+
+/// Drivetrain, generator, actuator and operating limits. SI units, radians.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TurbineParams {
+    /// Rotor inertia about the shaft (hub and blades), kg m^2.
+    pub rotor_inertia_kg_m2: f64,
+    /// Generator inertia about the high-speed shaft, kg m^2.
+    pub generator_inertia_kg_m2: f64,
+    /// Gearbox ratio N (generator speed / rotor speed).
+    pub gearbox_ratio: f64,
+    /// Generator efficiency eta: P_g = eta * tau_gen * N * omega.
+    pub generator_efficiency: f64,
+    pub rated_power_w: f64,
+    pub rated_rotor_speed_rad_s: f64,
+    pub rated_generator_torque_nm: f64,
+    pub max_generator_torque_nm: f64,
+    pub max_generator_torque_rate_nm_s: f64,
+    pub min_pitch_rad: f64,
+    pub max_pitch_rad: f64,
+    pub max_pitch_rate_rad_s: f64,
+    pub air_density_kg_m3: f64,
+    /// Over-speed limit for the termination flag, rad/s.
+    pub max_rotor_speed_rad_s: f64,
+}
+
+const RPM: f64 = std::f64::consts::PI / 30.0;
+
+impl TurbineParams {
+    /// The NREL 5-MW reference turbine.
+    pub fn nrel5mw() -> Self {
+        Self {
+            rotor_inertia_kg_m2: 38_759_227.0,
+            generator_inertia_kg_m2: 534.116,
+            gearbox_ratio: 97.0,
+            generator_efficiency: 0.944,
+            rated_power_w: 5.0e6,
+            rated_rotor_speed_rad_s: 12.1 * RPM,
+            rated_generator_torque_nm: 43_093.55,
+            max_generator_torque_nm: 47_402.91,
+            max_generator_torque_rate_nm_s: 15_000.0,
+            min_pitch_rad: 0.0,
+            max_pitch_rad: 90.0_f64.to_radians(),
+            max_pitch_rate_rad_s: 8.0_f64.to_radians(),
+            air_density_kg_m3: 1.225,
+            // 20 % over rated, a common over-speed trip level.
+            max_rotor_speed_rad_s: 1.2 * 12.1 * RPM,
+        }
+    }
+
+    /// Inertia referred to the low-speed shaft, `J_rotor + N^2 J_gen`, kg m^2.
+    pub fn total_inertia_kg_m2(&self) -> f64 {
+        self.rotor_inertia_kg_m2 + self.gearbox_ratio.powi(2) * self.generator_inertia_kg_m2
+    }
+
+    /// Checks every value once.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2),
+            ("gearbox_ratio", self.gearbox_ratio),
+            ("generator_efficiency", self.generator_efficiency),
+            ("rated_power_w", self.rated_power_w),
+            ("rated_rotor_speed_rad_s", self.rated_rotor_speed_rad_s),
+            ("rated_generator_torque_nm", self.rated_generator_torque_nm),
+            ("max_generator_torque_nm", self.max_generator_torque_nm),
+            ("max_generator_torque_rate_nm_s", self.max_generator_torque_rate_nm_s),
+            ("max_pitch_rate_rad_s", self.max_pitch_rate_rad_s),
+            ("air_density_kg_m3", self.air_density_kg_m3),
+            ("max_rotor_speed_rad_s", self.max_rotor_speed_rad_s),
+        ] {
+            positive(name, v)?;
+        }
+        if !(self.generator_inertia_kg_m2 >= 0.0) {
+            return Err(PlantError::OutOfRange { name: "generator_inertia_kg_m2", value: self.generator_inertia_kg_m2, expected: ">= 0" });
+        }
+        if self.generator_efficiency > 1.0 {
+            return Err(PlantError::OutOfRange { name: "generator_efficiency", value: self.generator_efficiency, expected: "<= 1" });
+        }
+        if !(self.min_pitch_rad.is_finite() && self.max_pitch_rad.is_finite() && self.min_pitch_rad < self.max_pitch_rad) {
+            return Err(PlantError::OutOfRange { name: "max_pitch_rad", value: self.max_pitch_rad, expected: "finite and > min_pitch_rad" });
+        }
+        Ok(())
+    }
+
+    /// Loads from a `.toml` or `.json` file (by extension); every field is required.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| PlantError::Io { path: path.to_owned(), source })?;
+        let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        let params: Self = if is_json {
+            serde_json::from_str(&text).map_err(|e| PlantError::Config { path: path.to_owned(), message: e.to_string() })?
+        } else {
+            toml::from_str(&text).map_err(|e| PlantError::Config { path: path.to_owned(), message: e.to_string() })?
+        };
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// TOML text of these parameters (the format [`load`](Self::load) reads).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+impl Default for TurbineParams {
+    fn default() -> Self {
+        Self::nrel5mw()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_and_json_round_trip() {
+        let p = TurbineParams::nrel5mw();
+        let dir = std::env::temp_dir().join(format!("turbo-params-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let t = dir.join("p.toml");
+        std::fs::write(&t, p.to_toml()).unwrap();
+        assert_eq!(TurbineParams::load(&t).unwrap(), p);
+        let j = dir.join("p.json");
+        std::fs::write(&j, serde_json::to_string(&p).unwrap()).unwrap();
+        assert_eq!(TurbineParams::load(&j).unwrap(), p);
+        std::fs::write(&t, "gearbox_ratio = 97.0\n").unwrap();
+        let err = TurbineParams::load(&t).unwrap_err().to_string();
+        assert!(err.contains("missing field"), "{err}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn inertia_referred_to_low_speed_shaft() {
+        let p = TurbineParams::nrel5mw();
+        assert!((p.total_inertia_kg_m2() - (38_759_227.0 + 97.0 * 97.0 * 534.116)).abs() < 1e-6);
+    }
+}

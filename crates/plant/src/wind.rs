@@ -1,0 +1,403 @@
+//! Hub-height wind: IEC 61400-1 Kaimal turbulence, deterministic shapes, and readers for the
+//! wind files users already have (TurbSim `.bts`, InflowWind uniform `.hh`/`.wnd`, CSV).
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rustfft::num_complex::Complex64;
+use rustfft::FftPlannerScalar;
+
+use crate::error::{finite, positive, PlantError, Result};
+
+/// A wind-speed record: samples `speed_m_s[k]` at times `time_s[k]` (strictly increasing).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindSeries {
+    time_s: Vec<f64>,
+    speed_m_s: Vec<f64>,
+}
+
+/// IEC 61400-1 (ed. 3) turbulence categories: the reference intensity `I_ref`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TurbulenceClass {
+    A,
+    B,
+    C,
+}
+
+impl TurbulenceClass {
+    pub fn reference_intensity(self) -> f64 {
+        match self {
+            Self::A => 0.16,
+            Self::B => 0.14,
+            Self::C => 0.12,
+        }
+    }
+}
+
+/// A Kaimal hub-height turbulence record (IEC 61400-1 ed. 3, normal turbulence model).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kaimal {
+    pub mean_m_s: f64,
+    pub class: TurbulenceClass,
+    pub hub_height_m: f64,
+    pub duration_s: f64,
+    pub dt_s: f64,
+}
+
+impl Kaimal {
+    /// NTM standard deviation: `sigma1 = I_ref (0.75 V_hub + 5.6 m/s)`.
+    pub fn sigma_m_s(&self) -> f64 {
+        self.class.reference_intensity() * (0.75 * self.mean_m_s + 5.6)
+    }
+
+    /// Longitudinal integral scale `L_u = 8.1 Lambda_1`, `Lambda_1 = 0.7 min(z, 60 m)`.
+    pub fn length_scale_m(&self) -> f64 {
+        8.1 * 0.7 * self.hub_height_m.min(60.0)
+    }
+
+    /// One-sided Kaimal spectrum `S(f) = 4 sigma^2 (L/V) / (1 + 6 f L / V)^(5/3)`, (m/s)^2/Hz.
+    pub fn psd(&self, f_hz: f64) -> f64 {
+        let lv = self.length_scale_m() / self.mean_m_s;
+        4.0 * self.sigma_m_s().powi(2) * lv / (1.0 + 6.0 * f_hz * lv).powf(5.0 / 3.0)
+    }
+
+    fn validate(&self) -> Result<usize> {
+        positive("mean wind speed", self.mean_m_s)?;
+        positive("hub height", self.hub_height_m)?;
+        positive("duration", self.duration_s)?;
+        positive("dt", self.dt_s)?;
+        let n = (self.duration_s / self.dt_s).round() as usize + 1;
+        if n < 2 || n > 50_000_000 {
+            return Err(PlantError::OutOfRange { name: "duration / dt", value: n as f64, expected: "2 to 5e7 samples" });
+        }
+        Ok(n)
+    }
+
+    /// A record reproducible bit for bit from `seed`: random phases on the Kaimal amplitudes,
+    /// summed by an inverse FFT (the scalar planner, so no CPU-dependent SIMD paths).
+    pub fn generate(&self, seed: u64) -> Result<WindSeries> {
+        let n = self.validate()?;
+        let df = 1.0 / (n as f64 * self.dt_s);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut spec = vec![Complex64::new(0.0, 0.0); n];
+        for (k, c) in spec.iter_mut().enumerate().take(n.div_ceil(2)).skip(1) {
+            let amp = (2.0 * self.psd(k as f64 * df) * df).sqrt();
+            let phase = rng.random::<f64>() * 2.0 * PI;
+            *c = Complex64::from_polar(amp, phase);
+        }
+        FftPlannerScalar::new().plan_fft_inverse(n).process(&mut spec);
+        let time_s = (0..n).map(|k| k as f64 * self.dt_s).collect();
+        let speed_m_s = spec.iter().map(|c| self.mean_m_s + c.re).collect();
+        Ok(WindSeries { time_s, speed_m_s })
+    }
+}
+
+impl WindSeries {
+    /// Checks that times increase strictly and every value is finite.
+    pub fn new(time_s: Vec<f64>, speed_m_s: Vec<f64>) -> Result<Self> {
+        if time_s.len() != speed_m_s.len() {
+            return Err(PlantError::ShapeMismatch { what: "wind speeds vs times", expected: time_s.len(), got: speed_m_s.len() });
+        }
+        if time_s.is_empty() {
+            return Err(PlantError::ShapeMismatch { what: "wind record needs at least 1 sample", expected: 1, got: 0 });
+        }
+        for k in 0..time_s.len() {
+            finite("wind time", time_s[k])?;
+            finite("wind speed", speed_m_s[k])?;
+            if k > 0 && time_s[k] <= time_s[k - 1] {
+                return Err(PlantError::OutOfRange { name: "wind time", value: time_s[k], expected: "strictly increasing times" });
+            }
+        }
+        Ok(Self { time_s, speed_m_s })
+    }
+
+    pub fn steady(speed_m_s: f64) -> Result<Self> {
+        finite("wind speed", speed_m_s)?;
+        Ok(Self { time_s: vec![0.0], speed_m_s: vec![speed_m_s] })
+    }
+
+    /// `from` until `at_s`, then `to`.
+    pub fn step(from_m_s: f64, to_m_s: f64, at_s: f64) -> Result<Self> {
+        finite("step time", at_s)?;
+        Self::new(vec![0.0_f64.min(at_s - 1.0), at_s, at_s + 1e-9], vec![from_m_s, from_m_s, to_m_s])
+    }
+
+    /// `from` until `start_s`, linear to `to` at `end_s`, then `to`.
+    pub fn ramp(from_m_s: f64, to_m_s: f64, start_s: f64, end_s: f64) -> Result<Self> {
+        if !(end_s > start_s) {
+            return Err(PlantError::OutOfRange { name: "ramp end", value: end_s, expected: "> ramp start" });
+        }
+        Self::new(vec![0.0_f64.min(start_s - 1.0), start_s, end_s], vec![from_m_s, from_m_s, to_m_s])
+    }
+
+    pub fn times(&self) -> &[f64] {
+        &self.time_s
+    }
+
+    pub fn speeds(&self) -> &[f64] {
+        &self.speed_m_s
+    }
+
+    /// Speed at `t_s`, linear between samples, held before the first and after the last.
+    pub fn at(&self, t_s: f64) -> f64 {
+        let t = &self.time_s;
+        let i = t.partition_point(|&x| x <= t_s);
+        if i == 0 {
+            return self.speed_m_s[0];
+        }
+        if i == t.len() {
+            return self.speed_m_s[t.len() - 1];
+        }
+        let f = (t_s - t[i - 1]) / (t[i] - t[i - 1]);
+        self.speed_m_s[i - 1] + f * (self.speed_m_s[i] - self.speed_m_s[i - 1])
+    }
+
+    /// Samples at `t0 + k dt`, `k = 0..n`.
+    pub fn resample(&self, t0_s: f64, dt_s: f64, n: usize) -> Vec<f64> {
+        (0..n).map(|k| self.at(t0_s + k as f64 * dt_s)).collect()
+    }
+
+    /// CSV with columns `time_s, wind_speed_m_s` (an optional header row, `#` comments).
+    pub fn read_csv(path: &Path) -> Result<Self> {
+        let text = read_text(path)?;
+        let mut t = Vec::new();
+        let mut u = Vec::new();
+        for (i, line) in text.lines().enumerate() {
+            let l = line.trim();
+            if l.is_empty() || l.starts_with('#') {
+                continue;
+            }
+            let f: Vec<&str> = l.split(',').map(str::trim).collect();
+            let parsed: Option<Vec<f64>> = f.iter().take(2).map(|s| s.parse().ok()).collect();
+            match parsed {
+                Some(v) if v.len() == 2 => {
+                    t.push(v[0]);
+                    u.push(v[1]);
+                }
+                _ if t.is_empty() && f.first().is_some_and(|s| s.parse::<f64>().is_err()) => {}
+                _ => return Err(line_err(path, i, format!("expected `time_s, wind_speed_m_s`, got `{l}`"))),
+            }
+        }
+        Self::from_columns(path, t, u)
+    }
+
+    /// InflowWind uniform wind (`.hh`, `.wnd`): `!` comments, then rows of time, speed and
+    /// further columns (direction, shears, gust) that a hub-height record does not use.
+    pub fn read_uniform_wind(path: &Path) -> Result<Self> {
+        let text = read_text(path)?;
+        let mut t = Vec::new();
+        let mut u = Vec::new();
+        for (i, line) in text.lines().enumerate() {
+            let l = line.trim();
+            if l.is_empty() || l.starts_with('!') || l.starts_with('#') {
+                continue;
+            }
+            let v: Option<Vec<f64>> = l.split_whitespace().map(|s| s.parse().ok()).collect();
+            match v {
+                Some(v) if v.len() >= 2 => {
+                    t.push(v[0]);
+                    u.push(v[1]);
+                }
+                _ => return Err(line_err(path, i, format!("expected time and wind speed columns, got `{l}`"))),
+            }
+        }
+        Self::from_columns(path, t, u)
+    }
+
+    fn from_columns(path: &Path, t: Vec<f64>, u: Vec<f64>) -> Result<Self> {
+        if t.is_empty() {
+            return Err(line_err(path, 0, "no wind samples".to_owned()));
+        }
+        for k in 1..t.len() {
+            if t[k] <= t[k - 1] {
+                return Err(PlantError::WindFile { path: path.to_owned(), unit: "sample", offset: k as u64 + 1, message: format!("time {} s does not increase", t[k]) });
+            }
+        }
+        Self::new(t, u)
+    }
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| PlantError::Io { path: path.to_owned(), source })
+}
+
+fn line_err(path: &Path, i: usize, message: String) -> PlantError {
+    PlantError::WindFile { path: path.to_owned(), unit: "line", offset: i as u64 + 1, message }
+}
+
+/// Which velocity a TurbSim full field reduces to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FieldReduction {
+    /// The grid point nearest the hub.
+    HubPoint,
+    /// The mean over grid points within `radius_m` of the hub.
+    DiscAverage { radius_m: f64 },
+}
+
+/// Reads the longitudinal velocity of a TurbSim binary full field (`.bts`) and reduces it to
+/// one hub-height record.
+pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSeries> {
+    let bytes = std::fs::read(path).map_err(|source| PlantError::Io { path: path.to_owned(), source })?;
+    let mut r = Reader { bytes: &bytes, pos: 0, path };
+    let id = r.i16()?;
+    if !(7..=8).contains(&id) {
+        return Err(r.err(0, format!("not a TurbSim .bts file (format identifier {id}, expected 7 or 8)")));
+    }
+    let nz = r.count()?;
+    let ny = r.count()?;
+    let ntwr = r.i32()?;
+    let nt = r.count()?;
+    let ntwr = usize::try_from(ntwr).map_err(|_| r.err(10, format!("negative tower point count {ntwr}")))?;
+    let dz = f64::from(r.f32()?);
+    let dy = f64::from(r.f32()?);
+    let dt = f64::from(r.f32()?);
+    let _uhub = r.f32()?;
+    let zhub = f64::from(r.f32()?);
+    let z0 = f64::from(r.f32()?);
+    let mut slope = [0.0; 3];
+    let mut offset = [0.0; 3];
+    for k in 0..3 {
+        slope[k] = f64::from(r.f32()?);
+        offset[k] = f64::from(r.f32()?);
+    }
+    if !(dt > 0.0) || slope[0] == 0.0 {
+        return Err(r.err(r.pos as u64, format!("invalid header (dt = {dt}, u scale = {})", slope[0])));
+    }
+    let nchar = r.count_allow_zero()?;
+    r.skip(nchar)?;
+    let per_step = (nz * ny + ntwr) * 3;
+    let need = per_step.checked_mul(nt).and_then(|v| v.checked_mul(2)).ok_or_else(|| r.err(r.pos as u64, "grid too large".to_owned()))?;
+    if bytes.len() - r.pos < need {
+        return Err(r.err(bytes.len() as u64, format!("file ends early: {} bytes of velocity data, {need} needed for {nt} steps of {nz} x {ny} points", bytes.len() - r.pos)));
+    }
+    // Grid: y across, z up; the grid is centred on the hub laterally, starting at z0 vertically.
+    let y = |j: usize| (j as f64 - (ny as f64 - 1.0) / 2.0) * dy;
+    let z = |i: usize| z0 + i as f64 * dz;
+    let points: Vec<usize> = match reduction {
+        FieldReduction::HubPoint => {
+            let mut best = (f64::INFINITY, 0);
+            for i in 0..nz {
+                for j in 0..ny {
+                    let d = y(j).hypot(z(i) - zhub);
+                    if d < best.0 {
+                        best = (d, i * ny + j);
+                    }
+                }
+            }
+            vec![best.1]
+        }
+        FieldReduction::DiscAverage { radius_m } => {
+            positive("disc radius", radius_m)?;
+            let pts: Vec<usize> = (0..nz).flat_map(|i| (0..ny).map(move |j| (i, j))).filter(|&(i, j)| y(j).hypot(z(i) - zhub) <= radius_m).map(|(i, j)| i * ny + j).collect();
+            if pts.is_empty() {
+                return Err(r.err(0, format!("no grid point lies within {radius_m} m of the hub")));
+            }
+            pts
+        }
+    };
+    let data = &bytes[r.pos..];
+    let u_at = |step: usize, point: usize| {
+        let k = 2 * (step * per_step + point * 3);
+        let raw = i16::from_le_bytes([data[k], data[k + 1]]);
+        (f64::from(raw) - offset[0]) / slope[0]
+    };
+    let speed: Vec<f64> = (0..nt).map(|s| points.iter().map(|&p| u_at(s, p)).sum::<f64>() / points.len() as f64).collect();
+    let time: Vec<f64> = (0..nt).map(|s| s as f64 * dt).collect();
+    WindSeries::new(time, speed)
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    path: &'a Path,
+}
+
+impl Reader<'_> {
+    fn err(&self, offset: u64, message: String) -> PlantError {
+        PlantError::WindFile { path: self.path.to_owned(), unit: "byte", offset, message }
+    }
+    fn take<const N: usize>(&mut self) -> Result<[u8; N]> {
+        let end = self.pos + N;
+        let b = self.bytes.get(self.pos..end).ok_or_else(|| self.err(self.pos as u64, "file ends inside the header".to_owned()))?;
+        self.pos = end;
+        let mut out = [0u8; N];
+        out.copy_from_slice(b);
+        Ok(out)
+    }
+    fn i16(&mut self) -> Result<i16> {
+        Ok(i16::from_le_bytes(self.take()?))
+    }
+    fn i32(&mut self) -> Result<i32> {
+        Ok(i32::from_le_bytes(self.take()?))
+    }
+    fn f32(&mut self) -> Result<f32> {
+        Ok(f32::from_le_bytes(self.take()?))
+    }
+    fn count(&mut self) -> Result<usize> {
+        let at = self.pos as u64;
+        let v = self.i32()?;
+        match usize::try_from(v) {
+            Ok(n) if n > 0 => Ok(n),
+            _ => Err(self.err(at, format!("expected a positive count, got {v}"))),
+        }
+    }
+    fn count_allow_zero(&mut self) -> Result<usize> {
+        let at = self.pos as u64;
+        let v = self.i32()?;
+        usize::try_from(v).map_err(|_| self.err(at, format!("expected a count, got {v}")))
+    }
+    fn skip(&mut self, n: usize) -> Result<()> {
+        if self.pos + n > self.bytes.len() {
+            return Err(self.err(self.pos as u64, "file ends inside the description".to_owned()));
+        }
+        self.pos += n;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(class: TurbulenceClass, duration_s: f64) -> Kaimal {
+        Kaimal { mean_m_s: 10.5, class, hub_height_m: 90.0, duration_s, dt_s: 0.025 }
+    }
+
+    #[test]
+    fn reproducible_from_seed() {
+        let k = spec(TurbulenceClass::B, 100.0);
+        assert_eq!(k.generate(7).unwrap(), k.generate(7).unwrap());
+        assert_ne!(k.generate(7).unwrap(), k.generate(8).unwrap());
+        assert_eq!(k.generate(7).unwrap().speeds().len(), 4001);
+    }
+
+    #[test]
+    fn mean_and_intensity() {
+        // Long records: the variance below 1/T is negligible; TI within 5 % of the target.
+        for class in [TurbulenceClass::A, TurbulenceClass::C] {
+            let k = spec(class, 3600.0);
+            let mut ti = 0.0;
+            for seed in 0..8 {
+                let u = k.generate(seed).unwrap();
+                let s = u.speeds();
+                let mean = s.iter().sum::<f64>() / s.len() as f64;
+                let var = s.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / s.len() as f64;
+                assert!((mean - 10.5).abs() < 1e-9);
+                ti += var.sqrt() / mean / 8.0;
+            }
+            let target = k.sigma_m_s() / 10.5;
+            assert!((ti / target - 1.0).abs() < 0.05, "{class:?}: TI {ti} vs {target}");
+        }
+    }
+
+    #[test]
+    fn step_and_ramp_shapes() {
+        let s = WindSeries::step(8.0, 12.0, 10.0).unwrap();
+        assert_eq!((s.at(0.0), s.at(9.99), s.at(10.1), s.at(1e6)), (8.0, 8.0, 12.0, 12.0));
+        let r = WindSeries::ramp(8.0, 12.0, 10.0, 20.0).unwrap();
+        assert!((r.at(15.0) - 10.0).abs() < 1e-12);
+        assert_eq!(WindSeries::steady(9.0).unwrap().at(123.0), 9.0);
+    }
+}
