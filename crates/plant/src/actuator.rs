@@ -43,7 +43,11 @@ mod tests {
 
     #[test]
     fn clips_rate_and_range() {
-        let a = Actuator { min: 0.0, max: 1.0, rate_max: 2.0 };
+        let a = Actuator {
+            min: 0.0,
+            max: 1.0,
+            rate_max: 2.0,
+        };
         let (x, r, s) = a.step(0.5, 10.0, 0.1);
         assert!((x - 0.7).abs() < 1e-15 && (r - 2.0).abs() < 1e-12 && s.rate && !s.range);
         let (x, _, s) = a.step(0.95, 2.0, 0.1);

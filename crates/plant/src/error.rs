@@ -63,6 +63,10 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
     if finite(name, value)? > 0.0 {
         Ok(value)
     } else {
-        Err(PlantError::OutOfRange { name, value, expected: "> 0" })
+        Err(PlantError::OutOfRange {
+            name,
+            value,
+            expected: "> 0",
+        })
     }
 }

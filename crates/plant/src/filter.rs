@@ -16,11 +16,19 @@ impl Sos {
     /// A Butterworth low-pass of `order` (1..=8) with cutoff `cutoff_hz` at sample rate `fs_hz`.
     pub fn butter_lowpass(order: usize, cutoff_hz: f64, fs_hz: f64) -> Result<Self> {
         if !(1..=8).contains(&order) {
-            return Err(PlantError::OutOfRange { name: "filter order", value: order as f64, expected: "1..=8" });
+            return Err(PlantError::OutOfRange {
+                name: "filter order",
+                value: order as f64,
+                expected: "1..=8",
+            });
         }
         let wn = 2.0 * cutoff_hz / fs_hz;
         if !(wn > 0.0 && wn < 1.0) {
-            return Err(PlantError::OutOfRange { name: "filter cutoff", value: cutoff_hz, expected: "between 0 and the Nyquist frequency" });
+            return Err(PlantError::OutOfRange {
+                name: "filter cutoff",
+                value: cutoff_hz,
+                expected: "between 0 and the Nyquist frequency",
+            });
         }
         let n = order as i32;
         // SciPy works at fs = 2: warped = 2 fs tan(pi wn / fs).
@@ -30,7 +38,10 @@ impl Sos {
         let mut poles = Vec::with_capacity(order);
         let mut denom = Complex64::new(1.0, 0.0);
         for m in (-n + 1..n).step_by(2) {
-            let p = -Complex64::from_polar(1.0, std::f64::consts::PI * f64::from(m) / (2.0 * f64::from(n))) * warped;
+            let p = -Complex64::from_polar(
+                1.0,
+                std::f64::consts::PI * f64::from(m) / (2.0 * f64::from(n)),
+            ) * warped;
             denom *= fs2 - p;
             poles.push((fs2 + p) / (fs2 - p));
         }
@@ -50,7 +61,8 @@ impl Sos {
 
     /// The seed's measurement filter: 5th order, 0.25 Hz, at 40 Hz.
     pub fn seed_wind_filter() -> Self {
-        Self::butter_lowpass(5, 0.25, 40.0).unwrap_or_else(|_| unreachable!("valid constant design"))
+        Self::butter_lowpass(5, 0.25, 40.0)
+            .unwrap_or_else(|_| unreachable!("valid constant design"))
     }
 
     pub fn sections(&self) -> &[[f64; 5]] {
@@ -59,7 +71,10 @@ impl Sos {
 
     /// Gain at zero frequency.
     pub fn dc_gain(&self) -> f64 {
-        self.sections.iter().map(|s| (s[0] + s[1] + s[2]) / (1.0 + s[3] + s[4])).product()
+        self.sections
+            .iter()
+            .map(|s| (s[0] + s[1] + s[2]) / (1.0 + s[3] + s[4]))
+            .product()
     }
 }
 
@@ -72,7 +87,9 @@ pub struct SosState {
 impl SosState {
     /// Zero state (SciPy's `sosfilt` default).
     pub fn zeros(sos: &Sos) -> Self {
-        Self { z: vec![[0.0; 2]; sos.sections.len()] }
+        Self {
+            z: vec![[0.0; 2]; sos.sections.len()],
+        }
     }
 
     /// The steady state for a constant input `x0` (SciPy's `sosfilt_zi(sos) * x0`).
@@ -111,16 +128,27 @@ mod tests {
     use super::*;
 
     // scipy 1.17: butter(5, 0.25, fs=40, output="sos"), sosfilt(sos, 10.5 + sin(0.3 k)), k = 0..40.
-    const SCIPY_OUT: [(usize, f64); 4] = [(0, 2.877_534_557_167_635_5e-8), (1, 3.136_819_720_628_022e-7), (5, 4.564_182_784_434_064_4e-5), (39, 3.335_082_932_573_058_5e-1)];
+    const SCIPY_OUT: [(usize, f64); 4] = [
+        (0, 2.877_534_557_167_635_5e-8),
+        (1, 3.136_819_720_628_022e-7),
+        (5, 4.564_182_784_434_064_4e-5),
+        (39, 3.335_082_932_573_058_5e-1),
+    ];
 
     #[test]
     fn matches_scipy_sosfilt() {
         let sos = Sos::seed_wind_filter();
         assert_eq!(sos.sections().len(), 3);
         let mut st = SosState::zeros(&sos);
-        let out: Vec<f64> = (0..40).map(|k| st.step(&sos, 10.5 + (0.3 * f64::from(k)).sin())).collect();
+        let out: Vec<f64> = (0..40)
+            .map(|k| st.step(&sos, 10.5 + (0.3 * f64::from(k)).sin()))
+            .collect();
         for (k, want) in SCIPY_OUT {
-            assert!((out[k] - want).abs() < 1e-12 * want.abs().max(1.0), "{k}: {} vs {want}", out[k]);
+            assert!(
+                (out[k] - want).abs() < 1e-12 * want.abs().max(1.0),
+                "{k}: {} vs {want}",
+                out[k]
+            );
         }
         assert!((sos.dc_gain() - 1.0).abs() < 1e-12);
     }

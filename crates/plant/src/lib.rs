@@ -3,9 +3,15 @@
 //! environments. SI units, radians.
 
 pub mod actuator;
+pub mod aero;
+pub mod controller;
+pub mod env;
 pub mod error;
 pub mod filter;
 pub mod params;
+pub mod plant;
+pub mod reward;
+pub mod rollout;
 pub mod wind;
 
 pub use error::{PlantError, Result};

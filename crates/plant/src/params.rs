@@ -74,7 +74,10 @@ impl TurbineParams {
             ("rated_rotor_speed_rad_s", self.rated_rotor_speed_rad_s),
             ("rated_generator_torque_nm", self.rated_generator_torque_nm),
             ("max_generator_torque_nm", self.max_generator_torque_nm),
-            ("max_generator_torque_rate_nm_s", self.max_generator_torque_rate_nm_s),
+            (
+                "max_generator_torque_rate_nm_s",
+                self.max_generator_torque_rate_nm_s,
+            ),
             ("max_pitch_rate_rad_s", self.max_pitch_rate_rad_s),
             ("air_density_kg_m3", self.air_density_kg_m3),
             ("max_rotor_speed_rad_s", self.max_rotor_speed_rad_s),
@@ -82,25 +85,51 @@ impl TurbineParams {
             positive(name, v)?;
         }
         if !(self.generator_inertia_kg_m2 >= 0.0) {
-            return Err(PlantError::OutOfRange { name: "generator_inertia_kg_m2", value: self.generator_inertia_kg_m2, expected: ">= 0" });
+            return Err(PlantError::OutOfRange {
+                name: "generator_inertia_kg_m2",
+                value: self.generator_inertia_kg_m2,
+                expected: ">= 0",
+            });
         }
         if self.generator_efficiency > 1.0 {
-            return Err(PlantError::OutOfRange { name: "generator_efficiency", value: self.generator_efficiency, expected: "<= 1" });
+            return Err(PlantError::OutOfRange {
+                name: "generator_efficiency",
+                value: self.generator_efficiency,
+                expected: "<= 1",
+            });
         }
-        if !(self.min_pitch_rad.is_finite() && self.max_pitch_rad.is_finite() && self.min_pitch_rad < self.max_pitch_rad) {
-            return Err(PlantError::OutOfRange { name: "max_pitch_rad", value: self.max_pitch_rad, expected: "finite and > min_pitch_rad" });
+        if !(self.min_pitch_rad.is_finite()
+            && self.max_pitch_rad.is_finite()
+            && self.min_pitch_rad < self.max_pitch_rad)
+        {
+            return Err(PlantError::OutOfRange {
+                name: "max_pitch_rad",
+                value: self.max_pitch_rad,
+                expected: "finite and > min_pitch_rad",
+            });
         }
         Ok(())
     }
 
     /// Loads from a `.toml` or `.json` file (by extension); every field is required.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlantError::Io { path: path.to_owned(), source })?;
-        let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        let text = std::fs::read_to_string(path).map_err(|source| PlantError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let is_json = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"));
         let params: Self = if is_json {
-            serde_json::from_str(&text).map_err(|e| PlantError::Config { path: path.to_owned(), message: e.to_string() })?
+            serde_json::from_str(&text).map_err(|e| PlantError::Config {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?
         } else {
-            toml::from_str(&text).map_err(|e| PlantError::Config { path: path.to_owned(), message: e.to_string() })?
+            toml::from_str(&text).map_err(|e| PlantError::Config {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?
         };
         params.validate()?;
         Ok(params)

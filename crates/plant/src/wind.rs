@@ -68,15 +68,20 @@ impl Kaimal {
         positive("hub height", self.hub_height_m)?;
         positive("duration", self.duration_s)?;
         positive("dt", self.dt_s)?;
-        let n = (self.duration_s / self.dt_s).round() as usize + 1;
-        if n < 2 || n > 50_000_000 {
-            return Err(PlantError::OutOfRange { name: "duration / dt", value: n as f64, expected: "2 to 5e7 samples" });
+        let n = (self.duration_s / self.dt_s).round() as usize;
+        if !(2..=50_000_000).contains(&n) {
+            return Err(PlantError::OutOfRange {
+                name: "duration / dt",
+                value: n as f64,
+                expected: "2 to 5e7 samples",
+            });
         }
         Ok(n)
     }
 
-    /// A record reproducible bit for bit from `seed`: random phases on the Kaimal amplitudes,
-    /// summed by an inverse FFT (the scalar planner, so no CPU-dependent SIMD paths).
+    /// A record of `duration / dt + 1` samples, reproducible bit for bit from `seed`: random
+    /// phases on the Kaimal amplitudes, summed by an inverse FFT (the scalar planner, so no
+    /// CPU-dependent SIMD paths). The synthesis is periodic; the last sample repeats the first.
     pub fn generate(&self, seed: u64) -> Result<WindSeries> {
         let n = self.validate()?;
         let df = 1.0 / (n as f64 * self.dt_s);
@@ -87,9 +92,15 @@ impl Kaimal {
             let phase = rng.random::<f64>() * 2.0 * PI;
             *c = Complex64::from_polar(amp, phase);
         }
-        FftPlannerScalar::new().plan_fft_inverse(n).process(&mut spec);
-        let time_s = (0..n).map(|k| k as f64 * self.dt_s).collect();
-        let speed_m_s = spec.iter().map(|c| self.mean_m_s + c.re).collect();
+        FftPlannerScalar::new()
+            .plan_fft_inverse(n)
+            .process(&mut spec);
+        let time_s = (0..=n).map(|k| k as f64 * self.dt_s).collect();
+        let speed_m_s = spec
+            .iter()
+            .chain(std::iter::once(&spec[0]))
+            .map(|c| self.mean_m_s + c.re)
+            .collect();
         Ok(WindSeries { time_s, speed_m_s })
     }
 }
@@ -98,16 +109,28 @@ impl WindSeries {
     /// Checks that times increase strictly and every value is finite.
     pub fn new(time_s: Vec<f64>, speed_m_s: Vec<f64>) -> Result<Self> {
         if time_s.len() != speed_m_s.len() {
-            return Err(PlantError::ShapeMismatch { what: "wind speeds vs times", expected: time_s.len(), got: speed_m_s.len() });
+            return Err(PlantError::ShapeMismatch {
+                what: "wind speeds vs times",
+                expected: time_s.len(),
+                got: speed_m_s.len(),
+            });
         }
         if time_s.is_empty() {
-            return Err(PlantError::ShapeMismatch { what: "wind record needs at least 1 sample", expected: 1, got: 0 });
+            return Err(PlantError::ShapeMismatch {
+                what: "wind record needs at least 1 sample",
+                expected: 1,
+                got: 0,
+            });
         }
         for k in 0..time_s.len() {
             finite("wind time", time_s[k])?;
             finite("wind speed", speed_m_s[k])?;
             if k > 0 && time_s[k] <= time_s[k - 1] {
-                return Err(PlantError::OutOfRange { name: "wind time", value: time_s[k], expected: "strictly increasing times" });
+                return Err(PlantError::OutOfRange {
+                    name: "wind time",
+                    value: time_s[k],
+                    expected: "strictly increasing times",
+                });
             }
         }
         Ok(Self { time_s, speed_m_s })
@@ -115,21 +138,34 @@ impl WindSeries {
 
     pub fn steady(speed_m_s: f64) -> Result<Self> {
         finite("wind speed", speed_m_s)?;
-        Ok(Self { time_s: vec![0.0], speed_m_s: vec![speed_m_s] })
+        Ok(Self {
+            time_s: vec![0.0],
+            speed_m_s: vec![speed_m_s],
+        })
     }
 
     /// `from` until `at_s`, then `to`.
     pub fn step(from_m_s: f64, to_m_s: f64, at_s: f64) -> Result<Self> {
         finite("step time", at_s)?;
-        Self::new(vec![0.0_f64.min(at_s - 1.0), at_s, at_s + 1e-9], vec![from_m_s, from_m_s, to_m_s])
+        Self::new(
+            vec![0.0_f64.min(at_s - 1.0), at_s, at_s + 1e-9],
+            vec![from_m_s, from_m_s, to_m_s],
+        )
     }
 
     /// `from` until `start_s`, linear to `to` at `end_s`, then `to`.
     pub fn ramp(from_m_s: f64, to_m_s: f64, start_s: f64, end_s: f64) -> Result<Self> {
         if !(end_s > start_s) {
-            return Err(PlantError::OutOfRange { name: "ramp end", value: end_s, expected: "> ramp start" });
+            return Err(PlantError::OutOfRange {
+                name: "ramp end",
+                value: end_s,
+                expected: "> ramp start",
+            });
         }
-        Self::new(vec![0.0_f64.min(start_s - 1.0), start_s, end_s], vec![from_m_s, from_m_s, to_m_s])
+        Self::new(
+            vec![0.0_f64.min(start_s - 1.0), start_s, end_s],
+            vec![from_m_s, from_m_s, to_m_s],
+        )
     }
 
     pub fn times(&self) -> &[f64] {
@@ -177,7 +213,13 @@ impl WindSeries {
                     u.push(v[1]);
                 }
                 _ if t.is_empty() && f.first().is_some_and(|s| s.parse::<f64>().is_err()) => {}
-                _ => return Err(line_err(path, i, format!("expected `time_s, wind_speed_m_s`, got `{l}`"))),
+                _ => {
+                    return Err(line_err(
+                        path,
+                        i,
+                        format!("expected `time_s, wind_speed_m_s`, got `{l}`"),
+                    ))
+                }
             }
         }
         Self::from_columns(path, t, u)
@@ -200,7 +242,13 @@ impl WindSeries {
                     t.push(v[0]);
                     u.push(v[1]);
                 }
-                _ => return Err(line_err(path, i, format!("expected time and wind speed columns, got `{l}`"))),
+                _ => {
+                    return Err(line_err(
+                        path,
+                        i,
+                        format!("expected time and wind speed columns, got `{l}`"),
+                    ))
+                }
             }
         }
         Self::from_columns(path, t, u)
@@ -212,7 +260,12 @@ impl WindSeries {
         }
         for k in 1..t.len() {
             if t[k] <= t[k - 1] {
-                return Err(PlantError::WindFile { path: path.to_owned(), unit: "sample", offset: k as u64 + 1, message: format!("time {} s does not increase", t[k]) });
+                return Err(PlantError::WindFile {
+                    path: path.to_owned(),
+                    unit: "sample",
+                    offset: k as u64 + 1,
+                    message: format!("time {} s does not increase", t[k]),
+                });
             }
         }
         Self::new(t, u)
@@ -220,11 +273,19 @@ impl WindSeries {
 }
 
 fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| PlantError::Io { path: path.to_owned(), source })
+    std::fs::read_to_string(path).map_err(|source| PlantError::Io {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 fn line_err(path: &Path, i: usize, message: String) -> PlantError {
-    PlantError::WindFile { path: path.to_owned(), unit: "line", offset: i as u64 + 1, message }
+    PlantError::WindFile {
+        path: path.to_owned(),
+        unit: "line",
+        offset: i as u64 + 1,
+        message,
+    }
 }
 
 /// Which velocity a TurbSim full field reduces to.
@@ -239,17 +300,28 @@ pub enum FieldReduction {
 /// Reads the longitudinal velocity of a TurbSim binary full field (`.bts`) and reduces it to
 /// one hub-height record.
 pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSeries> {
-    let bytes = std::fs::read(path).map_err(|source| PlantError::Io { path: path.to_owned(), source })?;
-    let mut r = Reader { bytes: &bytes, pos: 0, path };
+    let bytes = std::fs::read(path).map_err(|source| PlantError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let mut r = Reader {
+        bytes: &bytes,
+        pos: 0,
+        path,
+    };
     let id = r.i16()?;
     if !(7..=8).contains(&id) {
-        return Err(r.err(0, format!("not a TurbSim .bts file (format identifier {id}, expected 7 or 8)")));
+        return Err(r.err(
+            0,
+            format!("not a TurbSim .bts file (format identifier {id}, expected 7 or 8)"),
+        ));
     }
     let nz = r.count()?;
     let ny = r.count()?;
     let ntwr = r.i32()?;
     let nt = r.count()?;
-    let ntwr = usize::try_from(ntwr).map_err(|_| r.err(10, format!("negative tower point count {ntwr}")))?;
+    let ntwr = usize::try_from(ntwr)
+        .map_err(|_| r.err(10, format!("negative tower point count {ntwr}")))?;
     let dz = f64::from(r.f32()?);
     let dy = f64::from(r.f32()?);
     let dt = f64::from(r.f32()?);
@@ -263,12 +335,18 @@ pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSe
         offset[k] = f64::from(r.f32()?);
     }
     if !(dt > 0.0) || slope[0] == 0.0 {
-        return Err(r.err(r.pos as u64, format!("invalid header (dt = {dt}, u scale = {})", slope[0])));
+        return Err(r.err(
+            r.pos as u64,
+            format!("invalid header (dt = {dt}, u scale = {})", slope[0]),
+        ));
     }
     let nchar = r.count_allow_zero()?;
     r.skip(nchar)?;
     let per_step = (nz * ny + ntwr) * 3;
-    let need = per_step.checked_mul(nt).and_then(|v| v.checked_mul(2)).ok_or_else(|| r.err(r.pos as u64, "grid too large".to_owned()))?;
+    let need = per_step
+        .checked_mul(nt)
+        .and_then(|v| v.checked_mul(2))
+        .ok_or_else(|| r.err(r.pos as u64, "grid too large".to_owned()))?;
     if bytes.len() - r.pos < need {
         return Err(r.err(bytes.len() as u64, format!("file ends early: {} bytes of velocity data, {need} needed for {nt} steps of {nz} x {ny} points", bytes.len() - r.pos)));
     }
@@ -290,9 +368,16 @@ pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSe
         }
         FieldReduction::DiscAverage { radius_m } => {
             positive("disc radius", radius_m)?;
-            let pts: Vec<usize> = (0..nz).flat_map(|i| (0..ny).map(move |j| (i, j))).filter(|&(i, j)| y(j).hypot(z(i) - zhub) <= radius_m).map(|(i, j)| i * ny + j).collect();
+            let pts: Vec<usize> = (0..nz)
+                .flat_map(|i| (0..ny).map(move |j| (i, j)))
+                .filter(|&(i, j)| y(j).hypot(z(i) - zhub) <= radius_m)
+                .map(|(i, j)| i * ny + j)
+                .collect();
             if pts.is_empty() {
-                return Err(r.err(0, format!("no grid point lies within {radius_m} m of the hub")));
+                return Err(r.err(
+                    0,
+                    format!("no grid point lies within {radius_m} m of the hub"),
+                ));
             }
             pts
         }
@@ -303,7 +388,9 @@ pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSe
         let raw = i16::from_le_bytes([data[k], data[k + 1]]);
         (f64::from(raw) - offset[0]) / slope[0]
     };
-    let speed: Vec<f64> = (0..nt).map(|s| points.iter().map(|&p| u_at(s, p)).sum::<f64>() / points.len() as f64).collect();
+    let speed: Vec<f64> = (0..nt)
+        .map(|s| points.iter().map(|&p| u_at(s, p)).sum::<f64>() / points.len() as f64)
+        .collect();
     let time: Vec<f64> = (0..nt).map(|s| s as f64 * dt).collect();
     WindSeries::new(time, speed)
 }
@@ -316,11 +403,19 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn err(&self, offset: u64, message: String) -> PlantError {
-        PlantError::WindFile { path: self.path.to_owned(), unit: "byte", offset, message }
+        PlantError::WindFile {
+            path: self.path.to_owned(),
+            unit: "byte",
+            offset,
+            message,
+        }
     }
     fn take<const N: usize>(&mut self) -> Result<[u8; N]> {
         let end = self.pos + N;
-        let b = self.bytes.get(self.pos..end).ok_or_else(|| self.err(self.pos as u64, "file ends inside the header".to_owned()))?;
+        let b = self
+            .bytes
+            .get(self.pos..end)
+            .ok_or_else(|| self.err(self.pos as u64, "file ends inside the header".to_owned()))?;
         self.pos = end;
         let mut out = [0u8; N];
         out.copy_from_slice(b);
@@ -350,7 +445,10 @@ impl Reader<'_> {
     }
     fn skip(&mut self, n: usize) -> Result<()> {
         if self.pos + n > self.bytes.len() {
-            return Err(self.err(self.pos as u64, "file ends inside the description".to_owned()));
+            return Err(self.err(
+                self.pos as u64,
+                "file ends inside the description".to_owned(),
+            ));
         }
         self.pos += n;
         Ok(())
@@ -362,7 +460,13 @@ mod tests {
     use super::*;
 
     fn spec(class: TurbulenceClass, duration_s: f64) -> Kaimal {
-        Kaimal { mean_m_s: 10.5, class, hub_height_m: 90.0, duration_s, dt_s: 0.025 }
+        Kaimal {
+            mean_m_s: 10.5,
+            class,
+            hub_height_m: 90.0,
+            duration_s,
+            dt_s: 0.025,
+        }
     }
 
     #[test]
@@ -382,20 +486,27 @@ mod tests {
             for seed in 0..8 {
                 let u = k.generate(seed).unwrap();
                 let s = u.speeds();
+                let s = &s[..s.len() - 1];
                 let mean = s.iter().sum::<f64>() / s.len() as f64;
                 let var = s.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / s.len() as f64;
                 assert!((mean - 10.5).abs() < 1e-9);
                 ti += var.sqrt() / mean / 8.0;
             }
             let target = k.sigma_m_s() / 10.5;
-            assert!((ti / target - 1.0).abs() < 0.05, "{class:?}: TI {ti} vs {target}");
+            assert!(
+                (ti / target - 1.0).abs() < 0.05,
+                "{class:?}: TI {ti} vs {target}"
+            );
         }
     }
 
     #[test]
     fn step_and_ramp_shapes() {
         let s = WindSeries::step(8.0, 12.0, 10.0).unwrap();
-        assert_eq!((s.at(0.0), s.at(9.99), s.at(10.1), s.at(1e6)), (8.0, 8.0, 12.0, 12.0));
+        assert_eq!(
+            (s.at(0.0), s.at(9.99), s.at(10.1), s.at(1e6)),
+            (8.0, 8.0, 12.0, 12.0)
+        );
         let r = WindSeries::ramp(8.0, 12.0, 10.0, 20.0).unwrap();
         assert!((r.at(15.0) - 10.0).abs() < 1e-12);
         assert_eq!(WindSeries::steady(9.0).unwrap().at(123.0), 9.0);

@@ -6,7 +6,13 @@ use turbo_plant::wind::{Kaimal, TurbulenceClass};
 
 #[test]
 fn periodogram_follows_kaimal() {
-    let k = Kaimal { mean_m_s: 10.5, class: TurbulenceClass::A, hub_height_m: 90.0, duration_s: 600.0, dt_s: 0.025 };
+    let k = Kaimal {
+        mean_m_s: 10.5,
+        class: TurbulenceClass::A,
+        hub_height_m: 90.0,
+        duration_s: 600.0,
+        dt_s: 0.025,
+    };
     let seeds = 6;
     let u0 = k.generate(0).unwrap();
     let n = u0.speeds().len();
@@ -16,14 +22,20 @@ fn periodogram_follows_kaimal() {
     for seed in 0..seeds {
         let u = k.generate(seed).unwrap();
         let mean = u.speeds().iter().sum::<f64>() / n as f64;
-        let mut x: Vec<Complex64> = u.speeds().iter().map(|v| Complex64::new(v - mean, 0.0)).collect();
+        let mut x: Vec<Complex64> = u
+            .speeds()
+            .iter()
+            .map(|v| Complex64::new(v - mean, 0.0))
+            .collect();
         fft.process(&mut x);
         for (j, p) in psd.iter_mut().enumerate().skip(1) {
             *p += 2.0 * x[j].norm_sqr() / (n as f64 * n as f64 * df) / f64::from(seeds as u32);
         }
     }
     // Log-spaced bins from 0.01 Hz to 10 Hz.
-    let edges: Vec<f64> = (0..=12).map(|i| 0.01 * 1000f64.powf(f64::from(i) / 12.0)).collect();
+    let edges: Vec<f64> = (0..=12)
+        .map(|i| 0.01 * 1000f64.powf(f64::from(i) / 12.0))
+        .collect();
     for w in edges.windows(2) {
         let (mut got, mut want, mut m) = (0.0, 0.0, 0);
         for (j, p) in psd.iter().enumerate().skip(1) {
@@ -35,6 +47,12 @@ fn periodogram_follows_kaimal() {
             }
         }
         assert!(m > 0);
-        assert!((got / want - 1.0).abs() < 0.15, "bin {:.3}-{:.3} Hz: ratio {}", w[0], w[1], got / want);
+        assert!(
+            (got / want - 1.0).abs() < 0.15,
+            "bin {:.3}-{:.3} Hz: ratio {}",
+            w[0],
+            w[1],
+            got / want
+        );
     }
 }

@@ -1,0 +1,154 @@
+//! Aerodynamic torque and loads, two ways: a Cp/Cq surface lookup (fast) or a full BEM solve
+//! of every blade at its azimuth (the seed's "AeroDyn coupling").
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use turbo_bem::{CpSurface, NodeState, OperatingPoint, Rotor};
+
+use crate::error::Result;
+
+/// Where the rotor's aerodynamics come from.
+#[derive(Clone, Debug)]
+pub enum Aero {
+    /// Bilinear lookup of Cq and Ct in a surface computed for a rotor of radius `radius_m`.
+    Surface {
+        surface: Arc<CpSurface>,
+        radius_m: f64,
+    },
+    /// Full BEM at every evaluation.
+    Bem { rotor: Arc<Rotor> },
+}
+
+/// Aerodynamic state at one evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AeroLoads {
+    pub torque_nm: f64,
+    pub thrust_n: f64,
+    pub cp: f64,
+    pub ct: f64,
+    /// Reference blade (blade 0): root flapwise and edgewise moments, N m (BEM only, else 0).
+    pub flap_moment_nm: f64,
+    pub edge_moment_nm: f64,
+    /// Reference blade force in the hub frame, N (BEM only, else 0).
+    pub hub_force_n: [f64; 3],
+}
+
+/// Per-plant scratch of the BEM path: node states of every blade, kept for warm starts.
+#[derive(Clone, Debug, Default)]
+pub struct AeroScratch {
+    nodes: Vec<NodeState>,
+    warm: bool,
+}
+
+impl AeroScratch {
+    /// Forgets the previous solution (the next solve starts cold).
+    pub fn reset(&mut self) {
+        self.warm = false;
+    }
+    /// Node states of the reference blade after the last BEM evaluation.
+    pub fn reference_nodes(&self, n_nodes: usize) -> &[NodeState] {
+        &self.nodes[..n_nodes.min(self.nodes.len())]
+    }
+}
+
+impl Aero {
+    pub fn radius_m(&self) -> f64 {
+        match self {
+            Self::Surface { radius_m, .. } => *radius_m,
+            Self::Bem { rotor } => rotor.radius_m(),
+        }
+    }
+
+    pub fn is_bem(&self) -> bool {
+        matches!(self, Self::Bem { .. })
+    }
+
+    /// Torque, thrust and loads at wind `u`, rotor speed `omega`, pitch and reference-blade
+    /// azimuth. Wind at or below 0.01 m/s gives no load.
+    pub fn evaluate(
+        &self,
+        u_m_s: f64,
+        omega_rad_s: f64,
+        pitch_rad: f64,
+        azimuth_rad: f64,
+        rho: f64,
+        scratch: &mut AeroScratch,
+    ) -> Result<AeroLoads> {
+        if !(u_m_s > 0.01) {
+            return Ok(AeroLoads::default());
+        }
+        match self {
+            Self::Surface { surface, radius_m } => {
+                let r = *radius_m;
+                let tsr = omega_rad_s * r / u_m_s;
+                let [_, ct, cq] = surface.lookup(tsr, pitch_rad);
+                let q_a = 0.5 * rho * PI * r * r * u_m_s * u_m_s;
+                Ok(AeroLoads {
+                    torque_nm: q_a * r * cq,
+                    thrust_n: q_a * ct,
+                    cp: cq * tsr,
+                    ct,
+                    ..AeroLoads::default()
+                })
+            }
+            Self::Bem { rotor } => {
+                let n = rotor.sections().len();
+                let b = rotor.n_blades();
+                // Axisymmetric inflow: every blade sees the same, so one solve serves all.
+                let solves = if rotor.options().is_axisymmetric() {
+                    1
+                } else {
+                    b
+                };
+                scratch.nodes.resize(solves * n, NodeState::default());
+                let op = OperatingPoint {
+                    wind_speed_m_s: u_m_s,
+                    rotor_speed_rad_s: omega_rad_s.max(0.0),
+                    pitch_rad,
+                };
+                let mut torque = 0.0;
+                let mut thrust = 0.0;
+                let mut reference = None;
+                for k in 0..solves {
+                    let az = azimuth_rad + 2.0 * PI * k as f64 / b as f64;
+                    let nodes = &mut scratch.nodes[k * n..(k + 1) * n];
+                    if scratch.warm {
+                        rotor.solve_blade_warm(&op, az, nodes)?;
+                    } else {
+                        rotor.solve_blade(&op, az, nodes)?;
+                    }
+                    let i = rotor.integrate(nodes);
+                    torque += i.torque_nm;
+                    thrust += i.axial_n;
+                    if k == 0 {
+                        reference = Some(i);
+                    }
+                }
+                scratch.warm = true;
+                let scale = b as f64 / solves as f64;
+                let (torque, thrust) = (torque * scale, thrust * scale);
+                let reference = reference.unwrap_or_default();
+                let spin_s = azimuth_rad.sin();
+                let spin_c = azimuth_rad.cos();
+                // Hub frame: span (0, -sin, cos), motion (0, -cos, -sin) at azimuth psi.
+                let hub_force_n = [
+                    reference.axial_n,
+                    -spin_s * reference.radial_n - spin_c * reference.tangential_n,
+                    spin_c * reference.radial_n - spin_s * reference.tangential_n,
+                ];
+                let q = 0.5 * rho * u_m_s * u_m_s;
+                let area = rotor.swept_area_m2();
+                Ok(AeroLoads {
+                    torque_nm: torque,
+                    thrust_n: thrust,
+                    cp: torque * omega_rad_s / (q * area * u_m_s),
+                    ct: thrust / (q * area),
+                    flap_moment_nm: reference.flap_moment_nm,
+                    edge_moment_nm: reference.edge_moment_nm,
+                    hub_force_n,
+                })
+            }
+        }
+    }
+}

@@ -1,0 +1,277 @@
+//! Native controllers, run inside Rust rollouts with no Python step loop.
+//!
+//! Each maps a [`Measurement`] to actuator rate commands (rad/s, N m/s); the plant then applies
+//! its own rate and range limits.
+
+/// What a native controller measures at one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    pub rotor_speed_rad_s: f64,
+    pub pitch_rad: f64,
+    pub generator_torque_nm: f64,
+    /// Filtered wind measurement, m/s.
+    pub wind_m_s: f64,
+    pub dt_s: f64,
+}
+
+/// The control-law side of a rollout.
+pub trait Controller: Send {
+    /// Called at every episode start with the first measurement.
+    fn reset(&mut self, m: &Measurement);
+    /// Rate commands `(pitch rad/s, generator torque N m/s)`.
+    fn act(&mut self, m: &Measurement) -> (f64, f64);
+}
+
+const RPM: f64 = std::f64::consts::PI / 30.0;
+
+/// The NREL 5-MW baseline controller (Jonkman et al. 2009, NREL/TP-500-38060, ch. 7 and its
+/// DISCON source): generator-speed low-pass, five-region torque law, gain-scheduled pitch PI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Baseline {
+    pub gearbox_ratio: f64,
+    /// Corner frequency of the generator-speed filter, rad/s (0.25 Hz).
+    pub corner_rad_s: f64,
+    pub cut_in_speed_rad_s: f64,
+    pub region2_start_rad_s: f64,
+    pub rated_speed_rad_s: f64,
+    pub rated_power_w: f64,
+    /// Region-2 gain on the generator side, N m / (rad/s)^2.
+    pub region2_k: f64,
+    pub slip_percent: f64,
+    pub region3_min_pitch_rad: f64,
+    pub max_torque_nm: f64,
+    pub pitch_kp_s: f64,
+    pub pitch_ki: f64,
+    pub pitch_kk_rad: f64,
+    pub pitch_ref_speed_rad_s: f64,
+    pub min_pitch_rad: f64,
+    pub max_pitch_rad: f64,
+    filtered_speed: f64,
+    integral: f64,
+    pitch_cmd: f64,
+}
+
+impl Baseline {
+    /// DISCON values of the NREL 5-MW (generator side).
+    pub fn nrel5mw() -> Self {
+        Self {
+            gearbox_ratio: 97.0,
+            corner_rad_s: 1.570_796,
+            cut_in_speed_rad_s: 670.0 * RPM,
+            region2_start_rad_s: 871.0 * RPM,
+            rated_speed_rad_s: 1161.963 * RPM,
+            rated_power_w: 5_296_610.0,
+            region2_k: 2.332_287,
+            slip_percent: 10.0,
+            region3_min_pitch_rad: 1.0_f64.to_radians(),
+            max_torque_nm: 47_402.91,
+            pitch_kp_s: 0.018_826_81,
+            pitch_ki: 0.008_068_634,
+            pitch_kk_rad: 6.302_336_f64.to_radians(),
+            pitch_ref_speed_rad_s: 122.9096,
+            min_pitch_rad: 0.0,
+            max_pitch_rad: 90.0_f64.to_radians(),
+            filtered_speed: 0.0,
+            integral: 0.0,
+            pitch_cmd: 0.0,
+        }
+    }
+
+    /// Generator torque of the five-region law at filtered generator speed `w`.
+    pub fn torque_law(&self, w: f64, pitch_cmd: f64) -> f64 {
+        let sync = self.rated_speed_rad_s / (1.0 + 0.01 * self.slip_percent);
+        let slope15 = self.region2_k * self.region2_start_rad_s.powi(2)
+            / (self.region2_start_rad_s - self.cut_in_speed_rad_s);
+        let slope25 =
+            (self.rated_power_w / self.rated_speed_rad_s) / (self.rated_speed_rad_s - sync);
+        let transition = if self.region2_k == 0.0 {
+            sync
+        } else {
+            (slope25 - (slope25 * (slope25 - 4.0 * self.region2_k * sync)).sqrt())
+                / (2.0 * self.region2_k)
+        };
+        let t = if w >= self.rated_speed_rad_s || pitch_cmd >= self.region3_min_pitch_rad {
+            self.rated_power_w / w
+        } else if w <= self.cut_in_speed_rad_s {
+            0.0
+        } else if w < self.region2_start_rad_s {
+            slope15 * (w - self.cut_in_speed_rad_s)
+        } else if w < transition {
+            self.region2_k * w * w
+        } else {
+            slope25 * (w - sync)
+        };
+        t.clamp(0.0, self.max_torque_nm)
+    }
+}
+
+impl Controller for Baseline {
+    fn reset(&mut self, m: &Measurement) {
+        self.filtered_speed = m.rotor_speed_rad_s * self.gearbox_ratio;
+        self.pitch_cmd = m.pitch_rad;
+        let gk = 1.0 / (1.0 + self.pitch_cmd / self.pitch_kk_rad);
+        self.integral = self.pitch_cmd / (gk * self.pitch_ki);
+    }
+
+    fn act(&mut self, m: &Measurement) -> (f64, f64) {
+        let dt = m.dt_s;
+        let alpha = (-dt * self.corner_rad_s).exp();
+        self.filtered_speed =
+            (1.0 - alpha) * m.rotor_speed_rad_s * self.gearbox_ratio + alpha * self.filtered_speed;
+        let w = self.filtered_speed;
+        let torque = self.torque_law(w, self.pitch_cmd);
+        let gk = 1.0 / (1.0 + self.pitch_cmd / self.pitch_kk_rad);
+        let err = w - self.pitch_ref_speed_rad_s;
+        self.integral += err * dt;
+        self.integral = self.integral.clamp(
+            self.min_pitch_rad / (gk * self.pitch_ki),
+            self.max_pitch_rad / (gk * self.pitch_ki),
+        );
+        let cmd = (gk * (self.pitch_kp_s * err + self.pitch_ki * self.integral))
+            .clamp(self.min_pitch_rad, self.max_pitch_rad);
+        self.pitch_cmd = cmd;
+        (
+            (cmd - m.pitch_rad) / dt,
+            (torque - m.generator_torque_nm) / dt,
+        )
+    }
+}
+
+/// The seed's PI (its Table 1): pitch PI on the speed error, torque held by the region-2 law
+/// `tau_g = K (N omega)^2`. The gains are the DISCON gains, so the error is taken in generator
+/// speed (rad/s), as DISCON does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeedPi {
+    pub kp_s: f64,
+    pub ki: f64,
+    pub gearbox_ratio: f64,
+    /// Reference rotor speed, rad/s (rated, 12.1 rpm).
+    pub reference_rotor_speed_rad_s: f64,
+    /// Generator-side region-2 gain, N m / (rad/s)^2.
+    pub region2_k: f64,
+    pub max_torque_nm: f64,
+    pub min_pitch_rad: f64,
+    pub max_pitch_rad: f64,
+    integral: f64,
+}
+
+impl SeedPi {
+    pub fn nrel5mw() -> Self {
+        Self {
+            kp_s: 0.01882,
+            ki: 0.0086,
+            gearbox_ratio: 97.0,
+            reference_rotor_speed_rad_s: 12.1 * RPM,
+            region2_k: 2.332_287,
+            max_torque_nm: 47_402.91,
+            min_pitch_rad: 0.0,
+            max_pitch_rad: 90.0_f64.to_radians(),
+            integral: 0.0,
+        }
+    }
+}
+
+impl Controller for SeedPi {
+    fn reset(&mut self, m: &Measurement) {
+        self.integral = if self.ki > 0.0 {
+            m.pitch_rad / self.ki
+        } else {
+            0.0
+        };
+    }
+
+    fn act(&mut self, m: &Measurement) -> (f64, f64) {
+        let dt = m.dt_s;
+        let err = self.gearbox_ratio * (m.rotor_speed_rad_s - self.reference_rotor_speed_rad_s);
+        self.integral = (self.integral + err * dt)
+            .clamp(self.min_pitch_rad / self.ki, self.max_pitch_rad / self.ki);
+        let cmd = (self.kp_s * err + self.ki * self.integral)
+            .clamp(self.min_pitch_rad, self.max_pitch_rad);
+        let wg = self.gearbox_ratio * m.rotor_speed_rad_s;
+        let torque = (self.region2_k * wg * wg).min(self.max_torque_nm);
+        (
+            (cmd - m.pitch_rad) / dt,
+            (torque - m.generator_torque_nm) / dt,
+        )
+    }
+}
+
+/// The optimal-torque law alone: `tau_g = K (N omega)^2`, pitch held.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OptimalTorque {
+    pub gearbox_ratio: f64,
+    pub region2_k: f64,
+    pub max_torque_nm: f64,
+}
+
+impl Controller for OptimalTorque {
+    fn reset(&mut self, _m: &Measurement) {}
+
+    fn act(&mut self, m: &Measurement) -> (f64, f64) {
+        let wg = self.gearbox_ratio * m.rotor_speed_rad_s;
+        let torque = (self.region2_k * wg * wg).min(self.max_torque_nm);
+        (0.0, (torque - m.generator_torque_nm) / m.dt_s)
+    }
+}
+
+/// The linear law `a = clip(W s_hat, -1, 1)` on the normalised state
+/// `s_hat = ((u - u0) / du, (omega - omega0) / domega)`; `a` is scaled by the rate limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Linear {
+    /// Row-major `[[pitch from u, pitch from omega], [torque from u, torque from omega]]`.
+    pub w: [f64; 4],
+    pub state_offset: [f64; 2],
+    pub state_scale: [f64; 2],
+    pub max_rates: [f64; 2],
+}
+
+impl Linear {
+    /// The normalised action for a normalised state.
+    pub fn action(&self, u_m_s: f64, omega_rad_s: f64) -> [f64; 2] {
+        let s0 = (u_m_s - self.state_offset[0]) / self.state_scale[0];
+        let s1 = (omega_rad_s - self.state_offset[1]) / self.state_scale[1];
+        [
+            (self.w[0] * s0 + self.w[1] * s1).clamp(-1.0, 1.0),
+            (self.w[2] * s0 + self.w[3] * s1).clamp(-1.0, 1.0),
+        ]
+    }
+}
+
+impl Controller for Linear {
+    fn reset(&mut self, _m: &Measurement) {}
+
+    fn act(&mut self, m: &Measurement) -> (f64, f64) {
+        let a = self.action(m.wind_m_s, m.rotor_speed_rad_s);
+        (a[0] * self.max_rates[0], a[1] * self.max_rates[1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn baseline_torque_law_regions() {
+        let b = Baseline::nrel5mw();
+        assert_eq!(b.torque_law(600.0 * RPM, 0.0), 0.0);
+        let w2 = 1000.0 * RPM;
+        assert!((b.torque_law(w2, 0.0) - 2.332_287 * w2 * w2).abs() < 1e-9);
+        let w3 = 1200.0 * RPM;
+        assert!((b.torque_law(w3, 0.0) - 5_296_610.0 / w3).abs() < 1e-9);
+        // Region 2.5 joins region 2 and region 3 continuously.
+        let rated = 1161.963 * RPM;
+        assert!((b.torque_law(rated - 1e-9, 0.0) - b.torque_law(rated, 0.0)).abs() < 1.0);
+    }
+
+    #[test]
+    fn linear_law_clips() {
+        let l = Linear {
+            w: [1.0, 0.0, 0.0, 10.0],
+            state_offset: [10.0, 1.0],
+            state_scale: [1.0, 0.1],
+            max_rates: [0.1, 1000.0],
+        };
+        assert_eq!(l.action(10.5, 1.0), [0.5, 0.0]);
+        assert_eq!(l.action(10.0, 2.0), [0.0, 1.0]);
+    }
+}

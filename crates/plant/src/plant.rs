@@ -1,0 +1,195 @@
+//! The 1-DOF turbine: rigid drivetrain referred to the low-speed shaft,
+//! `J domega/dt = tau_aero - N tau_gen`, `J = J_rotor + N^2 J_gen`, with rate-limited pitch and
+//! generator-torque actuators. Electrical power `P_g = eta tau_gen N omega`.
+
+use crate::actuator::{Actuator, Saturation};
+use crate::aero::{Aero, AeroLoads, AeroScratch};
+use crate::error::{positive, Result};
+use crate::params::TurbineParams;
+
+/// Time integration of the drivetrain.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integrator {
+    /// Explicit Euler, as in the seed.
+    #[default]
+    Euler,
+    /// Classic fourth-order Runge-Kutta, wind linear over the step.
+    Rk4,
+}
+
+/// Everything fixed about a plant.
+#[derive(Clone, Debug)]
+pub struct PlantConfig {
+    pub params: TurbineParams,
+    pub aero: Aero,
+    pub dt_s: f64,
+    pub integrator: Integrator,
+    /// Terminate when the rotor speed exceeds `params.max_rotor_speed_rad_s`.
+    pub terminate_on_overspeed: bool,
+    /// Terminate when electrical power exceeds `overpower_factor * params.rated_power_w`.
+    pub terminate_on_overpower: bool,
+    pub overpower_factor: f64,
+}
+
+impl PlantConfig {
+    pub fn new(params: TurbineParams, aero: Aero, dt_s: f64) -> Result<Self> {
+        params.validate()?;
+        positive("dt", dt_s)?;
+        Ok(Self {
+            params,
+            aero,
+            dt_s,
+            integrator: Integrator::Euler,
+            terminate_on_overspeed: false,
+            terminate_on_overpower: false,
+            overpower_factor: 1.2,
+        })
+    }
+
+    pub fn pitch_actuator(&self) -> Actuator {
+        let p = &self.params;
+        Actuator {
+            min: p.min_pitch_rad,
+            max: p.max_pitch_rad,
+            rate_max: p.max_pitch_rate_rad_s,
+        }
+    }
+
+    pub fn torque_actuator(&self) -> Actuator {
+        let p = &self.params;
+        Actuator {
+            min: 0.0,
+            max: p.max_generator_torque_nm,
+            rate_max: p.max_generator_torque_rate_nm_s,
+        }
+    }
+}
+
+/// The evolving state of one plant.
+#[derive(Clone, Debug, Default)]
+pub struct PlantState {
+    pub rotor_speed_rad_s: f64,
+    pub pitch_rad: f64,
+    pub generator_torque_nm: f64,
+    /// Reference-blade azimuth, rad (0 = up).
+    pub azimuth_rad: f64,
+    /// Aerodynamic energy delivered to the rotor since reset, J.
+    pub aero_energy_j: f64,
+    /// Mechanical energy taken by the generator since reset, J (electrical = eta times this).
+    pub generator_energy_j: f64,
+    pub scratch: AeroScratch,
+}
+
+impl PlantState {
+    pub fn new(rotor_speed_rad_s: f64, pitch_rad: f64, generator_torque_nm: f64) -> Self {
+        Self {
+            rotor_speed_rad_s,
+            pitch_rad,
+            generator_torque_nm,
+            ..Self::default()
+        }
+    }
+
+    /// Rotor kinetic energy `J omega^2 / 2`, J.
+    pub fn kinetic_energy_j(&self, params: &TurbineParams) -> f64 {
+        0.5 * params.total_inertia_kg_m2() * self.rotor_speed_rad_s.powi(2)
+    }
+}
+
+/// What one step did. Powers are means over the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    pub electrical_power_w: f64,
+    pub aero_power_w: f64,
+    /// Applied actuator rates after limiting, rad/s and N m/s.
+    pub pitch_rate_rad_s: f64,
+    pub torque_rate_nm_s: f64,
+    pub pitch_saturation: Saturation,
+    pub torque_saturation: Saturation,
+    pub overspeed: bool,
+    pub overpower: bool,
+    /// Aerodynamics at the start of the step (after the actuators moved).
+    pub loads: AeroLoads,
+}
+
+impl PlantConfig {
+    /// Advances `state` by one `dt` under wind `u_now` (and `u_next` at the end of the step,
+    /// used by RK4) with commanded actuator rates. The actuators move first; the drivetrain then
+    /// integrates with pitch and generator torque held.
+    pub fn step(
+        &self,
+        state: &mut PlantState,
+        u_now: f64,
+        u_next: f64,
+        pitch_rate: f64,
+        torque_rate: f64,
+    ) -> Result<StepInfo> {
+        let dt = self.dt_s;
+        let p = &self.params;
+        let (pitch, pitch_rate, pitch_sat) =
+            self.pitch_actuator().step(state.pitch_rad, pitch_rate, dt);
+        let (tau_g, torque_rate, torque_sat) =
+            self.torque_actuator()
+                .step(state.generator_torque_nm, torque_rate, dt);
+        state.pitch_rad = pitch;
+        state.generator_torque_nm = tau_g;
+        let j = p.total_inertia_kg_m2();
+        let rho = p.air_density_kg_m3;
+        let tau_gen_lss = p.gearbox_ratio * tau_g;
+        let w0 = state.rotor_speed_rad_s;
+        let loads =
+            self.aero
+                .evaluate(u_now, w0, pitch, state.azimuth_rad, rho, &mut state.scratch)?;
+        let (w1, d_psi, e_aero, e_gen) = match self.integrator {
+            Integrator::Euler => {
+                let w1 = (w0 + dt * (loads.torque_nm - tau_gen_lss) / j).max(0.0);
+                let mean = 0.5 * (w0 + w1);
+                // With Euler, J (w1^2 - w0^2) / 2 = dt (tau_a - N tau_g) (w0 + w1) / 2 exactly.
+                (
+                    w1,
+                    dt * mean,
+                    dt * loads.torque_nm * mean,
+                    dt * tau_gen_lss * mean,
+                )
+            }
+            Integrator::Rk4 => {
+                let f = |w: f64, u: f64, psi: f64, s: &mut PlantState| -> Result<[f64; 4]> {
+                    let tau_a = self
+                        .aero
+                        .evaluate(u, w.max(0.0), pitch, psi, rho, &mut s.scratch)?
+                        .torque_nm;
+                    Ok([(tau_a - tau_gen_lss) / j, w, tau_a * w, tau_gen_lss * w])
+                };
+                let u_mid = 0.5 * (u_now + u_next);
+                let psi0 = state.azimuth_rad;
+                let k1 = [
+                    (loads.torque_nm - tau_gen_lss) / j,
+                    w0,
+                    loads.torque_nm * w0,
+                    tau_gen_lss * w0,
+                ];
+                let k2 = f(w0 + 0.5 * dt * k1[0], u_mid, psi0 + 0.5 * dt * k1[1], state)?;
+                let k3 = f(w0 + 0.5 * dt * k2[0], u_mid, psi0 + 0.5 * dt * k2[1], state)?;
+                let k4 = f(w0 + dt * k3[0], u_next, psi0 + dt * k3[1], state)?;
+                let comb = |i: usize| dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                ((w0 + comb(0)).max(0.0), comb(1), comb(2), comb(3))
+            }
+        };
+        state.rotor_speed_rad_s = w1;
+        state.azimuth_rad = (state.azimuth_rad + d_psi) % (2.0 * std::f64::consts::PI);
+        state.aero_energy_j += e_aero;
+        state.generator_energy_j += e_gen;
+        let electrical_power_w = p.generator_efficiency * e_gen / dt;
+        Ok(StepInfo {
+            electrical_power_w,
+            aero_power_w: e_aero / dt,
+            pitch_rate_rad_s: pitch_rate,
+            torque_rate_nm_s: torque_rate,
+            pitch_saturation: pitch_sat,
+            torque_saturation: torque_sat,
+            overspeed: w1 > p.max_rotor_speed_rad_s,
+            overpower: electrical_power_w > self.overpower_factor * p.rated_power_w,
+            loads,
+        })
+    }
+}

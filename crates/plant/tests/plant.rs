@@ -1,0 +1,341 @@
+//! Checks of the plant that can fail: steady-state tsr, energy balance, surface vs BEM torque,
+//! batch vs single env, autoreset, bad actions, native controllers.
+
+use std::sync::{Arc, OnceLock};
+
+use turbo_bem::nrel5mw::default_options;
+use turbo_bem::{CpSurface, OperatingPoint, PolarFit, Rotor};
+use turbo_plant::aero::{Aero, AeroScratch};
+use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
+use turbo_plant::env::{
+    BatchEnv, BatchOutputs, Channels, Env, EnvConfig, WindSource, INFO_CHANNELS,
+};
+use turbo_plant::filter::Sos;
+use turbo_plant::plant::{Integrator, PlantConfig};
+use turbo_plant::reward::{LoadMitigation, Reward, Tracking};
+use turbo_plant::rollout::{rollout, rollouts};
+use turbo_plant::wind::{Kaimal, TurbulenceClass, WindSeries};
+use turbo_plant::TurbineParams;
+
+const DT: f64 = 0.025;
+
+struct Fixture {
+    rotor: Arc<Rotor>,
+    surface: Arc<CpSurface>,
+    tsr_opt: f64,
+    cp_max: f64,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let rotor = Arc::new(Rotor::nrel5mw(default_options(), PolarFit::CCBLADE).unwrap());
+        let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
+        let pitch: Vec<f64> = (0..=60)
+            .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
+            .collect();
+        let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap());
+        let (tsr_opt, cp_max) = rotor.cp_optimum(0.0, 4.0, 11.0).unwrap();
+        Fixture {
+            rotor,
+            surface,
+            tsr_opt,
+            cp_max,
+        }
+    })
+}
+
+/// Generator-side optimal-torque gain K = rho pi R^5 Cp_max / (2 tsr*^3 N^3).
+fn region2_k(f: &Fixture, p: &TurbineParams) -> f64 {
+    0.5 * p.air_density_kg_m3 * std::f64::consts::PI * 63.0_f64.powi(5) * f.cp_max
+        / f.tsr_opt.powi(3)
+        / p.gearbox_ratio.powi(3)
+}
+
+fn config(aero: Aero, wind: WindSource, steps: usize, reward: Reward) -> Arc<EnvConfig> {
+    let f = fixture();
+    let params = TurbineParams::nrel5mw();
+    let k = region2_k(f, &params);
+    Arc::new(EnvConfig {
+        plant: PlantConfig::new(params, aero, DT).unwrap(),
+        wind,
+        noise_sigma_m_s: 0.1,
+        filter: Sos::seed_wind_filter(),
+        episode_steps: steps,
+        reward,
+        channels: Channels::default(),
+        tsr_opt: f.tsr_opt,
+        cp_max: f.cp_max,
+        initial_pitch_rad: 0.0,
+        region2_k: k,
+    })
+}
+
+fn surface_aero() -> Aero {
+    Aero::Surface {
+        surface: Arc::clone(&fixture().surface),
+        radius_m: 63.0,
+    }
+}
+
+fn tracking() -> Reward {
+    Reward::Tracking(Tracking {
+        weight_tsr: 1.0,
+        weight_power: 1.0,
+    })
+}
+
+fn kaimal(steps: usize) -> WindSource {
+    WindSource::Kaimal(Kaimal {
+        mean_m_s: 10.5,
+        class: TurbulenceClass::B,
+        hub_height_m: 90.0,
+        duration_s: steps as f64 * DT,
+        dt_s: DT,
+    })
+}
+
+#[test]
+fn settles_at_the_optimal_tsr_under_the_optimal_torque_law() {
+    let f = fixture();
+    let p = TurbineParams::nrel5mw();
+    let steady = WindSource::Series(Arc::new(WindSeries::steady(8.0).unwrap()));
+    for aero in [
+        surface_aero(),
+        Aero::Bem {
+            rotor: Arc::clone(&f.rotor),
+        },
+    ] {
+        let cfg = config(aero, steady.clone(), 12_000, tracking());
+        // Start away from the optimum: 20 % fast.
+        let mut ctl = OptimalTorque {
+            gearbox_ratio: p.gearbox_ratio,
+            region2_k: region2_k(f, &p),
+            max_torque_nm: p.max_generator_torque_nm,
+        };
+        let (s, log) = rollout(&cfg, &mut ctl, 1, true).unwrap();
+        let log = log.unwrap();
+        let tsr = &log.columns[4 + INFO_CHANNELS.iter().position(|c| *c == "tsr").unwrap()];
+        let last = tsr[tsr.len() - 1];
+        assert!(
+            (last - f.tsr_opt).abs() / f.tsr_opt < 0.01,
+            "settled at tsr {last}, optimum {}",
+            f.tsr_opt
+        );
+        assert!(
+            s.capture_fraction > 0.98 && s.capture_fraction < 1.01,
+            "capture {}",
+            s.capture_fraction
+        );
+    }
+}
+
+#[test]
+fn energy_balance_over_an_episode() {
+    for integrator in [Integrator::Euler, Integrator::Rk4] {
+        let mut cfg = (*config(surface_aero(), kaimal(4000), 4000, tracking())).clone();
+        cfg.plant.integrator = integrator;
+        let cfg = Arc::new(cfg);
+        let (s, _) = rollout(&cfg, &mut Baseline::nrel5mw(), 3, false).unwrap();
+        let lhs = s.aero_energy_j;
+        let rhs = s.electrical_energy_j + s.loss_energy_j + s.delta_kinetic_energy_j;
+        let rel = (lhs - rhs).abs() / lhs;
+        assert!(rel < 1e-6, "{integrator:?}: relative imbalance {rel:e}");
+        assert!(s.delta_kinetic_energy_j.abs() > 0.0);
+    }
+}
+
+#[test]
+fn surface_and_bem_agree_on_torque() {
+    let f = fixture();
+    let rho = 1.225;
+    let bem = Aero::Bem {
+        rotor: Arc::clone(&f.rotor),
+    };
+    let surf = surface_aero();
+    let rated_torque = 5.0e6 / (12.1 * std::f64::consts::PI / 30.0);
+    let mut worst: f64 = 0.0;
+    for iu in 0..8 {
+        let u = 5.0 + 2.0 * f64::from(iu);
+        for it in 0..12 {
+            let tsr = 3.0 + 0.77 * f64::from(it);
+            for ip in 0..6 {
+                let pitch = (2.7 * f64::from(ip)).to_radians();
+                let w = tsr * u / 63.0;
+                // The operating range: rotor speeds up to the 20 % over-speed limit.
+                if w > 1.2 * 12.1 * std::f64::consts::PI / 30.0 {
+                    continue;
+                }
+                let a = bem
+                    .evaluate(u, w, pitch, 0.0, rho, &mut AeroScratch::default())
+                    .unwrap()
+                    .torque_nm;
+                let b = surf
+                    .evaluate(u, w, pitch, 0.0, rho, &mut AeroScratch::default())
+                    .unwrap()
+                    .torque_nm;
+                // Relative where the torque matters, against rated torque where it is small.
+                worst = worst.max((a - b).abs() / a.abs().max(0.1 * rated_torque));
+            }
+        }
+    }
+    assert!(worst < 0.005, "worst torque difference {worst:.4}");
+}
+
+#[test]
+fn bem_aero_reference_blade_matches_the_rotor() {
+    let f = fixture();
+    let aero = Aero::Bem {
+        rotor: Arc::clone(&f.rotor),
+    };
+    let (u, w, pitch, az) = (10.5, 1.2, 0.02, 1.1);
+    let loads = aero
+        .evaluate(u, w, pitch, az, 1.225, &mut AeroScratch::default())
+        .unwrap();
+    let op = OperatingPoint {
+        wind_speed_m_s: u,
+        rotor_speed_rad_s: w,
+        pitch_rad: pitch,
+    };
+    let blade = f.rotor.blade_loads(&op, az).unwrap();
+    for k in 0..3 {
+        assert!(
+            (loads.hub_force_n[k] - blade.hub_force_n[k]).abs() < 1e-6 * blade.hub_force_n[0].abs()
+        );
+    }
+    let (totals, _) = f.rotor.evaluate(&op).unwrap();
+    assert!((loads.torque_nm - totals.torque_nm).abs() < 1e-9 * totals.torque_nm);
+}
+
+#[test]
+fn batch_equals_single_envs_bit_for_bit() {
+    let cfg = config(surface_aero(), kaimal(50), 50, tracking());
+    let n = 5;
+    let mut batch = BatchEnv::new(Arc::clone(&cfg), n, 100).unwrap();
+    let mut singles: Vec<Env> = (0..n as u64)
+        .map(|i| Env::new(Arc::clone(&cfg), 100 + i).unwrap())
+        .collect();
+    let d = cfg.obs_dim();
+    let m = INFO_CHANNELS.len();
+    let (mut obs, mut rew, mut term, mut trunc, mut info) = (
+        vec![0.0; n * d],
+        vec![0.0; n],
+        vec![false; n],
+        vec![false; n],
+        vec![0.0; n * m],
+    );
+    let mut single_obs = vec![0.0; d];
+    let mut resets = 0;
+    for t in 0..130 {
+        let actions: Vec<f64> = (0..2 * n)
+            .map(|k| ((t * 7 + k * 3) % 11) as f64 / 5.0 - 1.0)
+            .collect();
+        batch
+            .step(
+                &actions,
+                &mut BatchOutputs {
+                    obs: &mut obs,
+                    rewards: &mut rew,
+                    terminated: &mut term,
+                    truncated: &mut trunc,
+                    info: &mut info,
+                },
+            )
+            .unwrap();
+        for (i, env) in singles.iter_mut().enumerate() {
+            let o = env
+                .step([actions[2 * i], actions[2 * i + 1]], &mut single_obs)
+                .unwrap();
+            assert_eq!(&obs[d * i..d * (i + 1)], &single_obs[..]);
+            assert_eq!(rew[i].to_bits(), o.reward.to_bits());
+            assert_eq!((term[i], trunc[i]), (o.terminated, o.truncated));
+            resets += usize::from(o.reset);
+        }
+    }
+    // 50-step episodes: truncated at steps 50 and 101, autoreset on the following step.
+    assert_eq!(resets, 2 * n);
+}
+
+#[test]
+fn autoreset_is_next_step() {
+    let cfg = config(surface_aero(), kaimal(3), 3, tracking());
+    let mut env = Env::new(Arc::clone(&cfg), 9).unwrap();
+    let mut obs = vec![0.0; 2];
+    let first_wind = env.episode_wind().to_vec();
+    let outs: Vec<_> = (0..5)
+        .map(|_| env.step([0.0, 0.0], &mut obs).unwrap())
+        .collect();
+    assert!(outs[2].truncated && !outs[2].reset);
+    assert!(outs[3].reset && outs[3].reward == 0.0 && !outs[3].truncated);
+    assert_ne!(env.episode_wind(), &first_wind[..]);
+    // The same seed gives the same episodes.
+    let mut again = Env::new(cfg, 9).unwrap();
+    assert_eq!(again.episode_wind(), &first_wind[..]);
+    let o = again.step([0.0, 0.0], &mut obs).unwrap();
+    assert_eq!(o.reward.to_bits(), outs[0].reward.to_bits());
+}
+
+#[test]
+fn nan_actions_are_flagged_and_never_reach_the_state() {
+    let cfg = config(surface_aero(), kaimal(10), 10, tracking());
+    let mut env = Env::new(cfg, 1).unwrap();
+    let mut obs = vec![0.0; 2];
+    let before = env.state().pitch_rad;
+    let o = env.step([f64::NAN, 0.5], &mut obs).unwrap();
+    assert!(o.invalid_action);
+    assert_eq!(env.state().pitch_rad, before);
+    assert!(obs.iter().all(|v| v.is_finite()));
+    let o = env.step([5.0, -5.0], &mut obs).unwrap();
+    assert!(!o.invalid_action && o.info.pitch_saturation.rate && o.info.torque_saturation.rate);
+}
+
+#[test]
+fn native_controllers_run_in_parallel() {
+    let cfg = config(surface_aero(), kaimal(4000), 4000, tracking());
+    let jobs: Vec<(Box<dyn turbo_plant::controller::Controller>, u64)> = vec![
+        (Box::new(Baseline::nrel5mw()), 1),
+        (Box::new(SeedPi::nrel5mw()), 1),
+        (Box::new(Baseline::nrel5mw()), 2),
+    ];
+    let out = rollouts(&cfg, jobs, false).unwrap();
+    for (s, _) in &out {
+        assert_eq!(s.steps, 4000);
+        assert!(
+            s.mean_power_w > 2.0e6 && s.mean_power_w < 5.5e6,
+            "{}",
+            s.mean_power_w
+        );
+        assert!(
+            s.capture_fraction > 0.8 && s.capture_fraction < 1.05,
+            "{}",
+            s.capture_fraction
+        );
+        assert!(s.cp_max_bound_w > 3.0e6);
+    }
+    // Rollouts are deterministic: the same controller and seed reproduce the summary.
+    let again = rollout(&cfg, &mut Baseline::nrel5mw(), 1, false).unwrap().0;
+    assert_eq!(again, out[0].0);
+}
+
+#[test]
+fn load_reward_needs_bem() {
+    let r = Reward::LoadMitigation(LoadMitigation {
+        weight_power: 1.0,
+        weight_loads: 1.0,
+        reference_forces_n: [1e5, 1e5, 1e5],
+    });
+    let cfg = config(surface_aero(), kaimal(10), 10, r);
+    assert!(Env::new(cfg, 0).is_err());
+    let cfg = config(
+        Aero::Bem {
+            rotor: Arc::clone(&fixture().rotor),
+        },
+        kaimal(10),
+        10,
+        r,
+    );
+    let mut env = Env::new(cfg, 0).unwrap();
+    let mut obs = vec![0.0; 2];
+    let o = env.step([0.0, 0.0], &mut obs).unwrap();
+    assert!(o.reward.is_finite() && o.info.loads.hub_force_n[1].abs() > 0.0);
+}
