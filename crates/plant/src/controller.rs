@@ -56,7 +56,7 @@ impl Baseline {
     pub fn nrel5mw() -> Self {
         Self {
             gearbox_ratio: 97.0,
-            corner_rad_s: 1.570_796,
+            corner_rad_s: std::f64::consts::FRAC_PI_2, // 0.25 Hz
             cut_in_speed_rad_s: 670.0 * RPM,
             region2_start_rad_s: 871.0 * RPM,
             rated_speed_rad_s: 1161.963 * RPM,

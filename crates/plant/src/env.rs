@@ -435,23 +435,12 @@ impl BatchEnv {
         &self.envs
     }
 
-    fn check(&self, what: &'static str, expected: usize, got: usize) -> Result<()> {
-        if expected == got {
-            Ok(())
-        } else {
-            Err(PlantError::ShapeMismatch {
-                what,
-                expected,
-                got,
-            })
-        }
-    }
 
     /// Resets every sub-env (`Some(seed)`: sub-env `i` gets `seed + i`) and writes the
     /// observations into `obs` (`n * obs_dim`).
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<()> {
         let d = self.cfg.obs_dim();
-        self.check("observation buffer", self.envs.len() * d, obs.len())?;
+        expect_len("observation buffer", self.envs.len() * d, obs.len())?;
         self.envs
             .par_iter_mut()
             .zip(obs.par_chunks_mut(d))
@@ -468,12 +457,12 @@ impl BatchEnv {
         let n = self.envs.len();
         let d = self.cfg.obs_dim();
         let m = INFO_CHANNELS.len();
-        self.check("actions (num_envs x 2)", n * 2, actions.len())?;
-        self.check("observation buffer", n * d, out.obs.len())?;
-        self.check("reward buffer", n, out.rewards.len())?;
-        self.check("terminated buffer", n, out.terminated.len())?;
-        self.check("truncated buffer", n, out.truncated.len())?;
-        self.check("info buffer", n * m, out.info.len())?;
+        expect_len("actions (num_envs x 2)", n * 2, actions.len())?;
+        expect_len("observation buffer", n * d, out.obs.len())?;
+        expect_len("reward buffer", n, out.rewards.len())?;
+        expect_len("terminated buffer", n, out.terminated.len())?;
+        expect_len("truncated buffer", n, out.truncated.len())?;
+        expect_len("info buffer", n * m, out.info.len())?;
         let chunk = (n / (4 * rayon::current_num_threads())).max(64);
         self.envs
             .par_chunks_mut(chunk)
@@ -493,5 +482,17 @@ impl BatchEnv {
                 }
                 Ok(())
             })
+    }
+}
+
+fn expect_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(PlantError::ShapeMismatch {
+            what,
+            expected,
+            got,
+        })
     }
 }

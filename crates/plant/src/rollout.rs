@@ -6,8 +6,9 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::controller::{Controller, Measurement};
-use crate::env::{write_info, Env, EnvConfig, INFO_CHANNELS};
+use crate::env::{write_info, Env, EnvConfig, Outcome, INFO_CHANNELS};
 use crate::error::Result;
+use crate::plant::PlantState;
 use crate::reward::Reward;
 
 /// Per-episode summary. Means are over the episode's steps.
@@ -48,6 +49,37 @@ pub struct EpisodeSummary {
     pub max_flap_moment_nm: f64,
     /// Means of |Fx|, |Fy|, |Fz| of the reference blade, N (BEM aerodynamics only).
     pub mean_abs_hub_force_n: [f64; 3],
+}
+
+impl EpisodeSummary {
+    /// Adds one step's sums (means are divided out at the end of the episode).
+    fn add_step(&mut self, o: &Outcome, st: &PlantState, before: (f64, f64), bound: f64) {
+        self.steps += 1;
+        self.total_reward += o.reward;
+        self.mean_power_w += o.info.electrical_power_w;
+        self.mean_tsr += o.tsr;
+        self.mean_rotor_speed_rad_s += st.rotor_speed_rad_s;
+        self.mean_pitch_rad += st.pitch_rad;
+        self.mean_torque_nm += st.generator_torque_nm;
+        self.cp_max_bound_w += bound;
+        self.overspeed_steps += usize::from(o.info.overspeed);
+        self.overpower_steps += usize::from(o.info.overpower);
+        self.pitch_saturated_steps +=
+            usize::from(o.info.pitch_saturation.rate || o.info.pitch_saturation.range);
+        self.torque_saturated_steps +=
+            usize::from(o.info.torque_saturation.rate || o.info.torque_saturation.range);
+        self.invalid_action_steps += usize::from(o.invalid_action);
+        self.pitch_travel_rad += (st.pitch_rad - before.0).abs();
+        self.torque_travel_nm += (st.generator_torque_nm - before.1).abs();
+        let l = &o.info.loads;
+        self.mean_thrust_n += l.thrust_n;
+        self.max_thrust_n = self.max_thrust_n.max(l.thrust_n);
+        self.mean_flap_moment_nm += l.flap_moment_nm;
+        self.max_flap_moment_nm = self.max_flap_moment_nm.max(l.flap_moment_nm);
+        for (acc, f) in self.mean_abs_hub_force_n.iter_mut().zip(l.hub_force_n) {
+            *acc += f.abs();
+        }
+    }
 }
 
 /// A step log: one column per [`LOG_COLUMNS`] entry, one row per step.
@@ -113,33 +145,10 @@ pub fn rollout(
         let u0 = env.episode_wind()[k];
         let o = env.step(action, &mut obs)?;
         let st = env.state();
-        s.steps += 1;
-        s.total_reward += o.reward;
-        s.mean_power_w += o.info.electrical_power_w;
-        s.mean_tsr += o.tsr;
-        s.mean_rotor_speed_rad_s += st.rotor_speed_rad_s;
-        s.mean_pitch_rad += st.pitch_rad;
-        s.mean_torque_nm += st.generator_torque_nm;
-        s.cp_max_bound_w +=
+        let bound =
             Reward::target_power_w(cfg.cp_max, u0, ctx.eta, ctx.rho, ctx.area_m2, f64::INFINITY);
-        s.overspeed_steps += usize::from(o.info.overspeed);
-        s.overpower_steps += usize::from(o.info.overpower);
-        s.pitch_saturated_steps +=
-            usize::from(o.info.pitch_saturation.rate || o.info.pitch_saturation.range);
-        s.torque_saturated_steps +=
-            usize::from(o.info.torque_saturation.rate || o.info.torque_saturation.range);
-        s.invalid_action_steps += usize::from(o.invalid_action);
-        s.pitch_travel_rad += (st.pitch_rad - pitch0).abs();
-        s.torque_travel_nm += (st.generator_torque_nm - torque0).abs();
-        let l = &o.info.loads;
-        s.mean_thrust_n += l.thrust_n;
-        s.max_thrust_n = s.max_thrust_n.max(l.thrust_n);
-        s.mean_flap_moment_nm += l.flap_moment_nm;
-        flap_sq += l.flap_moment_nm * l.flap_moment_nm;
-        s.max_flap_moment_nm = s.max_flap_moment_nm.max(l.flap_moment_nm);
-        for (acc, f) in s.mean_abs_hub_force_n.iter_mut().zip(l.hub_force_n) {
-            *acc += f.abs();
-        }
+        s.add_step(&o, st, (pitch0, torque0), bound);
+        flap_sq += o.info.loads.flap_moment_nm.powi(2);
         if log {
             write_info(&o, st, &mut info);
             let head = [
