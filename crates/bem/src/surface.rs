@@ -13,8 +13,8 @@ use crate::rotor::{NodeState, OperatingPoint, Rotor};
 /// private so that the shapes checked at construction stay consistent.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CpSurface {
-    tsr: Vec<f64>,
-    pitch_rad: Vec<f64>,
+    tsr: Axis,
+    pitch_rad: Axis,
     wind_speed_m_s: f64,
     cp: Vec<f64>,
     ct: Vec<f64>,
@@ -78,8 +78,8 @@ impl CpSurface {
             }
         }
         Ok(Self {
-            tsr,
-            pitch_rad,
+            tsr: Axis::new(tsr),
+            pitch_rad: Axis::new(pitch_rad),
             wind_speed_m_s,
             cp,
             ct,
@@ -89,10 +89,10 @@ impl CpSurface {
     }
 
     pub fn tsr(&self) -> &[f64] {
-        &self.tsr
+        &self.tsr.values
     }
     pub fn pitch_rad(&self) -> &[f64] {
-        &self.pitch_rad
+        &self.pitch_rad.values
     }
     pub fn wind_speed_m_s(&self) -> f64 {
         self.wind_speed_m_s
@@ -163,24 +163,24 @@ impl CpSurface {
             o.air_density_kg_m3,
             o.dynamic_viscosity_pa_s
         )];
-        Ok(Self {
-            tsr: tsr.to_vec(),
-            pitch_rad: pitch_rad.to_vec(),
+        Self::new(
+            tsr.to_vec(),
+            pitch_rad.to_vec(),
             wind_speed_m_s,
-            cp: points.iter().map(|p| p[0]).collect(),
-            ct: points.iter().map(|p| p[1]).collect(),
-            cq: points.iter().map(|p| p[2]).collect(),
+            points.iter().map(|p| p[0]).collect(),
+            points.iter().map(|p| p[1]).collect(),
+            points.iter().map(|p| p[2]).collect(),
             notes,
-        })
+        )
     }
 
     /// Bilinear lookup of `[cp, ct, cq]`; points outside the grid take the nearest edge value,
     /// NaN gives NaN.
     #[inline]
     pub fn lookup(&self, tsr: f64, pitch_rad: f64) -> [f64; 3] {
-        let (i, fx) = bracket(&self.tsr, tsr);
-        let (j, fy) = bracket(&self.pitch_rad, pitch_rad);
-        let np = self.pitch_rad.len();
+        let (i, fx) = self.tsr.bracket(tsr);
+        let (j, fy) = self.pitch_rad.bracket(pitch_rad);
+        let np = self.pitch_rad.values.len();
         let at = |t: &[f64]| {
             let (a, b) = (t[i * np + j], t[i * np + j + 1]);
             let (c, d) = (t[(i + 1) * np + j], t[(i + 1) * np + j + 1]);
@@ -245,18 +245,22 @@ impl CpSurface {
         let _ = writeln!(
             s,
             "# Pitch angle vector, {} entries - x axis (matrix columns) (deg)",
-            self.pitch_rad.len()
+            self.pitch_rad.values.len()
         );
-        let _ = writeln!(s, "{}", join(self.pitch_rad.iter().map(|p| p.to_degrees())));
+        let _ = writeln!(
+            s,
+            "{}",
+            join(self.pitch_rad.values.iter().map(|p| p.to_degrees()))
+        );
         let _ = writeln!(
             s,
             "# TSR vector, {} entries - y axis (matrix rows) (-)",
-            self.tsr.len()
+            self.tsr.values.len()
         );
-        let _ = writeln!(s, "{}", join(self.tsr.iter().copied()));
+        let _ = writeln!(s, "{}", join(self.tsr.values.iter().copied()));
         let _ = writeln!(s, "# Wind speed vector - z axis (m/s)");
         let _ = writeln!(s, "{}", fmt_num(self.wind_speed_m_s));
-        let np = self.pitch_rad.len();
+        let np = self.pitch_rad.values.len();
         for (title, table) in [
             ("# Power coefficient", &self.cp),
             ("#  Thrust coefficient", &self.ct),
@@ -366,14 +370,14 @@ impl CpSurface {
 
     /// Grid maximum of Cp: `(cp, tsr, pitch_rad)`.
     pub fn cp_max(&self) -> (f64, f64, f64) {
-        let np = self.pitch_rad.len();
+        let np = self.pitch_rad.values.len();
         let (k, &cp) = self
             .cp
             .iter()
             .enumerate()
             .max_by(|a, b| a.1.total_cmp(b.1))
             .unwrap_or((0, &f64::NAN));
-        (cp, self.tsr[k / np], self.pitch_rad[k % np])
+        (cp, self.tsr.values[k / np], self.pitch_rad.values[k % np])
     }
 }
 
@@ -388,21 +392,51 @@ fn join(v: impl Iterator<Item = f64>) -> String {
     v.map(fmt_num).collect::<Vec<_>>().join("   ")
 }
 
-/// Interval index and fraction of `x` on axis `v`, clamped to the ends.
-#[inline]
-fn bracket(v: &[f64], x: f64) -> (usize, f64) {
-    let n = v.len();
-    if x.is_nan() {
-        return (0, f64::NAN);
+/// A grid axis; a uniform one is looked up without a search.
+#[derive(Clone, Debug, PartialEq)]
+struct Axis {
+    values: Vec<f64>,
+    /// `(first, 1 / step)` when the spacing is uniform to 1e-9 of the step.
+    uniform: Option<(f64, f64)>,
+}
+
+impl Axis {
+    fn new(values: Vec<f64>) -> Self {
+        let n = values.len();
+        let step = (values[n - 1] - values[0]) / (n - 1) as f64;
+        let is_uniform = values
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-9 * step);
+        let uniform = is_uniform.then(|| (values[0], 1.0 / step));
+        Self { values, uniform }
     }
-    if x <= v[0] {
-        return (0, 0.0);
+
+    /// Interval index and fraction of `x`, clamped to the ends; NaN gives a NaN fraction.
+    #[inline]
+    fn bracket(&self, x: f64) -> (usize, f64) {
+        let v = &self.values;
+        let n = v.len();
+        if x.is_nan() {
+            return (0, f64::NAN);
+        }
+        if x <= v[0] {
+            return (0, 0.0);
+        }
+        if x >= v[n - 1] {
+            return (n - 2, 1.0);
+        }
+        let mut i = match self.uniform {
+            Some((x0, inv)) => (((x - x0) * inv) as usize).min(n - 2),
+            None => v.partition_point(|&a| a <= x) - 1,
+        };
+        // Rounding in the uniform guess can land one interval off.
+        if v[i] > x {
+            i -= 1;
+        } else if v[i + 1] <= x && i + 2 < n {
+            i += 1;
+        }
+        (i, (x - v[i]) / (v[i + 1] - v[i]))
     }
-    if x >= v[n - 1] {
-        return (n - 2, 1.0);
-    }
-    let i = v.partition_point(|&a| a <= x) - 1;
-    (i, (x - v[i]) / (v[i + 1] - v[i]))
 }
 
 #[cfg(test)]
@@ -426,5 +460,35 @@ mod tests {
         assert_eq!(s.lookup(9.0, 9.0)[0], 3.0);
         assert!(s.lookup(f64::NAN, 0.5)[0].is_nan());
         assert!(s.lookup(1.5, f64::NAN)[0].is_nan());
+    }
+}
+
+#[cfg(test)]
+mod axis_tests {
+    use super::Axis;
+
+    #[test]
+    fn uniform_and_irregular_axes_agree_with_a_search() {
+        for values in [
+            vec![-2.0, -1.0, 0.0, 1.0, 2.0],
+            vec![0.0, 0.1, 0.5, 0.6, 2.0],
+            (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect(),
+        ] {
+            let a = Axis::new(values.clone());
+            let n = values.len();
+            for k in 0..=4000 {
+                let x = values[0] - 0.5 + (values[n - 1] - values[0] + 1.0) * f64::from(k) / 4000.0;
+                let (i, f) = a.bracket(x);
+                let want = if x <= values[0] {
+                    0
+                } else if x >= values[n - 1] {
+                    n - 2
+                } else {
+                    values.partition_point(|&v| v <= x) - 1
+                };
+                assert_eq!(i, want, "x = {x}");
+                assert!((0.0..=1.0).contains(&f));
+            }
+        }
     }
 }

@@ -435,7 +435,6 @@ impl BatchEnv {
         &self.envs
     }
 
-
     /// Resets every sub-env (`Some(seed)`: sub-env `i` gets `seed + i`) and writes the
     /// observations into `obs` (`n * obs_dim`).
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<()> {

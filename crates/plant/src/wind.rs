@@ -11,6 +11,11 @@ use rustfft::FftPlannerScalar;
 
 use crate::error::{finite, positive, PlantError, Result};
 
+thread_local! {
+    /// Plans are cached per thread: episodes of one length reuse theirs.
+    static PLANNER: std::cell::RefCell<FftPlannerScalar<f64>> = std::cell::RefCell::new(FftPlannerScalar::new());
+}
+
 /// A wind-speed record: samples `speed_m_s[k]` at times `time_s[k]` (strictly increasing).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WindSeries {

@@ -1,0 +1,76 @@
+//! Criterion benchmarks of the plant: native rollouts (steps per second on one core) with
+//! lookup and BEM-coupled aerodynamics. The ROSCO comparison lives in a Python bench script.
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use turbo_bem::nrel5mw::default_options;
+use turbo_bem::{CpSurface, PolarFit, Rotor};
+use turbo_plant::aero::Aero;
+use turbo_plant::controller::Baseline;
+use turbo_plant::env::{Channels, EnvConfig, WindSource};
+use turbo_plant::filter::Sos;
+use turbo_plant::plant::PlantConfig;
+use turbo_plant::reward::{Reward, Tracking};
+use turbo_plant::rollout::rollout;
+use turbo_plant::wind::{Kaimal, TurbulenceClass};
+use turbo_plant::TurbineParams;
+
+fn config(aero: Aero, cp_max: f64, tsr_opt: f64) -> Arc<EnvConfig> {
+    let params = TurbineParams::nrel5mw();
+    Arc::new(EnvConfig {
+        plant: PlantConfig::new(params, aero, 0.025).unwrap(),
+        wind: WindSource::Kaimal(Kaimal {
+            mean_m_s: 10.5,
+            class: TurbulenceClass::B,
+            hub_height_m: 90.0,
+            duration_s: 100.0,
+            dt_s: 0.025,
+        }),
+        noise_sigma_m_s: 0.1,
+        filter: Sos::seed_wind_filter(),
+        episode_steps: 4000,
+        reward: Reward::Tracking(Tracking {
+            weight_tsr: 1.0,
+            weight_power: 1.0,
+        }),
+        channels: Channels::default(),
+        tsr_opt,
+        cp_max,
+        initial_pitch_rad: 0.0,
+        region2_k: 2.332_287,
+    })
+}
+
+fn bench(c: &mut Criterion) {
+    let rotor = Arc::new(Rotor::nrel5mw(default_options(), PolarFit::CCBLADE).unwrap());
+    let (tsr_opt, cp_max) = rotor.cp_optimum(0.0, 4.0, 11.0).unwrap();
+    let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
+    let pitch: Vec<f64> = (0..=60)
+        .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
+        .collect();
+    let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap());
+    let lookup = config(
+        Aero::Surface {
+            surface,
+            radius_m: 63.0,
+        },
+        cp_max,
+        tsr_opt,
+    );
+    let bem = config(Aero::Bem { rotor }, cp_max, tsr_opt);
+    let mut g = c.benchmark_group("native rollout, 4000 steps, one core");
+    g.throughput(Throughput::Elements(4000));
+    g.bench_function("lookup aerodynamics, baseline controller", |b| {
+        b.iter(|| rollout(black_box(&lookup), &mut Baseline::nrel5mw(), 7, false).unwrap());
+    });
+    g.sample_size(10);
+    g.bench_function("BEM-coupled, baseline controller", |b| {
+        b.iter(|| rollout(black_box(&bem), &mut Baseline::nrel5mw(), 7, false).unwrap());
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

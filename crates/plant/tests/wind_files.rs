@@ -1,0 +1,108 @@
+//! Wind readers: TurbSim `.bts`, InflowWind uniform wind, CSV; malformed files name the offset.
+
+use std::path::PathBuf;
+
+use turbo_plant::wind::{read_turbsim_bts, FieldReduction, WindSeries};
+use turbo_plant::PlantError;
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("turbo-wind-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// A TurbSim full field with `u = 10 + 0.1 * step + 0.01 * z_index` on a 3 x 3 grid.
+fn write_bts(path: &PathBuf, nt: usize, truncate: usize) {
+    let (nz, ny, ntwr) = (3i32, 3i32, 1i32);
+    let (dz, dy, dt, uhub, zhub, z0) = (10.0f32, 10.0f32, 0.05f32, 10.0f32, 90.0f32, 80.0f32);
+    let (slope, offset) = (1000.0f32, -10_000.0f32);
+    let mut b = Vec::new();
+    b.extend_from_slice(&7i16.to_le_bytes());
+    for v in [nz, ny, ntwr, nt as i32] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    for v in [dz, dy, dt, uhub, zhub, z0] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    for _ in 0..3 {
+        b.extend_from_slice(&slope.to_le_bytes());
+        b.extend_from_slice(&offset.to_le_bytes());
+    }
+    let text = b"synthetic test field";
+    b.extend_from_slice(&(text.len() as i32).to_le_bytes());
+    b.extend_from_slice(text);
+    for it in 0..nt {
+        for iz in 0..nz {
+            for _iy in 0..ny {
+                let u = 10.0 + 0.1 * it as f32 + 0.01 * iz as f32;
+                for k in 0..3 {
+                    let v = if k == 0 { u } else { 0.0 };
+                    b.extend_from_slice(&((v * slope + offset).round() as i16).to_le_bytes());
+                }
+            }
+        }
+        for _ in 0..ntwr * 3 {
+            b.extend_from_slice(&0i16.to_le_bytes());
+        }
+    }
+    b.truncate(b.len() - truncate);
+    std::fs::write(path, b).unwrap();
+}
+
+#[test]
+fn turbsim_hub_point_and_disc_average() {
+    let path = tmp("field.bts");
+    write_bts(&path, 20, 0);
+    let hub = read_turbsim_bts(&path, FieldReduction::HubPoint).unwrap();
+    assert_eq!(hub.speeds().len(), 20);
+    assert!((hub.times()[1] - 0.05).abs() < 1e-7);
+    // The hub (z = 90 m) is the middle row, z index 1.
+    assert!(
+        (hub.speeds()[3] - (10.0 + 0.3 + 0.01)).abs() < 2e-3,
+        "{}",
+        hub.speeds()[3]
+    );
+    let disc = read_turbsim_bts(&path, FieldReduction::DiscAverage { radius_m: 10.5 }).unwrap();
+    // Within 10.5 m: the centre and its four neighbours; rows 0 and 2 average to row 1.
+    assert!((disc.speeds()[3] - hub.speeds()[3]).abs() < 2e-3);
+}
+
+#[test]
+fn turbsim_errors_name_the_byte_offset() {
+    let path = tmp("short.bts");
+    write_bts(&path, 20, 7);
+    let err = read_turbsim_bts(&path, FieldReduction::HubPoint).unwrap_err();
+    assert!(
+        matches!(err, PlantError::WindFile { unit: "byte", .. }),
+        "{err}"
+    );
+    assert!(err.to_string().contains("file ends early"), "{err}");
+    std::fs::write(&path, [1u8, 0, 3]).unwrap();
+    let err = read_turbsim_bts(&path, FieldReduction::HubPoint)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("byte 0") && err.contains("not a TurbSim"),
+        "{err}"
+    );
+}
+
+#[test]
+fn uniform_wind_and_csv() {
+    let hh = tmp("wind.hh");
+    std::fs::write(&hh, "! InflowWind uniform wind\n! Time Wind Dir Vert Hshr Vshr LinV Gust\n0.0 8.0 0 0 0 0.14 0 0\n10.0 12.0 0 0 0 0.14 0 0\n").unwrap();
+    let w = WindSeries::read_uniform_wind(&hh).unwrap();
+    assert!((w.at(5.0) - 10.0).abs() < 1e-12);
+    let csv = tmp("wind.csv");
+    std::fs::write(&csv, "time_s,wind_speed_m_s\n0,9\n1,11\n").unwrap();
+    assert!((WindSeries::read_csv(&csv).unwrap().at(0.5) - 10.0).abs() < 1e-12);
+    std::fs::write(&csv, "time_s,wind_speed_m_s\n0,9\n1,abc\n").unwrap();
+    let err = WindSeries::read_csv(&csv).unwrap_err().to_string();
+    assert!(err.contains("line 3"), "{err}");
+    std::fs::write(&hh, "0.0 8.0\n0.0 9.0\n").unwrap();
+    let err = WindSeries::read_uniform_wind(&hh).unwrap_err().to_string();
+    assert!(
+        err.contains("sample 2") && err.contains("does not increase"),
+        "{err}"
+    );
+}
