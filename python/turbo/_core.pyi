@@ -7,7 +7,21 @@ import numpy.typing as npt
 import polars as pl
 
 __version__: str
-__all__ = ["Airfoil", "BladeLoads", "CpSurface", "OperatingPoint", "Rotor", "__version__"]
+__all__ = [
+    "Airfoil",
+    "BatchEnv",
+    "BladeLoads",
+    "CpSurface",
+    "EnvSpec",
+    "OperatingPoint",
+    "Rotor",
+    "TurbineParams",
+    "WindSeries",
+    "__version__",
+    "butter_lowpass",
+    "lowpass",
+    "rollout",
+]
 
 _F64 = npt.NDArray[np.float64]
 _ArrayLike = npt.ArrayLike
@@ -158,3 +172,121 @@ class CpSurface:
     def cp_at(self, tsr: _ArrayLike, pitch_deg: _ArrayLike) -> _F64: ...
     def ct_at(self, tsr: _ArrayLike, pitch_deg: _ArrayLike) -> _F64: ...
     def cq_at(self, tsr: _ArrayLike, pitch_deg: _ArrayLike) -> _F64: ...
+
+@final
+class TurbineParams:
+    @staticmethod
+    def nrel5mw() -> TurbineParams: ...
+    @staticmethod
+    def load(path: _Path) -> TurbineParams: ...
+    def to_toml(self) -> str: ...
+    @property
+    def total_inertia(self) -> float: ...
+    @property
+    def gearbox_ratio(self) -> float: ...
+    @property
+    def generator_efficiency(self) -> float: ...
+    @property
+    def rated_power(self) -> float: ...
+
+@final
+class WindSeries:
+    def __new__(cls, time: _F64, speed: _F64) -> WindSeries: ...
+    @staticmethod
+    def kaimal(
+        *,
+        mean: float = 10.5,
+        turbulence_class: str = "B",
+        hub_height: float = 90.0,
+        duration: float = 100.0,
+        dt: float = 0.025,
+        seed: int = 0,
+    ) -> WindSeries: ...
+    @staticmethod
+    def steady(speed: float) -> WindSeries: ...
+    @staticmethod
+    def step(before: float, after: float, at: float) -> WindSeries: ...
+    @staticmethod
+    def ramp(start_speed: float, end_speed: float, start: float, end: float) -> WindSeries: ...
+    @staticmethod
+    def from_csv(path: _Path) -> WindSeries: ...
+    @staticmethod
+    def from_uniform_wind(path: _Path) -> WindSeries: ...
+    @staticmethod
+    def from_turbsim(path: _Path, *, disc_radius: float | None = None) -> WindSeries: ...
+    @property
+    def time(self) -> _F64: ...
+    @property
+    def speed(self) -> _F64: ...
+    def at(self, t: float) -> float: ...
+
+def butter_lowpass(order: int = 5, cutoff: float = 0.25, fs: float = 40.0) -> _F64: ...
+def lowpass(
+    x: _F64, *, order: int = 5, cutoff: float = 0.25, fs: float = 40.0, steady: bool = False
+) -> _F64: ...
+
+@final
+class EnvSpec:
+    def __new__(
+        cls,
+        *,
+        case: str = "A",
+        aero: str = "surface",
+        integrator: str = "euler",
+        dt: float = 0.025,
+        episode_steps: int = 4000,
+        noise_sigma: float = 0.1,
+        wind: WindSeries | None = None,
+        wind_mean: float = 10.5,
+        turbulence_class: str = "B",
+        hub_height: float = 90.0,
+        channels: list[str] = ...,
+        tsr_weight: float = 1.0,
+        power_weight: float = 1.0,
+        load_weight: float = 1.0,
+        reference_forces: tuple[float, float, float] | None = None,
+        terminate_on_overspeed: bool = False,
+        terminate_on_overpower: bool = False,
+        params: TurbineParams | None = None,
+    ) -> EnvSpec: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def episode_steps(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def case(self) -> str: ...
+    @property
+    def optimum(self) -> tuple[float, float]: ...
+    @property
+    def max_rates(self) -> tuple[float, float]: ...
+    @staticmethod
+    def info_channels() -> list[str]: ...
+
+@final
+class BatchEnv:
+    def __new__(cls, spec: EnvSpec, num_envs: int, *, seed: int = 0) -> BatchEnv: ...
+    @property
+    def num_envs(self) -> int: ...
+    def reset(self, seed: int | None = None) -> _F64: ...
+    def step_into(
+        self,
+        actions: _F64,
+        obs: _F64,
+        rewards: _F64,
+        terminated: npt.NDArray[np.bool_],
+        truncated: npt.NDArray[np.bool_],
+        info: _F64,
+    ) -> None: ...
+
+def rollout(
+    spec: EnvSpec,
+    controller: str,
+    seeds: list[int],
+    *,
+    w: tuple[float, float, float, float] | None = None,
+    state_offset: tuple[float, float] = ...,
+    state_scale: tuple[float, float] = ...,
+    log: bool = False,
+) -> tuple[pl.DataFrame, list[pl.DataFrame] | None]: ...

@@ -18,6 +18,7 @@ __all__ = [
     "TurboFileError",
     "ConvergenceError",
     "ConfigError",
+    "WindFileError",
 ]
 
 
@@ -63,3 +64,7 @@ class ConvergenceError(TurboError, ArithmeticError):
 
 class ConfigError(TurboError, ValueError):
     """An unknown option name, or an option of the wrong type."""
+
+
+class WindFileError(TurboError, ValueError):
+    """A malformed wind file; the message names the file and the line, sample or byte offset."""

@@ -240,7 +240,7 @@ impl Airfoil {
         ];
         for &x in &a {
             if !x.is_finite() {
-                return Err(CoreError(BemError::NonFinite {
+                return Err(CoreError::Bem(BemError::NonFinite {
                     name: "alpha_deg",
                     value: x,
                 })

@@ -5,6 +5,7 @@
 
 use pyo3::{import_exception, PyErr};
 use turbo_bem::BemError;
+use turbo_plant::PlantError;
 
 import_exception!(turbo.errors, TurboError);
 import_exception!(turbo.errors, NonFiniteError);
@@ -16,18 +17,55 @@ import_exception!(turbo.errors, ParseError);
 import_exception!(turbo.errors, TurboFileError);
 import_exception!(turbo.errors, ConvergenceError);
 import_exception!(turbo.errors, ConfigError);
+import_exception!(turbo.errors, WindFileError);
 
 /// A core error on its way to Python.
-pub struct CoreError(pub BemError);
+pub enum CoreError {
+    Bem(BemError),
+    Plant(PlantError),
+}
 
 impl From<BemError> for CoreError {
     fn from(e: BemError) -> Self {
-        Self(e)
+        Self::Bem(e)
+    }
+}
+
+impl From<PlantError> for CoreError {
+    fn from(e: PlantError) -> Self {
+        match e {
+            PlantError::Bem(b) => Self::Bem(b),
+            other => Self::Plant(other),
+        }
     }
 }
 
 impl From<CoreError> for PyErr {
-    fn from(CoreError(e): CoreError) -> Self {
+    fn from(e: CoreError) -> Self {
+        match e {
+            CoreError::Bem(b) => bem_error(b),
+            CoreError::Plant(p) => plant_error(p),
+        }
+    }
+}
+
+fn plant_error(e: PlantError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        PlantError::NonFinite { .. } => NonFiniteError::new_err(msg),
+        PlantError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
+        PlantError::ShapeMismatch { .. } => ShapeError::new_err(msg),
+        PlantError::Config { .. } => ConfigError::new_err(msg),
+        PlantError::WindFile { .. } => WindFileError::new_err(msg),
+        PlantError::Io { .. } => TurboFileError::new_err(msg),
+        PlantError::Bem(b) => bem_error(b),
+        #[allow(unreachable_patterns)]
+        _ => TurboError::new_err(msg),
+    }
+}
+
+fn bem_error(e: BemError) -> PyErr {
+    {
         let msg = e.to_string();
         match e {
             BemError::NonFinite { .. } => NonFiniteError::new_err(msg),

@@ -3,28 +3,33 @@
 
 mod bem;
 mod errors;
+mod plant;
 
 use pyo3::prelude::*;
 
 use crate::errors::CoreError;
 
 /// Releases the GIL, runs the core closure and maps its error, in one call.
-pub(crate) fn run<T: Send>(
+pub(crate) fn run<T: Send, E: Into<CoreError> + Send>(
     py: Python<'_>,
-    f: impl FnOnce() -> turbo_bem::Result<T> + Send,
+    f: impl FnOnce() -> Result<T, E> + Send,
 ) -> PyResult<T> {
-    py.detach(f).map_err(|e| CoreError(e).into())
+    py.detach(f).map_err(|e| e.into().into())
 }
 
 /// Maps a core result without releasing the GIL (for calls too short to be worth it).
-pub(crate) fn core<T>(r: turbo_bem::Result<T>) -> PyResult<T> {
-    r.map_err(|e| CoreError(e).into())
+pub(crate) fn core<T, E: Into<CoreError>>(r: Result<T, E>) -> PyResult<T> {
+    r.map_err(|e| e.into().into())
 }
 
 #[pymodule]
 mod _core {
     #[pymodule_export]
     use crate::bem::{Airfoil, BladeLoads, CpSurface, OperatingPoint, Rotor};
+    #[pymodule_export]
+    use crate::plant::{
+        butter_lowpass, lowpass, rollout, BatchEnv, EnvSpec, TurbineParams, WindSeries,
+    };
 
     #[pymodule_init]
     fn init(m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {

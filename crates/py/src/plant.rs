@@ -1,0 +1,664 @@
+//! Bindings of `turbo-plant`: turbine parameters, wind records, the Butterworth filter, the
+//! environment spec, the batched environment and native rollouts.
+
+use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
+
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use turbo_bem::nrel5mw::default_options;
+use turbo_bem::{CpSurface, PolarFit, Rotor};
+use turbo_plant::aero::Aero;
+use turbo_plant::controller::{Baseline, Controller, Linear, SeedPi};
+use turbo_plant::env::{
+    BatchEnv as CoreBatch, BatchOutputs, Channels, EnvConfig, WindSource, INFO_CHANNELS,
+};
+use turbo_plant::filter::{Sos, SosState};
+use turbo_plant::plant::{Integrator, PlantConfig};
+use turbo_plant::reward::{LoadMitigation, Reward, Tracking};
+use turbo_plant::rollout::{log_columns, rollouts, EpisodeSummary};
+use turbo_plant::wind::{
+    read_turbsim_bts, FieldReduction, Kaimal, TurbulenceClass, WindSeries as CoreWind,
+};
+use turbo_plant::{PlantError, TurbineParams as CoreParams};
+
+use crate::errors::{config_error, shape_error};
+use crate::{core, run};
+
+/// Turbine parameters (drivetrain, generator, actuators, limits), SI units.
+#[pyclass(module = "turbo.plant", frozen)]
+#[derive(Clone)]
+pub struct TurbineParams {
+    inner: CoreParams,
+}
+
+#[pymethods]
+impl TurbineParams {
+    /// The NREL 5-MW reference turbine (Jonkman et al. 2009).
+    #[staticmethod]
+    fn nrel5mw() -> Self {
+        Self {
+            inner: CoreParams::nrel5mw(),
+        }
+    }
+
+    /// Loads a `.toml` or `.json` file with every field.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: run(py, || CoreParams::load(&path))?,
+        })
+    }
+
+    /// The parameters as TOML text (what `load` reads).
+    fn to_toml(&self) -> String {
+        self.inner.to_toml()
+    }
+
+    /// Inertia referred to the low-speed shaft, `J_rotor + N^2 J_gen`, kg m^2.
+    #[getter]
+    fn total_inertia(&self) -> f64 {
+        self.inner.total_inertia_kg_m2()
+    }
+
+    #[getter]
+    fn gearbox_ratio(&self) -> f64 {
+        self.inner.gearbox_ratio
+    }
+
+    #[getter]
+    fn generator_efficiency(&self) -> f64 {
+        self.inner.generator_efficiency
+    }
+
+    #[getter]
+    fn rated_power(&self) -> f64 {
+        self.inner.rated_power_w
+    }
+}
+
+/// A hub-height wind record (times in s, speeds in m/s).
+#[pyclass(module = "turbo.plant", frozen)]
+#[derive(Clone)]
+pub struct WindSeries {
+    inner: Arc<CoreWind>,
+}
+
+fn class(name: &str) -> PyResult<TurbulenceClass> {
+    match name {
+        "A" | "a" => Ok(TurbulenceClass::A),
+        "B" | "b" => Ok(TurbulenceClass::B),
+        "C" | "c" => Ok(TurbulenceClass::C),
+        other => Err(config_error(format!(
+            "turbulence_class must be 'A', 'B' or 'C', got {other:?}"
+        ))),
+    }
+}
+
+#[pymethods]
+impl WindSeries {
+    /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`.
+    #[staticmethod]
+    #[pyo3(signature = (*, mean = 10.5, turbulence_class = "B", hub_height = 90.0, duration = 100.0, dt = 0.025, seed = 0))]
+    fn kaimal(
+        py: Python<'_>,
+        mean: f64,
+        turbulence_class: &str,
+        hub_height: f64,
+        duration: f64,
+        dt: f64,
+        seed: u64,
+    ) -> PyResult<Self> {
+        let k = Kaimal {
+            mean_m_s: mean,
+            class: class(turbulence_class)?,
+            hub_height_m: hub_height,
+            duration_s: duration,
+            dt_s: dt,
+        };
+        Ok(Self {
+            inner: Arc::new(run(py, || k.generate(seed))?),
+        })
+    }
+
+    #[staticmethod]
+    fn steady(speed: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::steady(speed))?),
+        })
+    }
+
+    /// `before` until `at`, then `after`.
+    #[staticmethod]
+    fn step(before: f64, after: f64, at: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::step(before, after, at))?),
+        })
+    }
+
+    /// `start_speed` until `start`, linear to `end_speed` at `end`.
+    #[staticmethod]
+    fn ramp(start_speed: f64, end_speed: f64, start: f64, end: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::ramp(start_speed, end_speed, start, end))?),
+        })
+    }
+
+    /// Samples `time`, `speed` (1-D arrays of one length).
+    #[new]
+    fn new(time: PyReadonlyArray1<'_, f64>, speed: PyReadonlyArray1<'_, f64>) -> PyResult<Self> {
+        let t = time
+            .as_slice()
+            .map_err(|_| shape_error("time must be a contiguous 1-D float64 array"))?
+            .to_vec();
+        let u = speed
+            .as_slice()
+            .map_err(|_| shape_error("speed must be a contiguous 1-D float64 array"))?
+            .to_vec();
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::new(t, u))?),
+        })
+    }
+
+    /// CSV with `time_s, wind_speed_m_s` columns.
+    #[staticmethod]
+    fn from_csv(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(run(py, || CoreWind::read_csv(&path))?),
+        })
+    }
+
+    /// An OpenFAST/InflowWind uniform-wind file (`.hh`, `.wnd`); time and speed columns.
+    #[staticmethod]
+    fn from_uniform_wind(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(run(py, || CoreWind::read_uniform_wind(&path))?),
+        })
+    }
+
+    /// A TurbSim `.bts` full field reduced to the hub point, or (with `disc_radius`) the mean
+    /// over the rotor disc.
+    #[staticmethod]
+    #[pyo3(signature = (path, *, disc_radius = None))]
+    fn from_turbsim(py: Python<'_>, path: PathBuf, disc_radius: Option<f64>) -> PyResult<Self> {
+        let red = disc_radius.map_or(FieldReduction::HubPoint, |radius_m| {
+            FieldReduction::DiscAverage { radius_m }
+        });
+        Ok(Self {
+            inner: Arc::new(run(py, || read_turbsim_bts(&path, red))?),
+        })
+    }
+
+    #[getter]
+    fn time<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.times().to_vec().into_pyarray(py)
+    }
+
+    #[getter]
+    fn speed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.speeds().to_vec().into_pyarray(py)
+    }
+
+    /// Speed at time `t` (linear between samples, held outside).
+    fn at(&self, t: f64) -> f64 {
+        self.inner.at(t)
+    }
+}
+
+/// Butterworth low-pass second-order sections in SciPy's layout `(n, 6)`:
+/// `[b0, b1, b2, 1, a1, a2]`.
+#[pyfunction]
+#[pyo3(signature = (order = 5, cutoff = 0.25, fs = 40.0))]
+pub fn butter_lowpass(
+    py: Python<'_>,
+    order: usize,
+    cutoff: f64,
+    fs: f64,
+) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let sos = core(Sos::butter_lowpass(order, cutoff, fs))?;
+    let flat: Vec<f64> = sos
+        .sections()
+        .iter()
+        .flat_map(|s| [s[0], s[1], s[2], 1.0, s[3], s[4]])
+        .collect();
+    flat.into_pyarray(py).reshape([sos.sections().len(), 6])
+}
+
+/// Filters `x` causally with the Butterworth low-pass; `steady=True` starts from the steady
+/// state of the first sample (SciPy's `sosfilt_zi * x[0]`), else from zero.
+#[pyfunction]
+#[pyo3(signature = (x, *, order = 5, cutoff = 0.25, fs = 40.0, steady = false))]
+pub fn lowpass<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    order: usize,
+    cutoff: f64,
+    fs: f64,
+    steady: bool,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let sos = core(Sos::butter_lowpass(order, cutoff, fs))?;
+    let x = x
+        .as_slice()
+        .map_err(|_| shape_error("x must be a contiguous 1-D float64 array"))?;
+    let mut st = match (steady, x.first()) {
+        (true, Some(&x0)) => SosState::steady(&sos, x0),
+        _ => SosState::zeros(&sos),
+    };
+    Ok(x.iter()
+        .map(|&v| st.step(&sos, v))
+        .collect::<Vec<_>>()
+        .into_pyarray(py))
+}
+
+struct Nrel5mwAero {
+    rotor: Arc<Rotor>,
+    surface: Arc<CpSurface>,
+    tsr_opt: f64,
+    cp_max: f64,
+}
+
+/// The NREL 5-MW rotor, its lookup surface (tsr 2..14 step 0.05, pitch -2..28 deg step 0.5) and
+/// its pitch-0 optimum, computed once per process.
+fn nrel5mw_aero() -> Result<&'static Nrel5mwAero, PlantError> {
+    static CELL: OnceLock<Nrel5mwAero> = OnceLock::new();
+    if let Some(a) = CELL.get() {
+        return Ok(a);
+    }
+    let rotor = Arc::new(Rotor::nrel5mw(default_options(), PolarFit::CCBLADE)?);
+    let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
+    let pitch: Vec<f64> = (0..=60)
+        .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
+        .collect();
+    let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5)?);
+    let (tsr_opt, cp_max) = rotor.cp_optimum(0.0, 4.0, 11.0)?;
+    // A concurrent first call may have won the race; both built the same thing.
+    Ok(CELL.get_or_init(|| Nrel5mwAero {
+        rotor,
+        surface,
+        tsr_opt,
+        cp_max,
+    }))
+}
+
+/// The settings of an environment: the NREL 5-MW turbine in the seed's region-2.5 setup.
+#[pyclass(module = "turbo.plant", frozen)]
+pub struct EnvSpec {
+    inner: Arc<EnvConfig>,
+    case: String,
+}
+
+#[pymethods]
+impl EnvSpec {
+    /// `case="A"`: tracking reward r1; `case="B"`: power against loads, r2 (needs
+    /// `reference_forces`, the PI's episode means of |Fx|, |Fy|, |Fz|, and BEM aerodynamics).
+    #[new]
+    #[pyo3(signature = (*, case = "A", aero = "surface", integrator = "euler", dt = 0.025, episode_steps = 4000,
+        noise_sigma = 0.1, wind = None, wind_mean = 10.5, turbulence_class = "B", hub_height = 90.0,
+        channels = Vec::new(), tsr_weight = 1.0, power_weight = 1.0, load_weight = 1.0, reference_forces = None,
+        terminate_on_overspeed = false, terminate_on_overpower = false, params = None))]
+    fn new(
+        py: Python<'_>,
+        case: &str,
+        aero: &str,
+        integrator: &str,
+        dt: f64,
+        episode_steps: usize,
+        noise_sigma: f64,
+        wind: Option<PyRef<'_, WindSeries>>,
+        wind_mean: f64,
+        turbulence_class: &str,
+        hub_height: f64,
+        channels: Vec<String>,
+        tsr_weight: f64,
+        power_weight: f64,
+        load_weight: f64,
+        reference_forces: Option<[f64; 3]>,
+        terminate_on_overspeed: bool,
+        terminate_on_overpower: bool,
+        params: Option<PyRef<'_, TurbineParams>>,
+    ) -> PyResult<Self> {
+        let base = run(py, nrel5mw_aero)?;
+        let aero = match aero {
+            "surface" => Aero::Surface {
+                surface: Arc::clone(&base.surface),
+                radius_m: base.rotor.radius_m(),
+            },
+            "bem" => Aero::Bem {
+                rotor: Arc::clone(&base.rotor),
+            },
+            other => {
+                return Err(config_error(format!(
+                    "aero must be 'surface' or 'bem', got {other:?}"
+                )))
+            }
+        };
+        let integrator = match integrator {
+            "euler" => Integrator::Euler,
+            "rk4" => Integrator::Rk4,
+            other => {
+                return Err(config_error(format!(
+                    "integrator must be 'euler' or 'rk4', got {other:?}"
+                )))
+            }
+        };
+        let reward = match case {
+            "A" => Reward::Tracking(Tracking {
+                weight_tsr: tsr_weight,
+                weight_power: power_weight,
+            }),
+            "B" => {
+                let reference_forces_n = reference_forces.ok_or_else(|| {
+                    config_error(
+                        "case 'B' needs reference_forces (the PI's mean |Fx|, |Fy|, |Fz|, N)",
+                    )
+                })?;
+                Reward::LoadMitigation(LoadMitigation {
+                    weight_power: power_weight,
+                    weight_loads: load_weight,
+                    reference_forces_n,
+                })
+            }
+            other => {
+                return Err(config_error(format!(
+                    "case must be 'A' or 'B', got {other:?}"
+                )))
+            }
+        };
+        let mut ch = Channels::default();
+        for c in &channels {
+            match c.as_str() {
+                "pitch" => ch.pitch = true,
+                "torque" => ch.torque = true,
+                "wind_raw" => ch.wind_raw = true,
+                "tsr" => ch.tsr = true,
+                other => {
+                    return Err(config_error(format!(
+                    "unknown observation channel {other:?}; known: pitch, torque, wind_raw, tsr"
+                )))
+                }
+            }
+        }
+        let params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
+        let wind = match wind {
+            Some(w) => WindSource::Series(Arc::clone(&w.inner)),
+            None => WindSource::Kaimal(Kaimal {
+                mean_m_s: wind_mean,
+                class: class(turbulence_class)?,
+                hub_height_m: hub_height,
+                duration_s: episode_steps as f64 * dt,
+                dt_s: dt,
+            }),
+        };
+        // Generator-side optimal-torque gain for the initial state: rho pi R^5 Cp_max / (2 tsr^3 N^3).
+        let r = base.rotor.radius_m();
+        let region2_k =
+            0.5 * params.air_density_kg_m3 * std::f64::consts::PI * r.powi(5) * base.cp_max
+                / base.tsr_opt.powi(3)
+                / params.gearbox_ratio.powi(3);
+        let mut plant = core(PlantConfig::new(params, aero, dt))?;
+        plant.integrator = integrator;
+        plant.terminate_on_overspeed = terminate_on_overspeed;
+        plant.terminate_on_overpower = terminate_on_overpower;
+        let cfg = EnvConfig {
+            plant,
+            wind,
+            noise_sigma_m_s: noise_sigma,
+            filter: core(Sos::butter_lowpass(5, 0.25, 1.0 / dt))?,
+            episode_steps,
+            reward,
+            channels: ch,
+            tsr_opt: base.tsr_opt,
+            cp_max: base.cp_max,
+            initial_pitch_rad: 0.0,
+            region2_k,
+        };
+        core(cfg.validate())?;
+        Ok(Self {
+            inner: Arc::new(cfg),
+            case: case.to_owned(),
+        })
+    }
+
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+    #[getter]
+    fn episode_steps(&self) -> usize {
+        self.inner.episode_steps
+    }
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.plant.dt_s
+    }
+    #[getter]
+    fn case(&self) -> &str {
+        &self.case
+    }
+    /// The rotor's pitch-0 optimum `(tsr, cp)` used by the reward and the Cp_max bound.
+    #[getter]
+    fn optimum(&self) -> (f64, f64) {
+        (self.inner.tsr_opt, self.inner.cp_max)
+    }
+    /// Rate limits `(pitch rad/s, torque N m/s)`: a normalised action of 1 means these.
+    #[getter]
+    fn max_rates(&self) -> (f64, f64) {
+        let p = &self.inner.plant.params;
+        (p.max_pitch_rate_rad_s, p.max_generator_torque_rate_nm_s)
+    }
+    /// Names of the info columns `BatchEnv.step` returns.
+    #[staticmethod]
+    fn info_channels() -> Vec<&'static str> {
+        INFO_CHANNELS.to_vec()
+    }
+}
+
+/// `num_envs` turbines stepped in parallel, with NEXT_STEP autoreset.
+#[pyclass(module = "turbo.plant")]
+pub struct BatchEnv {
+    inner: CoreBatch,
+    obs_dim: usize,
+}
+
+#[pymethods]
+impl BatchEnv {
+    /// Sub-env `i` is seeded with `seed + i`.
+    #[new]
+    #[pyo3(signature = (spec, num_envs, *, seed = 0))]
+    fn new(py: Python<'_>, spec: PyRef<'_, EnvSpec>, num_envs: usize, seed: u64) -> PyResult<Self> {
+        let cfg = Arc::clone(&spec.inner);
+        let obs_dim = cfg.obs_dim();
+        Ok(Self {
+            inner: run(py, move || CoreBatch::new(cfg, num_envs, seed))?,
+            obs_dim,
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.len()
+    }
+
+    /// Resets every sub-env; returns observations `(num_envs, obs_dim)`.
+    #[pyo3(signature = (seed = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut obs = vec![0.0; self.inner.len() * self.obs_dim];
+        let inner = &mut self.inner;
+        run(py, || inner.reset(seed, &mut obs))?;
+        obs.into_pyarray(py)
+            .reshape([self.inner.len(), self.obs_dim])
+    }
+
+    /// Steps with normalised actions `(num_envs, 2)` into the given output arrays:
+    /// obs `(n, obs_dim)`, rewards `(n,)`, terminated and truncated `(n,)` bool, info
+    /// `(n, len(EnvSpec.info_channels()))`. Releases the GIL.
+    fn step_into(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f64>,
+        obs: &Bound<'_, PyArray2<f64>>,
+        rewards: &Bound<'_, PyArray1<f64>>,
+        terminated: &Bound<'_, PyArray1<bool>>,
+        truncated: &Bound<'_, PyArray1<bool>>,
+        info: &Bound<'_, PyArray2<f64>>,
+    ) -> PyResult<()> {
+        let n = self.inner.len();
+        if actions.shape() != [n, 2] {
+            return Err(shape_error(format!(
+                "actions must have shape ({n}, 2), got {:?}",
+                actions.shape()
+            )));
+        }
+        let a = actions
+            .as_slice()
+            .map_err(|_| shape_error("actions must be a C-contiguous float64 array"))?;
+        let mut obs = obs
+            .try_readwrite()
+            .map_err(|_| shape_error("obs is not writeable"))?;
+        let mut rewards = rewards
+            .try_readwrite()
+            .map_err(|_| shape_error("rewards is not writeable"))?;
+        let mut terminated = terminated
+            .try_readwrite()
+            .map_err(|_| shape_error("terminated is not writeable"))?;
+        let mut truncated = truncated
+            .try_readwrite()
+            .map_err(|_| shape_error("truncated is not writeable"))?;
+        let mut info = info
+            .try_readwrite()
+            .map_err(|_| shape_error("info is not writeable"))?;
+        let contiguous = |what: &str| shape_error(format!("{what} must be a C-contiguous array"));
+        let mut out = BatchOutputs {
+            obs: obs.as_slice_mut().map_err(|_| contiguous("obs"))?,
+            rewards: rewards.as_slice_mut().map_err(|_| contiguous("rewards"))?,
+            terminated: terminated
+                .as_slice_mut()
+                .map_err(|_| contiguous("terminated"))?,
+            truncated: truncated
+                .as_slice_mut()
+                .map_err(|_| contiguous("truncated"))?,
+            info: info.as_slice_mut().map_err(|_| contiguous("info"))?,
+        };
+        let inner = &mut self.inner;
+        run(py, || inner.step(a, &mut out))
+    }
+}
+
+fn summary_row<'py>(
+    py: Python<'py>,
+    controller: &str,
+    s: &EpisodeSummary,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("controller", controller)?;
+    d.set_item("seed", s.seed)?;
+    d.set_item("steps", s.steps)?;
+    d.set_item("terminated", s.terminated)?;
+    d.set_item("total_reward", s.total_reward)?;
+    d.set_item("mean_power", s.mean_power_w)?;
+    d.set_item("mean_tsr", s.mean_tsr)?;
+    d.set_item("mean_rotor_speed", s.mean_rotor_speed_rad_s)?;
+    d.set_item("mean_pitch_deg", s.mean_pitch_rad.to_degrees())?;
+    d.set_item("mean_torque", s.mean_torque_nm)?;
+    d.set_item("aero_energy", s.aero_energy_j)?;
+    d.set_item("electrical_energy", s.electrical_energy_j)?;
+    d.set_item("loss_energy", s.loss_energy_j)?;
+    d.set_item("delta_kinetic_energy", s.delta_kinetic_energy_j)?;
+    d.set_item("cp_max_bound", s.cp_max_bound_w)?;
+    d.set_item("capture_fraction", s.capture_fraction)?;
+    d.set_item("overspeed_steps", s.overspeed_steps)?;
+    d.set_item("overpower_steps", s.overpower_steps)?;
+    d.set_item("pitch_saturated_steps", s.pitch_saturated_steps)?;
+    d.set_item("torque_saturated_steps", s.torque_saturated_steps)?;
+    d.set_item("invalid_action_steps", s.invalid_action_steps)?;
+    d.set_item("pitch_travel_deg", s.pitch_travel_rad.to_degrees())?;
+    d.set_item("torque_travel", s.torque_travel_nm)?;
+    d.set_item("mean_thrust", s.mean_thrust_n)?;
+    d.set_item("max_thrust", s.max_thrust_n)?;
+    d.set_item("mean_flap_moment", s.mean_flap_moment_nm)?;
+    d.set_item("std_flap_moment", s.std_flap_moment_nm)?;
+    d.set_item("max_flap_moment", s.max_flap_moment_nm)?;
+    d.set_item("mean_abs_fx", s.mean_abs_hub_force_n[0])?;
+    d.set_item("mean_abs_fy", s.mean_abs_hub_force_n[1])?;
+    d.set_item("mean_abs_fz", s.mean_abs_hub_force_n[2])?;
+    Ok(d)
+}
+
+/// Whole episodes of a native controller, one per seed, in parallel and without a Python step
+/// loop. `controller`: "baseline" (NREL 5-MW), "pi" (the seed's), or "linear" (with `w`, a
+/// row-major 2x2 gain on the normalised state). Returns a polars DataFrame of summaries and,
+/// with `log=True`, a list of per-episode step-log DataFrames.
+#[pyfunction]
+#[pyo3(signature = (spec, controller, seeds, *, w = None, state_offset = (10.5, 1.267), state_scale = (1.0, 0.1), log = false))]
+pub fn rollout<'py>(
+    py: Python<'py>,
+    spec: PyRef<'_, EnvSpec>,
+    controller: &str,
+    seeds: Vec<u64>,
+    w: Option<[f64; 4]>,
+    state_offset: (f64, f64),
+    state_scale: (f64, f64),
+    log: bool,
+) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyList>>)> {
+    let cfg = Arc::clone(&spec.inner);
+    let p = &cfg.plant.params;
+    let max_rates = [p.max_pitch_rate_rad_s, p.max_generator_torque_rate_nm_s];
+    let make = |_: u64| -> PyResult<Box<dyn Controller>> {
+        Ok(match controller {
+            "baseline" => Box::new(Baseline::nrel5mw()),
+            "pi" => Box::new(SeedPi::nrel5mw()),
+            "linear" => {
+                let w = w.ok_or_else(|| {
+                    config_error("controller 'linear' needs w (4 gains, row-major)")
+                })?;
+                Box::new(Linear {
+                    w,
+                    state_offset: [state_offset.0, state_offset.1],
+                    state_scale: [state_scale.0, state_scale.1],
+                    max_rates,
+                })
+            }
+            other => {
+                return Err(config_error(format!(
+                    "controller must be 'baseline', 'pi' or 'linear', got {other:?}"
+                )))
+            }
+        })
+    };
+    let jobs = seeds
+        .iter()
+        .map(|&s| Ok((make(s)?, s)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let results = run(py, move || rollouts(&cfg, jobs, log))?;
+    let pl = py.import("polars")?;
+    let rows = PyList::empty(py);
+    for (s, _) in &results {
+        rows.append(summary_row(py, controller, s)?)?;
+    }
+    let summaries = pl.getattr("DataFrame")?.call1((rows,))?;
+    let logs = if log {
+        let list = PyList::empty(py);
+        let names = log_columns();
+        for (_, l) in &results {
+            let d = PyDict::new(py);
+            if let Some(l) = l {
+                for (name, col) in names.iter().zip(&l.columns) {
+                    d.set_item(*name, col.clone().into_pyarray(py))?;
+                }
+            }
+            list.append(pl.getattr("DataFrame")?.call1((d,))?)?;
+        }
+        Some(list)
+    } else {
+        None
+    };
+    Ok((summaries, logs))
+}

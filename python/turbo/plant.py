@@ -1,0 +1,81 @@
+"""The turbine plant: NREL 5-MW drivetrain and actuators, wind, filters, environments, rollouts.
+
+The physics is the 1-DOF rigid drivetrain referred to the low-speed shaft,
+``J domega/dt = tau_aero - N tau_gen`` with ``J = J_rotor + N^2 J_gen``, rate-limited pitch
+(0..90 deg, 8 deg/s) and generator torque (0..47,402.91 N m, 15,000 N m/s), and electrical
+power ``P_g = eta tau_gen N omega``. Aerodynamics come from a Cp/Cq surface lookup
+(``aero="surface"``) or a full BEM solve of every blade at its azimuth (``aero="bem"``).
+
+>>> import numpy as np
+>>> from turbo.plant import BatchEnv, EnvSpec, rollout
+>>> spec = EnvSpec(case="A", episode_steps=400)
+>>> env = BatchEnv(spec, num_envs=4, seed=0)
+>>> env.reset(seed=0).shape
+(4, 2)
+>>> obs, reward, terminated, truncated, info = env.step(np.zeros((4, 2)))
+>>> info.shape == (4, len(EnvSpec.info_channels()))
+True
+>>> summaries, _ = rollout(spec, "baseline", seeds=[0, 1])
+>>> summaries.height
+2
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from turbo._core import EnvSpec, TurbineParams, WindSeries, butter_lowpass, lowpass, rollout
+from turbo._core import BatchEnv as _NativeBatchEnv
+
+__all__ = ["BatchEnv", "EnvSpec", "TurbineParams", "WindSeries", "butter_lowpass", "lowpass", "rollout"]
+
+
+class BatchEnv:
+    """``num_envs`` turbines stepped in parallel in Rust, with NEXT_STEP autoreset.
+
+    Actions are ``(num_envs, 2)`` arrays in [-1, 1]: pitch rate and generator-torque rate as
+    fractions of the rate limits. Out-of-range values are clipped and flagged in ``info``;
+    NaN counts as 0 and raises the ``invalid_action`` flag.
+    """
+
+    def __init__(self, spec: EnvSpec, num_envs: int, *, seed: int = 0) -> None:
+        self.spec = spec
+        self._env = _NativeBatchEnv(spec, num_envs, seed=seed)
+        self.num_envs = num_envs
+        self.info_channels: list[str] = EnvSpec.info_channels()
+        self._obs = np.zeros((num_envs, spec.obs_dim))
+        self._rewards = np.zeros(num_envs)
+        self._terminated = np.zeros(num_envs, dtype=bool)
+        self._truncated = np.zeros(num_envs, dtype=bool)
+        self._info = np.zeros((num_envs, len(self.info_channels)))
+
+    def reset(self, seed: int | None = None) -> npt.NDArray[np.float64]:
+        """Observations ``(num_envs, obs_dim)``: filtered wind (m/s), rotor speed (rad/s), ..."""
+        return self._env.reset(seed)
+
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.float64],
+    ]:
+        """``(obs, rewards, terminated, truncated, info)``; fresh arrays each call."""
+        self.step_into(actions, self._obs, self._rewards, self._terminated, self._truncated, self._info)
+        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), self._info.copy()
+
+    def step_into(
+        self,
+        actions: npt.ArrayLike,
+        obs: npt.NDArray[np.float64],
+        rewards: npt.NDArray[np.float64],
+        terminated: npt.NDArray[np.bool_],
+        truncated: npt.NDArray[np.bool_],
+        info: npt.NDArray[np.float64],
+    ) -> None:
+        """Steps into preallocated arrays (no allocation; the GIL is released)."""
+        a = np.ascontiguousarray(actions, dtype=np.float64)
+        self._env.step_into(a, obs, rewards, terminated, truncated, info)
