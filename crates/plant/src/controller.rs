@@ -49,6 +49,18 @@ pub struct Baseline {
     filtered_speed: f64,
     integral: f64,
     pitch_cmd: f64,
+    derived: Option<Derived>,
+}
+
+/// Constants of the torque law and the speed filter, computed once per episode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Derived {
+    dt_s: f64,
+    alpha: f64,
+    sync: f64,
+    slope15: f64,
+    slope25: f64,
+    transition: f64,
 }
 
 impl Baseline {
@@ -74,6 +86,29 @@ impl Baseline {
             filtered_speed: 0.0,
             integral: 0.0,
             pitch_cmd: 0.0,
+            derived: None,
+        }
+    }
+
+    fn derive(&self, dt_s: f64) -> Derived {
+        let sync = self.rated_speed_rad_s / (1.0 + 0.01 * self.slip_percent);
+        let slope15 = self.region2_k * self.region2_start_rad_s.powi(2)
+            / (self.region2_start_rad_s - self.cut_in_speed_rad_s);
+        let slope25 =
+            (self.rated_power_w / self.rated_speed_rad_s) / (self.rated_speed_rad_s - sync);
+        let transition = if self.region2_k == 0.0 {
+            sync
+        } else {
+            (slope25 - (slope25 * (slope25 - 4.0 * self.region2_k * sync)).sqrt())
+                / (2.0 * self.region2_k)
+        };
+        Derived {
+            dt_s,
+            alpha: (-dt_s * self.corner_rad_s).exp(),
+            sync,
+            slope15,
+            slope25,
+            transition,
         }
     }
 
@@ -107,6 +142,7 @@ impl Baseline {
 
 impl Controller for Baseline {
     fn reset(&mut self, m: &Measurement) {
+        self.derived = Some(self.derive(m.dt_s));
         self.filtered_speed = m.rotor_speed_rad_s * self.gearbox_ratio;
         self.pitch_cmd = m.pitch_rad;
         let gk = 1.0 / (1.0 + self.pitch_cmd / self.pitch_kk_rad);

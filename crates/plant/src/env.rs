@@ -261,8 +261,7 @@ impl Env {
     }
 
     fn measure(&mut self, k: usize) -> f64 {
-        let n: f64 = StandardNormal.sample(&mut self.noise);
-        self.wind[k] + self.cfg.noise_sigma_m_s * n
+        noisy(&mut self.noise, self.wind[k], self.cfg.noise_sigma_m_s)
     }
 
     /// Writes the current observation into `out` (length [`EnvConfig::obs_dim`]).
@@ -307,13 +306,14 @@ impl Env {
         let invalid_action = action.iter().any(|a| a.is_nan());
         // Out-of-range actions reach the actuators, which clip them and flag the saturation.
         let a = action.map(|v| if v.is_nan() { 0.0 } else { v });
-        let p = &self.cfg.plant.params;
+        let cfg: &EnvConfig = &self.cfg;
+        let p = &cfg.plant.params;
         let (rate_pitch, rate_torque) = (
             a[0] * p.max_pitch_rate_rad_s,
             a[1] * p.max_generator_torque_rate_nm_s,
         );
         let k = self.step_index;
-        let info = self.cfg.plant.step(
+        let info = cfg.plant.step(
             &mut self.state,
             self.wind[k],
             self.wind[k + 1],
@@ -321,8 +321,7 @@ impl Env {
             rate_torque,
         )?;
         self.step_index += 1;
-        self.wind_raw = self.measure(k + 1);
-        let cfg = Arc::clone(&self.cfg);
+        self.wind_raw = noisy(&mut self.noise, self.wind[k + 1], cfg.noise_sigma_m_s);
         self.wind_filtered = self.filter.step(&cfg.filter, self.wind_raw);
         let u = self.wind[k + 1];
         let tsr = self.state.rotor_speed_rad_s * cfg.plant.aero.radius_m() / u.max(0.1);
@@ -352,6 +351,13 @@ impl Env {
             invalid_action,
         })
     }
+}
+
+/// `u` plus white noise of standard deviation `sigma`.
+#[inline]
+fn noisy(rng: &mut ChaCha8Rng, u: f64, sigma: f64) -> f64 {
+    let n: f64 = StandardNormal.sample(rng);
+    u + sigma * n
 }
 
 /// Writes one step's info channels (the order of [`INFO_CHANNELS`]).

@@ -1,0 +1,102 @@
+"""Throughput of turbo's plant against ROSCO's 1-DOF simulator, measured in the same run.
+
+    pip install . rosco      # ROSCO ships its compiled controller; turbo never depends on it
+    python benches/bench_plant.py
+
+Prints steps per second for: ROSCO's `rosco.toolbox.sim.Sim` (NREL 5-MW, compiled ROSCO
+controller, dt = 0.025 s), turbo's native rollouts (NREL 5-MW baseline controller, lookup and
+BEM-coupled aerodynamics, one episode per core), and turbo's BatchEnv driven from Python.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import pathlib
+import tempfile
+import time
+
+import numpy as np
+
+from turbo.plant import BatchEnv, EnvSpec, WindSeries, rollout
+
+DT = 0.025
+CORES = os.cpu_count() or 1
+
+
+def rate(f, steps: int, repeats: int = 3) -> float:
+    """Best steps per second over `repeats` runs of `f` (which takes `steps` steps)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        best = min(best, time.perf_counter() - t0)
+    return steps / best
+
+
+def rosco_rate(wind: np.ndarray) -> float | None:
+    try:
+        from rosco import discon_lib_path
+        from rosco.toolbox import control_interface, controller, sim, turbine
+        from rosco.toolbox.inputs.validation import load_rosco_yaml
+        from rosco.toolbox.utilities import write_DISCON
+    except ImportError:
+        return None
+    import rosco
+
+    examples = pathlib.Path(rosco.__file__).resolve().parents[1] / "Examples"
+    tune = examples / "Tune_Cases"
+    inps = load_rosco_yaml(str(tune / "NREL5MW.yaml"))
+    paths = inps["path_params"]
+    with contextlib.redirect_stdout(io.StringIO()):
+        t = turbine.Turbine(inps["turbine_params"])
+        t.load_from_fast(paths["FAST_InputFile"], str(tune / paths["FAST_directory"]), rot_source="txt",
+                         txt_filename=str(tune / paths["rotor_performance_filename"]))
+        c = controller.Controller(inps["controller_params"])
+        c.tune_controller(t)
+        tmp = pathlib.Path(tempfile.mkdtemp())
+        write_DISCON(t, c, param_file=str(tmp / "DISCON.IN"), txt_filename=str(tune / paths["rotor_performance_filename"]))
+    times = np.arange(wind.size) * DT
+
+    def run() -> None:
+        with contextlib.redirect_stdout(io.StringIO()):
+            ci = control_interface.ControllerInterface(discon_lib_path, param_filename=str(tmp / "DISCON.IN"), sim_name="bench")
+            sim.Sim(t, ci).sim_ws_series(times, wind, rotor_rpm_init=11.0, make_plots=False)
+
+    return rate(run, wind.size, repeats=2)
+
+
+def main() -> None:
+    wind = WindSeries.kaimal(mean=10.5, turbulence_class="B", duration=100.0, dt=DT, seed=0).speed
+    peer = rosco_rate(wind)
+    lookup = EnvSpec(case="A", aero="surface")
+    bem = EnvSpec(case="A", aero="bem")
+    seeds = list(range(4 * CORES))
+    rows: list[tuple[str, float]] = []
+    rows.append(("turbo native rollout, lookup aero, all cores", rate(lambda: rollout(lookup, "baseline", seeds), 4000 * len(seeds))))
+    rows.append(("turbo native rollout, lookup aero, one core", rate(lambda: rollout(lookup, "baseline", [0]), 4000)))
+    rows.append(("turbo native rollout, BEM-coupled, all cores", rate(lambda: rollout(bem, "baseline", seeds[:CORES]), 4000 * CORES, repeats=2)))
+    for n in (1, 1024):
+        env = BatchEnv(lookup, num_envs=n, seed=0)
+        env.reset(seed=0)
+        obs, rew = np.zeros((n, 2)), np.zeros(n)
+        term, trunc = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        info = np.zeros((n, len(env.info_channels)))
+        actions = np.zeros((n, 2))
+        steps = max(200, 200_000 // n)
+
+        def loop(env: BatchEnv = env, steps: int = steps) -> None:
+            for _ in range(steps):
+                env.step_into(actions, obs, rew, term, trunc, info)
+
+        rows.append((f"turbo BatchEnv.step_into from Python, {n} envs", rate(loop, steps * n)))
+    print(f"cores: {CORES}; ROSCO sim: {'%.0f steps/s' % peer if peer else 'not installed'}")
+    print(f"{'case':52s} {'steps/s':>14s} {'x ROSCO':>9s}")
+    for name, r in rows:
+        ratio = f"{r / peer:8.0f}x" if peer else "      n/a"
+        print(f"{name:52s} {r:14,.0f} {ratio}")
+
+
+if __name__ == "__main__":
+    main()
