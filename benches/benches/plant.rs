@@ -9,38 +9,21 @@ use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, PolarFit, Rotor};
 use turbo_plant::aero::Aero;
 use turbo_plant::controller::Baseline;
-use turbo_plant::env::{Channels, EnvConfig, WindSource};
-use turbo_plant::filter::Sos;
+use turbo_plant::env::EnvConfig;
 use turbo_plant::plant::PlantConfig;
 use turbo_plant::reward::{Reward, Tracking};
 use turbo_plant::rollout::rollout;
-use turbo_plant::wind::{Kaimal, TurbulenceClass};
+use turbo_plant::wind::TurbulenceClass;
 use turbo_plant::TurbineParams;
 
 fn config(aero: Aero, cp_max: f64, tsr_opt: f64) -> Arc<EnvConfig> {
-    let params = TurbineParams::nrel5mw();
-    Arc::new(EnvConfig {
-        plant: PlantConfig::new(params, aero, 0.025).unwrap(),
-        wind: WindSource::Kaimal(Kaimal {
-            mean_m_s: 10.5,
-            class: TurbulenceClass::B,
-            hub_height_m: 90.0,
-            duration_s: 100.0,
-            dt_s: 0.025,
-        }),
-        noise_sigma_m_s: 0.1,
-        filter: Sos::seed_wind_filter(),
-        episode_steps: 4000,
-        reward: Reward::Tracking(Tracking {
-            weight_tsr: 1.0,
-            weight_power: 1.0,
-        }),
-        channels: Channels::default(),
-        tsr_opt,
-        cp_max,
-        initial_pitch_rad: 0.0,
-        region2_k: 2.332_287,
-    })
+    let plant = PlantConfig::new(TurbineParams::nrel5mw(), aero, 0.025).unwrap();
+    let wind = EnvConfig::kaimal_wind(10.5, TurbulenceClass::B, 90.0, 4000, 0.025);
+    let reward = Reward::Tracking(Tracking {
+        weight_tsr: 1.0,
+        weight_power: 1.0,
+    });
+    Arc::new(EnvConfig::seed_setup(plant, wind, reward, tsr_opt, cp_max).unwrap())
 }
 
 fn bench(c: &mut Criterion) {

@@ -114,17 +114,17 @@ impl Baseline {
 
     /// Generator torque of the five-region law at filtered generator speed `w`.
     pub fn torque_law(&self, w: f64, pitch_cmd: f64) -> f64 {
-        let sync = self.rated_speed_rad_s / (1.0 + 0.01 * self.slip_percent);
-        let slope15 = self.region2_k * self.region2_start_rad_s.powi(2)
-            / (self.region2_start_rad_s - self.cut_in_speed_rad_s);
-        let slope25 =
-            (self.rated_power_w / self.rated_speed_rad_s) / (self.rated_speed_rad_s - sync);
-        let transition = if self.region2_k == 0.0 {
-            sync
-        } else {
-            (slope25 - (slope25 * (slope25 - 4.0 * self.region2_k * sync)).sqrt())
-                / (2.0 * self.region2_k)
-        };
+        self.torque_law_with(&self.derive(0.0), w, pitch_cmd)
+    }
+
+    fn torque_law_with(&self, d: &Derived, w: f64, pitch_cmd: f64) -> f64 {
+        let Derived {
+            sync,
+            slope15,
+            slope25,
+            transition,
+            ..
+        } = *d;
         let t = if w >= self.rated_speed_rad_s || pitch_cmd >= self.region3_min_pitch_rad {
             self.rated_power_w / w
         } else if w <= self.cut_in_speed_rad_s {
@@ -151,11 +151,18 @@ impl Controller for Baseline {
 
     fn act(&mut self, m: &Measurement) -> (f64, f64) {
         let dt = m.dt_s;
-        let alpha = (-dt * self.corner_rad_s).exp();
-        self.filtered_speed =
-            (1.0 - alpha) * m.rotor_speed_rad_s * self.gearbox_ratio + alpha * self.filtered_speed;
+        let d = match self.derived {
+            Some(d) if d.dt_s == dt => d,
+            _ => {
+                let d = self.derive(dt);
+                self.derived = Some(d);
+                d
+            }
+        };
+        self.filtered_speed = (1.0 - d.alpha) * m.rotor_speed_rad_s * self.gearbox_ratio
+            + d.alpha * self.filtered_speed;
         let w = self.filtered_speed;
-        let torque = self.torque_law(w, self.pitch_cmd);
+        let torque = self.torque_law_with(&d, w, self.pitch_cmd);
         let gk = 1.0 / (1.0 + self.pitch_cmd / self.pitch_kk_rad);
         let err = w - self.pitch_ref_speed_rad_s;
         self.integral += err * dt;

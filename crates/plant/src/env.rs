@@ -21,7 +21,7 @@ use crate::error::{finite, PlantError, Result};
 use crate::filter::{Sos, SosState};
 use crate::plant::{PlantConfig, PlantState, StepInfo};
 use crate::reward::{Reward, RewardContext, RewardInput};
-use crate::wind::{Kaimal, WindSeries};
+use crate::wind::{Kaimal, TurbulenceClass, WindSeries};
 
 /// Where each episode's wind comes from.
 #[derive(Clone, Debug)]
@@ -55,7 +55,8 @@ pub struct EnvConfig {
     pub tsr_opt: f64,
     pub cp_max: f64,
     /// Initial pitch, rad; the initial rotor speed puts the rotor at `tsr_opt` in the first
-    /// wind sample, and the initial torque is `region2_k (N omega)^2`.
+    /// wind sample, and the initial torque is `region2_k (N omega)^2` (`region2_k` generator
+    /// side, N m / (rad/s)^2).
     pub initial_pitch_rad: f64,
     pub region2_k: f64,
 }
@@ -85,6 +86,54 @@ pub const INFO_CHANNELS: [&str; 20] = [
 ];
 
 impl EnvConfig {
+    /// The seed's setup around `plant`: measurement noise 0.1 m/s, the 5th-order Butterworth at
+    /// 0.25 Hz, 100-s episodes, no extra channels, initial pitch 0, and the initial torque from
+    /// the optimal-torque gain `K = rho pi R^5 Cp_max / (2 tsr_opt^3 N^3)` (generator side).
+    pub fn seed_setup(
+        plant: PlantConfig,
+        wind: WindSource,
+        reward: Reward,
+        tsr_opt: f64,
+        cp_max: f64,
+    ) -> Result<Self> {
+        let dt = plant.dt_s;
+        let p = &plant.params;
+        let r = plant.aero.radius_m();
+        let region2_k = 0.5 * p.air_density_kg_m3 * std::f64::consts::PI * r.powi(5) * cp_max
+            / tsr_opt.powi(3)
+            / p.gearbox_ratio.powi(3);
+        Ok(Self {
+            filter: Sos::butter_lowpass(5, 0.25, 1.0 / dt)?,
+            episode_steps: (100.0 / dt).round() as usize,
+            plant,
+            wind,
+            noise_sigma_m_s: 0.1,
+            reward,
+            channels: Channels::default(),
+            tsr_opt,
+            cp_max,
+            initial_pitch_rad: 0.0,
+            region2_k,
+        })
+    }
+
+    /// Kaimal turbulence spanning `episode_steps` of `dt_s`.
+    pub fn kaimal_wind(
+        mean_m_s: f64,
+        class: TurbulenceClass,
+        hub_height_m: f64,
+        episode_steps: usize,
+        dt_s: f64,
+    ) -> WindSource {
+        WindSource::Kaimal(Kaimal {
+            mean_m_s,
+            class,
+            hub_height_m,
+            duration_s: episode_steps as f64 * dt_s,
+            dt_s,
+        })
+    }
+
     pub fn obs_dim(&self) -> usize {
         let c = &self.channels;
         2 + usize::from(c.pitch)

@@ -7,10 +7,7 @@ use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, OperatingPoint, PolarFit, Rotor};
 use turbo_plant::aero::{Aero, AeroScratch};
 use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
-use turbo_plant::env::{
-    BatchEnv, BatchOutputs, Channels, Env, EnvConfig, WindSource, INFO_CHANNELS,
-};
-use turbo_plant::filter::Sos;
+use turbo_plant::env::{BatchEnv, BatchOutputs, Env, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{LoadMitigation, Reward, Tracking};
 use turbo_plant::rollout::{rollout, rollouts};
@@ -54,21 +51,11 @@ fn region2_k(f: &Fixture, p: &TurbineParams) -> f64 {
 
 fn config(aero: Aero, wind: WindSource, steps: usize, reward: Reward) -> Arc<EnvConfig> {
     let f = fixture();
-    let params = TurbineParams::nrel5mw();
-    let k = region2_k(f, &params);
-    Arc::new(EnvConfig {
-        plant: PlantConfig::new(params, aero, DT).unwrap(),
-        wind,
-        noise_sigma_m_s: 0.1,
-        filter: Sos::seed_wind_filter(),
-        episode_steps: steps,
-        reward,
-        channels: Channels::default(),
-        tsr_opt: f.tsr_opt,
-        cp_max: f.cp_max,
-        initial_pitch_rad: 0.0,
-        region2_k: k,
-    })
+    let plant = PlantConfig::new(TurbineParams::nrel5mw(), aero, DT).unwrap();
+    let mut cfg = EnvConfig::seed_setup(plant, wind, reward, f.tsr_opt, f.cp_max).unwrap();
+    cfg.episode_steps = steps;
+    assert!((cfg.region2_k - region2_k(f, &cfg.plant.params)).abs() < 1e-12);
+    Arc::new(cfg)
 }
 
 fn surface_aero() -> Aero {

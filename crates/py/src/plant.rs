@@ -385,37 +385,28 @@ impl EnvSpec {
         let params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
         let wind = match wind {
             Some(w) => WindSource::Series(Arc::clone(&w.inner)),
-            None => WindSource::Kaimal(Kaimal {
-                mean_m_s: wind_mean,
-                class: class(turbulence_class)?,
-                hub_height_m: hub_height,
-                duration_s: episode_steps as f64 * dt,
-                dt_s: dt,
-            }),
+            None => EnvConfig::kaimal_wind(
+                wind_mean,
+                class(turbulence_class)?,
+                hub_height,
+                episode_steps,
+                dt,
+            ),
         };
-        // Generator-side optimal-torque gain for the initial state: rho pi R^5 Cp_max / (2 tsr^3 N^3).
-        let r = base.rotor.radius_m();
-        let region2_k =
-            0.5 * params.air_density_kg_m3 * std::f64::consts::PI * r.powi(5) * base.cp_max
-                / base.tsr_opt.powi(3)
-                / params.gearbox_ratio.powi(3);
         let mut plant = core(PlantConfig::new(params, aero, dt))?;
         plant.integrator = integrator;
         plant.terminate_on_overspeed = terminate_on_overspeed;
         plant.terminate_on_overpower = terminate_on_overpower;
-        let cfg = EnvConfig {
+        let mut cfg = core(EnvConfig::seed_setup(
             plant,
             wind,
-            noise_sigma_m_s: noise_sigma,
-            filter: core(Sos::butter_lowpass(5, 0.25, 1.0 / dt))?,
-            episode_steps,
             reward,
-            channels: ch,
-            tsr_opt: base.tsr_opt,
-            cp_max: base.cp_max,
-            initial_pitch_rad: 0.0,
-            region2_k,
-        };
+            base.tsr_opt,
+            base.cp_max,
+        ))?;
+        cfg.noise_sigma_m_s = noise_sigma;
+        cfg.episode_steps = episode_steps;
+        cfg.channels = ch;
         core(cfg.validate())?;
         Ok(Self {
             inner: Arc::new(cfg),
