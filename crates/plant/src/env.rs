@@ -61,6 +61,11 @@ pub struct EnvConfig {
     pub region2_k: f64,
 }
 
+/// The longest episode, in steps.
+pub const MAX_EPISODE_STEPS: usize = 50_000_000;
+/// The most wind samples a batch may hold (8 bytes each).
+const MAX_BATCH_WIND_SAMPLES: usize = 1 << 28;
+
 /// Per-step info channels, in the order of [`INFO_CHANNELS`].
 pub const INFO_CHANNELS: [&str; 20] = [
     "power",
@@ -159,11 +164,11 @@ impl EnvConfig {
                 expected: "finite and >= 0",
             });
         }
-        if self.episode_steps == 0 {
+        if !(1..=MAX_EPISODE_STEPS).contains(&self.episode_steps) {
             return Err(PlantError::OutOfRange {
                 name: "episode_steps",
-                value: 0.0,
-                expected: ">= 1",
+                value: self.episode_steps as f64,
+                expected: "1 to 50,000,000",
             });
         }
         finite("initial pitch", self.initial_pitch_rad)?;
@@ -460,11 +465,13 @@ pub struct BatchEnv {
 impl BatchEnv {
     /// Sub-env `i` is seeded with `seed + i`.
     pub fn new(cfg: Arc<EnvConfig>, n: usize, seed: u64) -> Result<Self> {
-        if n == 0 {
+        // Each sub-env holds its episode's wind: bound the memory before allocating it.
+        let samples = n.checked_mul(cfg.episode_steps + 1);
+        if n == 0 || samples.is_none_or(|s| s > MAX_BATCH_WIND_SAMPLES) {
             return Err(PlantError::OutOfRange {
                 name: "num_envs",
-                value: 0.0,
-                expected: ">= 1",
+                value: n as f64,
+                expected: ">= 1, with num_envs * (episode_steps + 1) <= 2^28 wind samples (2 GiB)",
             });
         }
         let envs = (0..n as u64)

@@ -89,17 +89,18 @@ impl Kaimal {
     /// CPU-dependent SIMD paths). The synthesis is periodic; the last sample repeats the first.
     pub fn generate(&self, seed: u64) -> Result<WindSeries> {
         let n = self.validate()?;
-        let df = 1.0 / (n as f64 * self.dt_s);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut spec = vec![Complex64::new(0.0, 0.0); n];
-        for (k, c) in spec.iter_mut().enumerate().take(n.div_ceil(2)).skip(1) {
-            let amp = (2.0 * self.psd(k as f64 * df) * df).sqrt();
-            let phase = rng.random::<f64>() * 2.0 * PI;
-            *c = Complex64::from_polar(amp, phase);
-        }
-        FftPlannerScalar::new()
-            .plan_fft_inverse(n)
-            .process(&mut spec);
+        let fft = SYNTHESIS.with(|cache| {
+            let mut cache = cache.borrow_mut();
+            let amps = cache.amplitudes(self, n);
+            for (c, &amp) in spec.iter_mut().zip(amps).take(n.div_ceil(2)).skip(1) {
+                let phase = rng.random::<f64>() * 2.0 * PI;
+                *c = Complex64::from_polar(amp, phase);
+            }
+            cache.planner.plan_fft_inverse(n)
+        });
+        fft.process(&mut spec);
         let time_s = (0..=n).map(|k| k as f64 * self.dt_s).collect();
         let speed_m_s = spec
             .iter()
@@ -108,6 +109,51 @@ impl Kaimal {
             .collect();
         Ok(WindSeries { time_s, speed_m_s })
     }
+
+    /// The key of the amplitude cache: every input of the amplitudes, bit for bit.
+    fn key(&self, n: usize) -> [u64; 5] {
+        let class = self.class.reference_intensity();
+        [
+            self.mean_m_s.to_bits(),
+            class.to_bits(),
+            self.hub_height_m.to_bits(),
+            self.dt_s.to_bits(),
+            n as u64,
+        ]
+    }
+}
+
+/// Per-thread synthesis state: the FFT planner (it caches plans) and the amplitudes of the
+/// last Kaimal spec, which every episode of an environment shares.
+struct Synthesis {
+    planner: FftPlannerScalar<f64>,
+    key: [u64; 5],
+    amps: Vec<f64>,
+}
+
+impl Synthesis {
+    fn amplitudes(&mut self, k: &Kaimal, n: usize) -> &[f64] {
+        let key = k.key(n);
+        if self.key != key || self.amps.len() != n {
+            let df = 1.0 / (n as f64 * k.dt_s);
+            self.amps = (0..n)
+                .map(|j| {
+                    if j == 0 {
+                        0.0
+                    } else {
+                        (2.0 * k.psd(j as f64 * df) * df).sqrt()
+                    }
+                })
+                .collect();
+            self.key = key;
+        }
+        &self.amps
+    }
+}
+
+thread_local! {
+    static SYNTHESIS: std::cell::RefCell<Synthesis> =
+        std::cell::RefCell::new(Synthesis { planner: FftPlannerScalar::new(), key: [0; 5], amps: Vec::new() });
 }
 
 impl WindSeries {
