@@ -1,4 +1,5 @@
-//! Maps `turbo-bem` errors onto the Python exception classes of `turbo.errors`.
+//! Maps the core errors (`turbo-bem`, `turbo-plant`) onto the Python exception classes of
+//! `turbo.errors`, one class per failure.
 //!
 //! The classes are defined in Python, so that each can also subclass the matching builtin
 //! (`ValueError`, `OSError`, `ArithmeticError`); `import_exception!` binds them here.
@@ -65,24 +66,22 @@ fn plant_error(e: PlantError) -> PyErr {
 }
 
 fn bem_error(e: BemError) -> PyErr {
-    {
-        let msg = e.to_string();
-        match e {
-            BemError::NonFinite { .. } => NonFiniteError::new_err(msg),
-            BemError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
-            BemError::ShapeMismatch { .. } => ShapeError::new_err(msg),
-            BemError::Geometry(_) => GeometryError::new_err(msg),
-            BemError::PolarTooShort { .. }
-            | BemError::PolarUnsorted { .. }
-            | BemError::PolarNonFinite { .. }
-            | BemError::PolarFit { .. } => PolarError::new_err(msg),
-            BemError::Parse { .. } => ParseError::new_err(msg),
-            BemError::Io { .. } => TurboFileError::new_err(msg),
-            BemError::Convergence { .. } => ConvergenceError::new_err(msg),
-            // `BemError` is non-exhaustive: a variant added later still reaches Python as a TurboError.
-            #[allow(unreachable_patterns)]
-            _ => TurboError::new_err(msg),
-        }
+    let msg = e.to_string();
+    match e {
+        BemError::NonFinite { .. } => NonFiniteError::new_err(msg),
+        BemError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
+        BemError::ShapeMismatch { .. } => ShapeError::new_err(msg),
+        BemError::Geometry(_) => GeometryError::new_err(msg),
+        BemError::PolarTooShort { .. }
+        | BemError::PolarUnsorted { .. }
+        | BemError::PolarNonFinite { .. }
+        | BemError::PolarFit { .. } => PolarError::new_err(msg),
+        BemError::Parse { .. } => ParseError::new_err(msg),
+        BemError::Io { .. } => TurboFileError::new_err(msg),
+        BemError::Convergence { .. } => ConvergenceError::new_err(msg),
+        // `BemError` is non-exhaustive: a variant added later still reaches Python as a TurboError.
+        #[allow(unreachable_patterns)]
+        _ => TurboError::new_err(msg),
     }
 }
 
