@@ -91,6 +91,25 @@ def main() -> None:
                 env.step_into(actions, obs, rew, term, trunc, info)
 
         rows.append((f"turbo BatchEnv.step_into from Python, {n} envs", rate(loop, steps * n)))
+    import gymnasium as gym
+
+    import turbo  # noqa: F401  (registers turbo/NREL5MW-v0)
+
+    single = gym.make("turbo/NREL5MW-v0", case="A")
+    single.reset(seed=0)
+    zero = np.zeros(2, dtype=np.float32)
+
+    def single_loop() -> None:
+        for _ in range(20_000):
+            _, _, term, trunc, _ = single.step(zero)
+            if term or trunc:
+                single.reset()
+
+    rows.append(("gymnasium.make, one env (step + info dict)", rate(single_loop, 20_000)))
+    vec = gym.make_vec("turbo/NREL5MW-v0", num_envs=1024, case="A")
+    vec.reset(seed=0)
+    zeros = np.zeros((1024, 2), dtype=np.float32)
+    rows.append(("gymnasium.make_vec, 1024 envs (autoreset, info)", rate(lambda: [vec.step(zeros) for _ in range(200)], 200 * 1024)))
     print(f"cores: {CORES}; ROSCO sim: {'%.0f steps/s' % peer if peer else 'not installed'}")
     print(f"{'case':52s} {'steps/s':>14s} {'x ROSCO':>9s}")
     for name, r in rows:

@@ -441,6 +441,28 @@ impl EnvSpec {
         let p = &self.inner.plant.params;
         (p.max_pitch_rate_rad_s, p.max_generator_torque_rate_nm_s)
     }
+    /// Names of the observation columns, in order.
+    #[getter]
+    fn observation_channels(&self) -> Vec<&'static str> {
+        let c = &self.inner.channels;
+        let mut v = vec!["wind_filtered", "rotor_speed"];
+        for (on, name) in [
+            (c.pitch, "pitch"),
+            (c.torque, "torque"),
+            (c.wind_raw, "wind_raw"),
+            (c.tsr, "tsr"),
+        ] {
+            if on {
+                v.push(name);
+            }
+        }
+        v
+    }
+    /// Maximum generator torque, N m (the torque channel's upper bound).
+    #[getter]
+    fn max_torque(&self) -> f64 {
+        self.inner.plant.params.max_generator_torque_nm
+    }
     /// Names of the info columns `BatchEnv.step` returns.
     #[staticmethod]
     fn info_channels() -> Vec<&'static str> {

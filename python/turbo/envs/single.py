@@ -1,0 +1,58 @@
+"""One turbine as a `gymnasium.Env`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+
+from turbo.envs.spaces import action_space, info_dict, make_spec, observation_space
+from turbo.plant import BatchEnv
+
+
+class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
+    """The NREL 5-MW in region 2.5, as in the seed: ``case="A"`` (tracking) or ``"B"`` (loads).
+
+    Keyword arguments are those of `turbo.plant.EnvSpec` (``case``, ``aero``, ``episode_steps``,
+    ``wind``, ``channels``, ...). Observations are float32 ``[u_filtered, omega, extras...]``,
+    actions float32 in [-1, 1]^2. ``info`` carries the plant's channels by name (power, tsr,
+    pitch, torque, thrust, loads, saturation flags). Episodes end by truncation after
+    ``episode_steps`` (4000 of 0.025 s by default) or by termination on enabled limits.
+    Reproducibility comes from ``reset(seed=...)``; without one, episodes continue the
+    sequence of the last seed (0 before any).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, **kwargs: Any) -> None:
+        self.spec_plant = make_spec(**kwargs)
+        self._env = BatchEnv(self.spec_plant, num_envs=1, seed=0)
+        self.observation_space = observation_space(self.spec_plant)
+        self.action_space = action_space()
+        n_info = len(self._env.info_channels)
+        self._obs = np.zeros((1, self.spec_plant.obs_dim))
+        self._rew = np.zeros(1)
+        self._term = np.zeros(1, dtype=bool)
+        self._trunc = np.zeros(1, dtype=bool)
+        self._info = np.zeros((1, n_info))
+        self._action = np.zeros((1, 2))
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        obs = self._env.reset(seed)
+        return obs[0].astype(np.float32), {}
+
+    def step(
+        self, action: npt.NDArray[Any]
+    ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise gym.error.InvalidAction(f"action must have shape (2,), got {a.shape}")
+        self._action[0] = a
+        self._env.step_into(self._action, self._obs, self._rew, self._term, self._trunc, self._info)
+        info = info_dict(self._env.info_channels, self._info, 0)
+        return self._obs[0].astype(np.float32), float(self._rew[0]), bool(self._term[0]), bool(self._trunc[0]), info

@@ -1,0 +1,46 @@
+"""Spaces and info shared by the single and the vector environment."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from turbo.plant import EnvSpec
+
+
+def observation_space(spec: EnvSpec) -> spaces.Box:
+    """float32 Box of the observation, channel by channel (``spec.observation_channels``).
+
+    The bounds are physical envelopes, wide enough for any wind a user supplies: wind +-100 m/s,
+    rotor speed 0..100 rad/s, pitch 0..90 deg, torque 0..max, tsr 0..1000.
+    """
+    bounds = {
+        "wind_filtered": (-100.0, 100.0),
+        "wind_raw": (-100.0, 100.0),
+        "rotor_speed": (0.0, 100.0),
+        "pitch": (0.0, np.pi / 2),
+        "torque": (0.0, spec.max_torque),
+        "tsr": (0.0, 1000.0),
+    }
+    low, high = zip(*(bounds[c] for c in spec.observation_channels))
+    return spaces.Box(low=np.array(low, dtype=np.float32), high=np.array(high, dtype=np.float32), dtype=np.float32)
+
+
+def action_space() -> spaces.Box:
+    """float32 Box [-1, 1]^2: pitch rate and generator-torque rate as fractions of the limits."""
+    return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float32)
+
+
+def make_spec(**kwargs: Any) -> EnvSpec:
+    """An EnvSpec from keyword arguments (those of `turbo.plant.EnvSpec`)."""
+    return EnvSpec(**kwargs)
+
+
+def info_dict(channels: list[str], info: npt.NDArray[np.float64], row: int | None = None) -> dict[str, Any]:
+    """Info channels by name: arrays over envs (``row=None``) or floats of one env."""
+    if row is None:
+        return {name: info[:, k].copy() for k, name in enumerate(channels)}
+    return {name: float(info[row, k]) for k, name in enumerate(channels)}

@@ -1,0 +1,58 @@
+"""The native vector environment: the batched Rust env behind Gymnasium's `VectorEnv`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from turbo.envs.spaces import action_space, info_dict, make_spec, observation_space
+from turbo.errors import ShapeError
+from turbo.plant import BatchEnv
+
+
+class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[Any]]):
+    """``num_envs`` turbines stepped in parallel in Rust, NEXT_STEP autoreset.
+
+    It equals a ``SyncVectorEnv`` of `TurbineEnv` with the same seeds, bit for bit. ``info``
+    maps each plant channel to an array over the sub-envs.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        self.spec_plant = make_spec(**kwargs)
+        self.num_envs = num_envs
+        self._env = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0)
+        self.single_observation_space = observation_space(self.spec_plant)
+        self.single_action_space = action_space()
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._obs = np.zeros((num_envs, self.spec_plant.obs_dim))
+        self._rew = np.zeros(num_envs)
+        self._term = np.zeros(num_envs, dtype=bool)
+        self._trunc = np.zeros(num_envs, dtype=bool)
+        self._info = np.zeros((num_envs, len(self._env.info_channels)))
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        if isinstance(seed, list):
+            raise ShapeError("TurbineVectorEnv.reset takes one seed (sub-env i gets seed + i), not a list")
+        super().reset(seed=seed)
+        return self._env.reset(seed).astype(np.float32), {}
+
+    def step(
+        self, actions: npt.NDArray[np.float32]
+    ) -> tuple[
+        npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]
+    ]:
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 2):
+            raise ShapeError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        self._env.step_into(a, self._obs, self._rew, self._term, self._trunc, self._info)
+        info = info_dict(self._env.info_channels, self._info)
+        return self._obs.astype(np.float32), self._rew.copy(), self._term.copy(), self._trunc.copy(), info
