@@ -40,7 +40,11 @@ def make_spec(**kwargs: Any) -> EnvSpec:
 
 
 def info_dict(channels: list[str], info: npt.NDArray[np.float64], row: int | None = None) -> dict[str, Any]:
-    """Info channels by name: arrays over envs (``row=None``) or floats of one env."""
+    """Info channels by name: arrays over envs (``row=None``) or floats of one env.
+
+    The arrays are columns of one fresh copy of ``info``, so later steps never change them.
+    """
     if row is None:
-        return {name: info[:, k].copy() for k, name in enumerate(channels)}
-    return {name: float(info[row, k]) for k, name in enumerate(channels)}
+        fresh = info.T.copy()
+        return {name: fresh[k] for k, name in enumerate(channels)}
+    return dict(zip(channels, info[row].tolist()))
