@@ -1,0 +1,1 @@
+"""Learning agents: Bayesian optimisation of linear laws (`bo`)."""

@@ -1,0 +1,196 @@
+"""GP-LCB Bayesian optimisation, ask/tell, as in the seed: a Gaussian process with a Matérn 1.5
+kernel (scikit-learn) as the surrogate and a lower confidence bound as the acquisition.
+
+The objective is minimised (pass -R for a reward R). Inputs are scaled to the unit box before
+the GP sees them; outputs are standardised (``normalize_y``). The length scale is fixed at 1.0
+on the unit box by default, as the seed states; ``length_scale_bounds`` lets the GP fit it.
+The acquisition ``mu - kappa sigma`` is minimised by multi-start L-BFGS-B over the box.
+
+>>> import numpy as np
+>>> from turbo.agents.bo import BOConfig, GPLCB
+>>> opt = GPLCB(BOConfig(bounds=((-1.0, 1.0), (-1.0, 1.0)), n_initial=4, seed=0))
+>>> for _ in range(12):
+...     x = opt.suggest()
+...     opt.observe(x, float(np.sum((x - 0.3) ** 2)))
+>>> bool(opt.best_y < 0.05)
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import polars as pl
+from scipy.optimize import minimize as scipy_minimize
+from scipy.stats import qmc
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import Matern
+
+from turbo.errors import ConfigError, InputError
+
+__all__ = ["BOConfig", "GPLCB", "minimize"]
+
+
+@dataclass(frozen=True)
+class BOConfig:
+    """Settings of GP-LCB. ``bounds`` holds one ``(low, high)`` per input."""
+
+    bounds: tuple[tuple[float, float], ...] = ((-1.0, 1.0),) * 4
+    n_initial: int = 8
+    kappa: float = 2.0
+    length_scale: float = 1.0
+    length_scale_bounds: tuple[float, float] | None = None
+    noise: float = 1e-6
+    n_restarts: int = 16
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.bounds:
+            raise InputError("bounds must hold at least one (low, high) pair")
+        for i, (lo, hi) in enumerate(self.bounds):
+            if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
+                raise InputError(f"bounds[{i}] = ({lo}, {hi}): need finite low < high")
+        if self.n_initial < 1 or self.n_restarts < 1:
+            raise InputError("n_initial and n_restarts must be >= 1")
+        if not (self.kappa >= 0 and self.length_scale > 0 and self.noise >= 0):
+            raise InputError("kappa and noise must be >= 0, length_scale > 0")
+
+
+class GPLCB:
+    """Ask/tell optimiser: ``suggest()`` the next input, ``observe(x, y)`` its value."""
+
+    def __init__(self, config: BOConfig) -> None:
+        self.config = config
+        self._bounds: npt.NDArray[np.float64] = np.array(config.bounds, dtype=np.float64)
+        self._rng = np.random.default_rng(config.seed)
+        design = qmc.LatinHypercube(d=len(config.bounds), seed=config.seed).random(config.n_initial)
+        self._initial = self._from_unit(design)
+        self.xs: list[npt.NDArray[np.float64]] = []
+        self.ys: list[float] = []
+
+    @property
+    def dim(self) -> int:
+        return len(self.config.bounds)
+
+    def _to_unit(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        lo, hi = self._bounds[:, 0], self._bounds[:, 1]
+        return np.asarray((x - lo) / (hi - lo), dtype=np.float64)
+
+    def _from_unit(self, u: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        lo, hi = self._bounds[:, 0], self._bounds[:, 1]
+        return np.asarray(lo + u * (hi - lo), dtype=np.float64)
+
+    def _gp(self) -> GaussianProcessRegressor:
+        c = self.config
+        bounds: Any = c.length_scale_bounds if c.length_scale_bounds is not None else "fixed"
+        gp = GaussianProcessRegressor(
+            kernel=Matern(length_scale=c.length_scale, length_scale_bounds=bounds, nu=1.5),
+            alpha=max(c.noise, 1e-10),
+            normalize_y=True,
+            optimizer="fmin_l_bfgs_b" if c.length_scale_bounds is not None else None,
+            random_state=c.seed,
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            gp.fit(self._to_unit(np.array(self.xs)), np.array(self.ys))
+        return gp
+
+    def suggest(self) -> npt.NDArray[np.float64]:
+        """The next input: the initial design first, then the minimiser of the LCB."""
+        n = len(self.ys)
+        if n < len(self._initial):
+            return np.array(self._initial[n], dtype=np.float64)
+        gp = self._gp()
+        kappa = self.config.kappa
+
+        def lcb(u: npt.NDArray[np.float64]) -> float:
+            mu, sd = gp.predict(u.reshape(1, -1), return_std=True)
+            return float(mu[0] - kappa * sd[0])
+
+        starts = np.vstack([self._to_unit(np.array(self.xs))[int(np.argmin(self.ys))], self._rng.random((self.config.n_restarts - 1, self.dim))])
+        best_u, best_v = starts[0], math.inf
+        for s in starts:
+            res = scipy_minimize(lcb, s, method="L-BFGS-B", bounds=[(0.0, 1.0)] * self.dim)
+            if res.fun < best_v:
+                best_u, best_v = np.clip(res.x, 0.0, 1.0), float(res.fun)
+        return self._from_unit(best_u)
+
+    def observe(self, x: Sequence[float] | npt.NDArray[np.float64], y: float) -> None:
+        """Records objective value ``y`` (to be minimised) at input ``x``."""
+        xa = np.asarray(x, dtype=float).reshape(-1)
+        if xa.shape != (self.dim,):
+            raise InputError(f"x must have {self.dim} entries, got {xa.size}")
+        if not (np.all(np.isfinite(xa)) and math.isfinite(y)):
+            raise InputError(f"non-finite observation: x = {xa.tolist()}, y = {y}")
+        self.xs.append(xa)
+        self.ys.append(float(y))
+
+    @property
+    def best_x(self) -> npt.NDArray[np.float64]:
+        return self.xs[int(np.argmin(self.ys))].copy()
+
+    @property
+    def best_y(self) -> float:
+        return min(self.ys)
+
+    def history(self) -> pl.DataFrame:
+        """One row per evaluation: the inputs ``x0..``, ``y`` and the running best."""
+        cols: dict[str, Any] = {f"x{i}": [x[i] for x in self.xs] for i in range(self.dim)}
+        cols["y"] = self.ys
+        cols["best_y"] = np.minimum.accumulate(self.ys).tolist() if self.ys else []
+        return pl.DataFrame(cols, schema={**{f"x{i}": pl.Float64 for i in range(self.dim)}, "y": pl.Float64, "best_y": pl.Float64})
+
+    def save(self, path: str | pathlib.Path) -> None:
+        """Writes the configuration and every observation (JSON), for ``load`` to resume."""
+        state = {"config": dataclasses.asdict(self.config), "xs": [x.tolist() for x in self.xs], "ys": self.ys}
+        pathlib.Path(path).write_text(json.dumps(state))
+
+    @classmethod
+    def load(cls, path: str | pathlib.Path) -> GPLCB:
+        """An optimiser with the saved configuration and observations; it suggests on from there."""
+        try:
+            state = json.loads(pathlib.Path(path).read_text())
+            cfg = state["config"]
+            cfg["bounds"] = tuple(tuple(b) for b in cfg["bounds"])
+            if cfg.get("length_scale_bounds") is not None:
+                cfg["length_scale_bounds"] = tuple(cfg["length_scale_bounds"])
+            opt = cls(BOConfig(**cfg))
+            for x, y in zip(state["xs"], state["ys"], strict=True):
+                opt.observe(x, y)
+        except (KeyError, TypeError, ValueError) as e:
+            if isinstance(e, InputError):
+                raise
+            raise ConfigError(f"{path}: not a saved GP-LCB state ({e})") from e
+        # Replay the restart draws so that a resumed run suggests what an uninterrupted one would.
+        for _ in range(max(0, len(opt.ys) - len(opt._initial))):
+            opt._rng.random((opt.config.n_restarts - 1, opt.dim))
+        return opt
+
+
+def minimize(
+    objective: Callable[[npt.NDArray[np.float64]], float],
+    config: BOConfig | None = None,
+    *,
+    n_evals: int = 40,
+    state_path: str | pathlib.Path | None = None,
+) -> GPLCB:
+    """Runs ``n_evals`` evaluations in all (40 by default, as in the seed). With ``state_path``,
+    the state is saved after every evaluation and a run resumes from it."""
+    path = pathlib.Path(state_path) if state_path is not None else None
+    opt = GPLCB.load(path) if path is not None and path.exists() else GPLCB(config or BOConfig())
+    while len(opt.ys) < n_evals:
+        x = opt.suggest()
+        opt.observe(x, float(objective(x)))
+        if path is not None:
+            opt.save(path)
+    return opt
