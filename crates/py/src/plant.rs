@@ -624,7 +624,7 @@ pub fn rollout<'py>(
     let cfg = Arc::clone(&spec.inner);
     let p = &cfg.plant.params;
     let max_rates = [p.max_pitch_rate_rad_s, p.max_generator_torque_rate_nm_s];
-    let make = |_: u64| -> PyResult<Box<dyn Controller>> {
+    let make = || -> PyResult<Box<dyn Controller>> {
         Ok(match controller {
             "baseline" => Box::new(Baseline::nrel5mw()),
             "pi" => Box::new(SeedPi::nrel5mw()),
@@ -648,7 +648,7 @@ pub fn rollout<'py>(
     };
     let jobs = seeds
         .iter()
-        .map(|&s| Ok((make(s)?, s)))
+        .map(|&s| Ok((make()?, s)))
         .collect::<PyResult<Vec<_>>>()?;
     let results = run(py, move || rollouts(&cfg, jobs, log))?;
     let pl = py.import("polars")?;
