@@ -209,6 +209,17 @@ pub struct BladeIntegrals {
     pub edge_moment_nm: f64,
 }
 
+impl BladeIntegrals {
+    /// This blade's force in the hub frame `(x, y, z)` at `azimuth_rad`, N.
+    pub fn hub_force_n(&self, azimuth_rad: f64) -> [f64; 3] {
+        let spin = Rotation3::from_axis_angle(&Vector3::x_axis(), azimuth_rad);
+        let span = spin * Vector3::z();
+        let motion = spin * -Vector3::y();
+        let f = Vector3::x() * self.axial_n + span * self.radial_n + motion * self.tangential_n;
+        [f.x, f.y, f.z]
+    }
+}
+
 /// Rotor totals, averaged over the azimuth sectors.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RotorTotals {
@@ -759,17 +770,11 @@ impl Rotor {
         let mut nodes = vec![NodeState::default(); self.sections.len()];
         self.solve_blade(op, azimuth_rad, &mut nodes)?;
         let integrals = self.integrate(&nodes);
-        let spin = Rotation3::from_axis_angle(&Vector3::x_axis(), azimuth_rad);
-        let span = spin * Vector3::z();
-        let motion = spin * -Vector3::y();
-        let f = Vector3::x() * integrals.axial_n
-            + span * integrals.radial_n
-            + motion * integrals.tangential_n;
         Ok(BladeLoads {
             azimuth_rad,
             nodes,
             integrals,
-            hub_force_n: [f.x, f.y, f.z],
+            hub_force_n: integrals.hub_force_n(azimuth_rad),
         })
     }
 }

@@ -120,6 +120,13 @@ impl CpSurface {
     ) -> Result<Self> {
         check_axis("tsr", tsr)?;
         check_axis("pitch", pitch_rad)?;
+        if !(finite("wind_speed", wind_speed_m_s)? > 0.0) {
+            return Err(BemError::OutOfRange {
+                name: "wind_speed",
+                value: wind_speed_m_s,
+                expected: "> 0 m/s",
+            });
+        }
         if tsr[0] < 0.0 {
             return Err(BemError::OutOfRange {
                 name: "tsr",

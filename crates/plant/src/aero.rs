@@ -129,14 +129,7 @@ impl Aero {
                 let scale = b as f64 / solves as f64;
                 let (torque, thrust) = (torque * scale, thrust * scale);
                 let reference = reference.unwrap_or_default();
-                let spin_s = azimuth_rad.sin();
-                let spin_c = azimuth_rad.cos();
-                // Hub frame: span (0, -sin, cos), motion (0, -cos, -sin) at azimuth psi.
-                let hub_force_n = [
-                    reference.axial_n,
-                    -spin_s * reference.radial_n - spin_c * reference.tangential_n,
-                    spin_c * reference.radial_n - spin_s * reference.tangential_n,
-                ];
+                let hub_force_n = reference.hub_force_n(azimuth_rad);
                 let q = 0.5 * rho * u_m_s * u_m_s;
                 let area = rotor.swept_area_m2();
                 Ok(AeroLoads {

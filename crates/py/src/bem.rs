@@ -596,12 +596,6 @@ impl Rotor {
             .collect();
         let rotor = Arc::clone(&self.inner);
         let inner = run(py, move || {
-            core_bem::OperatingPoint {
-                wind_speed_m_s: wind_speed,
-                rotor_speed_rad_s: 0.0,
-                pitch_rad: 0.0,
-            }
-            .validate()?;
             core_bem::CpSurface::compute(&rotor, &tsr, &pitch, wind_speed)
         })?;
         Ok(CpSurface { inner })

@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
-from turbo.envs.spaces import action_space, info_dict, make_spec, observation_space
-from turbo.plant import BatchEnv
+from turbo.envs.spaces import action_space, info_dict, observation_space
+from turbo.plant import BatchEnv, EnvSpec
 
 
 class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
@@ -27,7 +27,7 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, **kwargs: Any) -> None:
-        self.spec_plant = make_spec(**kwargs)
+        self.spec_plant = EnvSpec(**kwargs)
         self._env = BatchEnv(self.spec_plant, num_envs=1, seed=0)
         self.observation_space = observation_space(self.spec_plant)
         self.action_space = action_space()

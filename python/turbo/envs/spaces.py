@@ -34,10 +34,6 @@ def action_space() -> spaces.Box:
     return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float32)
 
 
-def make_spec(**kwargs: Any) -> EnvSpec:
-    """An EnvSpec from keyword arguments (those of `turbo.plant.EnvSpec`)."""
-    return EnvSpec(**kwargs)
-
 
 def info_dict(channels: list[str], info: npt.NDArray[np.float64], row: int | None = None) -> dict[str, Any]:
     """Info channels by name: arrays over envs (``row=None``) or floats of one env.
