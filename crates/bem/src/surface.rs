@@ -19,6 +19,8 @@ pub struct CpSurface {
     cp: Vec<f64>,
     ct: Vec<f64>,
     cq: Vec<f64>,
+    /// `[cp, ct, cq]` per grid node, for lookups that touch one place per corner.
+    nodes: Vec<[f64; 3]>,
     /// Free-text provenance lines (solver and options); written as `#` comments.
     notes: Vec<String>,
 }
@@ -77,10 +79,17 @@ impl CpSurface {
                 });
             }
         }
+        let nodes = cp
+            .iter()
+            .zip(&ct)
+            .zip(&cq)
+            .map(|((&p, &t), &q)| [p, t, q])
+            .collect();
         Ok(Self {
             tsr: Axis::new(tsr),
             pitch_rad: Axis::new(pitch_rad),
             wind_speed_m_s,
+            nodes,
             cp,
             ct,
             cq,
@@ -188,14 +197,14 @@ impl CpSurface {
         let (i, fx) = self.tsr.bracket(tsr);
         let (j, fy) = self.pitch_rad.bracket(pitch_rad);
         let np = self.pitch_rad.values.len();
-        let at = |t: &[f64]| {
-            let (a, b) = (t[i * np + j], t[i * np + j + 1]);
-            let (c, d) = (t[(i + 1) * np + j], t[(i + 1) * np + j + 1]);
-            let lo = a + fy * (b - a);
-            let hi = c + fy * (d - c);
+        let k = i * np + j;
+        let (a, b) = (self.nodes[k], self.nodes[k + 1]);
+        let (c, d) = (self.nodes[k + np], self.nodes[k + np + 1]);
+        std::array::from_fn(|m| {
+            let lo = a[m] + fy * (b[m] - a[m]);
+            let hi = c[m] + fy * (d[m] - c[m]);
             lo + fx * (hi - lo)
-        };
-        [at(&self.cp), at(&self.ct), at(&self.cq)]
+        })
     }
 
     /// Vectorised [`lookup`](Self::lookup) into preallocated outputs.
@@ -423,6 +432,12 @@ impl Axis {
     fn bracket(&self, x: f64) -> (usize, f64) {
         let v = &self.values;
         let n = v.len();
+        if let Some((x0, inv)) = self.uniform {
+            // NaN survives the clamp, becomes index 0 and leaves a NaN fraction.
+            let t = ((x - x0) * inv).clamp(0.0, (n - 1) as f64);
+            let i = (t as usize).min(n - 2);
+            return (i, t - i as f64);
+        }
         if x.is_nan() {
             return (0, f64::NAN);
         }
@@ -432,16 +447,7 @@ impl Axis {
         if x >= v[n - 1] {
             return (n - 2, 1.0);
         }
-        let mut i = match self.uniform {
-            Some((x0, inv)) => (((x - x0) * inv) as usize).min(n - 2),
-            None => v.partition_point(|&a| a <= x) - 1,
-        };
-        // Rounding in the uniform guess can land one interval off.
-        if v[i] > x {
-            i -= 1;
-        } else if v[i + 1] <= x && i + 2 < n {
-            i += 1;
-        }
+        let i = v.partition_point(|&a| a <= x) - 1;
         (i, (x - v[i]) / (v[i + 1] - v[i]))
     }
 }
@@ -475,7 +481,7 @@ mod axis_tests {
     use super::Axis;
 
     #[test]
-    fn uniform_and_irregular_axes_agree_with_a_search() {
+    fn brackets_reproduce_the_position_on_uniform_and_irregular_axes() {
         for values in [
             vec![-2.0, -1.0, 0.0, 1.0, 2.0],
             vec![0.0, 0.1, 0.5, 0.6, 2.0],
@@ -486,15 +492,14 @@ mod axis_tests {
             for k in 0..=4000 {
                 let x = values[0] - 0.5 + (values[n - 1] - values[0] + 1.0) * f64::from(k) / 4000.0;
                 let (i, f) = a.bracket(x);
-                let want = if x <= values[0] {
-                    0
-                } else if x >= values[n - 1] {
-                    n - 2
-                } else {
-                    values.partition_point(|&v| v <= x) - 1
-                };
-                assert_eq!(i, want, "x = {x}");
                 assert!((0.0..=1.0).contains(&f));
+                // On a knot the uniform path may take either neighbouring interval.
+                let search = values.partition_point(|&v| v <= x).clamp(1, n - 1) - 1;
+                assert!(i.abs_diff(search) <= 1, "x = {x}");
+                let step = values[i + 1] - values[i];
+                let at = values[i] + f * step;
+                let want = x.clamp(values[0], values[n - 1]);
+                assert!((at - want).abs() <= 1e-9 * step, "x = {x}: {at} vs {want}");
             }
         }
     }

@@ -81,7 +81,7 @@ impl Aero {
         match self {
             Self::Surface { surface, radius_m } => {
                 let r = *radius_m;
-                let tsr = omega_rad_s * r / u_m_s;
+                let tsr = omega_rad_s * (r / u_m_s);
                 let [_, ct, cq] = surface.lookup(tsr, pitch_rad);
                 let q_a = 0.5 * rho * PI * r * r * u_m_s * u_m_s;
                 Ok(AeroLoads {

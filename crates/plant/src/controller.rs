@@ -56,7 +56,10 @@ pub struct Baseline {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Derived {
     dt_s: f64,
+    inv_dt: f64,
     alpha: f64,
+    /// `1 / (theta_K K_i)`: the gain schedule's reciprocal is `(theta_K + theta) / (theta_K K_i)`.
+    inv_kk_ki: f64,
     sync: f64,
     slope15: f64,
     slope25: f64,
@@ -104,7 +107,9 @@ impl Baseline {
         };
         Derived {
             dt_s,
+            inv_dt: 1.0 / dt_s,
             alpha: (-dt_s * self.corner_rad_s).exp(),
+            inv_kk_ki: 1.0 / (self.pitch_kk_rad * self.pitch_ki),
             sync,
             slope15,
             slope25,
@@ -163,19 +168,23 @@ impl Controller for Baseline {
             + d.alpha * self.filtered_speed;
         let w = self.filtered_speed;
         let torque = self.torque_law_with(&d, w, self.pitch_cmd);
-        let gk = 1.0 / (1.0 + self.pitch_cmd / self.pitch_kk_rad);
+        // Gain schedule GK = 1 / (1 + theta / theta_K), with one division per step.
+        let kk_theta = self.pitch_kk_rad + self.pitch_cmd;
+        let gk = self.pitch_kk_rad / kk_theta;
         let err = w - self.pitch_ref_speed_rad_s;
         self.integral += err * dt;
+        // The integral's anti-windup bounds: the pitch limits over GK K_i.
+        let inv_gk_ki = kk_theta * d.inv_kk_ki;
         self.integral = self.integral.clamp(
-            self.min_pitch_rad / (gk * self.pitch_ki),
-            self.max_pitch_rad / (gk * self.pitch_ki),
+            self.min_pitch_rad * inv_gk_ki,
+            self.max_pitch_rad * inv_gk_ki,
         );
         let cmd = (gk * (self.pitch_kp_s * err + self.pitch_ki * self.integral))
             .clamp(self.min_pitch_rad, self.max_pitch_rad);
         self.pitch_cmd = cmd;
         (
-            (cmd - m.pitch_rad) / dt,
-            (torque - m.generator_torque_nm) / dt,
+            (cmd - m.pitch_rad) * d.inv_dt,
+            (torque - m.generator_torque_nm) * d.inv_dt,
         )
     }
 }

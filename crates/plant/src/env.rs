@@ -283,10 +283,10 @@ impl Env {
         let episode_seed = self.seeds.next_u64();
         let cfg = Arc::clone(&self.cfg);
         let n = cfg.episode_steps + 1;
-        self.wind = match &cfg.wind {
-            WindSource::Kaimal(k) => k.generate(episode_seed)?.speeds().to_vec(),
-            WindSource::Series(s) => s.resample(0.0, cfg.plant.dt_s, n),
-        };
+        match &cfg.wind {
+            WindSource::Kaimal(k) => k.generate_into(episode_seed, &mut self.wind)?,
+            WindSource::Series(s) => self.wind = s.resample(0.0, cfg.plant.dt_s, n),
+        }
         if self.wind.len() != n {
             return Err(PlantError::ShapeMismatch {
                 what: "episode wind samples",
@@ -378,7 +378,7 @@ impl Env {
         self.wind_raw = noisy(&mut self.noise, self.wind[k + 1], cfg.noise_sigma_m_s);
         self.wind_filtered = self.filter.step(&cfg.filter, self.wind_raw);
         let u = self.wind[k + 1];
-        let tsr = self.state.rotor_speed_rad_s * cfg.plant.aero.radius_m() / u.max(0.1);
+        let tsr = self.state.rotor_speed_rad_s * (cfg.plant.aero.radius_m() / u.max(0.1));
         let reward = cfg.reward.evaluate(
             &RewardInput {
                 tsr,

@@ -2,7 +2,7 @@
 //! designed as SciPy's `butter(N, fc, fs=fs, output="sos")` does: analog prototype, frequency
 //! pre-warping, bilinear transform. `sosfilt` on the same input gives the same output.
 
-use rustfft::num_complex::Complex64;
+use realfft::num_complex::Complex64;
 
 use crate::error::{PlantError, Result};
 

@@ -142,7 +142,8 @@ impl PlantConfig {
                 .evaluate(u_now, w0, pitch, state.azimuth_rad, rho, &mut state.scratch)?;
         let (w1, d_psi, e_aero, e_gen) = match self.integrator {
             Integrator::Euler => {
-                let w1 = (w0 + dt * (loads.torque_nm - tau_gen_lss) / j).max(0.0);
+                // dt / J does not depend on the state: it stays off the step's dependency chain.
+                let w1 = (w0 + dt / j * (loads.torque_nm - tau_gen_lss)).max(0.0);
                 let mean = 0.5 * (w0 + w1);
                 // With Euler, J (w1^2 - w0^2) / 2 = dt (tau_a - N tau_g) (w0 + w1) / 2 exactly.
                 (
@@ -176,7 +177,7 @@ impl PlantConfig {
             }
         };
         state.rotor_speed_rad_s = w1;
-        state.azimuth_rad = (state.azimuth_rad + d_psi) % (2.0 * std::f64::consts::PI);
+        state.azimuth_rad = wrap_azimuth(state.azimuth_rad + d_psi);
         state.aero_energy_j += e_aero;
         state.generator_energy_j += e_gen;
         let electrical_power_w = p.generator_efficiency * e_gen / dt;
@@ -191,5 +192,19 @@ impl PlantConfig {
             overpower: electrical_power_w > self.overpower_factor * p.rated_power_w,
             loads,
         })
+    }
+}
+
+/// `psi` modulo 2 pi for `psi >= 0`. One revolution or less per step (always, at any physical
+/// speed) is a subtraction, exact by Sterbenz's lemma and equal to `%`.
+#[inline]
+fn wrap_azimuth(psi: f64) -> f64 {
+    use std::f64::consts::TAU;
+    if psi < TAU {
+        psi
+    } else if psi < 2.0 * TAU {
+        psi - TAU
+    } else {
+        psi % TAU
     }
 }

@@ -133,13 +133,14 @@ pub fn rollout(
         Vec::new()
     };
     let mut flap_sq = 0.0;
+    let inv_rate = [
+        1.0 / p.max_pitch_rate_rad_s,
+        1.0 / p.max_generator_torque_rate_nm_s,
+    ];
     loop {
         let meas = measure(&env, &obs);
         let (rate_pitch, rate_torque) = controller.act(&meas);
-        let action = [
-            rate_pitch / p.max_pitch_rate_rad_s,
-            rate_torque / p.max_generator_torque_rate_nm_s,
-        ];
+        let action = [rate_pitch * inv_rate[0], rate_torque * inv_rate[1]];
         let (pitch0, torque0) = (env.state().pitch_rad, env.state().generator_torque_nm);
         let k = env.step_index();
         let u0 = env.episode_wind()[k];

@@ -1,20 +1,15 @@
 //! Hub-height wind: IEC 61400-1 Kaimal turbulence, deterministic shapes, and readers for the
 //! wind files users already have (TurbSim `.bts`, InflowWind uniform `.hh`/`.wnd`, CSV).
 
-use std::f64::consts::PI;
 use std::path::Path;
 
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rustfft::num_complex::Complex64;
-use rustfft::FftPlannerScalar;
+use rand_distr::{Distribution, UnitCircle};
+use realfft::num_complex::Complex64;
+use realfft::RealFftPlanner;
 
 use crate::error::{finite, positive, PlantError, Result};
-
-thread_local! {
-    /// Plans are cached per thread: episodes of one length reuse theirs.
-    static PLANNER: std::cell::RefCell<FftPlannerScalar<f64>> = std::cell::RefCell::new(FftPlannerScalar::new());
-}
 
 /// A wind-speed record: samples `speed_m_s[k]` at times `time_s[k]` (strictly increasing).
 #[derive(Clone, Debug, PartialEq)]
@@ -85,29 +80,49 @@ impl Kaimal {
     }
 
     /// A record of `duration / dt + 1` samples, reproducible bit for bit from `seed`: random
-    /// phases on the Kaimal amplitudes, summed by an inverse FFT (the scalar planner, so no
-    /// CPU-dependent SIMD paths). The synthesis is periodic; the last sample repeats the first.
+    /// phases on the Kaimal amplitudes, summed by an inverse real FFT. rustfft is built without
+    /// its SIMD paths, so the result does not depend on the CPU. The synthesis is periodic; the
+    /// last sample repeats the first.
     pub fn generate(&self, seed: u64) -> Result<WindSeries> {
+        let mut speed_m_s = Vec::new();
+        self.generate_into(seed, &mut speed_m_s)?;
+        let time_s = (0..speed_m_s.len()).map(|k| k as f64 * self.dt_s).collect();
+        Ok(WindSeries { time_s, speed_m_s })
+    }
+
+    /// [`generate`](Self::generate) into `out` (resized to `duration / dt + 1`), with no
+    /// allocation once a thread has synthesised a record of this length.
+    pub fn generate_into(&self, seed: u64, out: &mut Vec<f64>) -> Result<()> {
         let n = self.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut spec = vec![Complex64::new(0.0, 0.0); n];
-        let fft = SYNTHESIS.with(|cache| {
-            let mut cache = cache.borrow_mut();
-            let amps = cache.amplitudes(self, n);
-            for (c, &amp) in spec.iter_mut().zip(amps).take(n.div_ceil(2)).skip(1) {
-                let phase = rng.random::<f64>() * 2.0 * PI;
-                *c = Complex64::from_polar(amp, phase);
+        out.resize(n + 1, 0.0);
+        SYNTHESIS.with(|cache| {
+            let cache = &mut *cache.borrow_mut();
+            cache.prepare(self, n);
+            // x_k = sum_j a_j cos(2 pi j k / n + phi_j) over 0 < j < n/2: the inverse real FFT
+            // doubles each bin, so each gets a_j / 2. DC and an even n's Nyquist bin stay 0.
+            for (c, &amp) in cache.spectrum.iter_mut().zip(&cache.amps) {
+                let [re, im]: [f64; 2] = UnitCircle.sample(&mut rng);
+                *c = Complex64::new(0.5 * amp * re, 0.5 * amp * im);
             }
-            cache.planner.plan_fft_inverse(n)
-        });
-        fft.process(&mut spec);
-        let time_s = (0..=n).map(|k| k as f64 * self.dt_s).collect();
-        let speed_m_s = spec
-            .iter()
-            .chain(std::iter::once(&spec[0]))
-            .map(|c| self.mean_m_s + c.re)
-            .collect();
-        Ok(WindSeries { time_s, speed_m_s })
+            cache.spectrum[0] = Complex64::new(0.0, 0.0);
+            if n % 2 == 0 {
+                cache.spectrum[n / 2] = Complex64::new(0.0, 0.0);
+            }
+            let fft = cache.planner.plan_fft_inverse(n);
+            fft.process_with_scratch(&mut cache.spectrum, &mut out[..n], &mut cache.scratch)
+                .map_err(|_| PlantError::ShapeMismatch {
+                    what: "Kaimal spectrum",
+                    expected: n / 2 + 1,
+                    got: cache.spectrum.len(),
+                })
+        })?;
+        let first = out[0];
+        out[n] = first;
+        for u in out.iter_mut() {
+            *u += self.mean_m_s;
+        }
+        Ok(())
     }
 
     /// The key of the amplitude cache: every input of the amplitudes, bit for bit.
@@ -123,37 +138,48 @@ impl Kaimal {
     }
 }
 
-/// Per-thread synthesis state: the FFT planner (it caches plans) and the amplitudes of the
-/// last Kaimal spec, which every episode of an environment shares.
+/// Per-thread synthesis state: the FFT planner (it caches plans), the amplitudes of the last
+/// Kaimal spec (every episode of an environment shares them) and the transform's buffers.
 struct Synthesis {
-    planner: FftPlannerScalar<f64>,
+    planner: RealFftPlanner<f64>,
     key: [u64; 5],
+    /// One-sided amplitudes `sqrt(2 S(f_j) df)` for `j = 0..=n/2` (0 at DC).
     amps: Vec<f64>,
+    spectrum: Vec<Complex64>,
+    scratch: Vec<Complex64>,
 }
 
 impl Synthesis {
-    fn amplitudes(&mut self, k: &Kaimal, n: usize) -> &[f64] {
+    fn prepare(&mut self, k: &Kaimal, n: usize) {
         let key = k.key(n);
-        if self.key != key || self.amps.len() != n {
-            let df = 1.0 / (n as f64 * k.dt_s);
-            self.amps = (0..n)
-                .map(|j| {
-                    if j == 0 {
-                        0.0
-                    } else {
-                        (2.0 * k.psd(j as f64 * df) * df).sqrt()
-                    }
-                })
-                .collect();
-            self.key = key;
+        if self.key == key && self.amps.len() == n / 2 + 1 {
+            return;
         }
-        &self.amps
+        let df = 1.0 / (n as f64 * k.dt_s);
+        self.amps = (0..=n / 2)
+            .map(|j| {
+                if j == 0 {
+                    0.0
+                } else {
+                    (2.0 * k.psd(j as f64 * df) * df).sqrt()
+                }
+            })
+            .collect();
+        self.spectrum = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
+        let fft = self.planner.plan_fft_inverse(n);
+        self.scratch = fft.make_scratch_vec();
+        self.key = key;
     }
 }
 
 thread_local! {
-    static SYNTHESIS: std::cell::RefCell<Synthesis> =
-        std::cell::RefCell::new(Synthesis { planner: FftPlannerScalar::new(), key: [0; 5], amps: Vec::new() });
+    static SYNTHESIS: std::cell::RefCell<Synthesis> = std::cell::RefCell::new(Synthesis {
+        planner: RealFftPlanner::new(),
+        key: [0; 5],
+        amps: Vec::new(),
+        spectrum: Vec::new(),
+        scratch: Vec::new(),
+    });
 }
 
 impl WindSeries {
