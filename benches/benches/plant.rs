@@ -8,8 +8,9 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, PolarFit, Rotor};
 use turbo_plant::aero::Aero;
+use turbo_plant::batch::{BatchEnv, BatchOutputs};
 use turbo_plant::controller::Baseline;
-use turbo_plant::env::EnvConfig;
+use turbo_plant::env::{EnvConfig, INFO_CHANNELS};
 use turbo_plant::plant::PlantConfig;
 use turbo_plant::reward::{Reward, Tracking};
 use turbo_plant::rollout::rollout;
@@ -52,6 +53,36 @@ fn bench(c: &mut Criterion) {
     g.bench_function("BEM-coupled, baseline controller", |b| {
         b.iter(|| rollout(black_box(&bem), &mut Baseline::nrel5mw(), 7, false).unwrap());
     });
+    g.finish();
+    let mut g = c.benchmark_group("BatchEnv step, lookup aerodynamics, all cores");
+    for n in [1024, 8192] {
+        let mut env = BatchEnv::new(Arc::clone(&lookup), n, 0).unwrap();
+        let m = INFO_CHANNELS.len();
+        let actions = vec![0.0; 2 * n];
+        let (mut obs, mut rewards, mut terminated, mut truncated, mut info) = (
+            vec![0.0; 2 * n],
+            vec![0.0; n],
+            vec![false; n],
+            vec![false; n],
+            vec![0.0; m * n],
+        );
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("{n} envs"), |b| {
+            b.iter(|| {
+                env.step(
+                    black_box(&actions),
+                    &mut BatchOutputs {
+                        obs: &mut obs,
+                        rewards: &mut rewards,
+                        terminated: &mut terminated,
+                        truncated: &mut truncated,
+                        info: &mut info,
+                    },
+                )
+                .unwrap();
+            });
+        });
+    }
     g.finish();
 }
 

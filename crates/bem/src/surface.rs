@@ -414,6 +414,8 @@ struct Axis {
     values: Vec<f64>,
     /// `(first, 1 / step)` when the spacing is uniform to 1e-9 of the step.
     uniform: Option<(f64, f64)>,
+    /// `len - 1` as a float: the clamp of the uniform path.
+    last: f64,
 }
 
 impl Axis {
@@ -423,8 +425,12 @@ impl Axis {
         let is_uniform = values
             .windows(2)
             .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-9 * step);
-        let uniform = is_uniform.then(|| (values[0], 1.0 / step));
-        Self { values, uniform }
+        let uniform = (is_uniform && n < u32::MAX as usize).then(|| (values[0], 1.0 / step));
+        Self {
+            last: (n - 1) as f64,
+            values,
+            uniform,
+        }
     }
 
     /// Interval index and fraction of `x`, clamped to the ends; NaN gives a NaN fraction.
@@ -434,9 +440,10 @@ impl Axis {
         let n = v.len();
         if let Some((x0, inv)) = self.uniform {
             // NaN survives the clamp, becomes index 0 and leaves a NaN fraction.
-            let t = ((x - x0) * inv).clamp(0.0, (n - 1) as f64);
-            let i = (t as usize).min(n - 2);
-            return (i, t - i as f64);
+            let t = ((x - x0) * inv).clamp(0.0, self.last);
+            // Axes are far shorter than 2^32 nodes; the u32 round trip converts cheaply.
+            let i = (t as u32).min((n - 2) as u32);
+            return (i as usize, t - f64::from(i));
         }
         if x.is_nan() {
             return (0, f64::NAN);

@@ -15,10 +15,9 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use rayon::prelude::*;
 
 use crate::error::{finite, PlantError, Result};
-use crate::filter::{Sos, SosState};
+use crate::filter::Sos;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
 use crate::reward::{Reward, RewardContext, RewardInput};
 use crate::wind::{Kaimal, TurbulenceClass, WindSeries};
@@ -64,7 +63,7 @@ pub struct EnvConfig {
 /// The longest episode, in steps.
 pub const MAX_EPISODE_STEPS: usize = 50_000_000;
 /// The most wind samples a batch may hold (8 bytes each).
-const MAX_BATCH_WIND_SAMPLES: usize = 1 << 28;
+pub(crate) const MAX_BATCH_WIND_SAMPLES: usize = 1 << 28;
 
 /// Per-step info channels, in the order of [`INFO_CHANNELS`].
 pub const INFO_CHANNELS: [&str; 20] = [
@@ -227,8 +226,10 @@ pub struct Outcome {
 #[derive(Clone, Debug)]
 pub struct Env {
     cfg: Arc<EnvConfig>,
+    ctx: RewardContext,
     state: PlantState,
-    filter: SosState,
+    /// Filter delays, one pair per section.
+    filter: Vec<[f64; 2]>,
     wind: Vec<f64>,
     noise: ChaCha8Rng,
     seeds: ChaCha8Rng,
@@ -238,14 +239,95 @@ pub struct Env {
     wind_filtered: f64,
 }
 
+/// The start of an episode: its noise stream, initial plant state and first measured wind.
+pub(crate) struct EpisodeStart {
+    pub noise: ChaCha8Rng,
+    pub state: PlantState,
+    pub wind_raw: f64,
+}
+
+/// Draws the next episode from `seeds`: writes its true wind into `wind`
+/// (`episode_steps + 1` samples) and the filter's steady state into `filter`.
+pub(crate) fn episode_start(
+    cfg: &EnvConfig,
+    seeds: &mut ChaCha8Rng,
+    wind: &mut [f64],
+    filter: &mut [[f64; 2]],
+) -> Result<EpisodeStart> {
+    let episode_seed = seeds.next_u64();
+    let n = cfg.episode_steps + 1;
+    if wind.len() != n {
+        return Err(PlantError::ShapeMismatch {
+            what: "episode wind samples",
+            expected: n,
+            got: wind.len(),
+        });
+    }
+    match &cfg.wind {
+        WindSource::Kaimal(k) => k.generate_into(episode_seed, wind)?,
+        WindSource::Series(s) => s.resample_into(0.0, cfg.plant.dt_s, wind),
+    }
+    let mut noise = ChaCha8Rng::seed_from_u64(episode_seed);
+    noise.set_stream(1);
+    let r = cfg.plant.aero.radius_m();
+    let omega0 = (cfg.tsr_opt * wind[0] / r).max(0.0);
+    let p = &cfg.plant.params;
+    let tau0 =
+        (cfg.region2_k * (p.gearbox_ratio * omega0).powi(2)).clamp(0.0, p.max_generator_torque_nm);
+    let pitch0 = cfg
+        .initial_pitch_rad
+        .clamp(p.min_pitch_rad, p.max_pitch_rad);
+    let wind_raw = noisy(&mut noise, wind[0], cfg.noise_sigma_m_s);
+    cfg.filter.set_steady(filter, wind_raw);
+    Ok(EpisodeStart {
+        noise,
+        state: PlantState::new(omega0, pitch0, tau0),
+        wind_raw,
+    })
+}
+
+/// Writes an observation (length [`EnvConfig::obs_dim`]) from a plant's measured quantities.
+#[inline]
+pub(crate) fn write_obs(
+    cfg: &EnvConfig,
+    wind_filtered: f64,
+    rotor_speed_rad_s: f64,
+    pitch_rad: f64,
+    torque_nm: f64,
+    wind_raw: f64,
+    out: &mut [f64],
+) {
+    let c = &cfg.channels;
+    out[0] = wind_filtered;
+    out[1] = rotor_speed_rad_s;
+    let mut i = 2;
+    let mut push = |v: f64| {
+        out[i] = v;
+        i += 1;
+    };
+    if c.pitch {
+        push(pitch_rad);
+    }
+    if c.torque {
+        push(torque_nm);
+    }
+    if c.wind_raw {
+        push(wind_raw);
+    }
+    if c.tsr {
+        push(rotor_speed_rad_s * cfg.plant.aero.radius_m() / wind_filtered.max(0.1));
+    }
+}
+
 impl Env {
     /// A new environment, reset with `seed`.
     pub fn new(cfg: Arc<EnvConfig>, seed: u64) -> Result<Self> {
         cfg.validate()?;
         let mut env = Self {
+            ctx: cfg.reward_context(),
             state: PlantState::default(),
-            filter: SosState::zeros(&cfg.filter),
-            wind: Vec::new(),
+            filter: vec![[0.0; 2]; cfg.filter.sections().len()],
+            wind: vec![0.0; cfg.episode_steps + 1],
             noise: ChaCha8Rng::seed_from_u64(0),
             seeds: ChaCha8Rng::seed_from_u64(seed),
             step_index: 0,
@@ -280,69 +362,28 @@ impl Env {
         if let Some(s) = seed {
             self.seeds = ChaCha8Rng::seed_from_u64(s);
         }
-        let episode_seed = self.seeds.next_u64();
-        let cfg = Arc::clone(&self.cfg);
-        let n = cfg.episode_steps + 1;
-        match &cfg.wind {
-            WindSource::Kaimal(k) => k.generate_into(episode_seed, &mut self.wind)?,
-            WindSource::Series(s) => self.wind = s.resample(0.0, cfg.plant.dt_s, n),
-        }
-        if self.wind.len() != n {
-            return Err(PlantError::ShapeMismatch {
-                what: "episode wind samples",
-                expected: n,
-                got: self.wind.len(),
-            });
-        }
-        self.noise = ChaCha8Rng::seed_from_u64(episode_seed);
-        self.noise.set_stream(1);
-        let r = cfg.plant.aero.radius_m();
-        let omega0 = (cfg.tsr_opt * self.wind[0] / r).max(0.0);
-        let n_gb = cfg.plant.params.gearbox_ratio;
-        let tau0 = (cfg.region2_k * (n_gb * omega0).powi(2))
-            .clamp(0.0, cfg.plant.params.max_generator_torque_nm);
-        let pitch0 = cfg.initial_pitch_rad.clamp(
-            cfg.plant.params.min_pitch_rad,
-            cfg.plant.params.max_pitch_rad,
-        );
-        self.state = PlantState::new(omega0, pitch0, tau0);
-        self.wind_raw = self.measure(0);
-        self.filter = SosState::steady(&cfg.filter, self.wind_raw);
-        self.wind_filtered = self.wind_raw;
+        let start = episode_start(&self.cfg, &mut self.seeds, &mut self.wind, &mut self.filter)?;
+        self.noise = start.noise;
+        self.state = start.state;
+        self.wind_raw = start.wind_raw;
+        self.wind_filtered = start.wind_raw;
         self.step_index = 0;
         self.needs_reset = false;
         Ok(())
     }
 
-    fn measure(&mut self, k: usize) -> f64 {
-        noisy(&mut self.noise, self.wind[k], self.cfg.noise_sigma_m_s)
-    }
-
     /// Writes the current observation into `out` (length [`EnvConfig::obs_dim`]).
     pub fn observe(&self, out: &mut [f64]) {
-        let c = &self.cfg.channels;
-        out[0] = self.wind_filtered;
-        out[1] = self.state.rotor_speed_rad_s;
-        let mut i = 2;
-        let mut push = |v: f64| {
-            out[i] = v;
-            i += 1;
-        };
-        if c.pitch {
-            push(self.state.pitch_rad);
-        }
-        if c.torque {
-            push(self.state.generator_torque_nm);
-        }
-        if c.wind_raw {
-            push(self.wind_raw);
-        }
-        if c.tsr {
-            push(
-                self.state.rotor_speed_rad_s * self.cfg.plant.aero.radius_m()
-                    / self.wind_filtered.max(0.1),
-            );
-        }
+        let s = &self.state;
+        write_obs(
+            &self.cfg,
+            self.wind_filtered,
+            s.rotor_speed_rad_s,
+            s.pitch_rad,
+            s.generator_torque_nm,
+            self.wind_raw,
+            out,
+        );
     }
 
     /// One step with a normalised action; writes the next observation into `obs`.
@@ -376,7 +417,7 @@ impl Env {
         )?;
         self.step_index += 1;
         self.wind_raw = noisy(&mut self.noise, self.wind[k + 1], cfg.noise_sigma_m_s);
-        self.wind_filtered = self.filter.step(&cfg.filter, self.wind_raw);
+        self.wind_filtered = cfg.filter.step_delays(&mut self.filter, self.wind_raw);
         let u = self.wind[k + 1];
         let tsr = self.state.rotor_speed_rad_s * (cfg.plant.aero.radius_m() / u.max(0.1));
         let reward = cfg.reward.evaluate(
@@ -386,7 +427,7 @@ impl Env {
                 observed_wind_m_s: self.wind_filtered,
                 hub_force_n: info.loads.hub_force_n,
             },
-            &cfg.reward_context(),
+            &self.ctx,
         );
         let terminated = (cfg.plant.terminate_on_overspeed && info.overspeed)
             || (cfg.plant.terminate_on_overpower && info.overpower);
@@ -409,151 +450,46 @@ impl Env {
 
 /// `u` plus white noise of standard deviation `sigma`.
 #[inline]
-fn noisy(rng: &mut ChaCha8Rng, u: f64, sigma: f64) -> f64 {
+pub(crate) fn noisy(rng: &mut ChaCha8Rng, u: f64, sigma: f64) -> f64 {
     let n: f64 = StandardNormal.sample(rng);
     u + sigma * n
 }
 
-/// Writes one step's info channels (the order of [`INFO_CHANNELS`]).
-pub fn write_info(o: &Outcome, s: &PlantState, out: &mut [f64]) {
-    let l = &o.info.loads;
-    let flag = |b: bool| if b { 1.0 } else { 0.0 };
-    let i = &o.info;
-    let vals = [
-        i.electrical_power_w,
-        i.aero_power_w,
-        o.tsr,
-        s.rotor_speed_rad_s,
-        s.pitch_rad,
-        s.generator_torque_nm,
-        l.thrust_n,
-        l.torque_nm,
-        l.flap_moment_nm,
-        l.edge_moment_nm,
-        l.hub_force_n[0],
-        l.hub_force_n[1],
-        l.hub_force_n[2],
-        o.wind_m_s,
-        o.wind_filtered_m_s,
-        flag(i.pitch_saturation.rate || i.pitch_saturation.range),
-        flag(i.torque_saturation.rate || i.torque_saturation.range),
-        flag(i.overspeed),
-        flag(i.overpower),
-        flag(o.invalid_action),
-    ];
-    out[..vals.len()].copy_from_slice(&vals);
-}
-
-/// Outputs of one batch step, preallocated by the caller.
-pub struct BatchOutputs<'a> {
-    /// `n * obs_dim`.
-    pub obs: &'a mut [f64],
-    pub rewards: &'a mut [f64],
-    pub terminated: &'a mut [bool],
-    pub truncated: &'a mut [bool],
-    /// `n * INFO_CHANNELS.len()`.
-    pub info: &'a mut [f64],
-}
-
-/// `n` environments stepped in parallel (rayon), one seed each.
-#[derive(Clone, Debug)]
-pub struct BatchEnv {
-    cfg: Arc<EnvConfig>,
-    envs: Vec<Env>,
-}
-
-impl BatchEnv {
-    /// Sub-env `i` is seeded with `seed + i`.
-    pub fn new(cfg: Arc<EnvConfig>, n: usize, seed: u64) -> Result<Self> {
-        // Each sub-env holds its episode's wind: bound the memory before allocating it.
-        let samples = n.checked_mul(cfg.episode_steps + 1);
-        if n == 0 || samples.is_none_or(|s| s > MAX_BATCH_WIND_SAMPLES) {
-            return Err(PlantError::OutOfRange {
-                name: "num_envs",
-                value: n as f64,
-                expected: ">= 1, with num_envs * (episode_steps + 1) <= 2^28 wind samples (2 GiB)",
-            });
-        }
-        let envs = (0..n as u64)
-            .into_par_iter()
-            .map(|i| Env::new(Arc::clone(&cfg), seed.wrapping_add(i)))
-            .collect::<Result<Vec<_>>>()?;
-        Ok(Self { cfg, envs })
-    }
-
-    pub fn len(&self) -> usize {
-        self.envs.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.envs.is_empty()
-    }
-
-    pub fn config(&self) -> &Arc<EnvConfig> {
-        &self.cfg
-    }
-
-    pub fn envs(&self) -> &[Env] {
-        &self.envs
-    }
-
-    /// Resets every sub-env (`Some(seed)`: sub-env `i` gets `seed + i`) and writes the
-    /// observations into `obs` (`n * obs_dim`).
-    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<()> {
-        let d = self.cfg.obs_dim();
-        expect_len("observation buffer", self.envs.len() * d, obs.len())?;
-        self.envs
-            .par_iter_mut()
-            .zip(obs.par_chunks_mut(d))
-            .enumerate()
-            .try_for_each(|(i, (env, o))| {
-                env.reset(seed.map(|s| s.wrapping_add(i as u64)))?;
-                env.observe(o);
-                Ok(())
-            })
-    }
-
-    /// Steps every sub-env with its row of `actions` (`n * 2`).
-    pub fn step(&mut self, actions: &[f64], out: &mut BatchOutputs<'_>) -> Result<()> {
-        let n = self.envs.len();
-        let d = self.cfg.obs_dim();
-        let m = INFO_CHANNELS.len();
-        expect_len("actions (num_envs x 2)", n * 2, actions.len())?;
-        expect_len("observation buffer", n * d, out.obs.len())?;
-        expect_len("reward buffer", n, out.rewards.len())?;
-        expect_len("terminated buffer", n, out.terminated.len())?;
-        expect_len("truncated buffer", n, out.truncated.len())?;
-        expect_len("info buffer", n * m, out.info.len())?;
-        let chunk = (n / (4 * rayon::current_num_threads())).max(64);
-        self.envs
-            .par_chunks_mut(chunk)
-            .zip(actions.par_chunks(2 * chunk))
-            .zip(out.obs.par_chunks_mut(d * chunk))
-            .zip(out.rewards.par_chunks_mut(chunk))
-            .zip(out.terminated.par_chunks_mut(chunk))
-            .zip(out.truncated.par_chunks_mut(chunk))
-            .zip(out.info.par_chunks_mut(m * chunk))
-            .try_for_each(|((((((envs, act), obs), rew), term), trunc), info)| {
-                for (k, env) in envs.iter_mut().enumerate() {
-                    let o = env.step([act[2 * k], act[2 * k + 1]], &mut obs[d * k..d * (k + 1)])?;
-                    rew[k] = o.reward;
-                    term[k] = o.terminated;
-                    trunc[k] = o.truncated;
-                    write_info(&o, env.state(), &mut info[m * k..m * (k + 1)]);
-                }
-                Ok(())
-            })
-    }
-}
-
-fn expect_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(PlantError::ShapeMismatch {
-            what,
-            expected,
-            got,
-        })
+impl Outcome {
+    /// Writes this step's info channels (the order of [`INFO_CHANNELS`]), with the plant's
+    /// state after the step.
+    pub fn write_info(
+        &self,
+        rotor_speed_rad_s: f64,
+        pitch_rad: f64,
+        torque_nm: f64,
+        out: &mut [f64],
+    ) {
+        let l = &self.info.loads;
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        let i = &self.info;
+        let vals = [
+            i.electrical_power_w,
+            i.aero_power_w,
+            self.tsr,
+            rotor_speed_rad_s,
+            pitch_rad,
+            torque_nm,
+            l.thrust_n,
+            l.torque_nm,
+            l.flap_moment_nm,
+            l.edge_moment_nm,
+            l.hub_force_n[0],
+            l.hub_force_n[1],
+            l.hub_force_n[2],
+            self.wind_m_s,
+            self.wind_filtered_m_s,
+            flag(i.pitch_saturation.rate || i.pitch_saturation.range),
+            flag(i.torque_saturation.rate || i.torque_saturation.range),
+            flag(i.overspeed),
+            flag(i.overpower),
+            flag(self.invalid_action),
+        ];
+        out[..vals.len()].copy_from_slice(&vals);
     }
 }

@@ -94,26 +94,34 @@ impl SosState {
 
     /// The steady state for a constant input `x0` (SciPy's `sosfilt_zi(sos) * x0`).
     pub fn steady(sos: &Sos, x0: f64) -> Self {
-        let mut x = x0;
-        let z = sos
-            .sections
-            .iter()
-            .map(|s| {
-                let y = x * (s[0] + s[1] + s[2]) / (1.0 + s[3] + s[4]);
-                let z1 = s[2] * x - s[4] * y;
-                let z0 = y - s[0] * x;
-                x = y;
-                [z0, z1]
-            })
-            .collect();
-        Self { z }
+        let mut st = Self::zeros(sos);
+        sos.set_steady(&mut st.z, x0);
+        st
     }
 
     /// Filters one sample.
     #[inline]
     pub fn step(&mut self, sos: &Sos, x: f64) -> f64 {
+        sos.step_delays(&mut self.z, x)
+    }
+}
+
+impl Sos {
+    /// Writes the steady state for a constant input `x0` into `z` (one pair per section).
+    pub fn set_steady(&self, z: &mut [[f64; 2]], x0: f64) {
+        let mut x = x0;
+        for (s, z) in self.sections.iter().zip(z.iter_mut()) {
+            let y = x * (s[0] + s[1] + s[2]) / (1.0 + s[3] + s[4]);
+            *z = [y - s[0] * x, s[2] * x - s[4] * y];
+            x = y;
+        }
+    }
+
+    /// Filters one sample through the delays `z` (transposed direct form II per section).
+    #[inline]
+    pub fn step_delays(&self, z: &mut [[f64; 2]], x: f64) -> f64 {
         let mut v = x;
-        for (s, z) in sos.sections.iter().zip(self.z.iter_mut()) {
+        for (s, z) in self.sections.iter().zip(z.iter_mut()) {
             let y = s[0] * v + z[0];
             z[0] = s[1] * v - s[3] * y + z[1];
             z[1] = s[2] * v - s[4] * y;

@@ -4,6 +4,7 @@
 
 pub mod actuator;
 pub mod aero;
+pub mod batch;
 pub mod controller;
 pub mod env;
 pub mod error;

@@ -112,6 +112,26 @@ pub struct StepInfo {
     pub loads: AeroLoads,
 }
 
+/// Actuator positions after one step's move, and what the move did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Actuated {
+    pub pitch_rad: f64,
+    pub torque_nm: f64,
+    pub pitch_rate_rad_s: f64,
+    pub torque_rate_nm_s: f64,
+    pub pitch_saturation: Saturation,
+    pub torque_saturation: Saturation,
+}
+
+/// What one drivetrain integration step produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Increment {
+    pub rotor_speed_rad_s: f64,
+    pub d_azimuth_rad: f64,
+    pub aero_energy_j: f64,
+    pub generator_energy_j: f64,
+}
+
 impl PlantConfig {
     /// Advances `state` by one `dt` under wind `u_now` (and `u_next` at the end of the step,
     /// used by RK4) with commanded actuator rates. The actuators move first; the drivetrain then
@@ -126,33 +146,24 @@ impl PlantConfig {
     ) -> Result<StepInfo> {
         let dt = self.dt_s;
         let p = &self.params;
-        let (pitch, pitch_rate, pitch_sat) =
-            self.pitch_actuator().step(state.pitch_rad, pitch_rate, dt);
-        let (tau_g, torque_rate, torque_sat) =
-            self.torque_actuator()
-                .step(state.generator_torque_nm, torque_rate, dt);
-        state.pitch_rad = pitch;
-        state.generator_torque_nm = tau_g;
+        let act = self.actuate(
+            state.pitch_rad,
+            state.generator_torque_nm,
+            pitch_rate,
+            torque_rate,
+        );
+        state.pitch_rad = act.pitch_rad;
+        state.generator_torque_nm = act.torque_nm;
+        let pitch = act.pitch_rad;
         let j = p.total_inertia_kg_m2();
         let rho = p.air_density_kg_m3;
-        let tau_gen_lss = p.gearbox_ratio * tau_g;
+        let tau_gen_lss = p.gearbox_ratio * act.torque_nm;
         let w0 = state.rotor_speed_rad_s;
         let loads =
             self.aero
                 .evaluate(u_now, w0, pitch, state.azimuth_rad, rho, &mut state.scratch)?;
-        let (w1, d_psi, e_aero, e_gen) = match self.integrator {
-            Integrator::Euler => {
-                // dt / J does not depend on the state: it stays off the step's dependency chain.
-                let w1 = (w0 + dt / j * (loads.torque_nm - tau_gen_lss)).max(0.0);
-                let mean = 0.5 * (w0 + w1);
-                // With Euler, J (w1^2 - w0^2) / 2 = dt (tau_a - N tau_g) (w0 + w1) / 2 exactly.
-                (
-                    w1,
-                    dt * mean,
-                    dt * loads.torque_nm * mean,
-                    dt * tau_gen_lss * mean,
-                )
-            }
+        let inc = match self.integrator {
+            Integrator::Euler => self.euler(w0, loads.torque_nm, act.torque_nm),
             Integrator::Rk4 => {
                 let f = |w: f64, u: f64, psi: f64, s: &mut PlantState| -> Result<[f64; 4]> {
                     let tau_a = self
@@ -173,32 +184,87 @@ impl PlantConfig {
                 let k3 = f(w0 + 0.5 * dt * k2[0], u_mid, psi0 + 0.5 * dt * k2[1], state)?;
                 let k4 = f(w0 + dt * k3[0], u_next, psi0 + dt * k3[1], state)?;
                 let comb = |i: usize| dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-                ((w0 + comb(0)).max(0.0), comb(1), comb(2), comb(3))
+                Increment {
+                    rotor_speed_rad_s: (w0 + comb(0)).max(0.0),
+                    d_azimuth_rad: comb(1),
+                    aero_energy_j: comb(2),
+                    generator_energy_j: comb(3),
+                }
             }
         };
-        state.rotor_speed_rad_s = w1;
-        state.azimuth_rad = wrap_azimuth(state.azimuth_rad + d_psi);
-        state.aero_energy_j += e_aero;
-        state.generator_energy_j += e_gen;
-        let electrical_power_w = p.generator_efficiency * e_gen / dt;
-        Ok(StepInfo {
+        state.rotor_speed_rad_s = inc.rotor_speed_rad_s;
+        state.azimuth_rad = wrap_azimuth(state.azimuth_rad + inc.d_azimuth_rad);
+        state.aero_energy_j += inc.aero_energy_j;
+        state.generator_energy_j += inc.generator_energy_j;
+        Ok(self.step_info(&act, loads, &inc))
+    }
+
+    /// Moves both actuators by their commanded rates.
+    #[inline]
+    pub(crate) fn actuate(
+        &self,
+        pitch_rad: f64,
+        torque_nm: f64,
+        pitch_rate: f64,
+        torque_rate: f64,
+    ) -> Actuated {
+        let dt = self.dt_s;
+        let (pitch_rad, pitch_rate_rad_s, pitch_saturation) =
+            self.pitch_actuator().step(pitch_rad, pitch_rate, dt);
+        let (torque_nm, torque_rate_nm_s, torque_saturation) =
+            self.torque_actuator().step(torque_nm, torque_rate, dt);
+        Actuated {
+            pitch_rad,
+            torque_nm,
+            pitch_rate_rad_s,
+            torque_rate_nm_s,
+            pitch_saturation,
+            torque_saturation,
+        }
+    }
+
+    /// One explicit Euler step of the drivetrain from `w0` under aerodynamic torque `tau_aero`
+    /// and generator torque `torque_nm` (generator side).
+    #[inline]
+    pub(crate) fn euler(&self, w0: f64, tau_aero: f64, torque_nm: f64) -> Increment {
+        let dt = self.dt_s;
+        let p = &self.params;
+        let tau_gen_lss = p.gearbox_ratio * torque_nm;
+        // dt / J does not depend on the state: it stays off the step's dependency chain.
+        let w1 = (w0 + dt / p.total_inertia_kg_m2() * (tau_aero - tau_gen_lss)).max(0.0);
+        let mean = 0.5 * (w0 + w1);
+        // With Euler, J (w1^2 - w0^2) / 2 = dt (tau_a - N tau_g) (w0 + w1) / 2 exactly.
+        Increment {
+            rotor_speed_rad_s: w1,
+            d_azimuth_rad: dt * mean,
+            aero_energy_j: dt * tau_aero * mean,
+            generator_energy_j: dt * tau_gen_lss * mean,
+        }
+    }
+
+    #[inline]
+    pub(crate) fn step_info(&self, act: &Actuated, loads: AeroLoads, inc: &Increment) -> StepInfo {
+        let p = &self.params;
+        let dt = self.dt_s;
+        let electrical_power_w = p.generator_efficiency * inc.generator_energy_j / dt;
+        StepInfo {
             electrical_power_w,
-            aero_power_w: e_aero / dt,
-            pitch_rate_rad_s: pitch_rate,
-            torque_rate_nm_s: torque_rate,
-            pitch_saturation: pitch_sat,
-            torque_saturation: torque_sat,
-            overspeed: w1 > p.max_rotor_speed_rad_s,
+            aero_power_w: inc.aero_energy_j / dt,
+            pitch_rate_rad_s: act.pitch_rate_rad_s,
+            torque_rate_nm_s: act.torque_rate_nm_s,
+            pitch_saturation: act.pitch_saturation,
+            torque_saturation: act.torque_saturation,
+            overspeed: inc.rotor_speed_rad_s > p.max_rotor_speed_rad_s,
             overpower: electrical_power_w > self.overpower_factor * p.rated_power_w,
             loads,
-        })
+        }
     }
 }
 
 /// `psi` modulo 2 pi for `psi >= 0`. One revolution or less per step (always, at any physical
 /// speed) is a subtraction, exact by Sterbenz's lemma and equal to `%`.
 #[inline]
-fn wrap_azimuth(psi: f64) -> f64 {
+pub(crate) fn wrap_azimuth(psi: f64) -> f64 {
     use std::f64::consts::TAU;
     if psi < TAU {
         psi

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::controller::{Controller, Measurement};
-use crate::env::{write_info, Env, EnvConfig, Outcome, INFO_CHANNELS};
+use crate::env::{Env, EnvConfig, Outcome, INFO_CHANNELS};
 use crate::error::Result;
 use crate::plant::PlantState;
 use crate::reward::Reward;
@@ -151,7 +151,12 @@ pub fn rollout(
         s.add_step(&o, st, (pitch0, torque0), bound);
         flap_sq += o.info.loads.flap_moment_nm.powi(2);
         if log {
-            write_info(&o, st, &mut info);
+            o.write_info(
+                st.rotor_speed_rad_s,
+                st.pitch_rad,
+                st.generator_torque_nm,
+                &mut info,
+            );
             let head = [
                 k as f64 * dt,
                 o.reward,

@@ -84,18 +84,24 @@ impl Kaimal {
     /// its SIMD paths, so the result does not depend on the CPU. The synthesis is periodic; the
     /// last sample repeats the first.
     pub fn generate(&self, seed: u64) -> Result<WindSeries> {
-        let mut speed_m_s = Vec::new();
+        let mut speed_m_s = vec![0.0; self.validate()? + 1];
         self.generate_into(seed, &mut speed_m_s)?;
         let time_s = (0..speed_m_s.len()).map(|k| k as f64 * self.dt_s).collect();
         Ok(WindSeries { time_s, speed_m_s })
     }
 
-    /// [`generate`](Self::generate) into `out` (resized to `duration / dt + 1`), with no
+    /// [`generate`](Self::generate) into `out` (`duration / dt + 1` samples), with no
     /// allocation once a thread has synthesised a record of this length.
-    pub fn generate_into(&self, seed: u64, out: &mut Vec<f64>) -> Result<()> {
+    pub fn generate_into(&self, seed: u64, out: &mut [f64]) -> Result<()> {
         let n = self.validate()?;
+        if out.len() != n + 1 {
+            return Err(PlantError::ShapeMismatch {
+                what: "Kaimal record samples (duration / dt + 1)",
+                expected: n + 1,
+                got: out.len(),
+            });
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        out.resize(n + 1, 0.0);
         SYNTHESIS.with(|cache| {
             let cache = &mut *cache.borrow_mut();
             cache.prepare(self, n);
@@ -269,7 +275,16 @@ impl WindSeries {
 
     /// Samples at `t0 + k dt`, `k = 0..n`.
     pub fn resample(&self, t0_s: f64, dt_s: f64, n: usize) -> Vec<f64> {
-        (0..n).map(|k| self.at(t0_s + k as f64 * dt_s)).collect()
+        let mut out = vec![0.0; n];
+        self.resample_into(t0_s, dt_s, &mut out);
+        out
+    }
+
+    /// [`resample`](Self::resample) into `out`, one sample per entry.
+    pub fn resample_into(&self, t0_s: f64, dt_s: f64, out: &mut [f64]) {
+        for (k, u) in out.iter_mut().enumerate() {
+            *u = self.at(t0_s + k as f64 * dt_s);
+        }
     }
 
     /// CSV with columns `time_s, wind_speed_m_s` (an optional header row, `#` comments).

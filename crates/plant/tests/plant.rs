@@ -6,8 +6,9 @@ use std::sync::{Arc, OnceLock};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, OperatingPoint, PolarFit, Rotor};
 use turbo_plant::aero::{Aero, AeroScratch};
+use turbo_plant::batch::{BatchEnv, BatchOutputs};
 use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
-use turbo_plant::env::{BatchEnv, BatchOutputs, Env, EnvConfig, WindSource, INFO_CHANNELS};
+use turbo_plant::env::{Env, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{LoadMitigation, Reward, Tracking};
 use turbo_plant::rollout::{rollout, rollouts};
@@ -194,13 +195,12 @@ fn bem_aero_reference_blade_matches_the_rotor() {
     assert!((loads.torque_nm - totals.torque_nm).abs() < 1e-9 * totals.torque_nm);
 }
 
-#[test]
-fn batch_equals_single_envs_bit_for_bit() {
-    let cfg = config(surface_aero(), kaimal(50), 50, tracking());
-    let n = 5;
-    let mut batch = BatchEnv::new(Arc::clone(&cfg), n, 100).unwrap();
+/// Steps a batch of `n` and `n` single envs side by side with the same actions (some NaN, some
+/// out of range); every output must agree bit for bit. Returns the number of autoresets.
+fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> usize {
+    let mut batch = BatchEnv::new(Arc::clone(cfg), n, 100).unwrap();
     let mut singles: Vec<Env> = (0..n as u64)
-        .map(|i| Env::new(Arc::clone(&cfg), 100 + i).unwrap())
+        .map(|i| Env::new(Arc::clone(cfg), 100 + i).unwrap())
         .collect();
     let d = cfg.obs_dim();
     let m = INFO_CHANNELS.len();
@@ -212,10 +212,14 @@ fn batch_equals_single_envs_bit_for_bit() {
         vec![0.0; n * m],
     );
     let mut single_obs = vec![0.0; d];
+    let mut single_info = vec![0.0; m];
     let mut resets = 0;
-    for t in 0..130 {
+    for t in 0..steps {
         let actions: Vec<f64> = (0..2 * n)
-            .map(|k| ((t * 7 + k * 3) % 11) as f64 / 5.0 - 1.0)
+            .map(|k| match (t * 7 + k * 3) % 13 {
+                12 => f64::NAN,
+                r => r as f64 / 5.0 - 1.2,
+            })
             .collect();
         batch
             .step(
@@ -233,14 +237,71 @@ fn batch_equals_single_envs_bit_for_bit() {
             let o = env
                 .step([actions[2 * i], actions[2 * i + 1]], &mut single_obs)
                 .unwrap();
-            assert_eq!(&obs[d * i..d * (i + 1)], &single_obs[..]);
+            let s = env.state();
+            o.write_info(
+                s.rotor_speed_rad_s,
+                s.pitch_rad,
+                s.generator_torque_nm,
+                &mut single_info,
+            );
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&obs[d * i..d * (i + 1)]),
+                bits(&single_obs),
+                "obs, env {i}, step {t}"
+            );
+            assert_eq!(
+                bits(&info[m * i..m * (i + 1)]),
+                bits(&single_info),
+                "info, env {i}, step {t}"
+            );
             assert_eq!(rew[i].to_bits(), o.reward.to_bits());
             assert_eq!((term[i], trunc[i]), (o.terminated, o.truncated));
+            assert_eq!(batch.episode_wind(i).unwrap(), env.episode_wind());
             resets += usize::from(o.reset);
         }
     }
+    resets
+}
+
+#[test]
+fn batch_equals_single_envs_bit_for_bit() {
+    // 70 envs span two blocks of lanes.
+    let cfg = config(surface_aero(), kaimal(50), 50, tracking());
     // 50-step episodes: truncated at steps 50 and 101, autoreset on the following step.
-    assert_eq!(resets, 2 * n);
+    assert_eq!(assert_batch_equals_singles(&cfg, 70, 130), 2 * 70);
+}
+
+#[test]
+fn batch_equals_single_envs_with_rk4_bem_loads_and_termination() {
+    let f = fixture();
+    let reward = Reward::LoadMitigation(LoadMitigation {
+        weight_power: 1.0,
+        weight_loads: 0.5,
+        reference_forces_n: [3e5, 1e5, 1e5],
+    });
+    let mut cfg = (*config(
+        Aero::Bem {
+            rotor: Arc::clone(&f.rotor),
+        },
+        kaimal(30),
+        30,
+        reward,
+    ))
+    .clone();
+    cfg.plant.integrator = Integrator::Rk4;
+    cfg.channels = turbo_plant::env::Channels {
+        pitch: true,
+        torque: true,
+        wind_raw: true,
+        tsr: true,
+    };
+    assert!(assert_batch_equals_singles(&Arc::new(cfg), 3, 40) >= 3);
+    // Over-speed termination on the lookup path: a low limit ends episodes early.
+    let mut cfg = (*config(surface_aero(), kaimal(200), 200, tracking())).clone();
+    cfg.plant.terminate_on_overspeed = true;
+    cfg.plant.params.max_rotor_speed_rad_s = 1.2;
+    assert!(assert_batch_equals_singles(&Arc::new(cfg), 4, 150) > 4);
 }
 
 #[test]

@@ -13,10 +13,9 @@ use pyo3::types::{PyDict, PyList};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, PolarFit, Rotor};
 use turbo_plant::aero::Aero;
+use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs};
 use turbo_plant::controller::{Baseline, Controller, Linear, SeedPi};
-use turbo_plant::env::{
-    BatchEnv as CoreBatch, BatchOutputs, Channels, EnvConfig, WindSource, INFO_CHANNELS,
-};
+use turbo_plant::env::{Channels, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::filter::{Sos, SosState};
 use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{LoadMitigation, Reward, Tracking};

@@ -1,0 +1,400 @@
+//! `n` environments in struct-of-arrays form, stepped in parallel over rayon.
+//!
+//! Sub-envs live in blocks of up to [`LANES`] lanes; within a block every quantity is an array
+//! over lanes, and a step runs in two passes over the lanes (the plant; then measurement and outputs), so that
+//! the lanes' independent dependency chains overlap. Blocks step in parallel. Each lane does
+//! exactly the floating-point operations of a single [`Env`](crate::env::Env), so the batch
+//! equals single envs bit for bit (a test checks it).
+
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::aero::{AeroLoads, AeroScratch};
+use crate::env::{
+    episode_start, noisy, write_obs, EnvConfig, Outcome, INFO_CHANNELS, MAX_BATCH_WIND_SAMPLES,
+};
+use crate::error::{PlantError, Result};
+use crate::plant::{wrap_azimuth, Integrator, PlantState, StepInfo};
+use crate::reward::{RewardContext, RewardInput};
+
+/// Lanes per block.
+pub const LANES: usize = 64;
+
+/// Outputs of one batch step, preallocated by the caller.
+pub struct BatchOutputs<'a> {
+    /// `n * obs_dim`.
+    pub obs: &'a mut [f64],
+    pub rewards: &'a mut [f64],
+    pub terminated: &'a mut [bool],
+    pub truncated: &'a mut [bool],
+    /// `n * INFO_CHANNELS.len()`.
+    pub info: &'a mut [f64],
+}
+
+/// Up to [`LANES`] sub-envs, one array entry per lane.
+#[derive(Clone, Debug)]
+struct Block {
+    len: usize,
+    rotor_speed_rad_s: Vec<f64>,
+    pitch_rad: Vec<f64>,
+    torque_nm: Vec<f64>,
+    azimuth_rad: Vec<f64>,
+    aero_energy_j: Vec<f64>,
+    generator_energy_j: Vec<f64>,
+    scratch: Vec<AeroScratch>,
+    /// Filter delays, `sections` pairs per lane.
+    filter: Vec<[f64; 2]>,
+    /// The episode's true wind, `episode_steps + 1` samples per lane.
+    wind: Vec<f64>,
+    noise: Vec<ChaCha8Rng>,
+    seeds: Vec<ChaCha8Rng>,
+    step_index: Vec<usize>,
+    needs_reset: Vec<bool>,
+    wind_raw: Vec<f64>,
+    wind_filtered: Vec<f64>,
+    /// Per-step results, kept between the passes of one step.
+    outcome: Vec<Outcome>,
+}
+
+impl Block {
+    fn new(cfg: &EnvConfig, len: usize) -> Self {
+        let z = vec![0.0; len];
+        Self {
+            len,
+            rotor_speed_rad_s: z.clone(),
+            pitch_rad: z.clone(),
+            torque_nm: z.clone(),
+            azimuth_rad: z.clone(),
+            aero_energy_j: z.clone(),
+            generator_energy_j: z.clone(),
+            scratch: vec![AeroScratch::default(); len],
+            filter: vec![[0.0; 2]; len * cfg.filter.sections().len()],
+            wind: vec![0.0; len * (cfg.episode_steps + 1)],
+            noise: vec![ChaCha8Rng::seed_from_u64(0); len],
+            seeds: vec![ChaCha8Rng::seed_from_u64(0); len],
+            step_index: vec![0; len],
+            needs_reset: vec![false; len],
+            wind_raw: z.clone(),
+            wind_filtered: z,
+            outcome: vec![Outcome::default(); len],
+        }
+    }
+
+    /// Starts lane `i`'s next episode; `Some(seed)` reseeds its episode sequence.
+    fn reset_lane(&mut self, cfg: &EnvConfig, i: usize, seed: Option<u64>) -> Result<()> {
+        if let Some(s) = seed {
+            self.seeds[i] = ChaCha8Rng::seed_from_u64(s);
+        }
+        let w = cfg.episode_steps + 1;
+        let ns = cfg.filter.sections().len();
+        let start = episode_start(
+            cfg,
+            &mut self.seeds[i],
+            &mut self.wind[i * w..(i + 1) * w],
+            &mut self.filter[i * ns..(i + 1) * ns],
+        )?;
+        self.noise[i] = start.noise;
+        self.rotor_speed_rad_s[i] = start.state.rotor_speed_rad_s;
+        self.pitch_rad[i] = start.state.pitch_rad;
+        self.torque_nm[i] = start.state.generator_torque_nm;
+        self.azimuth_rad[i] = 0.0;
+        self.aero_energy_j[i] = 0.0;
+        self.generator_energy_j[i] = 0.0;
+        self.scratch[i].reset();
+        self.wind_raw[i] = start.wind_raw;
+        self.wind_filtered[i] = start.wind_raw;
+        self.step_index[i] = 0;
+        self.needs_reset[i] = false;
+        Ok(())
+    }
+
+    fn observe(&self, cfg: &EnvConfig, i: usize, out: &mut [f64]) {
+        write_obs(
+            cfg,
+            self.wind_filtered[i],
+            self.rotor_speed_rad_s[i],
+            self.pitch_rad[i],
+            self.torque_nm[i],
+            self.wind_raw[i],
+            out,
+        );
+    }
+
+    /// Lane `i`'s plant step, the operations of [`PlantConfig::step`](crate::plant::PlantConfig::step).
+    #[inline]
+    fn plant_step(&mut self, cfg: &EnvConfig, i: usize, rates: [f64; 2]) -> Result<StepInfo> {
+        let plant = &cfg.plant;
+        let p = &plant.params;
+        let w = cfg.episode_steps + 1;
+        let k = self.step_index[i];
+        let (u_now, u_next) = (self.wind[i * w + k], self.wind[i * w + k + 1]);
+        if plant.integrator == Integrator::Rk4 {
+            // The general path: the lane's state through the scalar step.
+            let mut st = PlantState {
+                rotor_speed_rad_s: self.rotor_speed_rad_s[i],
+                pitch_rad: self.pitch_rad[i],
+                generator_torque_nm: self.torque_nm[i],
+                azimuth_rad: self.azimuth_rad[i],
+                aero_energy_j: self.aero_energy_j[i],
+                generator_energy_j: self.generator_energy_j[i],
+                scratch: std::mem::take(&mut self.scratch[i]),
+            };
+            let info = plant.step(&mut st, u_now, u_next, rates[0], rates[1]);
+            self.rotor_speed_rad_s[i] = st.rotor_speed_rad_s;
+            self.pitch_rad[i] = st.pitch_rad;
+            self.torque_nm[i] = st.generator_torque_nm;
+            self.azimuth_rad[i] = st.azimuth_rad;
+            self.aero_energy_j[i] = st.aero_energy_j;
+            self.generator_energy_j[i] = st.generator_energy_j;
+            self.scratch[i] = st.scratch;
+            return info;
+        }
+        let act = plant.actuate(self.pitch_rad[i], self.torque_nm[i], rates[0], rates[1]);
+        self.pitch_rad[i] = act.pitch_rad;
+        self.torque_nm[i] = act.torque_nm;
+        let w0 = self.rotor_speed_rad_s[i];
+        let loads: AeroLoads = plant.aero.evaluate(
+            u_now,
+            w0,
+            act.pitch_rad,
+            self.azimuth_rad[i],
+            p.air_density_kg_m3,
+            &mut self.scratch[i],
+        )?;
+        let inc = plant.euler(w0, loads.torque_nm, act.torque_nm);
+        self.rotor_speed_rad_s[i] = inc.rotor_speed_rad_s;
+        self.azimuth_rad[i] = wrap_azimuth(self.azimuth_rad[i] + inc.d_azimuth_rad);
+        self.aero_energy_j[i] += inc.aero_energy_j;
+        self.generator_energy_j[i] += inc.generator_energy_j;
+        Ok(plant.step_info(&act, loads, &inc))
+    }
+
+    /// One step of every lane; `actions` is `len * 2`, the outputs are this block's rows.
+    fn step(
+        &mut self,
+        cfg: &EnvConfig,
+        ctx: &RewardContext,
+        actions: &[f64],
+        out: BatchOutputs<'_>,
+    ) -> Result<()> {
+        let p = &cfg.plant.params;
+        let d = cfg.obs_dim();
+        let w = cfg.episode_steps + 1;
+        let ns = cfg.filter.sections().len();
+        // Pass 1: autoresets, actions and the plant.
+        for i in 0..self.len {
+            if self.needs_reset[i] {
+                self.reset_lane(cfg, i, None)?;
+                self.outcome[i] = Outcome {
+                    reset: true,
+                    wind_m_s: self.wind[i * w],
+                    wind_filtered_m_s: self.wind_filtered[i],
+                    ..Outcome::default()
+                };
+                continue;
+            }
+            let (a0, a1) = (actions[2 * i], actions[2 * i + 1]);
+            let invalid_action = a0.is_nan() || a1.is_nan();
+            let clean = |v: f64| if v.is_nan() { 0.0 } else { v };
+            let rates = [
+                clean(a0) * p.max_pitch_rate_rad_s,
+                clean(a1) * p.max_generator_torque_rate_nm_s,
+            ];
+            let info = self.plant_step(cfg, i, rates)?;
+            self.step_index[i] += 1;
+            self.outcome[i] = Outcome {
+                info,
+                invalid_action,
+                ..Outcome::default()
+            };
+        }
+        // Pass 2: the measured and filtered wind, rewards, episode ends and outputs.
+        let r = cfg.plant.aero.radius_m();
+        let m = INFO_CHANNELS.len();
+        for i in 0..self.len {
+            let o = &mut self.outcome[i];
+            if !o.reset {
+                let u = self.wind[i * w + self.step_index[i]];
+                self.wind_raw[i] = noisy(&mut self.noise[i], u, cfg.noise_sigma_m_s);
+                self.wind_filtered[i] = cfg
+                    .filter
+                    .step_delays(&mut self.filter[i * ns..(i + 1) * ns], self.wind_raw[i]);
+                let tsr = self.rotor_speed_rad_s[i] * (r / u.max(0.1));
+                o.reward = cfg.reward.evaluate(
+                    &RewardInput {
+                        tsr,
+                        electrical_power_w: o.info.electrical_power_w,
+                        observed_wind_m_s: self.wind_filtered[i],
+                        hub_force_n: o.info.loads.hub_force_n,
+                    },
+                    ctx,
+                );
+                o.terminated = (cfg.plant.terminate_on_overspeed && o.info.overspeed)
+                    || (cfg.plant.terminate_on_overpower && o.info.overpower);
+                o.truncated = !o.terminated && self.step_index[i] >= cfg.episode_steps;
+                o.tsr = tsr;
+                o.wind_m_s = u;
+                o.wind_filtered_m_s = self.wind_filtered[i];
+                self.needs_reset[i] = o.terminated || o.truncated;
+            }
+            let o = self.outcome[i];
+            out.rewards[i] = o.reward;
+            out.terminated[i] = o.terminated;
+            out.truncated[i] = o.truncated;
+            o.write_info(
+                self.rotor_speed_rad_s[i],
+                self.pitch_rad[i],
+                self.torque_nm[i],
+                &mut out.info[m * i..m * (i + 1)],
+            );
+            self.observe(cfg, i, &mut out.obs[d * i..d * (i + 1)]);
+        }
+        Ok(())
+    }
+}
+
+/// `n` environments stepped in parallel (rayon), one seed each, in struct-of-arrays blocks.
+#[derive(Clone, Debug)]
+pub struct BatchEnv {
+    cfg: Arc<EnvConfig>,
+    ctx: RewardContext,
+    n: usize,
+    blocks: Vec<Block>,
+}
+
+impl BatchEnv {
+    /// Sub-env `i` is seeded with `seed + i`.
+    pub fn new(cfg: Arc<EnvConfig>, n: usize, seed: u64) -> Result<Self> {
+        cfg.validate()?;
+        // Each sub-env holds its episode's wind: bound the memory before allocating it.
+        let samples = n.checked_mul(cfg.episode_steps + 1);
+        if n == 0 || samples.is_none_or(|s| s > MAX_BATCH_WIND_SAMPLES) {
+            return Err(PlantError::OutOfRange {
+                name: "num_envs",
+                value: n as f64,
+                expected: ">= 1, with num_envs * (episode_steps + 1) <= 2^28 wind samples (2 GiB)",
+            });
+        }
+        let blocks = (0..n.div_ceil(LANES))
+            .map(|b| Block::new(&cfg, LANES.min(n - b * LANES)))
+            .collect();
+        let mut env = Self {
+            ctx: cfg.reward_context(),
+            cfg,
+            n,
+            blocks,
+        };
+        env.reset_all(Some(seed), None)?;
+        Ok(env)
+    }
+
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    pub fn config(&self) -> &Arc<EnvConfig> {
+        &self.cfg
+    }
+
+    /// The true wind of sub-env `i`'s current episode, one sample per step boundary.
+    pub fn episode_wind(&self, i: usize) -> Option<&[f64]> {
+        let w = self.cfg.episode_steps + 1;
+        let b = self.blocks.get(i / LANES)?;
+        let l = i % LANES;
+        b.wind.get(l * w..(l + 1) * w)
+    }
+
+    fn reset_all(&mut self, seed: Option<u64>, obs: Option<&mut [f64]>) -> Result<()> {
+        let cfg = &*self.cfg;
+        let d = cfg.obs_dim();
+        let reset_block = |(b, block): (usize, &mut Block), obs: Option<&mut [f64]>| {
+            for i in 0..block.len {
+                let lane_seed = seed.map(|s| s.wrapping_add((b * LANES + i) as u64));
+                block.reset_lane(cfg, i, lane_seed)?;
+            }
+            if let Some(o) = obs {
+                for i in 0..block.len {
+                    block.observe(cfg, i, &mut o[d * i..d * (i + 1)]);
+                }
+            }
+            Ok(())
+        };
+        match obs {
+            Some(obs) => self
+                .blocks
+                .par_iter_mut()
+                .enumerate()
+                .zip(obs.par_chunks_mut(d * LANES))
+                .try_for_each(|(bb, o)| reset_block(bb, Some(o))),
+            None => self
+                .blocks
+                .par_iter_mut()
+                .enumerate()
+                .try_for_each(|bb| reset_block(bb, None)),
+        }
+    }
+
+    /// Resets every sub-env (`Some(seed)`: sub-env `i` gets `seed + i`) and writes the
+    /// observations into `obs` (`n * obs_dim`).
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<()> {
+        expect_len("observation buffer", self.n * self.cfg.obs_dim(), obs.len())?;
+        self.reset_all(seed, Some(obs))
+    }
+
+    /// Steps every sub-env with its row of `actions` (`n * 2`).
+    pub fn step(&mut self, actions: &[f64], out: &mut BatchOutputs<'_>) -> Result<()> {
+        let n = self.n;
+        let d = self.cfg.obs_dim();
+        let m = INFO_CHANNELS.len();
+        expect_len("actions (num_envs x 2)", n * 2, actions.len())?;
+        expect_len("observation buffer", n * d, out.obs.len())?;
+        expect_len("reward buffer", n, out.rewards.len())?;
+        expect_len("terminated buffer", n, out.terminated.len())?;
+        expect_len("truncated buffer", n, out.truncated.len())?;
+        expect_len("info buffer", n * m, out.info.len())?;
+        let (cfg, ctx) = (&*self.cfg, &self.ctx);
+        self.blocks
+            .par_iter_mut()
+            .zip(actions.par_chunks(2 * LANES))
+            .zip(out.obs.par_chunks_mut(d * LANES))
+            .zip(out.rewards.par_chunks_mut(LANES))
+            .zip(out.terminated.par_chunks_mut(LANES))
+            .zip(out.truncated.par_chunks_mut(LANES))
+            .zip(out.info.par_chunks_mut(m * LANES))
+            .try_for_each(
+                |((((((block, act), obs), rewards), terminated), truncated), info)| {
+                    block.step(
+                        cfg,
+                        ctx,
+                        act,
+                        BatchOutputs {
+                            obs,
+                            rewards,
+                            terminated,
+                            truncated,
+                            info,
+                        },
+                    )
+                },
+            )
+    }
+}
+
+fn expect_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(PlantError::ShapeMismatch {
+            what,
+            expected,
+            got,
+        })
+    }
+}
