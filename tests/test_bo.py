@@ -9,6 +9,7 @@ import pytest
 
 from turbo.agents.bo import BOConfig, GPLCB, minimize
 from turbo.errors import ConfigError, InputError
+from turbo.plant import EnvSpec, rollout
 
 TARGET = np.array([0.3, -0.2, 0.5, -0.6])
 
@@ -57,3 +58,23 @@ def test_bad_state_file(tmp_path: pathlib.Path) -> None:
     path.write_text('{"xs": []}')
     with pytest.raises(ConfigError, match="not a saved GP-LCB state"):
         GPLCB.load(path)
+
+
+def episode_reward(spec: EnvSpec, w: np.ndarray, seeds: list[int]) -> float:
+    summaries, _ = rollout(spec, "linear", seeds, w=[float(v) for v in w])
+    return float(summaries["total_reward"].mean())
+
+
+@pytest.mark.slow
+def test_learns_a_linear_law_on_case_a_that_beats_zero_and_the_pi() -> None:
+    # The seed's budget: 40 episodes on one training wind (seed 0), W in [-5, 5]^4.
+    spec = EnvSpec(case="A")
+    opt = minimize(lambda w: -episode_reward(spec, w, [0]), BOConfig(bounds=((-5.0, 5.0),) * 4, seed=0), n_evals=40)
+    best = -opt.best_y
+    zero = episode_reward(spec, np.zeros(4), [0])
+    pi = float(rollout(spec, "pi", [0])[0]["total_reward"][0])
+    # Measured: best -844, the seed's PI -1174, the zero law -1815.
+    assert best >= pi > zero
+    assert best - zero > 500.0
+    # The law is not tuned to one wind: on held-out winds it still beats the zero law.
+    assert episode_reward(spec, opt.best_x, [100, 101]) > episode_reward(spec, np.zeros(4), [100, 101]) + 300.0

@@ -1,4 +1,5 @@
 # Hand-written stub of the native module; `python -m mypy.stubtest turbo._core` checks it.
+from collections.abc import Sequence
 from os import PathLike
 from typing import Any, final
 
@@ -13,6 +14,7 @@ __all__ = [
     "BladeLoads",
     "CpSurface",
     "EnvSpec",
+    "NativePolicy",
     "OperatingPoint",
     "Rotor",
     "TurbineParams",
@@ -265,6 +267,7 @@ class EnvSpec:
     def observation_channels(self) -> list[str]: ...
     @property
     def max_torque(self) -> float: ...
+    def linear_scales(self) -> list[tuple[str, tuple[float, float]]]: ...
     @staticmethod
     def info_channels() -> list[str]: ...
 
@@ -289,8 +292,31 @@ def rollout(
     controller: str,
     seeds: list[int],
     *,
-    w: tuple[float, float, float, float] | None = None,
-    state_offset: tuple[float, float] = ...,
-    state_scale: tuple[float, float] = ...,
+    w: Sequence[float] | None = None,
+    state_offset: Sequence[float] | None = None,
+    state_scale: Sequence[float] | None = None,
+    setpoint_offset: Sequence[float] | None = None,
+    setpoint_scale: Sequence[float] | None = None,
     log: bool = False,
 ) -> tuple[pl.DataFrame, list[pl.DataFrame] | None]: ...
+
+@final
+class NativePolicy:
+    def __new__(
+        cls,
+        spec: EnvSpec,
+        controller: str,
+        num_envs: int,
+        *,
+        w: Sequence[float] | None = None,
+        state_offset: Sequence[float] | None = None,
+        state_scale: Sequence[float] | None = None,
+        setpoint_offset: Sequence[float] | None = None,
+        setpoint_scale: Sequence[float] | None = None,
+    ) -> NativePolicy: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def num_envs(self) -> int: ...
+    def reset(self, obs: npt.NDArray[np.float64], mask: Sequence[bool] | None = None) -> None: ...
+    def act(self, obs: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...

@@ -30,7 +30,10 @@ fn main() {
         weight_power: 1.0,
     });
     let cfg = Arc::new(EnvConfig::seed_setup(plant, wind, reward, 7.7, 0.478).unwrap());
-    let n: usize = std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(1024);
+    let n: usize = std::env::var("N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1024);
     let mut env = BatchEnv::new(cfg, n, 0).unwrap();
     let m = INFO_CHANNELS.len();
     let actions = vec![0.0; 2 * n];
@@ -42,7 +45,10 @@ fn main() {
         vec![0.0; m * n],
     );
     let t0 = std::time::Instant::now();
-    let steps: usize = std::env::var("STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(400);
+    let steps: usize = std::env::var("STEPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(400);
     for _ in 0..steps {
         env.step(
             &actions,

@@ -15,7 +15,7 @@ pub struct Measurement {
 }
 
 /// The control-law side of a rollout.
-pub trait Controller: Send {
+pub trait Controller: Send + Sync {
     /// Called at every episode start with the first measurement.
     fn reset(&mut self, m: &Measurement);
     /// Rate commands `(pitch rad/s, generator torque N m/s)`.
@@ -266,25 +266,59 @@ impl Controller for OptimalTorque {
     }
 }
 
-/// The linear law `a = clip(W s_hat, -1, 1)` on the normalised state
-/// `s_hat = ((u - u0) / du, (omega - omega0) / domega)`; `a` is scaled by the rate limits.
+/// The linear law of the seed's Bayesian optimisation, `x* = x0 + D W s_hat`: pitch and
+/// generator-torque setpoints from the normalised state
+/// `s_hat = ((u - u0) / du, (omega - omega0) / domega)`, with `W` 2x2 and `D = diag(dpitch,
+/// dtorque)`. The actuators are driven toward the setpoints: the commanded rate is
+/// `(x* - x) / dt`, which the plant's rate limits then clip.
+///
+/// The seed writes the action both as rates (its eq. 2) and as the next pitch and torque (its
+/// Algorithm 1). A linear law on `(u, omega)` that commands rates is pure integral action on
+/// torque and cannot settle the rotor well; this law takes the Algorithm's reading, through the
+/// same rate-limited actuators. `W = 0` holds the operating point's pitch and torque.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Linear {
     /// Row-major `[[pitch from u, pitch from omega], [torque from u, torque from omega]]`.
     pub w: [f64; 4],
+    /// `(u0, omega0)`, m/s and rad/s.
     pub state_offset: [f64; 2],
+    /// `(du, domega)`, m/s and rad/s.
     pub state_scale: [f64; 2],
-    pub max_rates: [f64; 2],
+    /// `(pitch0, torque0)`, rad and N m (generator side).
+    pub setpoint_offset: [f64; 2],
+    /// `(dpitch, dtorque)`, rad and N m.
+    pub setpoint_scale: [f64; 2],
 }
 
 impl Linear {
-    /// The normalised action for a normalised state.
-    pub fn action(&self, u_m_s: f64, omega_rad_s: f64) -> [f64; 2] {
+    /// Scales around the rotor's optimum at mean wind `u0`: `omega0 = tsr_opt u0 / R`,
+    /// `torque0 = K (N omega0)^2` (the optimal-torque law), `pitch0 = 0`; `du = 1 m/s`,
+    /// `domega = 0.1 rad/s`, `dpitch = 1 deg` and `dtorque = 5 kN m`.
+    pub fn around_optimum(
+        w: [f64; 4],
+        u0_m_s: f64,
+        tsr_opt: f64,
+        radius_m: f64,
+        region2_k: f64,
+        gearbox_ratio: f64,
+    ) -> Self {
+        let omega0 = tsr_opt * u0_m_s / radius_m;
+        Self {
+            w,
+            state_offset: [u0_m_s, omega0],
+            state_scale: [1.0, 0.1],
+            setpoint_offset: [0.0, region2_k * (gearbox_ratio * omega0).powi(2)],
+            setpoint_scale: [1f64.to_radians(), 5_000.0],
+        }
+    }
+
+    /// Pitch (rad) and torque (N m) setpoints at filtered wind `u` and rotor speed `omega`.
+    pub fn setpoints(&self, u_m_s: f64, omega_rad_s: f64) -> [f64; 2] {
         let s0 = (u_m_s - self.state_offset[0]) / self.state_scale[0];
         let s1 = (omega_rad_s - self.state_offset[1]) / self.state_scale[1];
         [
-            (self.w[0] * s0 + self.w[1] * s1).clamp(-1.0, 1.0),
-            (self.w[2] * s0 + self.w[3] * s1).clamp(-1.0, 1.0),
+            self.setpoint_offset[0] + self.setpoint_scale[0] * (self.w[0] * s0 + self.w[1] * s1),
+            self.setpoint_offset[1] + self.setpoint_scale[1] * (self.w[2] * s0 + self.w[3] * s1),
         ]
     }
 }
@@ -293,8 +327,11 @@ impl Controller for Linear {
     fn reset(&mut self, _m: &Measurement) {}
 
     fn act(&mut self, m: &Measurement) -> (f64, f64) {
-        let a = self.action(m.wind_m_s, m.rotor_speed_rad_s);
-        (a[0] * self.max_rates[0], a[1] * self.max_rates[1])
+        let [pitch, torque] = self.setpoints(m.wind_m_s, m.rotor_speed_rad_s);
+        (
+            (pitch - m.pitch_rad) / m.dt_s,
+            (torque - m.generator_torque_nm) / m.dt_s,
+        )
     }
 }
 
@@ -316,14 +353,23 @@ mod tests {
     }
 
     #[test]
-    fn linear_law_clips() {
-        let l = Linear {
+    fn linear_law_drives_toward_its_setpoints() {
+        let mut l = Linear {
             w: [1.0, 0.0, 0.0, 10.0],
             state_offset: [10.0, 1.0],
             state_scale: [1.0, 0.1],
-            max_rates: [0.1, 1000.0],
+            setpoint_offset: [0.0, 1000.0],
+            setpoint_scale: [0.5, 100.0],
         };
-        assert_eq!(l.action(10.5, 1.0), [0.5, 0.0]);
-        assert_eq!(l.action(10.0, 2.0), [0.0, 1.0]);
+        assert_eq!(l.setpoints(10.5, 1.0), [0.25, 1000.0]);
+        assert_eq!(l.setpoints(10.0, 1.1), [0.0, 2000.0]);
+        let m = Measurement {
+            rotor_speed_rad_s: 1.1,
+            pitch_rad: 0.1,
+            generator_torque_nm: 1500.0,
+            wind_m_s: 10.0,
+            dt_s: 0.5,
+        };
+        assert_eq!(l.act(&m), (-0.2, 1000.0));
     }
 }

@@ -138,6 +138,17 @@ impl EnvConfig {
         })
     }
 
+    /// The mean of the episodes' wind: the Kaimal mean, or the series' sample mean.
+    pub fn mean_wind_m_s(&self) -> f64 {
+        match &self.wind {
+            WindSource::Kaimal(k) => k.mean_m_s,
+            WindSource::Series(s) => {
+                let u = s.speeds();
+                u.iter().sum::<f64>() / u.len() as f64
+            }
+        }
+    }
+
     pub fn obs_dim(&self) -> usize {
         let c = &self.channels;
         2 + usize::from(c.pitch)

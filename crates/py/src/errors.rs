@@ -94,3 +94,8 @@ pub fn config_error(msg: impl Into<String>) -> PyErr {
 pub fn shape_error(msg: impl Into<String>) -> PyErr {
     ShapeError::new_err(msg.into())
 }
+
+/// Inputs from Python that hold NaN or infinity where a finite value is needed.
+pub fn non_finite_error(msg: impl Into<String>) -> PyErr {
+    NonFiniteError::new_err(msg.into())
+}

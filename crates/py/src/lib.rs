@@ -2,6 +2,7 @@
 //! the core and converts the result back; batched calls release the GIL through [`run`].
 
 mod bem;
+mod controllers;
 mod errors;
 mod plant;
 
@@ -26,6 +27,8 @@ pub(crate) fn core<T, E: Into<CoreError>>(r: Result<T, E>) -> PyResult<T> {
 mod _core {
     #[pymodule_export]
     use crate::bem::{Airfoil, BladeLoads, CpSurface, OperatingPoint, Rotor};
+    #[pymodule_export]
+    use crate::controllers::NativePolicy;
     #[pymodule_export]
     use crate::plant::{
         butter_lowpass, lowpass, rollout, BatchEnv, EnvSpec, TurbineParams, WindSeries,

@@ -14,7 +14,6 @@ use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, PolarFit, Rotor};
 use turbo_plant::aero::Aero;
 use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs};
-use turbo_plant::controller::{Baseline, Controller, Linear, SeedPi};
 use turbo_plant::env::{Channels, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::filter::{Sos, SosState};
 use turbo_plant::plant::{Integrator, PlantConfig};
@@ -25,6 +24,7 @@ use turbo_plant::wind::{
 };
 use turbo_plant::{PlantError, TurbineParams as CoreParams};
 
+use crate::controllers::{controller_factory, linear_around_optimum, LinearScales};
 use crate::errors::{config_error, shape_error};
 use crate::{core, run};
 
@@ -286,7 +286,7 @@ fn nrel5mw_aero() -> Result<&'static Nrel5mwAero, PlantError> {
 /// The settings of an environment: the NREL 5-MW turbine in the seed's region-2.5 setup.
 #[pyclass(module = "turbo.plant", frozen)]
 pub struct EnvSpec {
-    inner: Arc<EnvConfig>,
+    pub(crate) inner: Arc<EnvConfig>,
     case: String,
 }
 
@@ -462,6 +462,19 @@ impl EnvSpec {
     fn max_torque(&self) -> f64 {
         self.inner.plant.params.max_generator_torque_nm
     }
+    /// The linear law's default scales at this spec's mean wind, as keyword arguments of
+    /// `rollout(..., "linear")`: `state_offset` `(u0 m/s, omega0 rad/s)`, `state_scale`,
+    /// `setpoint_offset` `(pitch0 rad, torque0 N m)` and `setpoint_scale`.
+    fn linear_scales(&self) -> [(&'static str, (f64, f64)); 4] {
+        let l = linear_around_optimum(&self.inner, [0.0; 4]);
+        let t = |v: [f64; 2]| (v[0], v[1]);
+        [
+            ("state_offset", t(l.state_offset)),
+            ("state_scale", t(l.state_scale)),
+            ("setpoint_offset", t(l.setpoint_offset)),
+            ("setpoint_scale", t(l.setpoint_scale)),
+        ]
+    }
     /// Names of the info columns `BatchEnv.step` returns.
     #[staticmethod]
     fn info_channels() -> Vec<&'static str> {
@@ -606,49 +619,34 @@ fn summary_row<'py>(
 
 /// Whole episodes of a native controller, one per seed, in parallel and without a Python step
 /// loop. `controller`: "baseline" (NREL 5-MW), "pi" (the seed's), or "linear" (with `w`, a
-/// row-major 2x2 gain on the normalised state). Returns a polars DataFrame of summaries and,
-/// with `log=True`, a list of per-episode step-log DataFrames.
+/// row-major 2x2 gain from the normalised state to pitch and torque setpoints; the offsets and
+/// scales default to those of `Linear::around_optimum` at the episode's mean wind). Returns a
+/// polars DataFrame of summaries and, with `log=True`, a list of per-episode step-log DataFrames.
 #[pyfunction]
-#[pyo3(signature = (spec, controller, seeds, *, w = None, state_offset = (10.5, 1.267), state_scale = (1.0, 0.1), log = false))]
+#[pyo3(signature = (spec, controller, seeds, *, w = None, state_offset = None, state_scale = None, setpoint_offset = None, setpoint_scale = None, log = false))]
+#[allow(clippy::too_many_arguments)]
 pub fn rollout<'py>(
     py: Python<'py>,
     spec: PyRef<'_, EnvSpec>,
     controller: &str,
     seeds: Vec<u64>,
     w: Option<[f64; 4]>,
-    state_offset: (f64, f64),
-    state_scale: (f64, f64),
+    state_offset: Option<[f64; 2]>,
+    state_scale: Option<[f64; 2]>,
+    setpoint_offset: Option<[f64; 2]>,
+    setpoint_scale: Option<[f64; 2]>,
     log: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyList>>)> {
     let cfg = Arc::clone(&spec.inner);
-    let p = &cfg.plant.params;
-    let max_rates = [p.max_pitch_rate_rad_s, p.max_generator_torque_rate_nm_s];
-    let make = || -> PyResult<Box<dyn Controller>> {
-        Ok(match controller {
-            "baseline" => Box::new(Baseline::nrel5mw()),
-            "pi" => Box::new(SeedPi::nrel5mw()),
-            "linear" => {
-                let w = w.ok_or_else(|| {
-                    config_error("controller 'linear' needs w (4 gains, row-major)")
-                })?;
-                Box::new(Linear {
-                    w,
-                    state_offset: [state_offset.0, state_offset.1],
-                    state_scale: [state_scale.0, state_scale.1],
-                    max_rates,
-                })
-            }
-            other => {
-                return Err(config_error(format!(
-                    "controller must be 'baseline', 'pi' or 'linear', got {other:?}"
-                )))
-            }
-        })
+    let scales = LinearScales {
+        w,
+        state_offset,
+        state_scale,
+        setpoint_offset,
+        setpoint_scale,
     };
-    let jobs = seeds
-        .iter()
-        .map(|&s| Ok((make()?, s)))
-        .collect::<PyResult<Vec<_>>>()?;
+    let make = controller_factory(&cfg, controller, &scales)?;
+    let jobs = seeds.iter().map(|&s| (make(), s)).collect();
     let results = run(py, move || rollouts(&cfg, jobs, log))?;
     let pl = py.import("polars")?;
     let rows = PyList::empty(py);

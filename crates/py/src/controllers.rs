@@ -1,0 +1,237 @@
+//! Bindings of the native controllers: one factory for rollouts, and `NativePolicy`, a batch of
+//! controllers acting on observation arrays from Python.
+
+use std::sync::Arc;
+
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use turbo_plant::controller::{Baseline, Controller, Linear, Measurement, SeedPi};
+use turbo_plant::env::EnvConfig;
+
+use crate::errors::{config_error, shape_error};
+use crate::plant::EnvSpec;
+
+/// The linear law's overrides of its default scales (see `Linear::around_optimum`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LinearScales {
+    pub w: Option<[f64; 4]>,
+    pub state_offset: Option<[f64; 2]>,
+    pub state_scale: Option<[f64; 2]>,
+    pub setpoint_offset: Option<[f64; 2]>,
+    pub setpoint_scale: Option<[f64; 2]>,
+}
+
+/// The linear law's default scales for `cfg`, at the episode's mean wind.
+pub fn linear_around_optimum(cfg: &EnvConfig, w: [f64; 4]) -> Linear {
+    Linear::around_optimum(
+        w,
+        cfg.mean_wind_m_s(),
+        cfg.tsr_opt,
+        cfg.plant.aero.radius_m(),
+        cfg.region2_k,
+        cfg.plant.params.gearbox_ratio,
+    )
+}
+
+/// Checks the name and the gains once, and returns a maker of fresh controllers.
+pub fn controller_factory(
+    cfg: &EnvConfig,
+    name: &str,
+    scales: &LinearScales,
+) -> PyResult<impl Fn() -> Box<dyn Controller> + use<>> {
+    #[derive(Clone, Copy)]
+    enum Kind {
+        Baseline,
+        Pi,
+        Linear(Linear),
+    }
+    let kind = match name {
+        "baseline" => Kind::Baseline,
+        "pi" => Kind::Pi,
+        "linear" => {
+            let w = scales
+                .w
+                .ok_or_else(|| config_error("controller 'linear' needs w (4 gains, row-major)"))?;
+            if !w.iter().all(|v| v.is_finite()) {
+                return Err(config_error(format!("w must be finite, got {w:?}")));
+            }
+            let mut l = linear_around_optimum(cfg, w);
+            l.state_offset = scales.state_offset.unwrap_or(l.state_offset);
+            l.state_scale = scales.state_scale.unwrap_or(l.state_scale);
+            l.setpoint_offset = scales.setpoint_offset.unwrap_or(l.setpoint_offset);
+            l.setpoint_scale = scales.setpoint_scale.unwrap_or(l.setpoint_scale);
+            for (what, v) in [
+                ("state_offset", l.state_offset),
+                ("setpoint_offset", l.setpoint_offset),
+            ] {
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(config_error(format!("{what} must be finite, got {v:?}")));
+                }
+            }
+            for (what, v) in [
+                ("state_scale", l.state_scale),
+                ("setpoint_scale", l.setpoint_scale),
+            ] {
+                if !v.iter().all(|x| x.is_finite() && *x != 0.0) {
+                    return Err(config_error(format!(
+                        "{what} must be finite and non-zero, got {v:?}"
+                    )));
+                }
+            }
+            Kind::Linear(l)
+        }
+        other => {
+            return Err(config_error(format!(
+                "controller must be 'baseline', 'pi' or 'linear', got {other:?}"
+            )))
+        }
+    };
+    Ok(move || -> Box<dyn Controller> {
+        match kind {
+            Kind::Baseline => Box::new(Baseline::nrel5mw()),
+            Kind::Pi => Box::new(SeedPi::nrel5mw()),
+            Kind::Linear(l) => Box::new(l),
+        }
+    })
+}
+
+/// A native controller per sub-env ("baseline", "pi" or "linear"), acting on observation
+/// arrays `(n, obs_dim)` that include the pitch and torque channels. Actions come back
+/// normalised by the rate limits, as the environments take them; `act` on a native rollout's
+/// observations gives the rollout's actions bit for bit.
+#[pyclass(module = "turbo.plant")]
+pub struct NativePolicy {
+    controllers: Vec<Box<dyn Controller>>,
+    cfg: Arc<EnvConfig>,
+    /// Observation columns of wind, rotor speed, pitch and torque.
+    columns: [usize; 4],
+    name: String,
+}
+
+impl NativePolicy {
+    fn measurements(&self, obs: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Measurement>> {
+        let n = self.controllers.len();
+        let d = self.cfg.obs_dim();
+        if obs.shape() != [n, d] {
+            return Err(shape_error(format!(
+                "obs must have shape ({n}, {d}), got {:?}",
+                obs.shape()
+            )));
+        }
+        let o = obs
+            .as_slice()
+            .map_err(|_| shape_error("obs must be a C-contiguous float64 array"))?;
+        let [cu, cw, cp, ct] = self.columns;
+        let dt_s = self.cfg.plant.dt_s;
+        o.chunks(d)
+            .map(|row| {
+                if row.iter().any(|v| !v.is_finite()) {
+                    return Err(crate::errors::non_finite_error(format!(
+                        "observation has a non-finite value: {row:?}"
+                    )));
+                }
+                Ok(Measurement {
+                    rotor_speed_rad_s: row[cw],
+                    pitch_rad: row[cp],
+                    generator_torque_nm: row[ct],
+                    wind_m_s: row[cu],
+                    dt_s,
+                })
+            })
+            .collect()
+    }
+}
+
+#[pymethods]
+impl NativePolicy {
+    #[new]
+    #[pyo3(signature = (spec, controller, num_envs, *, w = None, state_offset = None, state_scale = None, setpoint_offset = None, setpoint_scale = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        spec: PyRef<'_, EnvSpec>,
+        controller: &str,
+        num_envs: usize,
+        w: Option<[f64; 4]>,
+        state_offset: Option<[f64; 2]>,
+        state_scale: Option<[f64; 2]>,
+        setpoint_offset: Option<[f64; 2]>,
+        setpoint_scale: Option<[f64; 2]>,
+    ) -> PyResult<Self> {
+        let cfg = Arc::clone(&spec.inner);
+        if !(cfg.channels.pitch && cfg.channels.torque) {
+            return Err(config_error(
+                "native controllers read pitch and torque: make the EnvSpec with channels=[\"pitch\", \"torque\"]",
+            ));
+        }
+        if num_envs == 0 {
+            return Err(config_error("num_envs must be >= 1"));
+        }
+        let scales = LinearScales {
+            w,
+            state_offset,
+            state_scale,
+            setpoint_offset,
+            setpoint_scale,
+        };
+        let make = controller_factory(&cfg, controller, &scales)?;
+        Ok(Self {
+            controllers: (0..num_envs).map(|_| make()).collect(),
+            // Columns: wind, rotor speed, then pitch and torque (the first extra channels).
+            columns: [0, 1, 2, 3],
+            cfg,
+            name: controller.to_owned(),
+        })
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.controllers.len()
+    }
+
+    /// Starts an episode for the sub-envs where `mask` is true (all when `mask` is None), from
+    /// their first observations `obs`.
+    #[pyo3(signature = (obs, mask = None))]
+    fn reset(&mut self, obs: PyReadonlyArray2<'_, f64>, mask: Option<Vec<bool>>) -> PyResult<()> {
+        let m = self.measurements(&obs)?;
+        let n = self.controllers.len();
+        let mask = mask.unwrap_or_else(|| vec![true; n]);
+        if mask.len() != n {
+            return Err(shape_error(format!(
+                "mask must have {n} entries, got {}",
+                mask.len()
+            )));
+        }
+        for ((c, m), on) in self.controllers.iter_mut().zip(&m).zip(mask) {
+            if on {
+                c.reset(m);
+            }
+        }
+        Ok(())
+    }
+
+    /// Normalised actions `(n, 2)` for observations `(n, obs_dim)`.
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let m = self.measurements(&obs)?;
+        let p = &self.cfg.plant.params;
+        let inv_rate = [
+            1.0 / p.max_pitch_rate_rad_s,
+            1.0 / p.max_generator_torque_rate_nm_s,
+        ];
+        let mut out = Vec::with_capacity(2 * m.len());
+        for (c, m) in self.controllers.iter_mut().zip(&m) {
+            let (rp, rt) = c.act(m);
+            out.push(rp * inv_rate[0]);
+            out.push(rt * inv_rate[1]);
+        }
+        out.into_pyarray(py).reshape([m.len(), 2])
+    }
+}
