@@ -47,8 +47,11 @@ struct Block {
     scratch: Vec<AeroScratch>,
     /// Filter delays, `sections` pairs per lane.
     filter: Vec<[f64; 2]>,
-    /// The episode's true wind, `episode_steps + 1` samples per lane.
+    /// The episodes' true wind, time-major: sample `k` of lane `i` at `k * len + i`, so that a
+    /// step reads one contiguous row.
     wind: Vec<f64>,
+    /// One lane's record, while a reset synthesises it.
+    lane_wind: Vec<f64>,
     noise: Vec<ChaCha8Rng>,
     seeds: Vec<ChaCha8Rng>,
     step_index: Vec<usize>,
@@ -73,6 +76,7 @@ impl Block {
             scratch: vec![AeroScratch::default(); len],
             filter: vec![[0.0; 2]; len * cfg.filter.sections().len()],
             wind: vec![0.0; len * (cfg.episode_steps + 1)],
+            lane_wind: vec![0.0; cfg.episode_steps + 1],
             noise: vec![ChaCha8Rng::seed_from_u64(0); len],
             seeds: vec![ChaCha8Rng::seed_from_u64(0); len],
             step_index: vec![0; len],
@@ -88,14 +92,16 @@ impl Block {
         if let Some(s) = seed {
             self.seeds[i] = ChaCha8Rng::seed_from_u64(s);
         }
-        let w = cfg.episode_steps + 1;
         let ns = cfg.filter.sections().len();
         let start = episode_start(
             cfg,
             &mut self.seeds[i],
-            &mut self.wind[i * w..(i + 1) * w],
+            &mut self.lane_wind,
             &mut self.filter[i * ns..(i + 1) * ns],
         )?;
+        for (row, &u) in self.wind.chunks_exact_mut(self.len).zip(&self.lane_wind) {
+            row[i] = u;
+        }
         self.noise[i] = start.noise;
         self.rotor_speed_rad_s[i] = start.state.rotor_speed_rad_s;
         self.pitch_rad[i] = start.state.pitch_rad;
@@ -128,9 +134,8 @@ impl Block {
     fn plant_step(&mut self, cfg: &EnvConfig, i: usize, rates: [f64; 2]) -> Result<StepInfo> {
         let plant = &cfg.plant;
         let p = &plant.params;
-        let w = cfg.episode_steps + 1;
-        let k = self.step_index[i];
-        let (u_now, u_next) = (self.wind[i * w + k], self.wind[i * w + k + 1]);
+        let (k, len) = (self.step_index[i], self.len);
+        let (u_now, u_next) = (self.wind[k * len + i], self.wind[(k + 1) * len + i]);
         if plant.integrator == Integrator::Rk4 {
             // The general path: the lane's state through the scalar step.
             let mut st = PlantState {
@@ -182,7 +187,6 @@ impl Block {
     ) -> Result<()> {
         let p = &cfg.plant.params;
         let d = cfg.obs_dim();
-        let w = cfg.episode_steps + 1;
         let ns = cfg.filter.sections().len();
         // Pass 1: autoresets, actions and the plant.
         for i in 0..self.len {
@@ -190,7 +194,7 @@ impl Block {
                 self.reset_lane(cfg, i, None)?;
                 self.outcome[i] = Outcome {
                     reset: true,
-                    wind_m_s: self.wind[i * w],
+                    wind_m_s: self.wind[i],
                     wind_filtered_m_s: self.wind_filtered[i],
                     ..Outcome::default()
                 };
@@ -217,7 +221,7 @@ impl Block {
         for i in 0..self.len {
             let o = &mut self.outcome[i];
             if !o.reset {
-                let u = self.wind[i * w + self.step_index[i]];
+                let u = self.wind[self.step_index[i] * self.len + i];
                 self.wind_raw[i] = noisy(&mut self.noise[i], u, cfg.noise_sigma_m_s);
                 self.wind_filtered[i] = cfg
                     .filter
@@ -304,11 +308,10 @@ impl BatchEnv {
     }
 
     /// The true wind of sub-env `i`'s current episode, one sample per step boundary.
-    pub fn episode_wind(&self, i: usize) -> Option<&[f64]> {
-        let w = self.cfg.episode_steps + 1;
+    pub fn episode_wind(&self, i: usize) -> Option<Vec<f64>> {
         let b = self.blocks.get(i / LANES)?;
         let l = i % LANES;
-        b.wind.get(l * w..(l + 1) * w)
+        (l < b.len).then(|| b.wind.iter().skip(l).step_by(b.len).copied().collect())
     }
 
     fn reset_all(&mut self, seed: Option<u64>, obs: Option<&mut [f64]>) -> Result<()> {
