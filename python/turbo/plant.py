@@ -42,6 +42,8 @@ class BatchEnv:
     def __init__(self, spec: EnvSpec, num_envs: int, *, seed: int = 0) -> None:
         self.spec = spec
         self._env = _NativeBatchEnv(spec, num_envs, seed=seed)
+        #: The native batch, for callers that keep their own contiguous float64 buffers.
+        self.native = self._env
         self.num_envs = num_envs
         self.info_channels: list[str] = EnvSpec.info_channels()
         self._obs = np.zeros((num_envs, spec.obs_dim))

@@ -363,6 +363,21 @@ impl BatchEnv {
         expect_len("truncated buffer", n, out.truncated.len())?;
         expect_len("info buffer", n * m, out.info.len())?;
         let (cfg, ctx) = (&*self.cfg, &self.ctx);
+        if let [block] = self.blocks.as_mut_slice() {
+            // One block: no work to share, and no hand-off to the thread pool.
+            return block.step(
+                cfg,
+                ctx,
+                actions,
+                BatchOutputs {
+                    obs: out.obs,
+                    rewards: out.rewards,
+                    terminated: out.terminated,
+                    truncated: out.truncated,
+                    info: out.info,
+                },
+            );
+        }
         self.blocks
             .par_iter_mut()
             .zip(actions.par_chunks(2 * LANES))

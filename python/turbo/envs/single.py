@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
-from turbo.envs.spaces import action_space, info_dict, observation_space
+from turbo.envs.spaces import action_space, observation_space
 from turbo.plant import BatchEnv, EnvSpec
 
 
@@ -31,7 +31,9 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._env = BatchEnv(self.spec_plant, num_envs=1, seed=0)
         self.observation_space = observation_space(self.spec_plant)
         self.action_space = action_space()
-        n_info = len(self._env.info_channels)
+        self._native = self._env.native
+        self._channels = tuple(self._env.info_channels)
+        n_info = len(self._channels)
         self._obs = np.zeros((1, self.spec_plant.obs_dim))
         self._rew = np.zeros(1)
         self._term = np.zeros(1, dtype=bool)
@@ -53,6 +55,6 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         if a.shape != (2,):
             raise gym.error.InvalidAction(f"action must have shape (2,), got {a.shape}")
         self._action[0] = a
-        self._env.step_into(self._action, self._obs, self._rew, self._term, self._trunc, self._info)
-        info = info_dict(self._env.info_channels, self._info, 0)
+        self._native.step_into(self._action, self._obs, self._rew, self._term, self._trunc, self._info)
+        info = dict(zip(self._channels, self._info[0].tolist()))
         return self._obs[0].astype(np.float32), float(self._rew[0]), bool(self._term[0]), bool(self._trunc[0]), info

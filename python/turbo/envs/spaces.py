@@ -34,13 +34,11 @@ def action_space() -> spaces.Box:
     return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float32)
 
 
+def info_dict(channels: list[str], info: npt.NDArray[np.float64]) -> dict[str, Any]:
+    """Info channels by name, each an array over the sub-envs.
 
-def info_dict(channels: list[str], info: npt.NDArray[np.float64], row: int | None = None) -> dict[str, Any]:
-    """Info channels by name: arrays over envs (``row=None``) or floats of one env.
-
-    The arrays are columns of one fresh copy of ``info``, so later steps never change them.
+    The arrays are rows of one fresh transposed copy of ``info`` (``(n, channels)``), so later
+    steps never change them and each is contiguous.
     """
-    if row is None:
-        fresh = info.T.copy()
-        return {name: fresh[k] for k, name in enumerate(channels)}
-    return dict(zip(channels, info[row].tolist()))
+    fresh = info.T.copy()
+    return {name: fresh[k] for k, name in enumerate(channels)}

@@ -27,6 +27,7 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         self.spec_plant = EnvSpec(**kwargs)
         self.num_envs = num_envs
         self._env = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0)
+        self._native = self._env.native
         self.single_observation_space = observation_space(self.spec_plant)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -53,6 +54,6 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise ShapeError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
-        self._env.step_into(a, self._obs, self._rew, self._term, self._trunc, self._info)
+        self._native.step_into(a, self._obs, self._rew, self._term, self._trunc, self._info)
         info = info_dict(self._env.info_channels, self._info)
         return self._obs.astype(np.float32), self._rew.copy(), self._term.copy(), self._trunc.copy(), info
