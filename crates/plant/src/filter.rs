@@ -1,6 +1,8 @@
 //! Causal Butterworth low-pass filters as second-order sections (direct form II transposed),
-//! designed as SciPy's `butter(N, fc, fs=fs, output="sos")` does: analog prototype, frequency
-//! pre-warping, bilinear transform. `sosfilt` on the same input gives the same output.
+//! designed by SciPy's method (`butter(N, fc, fs=fs, output="sos")`): analog prototype,
+//! frequency pre-warping, bilinear transform. The transfer function is SciPy's; the poles and
+//! zeros are paired into sections differently, so outputs agree with `sosfilt` to rounding
+//! (1e-12 relative in the tests), not bit for bit.
 
 use realfft::num_complex::Complex64;
 

@@ -208,7 +208,8 @@ impl WindSeries {
     }
 }
 
-/// Butterworth low-pass second-order sections in SciPy's layout `(n, 6)`:
+/// Butterworth low-pass second-order sections in SciPy's array layout `(n, 6)` (SciPy's transfer
+/// function; the sections pair poles and zeros in another order):
 /// `[b0, b1, b2, 1, a1, a2]`.
 #[pyfunction]
 #[pyo3(signature = (order = 5, cutoff = 0.25, fs = 40.0))]
