@@ -285,6 +285,8 @@ class BatchEnv:
         terminated: npt.NDArray[np.bool_],
         truncated: npt.NDArray[np.bool_],
         info: _F64,
+        *,
+        info_layout: str = "env",
     ) -> None: ...
 
 def rollout(

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::iter::Either;
 use rayon::prelude::*;
 
 use crate::aero::{AeroLoads, AeroScratch};
@@ -22,6 +23,16 @@ use crate::reward::{RewardContext, RewardInput};
 
 /// Lanes per block.
 pub const LANES: usize = 64;
+
+/// How the info buffer of a step is laid out.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum InfoLayout {
+    /// `n * INFO_CHANNELS.len()`: one row per sub-env.
+    #[default]
+    EnvMajor,
+    /// `INFO_CHANNELS.len() * n`: one contiguous row per channel.
+    ChannelMajor,
+}
 
 /// Outputs of one batch step, preallocated by the caller.
 pub struct BatchOutputs<'a> {
@@ -60,6 +71,8 @@ struct Block {
     wind_filtered: Vec<f64>,
     /// Per-step results, kept between the passes of one step.
     outcome: Vec<Outcome>,
+    /// This block's info, channel-major (`channels * len`), for [`InfoLayout::ChannelMajor`].
+    info_by_channel: Vec<f64>,
 }
 
 impl Block {
@@ -84,6 +97,7 @@ impl Block {
             wind_raw: z.clone(),
             wind_filtered: z,
             outcome: vec![Outcome::default(); len],
+            info_by_channel: vec![0.0; len * INFO_CHANNELS.len()],
         }
     }
 
@@ -177,13 +191,15 @@ impl Block {
         Ok(plant.step_info(&act, loads, &inc))
     }
 
-    /// One step of every lane; `actions` is `len * 2`, the outputs are this block's rows.
+    /// One step of every lane; `actions` is `len * 2`, the outputs are this block's rows. With
+    /// `info_rows` false, the info goes to `info_by_channel` and `out.info` is not touched.
     fn step(
         &mut self,
         cfg: &EnvConfig,
         ctx: &RewardContext,
         actions: &[f64],
         out: BatchOutputs<'_>,
+        info_rows: bool,
     ) -> Result<()> {
         let p = &cfg.plant.params;
         let d = cfg.obs_dim();
@@ -248,12 +264,25 @@ impl Block {
             out.rewards[i] = o.reward;
             out.terminated[i] = o.terminated;
             out.truncated[i] = o.truncated;
-            o.write_info(
-                self.rotor_speed_rad_s[i],
-                self.pitch_rad[i],
-                self.torque_nm[i],
-                &mut out.info[m * i..m * (i + 1)],
-            );
+            if info_rows {
+                o.write_info(
+                    self.rotor_speed_rad_s[i],
+                    self.pitch_rad[i],
+                    self.torque_nm[i],
+                    &mut out.info[m * i..m * (i + 1)],
+                );
+            } else {
+                let mut row = [0.0; INFO_CHANNELS.len()];
+                o.write_info(
+                    self.rotor_speed_rad_s[i],
+                    self.pitch_rad[i],
+                    self.torque_nm[i],
+                    &mut row,
+                );
+                for (k, v) in row.into_iter().enumerate() {
+                    self.info_by_channel[k * self.len + i] = v;
+                }
+            }
             self.observe(cfg, i, &mut out.obs[d * i..d * (i + 1)]);
         }
         Ok(())
@@ -351,8 +380,18 @@ impl BatchEnv {
         self.reset_all(seed, Some(obs))
     }
 
-    /// Steps every sub-env with its row of `actions` (`n * 2`).
+    /// Steps every sub-env with its row of `actions` (`n * 2`); the info is env-major.
     pub fn step(&mut self, actions: &[f64], out: &mut BatchOutputs<'_>) -> Result<()> {
+        self.step_with(actions, out, InfoLayout::EnvMajor)
+    }
+
+    /// [`step`](Self::step) with the info buffer in the given layout.
+    pub fn step_with(
+        &mut self,
+        actions: &[f64],
+        out: &mut BatchOutputs<'_>,
+        layout: InfoLayout,
+    ) -> Result<()> {
         let n = self.n;
         let d = self.cfg.obs_dim();
         let m = INFO_CHANNELS.len();
@@ -363,9 +402,10 @@ impl BatchEnv {
         expect_len("truncated buffer", n, out.truncated.len())?;
         expect_len("info buffer", n * m, out.info.len())?;
         let (cfg, ctx) = (&*self.cfg, &self.ctx);
+        let rows = layout == InfoLayout::EnvMajor;
         if let [block] = self.blocks.as_mut_slice() {
             // One block: no work to share, and no hand-off to the thread pool.
-            return block.step(
+            block.step(
                 cfg,
                 ctx,
                 actions,
@@ -376,32 +416,58 @@ impl BatchEnv {
                     truncated: out.truncated,
                     info: out.info,
                 },
-            );
+                rows,
+            )?;
+        } else {
+            // In channel-major layout the blocks write their own info; a copy pass follows.
+            let n_blocks = self.blocks.len();
+            let info = if rows {
+                Either::Left(out.info.par_chunks_mut(m * LANES))
+            } else {
+                Either::Right(
+                    (0..n_blocks)
+                        .into_par_iter()
+                        .map(|_| -> &mut [f64] { &mut [] }),
+                )
+            };
+            self.blocks
+                .par_iter_mut()
+                .zip(actions.par_chunks(2 * LANES))
+                .zip(out.obs.par_chunks_mut(d * LANES))
+                .zip(out.rewards.par_chunks_mut(LANES))
+                .zip(out.terminated.par_chunks_mut(LANES))
+                .zip(out.truncated.par_chunks_mut(LANES))
+                .zip(info)
+                .try_for_each(
+                    |((((((block, act), obs), rewards), terminated), truncated), info)| {
+                        block.step(
+                            cfg,
+                            ctx,
+                            act,
+                            BatchOutputs {
+                                obs,
+                                rewards,
+                                terminated,
+                                truncated,
+                                info,
+                            },
+                            rows,
+                        )
+                    },
+                )?;
         }
-        self.blocks
-            .par_iter_mut()
-            .zip(actions.par_chunks(2 * LANES))
-            .zip(out.obs.par_chunks_mut(d * LANES))
-            .zip(out.rewards.par_chunks_mut(LANES))
-            .zip(out.terminated.par_chunks_mut(LANES))
-            .zip(out.truncated.par_chunks_mut(LANES))
-            .zip(out.info.par_chunks_mut(m * LANES))
-            .try_for_each(
-                |((((((block, act), obs), rewards), terminated), truncated), info)| {
-                    block.step(
-                        cfg,
-                        ctx,
-                        act,
-                        BatchOutputs {
-                            obs,
-                            rewards,
-                            terminated,
-                            truncated,
-                            info,
-                        },
-                    )
-                },
-            )
+        if !rows {
+            let blocks = &self.blocks;
+            out.info
+                .par_chunks_mut(n)
+                .enumerate()
+                .for_each(|(k, channel)| {
+                    for (b, dst) in blocks.iter().zip(channel.chunks_mut(LANES)) {
+                        dst.copy_from_slice(&b.info_by_channel[k * b.len..(k + 1) * b.len]);
+                    }
+                });
+        }
+        Ok(())
     }
 }
 

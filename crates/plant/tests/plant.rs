@@ -6,7 +6,7 @@ use std::sync::{Arc, OnceLock};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, OperatingPoint, PolarFit, Rotor};
 use turbo_plant::aero::{Aero, AeroScratch};
-use turbo_plant::batch::{BatchEnv, BatchOutputs};
+use turbo_plant::batch::{BatchEnv, BatchOutputs, InfoLayout};
 use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
 use turbo_plant::env::{Env, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::plant::{Integrator, PlantConfig};
@@ -199,6 +199,8 @@ fn bem_aero_reference_blade_matches_the_rotor() {
 /// out of range); every output must agree bit for bit. Returns the number of autoresets.
 fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> usize {
     let mut batch = BatchEnv::new(Arc::clone(cfg), n, 100).unwrap();
+    // The same batch with its info written channel-major.
+    let mut by_channel = batch.clone();
     let mut singles: Vec<Env> = (0..n as u64)
         .map(|i| Env::new(Arc::clone(cfg), 100 + i).unwrap())
         .collect();
@@ -213,6 +215,13 @@ fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> 
     );
     let mut single_obs = vec![0.0; d];
     let mut single_info = vec![0.0; m];
+    let (mut obs_c, mut rew_c, mut term_c, mut trunc_c, mut info_c) = (
+        vec![0.0; n * d],
+        vec![0.0; n],
+        vec![false; n],
+        vec![false; n],
+        vec![0.0; n * m],
+    );
     let mut resets = 0;
     for t in 0..steps {
         let actions: Vec<f64> = (0..2 * n)
@@ -233,6 +242,25 @@ fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> 
                 },
             )
             .unwrap();
+        by_channel
+            .step_with(
+                &actions,
+                &mut BatchOutputs {
+                    obs: &mut obs_c,
+                    rewards: &mut rew_c,
+                    terminated: &mut term_c,
+                    truncated: &mut trunc_c,
+                    info: &mut info_c,
+                },
+                InfoLayout::ChannelMajor,
+            )
+            .unwrap();
+        assert_eq!(obs_c, obs);
+        for i in 0..n {
+            for k in 0..m {
+                assert_eq!(info_c[k * n + i].to_bits(), info[i * m + k].to_bits());
+            }
+        }
         for (i, env) in singles.iter_mut().enumerate() {
             let o = env
                 .step([actions[2 * i], actions[2 * i + 1]], &mut single_obs)

@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, PolarFit, Rotor};
 use turbo_plant::aero::Aero;
-use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs};
+use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, InfoLayout};
 use turbo_plant::env::{Channels, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::filter::{Sos, SosState};
 use turbo_plant::plant::{Integrator, PlantConfig};
@@ -525,7 +525,10 @@ impl BatchEnv {
 
     /// Steps with normalised actions `(num_envs, 2)` into the given output arrays:
     /// obs `(n, obs_dim)`, rewards `(n,)`, terminated and truncated `(n,)` bool, info
-    /// `(n, len(EnvSpec.info_channels()))`. Releases the GIL.
+    /// `(n, len(EnvSpec.info_channels()))`, or `(channels, n)` with `info_layout="channel"`.
+    /// Releases the GIL.
+    #[pyo3(signature = (actions, obs, rewards, terminated, truncated, info, *, info_layout = "env"))]
+    #[allow(clippy::too_many_arguments)]
     fn step_into(
         &mut self,
         py: Python<'_>,
@@ -535,8 +538,32 @@ impl BatchEnv {
         terminated: &Bound<'_, PyArray1<bool>>,
         truncated: &Bound<'_, PyArray1<bool>>,
         info: &Bound<'_, PyArray2<f64>>,
+        info_layout: &str,
     ) -> PyResult<()> {
         let n = self.inner.len();
+        let m = INFO_CHANNELS.len();
+        let (layout, info_shape) = match info_layout {
+            "env" => (InfoLayout::EnvMajor, [n, m]),
+            "channel" => (InfoLayout::ChannelMajor, [m, n]),
+            other => {
+                return Err(config_error(format!(
+                    "info_layout must be 'env' or 'channel', got {other:?}"
+                )))
+            }
+        };
+        if info.shape() != info_shape {
+            return Err(shape_error(format!(
+                "info must have shape {info_shape:?} for info_layout={info_layout:?}, got {:?}",
+                info.shape()
+            )));
+        }
+        if obs.shape() != [n, self.obs_dim] {
+            return Err(shape_error(format!(
+                "obs must have shape ({n}, {}), got {:?}",
+                self.obs_dim,
+                obs.shape()
+            )));
+        }
         if actions.shape() != [n, 2] {
             return Err(shape_error(format!(
                 "actions must have shape ({n}, 2), got {:?}",
@@ -574,7 +601,7 @@ impl BatchEnv {
             info: info.as_slice_mut().map_err(|_| contiguous("info"))?,
         };
         let inner = &mut self.inner;
-        run(py, || inner.step(a, &mut out))
+        run(py, || inner.step_with(a, &mut out, layout))
     }
 }
 

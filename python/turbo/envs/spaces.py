@@ -32,13 +32,3 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
 def action_space() -> spaces.Box:
     """float32 Box [-1, 1]^2: pitch rate and generator-torque rate as fractions of the limits."""
     return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float32)
-
-
-def info_dict(channels: list[str], info: npt.NDArray[np.float64]) -> dict[str, Any]:
-    """Info channels by name, each an array over the sub-envs.
-
-    The arrays are rows of one fresh transposed copy of ``info`` (``(n, channels)``), so later
-    steps never change them and each is contiguous.
-    """
-    fresh = info.T.copy()
-    return {name: fresh[k] for k, name in enumerate(channels)}

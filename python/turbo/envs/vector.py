@@ -9,7 +9,7 @@ import numpy.typing as npt
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from turbo.envs.spaces import action_space, info_dict, observation_space
+from turbo.envs.spaces import action_space, observation_space
 from turbo.errors import ShapeError
 from turbo.plant import BatchEnv, EnvSpec
 
@@ -36,7 +36,8 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         self._rew = np.zeros(num_envs)
         self._term = np.zeros(num_envs, dtype=bool)
         self._trunc = np.zeros(num_envs, dtype=bool)
-        self._info = np.zeros((num_envs, len(self._env.info_channels)))
+        self._info_channels = tuple(self._env.info_channels)
+        self._n_info = len(self._info_channels)
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -54,6 +55,8 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise ShapeError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
-        self._native.step_into(a, self._obs, self._rew, self._term, self._trunc, self._info)
-        info = info_dict(self._env.info_channels, self._info)
+        # A fresh channel-major info array per step: the info dict's arrays are its rows.
+        info_rows = np.empty((self._n_info, self.num_envs))
+        self._native.step_into(a, self._obs, self._rew, self._term, self._trunc, info_rows, info_layout="channel")
+        info = dict(zip(self._info_channels, info_rows))
         return self._obs.astype(np.float32), self._rew.copy(), self._term.copy(), self._trunc.copy(), info
