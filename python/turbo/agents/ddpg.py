@@ -1,0 +1,1039 @@
+"""DDPG (Lillicrap et al. 2016) for the turbine, in torch, reading top to bottom like cleanrl's
+``ddpg_continuous_action.py``: the config, the observation scaling, the actor and the critic,
+the replay buffer, the exploration noise, the agent, and the ``train`` loop.
+
+Networks (DESIGN.md, "Controllers"), float32, ReLU after every hidden layer (the seed names
+no activation; ReLU is what cleanrl and SB3 use):
+
+- actor: ``s -> 32 -> 32``, then ``[h, s] -> 2`` and tanh, so a (saturated) linear law
+  ``a = tanh(W s + b)`` is representable: zero the weights on ``h``. 1,222 parameters.
+- critic: action branch ``a -> 64``, state branch ``s -> 32 -> 32``, concatenated (96), then
+  ``96 -> 32 -> 32 -> 1``. 5,537 parameters; 6,759 in all.
+
+``s`` is the observation scaled by a fixed affine map around the seed's operating point
+(`ObsScaling`: wind 10.5 +- 1.5 m/s, rotor speed 1.267 +- 0.1 rad/s, extra channels likewise).
+A fixed map rather than running statistics: it is the same at every step and after a resume,
+and every checkpoint stores it. Actions are the env's, in [-1, 1]^2 (pitch rate and torque
+rate as fractions of the rate limits): the actor's tanh output is mapped affinely onto the
+env's action box, which for turbo's env is the identity.
+
+Collection runs in rounds over a vector env of ``num_envs`` sub-envs. Each round resets the
+vector env with ``seed + episodes_done``, so sub-env ``i`` plays episode
+``e = episodes_done + i`` with reset seed ``seed + e``, whatever ``num_envs`` is. A sub-env
+whose episode has ended idles until the round ends: its NEXT_STEP autoreset step (action
+ignored, reward 0, first observation of a new episode) and what follows are never stored.
+The bootstrap mask is ``1 - terminated``; truncation (the episode's time limit) bootstraps.
+A checkpoint is written after every round, so a resumed run equals an uninterrupted one.
+
+Determinism: the networks are initialised from ``torch.manual_seed(seed)`` inside
+`torch.random.fork_rng` (the global torch RNG is left as it was); every other draw (warm-up
+actions, noise, minibatches) comes from one numpy Generator that checkpoints save; and
+`train` runs torch with ``torch_threads`` threads (1 by default) and
+``torch.use_deterministic_algorithms(True)``, restoring both afterwards. Two CPU runs with
+the same seed give the same log (but for ``wall_time_s``) and the same weights.
+
+Observability: with rate actions, pitch and generator torque are integrator states of the
+plant that the seed's 2-channel state ``[u_filtered, omega]`` does not show. With
+``channels=["pitch", "torque"]`` in the env's arguments the agent sees them (``obs_dim`` 4);
+the learning test in ``tests/test_ddpg.py`` does so, because on 2 channels DDPG did not
+learn in that budget.
+
+>>> import numpy as np
+>>> from turbo.agents.ddpg import Actor, Critic, DDPGAgent, DDPGConfig, n_parameters
+>>> n_parameters(Actor(obs_dim=2)), n_parameters(Critic(obs_dim=2))
+(1222, 5537)
+>>> agent = DDPGAgent(DDPGConfig(seed=0))
+>>> n_parameters(agent.actor) + n_parameters(agent.critic)
+6759
+>>> agent.act(np.array([[10.5, 1.267], [12.0, 1.35]])).shape
+(2, 2)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import dataclasses
+import math
+import os
+import pathlib
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal, NamedTuple
+
+import gymnasium
+import numpy as np
+import numpy.typing as npt
+import polars as pl
+import torch
+import torch.nn.functional as F
+from gymnasium.vector import VectorEnv
+from torch import nn
+from tqdm.auto import tqdm  # type: ignore[import-untyped]  # types-tqdm is not installed
+
+from turbo.agents.episode_log import EpisodeLog, write_atomic
+from turbo.errors import ConfigError, NonFiniteError, ShapeError, TurboFileError
+
+__all__ = [
+    "CHANNEL_SCALING",
+    "EPISODE_SCHEMA",
+    "Actor",
+    "Batch",
+    "Critic",
+    "DDPGAgent",
+    "DDPGConfig",
+    "GaussianNoise",
+    "ObsScaling",
+    "OrnsteinUhlenbeckNoise",
+    "ReplayBuffer",
+    "TrainResult",
+    "evaluate",
+    "n_parameters",
+    "train",
+]
+
+ENV_ID = "turbo/NREL5MW-v0"
+CHECKPOINT_NAME = "checkpoint.pt"
+LOG_NAME = "episodes.parquet"
+_FORMAT = "turbo.ddpg/1"
+
+F32 = npt.NDArray[np.float32]
+F64 = npt.NDArray[np.float64]
+Vec = VectorEnv[Any, Any, Any]
+
+
+# --- configuration --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """Settings of DDPG. Counts are in transitions (steps of one sub-env) unless named otherwise.
+
+    Attributes:
+        total_episodes: completed episodes over all sub-envs (40, the seed's budget).
+        num_envs: sub-envs of the vector env. Choose a divisor of ``total_episodes``: the
+            surplus sub-envs of a last, partial round idle.
+        seed: episode ``e`` is reset with ``seed + e``; also seeds the networks and the RNG.
+        gamma: discount per step of 0.025 s (0.99: a horizon of about 100 steps, 2.5 s).
+        tau: Polyak factor of the target networks, in (0, 1].
+        batch_size, buffer_size: minibatch size and replay capacity.
+        learning_starts: transitions of uniform random actions before the actor acts and
+            learns. Too short a warm-up lets the first actor updates drive the torque to a
+            limit, where the critic sees no effect of the action; 8,000 is two full episodes.
+        actor_lr, critic_lr: Adam learning rates.
+        policy_frequency: critic updates per actor (and target) update, as in cleanrl.
+        updates_per_step: gradient updates per step of the vector env.
+        noise: ``"ou"`` (Ornstein-Uhlenbeck, correlated in time, as in Lillicrap et al.) or
+            ``"gaussian"`` (white). White noise on a rate barely moves the plant.
+        noise_sigma: noise standard deviation per step, in action units ([-1, 1]).
+        ou_theta: OU mean reversion per step; OU's stationary std is
+            ``sigma / sqrt(2 theta - theta^2)`` (0.19 for the defaults).
+        actor_hidden, critic_action_hidden, critic_state_hidden, critic_hidden: layer widths
+            (tuples; lists, as TOML gives them, are turned into tuples).
+        obs_offset, obs_scale: the observation scaling ``s = (obs - offset) / scale``, one entry
+            per channel; ``None`` takes `ObsScaling.for_channels` of the env's channels.
+        final_layer_init: the output layers of actor and critic start uniform in ``[-x, x]``,
+            as in Lillicrap et al. (3e-3), so the first policy holds the actuators (rates near
+            0) instead of ramping them to a limit; ``None`` keeps torch's default.
+        torch_threads: torch CPU threads while training (1: deterministic, and fastest for
+            networks this small).
+    """
+
+    total_episodes: int = 40
+    num_envs: int = 1
+    seed: int = 0
+    gamma: float = 0.99
+    tau: float = 0.005
+    batch_size: int = 256
+    buffer_size: int = 1_000_000
+    learning_starts: int = 8000
+    actor_lr: float = 3e-4
+    critic_lr: float = 3e-4
+    policy_frequency: int = 2
+    updates_per_step: int = 1
+    noise: Literal["gaussian", "ou"] = "ou"
+    noise_sigma: float = 0.1
+    ou_theta: float = 0.15
+    actor_hidden: tuple[int, ...] = (32, 32)
+    critic_action_hidden: tuple[int, ...] = (64,)
+    critic_state_hidden: tuple[int, ...] = (32, 32)
+    critic_hidden: tuple[int, ...] = (32, 32)
+    obs_offset: tuple[float, ...] | None = None
+    obs_scale: tuple[float, ...] | None = None
+    final_layer_init: float | None = 3e-3
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("actor_hidden", "critic_action_hidden", "critic_state_hidden", "critic_hidden",
+                     "obs_offset", "obs_scale"):
+            if isinstance(getattr(self, name), list):  # e.g. from TOML or JSON
+                object.__setattr__(self, name, tuple(getattr(self, name)))
+
+        def need_int(name: str, low: int) -> None:
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < low:
+                raise ConfigError(f"{name} must be an int >= {low}, got {v!r}")
+
+        def need_float(name: str, low: float, high: float, *, open_low: bool = False) -> None:
+            v = getattr(self, name)
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            if not ok or not (low < v if open_low else low <= v) or v > high:
+                bracket = "(" if open_low else "["
+                raise ConfigError(f"{name} must be a number in {bracket}{low}, {high}], got {v!r}")
+
+        for name in ("total_episodes", "num_envs", "batch_size", "buffer_size"):
+            need_int(name, 1)
+        for name in ("policy_frequency", "updates_per_step", "torch_threads"):
+            need_int(name, 1)
+        need_int("seed", 0)
+        need_int("learning_starts", 0)
+        if self.buffer_size < self.batch_size:
+            raise ConfigError(f"buffer_size ({self.buffer_size}) must be >= batch_size ({self.batch_size})")
+        need_float("gamma", 0.0, 1.0)
+        need_float("tau", 0.0, 1.0, open_low=True)
+        need_float("actor_lr", 0.0, math.inf, open_low=True)
+        need_float("critic_lr", 0.0, math.inf, open_low=True)
+        need_float("noise_sigma", 0.0, math.inf)
+        need_float("ou_theta", 0.0, 1.0, open_low=True)
+        if self.final_layer_init is not None:
+            need_float("final_layer_init", 0.0, math.inf, open_low=True)
+        if self.noise not in ("gaussian", "ou"):
+            raise ConfigError(f"noise must be 'gaussian' or 'ou', got {self.noise!r}")
+        for name, widths in self.architecture().items():
+            if (
+                not isinstance(widths, tuple)
+                or not widths
+                or not all(isinstance(w, int) and not isinstance(w, bool) and w >= 1 for w in widths)
+            ):
+                raise ConfigError(f"{name} must be a non-empty tuple of ints >= 1, got {widths!r}")
+        if (self.obs_offset is None) != (self.obs_scale is None):
+            raise ConfigError("give both obs_offset and obs_scale, or neither")
+        if self.obs_offset is not None and self.obs_scale is not None:
+            ObsScaling(tuple(self.obs_offset), tuple(self.obs_scale))  # validates them
+
+    def architecture(self) -> dict[str, tuple[int, ...]]:
+        """The layer widths, which a checkpoint must match."""
+        return {
+            "actor_hidden": self.actor_hidden,
+            "critic_action_hidden": self.critic_action_hidden,
+            "critic_state_hidden": self.critic_state_hidden,
+            "critic_hidden": self.critic_hidden,
+        }
+
+
+def _config_from_dict(d: Mapping[str, Any]) -> DDPGConfig:
+    """The config of `dataclasses.asdict` output."""
+    kwargs: dict[str, Any] = dict(d)
+    return DDPGConfig(**kwargs)
+
+
+# --- observation scaling --------------------------------------------------------------------
+
+#: ``(offset, scale)`` per observation channel of turbo's env, around the seed's operating
+#: point: 10.5 m/s mean wind with a turbulence std of about 1.5 m/s, rated rotor speed
+#: 12.1 rpm = 1.267 rad/s, region-2 generator torque, pitch near 0.
+CHANNEL_SCALING: dict[str, tuple[float, float]] = {
+    "wind_filtered": (10.5, 1.5),  # m/s
+    "wind_raw": (10.5, 1.5),  # m/s
+    "rotor_speed": (1.267, 0.1),  # rad/s
+    "pitch": (0.0, 0.05),  # rad (about 3 deg)
+    "torque": (38_000.0, 4_000.0),  # N m, generator (high-speed shaft)
+    "tsr": (7.55, 0.5),  # around the optimal tip-speed ratio
+}
+
+
+@dataclass(frozen=True)
+class ObsScaling:
+    """Fixed affine observation scaling ``s = (obs - offset) / scale``, one entry per channel."""
+
+    offset: tuple[float, ...]
+    scale: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.offset) != len(self.scale) or not self.offset:
+            raise ConfigError(
+                f"obs_offset ({len(self.offset)}) and obs_scale ({len(self.scale)}) "
+                "need equal, non-zero lengths"
+            )
+        finite = all(math.isfinite(o) for o in self.offset)
+        if not finite or not all(math.isfinite(s) and s > 0 for s in self.scale):
+            raise ConfigError(
+                f"obs_offset must be finite, obs_scale finite and > 0; got {self.offset}, {self.scale}"
+            )
+
+    @classmethod
+    def for_channels(cls, channels: Sequence[str]) -> ObsScaling:
+        """`CHANNEL_SCALING` of each channel; (0, 1) for a channel it does not know."""
+        pairs = [CHANNEL_SCALING.get(c, (0.0, 1.0)) for c in channels]
+        return cls(tuple(p[0] for p in pairs), tuple(p[1] for p in pairs))
+
+    @property
+    def dim(self) -> int:
+        return len(self.offset)
+
+    def __call__(self, obs: npt.NDArray[Any]) -> F32:
+        """Scaled observations ``(n, dim)`` float32 from raw ones ``(n, dim)``."""
+        return np.asarray((obs - np.asarray(self.offset)) / np.asarray(self.scale), dtype=np.float32)
+
+
+# --- networks -------------------------------------------------------------------------------
+
+
+def _mlp(n_in: int, widths: Sequence[int]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for w in widths:
+        layers += [nn.Linear(n_in, w), nn.ReLU()]
+        n_in = w
+    return nn.Sequential(*layers)
+
+
+def n_parameters(module: nn.Module) -> int:
+    """Number of trainable parameters of ``module``."""
+    return sum(p.numel() for p in module.parameters() if p.requires_grad)
+
+
+class Actor(nn.Module):
+    """Deterministic policy: scaled observations ``(n, obs_dim)`` -> actions ``(n, act_dim)`` in
+    [-1, 1]. The output layer sees the last hidden layer and the input: ``tanh(W_h h + W_s s + b)``.
+    """
+
+    def __init__(self, obs_dim: int = 2, act_dim: int = 2, hidden: Sequence[int] = (32, 32)) -> None:
+        super().__init__()
+        self.body = _mlp(obs_dim, hidden)
+        self.out = nn.Linear(hidden[-1] + obs_dim, act_dim)
+        self.obs_dim, self.act_dim = obs_dim, act_dim
+
+    def forward(self, s: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(self.out(torch.cat([self.body(s), s], dim=-1)))
+
+    def set_linear_law(self, weight: npt.ArrayLike, bias: npt.ArrayLike | None = None) -> None:
+        """Makes the actor ``a = tanh(weight @ s + bias)`` exactly, for ``weight``
+        ``(act_dim, obs_dim)`` on the scaled state: e.g. to start from a law that BO found."""
+        w = torch.as_tensor(np.asarray(weight, dtype=np.float32))
+        b = torch.zeros(self.act_dim) if bias is None else torch.as_tensor(np.asarray(bias, dtype=np.float32))
+        if w.shape != (self.act_dim, self.obs_dim) or b.shape != (self.act_dim,):
+            raise ShapeError(
+                f"a linear law needs weight ({self.act_dim}, {self.obs_dim}) and bias ({self.act_dim},), "
+                f"got {tuple(w.shape)} and {tuple(b.shape)}"
+            )
+        n_hidden = self.out.in_features - self.obs_dim
+        with torch.no_grad():
+            self.out.weight[:, :n_hidden] = 0.0
+            self.out.weight[:, n_hidden:] = w
+            self.out.bias[:] = b
+
+
+class Critic(nn.Module):
+    """Action value: scaled observations ``(n, obs_dim)`` and actions ``(n, act_dim)`` -> Q ``(n,)``."""
+
+    def __init__(
+        self,
+        obs_dim: int = 2,
+        act_dim: int = 2,
+        action_hidden: Sequence[int] = (64,),
+        state_hidden: Sequence[int] = (32, 32),
+        hidden: Sequence[int] = (32, 32),
+    ) -> None:
+        super().__init__()
+        self.action_branch = _mlp(act_dim, action_hidden)
+        self.state_branch = _mlp(obs_dim, state_hidden)
+        joint = action_hidden[-1] + state_hidden[-1]
+        self.head = nn.Sequential(_mlp(joint, hidden), nn.Linear(hidden[-1], 1))
+
+    def forward(self, s: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
+        q: torch.Tensor = self.head(torch.cat([self.action_branch(a), self.state_branch(s)], dim=-1))
+        return q.squeeze(-1)
+
+
+# --- replay buffer --------------------------------------------------------------------------
+
+
+class Batch(NamedTuple):
+    """A minibatch: raw ``obs`` and ``next_obs`` ``(b, obs_dim)``, ``actions`` ``(b, act_dim)``
+    in [-1, 1], ``rewards`` ``(b,)`` and bootstrap ``masks`` ``(b,)`` (0 where terminated)."""
+
+    obs: F32
+    actions: F32
+    rewards: F32
+    next_obs: F32
+    masks: F32
+
+
+_BUFFER_FIELDS = ("obs", "actions", "rewards", "next_obs", "masks")
+
+
+class ReplayBuffer:
+    """Preallocated ring buffer of transitions, numpy float32."""
+
+    def __init__(self, capacity: int, obs_dim: int, act_dim: int) -> None:
+        self.capacity = capacity
+        self.obs = np.zeros((capacity, obs_dim), dtype=np.float32)
+        self.actions = np.zeros((capacity, act_dim), dtype=np.float32)
+        self.rewards = np.zeros(capacity, dtype=np.float32)
+        self.next_obs = np.zeros((capacity, obs_dim), dtype=np.float32)
+        self.masks = np.zeros(capacity, dtype=np.float32)
+        self.pos = 0  #: next row to write
+        self.size = 0  #: rows filled
+
+    def add(
+        self,
+        obs: npt.NDArray[Any],
+        actions: npt.NDArray[Any],
+        rewards: npt.NDArray[Any],
+        next_obs: npt.NDArray[Any],
+        terminated: npt.NDArray[np.bool_],
+        truncated: npt.NDArray[np.bool_],
+        store: npt.NDArray[np.bool_] | None = None,
+    ) -> int:
+        """Stores the rows ``(n, ...)`` of one vector step; returns how many it stored.
+
+        The bootstrap mask is ``1 - terminated``. ``truncated`` (a time limit) does not stop
+        the bootstrap; it is an argument only to make that explicit. Rows whose ``store`` is
+        False are skipped: a sub-env's NEXT_STEP autoreset step (the action was ignored, the
+        reward is 0, ``next_obs`` starts a new episode), or an idle sub-env.
+        """
+        del truncated  # a time limit: the value of next_obs still counts
+        keep = np.ones(len(rewards), dtype=bool) if store is None else np.asarray(store, dtype=bool)
+        rows = np.flatnonzero(keep)
+        for r in rows:
+            i = self.pos
+            self.obs[i], self.actions[i], self.rewards[i] = obs[r], actions[r], rewards[r]
+            self.next_obs[i] = next_obs[r]
+            self.masks[i] = 0.0 if terminated[r] else 1.0
+            self.pos = (self.pos + 1) % self.capacity
+            self.size = min(self.size + 1, self.capacity)
+        return len(rows)
+
+    def sample(self, rng: np.random.Generator, batch_size: int) -> Batch:
+        """``batch_size`` transitions drawn uniformly, with replacement."""
+        idx = rng.integers(0, self.size, size=batch_size)
+        return Batch(self.obs[idx], self.actions[idx], self.rewards[idx], self.next_obs[idx], self.masks[idx])
+
+    def state_dict(self) -> dict[str, Any]:
+        """The filled rows as tensors, with ``pos`` and ``size``."""
+        n = self.size
+        rows = {k: torch.from_numpy(getattr(self, k)[:n].copy()) for k in _BUFFER_FIELDS}
+        return {"pos": self.pos, "size": n, **rows}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        n = int(state["size"])
+        if n > self.capacity:
+            raise ConfigError(f"the checkpoint's buffer holds {n} rows, buffer_size is {self.capacity}")
+        for k in _BUFFER_FIELDS:
+            arr, mine = state[k].numpy(), getattr(self, k)
+            if arr.shape[1:] != mine.shape[1:]:
+                raise ConfigError(f"the checkpoint's {k} rows are {arr.shape[1:]}, not {mine.shape[1:]}")
+            mine[:n] = arr
+        self.pos, self.size = int(state["pos"]), n
+
+
+# --- exploration noise ----------------------------------------------------------------------
+
+
+class GaussianNoise:
+    """White Gaussian noise ``N(0, sigma^2)``, ``(n_envs, act_dim)`` per step."""
+
+    def __init__(self, sigma: float, n_envs: int, act_dim: int) -> None:
+        self.sigma, self.shape = sigma, (n_envs, act_dim)
+
+    def reset(self, envs: npt.NDArray[np.bool_] | None = None) -> None:
+        """Starts new episodes: nothing to forget for white noise."""
+
+    def sample(self, rng: np.random.Generator) -> F64:
+        return self.sigma * rng.standard_normal(self.shape)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        pass
+
+
+class OrnsteinUhlenbeckNoise:
+    """Ornstein-Uhlenbeck noise ``x += -theta x + sigma N(0, 1)`` per step (dt = one step), one
+    process per sub-env and action entry, ``(n_envs, act_dim)``."""
+
+    def __init__(self, sigma: float, theta: float, n_envs: int, act_dim: int) -> None:
+        self.sigma, self.theta = sigma, theta
+        self.x = np.zeros((n_envs, act_dim))
+
+    def reset(self, envs: npt.NDArray[np.bool_] | None = None) -> None:
+        """Sets the processes of sub-envs ``envs`` (a mask; all if ``None``) to 0."""
+        if envs is None:
+            self.x[:] = 0.0
+        else:
+            self.x[envs] = 0.0
+
+    def sample(self, rng: np.random.Generator) -> F64:
+        self.x += -self.theta * self.x + self.sigma * rng.standard_normal(self.x.shape)
+        return self.x.copy()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"x": torch.from_numpy(self.x.copy())}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        x = state["x"].numpy()
+        if x.shape != self.x.shape:
+            raise ConfigError(f"the checkpoint's OU noise has shape {x.shape}, expected {self.x.shape}")
+        self.x[:] = x
+
+
+# --- the agent ------------------------------------------------------------------------------
+
+
+class DDPGAgent:
+    """Actor, critic, their targets and optimisers, replay buffer, noise, RNG and counters.
+
+    Args:
+        config: the settings (`DDPGConfig()` by default).
+        obs_dim, act_dim: observation and action sizes (2 and 2 for turbo's default env).
+        scaling: the observation scaling; by default ``config.obs_offset``/``obs_scale``, else
+            `ObsScaling.for_channels` of ``channels``.
+        channels: names of the observation channels, for scaling and error messages.
+        action_low, action_high: the env's action box ``(act_dim,)``, [-1, 1] by default.
+    """
+
+    def __init__(
+        self,
+        config: DDPGConfig | None = None,
+        obs_dim: int = 2,
+        act_dim: int = 2,
+        *,
+        scaling: ObsScaling | None = None,
+        channels: Sequence[str] = ("wind_filtered", "rotor_speed"),
+        action_low: Sequence[float] | None = None,
+        action_high: Sequence[float] | None = None,
+    ) -> None:
+        cfg = config if config is not None else DDPGConfig()
+        self.config = cfg
+        self.obs_dim, self.act_dim = obs_dim, act_dim
+        names = tuple(channels)
+        self.channels = names if len(names) == obs_dim else tuple(f"obs{i}" for i in range(obs_dim))
+        if scaling is None and cfg.obs_offset is not None and cfg.obs_scale is not None:
+            scaling = ObsScaling(tuple(cfg.obs_offset), tuple(cfg.obs_scale))
+        self.scaling = scaling if scaling is not None else ObsScaling.for_channels(self.channels)
+        if self.scaling.dim != obs_dim:
+            raise ConfigError(f"the observation scaling has {self.scaling.dim} channels, obs_dim {obs_dim}")
+        low = np.full(act_dim, -1.0) if action_low is None else np.asarray(action_low, dtype=np.float64)
+        high = np.full(act_dim, 1.0) if action_high is None else np.asarray(action_high, dtype=np.float64)
+        shaped = low.shape == high.shape == (act_dim,)
+        if not shaped or not np.all(np.isfinite(low + high) & (low < high)):
+            raise ConfigError(f"the action box must be finite, low < high, ({act_dim},); got {low}, {high}")
+        self.action_low, self.action_high = low, high
+
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(cfg.seed)
+            self.actor = Actor(obs_dim, act_dim, cfg.actor_hidden)
+            self.critic = Critic(
+                obs_dim, act_dim, cfg.critic_action_hidden, cfg.critic_state_hidden, cfg.critic_hidden
+            )
+            if cfg.final_layer_init is not None:
+                for layer in (self.actor.out, self.critic.head[-1]):
+                    assert isinstance(layer, nn.Linear)
+                    nn.init.uniform_(layer.weight, -cfg.final_layer_init, cfg.final_layer_init)
+                    nn.init.uniform_(layer.bias, -cfg.final_layer_init, cfg.final_layer_init)
+        self.actor_target = copy.deepcopy(self.actor)
+        self.critic_target = copy.deepcopy(self.critic)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
+
+        self.buffer = ReplayBuffer(cfg.buffer_size, obs_dim, act_dim)
+        self.rng = np.random.default_rng(cfg.seed)
+        self.noise: GaussianNoise | OrnsteinUhlenbeckNoise = (
+            OrnsteinUhlenbeckNoise(cfg.noise_sigma, cfg.ou_theta, cfg.num_envs, act_dim)
+            if cfg.noise == "ou"
+            else GaussianNoise(cfg.noise_sigma, cfg.num_envs, act_dim)
+        )
+        self.episodes = 0  #: completed episodes
+        self.global_step = 0  #: stored transitions, all sub-envs together
+        self.updates = 0  #: critic updates
+        self.elapsed_s = 0.0  #: wall time of the completed rounds, over all runs of a resumed training
+
+    # Acting -------------------------------------------------------------------------------
+
+    def _check_obs(self, obs: npt.ArrayLike) -> tuple[F64, bool]:
+        x = np.asarray(obs, dtype=np.float64)
+        single = x.ndim == 1
+        if single:
+            x = x[None, :]
+        if x.ndim != 2 or x.shape[1] != self.obs_dim:
+            raise ShapeError(
+                f"observations must have shape (n, {self.obs_dim}) or ({self.obs_dim},), got {np.shape(obs)}"
+            )
+        bad = np.argwhere(~np.isfinite(x))
+        if len(bad):
+            r, c = bad[0]
+            raise NonFiniteError(f"observation row {r}, channel {self.channels[c]!r} is {x[r, c]}")
+        return x, single
+
+    def _to_env(self, a: npt.NDArray[Any]) -> F32:
+        """Actions in [-1, 1] mapped onto the env's action box."""
+        box = self.action_low + (a + 1.0) * 0.5 * (self.action_high - self.action_low)
+        return np.asarray(box, dtype=np.float32)
+
+    def _policy(self, x: F64) -> F64:
+        with torch.no_grad():
+            a = np.asarray(self.actor(torch.from_numpy(self.scaling(x))).numpy(), dtype=np.float64)
+        if not np.all(np.isfinite(a)):
+            raise NonFiniteError("the actor gives non-finite actions: training diverged")
+        return a
+
+    def act(self, obs: npt.ArrayLike) -> F32:
+        """Deterministic actions (no noise), for evaluation.
+
+        Args:
+            obs: raw observations ``(n, obs_dim)`` or ``(obs_dim,)``, float32 or float64, as
+                the env gives them.
+
+        Returns:
+            float32 actions ``(n, act_dim)`` or ``(act_dim,)`` in the env's action box.
+
+        Raises:
+            ShapeError: ``obs`` has another shape. NonFiniteError: it holds NaN or inf.
+        """
+        x, single = self._check_obs(obs)
+        a = self._to_env(self._policy(x))
+        return a[0] if single else a
+
+    def __call__(self, obs: npt.ArrayLike) -> F32:
+        return self.act(obs)
+
+    def explore(self, obs: npt.ArrayLike) -> F64:
+        """Actions with exploration noise, in [-1, 1] (the actor's units), ``(num_envs, act_dim)``."""
+        x, _ = self._check_obs(obs)
+        return np.clip(self._policy(x) + self.noise.sample(self.rng), -1.0, 1.0)
+
+    # Learning -----------------------------------------------------------------------------
+
+    def update(self) -> tuple[float, float | None]:
+        """One critic update, and an actor and target update every ``policy_frequency``.
+
+        Returns:
+            The critic's TD loss and the actor's loss ``-Q`` (``None`` when it did not update).
+        """
+        cfg = self.config
+        b = self.buffer.sample(self.rng, cfg.batch_size)
+        s, s2 = torch.from_numpy(self.scaling(b.obs)), torch.from_numpy(self.scaling(b.next_obs))
+        a, r, m = torch.from_numpy(b.actions), torch.from_numpy(b.rewards), torch.from_numpy(b.masks)
+        with torch.no_grad():
+            target = r + cfg.gamma * m * self.critic_target(s2, self.actor_target(s2))
+        critic_loss = F.mse_loss(self.critic(s, a), target)
+        self.critic_opt.zero_grad()
+        torch.autograd.backward(critic_loss)
+        self.critic_opt.step()
+        self.updates += 1
+        c_loss = critic_loss.item()
+        if not math.isfinite(c_loss):
+            raise NonFiniteError(f"the critic loss is {c_loss} at update {self.updates}: training diverged")
+        if self.updates % cfg.policy_frequency:
+            return c_loss, None
+        actor_loss: torch.Tensor = -self.critic(s, self.actor(s)).mean()
+        self.actor_opt.zero_grad()
+        torch.autograd.backward(actor_loss)
+        self.actor_opt.step()
+        with torch.no_grad():
+            for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
+                for p, tp in zip(net.parameters(), tgt.parameters()):
+                    tp.mul_(1.0 - cfg.tau).add_(p, alpha=cfg.tau)
+        return c_loss, actor_loss.item()
+
+    # Checkpoints --------------------------------------------------------------------------
+
+    def _shape(self) -> dict[str, Any]:
+        return {"obs_dim": self.obs_dim, "act_dim": self.act_dim, **self.config.architecture()}
+
+    def save_checkpoint(self, path: str | os.PathLike[str]) -> None:
+        """Writes everything a resume needs with `torch.save`, atomically.
+
+        That is the config, the shape (obs_dim, act_dim, layer widths), the observation scaling,
+        the channel names and the action box; the four networks and both Adam states; the
+        replay buffer (its filled rows: 32 bytes a transition for 2 channels, 5 MB for the
+        default budget), so that a resumed run equals an uninterrupted one; the numpy RNG and
+        the noise state; and the counters.
+        """
+        state = {
+            "format": _FORMAT,
+            "config": dataclasses.asdict(self.config),
+            "shape": self._shape(),
+            "scaling": {"offset": self.scaling.offset, "scale": self.scaling.scale},
+            "channels": self.channels,
+            "action_box": (tuple(self.action_low.tolist()), tuple(self.action_high.tolist())),
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "rng": self.rng.bit_generator.state,
+            "noise": self.noise.state_dict(),
+            "counters": {
+                "episodes": self.episodes,
+                "global_step": self.global_step,
+                "updates": self.updates,
+                "elapsed_s": self.elapsed_s,
+            },
+        }
+        write_atomic(path, lambda f: torch.save(state, f))
+
+    @staticmethod
+    def _read(path: str | os.PathLike[str]) -> dict[str, Any]:
+        try:
+            state = torch.load(path, weights_only=True)
+        except FileNotFoundError as e:
+            raise TurboFileError(f"{path}: no such checkpoint") from e
+        except Exception as e:  # torch raises pickle, zip and runtime errors alike
+            raise ConfigError(f"{path}: not a DDPG checkpoint ({e})") from e
+        if not isinstance(state, dict) or state.get("format") != _FORMAT:
+            raise ConfigError(f"{path}: not a DDPG checkpoint (format {_FORMAT!r} expected)")
+        return state
+
+    def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
+        """Restores a checkpoint of the same architecture into this agent: networks, optimisers,
+        buffer, RNG, noise and counters; the scaling, channels and action box are the checkpoint's.
+
+        Raises:
+            ConfigError: the file is not a DDPG checkpoint, or its architecture (obs_dim, act_dim,
+                layer widths) differs from this agent's; the message names each difference.
+            TurboFileError: there is no such file.
+        """
+        state = self._read(path)
+        theirs = {k: tuple(v) if isinstance(v, list) else v for k, v in state["shape"].items()}
+        diff = [
+            f"{k} {theirs.get(k)!r} in the checkpoint, {v!r} here"
+            for k, v in self._shape().items()
+            if theirs.get(k) != v
+        ]
+        if diff:
+            raise ConfigError(f"{path}: architecture mismatch: " + "; ".join(diff))
+        try:
+            for name in ("actor", "critic", "actor_target", "critic_target", "actor_opt", "critic_opt"):
+                getattr(self, name).load_state_dict(state[name])
+        except (RuntimeError, ValueError, KeyError) as e:
+            raise ConfigError(f"{path}: architecture mismatch in the saved networks ({e})") from e
+        self.scaling = ObsScaling(tuple(state["scaling"]["offset"]), tuple(state["scaling"]["scale"]))
+        self.channels = tuple(state["channels"])
+        low, high = state["action_box"]
+        self.action_low = np.asarray(low, dtype=np.float64)
+        self.action_high = np.asarray(high, dtype=np.float64)
+        self.buffer.load_state_dict(state["buffer"])
+        self.rng.bit_generator.state = state["rng"]
+        saved = state["config"]
+        if (saved["noise"], saved["num_envs"]) == (self.config.noise, self.config.num_envs):
+            self.noise.load_state_dict(state["noise"])  # else this agent's noise starts afresh
+        c = state["counters"]
+        self.episodes, self.global_step = int(c["episodes"]), int(c["global_step"])
+        self.updates, self.elapsed_s = int(c["updates"]), float(c["elapsed_s"])
+
+    @classmethod
+    def from_checkpoint(cls, path: str | os.PathLike[str]) -> DDPGAgent:
+        """The agent a checkpoint holds: built from its config and shape, with its state loaded."""
+        state = cls._read(path)
+        try:
+            shape, scaling = state["shape"], state["scaling"]
+            agent = cls(
+                _config_from_dict(state["config"]),
+                int(shape["obs_dim"]),
+                int(shape["act_dim"]),
+                channels=tuple(state["channels"]),
+                scaling=ObsScaling(tuple(scaling["offset"]), tuple(scaling["scale"])),
+            )
+        except (KeyError, TypeError) as e:
+            raise ConfigError(f"{path}: not a DDPG checkpoint ({e})") from e
+        agent.load_checkpoint(path)
+        return agent
+
+
+# --- training -------------------------------------------------------------------------------
+
+#: Columns of the training log, one row per completed episode, in the order they completed.
+#: ``wall_time_s`` (seconds since training started) is the one column in which two runs of
+#: the same seed differ.
+EPISODE_SCHEMA = pl.Schema(
+    {
+        "episode": pl.Int64,  # index e; the episode was reset with seed + e
+        "env": pl.Int64,  # the sub-env that played it
+        "seed": pl.Int64,  # its reset seed
+        "return": pl.Float64,  # sum of its rewards
+        "length": pl.Int64,  # steps
+        "terminated": pl.Boolean,  # ended by a limit (else by truncation)
+        "mean_power": pl.Float64,  # W, electrical, from info["power"]
+        "mean_tsr": pl.Float64,  # from info["tsr"]
+        "critic_loss": pl.Float64,  # mean over the updates during the episode (null: none)
+        "actor_loss": pl.Float64,  # mean -Q over the actor updates during the episode (null: none)
+        "global_step": pl.Int64,  # transitions stored when the episode ended
+        "wall_time_s": pl.Float64,
+    }
+)
+
+
+class TrainResult(NamedTuple):
+    """What `train` returns: the trained agent and the log (`EPISODE_SCHEMA`)."""
+
+    agent: DDPGAgent
+    log: pl.DataFrame
+
+
+@contextlib.contextmanager
+def _torch_settings(threads: int) -> Iterator[None]:
+    prev_threads, prev_det = torch.get_num_threads(), torch.are_deterministic_algorithms_enabled()
+    torch.set_num_threads(threads)
+    torch.use_deterministic_algorithms(True)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(prev_threads)
+        torch.use_deterministic_algorithms(prev_det)
+
+
+def _make_envs(num_envs: int, env_kwargs: Mapping[str, Any] | None) -> Vec:
+    import turbo.envs  # noqa: F401  (registers the environment)
+
+    return gymnasium.make_vec(ENV_ID, num_envs=num_envs, **{"case": "A", **(env_kwargs or {})})
+
+
+def _channels(envs: Vec, obs_dim: int) -> tuple[str, ...]:
+    channels = getattr(getattr(envs.unwrapped, "spec_plant", None), "observation_channels", None)
+    if channels is not None and len(channels) == obs_dim:
+        return tuple(channels)
+    return tuple(f"obs{i}" for i in range(obs_dim))
+
+
+def _check_step(
+    obs: npt.NDArray[Any],
+    rewards: npt.NDArray[Any],
+    agent: DDPGAgent,
+    live: npt.NDArray[np.bool_],
+    where: str,
+) -> None:
+    """ShapeError or NonFiniteError for misshaped output, or NaN/inf in a live sub-env's."""
+    n = len(live)
+    if np.shape(obs) != (n, agent.obs_dim) or np.shape(rewards) != (n,):
+        raise ShapeError(
+            f"{where}: the env gives observations {np.shape(obs)} and rewards {np.shape(rewards)}, "
+            f"expected ({n}, {agent.obs_dim}) and ({n},)"
+        )
+    bad = np.argwhere(~np.isfinite(obs) & live[:, None])
+    if len(bad):
+        r, c = bad[0]
+        raise NonFiniteError(
+            f"{where}: observation {agent.channels[c]!r} of sub-env {r} is {obs[r, c]} "
+            "(a wind input with NaN, or a diverged plant?)"
+        )
+    bad_rewards = np.flatnonzero(~np.isfinite(rewards) & live)
+    if len(bad_rewards):
+        raise NonFiniteError(f"{where}: the reward of sub-env {bad_rewards[0]} is {rewards[bad_rewards[0]]}")
+
+
+def _run_round(
+    agent: DDPGAgent,
+    envs: Vec,
+    log: EpisodeLog,
+    started: float,
+    on_episode: Callable[[dict[str, Any]], None],
+) -> None:
+    """One round: sub-env ``i`` plays episode ``agent.episodes + i`` if that is within budget."""
+    cfg, n = agent.config, envs.num_envs
+    base = agent.episodes
+    live = np.arange(n) < cfg.total_episodes - base  # sub-envs still in their counted episode
+    obs, _ = envs.reset(seed=cfg.seed + base)
+    _check_step(obs, np.zeros(n), agent, live, f"reset of episode {base}")
+    agent.noise.reset()
+    autoreset = np.zeros(n, dtype=bool)  # whose next step is a NEXT_STEP autoreset
+    ret, power, tsr = np.zeros(n), np.zeros(n), np.zeros(n)
+    length = np.zeros(n, dtype=np.int64)
+    c_sum, c_n, a_sum, a_n = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    while live.any():
+        if agent.global_step < cfg.learning_starts:
+            actions = agent.rng.uniform(-1.0, 1.0, size=(n, agent.act_dim))
+        else:
+            actions = agent.explore(obs)
+        next_obs, rewards, terminated, truncated, info = envs.step(agent._to_env(actions))
+        _check_step(next_obs, rewards, agent, live, f"step {int(length.max())} of episode {base}")
+        store = live & ~autoreset
+        agent.global_step += agent.buffer.add(obs, actions, rewards, next_obs, terminated, truncated, store)
+        ret[store] += rewards[store]
+        length[store] += 1
+        power[store] += np.asarray(info.get("power", np.full(n, np.nan)))[store]
+        tsr[store] += np.asarray(info.get("tsr", np.full(n, np.nan)))[store]
+        if agent.global_step >= cfg.learning_starts and agent.buffer.size >= cfg.batch_size:
+            for _ in range(cfg.updates_per_step):
+                c_loss, a_loss = agent.update()
+                c_sum[store] += c_loss
+                c_n[store] += 1
+                if a_loss is not None:
+                    a_sum[store] += a_loss
+                    a_n[store] += 1
+        done = store & (terminated | truncated)
+        for i in np.flatnonzero(done):
+            agent.episodes += 1
+            row: dict[str, Any] = {
+                "episode": base + int(i),
+                "env": int(i),
+                "seed": cfg.seed + base + int(i),
+                "return": float(ret[i]),
+                "length": int(length[i]),
+                "terminated": bool(terminated[i]),
+                "mean_power": float(power[i] / length[i]),
+                "mean_tsr": float(tsr[i] / length[i]),
+                "critic_loss": float(c_sum[i] / c_n[i]) if c_n[i] else None,
+                "actor_loss": float(a_sum[i] / a_n[i]) if a_n[i] else None,
+                "global_step": agent.global_step,
+                "wall_time_s": agent.elapsed_s + time.perf_counter() - started,
+            }
+            log.append(row)
+            on_episode(row)
+        live &= ~done
+        autoreset = terminated | truncated
+        obs = next_obs
+
+
+def _check_resume(agent: DDPGAgent, ckpt: pathlib.Path) -> None:
+    """ConfigError unless the checkpoint was made with the same settings and channels."""
+    state = DDPGAgent._read(ckpt)
+    theirs = {k: tuple(v) if isinstance(v, list) else v for k, v in state["config"].items()}
+    free = {"total_episodes", "torch_threads", *agent.config.architecture()}  # widths: load_checkpoint
+    diff = [
+        f"{k} {theirs.get(k)!r} in the checkpoint, {v!r} here"
+        for k, v in dataclasses.asdict(agent.config).items()
+        if k not in free and theirs.get(k) != (tuple(v) if isinstance(v, list) else v)
+    ]
+    if tuple(state["channels"]) != agent.channels:
+        saved = tuple(state["channels"])
+        diff.append(f"observation channels {saved} in the checkpoint, {agent.channels} here")
+    if diff:
+        raise ConfigError(f"{ckpt}: cannot resume with other settings: " + "; ".join(diff))
+
+
+def train(
+    config: DDPGConfig | None = None,
+    *,
+    env_kwargs: Mapping[str, Any] | None = None,
+    envs: Vec | None = None,
+    out_dir: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+    callback: Callable[[dict[str, Any]], None] | None = None,
+    progress: bool = True,
+) -> TrainResult:
+    """Trains DDPG for ``config.total_episodes`` completed episodes.
+
+    Args:
+        config: the settings (`DDPGConfig()` by default).
+        env_kwargs: keyword arguments of ``gymnasium.make_vec("turbo/NREL5MW-v0", ...)``
+            (``case="A"`` unless given; e.g. ``episode_steps``, ``wind``, ``channels``).
+        envs: a ready vector env of ``config.num_envs`` sub-envs instead (NEXT_STEP autoreset;
+            ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``); it is not closed.
+        out_dir: folder for ``episodes.parquet`` (rewritten after every episode) and
+            ``checkpoint.pt`` (after every round).
+        resume: continue from ``out_dir``'s checkpoint and log (a fresh start if there is no
+            checkpoint); the total stays ``config.total_episodes``. Log rows past the
+            checkpoint (from an interrupted round) are dropped and played again.
+        callback: called with each episode's log row once it is on disk; an exception it
+            raises stops training there, with the log and the last checkpoint kept.
+        progress: show a tqdm bar with the latest return and mean power.
+
+    Returns:
+        The agent and the log of every episode of the training, resumed runs included.
+
+    Raises:
+        ConfigError: ``out_dir`` holds a run and ``resume`` is False; the checkpoint's settings
+            or architecture differ from ``config`` (but for ``total_episodes`` and
+            ``torch_threads``); ``envs`` has another number of sub-envs; both ``envs`` and
+            ``env_kwargs`` are given.
+        NonFiniteError, ShapeError: the env gives NaN or misshaped observations or rewards.
+    """
+    cfg = config if config is not None else DDPGConfig()
+    if envs is not None and env_kwargs is not None:
+        raise ConfigError("give envs or env_kwargs, not both")
+    if resume and out_dir is None:
+        raise ConfigError("resume=True needs the out_dir of the run to resume")
+    vec = _make_envs(cfg.num_envs, env_kwargs) if envs is None else envs
+    try:
+        if vec.num_envs != cfg.num_envs:
+            raise ConfigError(f"envs has {vec.num_envs} sub-envs, config.num_envs is {cfg.num_envs}")
+        obs_shape, act_shape = vec.single_observation_space.shape, vec.single_action_space.shape
+        if obs_shape is None or len(obs_shape) != 1 or act_shape is None or len(act_shape) != 1:
+            raise ShapeError(f"DDPG needs flat observation and action spaces, got {obs_shape}, {act_shape}")
+        low = getattr(vec.single_action_space, "low", None)
+        high = getattr(vec.single_action_space, "high", None)
+        agent = DDPGAgent(
+            cfg,
+            obs_shape[0],
+            act_shape[0],
+            channels=_channels(vec, obs_shape[0]),
+            action_low=None if low is None else np.asarray(low, dtype=np.float64).tolist(),
+            action_high=None if high is None else np.asarray(high, dtype=np.float64).tolist(),
+        )
+        ckpt = pathlib.Path(out_dir) / CHECKPOINT_NAME if out_dir is not None else None
+        log_path = pathlib.Path(out_dir) / LOG_NAME if out_dir is not None else None
+        if ckpt is not None and log_path is not None and ckpt.exists():
+            if not resume:
+                raise ConfigError(f"{out_dir} holds a training run: pass resume=True, or use another out_dir")
+            _check_resume(agent, ckpt)
+            agent.load_checkpoint(ckpt)
+            log = EpisodeLog.resume(EPISODE_SCHEMA, log_path, keep=agent.episodes)
+        else:
+            log = EpisodeLog(EPISODE_SCHEMA, log_path)
+
+        bar = tqdm(
+            total=cfg.total_episodes, initial=agent.episodes, desc="DDPG", unit="ep", disable=not progress
+        )
+
+        def on_episode(row: dict[str, Any]) -> None:
+            bar.update(1)
+            bar.set_postfix(ret=f"{row['return']:.1f}", power_MW=f"{row['mean_power'] / 1e6:.2f}")
+            if callback is not None:
+                callback(row)
+
+        with _torch_settings(cfg.torch_threads), bar:
+            while agent.episodes < cfg.total_episodes:
+                started = time.perf_counter()
+                _run_round(agent, vec, log, started, on_episode)
+                agent.elapsed_s += time.perf_counter() - started
+                if ckpt is not None:
+                    agent.save_checkpoint(ckpt)
+        return TrainResult(agent, log.frame())
+    finally:
+        if envs is None:
+            vec.close()
+
+
+def evaluate(
+    agent: DDPGAgent, *, episodes: int = 4, seed: int = 10_000, env_kwargs: Mapping[str, Any] | None = None
+) -> pl.DataFrame:
+    """Plays ``episodes`` episodes in parallel (reset seeds ``seed .. seed + episodes - 1``, away
+    from the training seeds) with the deterministic policy.
+
+    Returns:
+        One row an episode: ``seed``, ``return``, ``length``, ``mean_power`` (W), ``mean_tsr``.
+    """
+    if episodes < 1:
+        raise ConfigError(f"episodes must be >= 1, got {episodes}")
+    vec = _make_envs(episodes, env_kwargs)
+    try:
+        if vec.single_observation_space.shape != (agent.obs_dim,):
+            shape = vec.single_observation_space.shape
+            raise ConfigError(f"the env observes {shape}, the agent ({agent.obs_dim},)")
+        obs, _ = vec.reset(seed=seed)
+        live = np.ones(episodes, dtype=bool)
+        ret, power, tsr = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
+        length = np.zeros(episodes, dtype=np.int64)
+        while live.any():
+            obs, rewards, terminated, truncated, info = vec.step(agent.act(obs))
+            ret[live] += rewards[live]
+            length[live] += 1
+            power[live] += np.asarray(info["power"])[live]
+            tsr[live] += np.asarray(info["tsr"])[live]
+            live &= ~(terminated | truncated)
+        return pl.DataFrame(
+            {
+                "seed": np.arange(seed, seed + episodes),
+                "return": ret,
+                "length": length,
+                "mean_power": power / length,
+                "mean_tsr": tsr / length,
+            }
+        )
+    finally:
+        vec.close()
