@@ -13,7 +13,7 @@ import pytest
 import turbo
 
 ROOT = pathlib.Path(__file__).parents[1]
-MODULES = ["turbo", "turbo.bem", "turbo.errors", "turbo.cli", "turbo.plant", "turbo.envs", "turbo.agents.bo", "turbo.controllers"]
+MODULES = ["turbo", "turbo.bem", "turbo.errors", "turbo.cli", "turbo.plant", "turbo.envs", "turbo.agents.bo", "turbo.controllers", "turbo.plots"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,1 +1,1 @@
-"""Learning agents: Bayesian optimisation of linear laws (`bo`)."""
+"""Learning agents: Bayesian optimisation of linear laws (`bo`) and DDPG (`ddpg`, needs torch)."""

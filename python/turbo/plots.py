@@ -1,0 +1,617 @@
+"""Figures: power curve, Cp contour, state-plane trajectories, loads per node, learning curves, Pareto front.
+
+Every function takes data (polars DataFrames, numpy arrays, turbo objects), draws on its own
+``matplotlib.figure.Figure`` (the object API: no pyplot, no global state, so it is safe headless
+and in threads), writes a PNG to ``path`` (parent folders are created) and returns the path.
+Data stay in SI units and radians; degrees, MW and kN appear only in the axis labels.
+
+The figures of Schena et al. (ECCOMAS 2022) map as follows: Fig. 1 :func:`power_curve`,
+Fig. 2b :func:`cp_contour`, Fig. 3a-d :func:`state_plane`, Fig. 4 :func:`loads_per_node`;
+:func:`learning_curves` and :func:`pareto_front` go past the paper (its Sec. 5.2 suggests the
+Pareto sweep).
+
+>>> import numpy as np
+>>> from turbo.bem import Rotor
+>>> from turbo.plots import nondominated, steady_state
+>>> nondominated([1.0, 2.0, 1.5], [1.0, 2.0, 2.5]).tolist()
+[True, True, False]
+>>> curve = steady_state(Rotor.nrel5mw(), np.array([10.5, 18.0]))
+>>> curve["region"].to_list()
+['2.5', '3']
+>>> round(curve["power"][1] / 1e6, 3)
+5.0
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+from collections.abc import Mapping, Sequence
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+import polars as pl
+from matplotlib.axes import Axes
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from turbo._core import CpSurface, Rotor, TurbineParams
+from turbo.errors import InputError, ShapeError
+
+__all__ = [
+    "cp_contour",
+    "learning_curves",
+    "loads_per_node",
+    "nondominated",
+    "pareto_front",
+    "power_curve",
+    "state_plane",
+    "steady_state",
+]
+
+_F64 = npt.NDArray[np.float64]
+_Path = str | os.PathLike[str]
+_DPI = 120
+
+
+# ----------------------------------------------------------------------------------------------
+# helpers
+
+
+def _save(fig: Figure, path: _Path) -> pathlib.Path:
+    out = pathlib.Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=_DPI, format="png")
+    fig.clear()
+    return out
+
+
+def _require(frame: pl.DataFrame, columns: Sequence[str], what: str) -> None:
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise InputError(f"{what} lacks columns {missing} (has {frame.columns})")
+
+
+def _nonempty(mapping: Mapping[str, pl.DataFrame], what: str) -> None:
+    if not mapping:
+        raise InputError(f"{what}: need at least one entry")
+
+
+def _turbine_constants(params: TurbineParams) -> dict[str, float]:
+    """The numeric ``key = value`` lines of ``params.to_toml()`` (TurbineParams exposes only a few
+    of its fields as properties)."""
+    out: dict[str, float] = {}
+    for line in params.to_toml().splitlines():
+        key, sep, value = line.partition("=")
+        if not sep:
+            continue
+        try:
+            out[key.strip()] = float(value.strip())
+        except ValueError:
+            continue
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# steady-state power curve
+
+
+def steady_state(
+    source: Rotor | CpSurface,
+    wind_speeds: npt.ArrayLike,
+    *,
+    params: TurbineParams | None = None,
+    radius_m: float | None = None,
+    limit_rotor_speed: bool = True,
+) -> pl.DataFrame:
+    """Ideal steady operating points of a variable-speed, variable-pitch turbine.
+
+    Region 2: pitch at its minimum and the tip-speed ratio that maximises power, with the rotor
+    speed capped at the rated rotor speed (region 2.5 where the cap binds, as it does for the
+    NREL 5-MW just below rated wind). Region 3: the capped rotor speed and the smallest pitch at
+    or above the minimum at which electrical power equals the rated power (coarse scan for the
+    first crossing, then bisection). Electrical power is ``eta * P_aero``, the drivetrain's
+    steady state (``N tau_gen = tau_aero``).
+
+    The optimum is searched on a tip-speed-ratio grid of step 0.05 (over 2..14 for a rotor, over
+    the surface's tsr axis for a surface, whose interpolant peaks at a grid node).
+    With a ``Rotor`` each point is a BEM solve; with a ``CpSurface`` it is a lookup in its tables,
+    kept inside the surface's tsr and pitch axes (no extrapolation), with the air density from
+    ``params`` and the radius ``radius_m`` (default: the NREL 5-MW's). Points whose tip-speed
+    ratio or pitch fall outside what the source covers have NaN power and region ``"unresolved"``.
+
+    Args:
+        source: a rotor or a Cp surface.
+        wind_speeds: ``(n,)`` hub-height wind speeds, m/s, positive.
+        params: turbine constants (rated power, efficiency, rated rotor speed, pitch range);
+            default NREL 5-MW.
+        radius_m: rotor radius for a surface, m; ignored for a rotor.
+        limit_rotor_speed: cap the rotor speed at the rated rotor speed.
+
+    Returns:
+        One row per wind speed: ``wind_speed`` (m/s), ``rotor_speed`` (rad/s), ``tsr``,
+        ``pitch`` (rad), ``cp``, ``aero_power`` and ``power`` (W, electrical), ``region``
+        (``"2"``, ``"2.5"``, ``"3"`` or ``"unresolved"``).
+    """
+    u = np.atleast_1d(np.asarray(wind_speeds, dtype=np.float64))
+    if u.ndim != 1 or u.size == 0:
+        raise ShapeError(f"wind_speeds must be a non-empty 1-D array, got shape {u.shape}")
+    if not np.all(np.isfinite(u)) or np.any(u <= 0.0):
+        raise InputError("wind_speeds must be finite and positive")
+    consts = _turbine_constants(params if params is not None else TurbineParams.nrel5mw())
+    eta = consts["generator_efficiency"]
+    rated = consts["rated_power_w"]
+    omega_max = consts["rated_rotor_speed_rad_s"] if limit_rotor_speed else np.inf
+    pitch_lo = np.degrees(consts["min_pitch_rad"])
+    pitch_hi = np.degrees(consts["max_pitch_rad"])
+
+    if isinstance(source, Rotor):
+        radius = source.radius
+        tsr_lo, tsr_hi = 2.0, 14.0
+        rho = float(source.options.get("air_density") or consts["air_density_kg_m3"])
+
+        def aero(wind: _F64, omega: _F64, pitch_deg: _F64) -> _F64:
+            shape = np.broadcast(wind, omega, pitch_deg).shape
+            w, o, p = (
+                np.ascontiguousarray(a, dtype=np.float64).ravel()
+                for a in np.broadcast_arrays(wind, omega, pitch_deg)
+            )
+            return source.evaluate_many(w, o, p)["power"].reshape(shape)
+
+    else:
+        radius = radius_m if radius_m is not None else Rotor.nrel5mw().radius
+        tsr_axis, pitch_axis = source.tsr, source.pitch_deg
+        tsr_lo, tsr_hi = float(tsr_axis.min()), float(tsr_axis.max())
+        pitch_lo = max(pitch_lo, float(pitch_axis.min()))
+        pitch_hi = min(pitch_hi, float(pitch_axis.max()))
+        rho = consts["air_density_kg_m3"]
+
+        def aero(wind: _F64, omega: _F64, pitch_deg: _F64) -> _F64:
+            w, o, p = np.broadcast_arrays(wind, omega, pitch_deg)
+            lam = o * radius / w
+            inside = (lam >= tsr_lo) & (lam <= tsr_hi) & (p >= pitch_lo) & (p <= pitch_hi)
+            flat_lam, flat_p = np.ascontiguousarray(lam.ravel()), np.ascontiguousarray(p.ravel())
+            cp = source.cp_at(flat_lam, flat_p).reshape(lam.shape)
+            power: _F64 = np.where(inside, 0.5 * rho * np.pi * radius**2 * cp * w**3, np.nan)
+            return power
+
+    if pitch_hi < pitch_lo:
+        raise InputError(
+            f"the source's pitch range does not meet the actuator's ({pitch_lo}..{pitch_hi} deg)"
+        )
+
+    # Region 2 / 2.5: best rotor speed at minimum pitch, capped.
+    lam_grid = np.arange(tsr_lo, tsr_hi + 1e-9, 0.05)
+    omega_c = np.minimum(lam_grid[None, :] * u[:, None] / radius, omega_max)
+    p_c = aero(u[:, None], omega_c, np.full_like(omega_c, pitch_lo))
+    p_c = np.where(np.isfinite(p_c), p_c, -np.inf)
+    best = np.argmax(p_c, axis=1)
+    rows = np.arange(u.size)
+    omega = omega_c[rows, best]
+    p_aero = p_c[rows, best]
+    pitch = np.full(u.size, pitch_lo)
+    region = np.where(omega >= omega_max * (1.0 - 1e-9), "2.5", "2").astype(object)
+    region[~np.isfinite(p_aero)] = "unresolved"
+    p_aero[~np.isfinite(p_aero)] = np.nan
+
+    # Region 3: pitch to feather until eta * P_aero = rated.
+    over = np.isfinite(p_aero) & (eta * p_aero > rated)
+    if np.any(over):
+        uo, oo = u[over], omega[over]
+        target = rated / eta
+        grid = np.linspace(pitch_lo, pitch_hi, max(2, int(np.ceil(pitch_hi - pitch_lo)) + 1))
+        pg = aero(uo[:, None], oo[:, None], grid[None, :])
+        below = np.isfinite(pg) & (pg <= target)
+        found = below.any(axis=1)
+        k = np.argmax(below, axis=1)
+        lo = grid[np.maximum(k - 1, 0)]
+        hi = grid[k]
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            pm = aero(uo, oo, mid)
+            go_up = np.isfinite(pm) & (pm > target)
+            lo = np.where(go_up, mid, lo)
+            hi = np.where(go_up, hi, mid)
+        p3 = aero(uo, oo, hi)
+        ok = found & np.isfinite(p3)
+        pitch_o = np.where(ok, hi, np.nan)
+        p3 = np.where(ok, p3, np.nan)
+        pitch[over] = pitch_o
+        p_aero[over] = p3
+        region[np.flatnonzero(over)] = np.where(ok, "3", "unresolved")
+
+    cp = p_aero / (0.5 * rho * np.pi * radius**2 * u**3)
+    return pl.DataFrame(
+        {
+            "wind_speed": u,
+            "rotor_speed": omega,
+            "tsr": omega * radius / u,
+            "pitch": np.radians(pitch),
+            "cp": cp,
+            "aero_power": p_aero,
+            "power": eta * p_aero,
+            "region": region.astype(str),
+        }
+    )
+
+
+def power_curve(
+    rotor_or_surface: Rotor | CpSurface,
+    path: _Path,
+    *,
+    wind_speeds: npt.ArrayLike | None = None,
+    params: TurbineParams | None = None,
+    radius_m: float | None = None,
+    limit_rotor_speed: bool = True,
+    mark_wind_m_s: float | Sequence[float] | None = 10.5,
+) -> pathlib.Path:
+    """Steady electrical power (and the pitch that holds it) vs wind speed; the seed's Fig. 1.
+
+    Computed by :func:`steady_state` (see there for the regions and what is assumed); the
+    investigated wind speeds are marked with round markers. Wind speeds the source cannot
+    resolve (pitch or tsr outside a surface's axes) are left as gaps and named in the title.
+
+    Args:
+        rotor_or_surface: a ``Rotor`` (BEM solves) or a ``CpSurface`` (table lookups).
+        path: the PNG to write.
+        wind_speeds: ``(n,)`` m/s; default 3 to 25 m/s every 0.25 m/s.
+        params, radius_m, limit_rotor_speed: passed to :func:`steady_state`.
+        mark_wind_m_s: wind speed(s) to mark, m/s, or None.
+    """
+    if wind_speeds is None:
+        u = np.arange(3.0, 25.0 + 1e-9, 0.25)
+    else:
+        u = np.asarray(wind_speeds, dtype=np.float64)
+    marks = [] if mark_wind_m_s is None else list(np.atleast_1d(np.asarray(mark_wind_m_s, dtype=np.float64)))
+    def solve(winds: _F64) -> pl.DataFrame:
+        return steady_state(
+            rotor_or_surface, winds, params=params, radius_m=radius_m, limit_rotor_speed=limit_rotor_speed
+        )
+
+    curve = solve(u)
+    consts = _turbine_constants(params if params is not None else TurbineParams.nrel5mw())
+
+    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(curve["wind_speed"], curve["power"] / 1e6, color="C0", label="electrical power")
+    ax.axhline(consts["rated_power_w"] / 1e6, color="0.6", lw=0.8, ls=":", label="rated power")
+    ax.set_xlabel("wind speed $u_\\infty$ [m/s]")
+    ax.set_ylabel("electrical power $P_g$ [MW]")
+    ax.grid(alpha=0.3)
+    ax2 = ax.twinx()
+    ax2.plot(curve["wind_speed"], np.degrees(curve["pitch"].to_numpy()), color="C1", ls="--", label="pitch")
+    ax2.set_ylabel("pitch $\\beta$ [deg]", color="C1")
+    if marks:
+        mark_curve = solve(np.array(marks))
+        mark_u, mark_p = mark_curve["wind_speed"], mark_curve["power"] / 1e6
+        ax.plot(mark_u, mark_p, "o", color="C3", ms=7, zorder=5, label="investigated")
+        for w, p in zip(mark_curve["wind_speed"], mark_curve["power"]):
+            if np.isfinite(p):
+                label = f"{w:g} m/s, {p / 1e6:.2f} MW"
+                ax.annotate(label, (w, p / 1e6), xytext=(8, -14), textcoords="offset points", fontsize=8)
+    kind = "BEM rotor" if isinstance(rotor_or_surface, Rotor) else "Cp surface"
+    cap = "capped at rated" if limit_rotor_speed else "uncapped"
+    title = f"Steady power curve ({kind}; rotor speed {cap})"
+    bad = curve.filter(pl.col("region") == "unresolved")["wind_speed"].to_numpy()
+    if bad.size:
+        title += f"\nunresolved (outside the source's tsr/pitch range): {bad.min():g}-{bad.max():g} m/s"
+    ax.set_title(title, fontsize=10)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc="center right", fontsize=8)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# Cp contour
+
+
+def cp_contour(surface: CpSurface, path: _Path, *, levels: int = 12) -> pathlib.Path:
+    """Filled contour of ``Cp(lambda, beta)`` with beta in degrees and the grid optimum marked.
+
+    Negative Cp (the windmill brakes) shares the lowest colour (``extend="min"``).
+
+    Args:
+        surface: a Cp surface; ``cp`` is ``(n_tsr, n_pitch)``.
+        path: the PNG to write.
+        levels: about how many filled levels (rounded values) between 0 and Cp_max.
+    """
+    tsr, pitch, cp = surface.tsr, surface.pitch_deg, surface.cp
+    if cp.shape != (tsr.size, pitch.size) or tsr.size < 2 or pitch.size < 2:
+        raise ShapeError(f"cp is {cp.shape}, axes are ({tsr.size}, {pitch.size}); need at least 2 x 2")
+    cp_max, tsr_opt, pitch_opt = surface.cp_max
+    ticks = np.asarray(MaxNLocator(max(levels, 2)).tick_values(0.0, cp_max), dtype=np.float64)
+    bounds = ticks[ticks >= 0.0]
+    fig = Figure(figsize=(6.4, 4.6), layout="constrained")
+    ax = fig.add_subplot()
+    filled = ax.contourf(tsr, pitch, cp.T, levels=bounds, cmap="viridis", extend="min")
+    lines = ax.contour(tsr, pitch, cp.T, levels=bounds[1::2], colors="k", linewidths=0.4)
+    ax.clabel(lines, fmt="%.2f", fontsize=7)
+    fig.colorbar(filled, ax=ax, label="power coefficient $C_p$ [-]")
+    ax.plot([tsr_opt], [pitch_opt], marker="*", color="C3", ms=14, mec="w", ls="none")
+    ax.annotate(
+        f"$C_{{p,max}}$ = {cp_max:.3f}\n$\\lambda$ = {tsr_opt:g}, $\\beta$ = {pitch_opt:g} deg",
+        (tsr_opt, pitch_opt),
+        xytext=(10, 10),
+        textcoords="offset points",
+        fontsize=8,
+        bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8, "lw": 0},
+    )
+    ax.set_xlabel("tip-speed ratio $\\lambda$ [-]")
+    ax.set_ylabel("pitch $\\beta$ [deg]")
+    ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed:g} m/s", fontsize=10)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# state-plane trajectories (seed Fig. 3)
+
+
+def state_plane(
+    logs: Mapping[str, pl.DataFrame],
+    path: _Path,
+    *,
+    every: int = 50,
+    colour_by: Literal["actions", "positions"] = "actions",
+    wind: Literal["wind_filtered", "wind"] = "wind_filtered",
+) -> pathlib.Path:
+    """Trajectories in the state plane ``(u, omega)`` coloured by the controller's actions.
+
+    One column per controller, one point every ``every`` steps (the seed plots one in fifty).
+    Top row coloured by pitch, bottom row by generator torque. With ``colour_by="actions"``
+    (the seed's choice) the colours are the rates actually applied, ``pitch_rate`` (deg/s) and
+    ``torque_rate`` (kN m/s), on a symmetric diverging scale; with ``"positions"`` they are the
+    actuator positions ``pitch`` (deg) and ``torque`` (kN m). Each row shares one colour scale and
+    one colour bar, so the controllers compare directly.
+
+    Args:
+        logs: controller name -> step log (``turbo.plant.rollout(..., log=True)``), with columns
+            ``rotor_speed``, ``wind`` or ``wind_filtered``, and the colour columns.
+        path: the PNG to write.
+        every: keep one step in ``every``.
+        colour_by: ``"actions"`` (rates) or ``"positions"``.
+        wind: the wind on the x axis: the observed, filtered one (the agent's state) or the true one.
+    """
+    _nonempty(logs, "state_plane")
+    if every < 1:
+        raise InputError(f"every must be >= 1, got {every}")
+    if colour_by == "actions":
+        chans = [
+            ("pitch_rate", np.degrees(1.0), "pitch rate $d\\beta/dt$ [deg/s]"),
+            ("torque_rate", 1e-3, "torque rate $d\\tau_g/dt$ [kN m/s]"),
+        ]
+    elif colour_by == "positions":
+        chans = [
+            ("pitch", np.degrees(1.0), "pitch $\\beta$ [deg]"),
+            ("torque", 1e-3, "generator torque $\\tau_g$ [kN m]"),
+        ]
+    else:
+        raise InputError(f"colour_by must be 'actions' or 'positions', got {colour_by!r}")
+    thinned: dict[str, pl.DataFrame] = {}
+    for name, frame in logs.items():
+        _require(frame, [wind, "rotor_speed", chans[0][0], chans[1][0]], f"log {name!r}")
+        thinned[name] = frame.gather_every(every)
+
+    n = len(thinned)
+    fig = Figure(figsize=(3.6 * n + 1.2, 6.4), layout="constrained")
+    axes = fig.subplots(2, n, squeeze=False, sharex=True, sharey=True)
+    for row, (col, scale, label) in enumerate(chans):
+        values = [f[col].to_numpy() * scale for f in thinned.values()]
+        finite = np.concatenate([v[np.isfinite(v)] for v in values])
+        if colour_by == "actions":
+            vmax = float(np.max(np.abs(finite))) if finite.size else 1.0
+            vmax = vmax if vmax > 0.0 else 1.0
+            norm, cmap = Normalize(-vmax, vmax), "coolwarm"
+        else:
+            lo = float(finite.min()) if finite.size else 0.0
+            hi = float(finite.max()) if finite.size else 1.0
+            norm, cmap = Normalize(lo, hi if hi > lo else lo + 1.0), "viridis"
+        mappable = None
+        for j, ((name, frame), c) in enumerate(zip(thinned.items(), values)):
+            ax: Axes = axes[row, j]
+            x, y = frame[wind].to_numpy(), frame["rotor_speed"].to_numpy()
+            mappable = ax.scatter(x, y, c=c, cmap=cmap, norm=norm, s=22, edgecolors="k", linewidths=0.3)
+            ax.grid(alpha=0.3)
+            if row == 0:
+                ax.set_title(name, fontsize=10)
+            if row == 1:
+                xlabel = "filtered wind $u_f$" if wind == "wind_filtered" else "wind $u_\\infty$"
+                ax.set_xlabel(xlabel + " [m/s]")
+            if j == 0:
+                ax.set_ylabel("rotor speed $\\omega$ [rad/s]")
+        assert mappable is not None
+        fig.colorbar(mappable, ax=list(axes[row, :]), label=label)
+    if colour_by == "actions":
+        what = "actions (pitch rate, torque rate)"
+    else:
+        what = "actuator positions (pitch, torque)"
+    title = f"State-plane trajectories, one point every {every} steps, coloured by the {what}"
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# loads per blade node (seed Fig. 4)
+
+
+def loads_per_node(
+    nodes: Mapping[str, pl.DataFrame],
+    path: _Path,
+    *,
+    style: Literal["line", "bar"] = "line",
+    radius: str = "r",
+    normal: str = "np",
+    tangential: str = "tp",
+) -> pathlib.Path:
+    """Normal and tangential load per unit length along the blade, one series per controller.
+
+    The seed's Fig. 4 ("no control", "PI", "BO", "DDPG"; whatever keys are given, in their order).
+    The frames are per-node tables such as ``OperatingPoint.nodes`` / ``BladeLoads.nodes``, or
+    their episode means: radius (m) and the loads normal to and tangential to the rotor plane
+    (N/m, shown in kN/m).
+
+    Args:
+        nodes: controller name -> per-node frame.
+        path: the PNG to write.
+        style: ``"line"`` (markers joined along r) or ``"bar"`` (grouped bars at each node, as the seed).
+        radius, normal, tangential: column names.
+    """
+    _nonempty(nodes, "loads_per_node")
+    if style not in ("line", "bar"):
+        raise InputError(f"style must be 'line' or 'bar', got {style!r}")
+    for name, frame in nodes.items():
+        _require(frame, [radius, normal, tangential], f"nodes {name!r}")
+    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=True)
+    n = len(nodes)
+    gaps = [float(np.min(np.diff(np.sort(f[radius].to_numpy())))) for f in nodes.values() if f.height > 1]
+    spacing = min(gaps, default=1.0)
+    width = 0.8 * spacing / n
+    panels = (
+        (axes[0], normal, "normal load $F_N$ [kN/m]"),
+        (axes[1], tangential, "tangential load $F_T$ [kN/m]"),
+    )
+    for ax, col, label in panels:
+        for i, (name, frame) in enumerate(nodes.items()):
+            r = frame[radius].to_numpy()
+            f = frame[col].to_numpy() / 1e3
+            if style == "line":
+                ax.plot(r, f, marker="o", ms=4, color=f"C{i}", label=name)
+            else:
+                ax.bar(r + (i - (n - 1) / 2) * width, f, width=width, color=f"C{i}", label=name)
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[1].set_xlabel("blade radius $r$ [m] (hub to tip)")
+    axes[0].set_title("Loads per unit length at each blade node", fontsize=10)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# learning curves
+
+
+def learning_curves(
+    history: pl.DataFrame, path: _Path, *, band: Literal["minmax", "std"] = "minmax"
+) -> pathlib.Path:
+    """Episode return vs episode for each agent: the mean over training seeds with a band.
+
+    Args:
+        history: columns ``agent``, ``train_seed``, ``episode``, ``return``; one row per
+            (agent, seed, episode).
+        path: the PNG to write.
+        band: ``"minmax"`` (min to max over seeds) or ``"std"`` (mean +- one standard deviation).
+    """
+    _require(history, ["agent", "train_seed", "episode", "return"], "history")
+    if history.height == 0:
+        raise InputError("history is empty")
+    if band not in ("minmax", "std"):
+        raise InputError(f"band must be 'minmax' or 'std', got {band!r}")
+    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    for i, agent in enumerate(history["agent"].unique(maintain_order=True).to_list()):
+        stats = (
+            history.filter(pl.col("agent") == agent)
+            .group_by("episode")
+            .agg(
+                pl.col("return").mean().alias("mean"),
+                pl.col("return").min().alias("min"),
+                pl.col("return").max().alias("max"),
+                pl.col("return").std(ddof=0).fill_null(0.0).alias("std"),
+                pl.col("train_seed").n_unique().alias("seeds"),
+            )
+            .sort("episode")
+        )
+        x = stats["episode"].to_numpy()
+        m = stats["mean"].to_numpy()
+        lo, hi = (stats["min"].to_numpy(), stats["max"].to_numpy()) if band == "minmax" else (
+            m - stats["std"].to_numpy(),
+            m + stats["std"].to_numpy(),
+        )
+        seeds = history.filter(pl.col("agent") == agent)["train_seed"].n_unique()
+        ax.plot(x, m, color=f"C{i}", label=f"{agent} ({seeds} seed{'s' if seeds != 1 else ''})")
+        ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.2, lw=0)
+    ax.set_xlabel("episode [-]")
+    ax.set_ylabel("episode return [-]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    band_name = "min-max" if band == "minmax" else "+-1 std"
+    ax.set_title(f"Learning curves: mean over training seeds, band {band_name}", fontsize=10)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# Pareto front
+
+
+def nondominated(power: npt.ArrayLike, load: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+    """Mask of the points no other point dominates (maximise power, minimise load).
+
+    Point ``j`` dominates ``i`` when ``power[j] >= power[i]`` and ``load[j] <= load[i]`` with at
+    least one strict. Duplicates do not dominate each other (both are kept). Points with a
+    non-finite coordinate are never on the front and dominate nothing.
+
+    Args:
+        power: ``(n,)`` values to maximise.
+        load: ``(n,)`` values to minimise.
+
+    Returns:
+        ``(n,)`` bool.
+    """
+    p = np.asarray(power, dtype=np.float64)
+    q = np.asarray(load, dtype=np.float64)
+    if p.ndim != 1 or p.shape != q.shape:
+        raise ShapeError(f"power and load must be 1-D of one length, got {p.shape} and {q.shape}")
+    finite = np.isfinite(p) & np.isfinite(q)
+    # [i, j]: j compared to i
+    ge = p[None, :] >= p[:, None]
+    le = q[None, :] <= q[:, None]
+    strict = (p[None, :] > p[:, None]) | (q[None, :] < q[:, None])
+    dominated = (ge & le & strict & finite[None, :]).any(axis=1)
+    mask: npt.NDArray[np.bool_] = finite & ~dominated
+    return mask
+
+
+def pareto_front(
+    points: pl.DataFrame, path: _Path, *, load_label: str = "load measure [-]"
+) -> pathlib.Path:
+    """Mean power vs a load measure, one colour per controller, its non-dominated points joined.
+
+    Each controller's front (:func:`nondominated`, maximising power and minimising load) is
+    joined in order of load and labelled by its ``weight_loads``; dominated points are drawn hollow.
+
+    Args:
+        points: columns ``controller``, ``weight_loads``, ``mean_power`` (W), ``load``.
+        path: the PNG to write.
+        load_label: x-axis label, with the load measure's unit.
+    """
+    _require(points, ["controller", "weight_loads", "mean_power", "load"], "points")
+    if points.height == 0:
+        raise InputError("points is empty")
+    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
+    ax = fig.add_subplot()
+    for i, name in enumerate(points["controller"].unique(maintain_order=True).to_list()):
+        sub = points.filter(pl.col("controller") == name)
+        load = sub["load"].to_numpy().astype(np.float64)
+        power = sub["mean_power"].to_numpy().astype(np.float64) / 1e6
+        weight = sub["weight_loads"].to_numpy()
+        front = nondominated(power, load)
+        colour = f"C{i}"
+        ax.scatter(load[~front], power[~front], facecolors="none", edgecolors=colour, s=30)
+        order = np.argsort(load[front], kind="stable")
+        lf, pf, wf = load[front][order], power[front][order], weight[front][order]
+        ax.plot(lf, pf, "o-", color=colour, ms=6, label=f"{name} (front)")
+        for x, y, w in zip(lf, pf, wf):
+            ax.annotate(
+                f"w={float(w):g}", (x, y), xytext=(5, 4), textcoords="offset points", fontsize=7, color=colour
+            )
+    ax.margins(0.1)  # room for the weight labels
+    ax.set_xlabel(load_label)
+    ax.set_ylabel("mean electrical power $\\langle P_g \\rangle$ [MW]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Power vs loads: non-dominated points joined, labelled by the load weight", fontsize=10)
+    return _save(fig, path)
