@@ -13,7 +13,7 @@ import pytest
 import turbo
 
 ROOT = pathlib.Path(__file__).parents[1]
-MODULES = ["turbo", "turbo.bem", "turbo.errors", "turbo.cli", "turbo.plant", "turbo.envs", "turbo.agents.bo", "turbo.controllers", "turbo.plots"]
+MODULES = ["turbo", "turbo.bem", "turbo.errors", "turbo.cli", "turbo.plant", "turbo.envs", "turbo.agents.bo", "turbo.controllers", "turbo.plots", "turbo.analysis.rainflow", "turbo.analysis.stats", "turbo.analysis.tables", "turbo.experiments.config", "turbo.experiments.evaluate", "turbo.experiments.sweep"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -70,7 +70,7 @@ import torch
 import torch.nn.functional as F
 from gymnasium.vector import VectorEnv
 from torch import nn
-from tqdm.auto import tqdm  # type: ignore[import-untyped]  # types-tqdm is not installed
+from tqdm.auto import tqdm
 
 from turbo.agents.episode_log import EpisodeLog, write_atomic
 from turbo.errors import ConfigError, NonFiniteError, ShapeError, TurboFileError

@@ -1,0 +1,1 @@
+"""The seed's experiments: versioned configs, training and evaluation runs, sweeps, reports."""

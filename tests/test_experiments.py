@@ -1,0 +1,162 @@
+"""The reproduction pipeline: configs, evaluation summaries, sweeps on a process pool and Ray,
+and a tiny `turbo reproduce` end to end through the CLI."""
+
+from __future__ import annotations
+
+import pathlib
+from fractions import Fraction
+
+import numpy as np
+import polars as pl
+import pytest
+from click.testing import CliRunner
+
+from turbo.cli import main
+from turbo.errors import ConfigError
+from turbo.experiments.config import load_config
+from turbo.experiments.evaluate import evaluate_policy, make_spec
+from turbo.experiments.reproduce import evaluate_task
+from turbo.experiments.sweep import Task, run_tasks
+from turbo.plant import rollout
+
+TINY = """
+version = 1
+name = "tiny_{case}"
+title = "Tiny case {case}"
+
+[env]
+case = "{case}"
+aero = "{aero}"
+episode_steps = 120
+
+[seeds]
+train = [0]
+evaluate = [500]
+
+[bo]
+episodes = 3
+n_initial = 2
+
+[ddpg]
+total_episodes = 2
+num_envs = 2
+learning_starts = 60
+batch_size = 32
+observe = ["pitch", "torque"]
+
+{sweep}
+
+[quick]
+train = [0]
+evaluate = [500]
+bo_episodes = 3
+ddpg_episodes = 2
+sweep_load_weight = [0.0, 1.0]
+"""
+
+
+def tiny(tmp_path: pathlib.Path, case: str) -> pathlib.Path:
+    path = tmp_path / f"tiny_{case}.toml"
+    sweep = "[sweep]\nload_weight = [0.0, 1.0]" if case == "B" else ""
+    path.write_text(TINY.format(case=case, aero="bem" if case == "B" else "surface", sweep=sweep))
+    return path
+
+
+def test_shipped_configs_hold_the_seeds_settings() -> None:
+    for name, case in (("case_a", "A"), ("case_b", "B")):
+        cfg = load_config(name)
+        assert cfg.case == case and cfg.env["episode_steps"] == 4000 and cfg.env["dt"] == 0.025
+        assert cfg.env["wind_mean"] == 10.5 and cfg.env["noise_sigma"] == 0.1
+        assert cfg.bo.episodes == 40 and cfg.ddpg["total_episodes"] == 40
+        assert len(cfg.train_seeds) == 5 and not set(cfg.train_seeds) & set(cfg.eval_seeds)
+    assert load_config("case_b").env["aero"] == "bem" and load_config("case_b").sweep_load_weight
+
+
+def test_bad_configs(tmp_path: pathlib.Path) -> None:
+    with pytest.raises(ConfigError, match="no experiment config"):
+        load_config("case_z")
+    bad = tmp_path / "bad.toml"
+    bad.write_text('version = 1\n[env]\ncase = "A"\n[seeds]\ntrain = [0, 1]\nevaluate = [1]\n')
+    with pytest.raises(ConfigError, match="also training seeds"):
+        load_config(bad)
+    bad.write_text('version = 2\n')
+    with pytest.raises(ConfigError, match="version must be 1"):
+        load_config(bad)
+    bad.write_text('version = 1\n[env]\ncase = "A"\n[seeds]\ntrain = [0]\nevaluate = [9]\n[bo]\nepisods = 3\n')
+    with pytest.raises(ConfigError, match="unknown keys in \\[bo\\]"):
+        load_config(bad)
+    with pytest.raises(ConfigError, match="overlap"):
+        load_config("case_a").with_seeds(1001)
+
+
+def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path) -> None:
+    # One summary definition for every controller; it agrees with the native rollout's.
+    env = {"case": "A", "episode_steps": 400}
+    summary = evaluate_task(env, "baseline", [7, 8], str(tmp_path / "b.parquet"))
+    native, _ = rollout(make_spec(env), "baseline", [7, 8])
+    for ours, theirs in [("total_reward", "total_reward"), ("mean_power", "mean_power"), ("mean_tsr", "mean_tsr"),
+                         ("delta_kinetic_energy", "delta_kinetic_energy"), ("torque_travel", "torque_travel"),
+                         ("pitch_saturated_steps", "pitch_saturated_steps")]:
+        np.testing.assert_allclose(summary[ours].to_numpy(), native[theirs].to_numpy(), rtol=1e-9, atol=1e-6)
+    # The Cp_max bound uses the steps' end samples, the native one their starts: close, not equal.
+    np.testing.assert_allclose(summary["cp_max_bound"].to_numpy(), native["cp_max_bound"].to_numpy(), rtol=2e-3)
+    logs = pl.read_parquet(tmp_path / "b.parquet")
+    assert logs.height == 800 and set(logs["eval_seed"].unique()) == {7, 8}
+
+
+def test_no_control_holds_the_actuators() -> None:
+    logs, summary = evaluate_policy({"case": "A", "episode_steps": 50}, lambda o, f: np.zeros((o.shape[0], 2)),
+                                    [3], label="no control")
+    assert summary["pitch_travel_deg"][0] == 0.0 and summary["torque_travel"][0] == 0.0
+    assert logs["action_pitch"].abs().max() == 0.0
+
+
+def test_process_pool_and_ray_run_tasks() -> None:
+    tasks = [Task("fractions:Fraction", {"numerator": k, "denominator": 4}) for k in range(4)]
+    want = [Fraction(k, 4) for k in range(4)]
+    assert run_tasks(tasks, backend="process", max_workers=2) == want
+    pytest.importorskip("ray", reason="the ray extra is part of the test install; CI has it")
+    assert run_tasks(tasks, backend="ray") == want
+    with pytest.raises(ConfigError, match="backend"):
+        run_tasks(tasks, backend="dask")
+    with pytest.raises(ConfigError, match="module:function"):
+        run_tasks([Task("hypot")], backend="serial")
+
+
+@pytest.mark.slow
+def test_reproduce_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
+    out = tmp_path / "out"
+    args = ["reproduce", "--out", str(out), "--config", str(tiny(tmp_path, "A")), "--config", str(tiny(tmp_path, "B")),
+            "--workers", "2"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    report = (out / "REPORT.md").read_text()
+    for needle in ("Table A", "Table B", "beside the seed's own numbers", "What the seed leaves out",
+                   "Cp_max bound", "Fy and Fz", "Sign of the deltas", "figures/power_curve.png"):
+        assert needle in report
+    for fig in ("power_curve", "cp_contour", "tiny_A_state_plane", "tiny_B_loads", "tiny_A_learning", "tiny_B_pareto"):
+        assert (out / "figures" / f"{fig}.png").stat().st_size > 5000
+    summaries = pl.read_parquet(out / "tiny_B" / "summaries.parquet")
+    assert set(summaries["controller"]) == {"no control", "baseline", "pi", "bo", "ddpg"}
+    assert (summaries["mean_abs_fy"] > 0).all()
+    # A rerun reuses every finished task, and `turbo report` rebuilds the report alone.
+    stamp = (out / "tiny_A" / "eval" / "bo_0.parquet").stat().st_mtime_ns
+    assert CliRunner().invoke(main, args).exit_code == 0
+    assert (out / "tiny_A" / "eval" / "bo_0.parquet").stat().st_mtime_ns == stamp
+    (out / "REPORT.md").unlink()
+    assert CliRunner().invoke(main, ["report", "--out", str(out)]).exit_code == 0
+    assert (out / "REPORT.md").exists()
+
+
+def test_cli_exit_codes(tmp_path: pathlib.Path) -> None:
+    runner = CliRunner()
+    assert runner.invoke(main, ["reproduce", "--config", "case_z", "--out", str(tmp_path)]).exit_code == 2
+    assert runner.invoke(main, ["report", "--out", str(tmp_path / "nothing")]).exit_code == 2
+    r = runner.invoke(main, ["wind", "--seed", "3", "--csv", str(tmp_path / "w.csv")])
+    assert r.exit_code == 0 and "TI" in r.output and (tmp_path / "w.csv").exists()
+    assert runner.invoke(main, ["wind", "--duration", "-1"]).exit_code == 2
+    r = runner.invoke(main, ["evaluate", "pi", "--seed", "5", "--out", str(tmp_path)])
+    assert r.exit_code == 0 and "capture_fraction" in r.output
+    assert runner.invoke(main, ["evaluate", "linear", "--out", str(tmp_path)]).exit_code == 2
+    for command in ("reproduce", "train", "evaluate", "surface", "wind", "report"):
+        assert runner.invoke(main, [command, "--help"]).exit_code == 0
