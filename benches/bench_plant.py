@@ -76,7 +76,8 @@ def main() -> None:
     rows: list[tuple[str, float]] = []
     rows.append(("turbo native rollout, lookup aero, all cores", rate(lambda: rollout(lookup, "baseline", seeds), 4000 * len(seeds))))
     rows.append(("turbo native rollout, lookup aero, one core", rate(lambda: rollout(lookup, "baseline", [0]), 4000)))
-    rows.append(("turbo native rollout, BEM-coupled, all cores", rate(lambda: rollout(bem, "baseline", seeds[:CORES]), 4000 * CORES, repeats=2)))
+    rows.append(("turbo native rollout, BEM-coupled, all cores", rate(lambda: rollout(bem, "baseline", seeds[: 2 * CORES]), 8000 * CORES)))
+    rows.append(("turbo native rollout, BEM-coupled, one core", rate(lambda: rollout(bem, "baseline", [0]), 4000)))
     for n in (1, 1024):
         env = BatchEnv(lookup, num_envs=n, seed=0)
         env.reset(seed=0)

@@ -115,7 +115,7 @@ def test_process_pool_and_ray_run_tasks() -> None:
     tasks = [Task("fractions:Fraction", {"numerator": k, "denominator": 4}) for k in range(4)]
     want = [Fraction(k, 4) for k in range(4)]
     assert run_tasks(tasks, backend="process", max_workers=2) == want
-    pytest.importorskip("ray", reason="the ray extra is part of the test install; CI has it")
+    # The test install has the ray extra: a local Ray instance runs the same tasks.
     assert run_tasks(tasks, backend="ray") == want
     with pytest.raises(ConfigError, match="backend"):
         run_tasks(tasks, backend="dask")

@@ -6,6 +6,7 @@ rebuilds the report of a finished (or partly finished) run without training agai
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import pathlib
@@ -16,7 +17,7 @@ import numpy as np
 import polars as pl
 
 from turbo.analysis import tables
-from turbo.experiments.config import ExperimentConfig, load_config
+from turbo.experiments.config import BOSettings, ExperimentConfig, load_config
 
 __all__ = ["load_results", "write_report"]
 
@@ -31,14 +32,14 @@ def load_results(out: pathlib.Path) -> tuple[list[ExperimentConfig], dict[str, d
         meta = json.loads(cfg_path.read_text())
         source = meta.get("source") or meta["name"]
         base = load_config(source if pathlib.Path(source).is_file() else meta["name"])
-        cfg = base.__class__(
-            **{
-                **{f: getattr(base, f) for f in base.__dataclass_fields__},
-                "env": meta["env"],
-                "train_seeds": tuple(meta["train_seeds"]),
-                "eval_seeds": tuple(meta["eval_seeds"]),
-                "sweep_load_weight": tuple(meta["sweep_load_weight"]),
-            }
+        cfg = dataclasses.replace(
+            base,
+            env=meta["env"],
+            train_seeds=tuple(meta["train_seeds"]),
+            eval_seeds=tuple(meta["eval_seeds"]),
+            bo=BOSettings(**meta["bo"]),
+            ddpg=meta["ddpg"],
+            sweep_load_weight=tuple(meta["sweep_load_weight"]),
         )
         root = cfg_path.parent
         frames = {"summaries": pl.read_parquet(root / "summaries.parquet")}
@@ -85,12 +86,18 @@ def _figures(out: pathlib.Path, cfgs: Sequence[ExperimentConfig]) -> list[tuple[
         for label, file in (("PI", "pi.parquet"), ("BO", f"bo_{t0}.parquet"), ("DDPG", f"ddpg_{t0}.parquet")):
             path = root / "eval" / file
             if path.exists():
+                # Colour by the applied rates (after the actuators' limits), from the positions.
                 log = pl.read_parquet(path).filter(pl.col("eval_seed") == e0)
-                logs[label] = log.rename({"action_pitch": "pitch_rate", "action_torque": "torque_rate"}).with_columns(
-                    pl.col("pitch_rate") * math.radians(8.0), pl.col("torque_rate") * 15_000.0
+                dt = float(log["time"][1] - log["time"][0]) if log.height > 1 else 1.0
+                logs[label] = log.with_columns(
+                    (pl.col("pitch").diff().fill_null(pl.col("pitch").first() - pl.col("initial_pitch").first()) / dt)
+                    .alias("pitch_rate"),
+                    (pl.col("torque").diff().fill_null(pl.col("torque").first() - pl.col("initial_torque").first()) / dt)
+                    .alias("torque_rate"),
                 )
         if logs:
-            made.append((f"{cfg.title}: trajectories in the state plane (wind seed {e0}), coloured by the actions",
+            made.append((f"{cfg.title}: trajectories in the state plane (wind seed {e0}), coloured by the applied "
+                         "pitch and torque rates",
                          str(plots.state_plane(logs, fig_dir / f"{cfg.name}_state_plane.png").relative_to(out))))
         summaries = pl.read_parquet(root / "summaries.parquet")
         nodes: dict[str, pl.DataFrame] = {}
