@@ -458,6 +458,26 @@ impl EnvSpec {
         }
         v
     }
+    /// Rotor radius, m.
+    #[getter]
+    fn radius(&self) -> f64 {
+        self.inner.plant.aero.radius_m()
+    }
+    /// Air density, kg/m^3.
+    #[getter]
+    fn air_density(&self) -> f64 {
+        self.inner.plant.params.air_density_kg_m3
+    }
+    /// Drivetrain inertia on the low-speed shaft, kg m^2.
+    #[getter]
+    fn total_inertia(&self) -> f64 {
+        self.inner.plant.params.total_inertia_kg_m2()
+    }
+    /// Generator efficiency.
+    #[getter]
+    fn generator_efficiency(&self) -> f64 {
+        self.inner.plant.params.generator_efficiency
+    }
     /// Maximum generator torque, N m (the torque channel's upper bound).
     #[getter]
     fn max_torque(&self) -> f64 {
