@@ -93,7 +93,7 @@ def reproduce(quick: bool, n_seeds: int | None, out_dir: pathlib.Path, configs: 
     on held-out winds, and write tables, figures and REPORT.md into --out."""
     from turbo.experiments.config import load_config
     from turbo.experiments.report import write_report
-    from turbo.experiments.reproduce import run_experiment
+    from turbo.experiments.reproduce import run_experiments
 
     try:
         cfgs = [load_config(c) for c in configs]
@@ -103,10 +103,13 @@ def reproduce(quick: bool, n_seeds: int | None, out_dir: pathlib.Path, configs: 
     except TurboError as e:
         _fail_on_input(e)
     t0 = time.perf_counter()
-    results = {}
     for cfg in cfgs:
         click.echo(f"{cfg.title}: {len(cfg.train_seeds)} training seeds, {len(cfg.eval_seeds)} held-out winds")
-        results[cfg.name] = run_experiment(cfg, out_dir, backend=backend, max_workers=workers, ray_address=ray_address)
+    try:
+        results = run_experiments(cfgs, out_dir, backend=backend, max_workers=workers, ray_address=ray_address)
+    except TurboError as e:
+        click.echo(f"error: a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)", err=True)
+        sys.exit(1)
     report = write_report(out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick)
     click.echo(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
 

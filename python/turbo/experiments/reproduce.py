@@ -32,18 +32,10 @@ from turbo.experiments.evaluate import evaluate_policy, zero_policy
 from turbo.experiments.sweep import Task, run_tasks
 from turbo.experiments.train import bo_gains, ddpg_winds, reference_forces
 
-__all__ = ["Stage", "evaluate_task", "run_experiment"]
+__all__ = ["evaluate_task", "run_experiment", "run_experiments"]
 
 #: Controllers in the order of the tables.
 CONTROLLERS = ("no control", "baseline", "pi", "bo", "ddpg")
-
-
-@dataclasses.dataclass(frozen=True)
-class Stage:
-    """Where a run stands, for progress messages."""
-
-    name: str
-    tasks: int
 
 
 def _slug(label: str) -> str:
@@ -121,21 +113,17 @@ def _bo_task(env: Mapping[str, Any], cfg: ExperimentConfig, seed: int, out: path
     )
 
 
-def run_experiment(
-    cfg: ExperimentConfig,
-    out: pathlib.Path,
-    *,
-    backend: str = "process",
-    max_workers: int | None = None,
-    ray_address: str | None = None,
-    progress: bool = True,
-) -> dict[str, pl.DataFrame]:
-    """Trains, evaluates and summarises one experiment into ``out / cfg.name``.
+@dataclasses.dataclass
+class _Plan:
+    """One experiment's folders, environment and task lists."""
 
-    Returns:
-        ``summaries`` (one row per evaluation episode), ``learning`` (every training
-        episode's return) and, for experiments with a sweep, ``pareto``.
-    """
+    cfg: ExperimentConfig
+    root: pathlib.Path
+    env: dict[str, Any]
+    sweep: list[tuple[float, int]]
+
+
+def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
     root = out / cfg.name
     root.mkdir(parents=True, exist_ok=True)
     env = dict(cfg.env)
@@ -161,32 +149,33 @@ def run_experiment(
             indent=2,
         )
     )
+    # BO's Pareto sweep uses the first two training seeds.
+    sweep = [(w, t) for w in cfg.sweep_load_weight for t in cfg.train_seeds[:2]]
+    return _Plan(cfg, root, env, sweep)
 
-    def run(tasks: list[Task], description: str) -> list[Any]:
-        return run_tasks(tasks, backend=backend, max_workers=max_workers, ray_address=ray_address,
-                         progress=progress, description=description)
 
-    # Training: BO and DDPG per seed, and BO per load weight for the Pareto front.
-    tasks = [_bo_task(env, cfg, t, root / "bo" / f"seed_{t}") for t in cfg.train_seeds]
-    tasks += [
+def _training_tasks(p: _Plan) -> tuple[list[Task], list[Task]]:
+    """(DDPG tasks, BO tasks): BO per seed, then BO per load weight of the sweep."""
+    cfg, root, env = p.cfg, p.root, p.env
+    ddpg = [
         Task(
             "turbo.experiments.train:train_ddpg",
             {"env": env, "ddpg": cfg.ddpg, "train_seed": t, "out_dir": root / "ddpg" / f"seed_{t}"},
-            label=f"DDPG seed {t}",
+            label=f"{cfg.name} DDPG seed {t}",
         )
         for t in cfg.train_seeds
     ]
-    sweep_seeds = cfg.train_seeds[:2]
-    sweep = [(w, t) for w in cfg.sweep_load_weight for t in sweep_seeds]
-    tasks += [
-        _bo_task({**env, "load_weight": w}, cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}") for w, t in sweep
-    ]
-    histories = run(tasks, f"{cfg.name}: training")
-    n_bo = len(cfg.train_seeds)
+    bo = [_bo_task(env, cfg, t, root / "bo" / f"seed_{t}") for t in cfg.train_seeds]
+    bo += [_bo_task({**env, "load_weight": w}, cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}") for w, t in p.sweep]
+    return ddpg, bo
+
+
+def _learning(p: _Plan, ddpg: Sequence[pl.DataFrame], bo: Sequence[pl.DataFrame]) -> pl.DataFrame:
+    seeds = p.cfg.train_seeds
     learning = pl.concat(
         [
             h.select(pl.lit("bo").alias("agent"), pl.lit(t).alias("train_seed"), "episode", "return")
-            for h, t in zip(histories[:n_bo], cfg.train_seeds)
+            for h, t in zip(bo[: len(seeds)], seeds)
         ]
         + [
             h.select(
@@ -195,42 +184,104 @@ def run_experiment(
                 pl.col("episode").cast(pl.Int64),
                 pl.col("return").cast(pl.Float64),
             )
-            for h, t in zip(histories[n_bo : 2 * n_bo], cfg.train_seeds)
+            for h, t in zip(ddpg, seeds)
         ],
         how="vertical_relaxed",
     )
-    learning.write_parquet(root / "learning.parquet")
+    learning.write_parquet(p.root / "learning.parquet")
+    return learning
 
-    # Evaluation on the held-out winds.
+
+def _eval_tasks(p: _Plan) -> list[Task]:
+    """No control, baseline and PI; BO and DDPG per training seed; then the sweep's BO laws."""
+    cfg, root, env = p.cfg, p.root, p.env
     ev = root / "eval"
     seeds = list(cfg.eval_seeds)
-    jobs: list[Task] = []
-    for c in ("no control", "baseline", "pi"):
-        jobs.append(Task("turbo.experiments.reproduce:evaluate_task", {
-            "env": env, "controller": c, "seeds": seeds, "out_path": str(ev / f"{_slug(c)}.parquet")}))
+    target = "turbo.experiments.reproduce:evaluate_task"
+
+    def job(controller: str, path: pathlib.Path, **kw: Any) -> Task:
+        return Task(target, {"env": env, "controller": controller, "seeds": seeds, "out_path": str(path), **kw})
+
+    jobs = [job(c, ev / f"{_slug(c)}.parquet") for c in ("no control", "baseline", "pi")]
     for t in cfg.train_seeds:
-        jobs.append(Task("turbo.experiments.reproduce:evaluate_task", {
-            "env": env, "controller": "bo", "seeds": seeds, "train_seed": t,
-            "gains": bo_gains(root / "bo" / f"seed_{t}"), "out_path": str(ev / f"bo_{t}.parquet")}))
-        jobs.append(Task("turbo.experiments.reproduce:evaluate_task", {
-            "env": env, "controller": "ddpg", "seeds": seeds, "train_seed": t,
-            "checkpoint": str(root / "ddpg" / f"seed_{t}" / "checkpoint.pt"),
-            "out_path": str(ev / f"ddpg_{t}.parquet")}))
-    for w, t in sweep:
-        jobs.append(Task("turbo.experiments.reproduce:evaluate_task", {
-            "env": {**env, "load_weight": w}, "controller": "bo", "seeds": seeds, "train_seed": t,
-            "gains": bo_gains(root / "sweep" / f"w_{w:g}" / f"seed_{t}"),
-            "out_path": str(ev / "sweep" / f"bo_w{w:g}_{t}.parquet")}))
-    results = run(jobs, f"{cfg.name}: evaluation")
-    n_main = 3 + 2 * len(cfg.train_seeds)
+        jobs.append(job("bo", ev / f"bo_{t}.parquet", train_seed=t, gains=bo_gains(root / "bo" / f"seed_{t}")))
+        jobs.append(job("ddpg", ev / f"ddpg_{t}.parquet", train_seed=t,
+                        checkpoint=str(root / "ddpg" / f"seed_{t}" / "checkpoint.pt")))
+    for w, t in p.sweep:
+        jobs.append(Task(target, {"env": {**env, "load_weight": w}, "controller": "bo", "seeds": seeds,
+                                  "train_seed": t, "gains": bo_gains(root / "sweep" / f"w_{w:g}" / f"seed_{t}"),
+                                  "out_path": str(ev / "sweep" / f"bo_w{w:g}_{t}.parquet")}))
+    return jobs
+
+
+def _evaluation(p: _Plan, results: Sequence[pl.DataFrame]) -> dict[str, pl.DataFrame]:
+    n_main = 3 + 2 * len(p.cfg.train_seeds)
     summaries = pl.concat(results[:n_main], how="vertical_relaxed")
-    summaries.write_parquet(root / "summaries.parquet")
-    out_frames = {"summaries": summaries, "learning": learning}
-    if sweep:
+    summaries.write_parquet(p.root / "summaries.parquet")
+    frames = {"summaries": summaries}
+    if p.sweep:
         pareto = pl.concat(
-            [r.with_columns(pl.lit(w).alias("weight_loads")) for r, (w, _) in zip(results[n_main:], sweep)],
+            [r.with_columns(pl.lit(w).alias("weight_loads")) for r, (w, _) in zip(results[n_main:], p.sweep)],
             how="vertical_relaxed",
         )
-        pareto.write_parquet(root / "pareto.parquet")
-        out_frames["pareto"] = pareto
-    return out_frames
+        pareto.write_parquet(p.root / "pareto.parquet")
+        frames["pareto"] = pareto
+    return frames
+
+
+def run_experiments(
+    cfgs: Sequence[ExperimentConfig],
+    out: pathlib.Path,
+    *,
+    backend: str = "process",
+    max_workers: int | None = None,
+    ray_address: str | None = None,
+    progress: bool = True,
+) -> dict[str, dict[str, pl.DataFrame]]:
+    """Trains, evaluates and summarises experiments into ``out / cfg.name``.
+
+    All experiments' training runs share one pool, the long DDPG runs first, and then all
+    evaluations share one, so that no worker idles while another experiment has work.
+
+    Returns:
+        Per experiment: ``summaries`` (one row per evaluation episode), ``learning`` (every
+        training episode's return) and, for experiments with a sweep, ``pareto``.
+    """
+    plans = [_prepare(c, out) for c in cfgs]
+
+    def run(tasks: list[Task], description: str) -> list[Any]:
+        return run_tasks(tasks, backend=backend, max_workers=max_workers, ray_address=ray_address,
+                         progress=progress, description=description)
+
+    split = [_training_tasks(p) for p in plans]
+    ddpg_tasks = [t for d, _ in split for t in d]
+    bo_tasks = [t for _, b in split for t in b]
+    trained = run(ddpg_tasks + bo_tasks, "training")
+    ddpg_out, bo_out = trained[: len(ddpg_tasks)], trained[len(ddpg_tasks) :]
+    results: dict[str, dict[str, pl.DataFrame]] = {}
+    i = j = 0
+    for p, (d, b) in zip(plans, split):
+        results[p.cfg.name] = {"learning": _learning(p, ddpg_out[i : i + len(d)], bo_out[j : j + len(b)])}
+        i, j = i + len(d), j + len(b)
+    evals = [_eval_tasks(p) for p in plans]
+    evaluated = run([t for e in evals for t in e], "evaluation")
+    k = 0
+    for p, e in zip(plans, evals):
+        results[p.cfg.name].update(_evaluation(p, evaluated[k : k + len(e)]))
+        k += len(e)
+    return results
+
+
+def run_experiment(
+    cfg: ExperimentConfig,
+    out: pathlib.Path,
+    *,
+    backend: str = "process",
+    max_workers: int | None = None,
+    ray_address: str | None = None,
+    progress: bool = True,
+) -> dict[str, pl.DataFrame]:
+    """`run_experiments` for one experiment."""
+    return run_experiments(
+        [cfg], out, backend=backend, max_workers=max_workers, ray_address=ray_address, progress=progress
+    )[cfg.name]
