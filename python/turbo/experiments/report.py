@@ -159,6 +159,38 @@ def _differences(cfgs: Sequence[ExperimentConfig], results: Mapping[str, Mapping
             "ends an episode slower than it started has borrowed that energy, which the summaries report "
             "(`delta_kinetic_energy`) beside the power."
         )
+    if a is not None:
+        per_seed = (
+            a.filter(pl.col("controller") == "ddpg")
+            .group_by("train_seed")
+            .agg(pl.col("total_reward").mean())
+            .sort("train_seed")
+        )
+        pi_return = _mean(a.filter(pl.col("controller") == "pi"), "total_reward")
+        if per_seed.height:
+            better = int((per_seed["total_reward"] > pi_return).sum())
+            returns = ", ".join(f"{v:.0f}" for v in per_seed["total_reward"].to_list())
+            lines.append(
+                f"- **DDPG's spread.** On case A, {better} of {per_seed.height} DDPG training seeds beat the PI's "
+                f"held-out return ({pi_return:.0f}); the per-seed returns are {returns}. Runs that fail drive "
+                "the rotor to a stall within the 40 episodes. The seed reports a single run."
+            )
+    b = next((results[c.name]["summaries"] for c in cfgs if c.case == "B"), None)
+    if b is not None:
+        pi_b = b.filter(pl.col("controller") == "pi")
+        share = _mean(pi_b, "mean_power") / 5.0e6
+        powers = ", ".join(
+            f"{LABELS[c]} {_mean(b.filter(pl.col('controller') == c), 'mean_power') / 1e6:.2f} MW"
+            for c in ("bo", "ddpg")
+            if b.filter(pl.col("controller") == c).height
+        )
+        lines.append(
+            f"- **Case B's optimum sheds power.** r2 = P_g/P_rated − Σ|F_i|/F_ref,i with each force normalised "
+            f"by the PI's mean: the PI scores about {share:.2f} − 3 per step, and slowing the rotor removes more "
+            f"load penalty than it costs in power. Both agents find that ({powers}, against the PI's "
+            f"{_mean(pi_b, 'mean_power') / 1e6:.2f} MW); the seed's BO kept 2.8 MW. The load-weight sweep "
+            "(the Pareto figure) shows the trade-off; the weights are parameters of the config."
+        )
     lines.append(
         "- **Sign of the deltas.** Ours are (X − PI)/PI: a positive ΔP_g is a power gain. " + tables.SEED_DELTA_NOTE
     )
