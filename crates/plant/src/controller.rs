@@ -357,14 +357,15 @@ mod tests {
         let mut l = Linear {
             w: [1.0, 0.0, 0.0, 10.0],
             state_offset: [10.0, 1.0],
-            state_scale: [1.0, 0.1],
+            state_scale: [1.0, 0.5],
             setpoint_offset: [0.0, 1000.0],
             setpoint_scale: [0.5, 100.0],
         };
+        // Values exact in binary, so the comparisons can be exact.
         assert_eq!(l.setpoints(10.5, 1.0), [0.25, 1000.0]);
-        assert_eq!(l.setpoints(10.0, 1.1), [0.0, 2000.0]);
+        assert_eq!(l.setpoints(10.0, 1.5), [0.0, 2000.0]);
         let m = Measurement {
-            rotor_speed_rad_s: 1.1,
+            rotor_speed_rad_s: 1.5,
             pitch_rad: 0.1,
             generator_torque_nm: 1500.0,
             wind_m_s: 10.0,
