@@ -1,8 +1,9 @@
 //! `n` environments in struct-of-arrays form, stepped in parallel over rayon.
 //!
 //! Sub-envs live in blocks of up to [`LANES`] lanes; within a block every quantity is an array
-//! over lanes, and a step runs in two passes over the lanes (the plant; then measurement and outputs), so that
-//! the lanes' independent dependency chains overlap. Blocks step in parallel. Each lane does
+//! over lanes, and a step runs in two passes over the lanes (the plant; then measurement and
+//! outputs), so that the lanes' independent dependency chains overlap. Blocks step in parallel,
+//! and a one-block batch steps without the thread pool. Each lane does
 //! exactly the floating-point operations of a single [`Env`](crate::env::Env), so the batch
 //! equals single envs bit for bit (a test checks it).
 
