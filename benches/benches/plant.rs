@@ -8,9 +8,9 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, PolarFit, Rotor};
 use turbo_plant::aero::Aero;
-use turbo_plant::batch::{BatchEnv, BatchOutputs};
+use turbo_plant::batch::{BatchBuffers, BatchEnv};
 use turbo_plant::controller::Baseline;
-use turbo_plant::env::{EnvConfig, INFO_CHANNELS};
+use turbo_plant::env::EnvConfig;
 use turbo_plant::plant::PlantConfig;
 use turbo_plant::reward::{Reward, Tracking};
 use turbo_plant::rollout::rollout;
@@ -30,10 +30,7 @@ fn config(aero: Aero, cp_max: f64, tsr_opt: f64) -> Arc<EnvConfig> {
 fn bench(c: &mut Criterion) {
     let rotor = Arc::new(Rotor::nrel5mw(default_options(), PolarFit::CCBLADE).unwrap());
     let (tsr_opt, cp_max) = rotor.cp_optimum(0.0, 4.0, 11.0).unwrap();
-    let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
-    let pitch: Vec<f64> = (0..=60)
-        .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
-        .collect();
+    let (tsr, pitch) = turbo_bem::nrel5mw::lookup_grid();
     let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap());
     let lookup = config(
         Aero::Surface {
@@ -57,29 +54,12 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("BatchEnv step, lookup aerodynamics, all cores");
     for n in [1024, 8192] {
         let mut env = BatchEnv::new(Arc::clone(&lookup), n, 0).unwrap();
-        let m = INFO_CHANNELS.len();
         let actions = vec![0.0; 2 * n];
-        let (mut obs, mut rewards, mut terminated, mut truncated, mut info) = (
-            vec![0.0; 2 * n],
-            vec![0.0; n],
-            vec![false; n],
-            vec![false; n],
-            vec![0.0; m * n],
-        );
+        let mut out = BatchBuffers::for_batch(&env);
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(format!("{n} envs"), |b| {
             b.iter(|| {
-                env.step(
-                    black_box(&actions),
-                    &mut BatchOutputs {
-                        obs: &mut obs,
-                        rewards: &mut rewards,
-                        terminated: &mut terminated,
-                        truncated: &mut truncated,
-                        info: &mut info,
-                    },
-                )
-                .unwrap();
+                env.step(black_box(&actions), &mut out.outputs()).unwrap();
             });
         });
     }

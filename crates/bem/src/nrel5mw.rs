@@ -126,3 +126,13 @@ impl Rotor {
         )
     }
 }
+
+/// The grid of the plants' lookup surface: tsr 2..14 in steps of 0.05 and pitch -2..28 deg in
+/// steps of 0.5 deg (as radians). Both axes are uniform, so lookups need no search.
+pub fn lookup_grid() -> (Vec<f64>, Vec<f64>) {
+    let tsr = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
+    let pitch_rad = (0..=60)
+        .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
+        .collect();
+    (tsr, pitch_rad)
+}

@@ -5,8 +5,8 @@ use std::sync::Arc;
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, PolarFit, Rotor};
 use turbo_plant::aero::Aero;
-use turbo_plant::batch::{BatchEnv, BatchOutputs};
-use turbo_plant::env::{EnvConfig, INFO_CHANNELS};
+use turbo_plant::batch::{BatchBuffers, BatchEnv};
+use turbo_plant::env::EnvConfig;
 use turbo_plant::plant::PlantConfig;
 use turbo_plant::reward::{Reward, Tracking};
 use turbo_plant::wind::TurbulenceClass;
@@ -14,10 +14,7 @@ use turbo_plant::TurbineParams;
 
 fn main() {
     let rotor = Rotor::nrel5mw(default_options(), PolarFit::CCBLADE).unwrap();
-    let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
-    let pitch: Vec<f64> = (0..=60)
-        .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
-        .collect();
+    let (tsr, pitch) = turbo_bem::nrel5mw::lookup_grid();
     let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap());
     let aero = Aero::Surface {
         surface,
@@ -35,37 +32,20 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(1024);
     let mut env = BatchEnv::new(cfg, n, 0).unwrap();
-    let m = INFO_CHANNELS.len();
     let actions = vec![0.0; 2 * n];
-    let (mut obs, mut rewards, mut terminated, mut truncated, mut info) = (
-        vec![0.0; 2 * n],
-        vec![0.0; n],
-        vec![false; n],
-        vec![false; n],
-        vec![0.0; m * n],
-    );
+    let mut out = BatchBuffers::for_batch(&env);
     let t0 = std::time::Instant::now();
     let steps: usize = std::env::var("STEPS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(400);
     for _ in 0..steps {
-        env.step(
-            &actions,
-            &mut BatchOutputs {
-                obs: &mut obs,
-                rewards: &mut rewards,
-                terminated: &mut terminated,
-                truncated: &mut truncated,
-                info: &mut info,
-            },
-        )
-        .unwrap();
+        env.step(&actions, &mut out.outputs()).unwrap();
     }
     let s = t0.elapsed().as_secs_f64();
     println!(
         "{:.2} M steps/s, mean reward {}",
         (steps * n) as f64 / s / 1e6,
-        rewards.iter().sum::<f64>() / n as f64
+        out.rewards.iter().sum::<f64>() / n as f64
     );
 }

@@ -14,10 +14,7 @@ use turbo_plant::TurbineParams;
 
 fn main() {
     let rotor = Rotor::nrel5mw(default_options(), PolarFit::CCBLADE).unwrap();
-    let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
-    let pitch: Vec<f64> = (0..=60)
-        .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
-        .collect();
+    let (tsr, pitch) = turbo_bem::nrel5mw::lookup_grid();
     let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap());
     let plant = PlantConfig::new(
         TurbineParams::nrel5mw(),

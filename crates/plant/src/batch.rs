@@ -46,6 +46,41 @@ pub struct BatchOutputs<'a> {
     pub info: &'a mut [f64],
 }
 
+/// Owned output buffers sized for a batch, for Rust callers of [`BatchEnv::step`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BatchBuffers {
+    pub obs: Vec<f64>,
+    pub rewards: Vec<f64>,
+    pub terminated: Vec<bool>,
+    pub truncated: Vec<bool>,
+    /// `n * INFO_CHANNELS.len()`, in either [`InfoLayout`].
+    pub info: Vec<f64>,
+}
+
+impl BatchBuffers {
+    pub fn for_batch(env: &BatchEnv) -> Self {
+        let n = env.len();
+        Self {
+            obs: vec![0.0; n * env.config().obs_dim()],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            info: vec![0.0; n * INFO_CHANNELS.len()],
+        }
+    }
+
+    /// The buffers as the outputs of one step.
+    pub fn outputs(&mut self) -> BatchOutputs<'_> {
+        BatchOutputs {
+            obs: &mut self.obs,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            info: &mut self.info,
+        }
+    }
+}
+
 /// Up to [`LANES`] sub-envs, one array entry per lane.
 #[derive(Clone, Debug)]
 struct Block {

@@ -6,7 +6,7 @@ use std::sync::{Arc, OnceLock};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, OperatingPoint, PolarFit, Rotor};
 use turbo_plant::aero::{Aero, AeroScratch};
-use turbo_plant::batch::{BatchEnv, BatchOutputs, InfoLayout};
+use turbo_plant::batch::{BatchBuffers, BatchEnv, InfoLayout};
 use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
 use turbo_plant::env::{Env, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::plant::{Integrator, PlantConfig};
@@ -28,10 +28,7 @@ fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
         let rotor = Arc::new(Rotor::nrel5mw(default_options(), PolarFit::CCBLADE).unwrap());
-        let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
-        let pitch: Vec<f64> = (0..=60)
-            .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
-            .collect();
+        let (tsr, pitch) = turbo_bem::nrel5mw::lookup_grid();
         let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5).unwrap());
         let (tsr_opt, cp_max) = rotor.cp_optimum(0.0, 4.0, 11.0).unwrap();
         Fixture {
@@ -206,22 +203,10 @@ fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> 
         .collect();
     let d = cfg.obs_dim();
     let m = INFO_CHANNELS.len();
-    let (mut obs, mut rew, mut term, mut trunc, mut info) = (
-        vec![0.0; n * d],
-        vec![0.0; n],
-        vec![false; n],
-        vec![false; n],
-        vec![0.0; n * m],
-    );
+    let mut out = BatchBuffers::for_batch(&batch);
+    let mut out_c = BatchBuffers::for_batch(&by_channel);
     let mut single_obs = vec![0.0; d];
     let mut single_info = vec![0.0; m];
-    let (mut obs_c, mut rew_c, mut term_c, mut trunc_c, mut info_c) = (
-        vec![0.0; n * d],
-        vec![0.0; n],
-        vec![false; n],
-        vec![false; n],
-        vec![0.0; n * m],
-    );
     let mut resets = 0;
     for t in 0..steps {
         let actions: Vec<f64> = (0..2 * n)
@@ -230,32 +215,13 @@ fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> 
                 r => r as f64 / 5.0 - 1.2,
             })
             .collect();
-        batch
-            .step(
-                &actions,
-                &mut BatchOutputs {
-                    obs: &mut obs,
-                    rewards: &mut rew,
-                    terminated: &mut term,
-                    truncated: &mut trunc,
-                    info: &mut info,
-                },
-            )
-            .unwrap();
+        batch.step(&actions, &mut out.outputs()).unwrap();
         by_channel
-            .step_with(
-                &actions,
-                &mut BatchOutputs {
-                    obs: &mut obs_c,
-                    rewards: &mut rew_c,
-                    terminated: &mut term_c,
-                    truncated: &mut trunc_c,
-                    info: &mut info_c,
-                },
-                InfoLayout::ChannelMajor,
-            )
+            .step_with(&actions, &mut out_c.outputs(), InfoLayout::ChannelMajor)
             .unwrap();
-        assert_eq!(obs_c, obs);
+        let (obs, info) = (&out.obs, &out.info);
+        assert_eq!(out_c.obs, out.obs);
+        let info_c = &out_c.info;
         for i in 0..n {
             for k in 0..m {
                 assert_eq!(info_c[k * n + i].to_bits(), info[i * m + k].to_bits());
@@ -283,8 +249,11 @@ fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> 
                 bits(&single_info),
                 "info, env {i}, step {t}"
             );
-            assert_eq!(rew[i].to_bits(), o.reward.to_bits());
-            assert_eq!((term[i], trunc[i]), (o.terminated, o.truncated));
+            assert_eq!(out.rewards[i].to_bits(), o.reward.to_bits());
+            assert_eq!(
+                (out.terminated[i], out.truncated[i]),
+                (o.terminated, o.truncated)
+            );
             assert_eq!(batch.episode_wind(i).unwrap(), env.episode_wind());
             resets += usize::from(o.reset);
         }

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 use turbo_plant::controller::{Baseline, Controller, Linear, Measurement, SeedPi};
 use turbo_plant::env::EnvConfig;
@@ -110,17 +110,8 @@ pub struct NativePolicy {
 
 impl NativePolicy {
     fn measurements(&self, obs: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Measurement>> {
-        let n = self.controllers.len();
         let d = self.cfg.obs_dim();
-        if obs.shape() != [n, d] {
-            return Err(shape_error(format!(
-                "obs must have shape ({n}, {d}), got {:?}",
-                obs.shape()
-            )));
-        }
-        let o = obs
-            .as_slice()
-            .map_err(|_| shape_error("obs must be a C-contiguous float64 array"))?;
+        let o = crate::matrix("obs", obs, self.controllers.len(), d)?;
         let [cu, cw, cp, ct] = self.columns;
         let dt_s = self.cfg.plant.dt_s;
         o.chunks(d)

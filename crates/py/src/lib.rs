@@ -23,6 +23,24 @@ pub(crate) fn core<T, E: Into<CoreError>>(r: Result<T, E>) -> PyResult<T> {
     r.map_err(|e| e.into().into())
 }
 
+/// A C-contiguous float64 array of shape `(rows, cols)`, read as a slice; errors name `what`.
+pub(crate) fn matrix<'a>(
+    what: &str,
+    a: &'a numpy::PyReadonlyArray2<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<&'a [f64]> {
+    use numpy::PyUntypedArrayMethods;
+    if a.shape() != [rows, cols] {
+        return Err(errors::shape_error(format!(
+            "{what} must have shape ({rows}, {cols}), got {:?}",
+            a.shape()
+        )));
+    }
+    a.as_slice()
+        .map_err(|_| errors::shape_error(format!("{what} must be a C-contiguous float64 array")))
+}
+
 #[pymodule]
 mod _core {
     #[pymodule_export]

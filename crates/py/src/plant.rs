@@ -269,10 +269,7 @@ fn nrel5mw_aero() -> Result<&'static Nrel5mwAero, PlantError> {
         return Ok(a);
     }
     let rotor = Arc::new(Rotor::nrel5mw(default_options(), PolarFit::CCBLADE)?);
-    let tsr: Vec<f64> = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
-    let pitch: Vec<f64> = (0..=60)
-        .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
-        .collect();
+    let (tsr, pitch) = turbo_bem::nrel5mw::lookup_grid();
     let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5)?);
     let (tsr_opt, cp_max) = rotor.cp_optimum(0.0, 4.0, 11.0)?;
     // A concurrent first call may have won the race; both built the same thing.
@@ -584,15 +581,7 @@ impl BatchEnv {
                 obs.shape()
             )));
         }
-        if actions.shape() != [n, 2] {
-            return Err(shape_error(format!(
-                "actions must have shape ({n}, 2), got {:?}",
-                actions.shape()
-            )));
-        }
-        let a = actions
-            .as_slice()
-            .map_err(|_| shape_error("actions must be a C-contiguous float64 array"))?;
+        let a = crate::matrix("actions", &actions, n, 2)?;
         let mut obs = obs
             .try_readwrite()
             .map_err(|_| shape_error("obs is not writeable"))?;
