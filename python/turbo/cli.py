@@ -123,13 +123,11 @@ def reproduce(quick: bool, n_seeds: int | None, out_dir: pathlib.Path, configs: 
 def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathlib.Path) -> None:
     """Train one agent on one test case; results go to --out/<case>/<agent>/seed_<seed> (resumable)."""
     from turbo.experiments.config import load_config
-    from turbo.experiments.train import reference_forces, train_bo, train_ddpg
+    from turbo.experiments.train import resolved_env, train_bo, train_ddpg
 
     try:
         cfg = load_config("case_a" if case == "A" else "case_b")
-        env = dict(cfg.env)
-        if case == "B" and env.get("reference_forces") is None:
-            env["reference_forces"] = list(reference_forces(env, list(cfg.train_seeds)))
+        env = resolved_env(cfg)
         folder = out_dir / cfg.name / agent / f"seed_{seed}"
         if agent == "bo":
             hist = train_bo(env, train_seed=seed, episodes=episodes or cfg.bo.episodes, bound=cfg.bo.bound,
@@ -157,7 +155,7 @@ def evaluate(controller: str, case: str, gains: tuple[float, ...] | None, checkp
     """Evaluate one controller on given winds: step logs to parquet, a summary table on stdout."""
     from turbo.experiments.config import load_config
     from turbo.experiments.reproduce import evaluate_task
-    from turbo.experiments.train import reference_forces
+    from turbo.experiments.train import resolved_env
 
     label = {"none": "no control", "baseline": "baseline", "pi": "pi", "linear": "bo", "ddpg": "ddpg"}[controller]
     try:
@@ -166,9 +164,7 @@ def evaluate(controller: str, case: str, gains: tuple[float, ...] | None, checkp
         if controller == "ddpg" and checkpoint is None:
             raise click.BadParameter("controller ddpg needs --checkpoint")
         cfg = load_config("case_a" if case == "A" else "case_b")
-        env = dict(cfg.env)
-        if case == "B" and env.get("reference_forces") is None:
-            env["reference_forces"] = list(reference_forces(env, list(cfg.train_seeds)))
+        env = resolved_env(cfg)
         path = out_dir / f"evaluate_{cfg.name}_{controller}.parquet"
         path.unlink(missing_ok=True)
         summary = evaluate_task(env, label, list(seeds), str(path), gains=gains,

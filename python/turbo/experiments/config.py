@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import pathlib
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,7 +28,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["BOSettings", "ExperimentConfig", "SHIPPED", "load_config"]
+__all__ = ["BOSettings", "ExperimentConfig", "SHIPPED", "env_kwargs", "load_config"]
 
 CONFIG_DIR = pathlib.Path(__file__).parent / "configs"
 SHIPPED = ("case_a", "case_b")
@@ -115,6 +116,15 @@ class ExperimentConfig:
         if set(seeds[:n]) & set(self.eval_seeds):
             raise ConfigError(f"training seeds {seeds[:n]} would overlap the evaluation seeds {list(self.eval_seeds)}")
         return dataclasses.replace(self, train_seeds=tuple(seeds[:n]))
+
+
+def env_kwargs(env: Mapping[str, Any], **overrides: Any) -> dict[str, Any]:
+    """Keyword arguments of `turbo.plant.EnvSpec` (and the Gymnasium envs) from an ``[env]`` table
+    with ``overrides``: TOML's and JSON's lists become the tuples the spec takes."""
+    kwargs = {**env, **overrides}
+    if kwargs.get("reference_forces") is not None:
+        kwargs["reference_forces"] = tuple(kwargs["reference_forces"])
+    return kwargs
 
 
 def _table(d: dict[str, Any], key: str, source: str) -> dict[str, Any]:

@@ -30,7 +30,7 @@ import polars as pl
 from turbo.experiments.config import ExperimentConfig
 from turbo.experiments.evaluate import evaluate_policy, zero_policy
 from turbo.experiments.sweep import Task, run_tasks
-from turbo.experiments.train import bo_gains, ddpg_winds, reference_forces
+from turbo.experiments.train import bo_gains, ddpg_winds, resolved_env
 
 __all__ = ["evaluate_task", "run_experiment", "run_experiments"]
 
@@ -126,14 +126,12 @@ class _Plan:
 def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
     root = out / cfg.name
     root.mkdir(parents=True, exist_ok=True)
-    env = dict(cfg.env)
     ddpg_episodes = int(cfg.ddpg.get("total_episodes", 40))
     for t in cfg.train_seeds:
         clash = set(ddpg_winds(t, ddpg_episodes)) & set(cfg.eval_seeds)
         if clash:
             raise ValueError(f"evaluation seeds {sorted(clash)} are DDPG training winds of seed {t}")
-    if cfg.case == "B" and env.get("reference_forces") is None:
-        env["reference_forces"] = list(reference_forces(env, list(cfg.train_seeds)))
+    env = resolved_env(cfg)
     (root / "config.json").write_text(
         json.dumps(
             {

@@ -22,9 +22,10 @@ import numpy as np
 import polars as pl
 
 from turbo.agents.bo import BOConfig, minimize
+from turbo.experiments.config import ExperimentConfig, env_kwargs
 from turbo.plant import EnvSpec, rollout
 
-__all__ = ["bo_gains", "ddpg_seed", "ddpg_winds", "reference_forces", "train_bo", "train_ddpg"]
+__all__ = ["bo_gains", "ddpg_seed", "ddpg_winds", "reference_forces", "resolved_env", "train_bo", "train_ddpg"]
 
 
 def ddpg_seed(train_seed: int) -> int:
@@ -38,10 +39,7 @@ def ddpg_winds(train_seed: int, episodes: int) -> range:
 
 
 def _spec(env: Mapping[str, Any]) -> EnvSpec:
-    kwargs = dict(env)
-    if kwargs.get("reference_forces") is not None:
-        kwargs["reference_forces"] = tuple(kwargs["reference_forces"])
-    return EnvSpec(**kwargs)
+    return EnvSpec(**env_kwargs(env))
 
 
 def reference_forces(env: Mapping[str, Any], seeds: list[int]) -> tuple[float, float, float]:
@@ -52,6 +50,15 @@ def reference_forces(env: Mapping[str, Any], seeds: list[int]) -> tuple[float, f
     summaries, _ = rollout(_spec(kwargs), "pi", seeds)
     fx, fy, fz = (float(np.mean(summaries[c].to_numpy())) for c in ("mean_abs_fx", "mean_abs_fy", "mean_abs_fz"))
     return fx, fy, fz
+
+
+def resolved_env(cfg: ExperimentConfig) -> dict[str, Any]:
+    """The config's ``[env]`` table, with case B's reference forces measured on the training
+    winds when the config leaves them out."""
+    env = dict(cfg.env)
+    if cfg.case == "B" and env.get("reference_forces") is None:
+        env["reference_forces"] = list(reference_forces(env, list(cfg.train_seeds)))
+    return env
 
 
 def train_bo(
@@ -120,9 +127,7 @@ def train_ddpg(
 
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = dict(ddpg)
-    kwargs = {**env, "channels": list(settings.pop("observe", []))}
-    if kwargs.get("reference_forces") is not None:
-        kwargs["reference_forces"] = tuple(kwargs["reference_forces"])
+    kwargs = env_kwargs(env, channels=list(settings.pop("observe", [])))
     config = DDPGConfig(**{**settings, "seed": ddpg_seed(train_seed)})
     result = train(config, env_kwargs=kwargs, out_dir=out_dir, resume=True, progress=progress)
     return result.log
