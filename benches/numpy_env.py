@@ -134,6 +134,16 @@ class _Axis:
         self.inv = 1.0 / step
         self.n = n
 
+    def bracket(self, x: npt.NDArray[np.float64], frac: npt.NDArray[np.float64], idx: npt.NDArray[np.intp]) -> None:
+        """Writes the interval indices of ``x`` into ``idx`` and the fractions into ``frac``
+        (in place; ``frac`` may be ``x``)."""
+        np.subtract(x, self.x0, out=frac)
+        frac *= self.inv
+        _clip(frac, 0.0, self.n - 1.0, out=frac)
+        np.copyto(idx, frac, casting="unsafe")
+        np.minimum(idx, self.n - 2, out=idx)
+        frac -= idx
+
 
 class NumpyBatchEnv:
     """``num_envs`` turbines in numpy arrays, stepped together, NEXT_STEP autoreset.
@@ -430,24 +440,11 @@ class NumpyBatchEnv:
         omega, pitch = self._omega, self._pitch
 
         # Aerodynamics at (u0, omega, pitch): brackets on the uniform axes, bilinear Cq and Ct.
-        ax = self._ax_tsr
         np.divide(self._r, u0, out=s0)
         s0 *= omega  # tsr
-        s0 -= ax.x0
-        s0 *= ax.inv
-        _clip(s0, 0.0, ax.n - 1.0, out=s0)
-        it = self._i_tsr
-        np.copyto(it, s0, casting="unsafe")
-        np.minimum(it, ax.n - 2, out=it)
-        s0 -= it  # fx
-        ax = self._ax_pitch
-        np.subtract(pitch, ax.x0, out=s1)
-        s1 *= ax.inv
-        _clip(s1, 0.0, ax.n - 1.0, out=s1)
-        ip = self._i_pitch
-        np.copyto(ip, s1, casting="unsafe")
-        np.minimum(ip, ax.n - 2, out=ip)
-        s1 -= ip  # fy
+        it, ip = self._i_tsr, self._i_pitch
+        self._ax_tsr.bracket(s0, s0, it)  # s0: fx
+        self._ax_pitch.bracket(pitch, s1, ip)  # s1: fy
         it *= self._npitch
         it += ip  # cell
         self._lookup(self._cq_tab, it, s0, s1, s2, s3)  # cq
