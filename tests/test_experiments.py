@@ -151,6 +151,13 @@ def test_reproduce_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
 def test_cli_exit_codes(tmp_path: pathlib.Path) -> None:
     runner = CliRunner()
     assert runner.invoke(main, ["reproduce", "--config", "case_z", "--out", str(tmp_path)]).exit_code == 2
+    # Evaluation winds that DDPG would train on are refused before any run starts.
+    clash = tmp_path / "clash.toml"
+    clash.write_text(tiny(tmp_path, "A").read_text().replace("evaluate = [500]", "evaluate = [100001]", 1))
+    r = runner.invoke(main, ["reproduce", "--config", str(clash), "--out", str(tmp_path / "c")])
+    assert r.exit_code == 2 and "DDPG training winds" in r.output
+    with pytest.raises(ConfigError, match="unknown controller"):
+        evaluate_task({"case": "A", "episode_steps": 10}, "mpc", [1], str(tmp_path / "x.parquet"))
     assert runner.invoke(main, ["report", "--out", str(tmp_path / "nothing")]).exit_code == 2
     r = runner.invoke(main, ["wind", "--seed", "3", "--csv", str(tmp_path / "w.csv")])
     assert r.exit_code == 0 and "TI" in r.output and (tmp_path / "w.csv").exists()

@@ -14,7 +14,7 @@ import numpy as np
 
 from turbo import __version__
 from turbo.bem import Rotor
-from turbo.errors import TurboError
+from turbo.errors import ConfigError, TurboError
 
 # The seed study's anchor (Schena et al. 2022, Table 1) and CCBlade's value on the same
 # blade and polars (WISDEM 4.2.9, measured; tests/data/ccblade_nrel5mw_axisym_surface.csv).
@@ -107,6 +107,8 @@ def reproduce(quick: bool, n_seeds: int | None, out_dir: pathlib.Path, configs: 
         click.echo(f"{cfg.title}: {len(cfg.train_seeds)} training seeds, {len(cfg.eval_seeds)} held-out winds")
     try:
         results = run_experiments(cfgs, out_dir, backend=backend, max_workers=workers, ray_address=ray_address)
+    except ConfigError as e:
+        _fail_on_input(e)
     except TurboError as e:
         click.echo(f"error: a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)", err=True)
         sys.exit(1)

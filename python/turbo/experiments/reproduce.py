@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
+from turbo.errors import ConfigError
 from turbo.experiments.config import ExperimentConfig
 from turbo.experiments.evaluate import evaluate_policy, zero_policy
 from turbo.experiments.sweep import Task, run_tasks
@@ -80,7 +81,7 @@ def evaluate_task(
         from turbo.agents.ddpg import DDPGAgent
 
         if checkpoint is None:
-            raise ValueError("DDPG evaluation needs a checkpoint")
+            raise ConfigError("DDPG evaluation needs a checkpoint")
         agent = DDPGAgent.from_checkpoint(checkpoint)
         cols = [spec.observation_channels.index(c) for c in agent.channels]
 
@@ -88,7 +89,7 @@ def evaluate_task(
             return np.asarray(agent.act(obs[:, cols]), dtype=np.float64)
 
     else:
-        raise ValueError(f"unknown controller {controller!r}")
+        raise ConfigError(f"unknown controller {controller!r} (no control, baseline, pi, bo, ddpg)")
     logs, summaries = evaluate_policy(env, policy, seeds, label=controller, train_seed=train_seed)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
@@ -130,7 +131,7 @@ def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
     for t in cfg.train_seeds:
         clash = set(ddpg_winds(t, ddpg_episodes)) & set(cfg.eval_seeds)
         if clash:
-            raise ValueError(f"evaluation seeds {sorted(clash)} are DDPG training winds of seed {t}")
+            raise ConfigError(f"evaluation seeds {sorted(clash)} are DDPG training winds of seed {t}")
     env = resolved_env(cfg)
     (root / "config.json").write_text(
         json.dumps(
