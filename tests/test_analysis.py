@@ -19,19 +19,32 @@ from turbo.analysis import (
     count_cycles,
     damage_equivalent_load,
     extras_table,
+    format_side_by_side,
+    format_speed_table,
     format_table,
+    mean_ci,
     mean_pm,
     reversals,
+    seed_spread,
+    seed_stats_table,
     seed_table_a,
     seed_table_b,
     side_by_side_a,
     side_by_side_b,
+    speed_table,
+    spread_table,
+    spread_text,
     summarise,
     table_a,
     table_b,
     to_markdown,
+    wind_table,
 )
-from turbo.analysis.tables import LAMBDA_STAR
+from turbo.analysis.tables import SEED_LAMBDA_STAR
+
+#: A rotor optimum for the tests (not the seed's 7.55, so that the parameter is seen to be used).
+LAMBDA_STAR = 7.7
+RATED = 1.2671
 from turbo.errors import InputError, NonFiniteError, OutOfRangeError, ShapeError
 
 
@@ -325,6 +338,16 @@ def _summaries() -> pl.DataFrame:
         capture_fraction=pl.col("mean_power") / 4.5e6,
         delta_kinetic_energy=pl.Series([1e6 * i for i in range(n)]),
         overspeed_steps=pl.Series([0, 0, 1, 3, 0, 0, 10, 20, 0, 0]),
+        eval_seed=pl.Series([1000, 1001, 1000, 1001, 1000, 1001, 1000, 1000, 1000, 1001]),
+        steps=pl.Series([4000, 4000, 4000, 4000, 4000, 4000, 4000, 2500, 4000, 4000]),
+        total_reward=pl.col("mean_power") / 1e4,
+        mean_wind=pl.Series([10.4, 10.7, 10.4, 10.7, 10.4, 10.7, 10.4, 10.3, 10.4, 10.7]),
+        wind_ti=pl.Series([0.15, 0.18, 0.15, 0.18, 0.15, 0.18, 0.15, 0.16, 0.15, 0.18]),
+        time_above_rated_s=pl.Series([5.0, 7.0, 9.0, 11.0, 20.0, 22.0, 40.0, 60.0, 0.0, 2.0]),
+        time_above_1p1_rated_s=pl.Series([0.0, 0.0, 0.0, 0.5, 1.0, 3.0, 10.0, 30.0, 0.0, 0.0]),
+        max_rotor_speed=pl.Series([1.30, 1.32, 1.31, 1.33, 1.40, 1.44, 1.48, 1.52, 1.28, 1.29]),
+        min_rotor_speed=pl.Series([1.10, 1.12, 1.11, 1.13, 1.10, 1.14, 1.00, 0.80, 1.08, 1.09]),
+        tripped=pl.Series([False] * 7 + [True, False, False]),
         overpower_steps=pl.lit(0),
         pitch_saturated_steps=pl.lit(5),
         torque_saturated_steps=pl.lit(7),
@@ -339,7 +362,7 @@ def _row(df: pl.DataFrame, controller: str) -> dict[str, Any]:
 
 
 def test_table_a_values_and_delta_sign() -> None:
-    t = table_a(_summaries())
+    t = table_a(_summaries(), lambda_star=LAMBDA_STAR)
     assert t["controller"].to_list() == ["pi", "bo", "ddpg"]
     assert t["n_train_seeds"].to_list() == [1, 3, 2]
     assert t["n_episodes"].to_list() == [2, 6, 2]
@@ -383,10 +406,14 @@ def test_table_b_values_units_and_signs() -> None:
     assert bo["d_power_pct_mean"] > 0
     for q in ("power_mw", "fx_kn", "fy_n", "fz_n", "d_power_pct", "d_fx_pct", "d_fy_pct", "d_fz_pct"):
         assert {f"{q}_{s}" for s in ("mean", "std", "ci_low", "ci_high")} <= set(t.columns)
+    # Rotor-total in-plane forces of ~0 N are shown at their precision, not rounded to "0".
+    tiny = _summaries().with_columns(pl.col("mean_abs_fy") * 1e-3, pl.col("mean_abs_fz") * 1e-3)
+    f = format_table(table_b(tiny))
+    assert f.filter(pl.col("controller") == "pi")["⟨|F_y|⟩ [N]"][0] == "0.11"
 
 
 def test_reference_can_be_another_controller() -> None:
-    t = table_a(_summaries(), reference="bo")
+    t = table_a(_summaries(), lambda_star=LAMBDA_STAR, reference="bo")
     assert t["controller"].to_list() == ["bo", "ddpg", "pi"]  # the reference, then as listed
     assert _row(t, "pi")["d_power_pct_mean"] == pytest.approx((4.1 - 4.6) / 4.6 * 100)
     assert t["delta_convention"][0] == "(X - bo) / bo * 100"
@@ -409,9 +436,9 @@ def test_extras_table() -> None:
 
 def test_table_errors() -> None:
     with pytest.raises(InputError, match="train_seed"):
-        table_a(_summaries().drop("train_seed"))
+        table_a(_summaries().drop("train_seed"), lambda_star=LAMBDA_STAR)
     with pytest.raises(InputError, match="reference"):
-        table_a(_summaries().filter(pl.col("controller") != "pi"))
+        table_a(_summaries().filter(pl.col("controller") != "pi"), lambda_star=LAMBDA_STAR)
     with pytest.raises(InputError, match="mean_abs_fx"):
         table_b(_summaries().drop("mean_abs_fx"))
 
@@ -424,7 +451,7 @@ def test_seed_tables_and_their_convention() -> None:
     # The seed's tables follow (X - PI)/PI, not its text's (PI - X)/PI (SEED_DELTA_NOTE).
     assert round((4.95 - 4.05) / 4.05 * 100, 2) == _row_m(a, "DDPG")["d_power_pct"]
     # Its Delta <lambda> fits the change of |<lambda> - lambda_*|, not of <lambda>.
-    err = {m: abs(_row_m(a, m)["tsr"] - LAMBDA_STAR) for m in ("PI", "DDPG")}
+    err = {m: abs(_row_m(a, m)["tsr"] - SEED_LAMBDA_STAR) for m in ("PI", "DDPG")}
     assert round((err["DDPG"] - err["PI"]) / err["PI"] * 100, 1) == 11.1
     assert round((7.85 - 7.28) / 7.28 * 100, 1) != 11.1
 
@@ -434,7 +461,7 @@ def _row_m(df: pl.DataFrame, method: str) -> dict[str, Any]:
 
 
 def test_side_by_side() -> None:
-    s = side_by_side_a(table_a(_summaries()))
+    s = side_by_side_a(table_a(_summaries(), lambda_star=LAMBDA_STAR))
     assert set(s["controller"].to_list()) == {"pi", "bo", "ddpg"}
     pi_rows = s.filter(pl.col("controller") == "pi")
     assert pi_rows["seed_quantity"].to_list() == ["power_mw", "tsr", "rotor_speed_rad_s"]
@@ -446,8 +473,8 @@ def test_side_by_side() -> None:
     assert s.filter(pl.col("our_quantity") == "d_tsr_error_pct").height == 2
     # Controllers the seed does not have are left out; a mapping can add them.
     renamed = _summaries().with_columns(pl.col("controller").replace("ddpg", "baseline"))
-    assert "baseline" not in side_by_side_a(table_a(renamed))["controller"].to_list()
-    mapped = side_by_side_a(table_a(renamed), methods={"pi": "PI", "baseline": "DDPG"})
+    assert "baseline" not in side_by_side_a(table_a(renamed, lambda_star=LAMBDA_STAR))["controller"].to_list()
+    mapped = side_by_side_a(table_a(renamed, lambda_star=LAMBDA_STAR), methods={"pi": "PI", "baseline": "DDPG"})
     assert "baseline" in mapped["controller"].to_list()
     b = side_by_side_b(table_b(_summaries()))
     assert b.filter(pl.col("controller") == "bo")["seed_quantity"].to_list() == [
@@ -462,12 +489,12 @@ def test_side_by_side() -> None:
 
 
 def test_format_table_and_markdown_shape() -> None:
-    f = format_table(table_a(_summaries()))
+    f = format_table(table_a(_summaries(), lambda_star=LAMBDA_STAR))
     assert f.columns[:3] == ["controller", "n_train_seeds", "n_episodes"]
     assert "⟨P_g⟩ [MW]" in f.columns and "ΔP_g [%]" in f.columns and f.columns[-1] == "delta_convention"
     assert _row(f, "bo")["⟨P_g⟩ [MW]"] == mean_pm(4.6, 0.2, (4.6 - 0.4968, 4.6 + 0.4968))
     assert _row(f, "pi")["ΔP_g [%]"] == "–"
-    assert format_table(table_a(_summaries()), decimals=4)["⟨P_g⟩ [MW]"][0] == "4.1000"
+    assert format_table(table_a(_summaries(), lambda_star=LAMBDA_STAR), decimals=4)["⟨P_g⟩ [MW]"][0] == "4.1000"
     md = to_markdown(f, caption="Δ = (X - PI)/PI")
     lines = md.split("\n")
     assert len(lines) == 2 + f.height + 2
@@ -500,11 +527,152 @@ def test_tables_from_a_native_rollout() -> None:
         s, logs = rollout(spec, name, [0, 1], log=True)
         assert logs is not None
         dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * 0.025) for log in logs]
-        frames.append(s.with_columns(pl.Series("flap_del", dels), train_seed=pl.col("seed")))
+        above = [float((log["rotor_speed"] > RATED).sum()) * 0.025 for log in logs]
+        peak = [float(log["rotor_speed"].max()) for log in logs]  # type: ignore[arg-type]
+        frames.append(
+            s.with_columns(
+                pl.Series("flap_del", dels),
+                pl.Series("time_above_rated_s", above),
+                pl.Series("max_rotor_speed", peak),
+                train_seed=pl.col("seed"),
+            )
+        )
     df = pl.concat(frames)
-    for t in (table_a(df), table_b(df), extras_table(df)):
+    for t in (table_a(df, lambda_star=spec.optimum[0]), table_b(df), extras_table(df)):
         assert t["controller"].to_list()[0] == "pi" or "delta_convention" not in t.columns
         means = t.select(pl.col("^.*_mean$"))
         assert means.width > 0
         assert all(v is None or math.isfinite(v) for v in means.row(1))
     assert all(v > 0 for v in extras_table(df)["flap_del_mnm_mean"].to_list())
+
+
+# --- spreads over seeds, the speed constraint, the winds ---------------------------------------
+
+
+def test_seed_spread_and_its_text() -> None:
+    s = seed_spread([1.0, 2.0, 4.0, float("nan")])
+    assert s.values == (1.0, 2.0, 4.0) and s.n == 3
+    assert (s.median, s.q1, s.q3) == (2.0, 1.5, 3.0) and s.iqr == 1.5
+    assert s.ci is not None
+    low, high = scipy_stats.t.interval(0.95, 2, loc=7 / 3, scale=scipy_stats.sem([1.0, 2.0, 4.0]))
+    assert s.ci == (pytest.approx(low), pytest.approx(high))
+    # Two seeds: no interval (t = 12.7), and the text says so instead of printing one.
+    two = seed_spread([1.0, 3.0])
+    assert two.ci is None and two.std == pytest.approx(math.sqrt(2))
+    assert "no meaningful CI" in spread_text(two) and "[" not in spread_text(two)
+    assert math.isnan(seed_spread([5.0]).std) and spread_text(seed_spread([5.0])) == "5.00"
+    with pytest.raises(InputError):
+        seed_spread([float("nan")])
+    assert mean_ci(float("nan"), None, n=3) == "–"
+    assert mean_ci(0.051, (0.04, 0.06), n=3, fmt=".2g") == "0.051 [0.04, 0.06]"
+
+
+def test_intervals_are_left_out_below_three_seeds() -> None:
+    t = table_a(_summaries(), lambda_star=LAMBDA_STAR)
+    ddpg = _row(t, "ddpg")  # two training seeds
+    assert ddpg["power_mw_std"] is not None and ddpg["power_mw_ci_low"] is None
+    f = format_table(t)
+    assert _row(f, "ddpg")["⟨P_g⟩ [MW]"] == "5.10 ± 0.14 (2 seeds: no meaningful CI)"
+    assert "[" in _row(f, "bo")["⟨P_g⟩ [MW]"]
+
+
+def test_table_a_speed_envelope_columns() -> None:
+    t = table_a(_summaries(), lambda_star=LAMBDA_STAR)
+    bo, pi = _row(t, "bo"), _row(t, "pi")
+    # Per training seed the max over its episodes (1.32, 1.33, 1.44), then the mean over seeds.
+    assert bo["max_rotor_speed_rad_s_mean"] == pytest.approx((1.32 + 1.33 + 1.44) / 3)
+    assert bo["time_above_rated_s_mean"] == pytest.approx((6.0 + 10.0 + 21.0) / 3)
+    assert pi["max_rotor_speed_rad_s_mean"] == pytest.approx(1.29)
+    # lambda_star is a parameter: another optimum changes the tracking delta, not the rest.
+    other = table_a(_summaries(), lambda_star=7.55)
+    assert _row(other, "bo")["d_tsr_error_pct_mean"] != pytest.approx(bo["d_tsr_error_pct_mean"])
+    assert _row(other, "bo")["power_mw_mean"] == pytest.approx(bo["power_mw_mean"])
+
+
+def test_speed_table_envelope_trips_and_stalls() -> None:
+    s = pl.concat(
+        [
+            _summaries(),
+            _summaries()
+            .filter(pl.col("controller") == "pi")
+            .with_columns(controller=pl.lit("baseline"), max_rotor_speed=pl.lit(1.35), time_above_1p1_rated_s=0.5),
+        ],
+        how="diagonal_relaxed",
+    )
+    t = speed_table(s, rated_rotor_speed_rad_s=RATED)
+    assert t["controller"].to_list() == ["bo", "ddpg", "pi", "baseline"]
+    bo, ddpg, pi, base = (_row(t, c) for c in ("bo", "ddpg", "pi", "baseline"))
+    assert bo["max_rotor_speed"] == pytest.approx(1.44) and bo["min_rotor_speed"] == pytest.approx(1.10)
+    assert bo["time_above_1p1_rated_s"] == pytest.approx(4.5 / 6)
+    assert bo["n_train_seeds"] == 3 and pi["n_train_seeds"] == 1 and bo["n_episodes"] == 6
+    # BO peaks above the baseline's 1.35; PI stays inside; DDPG tripped once and stalled once
+    # (min 0.80 < 0.7 x 1.2671 = 0.887).
+    assert (bo["within_envelope"], pi["within_envelope"], base["within_envelope"]) == (False, True, True)
+    assert (ddpg["trips"], ddpg["stalls"], bo["trips"], bo["stalls"]) == (1, 1, 0, 0)
+    assert ddpg["max_over_rated"] == pytest.approx(1.52 / RATED)
+    # Time above 1.1 x rated counts too: PI at the baseline's peak speed but longer above 1.1.
+    longer = s.with_columns(
+        pl.when(pl.col("controller") == "pi").then(1.0).otherwise(pl.col("time_above_1p1_rated_s"))
+        .alias("time_above_1p1_rated_s")
+    )
+    assert _row(speed_table(longer, rated_rotor_speed_rad_s=RATED), "pi")["within_envelope"] is False
+    # Without the baseline there is no envelope to judge by.
+    assert speed_table(_summaries(), rated_rotor_speed_rad_s=RATED)["within_envelope"].null_count() == 3
+    f = format_speed_table(t, labels={"baseline": "NREL baseline"})
+    assert _row(f, "ddpg")["trips"] == "1 of 2" and _row(f, "bo")["within the baseline's envelope"] == "no †"
+    assert "NREL baseline" in f["controller"].to_list()
+
+
+def test_wind_table_reads_each_wind_from_its_longest_episode() -> None:
+    w = wind_table(_summaries())
+    assert w["eval_seed"].to_list() == [1000, 1001]
+    assert w["mean_wind"].to_list() == [10.4, 10.7] and w["wind_ti"].to_list() == [0.15, 0.18]
+    assert w["steps"].to_list() == [4000, 4000]
+
+
+def test_seed_stats_and_spread_tables() -> None:
+    t = seed_stats_table(_summaries())
+    assert t.select("controller", "quantity").rows() == [
+        ("bo", "return"), ("bo", "power_mw"), ("ddpg", "return"), ("ddpg", "power_mw"),
+    ]
+    bo = t.row(1, named=True)
+    assert bo["per_seed"] == pytest.approx([4.4, 4.6, 4.8]) and bo["median"] == pytest.approx(4.6)
+    assert bo["q1"] == pytest.approx(4.5) and bo["q3"] == pytest.approx(4.7)
+    assert bo["reference_mean"] == pytest.approx(4.1) and bo["k_better"] == 3
+    assert bo["ci_low"] is not None
+    ddpg = t.row(3, named=True)
+    assert ddpg["n_seeds"] == 2 and ddpg["ci_low"] is None and ddpg["k_better"] == 2
+    # A reference that beats every seed.
+    strong = _summaries().with_columns(
+        pl.when(pl.col("controller") == "pi").then(9e6).otherwise(pl.col("mean_power")).alias("mean_power")
+    )
+    assert seed_stats_table(strong)["k_better"].to_list()[1::2] == [0, 0]
+    sp = spread_table(_summaries())
+    assert sp["controller"].to_list() == ["pi", "pi"]  # no baseline in these summaries
+    power = sp.filter(pl.col("quantity") == "power_mw").row(0, named=True)
+    assert power["n_winds"] == 2 and power["std"] == pytest.approx(np.std([4.0, 4.2], ddof=1))
+    assert (power["min"], power["max"]) == (pytest.approx(4.0), pytest.approx(4.2))
+
+
+def test_format_side_by_side_is_readable() -> None:
+    side = side_by_side_b(table_b(_summaries()))
+    f = format_side_by_side(side, labels={"bo": "BO"})
+    assert f.columns == ["controller", "quantity", "seed", "ours (mean [95 % CI])", "ours − seed"]
+    row = f.filter((pl.col("controller") == "BO") & (pl.col("quantity") == "⟨|F_x|⟩ [kN]")).row(0, named=True)
+    assert row["seed"] == "81.8" and row["ours − seed"] == "+44.8"  # 126.67 - 81.82
+    assert row["ours (mean [95 % CI])"].startswith("126.7 [")
+    pi_fy = f.filter((pl.col("controller") == "pi") & (pl.col("quantity") == "⟨|F_y|⟩ [N]")).row(0, named=True)
+    assert pi_fy["seed"] == "0.051" and pi_fy["ours (mean [95 % CI])"] == "110"
+    a = format_side_by_side(side_by_side_a(table_a(_summaries(), lambda_star=LAMBDA_STAR)))
+    ddpg_power = a.filter((pl.col("controller") == "ddpg") & (pl.col("quantity") == "⟨P_g⟩ [MW]")).row(0)
+    assert ddpg_power[2:] == ("4.95", "5.10 (2 seeds: no meaningful CI)", "+0.15")
+    assert a.filter(pl.col("quantity").str.contains("the seed's")).height == 2
+    # No raw dumps: every cell is text, and no column repeats another.
+    assert all(dt == pl.String for dt in a.dtypes) and len(set(a.columns)) == a.width
+
+
+def test_missing_quantities_are_not_zero() -> None:
+    s = _summaries().with_columns(flap_del=pl.lit(float("nan")), mean_abs_my=pl.lit(None, dtype=pl.Float64))
+    f = format_table(extras_table(s), missing="not computed (surface aerodynamics)")
+    assert set(f["flap DEL [MN m]"].to_list()) == {"not computed (surface aerodynamics)"}
+    assert set(f["⟨|M_y|⟩ [kN m]"].to_list()) == {"not computed (surface aerodynamics)"}
