@@ -19,25 +19,25 @@ from turbo.analysis import (
     count_cycles,
     damage_equivalent_load,
     extras_table,
-    format_side_by_side,
-    format_speed_table,
     format_table,
-    mean_ci,
     mean_pm,
     reversals,
-    seed_spread,
-    seed_stats_table,
     seed_table_a,
     seed_table_b,
     side_by_side_a,
     side_by_side_b,
-    speed_table,
-    spread_table,
-    spread_text,
     summarise,
     table_a,
     table_b,
     to_markdown,
+)
+from turbo.analysis.stats import mean_ci, seed_spread, spread_text
+from turbo.analysis.tables import (
+    format_side_by_side,
+    format_speed_table,
+    seed_stats_table,
+    speed_table,
+    spread_table,
     wind_table,
 )
 from turbo.analysis.tables import SEED_LAMBDA_STAR
