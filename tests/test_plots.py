@@ -1,4 +1,5 @@
-"""Figures: each writes a readable PNG from small inputs; the Pareto mask and the steady power curve."""
+"""Figures: what each draws (labels, series, no NaN in the plotted data), that it writes a readable
+PNG, the Pareto mask and the steady power curve."""
 
 from __future__ import annotations
 
@@ -7,7 +8,10 @@ import pathlib
 import numpy as np
 import polars as pl
 import pytest
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.image import imread
+from matplotlib.lines import Line2D
 
 from turbo import errors, plots
 from turbo.bem import CpSurface, Rotor
@@ -16,14 +20,60 @@ from turbo.plant import EnvSpec, rollout
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def assert_png(path: pathlib.Path, written: pathlib.Path) -> None:
-    assert written == path
+RATED = 1.2671
+TRIP = 1.2 * RATED
+
+
+def assert_png(path: pathlib.Path) -> None:
     data = path.read_bytes()
     assert data[:8] == PNG_SIGNATURE and len(data) > 5_000
     image = imread(path)
     assert image.ndim == 3 and image.shape[2] in (3, 4)
     assert image.shape[0] > 200 and image.shape[1] > 200
     assert float(np.ptp(image[..., :3])) > 0.1  # not a blank canvas
+
+
+def data_lines(ax: Axes) -> list[Line2D]:
+    """The axes' lines that carry data (not the horizontal reference lines axhline draws)."""
+    return [ln for ln in ax.get_lines() if not ln.get_label().startswith("_") and len(ln.get_xdata()) > 2]
+
+
+def labels(ax: Axes) -> list[str]:
+    return [str(ln.get_label()) for ln in ax.get_lines() if not str(ln.get_label()).startswith("_")]
+
+
+def assert_all_finite(fig: Figure) -> None:
+    """Nothing plotted is NaN or inf: lines, scatter offsets and bars."""
+    for ax in fig.axes:
+        for ln in ax.get_lines():
+            xy = np.asarray(ln.get_xydata(), dtype=np.float64)
+            assert np.all(np.isfinite(xy)), f"non-finite data in line {ln.get_label()!r} of {ax.get_ylabel()!r}"
+        for c in ax.collections:
+            off = np.asarray(c.get_offsets(), dtype=np.float64)
+            assert np.all(np.isfinite(off)), f"non-finite offsets in {ax.get_ylabel()!r}"
+        for patch in ax.patches:
+            assert np.isfinite(patch.get_height()) if hasattr(patch, "get_height") else True
+
+
+def synthetic_log(name: str, *, steps: int = 400, speed: float = 1.2, thrust: bool = True) -> pl.DataFrame:
+    """One episode's step log with the evaluation logs' columns (no native module needed)."""
+    t = np.arange(steps) * 0.025
+    wind = 10.5 + np.sin(0.2 * t)
+    return pl.DataFrame(
+        {
+            "controller": [name] * steps,
+            "time": t,
+            "wind": wind,
+            "wind_filtered": 10.5 + 0.9 * np.sin(0.2 * t - 0.3),
+            "rotor_speed": speed + 0.05 * np.sin(0.3 * t),
+            "pitch": np.radians(2.0 + np.sin(0.1 * t)),
+            "torque": 4.0e4 + 1e3 * np.cos(0.2 * t),
+            "power": 4.0e6 + 2e5 * np.sin(0.2 * t),
+            "thrust": 3.0e5 + 1e4 * np.sin(0.2 * t) if thrust else np.full(steps, np.nan),
+            "pitch_rate": np.gradient(np.radians(2.0 + np.sin(0.1 * t)), 0.025),
+            "torque_rate": np.gradient(4.0e4 + 1e3 * np.cos(0.2 * t), 0.025),
+        }
+    )
 
 
 @pytest.fixture(scope="module")
@@ -77,26 +127,89 @@ def test_steady_state_regions(rotor: Rotor, surface: CpSurface) -> None:
 def test_power_curve_png(tmp_path: pathlib.Path, rotor: Rotor, surface: CpSurface) -> None:
     u = np.arange(3.0, 25.01, 1.0)
     path = tmp_path / "power_curve.png"
-    assert_png(path, plots.power_curve(rotor, path, wind_speeds=u, mark_wind_m_s=10.5))
+    fig = plots.power_curve(rotor, path, wind_speeds=u, mark_wind_m_s=10.5)
+    assert_png(path)
+    ax = fig.axes[0]
+    assert "MW" in ax.get_ylabel() and "m/s" in ax.get_xlabel()
+    assert "electrical power" in labels(ax) and "investigated" in labels(ax)
+    assert_all_finite(fig)
     path = tmp_path / "sub" / "power_curve_surface.png"
-    assert_png(path, plots.power_curve(surface, path, wind_speeds=u, mark_wind_m_s=[8.0, 10.5]))
+    plots.power_curve(surface, path, wind_speeds=u, mark_wind_m_s=[8.0, 10.5])
+    assert_png(path)
 
 
 def test_cp_contour_png(tmp_path: pathlib.Path, surface: CpSurface) -> None:
     path = tmp_path / "cp.png"
-    assert_png(path, plots.cp_contour(surface, path))
+    fig = plots.cp_contour(surface, path)
+    assert_png(path)
+    assert fig.axes[0].get_xlabel().startswith("tip-speed ratio")
+
+
+def test_time_series_panels_and_lines(tmp_path: pathlib.Path) -> None:
+    logs = {
+        "NREL baseline": synthetic_log("baseline", speed=1.20),
+        "PI": synthetic_log("pi", speed=1.22),
+        "BO": synthetic_log("bo", speed=1.35, steps=250),  # tripped: a shorter episode
+    }
+    fig = plots.time_series(
+        logs, tmp_path / "ts.png", rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP, title="case A"
+    )
+    assert_png(tmp_path / "ts.png")
+    axes = fig.axes
+    assert [a.get_ylabel().split(" [")[0] for a in axes[:6]] == [
+        "wind",
+        "rotor speed $\\omega$",
+        "pitch $\\beta$",
+        "generator torque $\\tau_g$",
+        "electrical power $P_g$",
+        "rotor thrust $F_x$",
+    ]
+    assert axes[5].get_xlabel() == "time $t$ [s]"
+    assert labels(axes[0]) == ["true wind $u_\\infty$", "filtered $u_f$"]
+    # Rotor speed: one line per controller, and the rated and trip speeds.
+    assert labels(axes[1]) == ["NREL baseline", "PI", "BO", "rated", "trip (over-speed)"]
+    by_label = {ln.get_label(): ln for ln in axes[1].get_lines()}
+    assert by_label["rated"].get_ydata()[0] == pytest.approx(RATED)
+    assert by_label["trip (over-speed)"].get_ydata()[0] == pytest.approx(TRIP)
+    assert len(by_label["BO"].get_xdata()) == 250 and len(by_label["PI"].get_xdata()) == 400
+    # Units: pitch in degrees, power in MW, thrust in kN.
+    pitch = np.asarray(data_lines(axes[2])[0].get_ydata())
+    assert 0.5 < pitch.min() and pitch.max() < 3.5
+    assert 3.5 < np.asarray(data_lines(axes[4])[0].get_ydata()).mean() < 4.5
+    assert 250 < np.asarray(data_lines(axes[5])[0].get_ydata()).mean() < 350
+    assert_all_finite(fig)
+    # A quantity that is not computed is left out, never drawn as 0.
+    no_thrust = {k: v.with_columns(thrust=pl.lit(float("nan"))) for k, v in logs.items()}
+    fig = plots.time_series(no_thrust, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP)
+    assert data_lines(fig.axes[5]) == [] and fig.axes[5].texts[0].get_text() == "not computed"
+    assert_all_finite(fig)
+    with pytest.raises(errors.InputError):
+        plots.time_series({"x": logs["PI"].drop("thrust")}, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP)
 
 
 @pytest.mark.parametrize("colour_by", ["actions", "positions"])
-def test_state_plane_png(tmp_path: pathlib.Path, logs: dict[str, pl.DataFrame], colour_by: str) -> None:
+def test_state_plane_draws_trajectories_in_time_order(
+    tmp_path: pathlib.Path, logs: dict[str, pl.DataFrame], colour_by: str
+) -> None:
     path = tmp_path / f"state_{colour_by}.png"
-    assert_png(path, plots.state_plane(logs, path, every=10, colour_by=colour_by))  # type: ignore[arg-type]
+    fig = plots.state_plane(logs, path, every=10, colour_by=colour_by)  # type: ignore[arg-type]
+    assert_png(path)
+    panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    assert len(panels) == 4  # two rows, baseline and PI
+    for ax, name in zip(panels, ["baseline", "pi", "baseline", "pi"]):
+        line = next(ln for ln in ax.get_lines() if ln.get_label() == "trajectory (time order)")
+        log = logs[name]
+        assert np.array_equal(line.get_xdata(), log["wind_filtered"].to_numpy())  # every step, in time order
+        assert np.array_equal(line.get_ydata(), log["rotor_speed"].to_numpy())
+        assert len(ax.collections[0].get_offsets()) == len(range(0, log.height, 10))
+    assert panels[0].get_title() == "baseline" and panels[2].get_xlabel().startswith("filtered wind")
+    assert_all_finite(fig)
     with pytest.raises(errors.InputError):
         plots.state_plane({"x": logs["baseline"].drop("pitch_rate", "pitch")}, path)
 
 
 @pytest.mark.parametrize("style", ["line", "bar"])
-def test_loads_per_node_png(tmp_path: pathlib.Path, rotor: Rotor, style: str) -> None:
+def test_loads_per_node(tmp_path: pathlib.Path, rotor: Rotor, style: str) -> None:
     nodes = {
         "no control": rotor.evaluate(10.5, 1.6, 0.0).nodes,
         "PI": rotor.evaluate(10.5, 1.25, 0.0).nodes,
@@ -104,11 +217,19 @@ def test_loads_per_node_png(tmp_path: pathlib.Path, rotor: Rotor, style: str) ->
         "DDPG": rotor.evaluate(10.5, 1.1, 2.0).nodes,
     }
     path = tmp_path / f"loads_{style}.png"
-    assert_png(path, plots.loads_per_node(nodes, path, style=style))  # type: ignore[arg-type]
+    fig = plots.loads_per_node(nodes, path, style=style)  # type: ignore[arg-type]
+    assert_png(path)
+    top, bottom = fig.axes
+    assert top.get_ylabel() == "normal load $F_N$ [kN/m]" and "tangential" in bottom.get_ylabel()
+    if style == "line":
+        assert labels(top) == list(nodes)
+        assert len(top.get_lines()[0].get_xdata()) == nodes["PI"].height
+    else:
+        assert len(top.patches) == 4 * nodes["PI"].height
+    assert_all_finite(fig)
 
 
-@pytest.mark.parametrize("band", ["minmax", "std"])
-def test_learning_curves_png(tmp_path: pathlib.Path, band: str) -> None:
+def test_learning_curves_best_so_far_and_references(tmp_path: pathlib.Path) -> None:
     rng = np.random.default_rng(0)
     rows = [
         {"agent": agent, "train_seed": seed, "episode": ep, "return": k - 100.0 / (ep + 1) + rng.normal(0, 3)}
@@ -116,21 +237,77 @@ def test_learning_curves_png(tmp_path: pathlib.Path, band: str) -> None:
         for seed in range(3)
         for ep in range(40)
     ]
-    path = tmp_path / f"learning_{band}.png"
-    assert_png(path, plots.learning_curves(pl.DataFrame(rows), path, band=band))  # type: ignore[arg-type]
-
-
-def test_pareto_front_png(tmp_path: pathlib.Path) -> None:
-    weights = [0.0, 0.25, 0.5, 1.0, 2.0]
-    points = pl.DataFrame(
-        {
-            "controller": ["bo"] * 5 + ["ddpg"] * 5,
-            "weight_loads": weights * 2,
-            "mean_power": [4.2e6, 3.9e6, 3.5e6, 3.6e6, 2.8e6, 4.1e6, 3.7e6, 3.6e6, 3.0e6, 2.9e6],
-            "load": [1.0, 0.8, 0.6, 0.7, 0.3, 1.0, 0.9, 0.7, 0.5, 0.6],
-        }
+    history = pl.DataFrame(rows)
+    path = tmp_path / "learning.png"
+    refs = {"PI (held-out mean)": -5.0, "NREL baseline (held-out mean)": -4.0}
+    fig = plots.learning_curves(history, path, references=refs, labels={"bo": "BO", "ddpg": "DDPG"})
+    assert_png(path)
+    ax = fig.axes[0]
+    assert labels(ax) == [
+        "BO evaluations",
+        "BO best so far (3 seeds)",
+        "DDPG return (3 seeds)",
+        "PI (held-out mean)",
+        "NREL baseline (held-out mean)",
+    ]
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    assert len(lines["BO evaluations"].get_xdata()) == 120  # every raw evaluation
+    best = np.asarray(lines["BO best so far (3 seeds)"].get_ydata())
+    assert best.size == 40 and np.all(np.diff(best) >= 0.0)  # best-so-far never falls
+    seed_best = history.filter(pl.col("agent") == "bo").group_by("train_seed").agg(pl.col("return").max())
+    assert best[-1] == pytest.approx(seed_best["return"].mean())
+    assert lines["PI (held-out mean)"].get_ydata()[0] == -5.0
+    assert ax.get_xlabel() == "training episode [-]" and ax.get_ylabel() == "episode return [-]"
+    assert_all_finite(fig)
+    # NaN returns are left out.
+    nan = history.with_columns(
+        pl.when(pl.col("episode") == 3).then(float("nan")).otherwise(pl.col("return")).alias("return")
     )
+    assert_all_finite(plots.learning_curves(nan))
+
+
+def test_pareto_front_axes_points_and_labels(tmp_path: pathlib.Path) -> None:
+    weights = [0.0, 0.03, 0.1, 0.3, 1.0, 3.0]
+    rows = []
+    for k, w in enumerate(weights):
+        for seed in range(3):
+            for ev in range(2):
+                rows.append(
+                    {
+                        "controller": "bo",
+                        "weight_loads": w,
+                        "train_seed": seed,
+                        "eval_seed": 1000 + ev,
+                        "mean_power": (4.1 - 0.3 * k + 0.05 * seed) * 1e6,
+                        "mean_abs_fx": (300.0 - 35.0 * k + 2.0 * seed) * 1e3,
+                    }
+                )
+    points = pl.DataFrame(rows)
+    refs = [
+        ("PI", 295e3, 4.05e6),
+        ("NREL baseline", 300e3, 4.1e6),
+        ("seed's BO (2.8 MW, 81.8 kN)", 81.82e3, 2.8e6),
+        ("seed's PI (4.05 MW, 295.2 kN)", 295.162e3, 4.05e6),
+    ]
     path = tmp_path / "pareto.png"
-    assert_png(path, plots.pareto_front(points, path, load_label="normalised loads $\\|\\tilde F\\|_1$ [-]"))
+    fig = plots.pareto_front(points, path, references=refs)
+    assert_png(path)
+    ax = fig.axes[0]
+    assert "kN" in ax.get_xlabel() and "MW" in ax.get_ylabel()
+    joined = next(ln for ln in ax.get_lines() if ln.get_label() == "BO, joined in weight order")
+    x, y = np.asarray(joined.get_xdata()), np.asarray(joined.get_ydata())
+    assert x.size == 6 and np.all(np.diff(x) < 0) and np.all(np.diff(y) < 0)  # weight order: 0 first
+    assert x[0] == pytest.approx(302.0) and y[0] == pytest.approx(4.15)  # kN and MW, means over 3 seeds
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert [t for t in texts if t.startswith("BO, w =")] == [f"BO, w = {w:g} (3 seeds)" for w in weights]
+    assert all(label in texts for label, _, _ in refs)
+    seed_bo = next(ln for ln in ax.get_lines() if ln.get_label() == "seed's BO (2.8 MW, 81.8 kN)")
+    assert (seed_bo.get_xdata()[0], seed_bo.get_ydata()[0]) == (pytest.approx(81.82), pytest.approx(2.8))
+    # No annotation sits on the axes: every label is in the legend, which is outside the axes.
+    assert len(ax.texts) == 0
+    fig.canvas.draw()
+    legend_box = ax.get_legend().get_window_extent()
+    assert legend_box.x0 >= ax.get_window_extent().x1
+    assert_all_finite(fig)
     with pytest.raises(errors.InputError):
-        plots.pareto_front(points.drop("load"), path)
+        plots.pareto_front(points.drop("mean_abs_fx"), path)

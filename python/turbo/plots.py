@@ -1,14 +1,17 @@
-"""Figures: power curve, Cp contour, state-plane trajectories, loads per node, learning curves, Pareto front.
+"""Figures: power curve, Cp contour, time series, state-plane trajectories, loads per node,
+learning curves, Pareto front.
 
 Every function takes data (polars DataFrames, numpy arrays, turbo objects), draws on its own
 ``matplotlib.figure.Figure`` (the object API: no pyplot, no global state, so it is safe headless
-and in threads), writes a PNG to ``path`` (parent folders are created) and returns the path.
-Data stay in SI units and radians; degrees, MW and kN appear only in the axis labels.
+and in threads) and returns it; given a ``path`` it also writes a PNG there (parent folders are
+created; `save` does the same for a figure in hand). Data stay in SI units and radians; degrees,
+MW and kN appear only in the axis labels. Non-finite samples (a quantity the aerodynamics mode
+does not compute) are left out of the plotted data, never drawn as 0.
 
 The figures of Schena et al. (ECCOMAS 2022) map as follows: Fig. 1 :func:`power_curve`,
 Fig. 2b :func:`cp_contour`, Fig. 3a-d :func:`state_plane`, Fig. 4 :func:`loads_per_node`;
-:func:`learning_curves` and :func:`pareto_front` go past the paper (its Sec. 5.2 suggests the
-Pareto sweep).
+:func:`time_series`, :func:`learning_curves` and :func:`pareto_front` go past the paper (its
+Sec. 5.2 suggests the Pareto sweep).
 
 >>> import numpy as np
 >>> from turbo.bem import Rotor
@@ -24,6 +27,7 @@ Pareto sweep).
 
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 from collections.abc import Mapping, Sequence
@@ -47,8 +51,10 @@ __all__ = [
     "nondominated",
     "pareto_front",
     "power_curve",
+    "save",
     "state_plane",
     "steady_state",
+    "time_series",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -60,12 +66,26 @@ _DPI = 120
 # helpers
 
 
-def _save(fig: Figure, path: _Path) -> pathlib.Path:
+def save(fig: Figure, path: _Path) -> pathlib.Path:
+    """Writes ``fig`` as a PNG to ``path`` (parent folders created); returns the path."""
     out = pathlib.Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=_DPI, format="png")
-    fig.clear()
     return out
+
+
+def _done(fig: Figure, path: _Path | None) -> Figure:
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def _finite_xy(x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[_F64, _F64]:
+    """``x`` and ``y`` where both are finite."""
+    xa = np.asarray(x, dtype=np.float64)
+    ya = np.asarray(y, dtype=np.float64)
+    keep = np.isfinite(xa) & np.isfinite(ya)
+    return xa[keep], ya[keep]
 
 
 def _require(frame: pl.DataFrame, columns: Sequence[str], what: str) -> None:
@@ -239,14 +259,14 @@ def steady_state(
 
 def power_curve(
     rotor_or_surface: Rotor | CpSurface,
-    path: _Path,
+    path: _Path | None = None,
     *,
     wind_speeds: npt.ArrayLike | None = None,
     params: TurbineParams | None = None,
     radius_m: float | None = None,
     limit_rotor_speed: bool = True,
     mark_wind_m_s: float | Sequence[float] | None = 10.5,
-) -> pathlib.Path:
+) -> Figure:
     """Steady electrical power (and the pitch that holds it) vs wind speed; the seed's Fig. 1.
 
     Computed by :func:`steady_state` (see there for the regions and what is assumed); the
@@ -255,7 +275,7 @@ def power_curve(
 
     Args:
         rotor_or_surface: a ``Rotor`` (BEM solves) or a ``CpSurface`` (table lookups).
-        path: the PNG to write.
+        path: the PNG to write, or None.
         wind_speeds: ``(n,)`` m/s; default 3 to 25 m/s every 0.25 m/s.
         params, radius_m, limit_rotor_speed: passed to :func:`steady_state`.
         mark_wind_m_s: wind speed(s) to mark, m/s, or None.
@@ -301,14 +321,14 @@ def power_curve(
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, loc="center right", fontsize=8)
-    return _save(fig, path)
+    return _done(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------
 # Cp contour
 
 
-def cp_contour(surface: CpSurface, path: _Path, *, levels: int = 12) -> pathlib.Path:
+def cp_contour(surface: CpSurface, path: _Path | None = None, *, levels: int = 12) -> Figure:
     """Filled contour of ``Cp(lambda, beta)`` with beta in degrees and the grid optimum marked.
 
     Negative Cp (the windmill brakes) shares the lowest colour (``extend="min"``).
@@ -342,7 +362,76 @@ def cp_contour(surface: CpSurface, path: _Path, *, levels: int = 12) -> pathlib.
     ax.set_xlabel("tip-speed ratio $\\lambda$ [-]")
     ax.set_ylabel("pitch $\\beta$ [deg]")
     ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed:g} m/s", fontsize=10)
-    return _save(fig, path)
+    return _done(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# time series on one wind
+
+
+def time_series(
+    logs: Mapping[str, pl.DataFrame],
+    path: _Path | None = None,
+    *,
+    rated_rotor_speed_rad_s: float,
+    trip_rotor_speed_rad_s: float,
+    title: str | None = None,
+) -> Figure:
+    """Every controller on one wind against time: wind, rotor speed, pitch, torque, power, thrust.
+
+    Six panels sharing the time axis: the true and the filtered (observed) wind of the first
+    log (the wind is the controllers' common input); the rotor speed with the rated and the
+    trip speed as horizontal lines; pitch (deg); generator torque (kN m); electrical power (MW);
+    rotor thrust (kN). A controller whose episode tripped has a shorter line. Non-finite samples
+    are left out; a panel with no finite sample says so.
+
+    Args:
+        logs: controller name -> one episode's step log, with ``time`` (s), ``wind``,
+            ``wind_filtered`` (m/s), ``rotor_speed`` (rad/s), ``pitch`` (rad), ``torque``
+            (N m), ``power`` (W) and ``thrust`` (N).
+        path: the PNG to write, or None.
+        rated_rotor_speed_rad_s: drawn as a dotted line, rad/s.
+        trip_rotor_speed_rad_s: the over-speed trip, drawn as a dashed line, rad/s.
+        title: the figure's title.
+    """
+    _nonempty(logs, "time_series")
+    cols = ["time", "wind", "wind_filtered", "rotor_speed", "pitch", "torque", "power", "thrust"]
+    for name, frame in logs.items():
+        _require(frame, cols, f"log {name!r}")
+    fig = Figure(figsize=(8.0, 11.0), layout="constrained")
+    axes = fig.subplots(6, 1, sharex=True)
+    first = next(iter(logs.values()))
+    for col, label, style in (("wind", "true wind $u_\\infty$", "-"), ("wind_filtered", "filtered $u_f$", "--")):
+        x, y = _finite_xy(first["time"], first[col])
+        axes[0].plot(x, y, style, lw=1.0, label=label)
+    axes[0].set_ylabel("wind [m/s]")
+    panels = (
+        (axes[1], "rotor_speed", 1.0, "rotor speed $\\omega$ [rad/s]"),
+        (axes[2], "pitch", np.degrees(1.0), "pitch $\\beta$ [deg]"),
+        (axes[3], "torque", 1e-3, "generator torque $\\tau_g$ [kN m]"),
+        (axes[4], "power", 1e-6, "electrical power $P_g$ [MW]"),
+        (axes[5], "thrust", 1e-3, "rotor thrust $F_x$ [kN]"),
+    )
+    for ax, col, scale, label in panels:
+        drawn = 0
+        for i, (name, frame) in enumerate(logs.items()):
+            x, y = _finite_xy(frame["time"], frame[col])
+            if x.size:
+                ax.plot(x, y * scale, color=f"C{i}", lw=0.9, label=name)
+                drawn += 1
+        if not drawn:
+            ax.text(0.5, 0.5, "not computed", transform=ax.transAxes, ha="center", va="center", color="0.4")
+        ax.set_ylabel(label)
+    axes[1].axhline(rated_rotor_speed_rad_s, color="k", ls=":", lw=0.9, label="rated")
+    axes[1].axhline(trip_rotor_speed_rad_s, color="C3", ls="--", lw=0.9, label="trip (over-speed)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    axes[-1].set_xlabel("time $t$ [s]")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return _done(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -351,26 +440,28 @@ def cp_contour(surface: CpSurface, path: _Path, *, levels: int = 12) -> pathlib.
 
 def state_plane(
     logs: Mapping[str, pl.DataFrame],
-    path: _Path,
+    path: _Path | None = None,
     *,
     every: int = 50,
     colour_by: Literal["actions", "positions"] = "actions",
     wind: Literal["wind_filtered", "wind"] = "wind_filtered",
-) -> pathlib.Path:
-    """Trajectories in the state plane ``(u, omega)`` coloured by the controller's actions.
+) -> Figure:
+    """Trajectories in the state plane ``(u, omega)``: a line in time order, with markers
+    coloured by the controller's actions.
 
-    One column per controller, one point every ``every`` steps (the seed plots one in fifty).
-    Top row coloured by pitch, bottom row by generator torque. With ``colour_by="actions"``
-    (the seed's choice) the colours are the rates actually applied, ``pitch_rate`` (deg/s) and
-    ``torque_rate`` (kN m/s), on a symmetric diverging scale; with ``"positions"`` they are the
-    actuator positions ``pitch`` (deg) and ``torque`` (kN m). Each row shares one colour scale and
-    one colour bar, so the controllers compare directly.
+    One column per controller (pass the baseline too). The trajectory is drawn as a thin line
+    through every step in time order, its start marked; on it one marker every ``every`` steps
+    (the seed plots one in fifty) is coloured: top row by pitch, bottom row by generator torque.
+    With ``colour_by="actions"`` (the seed's choice) the colours are the rates actually applied,
+    ``pitch_rate`` (deg/s) and ``torque_rate`` (kN m/s), on a symmetric diverging scale; with
+    ``"positions"`` they are the actuator positions ``pitch`` (deg) and ``torque`` (kN m). Each
+    row shares one colour scale and one colour bar, so the controllers compare directly.
 
     Args:
-        logs: controller name -> step log (``turbo.plant.rollout(..., log=True)``), with columns
+        logs: controller name -> one episode's step log, in time order, with columns
             ``rotor_speed``, ``wind`` or ``wind_filtered``, and the colour columns.
-        path: the PNG to write.
-        every: keep one step in ``every``.
+        path: the PNG to write, or None.
+        every: colour one step in ``every``.
         colour_by: ``"actions"`` (rates) or ``"positions"``.
         wind: the wind on the x axis: the observed, filtered one (the agent's state) or the true one.
     """
@@ -389,16 +480,14 @@ def state_plane(
         ]
     else:
         raise InputError(f"colour_by must be 'actions' or 'positions', got {colour_by!r}")
-    thinned: dict[str, pl.DataFrame] = {}
     for name, frame in logs.items():
         _require(frame, [wind, "rotor_speed", chans[0][0], chans[1][0]], f"log {name!r}")
-        thinned[name] = frame.gather_every(every)
-
-    n = len(thinned)
+    n = len(logs)
     fig = Figure(figsize=(3.6 * n + 1.2, 6.4), layout="constrained")
     axes = fig.subplots(2, n, squeeze=False, sharex=True, sharey=True)
     for row, (col, scale, label) in enumerate(chans):
-        values = [f[col].to_numpy() * scale for f in thinned.values()]
+        thinned = {k: f.gather_every(every) for k, f in logs.items()}
+        values = [f[col].to_numpy().astype(np.float64) * scale for f in thinned.values()]
         finite = np.concatenate([v[np.isfinite(v)] for v in values])
         if colour_by == "actions":
             vmax = float(np.max(np.abs(finite))) if finite.size else 1.0
@@ -409,10 +498,16 @@ def state_plane(
             hi = float(finite.max()) if finite.size else 1.0
             norm, cmap = Normalize(lo, hi if hi > lo else lo + 1.0), "viridis"
         mappable = None
-        for j, ((name, frame), c) in enumerate(zip(thinned.items(), values)):
+        for j, ((name, frame), c) in enumerate(zip(logs.items(), values)):
             ax: Axes = axes[row, j]
-            x, y = frame[wind].to_numpy(), frame["rotor_speed"].to_numpy()
-            mappable = ax.scatter(x, y, c=c, cmap=cmap, norm=norm, s=22, edgecolors="k", linewidths=0.3)
+            x, y = _finite_xy(frame[wind], frame["rotor_speed"])
+            ax.plot(x, y, color="0.35", lw=0.6, zorder=1, label="trajectory (time order)")
+            if x.size:
+                ax.plot(x[:1], y[:1], marker="s", color="k", ms=5, ls="none", zorder=3, label="start")
+            tx, ty = thinned[name][wind].to_numpy(), thinned[name]["rotor_speed"].to_numpy()
+            keep = np.isfinite(tx) & np.isfinite(ty) & np.isfinite(c)
+            mappable = ax.scatter(tx[keep], ty[keep], c=c[keep], cmap=cmap, norm=norm, s=22, edgecolors="k",
+                                  linewidths=0.3, zorder=2)
             ax.grid(alpha=0.3)
             if row == 0:
                 ax.set_title(name, fontsize=10)
@@ -427,9 +522,9 @@ def state_plane(
         what = "actions (pitch rate, torque rate)"
     else:
         what = "actuator positions (pitch, torque)"
-    title = f"State-plane trajectories, one point every {every} steps, coloured by the {what}"
+    title = f"State-plane trajectories (lines in time order, start ■), every {every}th step coloured by the {what}"
     fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
+    return _done(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -438,13 +533,14 @@ def state_plane(
 
 def loads_per_node(
     nodes: Mapping[str, pl.DataFrame],
-    path: _Path,
+    path: _Path | None = None,
     *,
     style: Literal["line", "bar"] = "line",
     radius: str = "r",
     normal: str = "np",
     tangential: str = "tp",
-) -> pathlib.Path:
+    title: str = "Loads per unit length at each blade node",
+) -> Figure:
     """Normal and tangential load per unit length along the blade, one series per controller.
 
     The seed's Fig. 4 ("no control", "PI", "BO", "DDPG"; whatever keys are given, in their order).
@@ -454,9 +550,10 @@ def loads_per_node(
 
     Args:
         nodes: controller name -> per-node frame.
-        path: the PNG to write.
+        path: the PNG to write, or None.
         style: ``"line"`` (markers joined along r) or ``"bar"`` (grouped bars at each node, as the seed).
         radius, normal, tangential: column names.
+        title: the axes' title.
     """
     _nonempty(nodes, "loads_per_node")
     if style not in ("line", "bar"):
@@ -475,8 +572,8 @@ def loads_per_node(
     )
     for ax, col, label in panels:
         for i, (name, frame) in enumerate(nodes.items()):
-            r = frame[radius].to_numpy()
-            f = frame[col].to_numpy() / 1e3
+            r, f = _finite_xy(frame[radius], frame[col])
+            f = f / 1e3
             if style == "line":
                 ax.plot(r, f, marker="o", ms=4, color=f"C{i}", label=name)
             else:
@@ -486,8 +583,8 @@ def loads_per_node(
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     axes[1].set_xlabel("blade radius $r$ [m] (hub to tip)")
-    axes[0].set_title("Loads per unit length at each blade node", fontsize=10)
-    return _save(fig, path)
+    axes[0].set_title(title, fontsize=10)
+    return _done(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -495,52 +592,70 @@ def loads_per_node(
 
 
 def learning_curves(
-    history: pl.DataFrame, path: _Path, *, band: Literal["minmax", "std"] = "minmax"
-) -> pathlib.Path:
-    """Episode return vs episode for each agent: the mean over training seeds with a band.
+    history: pl.DataFrame,
+    path: _Path | None = None,
+    *,
+    references: Mapping[str, float] | None = None,
+    best_so_far: Sequence[str] = ("bo",),
+    labels: Mapping[str, str] | None = None,
+) -> Figure:
+    """Training returns per episode, with reference returns as horizontal lines.
+
+    For an optimiser (the agents in ``best_so_far``, BO by default) each raw evaluation is a
+    faint marker and the best return so far is a line (the mean over training seeds, with its
+    min-max band): what the optimiser would deploy. For the other agents (DDPG) the line is the
+    mean return over training seeds with its min-max band.
 
     Args:
         history: columns ``agent``, ``train_seed``, ``episode``, ``return``; one row per
             (agent, seed, episode).
-        path: the PNG to write.
-        band: ``"minmax"`` (min to max over seeds) or ``"std"`` (mean +- one standard deviation).
+        path: the PNG to write, or None.
+        references: label -> return, drawn as horizontal lines (e.g. the PI's and the
+            baseline's held-out mean returns).
+        best_so_far: agents drawn as best-so-far beside their raw evaluations.
+        labels: agent -> display name.
     """
     _require(history, ["agent", "train_seed", "episode", "return"], "history")
     if history.height == 0:
         raise InputError("history is empty")
-    if band not in ("minmax", "std"):
-        raise InputError(f"band must be 'minmax' or 'std', got {band!r}")
-    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    names = labels or {}
+    fig = Figure(figsize=(7.6, 4.4), layout="constrained")
     ax = fig.add_subplot()
+    hist = history.filter(pl.col("return").is_not_null() & pl.col("return").is_not_nan())
     for i, agent in enumerate(history["agent"].unique(maintain_order=True).to_list()):
+        mine = hist.filter(pl.col("agent") == agent).sort("train_seed", "episode")
+        if mine.height == 0:
+            continue
+        shown = names.get(agent, agent)
+        seeds = mine["train_seed"].n_unique()
+        colour = f"C{i}"
+        y = pl.col("return")
+        if agent in best_so_far:
+            x, r = _finite_xy(mine["episode"], mine["return"])
+            ax.plot(x, r, ls="none", marker=".", ms=4, alpha=0.35, color=colour, label=f"{shown} evaluations")
+            mine = mine.with_columns(y.cum_max().over("train_seed").alias("return"))
+            what = "best so far"
+        else:
+            what = "return"
         stats = (
-            history.filter(pl.col("agent") == agent)
-            .group_by("episode")
-            .agg(
-                pl.col("return").mean().alias("mean"),
-                pl.col("return").min().alias("min"),
-                pl.col("return").max().alias("max"),
-                pl.col("return").std(ddof=0).fill_null(0.0).alias("std"),
-                pl.col("train_seed").n_unique().alias("seeds"),
-            )
+            mine.group_by("episode")
+            .agg(y.mean().alias("mean"), y.min().alias("min"), y.max().alias("max"))
             .sort("episode")
         )
-        x = stats["episode"].to_numpy()
-        m = stats["mean"].to_numpy()
-        lo, hi = (stats["min"].to_numpy(), stats["max"].to_numpy()) if band == "minmax" else (
-            m - stats["std"].to_numpy(),
-            m + stats["std"].to_numpy(),
-        )
-        seeds = history.filter(pl.col("agent") == agent)["train_seed"].n_unique()
-        ax.plot(x, m, color=f"C{i}", label=f"{agent} ({seeds} seed{'s' if seeds != 1 else ''})")
-        ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.2, lw=0)
-    ax.set_xlabel("episode [-]")
+        x = stats["episode"].to_numpy().astype(np.float64)
+        ax.plot(x, stats["mean"].to_numpy(), color=colour, lw=1.6,
+                label=f"{shown} {what} ({seeds} seed{'s' if seeds != 1 else ''})")
+        if seeds > 1:
+            ax.fill_between(x, stats["min"].to_numpy(), stats["max"].to_numpy(), color=colour, alpha=0.15, lw=0)
+    for j, (label, value) in enumerate((references or {}).items()):
+        if math.isfinite(value):
+            ax.axhline(value, color=f"C{j + 5}", ls="--", lw=1.0, label=label)
+    ax.set_xlabel("training episode [-]")
     ax.set_ylabel("episode return [-]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    band_name = "min-max" if band == "minmax" else "+-1 std"
-    ax.set_title(f"Learning curves: mean over training seeds, band {band_name}", fontsize=10)
-    return _save(fig, path)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.set_title("Learning curves: mean over training seeds, band min-max", fontsize=10)
+    return _done(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -576,42 +691,83 @@ def nondominated(power: npt.ArrayLike, load: npt.ArrayLike) -> npt.NDArray[np.bo
 
 
 def pareto_front(
-    points: pl.DataFrame, path: _Path, *, load_label: str = "load measure [-]"
-) -> pathlib.Path:
-    """Mean power vs a load measure, one colour per controller, its non-dominated points joined.
+    points: pl.DataFrame,
+    path: _Path | None = None,
+    *,
+    references: Sequence[tuple[str, float, float]] = (),
+    load: str = "mean_abs_fx",
+    load_label: str = "mean rotor thrust $\\langle |F_x| \\rangle$ [kN]",
+    load_scale: float = 1e-3,
+) -> Figure:
+    """Mean power vs mean load for a sweep of the load weight, with reference controllers.
 
-    Each controller's front (:func:`nondominated`, maximising power and minimising load) is
-    joined in order of load and labelled by its ``weight_loads``; dominated points are drawn hollow.
+    Each training seed's point (its mean over the evaluation episodes) is a small dot; the mean
+    over seeds at each weight is a large marker with std error bars on both axes (none with one
+    seed), and the means are joined in weight order. Non-dominated means (:func:`nondominated`)
+    are filled, dominated ones hollow. Weights and references are told apart by colour and
+    marker in the legend, outside the axes, so no label covers another or a point.
 
     Args:
-        points: columns ``controller``, ``weight_loads``, ``mean_power`` (W), ``load``.
-        path: the PNG to write.
-        load_label: x-axis label, with the load measure's unit.
+        points: one row per evaluation episode (or per seed) with ``weight_loads``,
+            ``train_seed``, ``mean_power`` (W) and the ``load`` column.
+        path: the PNG to write, or None.
+        references: ``(label, load, power)`` triples in the units of ``points`` (N, W), e.g. the
+            PI, the baseline and the seed's own points.
+        load: the load column; ``load_scale`` converts it to the axis unit.
+        load_label: x-axis label, with the unit.
     """
-    _require(points, ["controller", "weight_loads", "mean_power", "load"], "points")
+    _require(points, ["weight_loads", "train_seed", "mean_power", load], "points")
     if points.height == 0:
         raise InputError("points is empty")
-    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
+    per_seed = (
+        points.group_by("weight_loads", "train_seed")
+        .agg(pl.col("mean_power").cast(pl.Float64).mean(), pl.col(load).cast(pl.Float64).mean())
+        .filter(pl.col("mean_power").is_finite() & pl.col(load).is_finite())
+        .sort("weight_loads", "train_seed")
+    )
+    means = (
+        per_seed.group_by("weight_loads")
+        .agg(
+            pl.col("mean_power").mean().alias("p"),
+            pl.col("mean_power").std(ddof=1).fill_null(0.0).alias("p_std"),
+            pl.col(load).mean().alias("f"),
+            pl.col(load).std(ddof=1).fill_null(0.0).alias("f_std"),
+            pl.len().alias("n"),
+        )
+        .sort("weight_loads")
+    )
+    fig = Figure(figsize=(8.6, 4.8), layout="constrained")
     ax = fig.add_subplot()
-    for i, name in enumerate(points["controller"].unique(maintain_order=True).to_list()):
-        sub = points.filter(pl.col("controller") == name)
-        load = sub["load"].to_numpy().astype(np.float64)
-        power = sub["mean_power"].to_numpy().astype(np.float64) / 1e6
-        weight = sub["weight_loads"].to_numpy()
-        front = nondominated(power, load)
-        colour = f"C{i}"
-        ax.scatter(load[~front], power[~front], facecolors="none", edgecolors=colour, s=30)
-        order = np.argsort(load[front], kind="stable")
-        lf, pf, wf = load[front][order], power[front][order], weight[front][order]
-        ax.plot(lf, pf, "o-", color=colour, ms=6, label=f"{name} (front)")
-        for x, y, w in zip(lf, pf, wf):
-            ax.annotate(
-                f"w={float(w):g}", (x, y), xytext=(5, 4), textcoords="offset points", fontsize=7, color=colour
-            )
-    ax.margins(0.1)  # room for the weight labels
+    f, p = means["f"].to_numpy() * load_scale, means["p"].to_numpy() / 1e6
+    ax.plot(f, p, "-", color="0.5", lw=1.0, zorder=1, label="BO, joined in weight order")
+    front = nondominated(p, f)
+    cmap = _weight_colours(means.height)
+    for k, row in enumerate(means.iter_rows(named=True)):
+        colour = cmap[k]
+        seeds = per_seed.filter(pl.col("weight_loads") == row["weight_loads"])
+        ax.plot(seeds[load].to_numpy() * load_scale, seeds["mean_power"].to_numpy() / 1e6, ls="none",
+                marker=".", ms=5, color=colour, alpha=0.6, zorder=2)
+        ax.errorbar(f[k], p[k], xerr=row["f_std"] * load_scale, yerr=row["p_std"] / 1e6, fmt="o", ms=8,
+                    color=colour, mfc=colour if front[k] else "white", capsize=3, zorder=3,
+                    label=f"BO, w = {row['weight_loads']:g} ({row['n']} seed{'s' if row['n'] != 1 else ''})")
+    for j, (label, x, y) in enumerate(references):
+        if math.isfinite(x) and math.isfinite(y):
+            ax.plot([x * load_scale], [y / 1e6], ls="none", marker=_REF_MARKERS[j % len(_REF_MARKERS)], ms=10,
+                    color=f"C{j}", mec="k", zorder=4, label=label)
+    ax.margins(0.08)
     ax.set_xlabel(load_label)
     ax.set_ylabel("mean electrical power $\\langle P_g \\rangle$ [MW]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Power vs loads: non-dominated points joined, labelled by the load weight", fontsize=10)
-    return _save(fig, path)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.set_title("Power vs thrust over a sweep of the load weight w (filled: non-dominated)", fontsize=10)
+    return _done(fig, path)
+
+
+_REF_MARKERS = ("s", "D", "*", "P", "X", "^", "v")
+
+
+def _weight_colours(n: int) -> list[tuple[float, float, float, float]]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    return [cmap(x) for x in np.linspace(0.05, 0.9, max(n, 1))]
