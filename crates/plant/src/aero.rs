@@ -31,7 +31,13 @@ pub struct AeroLoads {
     pub flap_moment_nm: f64,
     pub edge_moment_nm: f64,
     /// Reference blade force in the hub frame, N (BEM only, else 0).
-    pub hub_force_n: [f64; 3],
+    pub blade_force_n: [f64; 3],
+    /// Rotor-total force in the hub frame `(Fx, Fy, Fz)`, N: `Fx` is the thrust (both paths);
+    /// the in-plane `Fy, Fz` come from BEM only (else 0) and cancel under uniform inflow.
+    pub rotor_force_n: [f64; 3],
+    /// Rotor tilt and yaw moments `(My, Mz)` in the hub frame from the blade-root out-of-plane
+    /// moments, `sum_k M_flap,k (cos psi_k, sin psi_k)`, N m (BEM only, else 0).
+    pub rotor_moment_nm: [f64; 2],
 }
 
 /// Per-plant scratch of the BEM path: node states of every blade, kept for warm starts.
@@ -84,11 +90,13 @@ impl Aero {
                 let tsr = omega_rad_s * (r / u_m_s);
                 let [_, ct, cq] = surface.lookup(tsr, pitch_rad);
                 let q_a = 0.5 * rho * PI * r * r * u_m_s * u_m_s;
+                let thrust_n = q_a * ct;
                 Ok(AeroLoads {
                     torque_nm: q_a * r * cq,
-                    thrust_n: q_a * ct,
+                    thrust_n,
                     cp: cq * tsr,
                     ct,
+                    rotor_force_n: [thrust_n, 0.0, 0.0],
                     ..AeroLoads::default()
                 })
             }
@@ -110,26 +118,40 @@ impl Aero {
                 let mut torque = 0.0;
                 let mut thrust = 0.0;
                 let mut reference = None;
-                for k in 0..solves {
+                let mut force = [0.0; 3];
+                let mut moment = [0.0; 2];
+                for k in 0..b {
                     let az = azimuth_rad + 2.0 * PI * k as f64 / b as f64;
-                    let nodes = &mut scratch.nodes[k * n..(k + 1) * n];
-                    if scratch.warm {
-                        rotor.solve_blade_warm(&op, az, nodes)?;
+                    // With one solve, every blade carries the reference blade's loads.
+                    let i = if k < solves {
+                        let nodes = &mut scratch.nodes[k * n..(k + 1) * n];
+                        if scratch.warm {
+                            rotor.solve_blade_warm(&op, az, nodes)?;
+                        } else {
+                            rotor.solve_blade(&op, az, nodes)?;
+                        }
+                        let i = rotor.integrate(nodes);
+                        torque += i.torque_nm;
+                        thrust += i.axial_n;
+                        if k == 0 {
+                            reference = Some(i);
+                        }
+                        i
                     } else {
-                        rotor.solve_blade(&op, az, nodes)?;
+                        reference.unwrap_or_default()
+                    };
+                    for (acc, f) in force.iter_mut().zip(i.hub_force_n(az)) {
+                        *acc += f;
                     }
-                    let i = rotor.integrate(nodes);
-                    torque += i.torque_nm;
-                    thrust += i.axial_n;
-                    if k == 0 {
-                        reference = Some(i);
-                    }
+                    let (s, c) = az.sin_cos();
+                    moment[0] += i.flap_moment_nm * c;
+                    moment[1] += i.flap_moment_nm * s;
                 }
                 scratch.warm = true;
                 let scale = b as f64 / solves as f64;
                 let (torque, thrust) = (torque * scale, thrust * scale);
                 let reference = reference.unwrap_or_default();
-                let hub_force_n = reference.hub_force_n(azimuth_rad);
+                let blade_force_n = reference.hub_force_n(azimuth_rad);
                 let q = 0.5 * rho * u_m_s * u_m_s;
                 let area = rotor.swept_area_m2();
                 Ok(AeroLoads {
@@ -139,7 +161,9 @@ impl Aero {
                     ct: thrust / (q * area),
                     flap_moment_nm: reference.flap_moment_nm,
                     edge_moment_nm: reference.edge_moment_nm,
-                    hub_force_n,
+                    blade_force_n,
+                    rotor_force_n: force,
+                    rotor_moment_nm: moment,
                 })
             }
         }

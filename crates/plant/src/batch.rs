@@ -16,7 +16,8 @@ use rayon::prelude::*;
 
 use crate::aero::{AeroLoads, AeroScratch};
 use crate::env::{
-    episode_start, noisy, write_obs, EnvConfig, Outcome, INFO_CHANNELS, MAX_BATCH_WIND_SAMPLES,
+    episode_start, noisy, thrust_rate, write_obs, EnvConfig, Outcome, INFO_CHANNELS,
+    MAX_BATCH_WIND_SAMPLES,
 };
 use crate::error::{PlantError, Result};
 use crate::plant::{wrap_azimuth, Integrator, PlantState, StepInfo};
@@ -99,6 +100,8 @@ struct Block {
     wind: Vec<f64>,
     /// One lane's record, while a reset synthesises it.
     lane_wind: Vec<f64>,
+    /// Rotor thrust of each lane's last step, N (NaN at an episode's start).
+    last_thrust_n: Vec<f64>,
     noise: Vec<ChaCha8Rng>,
     seeds: Vec<ChaCha8Rng>,
     step_index: Vec<usize>,
@@ -125,7 +128,8 @@ impl Block {
             scratch: vec![AeroScratch::default(); len],
             filter: vec![[0.0; 2]; len * cfg.filter.sections().len()],
             wind: vec![0.0; len * (cfg.episode_steps + 1)],
-            lane_wind: vec![0.0; cfg.episode_steps + 1],
+            lane_wind: vec![0.0; cfg.record_samples()],
+            last_thrust_n: vec![f64::NAN; len],
             noise: vec![ChaCha8Rng::seed_from_u64(0); len],
             seeds: vec![ChaCha8Rng::seed_from_u64(0); len],
             step_index: vec![0; len],
@@ -160,6 +164,7 @@ impl Block {
         self.aero_energy_j[i] = 0.0;
         self.generator_energy_j[i] = 0.0;
         self.scratch[i].reset();
+        self.last_thrust_n[i] = f64::NAN;
         self.wind_raw[i] = start.wind_raw;
         self.wind_filtered[i] = start.wind_raw;
         self.step_index[i] = 0;
@@ -279,18 +284,23 @@ impl Block {
                     .filter
                     .step_delays(&mut self.filter[i * ns..(i + 1) * ns], self.wind_raw[i]);
                 let tsr = self.rotor_speed_rad_s[i] * (r / u.max(0.1));
-                o.reward = cfg.reward.evaluate(
+                let thrust = o.info.loads.thrust_n;
+                o.thrust_rate_n_s = thrust_rate(self.last_thrust_n[i], thrust, cfg.plant.dt_s);
+                self.last_thrust_n[i] = thrust;
+                (o.reward, o.terminated, o.truncated) = cfg.end_step(
+                    ctx,
+                    &o.info,
                     &RewardInput {
                         tsr,
+                        rotor_speed_rad_s: self.rotor_speed_rad_s[i],
                         electrical_power_w: o.info.electrical_power_w,
                         observed_wind_m_s: self.wind_filtered[i],
-                        hub_force_n: o.info.loads.hub_force_n,
+                        thrust_n: thrust,
+                        thrust_rate_n_s: o.thrust_rate_n_s,
+                        blade_force_n: o.info.loads.blade_force_n,
                     },
-                    ctx,
+                    self.step_index[i],
                 );
-                o.terminated = (cfg.plant.terminate_on_overspeed && o.info.overspeed)
-                    || (cfg.plant.terminate_on_overpower && o.info.overpower);
-                o.truncated = !o.terminated && self.step_index[i] >= cfg.episode_steps;
                 o.tsr = tsr;
                 o.wind_m_s = u;
                 o.wind_filtered_m_s = self.wind_filtered[i];

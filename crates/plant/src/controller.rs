@@ -223,6 +223,24 @@ impl SeedPi {
     }
 }
 
+impl SeedPi {
+    /// The seed's gains on `cfg`'s turbine, with the torque law on the rotor's own optimum
+    /// (`cfg.region2_k`, from `tsr_opt` and `cp_max`) rather than DISCON's gain (tuned for
+    /// lambda = 7.55 and Cp = 0.482).
+    pub fn for_config(cfg: &crate::env::EnvConfig) -> Self {
+        let p = &cfg.plant.params;
+        Self {
+            gearbox_ratio: p.gearbox_ratio,
+            reference_rotor_speed_rad_s: p.rated_rotor_speed_rad_s,
+            region2_k: cfg.region2_k,
+            max_torque_nm: p.max_generator_torque_nm,
+            min_pitch_rad: p.min_pitch_rad,
+            max_pitch_rad: p.max_pitch_rad,
+            ..Self::nrel5mw()
+        }
+    }
+}
+
 impl Controller for SeedPi {
     fn reset(&mut self, m: &Measurement) {
         self.integral = if self.ki > 0.0 {

@@ -16,19 +16,32 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::controller::Baseline;
 use crate::error::{finite, PlantError, Result};
 use crate::filter::Sos;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
-use crate::reward::{Reward, RewardContext, RewardInput};
+use crate::reward::{Reward, RewardContext, RewardInput, SpeedConstraint};
+use crate::trim::baseline_trim;
 use crate::wind::{Kaimal, TurbulenceClass, WindSeries};
 
 /// Where each episode's wind comes from.
 #[derive(Clone, Debug)]
 pub enum WindSource {
-    /// A new Kaimal record per episode, seeded by the episode seed.
+    /// A new Kaimal record per episode, seeded by the episode seed; the episode is its first
+    /// `episode_steps + 1` samples (the record may be longer than the episode).
     Kaimal(Kaimal),
     /// The same record every episode (resampled at the plant's dt from t = 0).
     Series(Arc<WindSeries>),
+}
+
+/// Where each episode starts.
+#[derive(Clone, Debug)]
+pub enum InitialState {
+    /// The steady state of the baseline's schedule at the episode's first wind sample.
+    Trim(Baseline),
+    /// The rotor at `tsr_opt` in the first wind sample, pitch `initial_pitch_rad`, torque
+    /// `region2_k (N omega)^2` (the behaviour before trim starts; it may start above rated).
+    Optimum,
 }
 
 /// Optional observation channels.
@@ -49,14 +62,17 @@ pub struct EnvConfig {
     pub filter: Sos,
     pub episode_steps: usize,
     pub reward: Reward,
+    pub speed: SpeedConstraint,
+    pub initial: InitialState,
     pub channels: Channels,
     /// The rotor's optimum, used by the reward, the initial state and the Cp_max bound.
     pub tsr_opt: f64,
     pub cp_max: f64,
-    /// Initial pitch, rad; the initial rotor speed puts the rotor at `tsr_opt` in the first
-    /// wind sample, and the initial torque is `region2_k (N omega)^2` (`region2_k` generator
-    /// side, N m / (rad/s)^2).
+    /// Initial pitch of [`InitialState::Optimum`], rad.
     pub initial_pitch_rad: f64,
+    /// The optimal-torque gain on the generator side, N m / (rad/s)^2, from `tsr_opt` and
+    /// `cp_max`: the seed's PI's torque law, the linear law's operating point and
+    /// [`InitialState::Optimum`]'s torque.
     pub region2_k: f64,
 }
 
@@ -66,7 +82,7 @@ pub const MAX_EPISODE_STEPS: usize = 50_000_000;
 pub(crate) const MAX_BATCH_WIND_SAMPLES: usize = 1 << 28;
 
 /// Per-step info channels, in the order of [`INFO_CHANNELS`].
-pub const INFO_CHANNELS: [&str; 20] = [
+pub const INFO_CHANNELS: [&str; 25] = [
     "power",
     "aero_power",
     "tsr",
@@ -80,6 +96,11 @@ pub const INFO_CHANNELS: [&str; 20] = [
     "fx",
     "fy",
     "fz",
+    "my",
+    "mz",
+    "blade_fx",
+    "blade_fy",
+    "blade_fz",
     "wind",
     "wind_filtered",
     "pitch_saturated",
@@ -91,8 +112,9 @@ pub const INFO_CHANNELS: [&str; 20] = [
 
 impl EnvConfig {
     /// The seed's setup around `plant`: measurement noise 0.1 m/s, the 5th-order Butterworth at
-    /// 0.25 Hz, 100-s episodes, no extra channels, initial pitch 0, and the initial torque from
-    /// the optimal-torque gain `K = rho pi R^5 Cp_max / (2 tsr_opt^3 N^3)` (generator side).
+    /// 0.25 Hz, 100-s episodes, no extra channels, the default speed constraint, episodes from
+    /// the baseline's trim, and the optimal-torque gain `K = rho pi R^5 Cp_max / (2 tsr_opt^3
+    /// N^3)` (generator side).
     pub fn seed_setup(
         plant: PlantConfig,
         wind: WindSource,
@@ -113,6 +135,8 @@ impl EnvConfig {
             wind,
             noise_sigma_m_s: 0.1,
             reward,
+            speed: SpeedConstraint::default(),
+            initial: InitialState::Trim(Baseline::nrel5mw()),
             channels: Channels::default(),
             tsr_opt,
             cp_max,
@@ -121,11 +145,15 @@ impl EnvConfig {
         })
     }
 
-    /// Kaimal turbulence spanning `episode_steps` of `dt_s`.
+    /// Kaimal turbulence for episodes of `episode_steps` of `dt_s`: each episode the start of a
+    /// `record_s` record whose variance is IEC's sigma1^2 (600 s, IEC's averaging period, is the
+    /// default), or with `None` a periodic record of the episode's length, unscaled (the
+    /// behaviour before long records: every record has the same mean and intensity).
     pub fn kaimal_wind(
         mean_m_s: f64,
         class: TurbulenceClass,
         hub_height_m: f64,
+        record_s: Option<f64>,
         episode_steps: usize,
         dt_s: f64,
     ) -> WindSource {
@@ -133,9 +161,20 @@ impl EnvConfig {
             mean_m_s,
             class,
             hub_height_m,
-            duration_s: episode_steps as f64 * dt_s,
+            duration_s: record_s.unwrap_or(episode_steps as f64 * dt_s),
             dt_s,
+            match_sigma: record_s.is_some(),
         })
+    }
+
+    /// Samples of one episode's wind record (at least `episode_steps + 1`).
+    pub fn record_samples(&self) -> usize {
+        match &self.wind {
+            WindSource::Kaimal(k) => {
+                ((k.duration_s / k.dt_s).round() as usize + 1).max(self.episode_steps + 1)
+            }
+            WindSource::Series(_) => self.episode_steps + 1,
+        }
     }
 
     /// The mean of the episodes' wind: the Kaimal mean, or the series' sample mean.
@@ -160,11 +199,12 @@ impl EnvConfig {
     pub fn validate(&self) -> Result<()> {
         self.plant.params.validate()?;
         self.reward.validate()?;
-        if self.reward.needs_loads() && !self.plant.aero.is_bem() {
+        self.speed.validate()?;
+        if self.reward.needs_blade_loads() && !self.plant.aero.is_bem() {
             return Err(PlantError::OutOfRange {
-                name: "reward",
+                name: "loads",
                 value: 0.0,
-                expected: "the load reward needs BEM aerodynamics (hub-frame forces)",
+                expected: "the reference blade's loads need BEM aerodynamics",
             });
         }
         if !(self.noise_sigma_m_s.is_finite() && self.noise_sigma_m_s >= 0.0) {
@@ -193,11 +233,11 @@ impl EnvConfig {
         }
         if let WindSource::Kaimal(k) = &self.wind {
             let need = self.episode_steps as f64 * self.plant.dt_s;
-            if (k.dt_s - self.plant.dt_s).abs() > 1e-12 || (k.duration_s - need).abs() > 1e-9 {
+            if (k.dt_s - self.plant.dt_s).abs() > 1e-12 || k.duration_s < need - 1e-9 {
                 return Err(PlantError::OutOfRange {
-                    name: "Kaimal record",
+                    name: "wind record duration",
                     value: k.duration_s,
-                    expected: "dt and duration equal to the episode's",
+                    expected: "dt equal to the episode's and at least the episode's duration",
                 });
             }
         }
@@ -214,7 +254,32 @@ impl EnvConfig {
             rho: p.air_density_kg_m3,
             area_m2: std::f64::consts::PI * r * r,
             rated_w: p.rated_power_w,
+            rated_rotor_speed_rad_s: p.rated_rotor_speed_rad_s,
+            trip_rotor_speed_rad_s: p.max_rotor_speed_rad_s,
+            weight_overspeed: self.speed.weight_overspeed,
         }
+    }
+
+    /// The reward and the episode's end after a step (shared by [`Env`] and the batch).
+    /// `step_index` counts the steps done, this one included; a trip costs
+    /// `trip_penalty` for every step left.
+    #[inline]
+    pub(crate) fn end_step(
+        &self,
+        ctx: &RewardContext,
+        info: &StepInfo,
+        x: &RewardInput,
+        step_index: usize,
+    ) -> (f64, bool, bool) {
+        let mut reward = self.reward.evaluate(x, ctx);
+        let tripped = self.speed.trip && info.overspeed;
+        let terminated = tripped || (self.plant.terminate_on_overpower && info.overpower);
+        if tripped {
+            reward -=
+                self.speed.trip_penalty * self.episode_steps.saturating_sub(step_index) as f64;
+        }
+        let truncated = !terminated && step_index >= self.episode_steps;
+        (reward, terminated, truncated)
     }
 }
 
@@ -231,6 +296,8 @@ pub struct Outcome {
     pub wind_m_s: f64,
     pub wind_filtered_m_s: f64,
     pub invalid_action: bool,
+    /// Rate of the rotor thrust over the step, N/s (0 on an episode's first step).
+    pub thrust_rate_n_s: f64,
 }
 
 /// One environment.
@@ -241,6 +308,7 @@ pub struct Env {
     state: PlantState,
     /// Filter delays, one pair per section.
     filter: Vec<[f64; 2]>,
+    /// The episode's wind record; the episode reads its first `episode_steps + 1` samples.
     wind: Vec<f64>,
     noise: ChaCha8Rng,
     seeds: ChaCha8Rng,
@@ -248,6 +316,8 @@ pub struct Env {
     needs_reset: bool,
     wind_raw: f64,
     wind_filtered: f64,
+    /// Rotor thrust of the last step, N (NaN at an episode's start).
+    last_thrust_n: f64,
 }
 
 /// The start of an episode: its noise stream, initial plant state and first measured wind.
@@ -257,8 +327,16 @@ pub(crate) struct EpisodeStart {
     pub wind_raw: f64,
 }
 
-/// Draws the next episode from `seeds`: writes its true wind into `wind`
-/// (`episode_steps + 1` samples) and the filter's steady state into `filter`.
+/// The seed of episode `index` (0-based) of the sequence that an environment seeded with
+/// `env_seed` plays: what `Env::new(cfg, env_seed)` followed by `index` resets would draw.
+pub fn episode_seed(env_seed: u64, index: u64) -> u64 {
+    let mut seeds = ChaCha8Rng::seed_from_u64(env_seed);
+    seeds.set_word_pos(2 * u128::from(index));
+    seeds.next_u64()
+}
+
+/// Draws the next episode from `seeds`: writes its true wind record into `wind`
+/// ([`EnvConfig::record_samples`] samples) and the filter's steady state into `filter`.
 pub(crate) fn episode_start(
     cfg: &EnvConfig,
     seeds: &mut ChaCha8Rng,
@@ -266,7 +344,7 @@ pub(crate) fn episode_start(
     filter: &mut [[f64; 2]],
 ) -> Result<EpisodeStart> {
     let episode_seed = seeds.next_u64();
-    let n = cfg.episode_steps + 1;
+    let n = cfg.record_samples();
     if wind.len() != n {
         return Err(PlantError::ShapeMismatch {
             what: "episode wind samples",
@@ -280,21 +358,49 @@ pub(crate) fn episode_start(
     }
     let mut noise = ChaCha8Rng::seed_from_u64(episode_seed);
     noise.set_stream(1);
-    let r = cfg.plant.aero.radius_m();
-    let omega0 = (cfg.tsr_opt * wind[0] / r).max(0.0);
-    let p = &cfg.plant.params;
-    let tau0 =
-        (cfg.region2_k * (p.gearbox_ratio * omega0).powi(2)).clamp(0.0, p.max_generator_torque_nm);
-    let pitch0 = cfg
-        .initial_pitch_rad
-        .clamp(p.min_pitch_rad, p.max_pitch_rad);
+    let state = initial_state(cfg, wind[0])?;
     let wind_raw = noisy(&mut noise, wind[0], cfg.noise_sigma_m_s);
     cfg.filter.set_steady(filter, wind_raw);
     Ok(EpisodeStart {
         noise,
-        state: PlantState::new(omega0, pitch0, tau0),
+        state,
         wind_raw,
     })
+}
+
+/// The plant's state at an episode's start in wind `u0`.
+fn initial_state(cfg: &EnvConfig, u0: f64) -> Result<PlantState> {
+    let p = &cfg.plant.params;
+    match &cfg.initial {
+        InitialState::Trim(baseline) => {
+            let t = baseline_trim(&cfg.plant, baseline, u0)?;
+            Ok(PlantState::new(
+                t.rotor_speed_rad_s,
+                t.pitch_rad.clamp(p.min_pitch_rad, p.max_pitch_rad),
+                t.generator_torque_nm.clamp(0.0, p.max_generator_torque_nm),
+            ))
+        }
+        InitialState::Optimum => {
+            let r = cfg.plant.aero.radius_m();
+            let omega0 = (cfg.tsr_opt * u0 / r).max(0.0);
+            let tau0 = (cfg.region2_k * (p.gearbox_ratio * omega0).powi(2))
+                .clamp(0.0, p.max_generator_torque_nm);
+            let pitch0 = cfg
+                .initial_pitch_rad
+                .clamp(p.min_pitch_rad, p.max_pitch_rad);
+            Ok(PlantState::new(omega0, pitch0, tau0))
+        }
+    }
+}
+
+/// Thrust rate over one step from the last step's thrust (NaN at an episode's start: 0).
+#[inline]
+pub(crate) fn thrust_rate(last_thrust_n: f64, thrust_n: f64, dt_s: f64) -> f64 {
+    if last_thrust_n.is_nan() {
+        0.0
+    } else {
+        (thrust_n - last_thrust_n) / dt_s
+    }
 }
 
 /// Writes an observation (length [`EnvConfig::obs_dim`]) from a plant's measured quantities.
@@ -338,13 +444,14 @@ impl Env {
             ctx: cfg.reward_context(),
             state: PlantState::default(),
             filter: vec![[0.0; 2]; cfg.filter.sections().len()],
-            wind: vec![0.0; cfg.episode_steps + 1],
+            wind: vec![0.0; cfg.record_samples()],
             noise: ChaCha8Rng::seed_from_u64(0),
             seeds: ChaCha8Rng::seed_from_u64(seed),
             step_index: 0,
             needs_reset: false,
             wind_raw: 0.0,
             wind_filtered: 0.0,
+            last_thrust_n: f64::NAN,
             cfg,
         };
         env.reset(Some(seed))?;
@@ -365,7 +472,7 @@ impl Env {
 
     /// The true wind of the current episode, one sample per step boundary.
     pub fn episode_wind(&self) -> &[f64] {
-        &self.wind
+        &self.wind[..=self.cfg.episode_steps]
     }
 
     /// Starts a new episode. `Some(seed)` reseeds the episode sequence; `None` continues it.
@@ -380,7 +487,15 @@ impl Env {
         self.wind_filtered = start.wind_raw;
         self.step_index = 0;
         self.needs_reset = false;
+        self.last_thrust_n = f64::NAN;
         Ok(())
+    }
+
+    /// Starts episode `index` of the sequence of `env_seed` (see [`episode_seed`]).
+    pub fn reset_at(&mut self, env_seed: u64, index: u64) -> Result<()> {
+        self.seeds = ChaCha8Rng::seed_from_u64(env_seed);
+        self.seeds.set_word_pos(2 * u128::from(index));
+        self.reset(None)
     }
 
     /// Writes the current observation into `out` (length [`EnvConfig::obs_dim`]).
@@ -431,18 +546,22 @@ impl Env {
         self.wind_filtered = cfg.filter.step_delays(&mut self.filter, self.wind_raw);
         let u = self.wind[k + 1];
         let tsr = self.state.rotor_speed_rad_s * (cfg.plant.aero.radius_m() / u.max(0.1));
-        let reward = cfg.reward.evaluate(
+        let thrust_rate_n_s = thrust_rate(self.last_thrust_n, info.loads.thrust_n, cfg.plant.dt_s);
+        self.last_thrust_n = info.loads.thrust_n;
+        let (reward, terminated, truncated) = cfg.end_step(
+            &self.ctx,
+            &info,
             &RewardInput {
                 tsr,
+                rotor_speed_rad_s: self.state.rotor_speed_rad_s,
                 electrical_power_w: info.electrical_power_w,
                 observed_wind_m_s: self.wind_filtered,
-                hub_force_n: info.loads.hub_force_n,
+                thrust_n: info.loads.thrust_n,
+                thrust_rate_n_s,
+                blade_force_n: info.loads.blade_force_n,
             },
-            &self.ctx,
+            self.step_index,
         );
-        let terminated = (cfg.plant.terminate_on_overspeed && info.overspeed)
-            || (cfg.plant.terminate_on_overpower && info.overpower);
-        let truncated = !terminated && self.step_index >= cfg.episode_steps;
         self.needs_reset = terminated || truncated;
         self.observe(obs);
         Ok(Outcome {
@@ -455,6 +574,7 @@ impl Env {
             wind_m_s: u,
             wind_filtered_m_s: self.wind_filtered,
             invalid_action,
+            thrust_rate_n_s,
         })
     }
 }
@@ -490,9 +610,14 @@ impl Outcome {
             l.torque_nm,
             l.flap_moment_nm,
             l.edge_moment_nm,
-            l.hub_force_n[0],
-            l.hub_force_n[1],
-            l.hub_force_n[2],
+            l.rotor_force_n[0],
+            l.rotor_force_n[1],
+            l.rotor_force_n[2],
+            l.rotor_moment_nm[0],
+            l.rotor_moment_nm[1],
+            l.blade_force_n[0],
+            l.blade_force_n[1],
+            l.blade_force_n[2],
             self.wind_m_s,
             self.wind_filtered_m_s,
             flag(i.pitch_saturation.rate || i.pitch_saturation.range),

@@ -9,10 +9,12 @@ pub mod controller;
 pub mod env;
 pub mod error;
 pub mod filter;
+pub mod nrel5mw;
 pub mod params;
 pub mod plant;
 pub mod reward;
 pub mod rollout;
+pub mod trim;
 pub mod wind;
 
 pub use error::{PlantError, Result};

@@ -31,7 +31,8 @@ pub struct TurbineParams {
     pub max_pitch_rad: f64,
     pub max_pitch_rate_rad_s: f64,
     pub air_density_kg_m3: f64,
-    /// Over-speed limit for the termination flag, rad/s.
+    /// Over-speed trip level, rad/s (above rated): the `overspeed` flag, and the episode's end
+    /// where the environment trips.
     pub max_rotor_speed_rad_s: f64,
 }
 
@@ -89,6 +90,13 @@ impl TurbineParams {
                 name: "generator_inertia_kg_m2",
                 value: self.generator_inertia_kg_m2,
                 expected: ">= 0",
+            });
+        }
+        if !(self.max_rotor_speed_rad_s > self.rated_rotor_speed_rad_s) {
+            return Err(PlantError::OutOfRange {
+                name: "trip speed (max_rotor_speed_rad_s)",
+                value: self.max_rotor_speed_rad_s,
+                expected: "above the rated rotor speed",
             });
         }
         if self.generator_efficiency > 1.0 {

@@ -24,8 +24,6 @@ pub struct PlantConfig {
     pub aero: Aero,
     pub dt_s: f64,
     pub integrator: Integrator,
-    /// Terminate when the rotor speed exceeds `params.max_rotor_speed_rad_s`.
-    pub terminate_on_overspeed: bool,
     /// Terminate when electrical power exceeds `overpower_factor * params.rated_power_w`.
     pub terminate_on_overpower: bool,
     pub overpower_factor: f64,
@@ -40,7 +38,6 @@ impl PlantConfig {
             aero,
             dt_s,
             integrator: Integrator::Euler,
-            terminate_on_overspeed: false,
             terminate_on_overpower: false,
             overpower_factor: 1.2,
         })

@@ -5,22 +5,34 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::controller::{Controller, Measurement};
+use crate::controller::{Controller, Measurement, SeedPi};
 use crate::env::{Env, EnvConfig, Outcome, INFO_CHANNELS};
 use crate::error::Result;
 use crate::plant::PlantState;
-use crate::reward::Reward;
+use crate::reward::{LoadReference, Reward};
 
 /// Per-episode summary. Means are over the episode's steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EpisodeSummary {
     pub seed: u64,
+    /// Index of the episode in its seed's sequence (0: the first).
+    pub episode: u64,
     pub steps: usize,
     pub terminated: bool,
+    /// Ended by the over-speed trip.
+    pub tripped: bool,
+    /// Mean and turbulence intensity (std / mean) of the episode's true wind.
+    pub mean_wind_m_s: f64,
+    pub wind_ti: f64,
     pub total_reward: f64,
     pub mean_power_w: f64,
     pub mean_tsr: f64,
     pub mean_rotor_speed_rad_s: f64,
+    pub min_rotor_speed_rad_s: f64,
+    pub max_rotor_speed_rad_s: f64,
+    /// Time with the rotor above rated speed and above 1.1 x rated, s.
+    pub time_above_rated_s: f64,
+    pub time_above_1p1_rated_s: f64,
     pub mean_pitch_rad: f64,
     pub mean_torque_nm: f64,
     pub aero_energy_j: f64,
@@ -47,18 +59,37 @@ pub struct EpisodeSummary {
     pub mean_flap_moment_nm: f64,
     pub std_flap_moment_nm: f64,
     pub max_flap_moment_nm: f64,
-    /// Means of |Fx|, |Fy|, |Fz| of the reference blade, N (BEM aerodynamics only).
-    pub mean_abs_hub_force_n: [f64; 3],
+    /// Means of the rotor-total |Fx|, |Fy|, |Fz|, N (in-plane: BEM aerodynamics only).
+    pub mean_abs_rotor_force_n: [f64; 3],
+    /// Means of the rotor's |My|, |Mz| (tilt and yaw), N m (BEM aerodynamics only).
+    pub mean_abs_rotor_moment_nm: [f64; 2],
+    /// Means of the reference blade's hub-frame |Fx|, |Fy|, |Fz|, N (BEM aerodynamics only).
+    pub mean_abs_blade_force_n: [f64; 3],
+    /// Mean |dFx/dt| of the rotor thrust, N/s.
+    pub mean_abs_fx_rate_n_s: f64,
 }
 
 impl EpisodeSummary {
     /// Adds one step's sums (means are divided out at the end of the episode).
-    fn add_step(&mut self, o: &Outcome, st: &PlantState, before: (f64, f64), bound: f64) {
+    fn add_step(
+        &mut self,
+        o: &Outcome,
+        st: &PlantState,
+        before: (f64, f64),
+        bound: f64,
+        speeds: (f64, bool),
+    ) {
         self.steps += 1;
         self.total_reward += o.reward;
         self.mean_power_w += o.info.electrical_power_w;
         self.mean_tsr += o.tsr;
-        self.mean_rotor_speed_rad_s += st.rotor_speed_rad_s;
+        let w = st.rotor_speed_rad_s;
+        self.mean_rotor_speed_rad_s += w;
+        self.min_rotor_speed_rad_s = self.min_rotor_speed_rad_s.min(w);
+        self.max_rotor_speed_rad_s = self.max_rotor_speed_rad_s.max(w);
+        self.time_above_rated_s += f64::from(u8::from(w > speeds.0));
+        self.time_above_1p1_rated_s += f64::from(u8::from(w > 1.1 * speeds.0));
+        self.tripped |= speeds.1 && o.terminated && o.info.overspeed;
         self.mean_pitch_rad += st.pitch_rad;
         self.mean_torque_nm += st.generator_torque_nm;
         self.cp_max_bound_w += bound;
@@ -76,9 +107,20 @@ impl EpisodeSummary {
         self.max_thrust_n = self.max_thrust_n.max(l.thrust_n);
         self.mean_flap_moment_nm += l.flap_moment_nm;
         self.max_flap_moment_nm = self.max_flap_moment_nm.max(l.flap_moment_nm);
-        for (acc, f) in self.mean_abs_hub_force_n.iter_mut().zip(l.hub_force_n) {
+        for (acc, f) in self.mean_abs_rotor_force_n.iter_mut().zip(l.rotor_force_n) {
             *acc += f.abs();
         }
+        for (acc, m) in self
+            .mean_abs_rotor_moment_nm
+            .iter_mut()
+            .zip(l.rotor_moment_nm)
+        {
+            *acc += m.abs();
+        }
+        for (acc, f) in self.mean_abs_blade_force_n.iter_mut().zip(l.blade_force_n) {
+            *acc += f.abs();
+        }
+        self.mean_abs_fx_rate_n_s += o.thrust_rate_n_s.abs();
     }
 }
 
@@ -95,14 +137,18 @@ pub fn log_columns() -> Vec<&'static str> {
     c
 }
 
-/// Runs one episode of `controller` from `seed`.
+/// Runs episode `episode` (0: the first) of `seed`'s sequence with `controller`.
 pub fn rollout(
     cfg: &Arc<EnvConfig>,
     controller: &mut dyn Controller,
     seed: u64,
+    episode: u64,
     log: bool,
 ) -> Result<(EpisodeSummary, Option<StepLog>)> {
     let mut env = Env::new(Arc::clone(cfg), seed)?;
+    if episode > 0 {
+        env.reset_at(seed, episode)?;
+    }
     let p = &cfg.plant.params;
     let dt = cfg.plant.dt_s;
     let d = cfg.obs_dim();
@@ -123,8 +169,13 @@ pub fn rollout(
     let ctx = cfg.reward_context();
     let mut s = EpisodeSummary {
         seed,
+        episode,
+        min_rotor_speed_rad_s: f64::INFINITY,
+        max_rotor_speed_rad_s: f64::NEG_INFINITY,
         ..EpisodeSummary::default()
     };
+    let speeds = (p.rated_rotor_speed_rad_s, cfg.speed.trip);
+    let (mut wind_sum, mut wind_sq) = (0.0, 0.0);
     let m = INFO_CHANNELS.len();
     let mut info = vec![0.0; m];
     let mut cols: Vec<Vec<f64>> = if log {
@@ -148,7 +199,9 @@ pub fn rollout(
         let st = env.state();
         let bound =
             Reward::target_power_w(cfg.cp_max, u0, ctx.eta, ctx.rho, ctx.area_m2, f64::INFINITY);
-        s.add_step(&o, st, (pitch0, torque0), bound);
+        s.add_step(&o, st, (pitch0, torque0), bound, speeds);
+        wind_sum += o.wind_m_s;
+        wind_sq += o.wind_m_s * o.wind_m_s;
         flap_sq += o.info.loads.flap_moment_nm.powi(2);
         if log {
             o.write_info(
@@ -182,10 +235,17 @@ pub fn rollout(
         &mut s.cp_max_bound_w,
         &mut s.mean_thrust_n,
         &mut s.mean_flap_moment_nm,
+        &mut s.mean_abs_fx_rate_n_s,
     ] {
         *v /= n;
     }
-    s.mean_abs_hub_force_n.iter_mut().for_each(|v| *v /= n);
+    s.time_above_rated_s *= dt;
+    s.time_above_1p1_rated_s *= dt;
+    s.mean_abs_rotor_force_n.iter_mut().for_each(|v| *v /= n);
+    s.mean_abs_rotor_moment_nm.iter_mut().for_each(|v| *v /= n);
+    s.mean_abs_blade_force_n.iter_mut().for_each(|v| *v /= n);
+    s.mean_wind_m_s = wind_sum / n;
+    s.wind_ti = (wind_sq / n - s.mean_wind_m_s.powi(2)).max(0.0).sqrt() / s.mean_wind_m_s;
     s.std_flap_moment_nm = (flap_sq / n - s.mean_flap_moment_nm.powi(2))
         .max(0.0)
         .sqrt();
@@ -198,13 +258,47 @@ pub fn rollout(
     Ok((s, log.then_some(StepLog { columns: cols })))
 }
 
-/// Runs one episode per `(controller, seed)` pair, in parallel.
+/// Runs one episode per `(controller, seed, episode)` job, in parallel.
 pub fn rollouts(
     cfg: &Arc<EnvConfig>,
-    jobs: Vec<(Box<dyn Controller>, u64)>,
+    jobs: Vec<(Box<dyn Controller>, u64, u64)>,
     log: bool,
 ) -> Result<Vec<(EpisodeSummary, Option<StepLog>)>> {
     jobs.into_par_iter()
-        .map(|(mut c, seed)| rollout(cfg, c.as_mut(), seed, log))
+        .map(|(mut c, seed, episode)| rollout(cfg, c.as_mut(), seed, episode, log))
         .collect()
+}
+
+/// The seeds (first episodes) on which [`pi_reference`] measures the PI.
+pub const REFERENCE_SEEDS: std::ops::Range<u64> = 0..8;
+
+/// The seed's PI's episode means on `cfg`'s own winds ([`REFERENCE_SEEDS`]), under the
+/// tracking reward (the PI does not see the reward): r2's normalisation. Needs BEM
+/// aerodynamics for the blade forces (else they are 0).
+pub fn pi_reference(cfg: &EnvConfig) -> Result<LoadReference> {
+    let mut c = cfg.clone();
+    c.reward = Reward::Tracking(crate::reward::Tracking {
+        weight_tsr: 1.0,
+        weight_power: 1.0,
+    });
+    let c = Arc::new(c);
+    let jobs = REFERENCE_SEEDS
+        .map(|s| {
+            (
+                Box::new(SeedPi::for_config(&c)) as Box<dyn Controller>,
+                s,
+                0,
+            )
+        })
+        .collect();
+    let runs = rollouts(&c, jobs, false)?;
+    let mean = |f: &dyn Fn(&EpisodeSummary) -> f64| {
+        runs.iter().map(|(s, _)| f(s)).sum::<f64>() / runs.len() as f64
+    };
+    Ok(LoadReference {
+        power_w: mean(&|s| s.mean_power_w),
+        fx_n: mean(&|s| s.mean_abs_rotor_force_n[0]),
+        blade_force_n: [0, 1, 2].map(|k| mean(&|s| s.mean_abs_blade_force_n[k])),
+        fx_rate_n_s: mean(&|s| s.mean_abs_fx_rate_n_s),
+    })
 }

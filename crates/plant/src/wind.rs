@@ -44,6 +44,10 @@ pub struct Kaimal {
     pub hub_height_m: f64,
     pub duration_s: f64,
     pub dt_s: f64,
+    /// Scale the amplitudes so that the record's variance is `sigma1^2` exactly (IEC's sigma1
+    /// is a 10-min standard deviation; a record of finite length otherwise misses the energy
+    /// below `1 / duration`).
+    pub match_sigma: bool,
 }
 
 impl Kaimal {
@@ -132,7 +136,7 @@ impl Kaimal {
     }
 
     /// The key of the amplitude cache: every input of the amplitudes, bit for bit.
-    fn key(&self, n: usize) -> [u64; 5] {
+    fn key(&self, n: usize) -> [u64; 6] {
         let class = self.class.reference_intensity();
         [
             self.mean_m_s.to_bits(),
@@ -140,6 +144,7 @@ impl Kaimal {
             self.hub_height_m.to_bits(),
             self.dt_s.to_bits(),
             n as u64,
+            u64::from(self.match_sigma),
         ]
     }
 }
@@ -148,7 +153,7 @@ impl Kaimal {
 /// Kaimal spec (every episode of an environment shares them) and the transform's buffers.
 struct Synthesis {
     planner: RealFftPlanner<f64>,
-    key: [u64; 5],
+    key: [u64; 6],
     /// One-sided amplitudes `sqrt(2 S(f_j) df)` for `j = 0..=n/2` (0 at DC).
     amps: Vec<f64>,
     spectrum: Vec<Complex64>,
@@ -164,13 +169,21 @@ impl Synthesis {
         let df = 1.0 / (n as f64 * k.dt_s);
         self.amps = (0..=n / 2)
             .map(|j| {
-                if j == 0 {
+                if j == 0 || 2 * j == n {
                     0.0
                 } else {
                     (2.0 * k.psd(j as f64 * df) * df).sqrt()
                 }
             })
             .collect();
+        if k.match_sigma {
+            // The record's variance is sum_j a_j^2 / 2.
+            let var: f64 = self.amps.iter().map(|a| 0.5 * a * a).sum();
+            if var > 0.0 {
+                let scale = k.sigma_m_s() / var.sqrt();
+                self.amps.iter_mut().for_each(|a| *a *= scale);
+            }
+        }
         self.spectrum = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
         let fft = self.planner.plan_fft_inverse(n);
         self.scratch = fft.make_scratch_vec();
@@ -181,7 +194,7 @@ impl Synthesis {
 thread_local! {
     static SYNTHESIS: std::cell::RefCell<Synthesis> = std::cell::RefCell::new(Synthesis {
         planner: RealFftPlanner::new(),
-        key: [0; 5],
+        key: [0; 6],
         amps: Vec::new(),
         spectrum: Vec::new(),
         scratch: Vec::new(),
@@ -558,6 +571,7 @@ mod tests {
             hub_height_m: 90.0,
             duration_s,
             dt_s: 0.025,
+            match_sigma: false,
         }
     }
 

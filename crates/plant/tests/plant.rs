@@ -10,7 +10,7 @@ use turbo_plant::batch::{BatchBuffers, BatchEnv, InfoLayout};
 use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
 use turbo_plant::env::{Env, EnvConfig, WindSource, INFO_CHANNELS};
 use turbo_plant::plant::{Integrator, PlantConfig};
-use turbo_plant::reward::{LoadMitigation, Reward, Tracking};
+use turbo_plant::reward::{LoadMitigation, LoadReference, LoadSet, Reward, Tracking};
 use turbo_plant::rollout::{rollout, rollouts};
 use turbo_plant::wind::{Kaimal, TurbulenceClass, WindSeries};
 use turbo_plant::TurbineParams;
@@ -77,6 +77,7 @@ fn kaimal(steps: usize) -> WindSource {
         hub_height_m: 90.0,
         duration_s: steps as f64 * DT,
         dt_s: DT,
+        match_sigma: false,
     })
 }
 
@@ -98,7 +99,7 @@ fn settles_at_the_optimal_tsr_under_the_optimal_torque_law() {
             region2_k: region2_k(f, &p),
             max_torque_nm: p.max_generator_torque_nm,
         };
-        let (s, log) = rollout(&cfg, &mut ctl, 1, true).unwrap();
+        let (s, log) = rollout(&cfg, &mut ctl, 1, 0, true).unwrap();
         let log = log.unwrap();
         let tsr = &log.columns[4 + INFO_CHANNELS.iter().position(|c| *c == "tsr").unwrap()];
         let last = tsr[tsr.len() - 1];
@@ -121,7 +122,7 @@ fn energy_balance_over_an_episode() {
         let mut cfg = (*config(surface_aero(), kaimal(4000), 4000, tracking())).clone();
         cfg.plant.integrator = integrator;
         let cfg = Arc::new(cfg);
-        let (s, _) = rollout(&cfg, &mut Baseline::nrel5mw(), 3, false).unwrap();
+        let (s, _) = rollout(&cfg, &mut Baseline::nrel5mw(), 3, 0, false).unwrap();
         let lhs = s.aero_energy_j;
         let rhs = s.electrical_energy_j + s.loss_energy_j + s.delta_kinetic_energy_j;
         let rel = (lhs - rhs).abs() / lhs;
@@ -185,7 +186,8 @@ fn bem_aero_reference_blade_matches_the_rotor() {
     let blade = f.rotor.blade_loads(&op, az).unwrap();
     for k in 0..3 {
         assert!(
-            (loads.hub_force_n[k] - blade.hub_force_n[k]).abs() < 1e-6 * blade.hub_force_n[0].abs()
+            (loads.blade_force_n[k] - blade.hub_force_n[k]).abs()
+                < 1e-6 * blade.hub_force_n[0].abs()
         );
     }
     let (totals, _) = f.rotor.evaluate(&op).unwrap();
@@ -275,7 +277,11 @@ fn batch_equals_single_envs_with_rk4_bem_loads_and_termination() {
     let reward = Reward::LoadMitigation(LoadMitigation {
         weight_power: 1.0,
         weight_loads: 0.5,
-        reference_forces_n: [3e5, 1e5, 1e5],
+        loads: LoadSet::Blade,
+        reference: LoadReference {
+            blade_force_n: [3e5, 1e5, 1e5],
+            ..LoadReference::default()
+        },
     });
     let mut cfg = (*config(
         Aero::Bem {
@@ -296,7 +302,8 @@ fn batch_equals_single_envs_with_rk4_bem_loads_and_termination() {
     assert!(assert_batch_equals_singles(&Arc::new(cfg), 3, 40) >= 3);
     // Over-speed termination on the lookup path: a low limit ends episodes early.
     let mut cfg = (*config(surface_aero(), kaimal(200), 200, tracking())).clone();
-    cfg.plant.terminate_on_overspeed = true;
+    cfg.speed.trip = true;
+    cfg.plant.params.rated_rotor_speed_rad_s = 1.0;
     cfg.plant.params.max_rotor_speed_rad_s = 1.2;
     assert!(assert_batch_equals_singles(&Arc::new(cfg), 4, 150) > 4);
 }
@@ -337,10 +344,10 @@ fn nan_actions_are_flagged_and_never_reach_the_state() {
 #[test]
 fn native_controllers_run_in_parallel() {
     let cfg = config(surface_aero(), kaimal(4000), 4000, tracking());
-    let jobs: Vec<(Box<dyn turbo_plant::controller::Controller>, u64)> = vec![
-        (Box::new(Baseline::nrel5mw()), 1),
-        (Box::new(SeedPi::nrel5mw()), 1),
-        (Box::new(Baseline::nrel5mw()), 2),
+    let jobs: Vec<(Box<dyn turbo_plant::controller::Controller>, u64, u64)> = vec![
+        (Box::new(Baseline::nrel5mw()), 1, 0),
+        (Box::new(SeedPi::nrel5mw()), 1, 0),
+        (Box::new(Baseline::nrel5mw()), 2, 0),
     ];
     let out = rollouts(&cfg, jobs, false).unwrap();
     for (s, _) in &out {
@@ -358,7 +365,9 @@ fn native_controllers_run_in_parallel() {
         assert!(s.cp_max_bound_w > 3.0e6);
     }
     // Rollouts are deterministic: the same controller and seed reproduce the summary.
-    let again = rollout(&cfg, &mut Baseline::nrel5mw(), 1, false).unwrap().0;
+    let again = rollout(&cfg, &mut Baseline::nrel5mw(), 1, 0, false)
+        .unwrap()
+        .0;
     assert_eq!(again, out[0].0);
 }
 
@@ -367,7 +376,11 @@ fn load_reward_needs_bem() {
     let r = Reward::LoadMitigation(LoadMitigation {
         weight_power: 1.0,
         weight_loads: 1.0,
-        reference_forces_n: [1e5, 1e5, 1e5],
+        loads: LoadSet::Blade,
+        reference: LoadReference {
+            blade_force_n: [1e5, 1e5, 1e5],
+            ..LoadReference::default()
+        },
     });
     let cfg = config(surface_aero(), kaimal(10), 10, r);
     assert!(Env::new(cfg, 0).is_err());
@@ -382,5 +395,156 @@ fn load_reward_needs_bem() {
     let mut env = Env::new(cfg, 0).unwrap();
     let mut obs = vec![0.0; 2];
     let o = env.step([0.0, 0.0], &mut obs).unwrap();
-    assert!(o.reward.is_finite() && o.info.loads.hub_force_n[1].abs() > 0.0);
+    assert!(o.reward.is_finite() && o.info.loads.blade_force_n[1].abs() > 0.0);
+}
+
+#[test]
+fn rotor_totals_cancel_in_plane_under_uniform_inflow() {
+    let f = fixture();
+    let aero = Aero::Bem {
+        rotor: Arc::clone(&f.rotor),
+    };
+    let l = aero
+        .evaluate(10.5, 1.2, 0.02, 0.7, 1.225, &mut AeroScratch::default())
+        .unwrap();
+    let [fx, fy, fz] = l.rotor_force_n;
+    assert!((fx - l.thrust_n).abs() < 1e-9 * l.thrust_n);
+    assert!(fy.abs() < 1e-9 * fx && fz.abs() < 1e-9 * fx, "{fy} {fz}");
+    assert!(l
+        .rotor_moment_nm
+        .iter()
+        .all(|m| m.abs() < 1e-9 * l.flap_moment_nm));
+    // The reference blade alone carries in-plane force.
+    assert!(l.blade_force_n[1].abs() > 1e3 || l.blade_force_n[2].abs() > 1e3);
+    // Shear makes the rotor nod: a tilt moment, and in-plane forces that no longer cancel.
+    let mut opts = turbo_bem::nrel5mw::default_options();
+    opts.shear_exp = 0.2;
+    let sheared = Aero::Bem {
+        rotor: Arc::new(Rotor::nrel5mw(opts, PolarFit::CCBLADE).unwrap()),
+    };
+    let l = sheared
+        .evaluate(10.5, 1.2, 0.02, 0.7, 1.225, &mut AeroScratch::default())
+        .unwrap();
+    assert!(l.rotor_moment_nm[0].abs() > 1e4, "{:?}", l.rotor_moment_nm);
+}
+
+#[test]
+fn episodes_start_from_the_baselines_trim() {
+    let f = fixture();
+    for u in [7.0, 10.5, 16.0] {
+        let steady = WindSource::Series(Arc::new(WindSeries::steady(u).unwrap()));
+        let mut cfg = (*config(surface_aero(), steady, 400, tracking())).clone();
+        cfg.noise_sigma_m_s = 0.0;
+        let cfg = Arc::new(cfg);
+        let (s, _) = rollout(&cfg, &mut Baseline::nrel5mw(), 1, 0, false).unwrap();
+        let w0 = Env::new(Arc::clone(&cfg), 1)
+            .unwrap()
+            .state()
+            .rotor_speed_rad_s;
+        let rated = cfg.plant.params.rated_rotor_speed_rad_s;
+        assert!(w0 <= 1.01 * rated, "u = {u}: starts at {w0}");
+        // At rest: the rotor speed does not drift over 10 s.
+        assert!(
+            (s.max_rotor_speed_rad_s - s.min_rotor_speed_rad_s) < 1e-4 * w0,
+            "u = {u}: {} .. {}",
+            s.min_rotor_speed_rad_s,
+            s.max_rotor_speed_rad_s
+        );
+        if u > 12.0 {
+            assert!(
+                (s.mean_power_w - 5.0e6).abs() < 0.01 * 5.0e6,
+                "{}",
+                s.mean_power_w
+            );
+            assert!(s.mean_pitch_rad > 0.05);
+        } else {
+            assert!(s.mean_pitch_rad == 0.0);
+        }
+        let _ = f;
+    }
+}
+
+#[test]
+fn an_overspeed_trip_ends_the_episode_with_its_penalty() {
+    let mut cfg = (*config(surface_aero(), kaimal(4000), 4000, tracking())).clone();
+    cfg.wind = EnvConfig::kaimal_wind(12.0, TurbulenceClass::B, 90.0, Some(600.0), 4000, DT);
+    let cfg = Arc::new(cfg);
+    let mut env = Env::new(Arc::clone(&cfg), 3).unwrap();
+    let mut obs = vec![0.0; 2];
+    // Torque to zero and pitch held: the rotor runs away.
+    let mut last = None;
+    for _ in 0..4000 {
+        let o = env.step([0.0, -1.0], &mut obs).unwrap();
+        if o.terminated || o.truncated {
+            last = Some(o);
+            break;
+        }
+    }
+    let o = last.unwrap();
+    assert!(o.terminated && o.info.overspeed);
+    let left = (cfg.episode_steps - env.step_index()) as f64;
+    assert!(
+        o.reward < -2.0 * left + 1e-9 && o.reward > -2.0 * left - 5.0,
+        "{}",
+        o.reward
+    );
+    assert!(env.state().rotor_speed_rad_s > cfg.plant.params.max_rotor_speed_rad_s);
+    // Without the trip the same run goes on.
+    let mut free = (*cfg).clone();
+    free.speed.trip = false;
+    let mut env = Env::new(Arc::new(free), 3).unwrap();
+    let o = (0..3000)
+        .map(|_| env.step([0.0, -1.0], &mut obs).unwrap())
+        .last()
+        .unwrap();
+    assert!(!o.terminated && o.reward < -0.5);
+}
+
+#[test]
+fn rollouts_play_any_episode_of_a_seeds_sequence() {
+    let cfg = config(surface_aero(), kaimal(100), 100, tracking());
+    let mut env = Env::new(Arc::clone(&cfg), 42).unwrap();
+    env.reset(None).unwrap();
+    env.reset(None).unwrap();
+    let third = env.episode_wind().to_vec();
+    let mut again = Env::new(Arc::clone(&cfg), 0).unwrap();
+    again.reset_at(42, 2).unwrap();
+    assert_eq!(again.episode_wind(), &third[..]);
+    let (a, _) = rollout(&cfg, &mut Baseline::nrel5mw(), 42, 2, false).unwrap();
+    assert_eq!(a.episode, 2);
+    let (b, _) = rollout(&cfg, &mut Baseline::nrel5mw(), 42, 0, false).unwrap();
+    assert_ne!(a.total_reward, b.total_reward);
+}
+
+#[test]
+fn the_pis_reference_loads_normalise_r2() {
+    let f = fixture();
+    let mut cfg = (*config(
+        Aero::Bem {
+            rotor: Arc::clone(&f.rotor),
+        },
+        kaimal(400),
+        400,
+        tracking(),
+    ))
+    .clone();
+    cfg.wind = EnvConfig::kaimal_wind(10.5, TurbulenceClass::B, 90.0, Some(600.0), 400, DT);
+    let r = turbo_plant::rollout::pi_reference(&cfg).unwrap();
+    assert!(r.power_w > 2e6 && r.power_w < 5.1e6, "{r:?}");
+    assert!(r.fx_n > 2e5 && r.fx_n < 1e6, "{r:?}");
+    assert!(
+        r.blade_force_n.iter().all(|v| *v > 1e3) && r.fx_rate_n_s > 0.0,
+        "{r:?}"
+    );
+    cfg.reward = Reward::LoadMitigation(LoadMitigation {
+        weight_power: 1.0,
+        weight_loads: 1.0,
+        loads: LoadSet::Thrust,
+        reference: r,
+    });
+    let cfg = Arc::new(cfg);
+    let (s, _) = rollout(&cfg, &mut SeedPi::for_config(&cfg), 0, 0, false).unwrap();
+    // The PI on one of the reference winds: power share minus about one unit of load.
+    let per_step = s.total_reward / s.steps as f64;
+    assert!(per_step > -0.6 && per_step < 0.2, "{per_step}");
 }

@@ -12,6 +12,7 @@ fn periodogram_follows_kaimal() {
         hub_height_m: 90.0,
         duration_s: 600.0,
         dt_s: 0.025,
+        match_sigma: false,
     };
     let seeds = 6;
     let u0 = k.generate(0).unwrap();
@@ -55,4 +56,49 @@ fn periodogram_follows_kaimal() {
             got / want
         );
     }
+}
+
+/// IEC 61400-1 class B at 10.5 m/s: sigma1 = 0.14 (0.75 * 10.5 + 5.6) = 1.8865 m/s over 10 min.
+#[test]
+fn ten_minute_records_have_the_iec_sigma() {
+    let k = Kaimal {
+        mean_m_s: 10.5,
+        class: TurbulenceClass::B,
+        hub_height_m: 90.0,
+        duration_s: 600.0,
+        dt_s: 0.025,
+        match_sigma: true,
+    };
+    assert!((k.sigma_m_s() - 1.8865).abs() < 1e-12);
+    let std = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+    };
+    let mut tis = Vec::new();
+    let mut means = Vec::new();
+    for seed in 0..8 {
+        let u = k.generate(seed).unwrap();
+        let n = u.speeds().len() - 1;
+        let rec = &u.speeds()[..n];
+        assert!((std(rec) - k.sigma_m_s()).abs() < 1e-9, "{}", std(rec));
+        // A 100-s window differs from record to record in mean and intensity.
+        let w = &rec[..4000];
+        let m = w.iter().sum::<f64>() / 4000.0;
+        means.push(m);
+        tis.push(std(w) / m);
+    }
+    let spread = |v: &[f64]| {
+        v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
+    };
+    assert!(spread(&means) > 0.3, "window means {means:?}");
+    assert!(spread(&tis) > 0.02, "window TIs {tis:?}");
+    // Without the scaling a 10-min record misses the energy below 1/600 Hz.
+    let unscaled = Kaimal {
+        match_sigma: false,
+        ..k
+    }
+    .generate(0)
+    .unwrap();
+    let n = unscaled.speeds().len() - 1;
+    assert!(std(&unscaled.speeds()[..n]) < 0.95 * k.sigma_m_s());
 }

@@ -39,15 +39,15 @@ pub fn controller_factory(
     name: &str,
     scales: &LinearScales,
 ) -> PyResult<impl Fn() -> Box<dyn Controller> + use<>> {
-    #[derive(Clone, Copy)]
+    #[derive(Clone)]
     enum Kind {
         Baseline,
-        Pi,
+        Pi(SeedPi),
         Linear(Linear),
     }
     let kind = match name {
         "baseline" => Kind::Baseline,
-        "pi" => Kind::Pi,
+        "pi" => Kind::Pi(SeedPi::for_config(cfg)),
         "linear" => {
             let w = scales
                 .w
@@ -87,10 +87,10 @@ pub fn controller_factory(
         }
     };
     Ok(move || -> Box<dyn Controller> {
-        match kind {
+        match &kind {
             Kind::Baseline => Box::new(Baseline::nrel5mw()),
-            Kind::Pi => Box::new(SeedPi::nrel5mw()),
-            Kind::Linear(l) => Box::new(l),
+            Kind::Pi(pi) => Box::new(pi.clone()),
+            Kind::Linear(l) => Box::new(*l),
         }
     })
 }

@@ -1,8 +1,9 @@
 //! Bindings of `turbo-plant`: turbine parameters, wind records, the Butterworth filter, the
 //! environment spec, the batched environment and native rollouts.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
@@ -10,15 +11,16 @@ use numpy::{
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use turbo_bem::nrel5mw::default_options;
-use turbo_bem::{CpSurface, PolarFit, Rotor};
-use turbo_plant::aero::Aero;
 use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, InfoLayout};
-use turbo_plant::env::{Channels, EnvConfig, WindSource, INFO_CHANNELS};
+use turbo_plant::controller::Baseline;
+use turbo_plant::env::{Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
 use turbo_plant::filter::{Sos, SosState};
+use turbo_plant::nrel5mw::Nrel5mw;
 use turbo_plant::plant::{Integrator, PlantConfig};
-use turbo_plant::reward::{LoadMitigation, Reward, Tracking};
-use turbo_plant::rollout::{log_columns, rollouts, EpisodeSummary};
+use turbo_plant::reward::{
+    LoadMitigation, LoadReference, LoadSet, Reward, SpeedConstraint, Tracking,
+};
+use turbo_plant::rollout::{log_columns, pi_reference, rollouts, EpisodeSummary};
 use turbo_plant::wind::{
     read_turbsim_bts, FieldReduction, Kaimal, TurbulenceClass, WindSeries as CoreWind,
 };
@@ -100,9 +102,10 @@ fn class(name: &str) -> PyResult<TurbulenceClass> {
 
 #[pymethods]
 impl WindSeries {
-    /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`.
+    /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`; with
+    /// `match_sigma=True` the record's standard deviation is IEC's sigma1 exactly.
     #[staticmethod]
-    #[pyo3(signature = (*, mean = 10.5, turbulence_class = "B", hub_height = 90.0, duration = 100.0, dt = 0.025, seed = 0))]
+    #[pyo3(signature = (*, mean = 10.5, turbulence_class = "B", hub_height = 90.0, duration = 100.0, dt = 0.025, seed = 0, match_sigma = false))]
     fn kaimal(
         py: Python<'_>,
         mean: f64,
@@ -111,6 +114,7 @@ impl WindSeries {
         duration: f64,
         dt: f64,
         seed: u64,
+        match_sigma: bool,
     ) -> PyResult<Self> {
         let k = Kaimal {
             mean_m_s: mean,
@@ -118,6 +122,7 @@ impl WindSeries {
             hub_height_m: hub_height,
             duration_s: duration,
             dt_s: dt,
+            match_sigma,
         };
         Ok(Self {
             inner: Arc::new(run(py, || k.generate(seed))?),
@@ -254,31 +259,70 @@ pub fn lowpass<'py>(
         .into_pyarray(py))
 }
 
-struct Nrel5mwAero {
-    rotor: Arc<Rotor>,
-    surface: Arc<CpSurface>,
-    tsr_opt: f64,
-    cp_max: f64,
+/// Process-wide cache of the PI's reference loads, keyed by everything that sets them.
+fn reference_cache() -> &'static Mutex<HashMap<String, LoadReference>> {
+    static CELL: OnceLock<Mutex<HashMap<String, LoadReference>>> = OnceLock::new();
+    CELL.get_or_init(|| Mutex::new(HashMap::new()))
 }
 
-/// The NREL 5-MW rotor, its lookup surface (tsr 2..14 step 0.05, pitch -2..28 deg step 0.5) and
-/// its pitch-0 optimum, computed once per process.
-fn nrel5mw_aero() -> Result<&'static Nrel5mwAero, PlantError> {
-    static CELL: OnceLock<Nrel5mwAero> = OnceLock::new();
-    if let Some(a) = CELL.get() {
-        return Ok(a);
+/// The PI's reference loads for `cfg` (`key` names its aerodynamics and integrator), computed
+/// once per process.
+fn cached_reference(cfg: &EnvConfig, key: &str) -> Result<LoadReference, PlantError> {
+    let wind = match &cfg.wind {
+        WindSource::Kaimal(k) => format!("{k:?}"),
+        WindSource::Series(w) => {
+            let bits: Vec<u64> = w
+                .speeds()
+                .iter()
+                .chain(w.times())
+                .map(|v| v.to_bits())
+                .collect();
+            format!("series {bits:?}")
+        }
+    };
+    let key = format!(
+        "{key}|{wind}|{:?}|{}|{}|{}|{:?}|{}",
+        cfg.plant.params,
+        cfg.plant.dt_s,
+        cfg.episode_steps,
+        cfg.noise_sigma_m_s,
+        cfg.speed,
+        matches!(cfg.initial, InitialState::Trim(_)),
+    );
+    if let Some(r) = reference_cache()
+        .lock()
+        .ok()
+        .and_then(|m| m.get(&key).copied())
+    {
+        return Ok(r);
     }
-    let rotor = Arc::new(Rotor::nrel5mw(default_options(), PolarFit::CCBLADE)?);
-    let (tsr, pitch) = turbo_bem::nrel5mw::lookup_grid();
-    let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, 10.5)?);
-    let (tsr_opt, cp_max) = rotor.cp_optimum(0.0, 4.0, 11.0)?;
-    // A concurrent first call may have won the race; both built the same thing.
-    Ok(CELL.get_or_init(|| Nrel5mwAero {
-        rotor,
-        surface,
-        tsr_opt,
-        cp_max,
-    }))
+    let r = pi_reference(cfg)?;
+    if let Ok(mut m) = reference_cache().lock() {
+        m.insert(key, r);
+    }
+    Ok(r)
+}
+
+fn parse<T: std::str::FromStr<Err = String>>(v: &str) -> PyResult<T> {
+    v.parse().map_err(config_error)
+}
+
+const REFERENCE_KEYS: [&str; 6] = ["power", "fx", "blade_fx", "blade_fy", "blade_fz", "fx_rate"];
+
+fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
+    if let Some(k) = d.keys().find(|k| !REFERENCE_KEYS.contains(&k.as_str())) {
+        return Err(config_error(format!(
+            "reference_loads: unknown key {k:?}; known: {}",
+            REFERENCE_KEYS.join(", ")
+        )));
+    }
+    let get = |k: &str| d.get(k).copied().unwrap_or(f64::NAN);
+    Ok(LoadReference {
+        power_w: get("power"),
+        fx_n: get("fx"),
+        blade_force_n: [get("blade_fx"), get("blade_fy"), get("blade_fz")],
+        fx_rate_n_s: get("fx_rate"),
+    })
 }
 
 /// The settings of an environment: the NREL 5-MW turbine in the seed's region-2.5 setup.
@@ -286,17 +330,23 @@ fn nrel5mw_aero() -> Result<&'static Nrel5mwAero, PlantError> {
 pub struct EnvSpec {
     pub(crate) inner: Arc<EnvConfig>,
     case: String,
+    aero: String,
+    loads: String,
 }
 
 #[pymethods]
 impl EnvSpec {
-    /// `case="A"`: tracking reward r1; `case="B"`: power against loads, r2 (needs
-    /// `reference_forces`, the PI's episode means of |Fx|, |Fy|, |Fz|, and BEM aerodynamics).
+    /// `case="A"`: tracking reward r1; `case="B"`: power against loads, r2, with the loads of
+    /// `loads` ("thrust": the rotor's |Fx|; "blade": the reference blade's hub-frame forces,
+    /// BEM only; "thrust_rate": |dFx/dt| against power) over the PI's episode means
+    /// (`reference_loads`, computed once per process on the spec's own winds when not given).
+    /// Every case trips at `trip_speed` (default 1.2 x rated) and penalises speed above rated.
     #[new]
     #[pyo3(signature = (*, case = "A", aero = "surface", integrator = "euler", dt = 0.025, episode_steps = 4000,
         noise_sigma = 0.1, wind = None, wind_mean = 10.5, turbulence_class = "B", hub_height = 90.0,
-        channels = Vec::new(), tsr_weight = 1.0, power_weight = 1.0, load_weight = 1.0, reference_forces = None,
-        terminate_on_overspeed = false, terminate_on_overpower = false, params = None))]
+        wind_record = Some(600.0), channels = Vec::new(), weight_tsr = 1.0, weight_power = 1.0, weight_loads = 1.0,
+        loads = "thrust", reference_loads = None, trip = true, trip_speed = None, weight_overspeed = 1.0,
+        trip_penalty = 2.0, initial = "trim", terminate_on_overpower = false, params = None))]
     fn new(
         py: Python<'_>,
         case: &str,
@@ -309,31 +359,32 @@ impl EnvSpec {
         wind_mean: f64,
         turbulence_class: &str,
         hub_height: f64,
+        wind_record: Option<f64>,
         channels: Vec<String>,
-        tsr_weight: f64,
-        power_weight: f64,
-        load_weight: f64,
-        reference_forces: Option<[f64; 3]>,
-        terminate_on_overspeed: bool,
+        weight_tsr: f64,
+        weight_power: f64,
+        weight_loads: f64,
+        loads: &str,
+        reference_loads: Option<HashMap<String, f64>>,
+        trip: bool,
+        trip_speed: Option<f64>,
+        weight_overspeed: f64,
+        trip_penalty: f64,
+        initial: &str,
         terminate_on_overpower: bool,
         params: Option<PyRef<'_, TurbineParams>>,
     ) -> PyResult<Self> {
-        let base = run(py, nrel5mw_aero)?;
-        let aero = match aero {
-            "surface" => Aero::Surface {
-                surface: Arc::clone(&base.surface),
-                radius_m: base.rotor.radius_m(),
-            },
-            "bem" => Aero::Bem {
-                rotor: Arc::clone(&base.rotor),
-            },
+        let base = run(py, Nrel5mw::shared)?;
+        let aero_model = match aero {
+            "surface" => base.surface_aero(),
+            "bem" => base.bem_aero(),
             other => {
                 return Err(config_error(format!(
                     "aero must be 'surface' or 'bem', got {other:?}"
                 )))
             }
         };
-        let integrator = match integrator {
+        let integrator_kind = match integrator {
             "euler" => Integrator::Euler,
             "rk4" => Integrator::Rk4,
             other => {
@@ -342,29 +393,16 @@ impl EnvSpec {
                 )))
             }
         };
-        let reward = match case {
-            "A" => Reward::Tracking(Tracking {
-                weight_tsr: tsr_weight,
-                weight_power: power_weight,
-            }),
-            "B" => {
-                let reference_forces_n = reference_forces.ok_or_else(|| {
-                    config_error(
-                        "case 'B' needs reference_forces (the PI's mean |Fx|, |Fy|, |Fz|, N)",
-                    )
-                })?;
-                Reward::LoadMitigation(LoadMitigation {
-                    weight_power: power_weight,
-                    weight_loads: load_weight,
-                    reference_forces_n,
-                })
-            }
-            other => {
-                return Err(config_error(format!(
-                    "case must be 'A' or 'B', got {other:?}"
-                )))
-            }
-        };
+        let load_set: LoadSet = parse(loads)?;
+        let tracking = Reward::Tracking(Tracking {
+            weight_tsr,
+            weight_power,
+        });
+        if !matches!(case, "A" | "B") {
+            return Err(config_error(format!(
+                "case must be 'A' or 'B', got {case:?}"
+            )));
+        }
         let mut ch = Channels::default();
         for c in &channels {
             match c.as_str() {
@@ -379,38 +417,124 @@ impl EnvSpec {
                 }
             }
         }
-        let params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
+        let mut params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
+        if let Some(v) = trip_speed {
+            params.max_rotor_speed_rad_s = v;
+        }
         let wind = match wind {
             Some(w) => WindSource::Series(Arc::clone(&w.inner)),
             None => EnvConfig::kaimal_wind(
                 wind_mean,
                 class(turbulence_class)?,
                 hub_height,
+                wind_record,
                 episode_steps,
                 dt,
             ),
         };
-        let mut plant = core(PlantConfig::new(params, aero, dt))?;
-        plant.integrator = integrator;
-        plant.terminate_on_overspeed = terminate_on_overspeed;
+        let mut plant = core(PlantConfig::new(params, aero_model, dt))?;
+        plant.integrator = integrator_kind;
         plant.terminate_on_overpower = terminate_on_overpower;
         let mut cfg = core(EnvConfig::seed_setup(
             plant,
             wind,
-            reward,
+            tracking,
             base.tsr_opt,
             base.cp_max,
         ))?;
         cfg.noise_sigma_m_s = noise_sigma;
         cfg.episode_steps = episode_steps;
         cfg.channels = ch;
+        cfg.speed = SpeedConstraint {
+            trip,
+            weight_overspeed,
+            trip_penalty,
+        };
+        cfg.initial = match initial {
+            "trim" => InitialState::Trim(Baseline::nrel5mw()),
+            "optimum" => InitialState::Optimum,
+            other => {
+                return Err(config_error(format!(
+                    "initial must be 'trim' or 'optimum', got {other:?}"
+                )))
+            }
+        };
         core(cfg.validate())?;
+        if case == "B" {
+            let reference = match reference_loads {
+                Some(d) => reference_from_dict(&d)?,
+                None => {
+                    let key = format!("{aero}|{integrator}");
+                    let probe = cfg.clone();
+                    run(py, move || cached_reference(&probe, &key))?
+                }
+            };
+            cfg.reward = Reward::LoadMitigation(LoadMitigation {
+                weight_power,
+                weight_loads,
+                loads: load_set,
+                reference,
+            });
+            core(cfg.validate())?;
+        }
         Ok(Self {
             inner: Arc::new(cfg),
             case: case.to_owned(),
+            aero: aero.to_owned(),
+            loads: loads.to_owned(),
         })
     }
 
+    /// "surface" or "bem".
+    #[getter]
+    fn aero(&self) -> &str {
+        &self.aero
+    }
+    /// r2's load set (case B; also reported for case A).
+    #[getter]
+    fn loads(&self) -> &str {
+        &self.loads
+    }
+    /// Case B's normalisation as a dict (W, N, N/s): `power`, `fx`, `blade_fx`, `blade_fy`,
+    /// `blade_fz`, `fx_rate`; None for case A.
+    #[getter]
+    fn reference_loads(&self) -> Option<HashMap<&'static str, f64>> {
+        match &self.inner.reward {
+            Reward::LoadMitigation(l) => {
+                let r = l.reference;
+                let vals = [
+                    r.power_w,
+                    r.fx_n,
+                    r.blade_force_n[0],
+                    r.blade_force_n[1],
+                    r.blade_force_n[2],
+                    r.fx_rate_n_s,
+                ];
+                Some(REFERENCE_KEYS.into_iter().zip(vals).collect())
+            }
+            Reward::Tracking(_) => None,
+        }
+    }
+    /// Rated rotor speed, rad/s.
+    #[getter]
+    fn rated_rotor_speed(&self) -> f64 {
+        self.inner.plant.params.rated_rotor_speed_rad_s
+    }
+    /// Over-speed trip level, rad/s.
+    #[getter]
+    fn trip_rotor_speed(&self) -> f64 {
+        self.inner.plant.params.max_rotor_speed_rad_s
+    }
+    /// Whether an over-speed ends the episode.
+    #[getter]
+    fn trip(&self) -> bool {
+        self.inner.speed.trip
+    }
+    /// Rated electrical power, W.
+    #[getter]
+    fn rated_power(&self) -> f64 {
+        self.inner.plant.params.rated_power_w
+    }
     #[getter]
     fn obs_dim(&self) -> usize {
         self.inner.obs_dim()
@@ -618,16 +742,27 @@ fn summary_row<'py>(
     py: Python<'py>,
     controller: &str,
     s: &EpisodeSummary,
+    bem: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
+    // Loads that surface aerodynamics do not compute are NaN, never 0.
+    let b = |v: f64| if bem { v } else { f64::NAN };
     d.set_item("controller", controller)?;
     d.set_item("seed", s.seed)?;
+    d.set_item("episode", s.episode)?;
     d.set_item("steps", s.steps)?;
     d.set_item("terminated", s.terminated)?;
+    d.set_item("tripped", s.tripped)?;
     d.set_item("total_reward", s.total_reward)?;
     d.set_item("mean_power", s.mean_power_w)?;
+    d.set_item("mean_wind", s.mean_wind_m_s)?;
+    d.set_item("wind_ti", s.wind_ti)?;
     d.set_item("mean_tsr", s.mean_tsr)?;
     d.set_item("mean_rotor_speed", s.mean_rotor_speed_rad_s)?;
+    d.set_item("min_rotor_speed", s.min_rotor_speed_rad_s)?;
+    d.set_item("max_rotor_speed", s.max_rotor_speed_rad_s)?;
+    d.set_item("time_above_rated_s", s.time_above_rated_s)?;
+    d.set_item("time_above_1p1_rated_s", s.time_above_1p1_rated_s)?;
     d.set_item("mean_pitch_deg", s.mean_pitch_rad.to_degrees())?;
     d.set_item("mean_torque", s.mean_torque_nm)?;
     d.set_item("aero_energy", s.aero_energy_j)?;
@@ -645,28 +780,37 @@ fn summary_row<'py>(
     d.set_item("torque_travel", s.torque_travel_nm)?;
     d.set_item("mean_thrust", s.mean_thrust_n)?;
     d.set_item("max_thrust", s.max_thrust_n)?;
-    d.set_item("mean_flap_moment", s.mean_flap_moment_nm)?;
-    d.set_item("std_flap_moment", s.std_flap_moment_nm)?;
-    d.set_item("max_flap_moment", s.max_flap_moment_nm)?;
-    d.set_item("mean_abs_fx", s.mean_abs_hub_force_n[0])?;
-    d.set_item("mean_abs_fy", s.mean_abs_hub_force_n[1])?;
-    d.set_item("mean_abs_fz", s.mean_abs_hub_force_n[2])?;
+    d.set_item("mean_flap_moment", b(s.mean_flap_moment_nm))?;
+    d.set_item("std_flap_moment", b(s.std_flap_moment_nm))?;
+    d.set_item("max_flap_moment", b(s.max_flap_moment_nm))?;
+    d.set_item("mean_abs_fx", s.mean_abs_rotor_force_n[0])?;
+    d.set_item("mean_abs_fy", b(s.mean_abs_rotor_force_n[1]))?;
+    d.set_item("mean_abs_fz", b(s.mean_abs_rotor_force_n[2]))?;
+    d.set_item("mean_abs_my", b(s.mean_abs_rotor_moment_nm[0]))?;
+    d.set_item("mean_abs_mz", b(s.mean_abs_rotor_moment_nm[1]))?;
+    d.set_item("mean_abs_blade_fx", b(s.mean_abs_blade_force_n[0]))?;
+    d.set_item("mean_abs_blade_fy", b(s.mean_abs_blade_force_n[1]))?;
+    d.set_item("mean_abs_blade_fz", b(s.mean_abs_blade_force_n[2]))?;
+    d.set_item("mean_abs_fx_rate", s.mean_abs_fx_rate_n_s)?;
     Ok(d)
 }
 
 /// Whole episodes of a native controller, one per seed, in parallel and without a Python step
 /// loop. `controller`: "baseline" (NREL 5-MW), "pi" (the seed's), or "linear" (with `w`, a
 /// row-major 2x2 gain from the normalised state to pitch and torque setpoints; the offsets and
-/// scales default to those of `Linear::around_optimum` at the episode's mean wind). Returns a
-/// polars DataFrame of summaries and, with `log=True`, a list of per-episode step-log DataFrames.
+/// scales default to those of `Linear::around_optimum` at the episode's mean wind).
+/// `episodes[i]` (default 0) picks the episode of `seeds[i]`'s sequence: what an env seeded with
+/// it plays after that many resets. Returns a polars DataFrame of summaries and, with
+/// `log=True`, a list of per-episode step-log DataFrames.
 #[pyfunction]
-#[pyo3(signature = (spec, controller, seeds, *, w = None, state_offset = None, state_scale = None, setpoint_offset = None, setpoint_scale = None, log = false))]
+#[pyo3(signature = (spec, controller, seeds, *, episodes = None, w = None, state_offset = None, state_scale = None, setpoint_offset = None, setpoint_scale = None, log = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout<'py>(
     py: Python<'py>,
     spec: PyRef<'_, EnvSpec>,
     controller: &str,
     seeds: Vec<u64>,
+    episodes: Option<Vec<u64>>,
     w: Option<[f64; 4]>,
     state_offset: Option<[f64; 2]>,
     state_scale: Option<[f64; 2]>,
@@ -683,12 +827,25 @@ pub fn rollout<'py>(
         setpoint_scale,
     };
     let make = controller_factory(&cfg, controller, &scales)?;
-    let jobs = seeds.iter().map(|&s| (make(), s)).collect();
+    let episodes = episodes.unwrap_or_else(|| vec![0; seeds.len()]);
+    if episodes.len() != seeds.len() {
+        return Err(shape_error(format!(
+            "episodes must have one entry per seed ({}), got {}",
+            seeds.len(),
+            episodes.len()
+        )));
+    }
+    let bem = cfg.plant.aero.is_bem();
+    let jobs = seeds
+        .iter()
+        .zip(&episodes)
+        .map(|(&s, &e)| (make(), s, e))
+        .collect();
     let results = run(py, move || rollouts(&cfg, jobs, log))?;
     let pl = py.import("polars")?;
     let rows = PyList::empty(py);
     for (s, _) in &results {
-        rows.append(summary_row(py, controller, s)?)?;
+        rows.append(summary_row(py, controller, s, bem)?)?;
     }
     let summaries = pl.getattr("DataFrame")?.call1((rows,))?;
     let logs = if log {
