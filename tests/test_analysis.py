@@ -521,22 +521,13 @@ def test_csv_round_trip(tmp_path: pathlib.Path) -> None:
 def test_tables_from_a_native_rollout() -> None:
     from turbo.plant import EnvSpec, rollout
 
-    spec = EnvSpec(case="B", aero="bem", episode_steps=200, reference_forces=(3e5, 1e5, 1e5))
+    spec = EnvSpec(case="B", aero="bem", episode_steps=200)
     frames = []
     for name in ("pi", "baseline"):
         s, logs = rollout(spec, name, [0, 1], log=True)
         assert logs is not None
-        dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * 0.025) for log in logs]
-        above = [float((log["rotor_speed"] > RATED).sum()) * 0.025 for log in logs]
-        peak = [float(log["rotor_speed"].max()) for log in logs]  # type: ignore[arg-type]
-        frames.append(
-            s.with_columns(
-                pl.Series("flap_del", dels),
-                pl.Series("time_above_rated_s", above),
-                pl.Series("max_rotor_speed", peak),
-                train_seed=pl.col("seed"),
-            )
-        )
+        dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt) for log in logs]
+        frames.append(s.with_columns(pl.Series("flap_del", dels), train_seed=pl.col("seed"), eval_seed=pl.col("seed")))
     df = pl.concat(frames)
     for t in (table_a(df, lambda_star=spec.optimum[0]), table_b(df), extras_table(df)):
         assert t["controller"].to_list()[0] == "pi" or "delta_convention" not in t.columns
@@ -544,6 +535,9 @@ def test_tables_from_a_native_rollout() -> None:
         assert means.width > 0
         assert all(v is None or math.isfinite(v) for v in means.row(1))
     assert all(v > 0 for v in extras_table(df)["flap_del_mnm_mean"].to_list())
+    speeds = speed_table(df, rated_rotor_speed_rad_s=spec.rated_rotor_speed)
+    assert speeds["controller"].to_list() == ["pi", "baseline"] and speeds["trips"].to_list() == [0, 0]
+    assert wind_table(df).height == 2
 
 
 # --- spreads over seeds, the speed constraint, the winds ---------------------------------------

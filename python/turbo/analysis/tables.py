@@ -690,8 +690,9 @@ def format_table(
         df: the output of `table_a`, `table_b` or `extras_table`.
         decimals: digits after the point, for all quantities or per quantity base name
             (``{"power_mw": 3}``); defaults to a per-quantity choice.
-        missing: the text for a quantity that was not computed (null or NaN mean), e.g.
-            ``"not computed (surface aerodynamics)"``.
+        missing: the text for a quantity that was not computed (null or NaN mean in every row),
+            e.g. ``"not computed (surface aerodynamics)"``; a single missing cell (the
+            reference's own delta) reads ``"–"``.
 
     Returns:
         The other columns unchanged, in place, and the formatted quantities.
@@ -714,9 +715,11 @@ def format_table(
             else:
                 d = default
             texts = []
+            means = df[col].to_list()
+            computed = any(m is not None and not math.isnan(m) for m in means)
             for m, s, lo, hi, n in zip(*(df[c].to_list() for c in quad), seeds):
                 if m is None or math.isnan(m):
-                    texts.append(missing)
+                    texts.append("–" if computed else missing)
                 elif n is not None and 1 < n < MIN_SEEDS_FOR_CI:
                     texts.append(mean_pm(m, s, None, decimals=d, fmt=fmt) + f" ({n} seeds: no meaningful CI)")
                 else:
