@@ -160,8 +160,8 @@ def test_time_series_panels_and_lines(tmp_path: pathlib.Path) -> None:
         "wind",
         "rotor speed $\\omega$",
         "pitch $\\beta$",
-        "generator torque $\\tau_g$",
-        "electrical power $P_g$",
+        "torque $\\tau_g$",
+        "el. power $P_g$",
         "rotor thrust $F_x$",
     ]
     assert axes[5].get_xlabel() == "time $t$ [s]"

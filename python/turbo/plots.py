@@ -408,8 +408,8 @@ def time_series(
     panels = (
         (axes[1], "rotor_speed", 1.0, "rotor speed $\\omega$ [rad/s]"),
         (axes[2], "pitch", np.degrees(1.0), "pitch $\\beta$ [deg]"),
-        (axes[3], "torque", 1e-3, "generator torque $\\tau_g$ [kN m]"),
-        (axes[4], "power", 1e-6, "electrical power $P_g$ [MW]"),
+        (axes[3], "torque", 1e-3, "torque $\\tau_g$ [kN m]"),
+        (axes[4], "power", 1e-6, "el. power $P_g$ [MW]"),
         (axes[5], "thrust", 1e-3, "rotor thrust $F_x$ [kN]"),
     )
     for ax, col, scale, label in panels:

@@ -197,7 +197,8 @@ def _episodes_and_winds(s: pl.DataFrame, k: CaseConstants) -> str:
         w = tables.wind_table(s)
         u, ti = w["mean_wind"].to_numpy(), w["wind_ti"].to_numpy() * 100
         text += (
-            f" The {w.height} held-out winds average {u.mean():.2f} m/s ({u.min():.2f}–{u.max():.2f} m/s over "
+            f" The {w.height} held-out winds average {u.mean():.2f} m/s ({u.min():.2f}–{u.max():.2f} m/s "
+            "over "
             f"winds), with turbulence intensity {ti.mean():.1f} % ({ti.min():.1f}–{ti.max():.1f} %)."
         )
     return text
@@ -258,7 +259,8 @@ def _envelope(speeds: pl.DataFrame, k: CaseConstants) -> str:
     inside = [_name(r["controller"]) for r in speeds.iter_rows(named=True)
               if r["within_envelope"] and r["controller"] != "baseline"]
     outside = [
-        f"{_name(r['controller'])} (max ω {r['max_rotor_speed']:.3f} rad/s, {r['time_above_1p1_rated_s']:.1f} s above "
+        f"{_name(r['controller'])} (max ω {r['max_rotor_speed']:.3f} rad/s, "
+        f"{r['time_above_1p1_rated_s']:.1f} s above "
         "1.1 × rated)"
         for r in speeds.iter_rows(named=True)
         if r["within_envelope"] is False
@@ -325,12 +327,14 @@ def _stalls_and_trips(s: pl.DataFrame, k: CaseConstants) -> str:
     low = s.sort("min_rotor_speed").row(0, named=True)
     high = s.sort("max_rotor_speed", descending=True).row(0, named=True)
     text = (
-        f"- **Stalls and trips.** A stall is ω below {STALL_FRACTION:g} × rated = {stall:.3f} rad/s; the trip is at "
+        f"- **Stalls and trips.** A stall is ω below {STALL_FRACTION:g} × rated = {stall:.3f} rad/s; the "
+        "trip is at "
         f"{k.trip_rotor_speed_rad_s:.3f} rad/s. "
     )
     text += ("; ".join(p[0].upper() + p[1:] for p in parts) + ".") if parts else "No episode stalled or tripped."
     text += (
-        f" The lowest ω of any episode is {low['min_rotor_speed']:.3f} rad/s ({_name(low['controller'])}), the "
+        f" The lowest ω of any episode is {low['min_rotor_speed']:.3f} rad/s ({_name(low['controller'])}), "
+        "the "
         f"highest {high['max_rotor_speed']:.3f} rad/s ({_name(high['controller'])})."
     )
     return text
@@ -369,7 +373,8 @@ def _spread(s: pl.DataFrame) -> str | None:
             parts.append(f"{_name(c)} ran on one wind only (no spread)")
             continue
         parts.append(
-            f"{_name(c)}'s return varies by {r['std']:.3g} (std; {r['min']:.4g} to {r['max']:.4g}) and its power by "
+            f"{_name(c)}'s return varies by {r['std']:.3g} (std; {r['min']:.4g} to {r['max']:.4g}) and its "
+            "power by "
             f"{p['std']:.3f} MW ({p['min']:.2f}–{p['max']:.2f} MW)"
         )
     n = int(sp["n_winds"].max())  # type: ignore[arg-type]
@@ -395,7 +400,8 @@ def _kinetic(s: pl.DataFrame, k: CaseConstants) -> str:
     ke = [(c, v) for c, v in ke if math.isfinite(v)]
     c, worst = max(ke, key=lambda cv: abs(cv[1]))
     return (
-        f"- **Rotor energy.** The largest mean change of rotor kinetic energy over an episode is {worst / 1e6:+.2f} MJ "
+        "- **Rotor energy.** The largest mean change of rotor kinetic energy over an episode is "
+        f"{worst / 1e6:+.2f} MJ "
         f"({_name(c)}), i.e. {worst / full / 1e3:+.0f} kW over {full:.3g} s beside its mean power of "
         f"{_mean(_of(s, c), 'mean_power') / 1e6:.2f} MW."
     )
@@ -422,8 +428,10 @@ def _shedding(s: pl.DataFrame) -> list[str]:
         else:
             what = f"It does not shed thrust (|F_x| {_pct(df)})"
         lines.append(
-            f"- **How {_name(c)} sheds load.** {what}: mean pitch {b:.1f}° against the PI's {b0:.1f}°, ω {w:.3f} "
-            f"against {w0:.3f} rad/s ({_pct((w - w0) / w0 * 100)}), power {p / 1e6:.2f} against {p0 / 1e6:.2f} MW "
+            f"- **How {_name(c)} sheds load.** {what}: mean pitch {b:.1f}° against the PI's {b0:.1f}°, ω "
+            f"{w:.3f} "
+            f"against {w0:.3f} rad/s ({_pct((w - w0) / w0 * 100)}), power {p / 1e6:.2f} against "
+            f"{p0 / 1e6:.2f} MW "
             f"({_pct((p - p0) / p0 * 100)})."
         )
     return lines
@@ -437,7 +445,8 @@ def _in_plane(s: pl.DataFrame) -> str | None:
     if not (math.isfinite(fy) and math.isfinite(fz)):
         return "- **In-plane rotor forces.** |F_y| and |F_z| are not computed in this run."
     return (
-        f"- **In-plane rotor forces.** Under the PI the rotor-total |F_y| and |F_z| average {fy:.3g} N and {fz:.3g} N, "
+        f"- **In-plane rotor forces.** Under the PI the rotor-total |F_y| and |F_z| average {fy:.3g} N and "
+        f"{fz:.3g} N, "
         f"{fy / fx * 100:.2g} % and {fz / fx * 100:.2g} % of |F_x| = {fx / 1e3:.1f} kN"
         + (": small beside the thrust, as the axisymmetric inflow makes them." if max(fy, fz) < 0.01 * fx
            else ": not small beside the thrust.")
@@ -463,8 +472,10 @@ def _pareto(pareto: pl.DataFrame) -> str | None:
     n = m["n"].to_numpy()
     seeds = f"{n.min()}–{n.max()}" if n.min() != n.max() else f"{n[0]}"
     text = (
-        f"- **Pareto front.** Over {m.height} load weights ({', '.join(f'{w:g}' for w in m['weight_loads'])}; {seeds} "
-        f"training seeds each) BO's mean power runs from {p.max():.2f} to {p.min():.2f} MW and its thrust from "
+        f"- **Pareto front.** Over {m.height} load weights "
+        f"({', '.join(f'{w:g}' for w in m['weight_loads'])}; {seeds} "
+        f"training seeds each) BO's mean power runs from {p.max():.2f} to {p.min():.2f} MW and its thrust "
+        "from "
         f"{f.max():.1f} to {f.min():.1f} kN; {front.sum()} of the {m.height} means are non-dominated, "
         f"{len(interior)} of them interior (neither the most power nor the least thrust)."
     )
@@ -510,7 +521,8 @@ def _seed_claims(case: str, s: pl.DataFrame, speeds: pl.DataFrame) -> str | None
             sf = (by[method]["fx_kn"] - by["PI"]["fx_kn"]) / by["PI"]["fx_kn"] * 100
             holds = dp < 0 and df < 0
             parts.append(
-                f"the seed's {method} cuts thrust by {_pct(sf)} at {_pct(sp)} power; ours {_pct(df)} at {_pct(dp)}: "
+                f"the seed's {method} cuts thrust by {_pct(sf)} at {_pct(sp)} power; ours {_pct(df)} at "
+                f"{_pct(dp)}: "
                 + ("less load at a cost in power, as in the seed" if holds else "not the seed's trade-off")
             )
     if not parts:
@@ -590,11 +602,14 @@ def _setup(cfg: ExperimentConfig, k: CaseConstants) -> list[str]:
     seed_note = ("the seed's 7.55" if abs(k.tsr_opt - tables.SEED_LAMBDA_STAR) >= 0.005 else
                  "the seed's value")
     return [
-        f"- Power is **electrical** (η = {k.generator_efficiency:.3f} included) throughout: the tables, the Cp_max "
+        f"- Power is **electrical** (η = {k.generator_efficiency:.3f} included) throughout: the tables, "
+        "the Cp_max "
         "bound and the rewards.",
-        f"- λ* = {k.tsr_opt:.2f} and Cp_max = {k.cp_max:.3f} are the rotor's own optimum (from the plant), against "
+        f"- λ* = {k.tsr_opt:.2f} and Cp_max = {k.cp_max:.3f} are the rotor's own optimum (from the plant), "
+        "against "
         f"{seed_note} and 0.482; the same λ* is in the reward r1 and the tables.",
-        f"- Rated rotor speed {k.rated_rotor_speed_rad_s:.3f} rad/s, over-speed trip at {k.trip_rotor_speed_rad_s:.3f} "
+        f"- Rated rotor speed {k.rated_rotor_speed_rad_s:.3f} rad/s, over-speed trip at "
+        f"{k.trip_rotor_speed_rad_s:.3f} "
         f"rad/s, rated power {k.rated_power_w / 1e6:.2f} MW; aerodynamics: {k.aero}"
         + (" (Cp/Ct tables: blade loads, F_y, F_z, M_y, M_z are not computed)." if k.aero == "surface" else " (BEM).")
         + dd,
@@ -644,7 +659,8 @@ def _case_tables(
         ("table", _dagger(tables.format_table(main.drop("delta_convention"), missing=missing), within),
          f"{title}: mean ± std [95 % CI] over training seeds (no interval below 3 seeds). {note}"),
         ("speed", tables.format_speed_table(speeds, labels=LABELS),
-         f"Speed constraint, every controller over all its episodes: rated {k.rated_rotor_speed_rad_s:.3f} rad/s, "
+         f"Speed constraint, every controller over all its episodes: rated {k.rated_rotor_speed_rad_s:.3f} "
+         "rad/s, "
          f"trip {k.trip_rotor_speed_rad_s:.3f} rad/s, stall below {STALL_FRACTION:g} × rated."),
         ("vs_seed", tables.format_side_by_side(seed, labels=LABELS), f"{title} beside the seed's own numbers"),
         ("agents", _agents_md(agents), "Agents over training seeds (held-out return and power)"),
@@ -778,19 +794,23 @@ def _case_figures(
         save(plots.time_series(one, rated_rotor_speed_rad_s=k.rated_rotor_speed_rad_s,
                                trip_rotor_speed_rad_s=k.trip_rotor_speed_rad_s, title=f"{cfg.title}: wind seed {e0}"),
              "time_series",
-             f"{cfg.title}: every controller on held-out wind {e0} against time ({which}); rated speed dotted, "
+             f"{cfg.title}: every controller on held-out wind {e0} against time ({which}); rated speed "
+             "dotted, "
              "the over-speed trip dashed")
         save(plots.state_plane({n: _with_rates(v) for n, v in one.items()}),
              "state_plane",
-             f"{cfg.title}: trajectories in the state plane on wind {e0}, as lines in time order, every 50th step "
+             f"{cfg.title}: trajectories in the state plane on wind {e0}, as lines in time order, every "
+             "50th step "
              "coloured by the applied pitch and torque rates")
     learning = frames.get("learning")
     if learning is not None and learning.height:
         refs = {f"{_name(c)} (held-out mean)": _mean(_of(s, c), "total_reward") for c in ("pi", "baseline")
                 if _of(s, c).height}
         save(plots.learning_curves(learning, references=refs, labels=LABELS), "learning",
-             f"{cfg.title}: training returns (on training winds) per episode, BO's best so far beside its raw "
-             "evaluations and DDPG's returns, mean over training seeds with the min-max band; the PI's and the "
+             f"{cfg.title}: training returns (on training winds) per episode, BO's best so far beside its "
+             "raw "
+             "evaluations and DDPG's returns, mean over training seeds with the min-max band; the PI's and "
+             "the "
              "baseline's mean returns are on the held-out winds")
     if k.aero == "bem":
         from turbo.bem import Rotor
@@ -805,15 +825,18 @@ def _case_figures(
         if nodes:
             save(plots.loads_per_node(nodes, style="bar", title="Episode-mean loads per unit length at each node"),
                  "loads",
-                 f"{cfg.title}: episode-mean loads per unit length along the blade (BEM at every 20th step of every "
+                 f"{cfg.title}: episode-mean loads per unit length along the blade (BEM at every 20th step "
+                 "of every "
                  "evaluation episode, all training seeds)")
     pareto = frames.get("pareto")
     if pareto is not None and pareto.height:
         refs3 = [(_name(c), _mean(_of(s, c), "mean_abs_fx"), _mean(_of(s, c), "mean_power")) for c in ("pi", "baseline")
                  if _of(s, c).height]
         save(plots.pareto_front(pareto, references=[*refs3, *SEED_B_POINTS]), "pareto",
-             f"{cfg.title}: BO's mean power against mean rotor thrust over a sweep of r2's load weight (means over "
-             "training seeds with std bars, per-seed dots), with the PI, the baseline and the seed's own points")
+             f"{cfg.title}: BO's mean power against mean rotor thrust over a sweep of r2's load weight "
+             "(means over "
+             "training seeds with std bars, per-seed dots), with the PI, the baseline and the seed's own "
+             "points")
     return made
 
 
@@ -868,7 +891,8 @@ def write_report(
         body += [f"## {cfg.title}", ""]
         body.append(
             f"{len(cfg.train_seeds)} training seeds ({', '.join(map(str, cfg.train_seeds))}); evaluation on "
-            f"{len(cfg.eval_seeds)} held-out winds ({', '.join(map(str, cfg.eval_seeds))}); {cfg.bo.episodes} BO "
+            f"{len(cfg.eval_seeds)} held-out winds ({', '.join(map(str, cfg.eval_seeds))}); "
+            f"{cfg.bo.episodes} BO "
             f"episodes and {cfg.ddpg.get('total_episodes', 40)} DDPG episodes per training seed."
         )
         body += ["", "### Set-up and conventions", "", *_setup(cfg, k), ""]
