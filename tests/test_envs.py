@@ -18,7 +18,7 @@ from turbo.envs import ENV_ID, TurbineEnv, TurbineVectorEnv
     [
         dict(case="A", episode_steps=50),
         dict(case="A", episode_steps=50, channels=["pitch", "torque", "wind_raw", "tsr"], integrator="rk4"),
-        dict(case="B", aero="bem", episode_steps=20, reference_forces=(2.0e5, 5.0e4, 5.0e4)),
+        dict(case="B", aero="bem", episode_steps=20),
     ],
 )
 def test_check_env(kwargs: dict[str, object]) -> None:
@@ -29,7 +29,7 @@ def test_registered_make_and_make_vec() -> None:
     env = gym.make(ENV_ID, case="A", episode_steps=50)
     obs, _ = env.reset(seed=3)
     assert obs.dtype == np.float32 and env.observation_space.contains(obs)
-    vec = gym.make_vec(ENV_ID, num_envs=4, case="B", aero="bem", episode_steps=10, reference_forces=(1e5, 1e5, 1e5))
+    vec = gym.make_vec(ENV_ID, num_envs=4, case="B", aero="bem", episode_steps=10)
     assert isinstance(vec.unwrapped, TurbineVectorEnv)
     assert vec.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     obs, _ = vec.reset(seed=0)

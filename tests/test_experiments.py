@@ -94,12 +94,15 @@ def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path)
     env = {"case": "A", "episode_steps": 400}
     summary = evaluate_task(env, "baseline", [7, 8], str(tmp_path / "b.parquet"))
     native, _ = rollout(make_spec(env), "baseline", [7, 8])
-    for ours, theirs in [("total_reward", "total_reward"), ("mean_power", "mean_power"), ("mean_tsr", "mean_tsr"),
-                         ("delta_kinetic_energy", "delta_kinetic_energy"), ("torque_travel", "torque_travel"),
-                         ("pitch_saturated_steps", "pitch_saturated_steps")]:
-        np.testing.assert_allclose(summary[ours].to_numpy(), native[theirs].to_numpy(), rtol=1e-9, atol=1e-6)
-    # The Cp_max bound uses the steps' end samples, the native one their starts: close, not equal.
-    np.testing.assert_allclose(summary["cp_max_bound"].to_numpy(), native["cp_max_bound"].to_numpy(), rtol=2e-3)
+    # One definition of every column: the two agree to round-off.
+    for col in ["total_reward", "mean_power", "mean_tsr", "delta_kinetic_energy", "torque_travel",
+                "pitch_saturated_steps", "cp_max_bound", "capture_fraction", "mean_wind", "wind_ti",
+                "min_rotor_speed", "max_rotor_speed", "time_above_rated_s", "time_above_1p1_rated_s",
+                "mean_abs_fx", "mean_abs_fx_rate", "mean_thrust"]:
+        np.testing.assert_allclose(summary[col].to_numpy(), native[col].to_numpy(), rtol=1e-9, atol=1e-6, err_msg=col)
+    assert summary["tripped"].to_list() == native["tripped"].to_list()
+    # Surface aerodynamics compute no in-plane loads: NaN in both.
+    assert summary["mean_abs_fy"].is_nan().all() and native["mean_abs_fy"].is_nan().all()
     logs = pl.read_parquet(tmp_path / "b.parquet")
     assert logs.height == 800 and set(logs["eval_seed"].unique()) == {7, 8}
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import pathlib
 
 import numpy as np
@@ -76,7 +77,8 @@ def test_native_rollouts(spec: EnvSpec) -> None:
     assert isinstance(summaries, pl.DataFrame) and summaries.height == 2
     assert logs is not None and logs[0].height == 4000 and "power" in logs[0].columns
     s = summaries.row(0, named=True)
-    assert 0.85 < s["capture_fraction"] < 1.05
+    # Seed 0's 100 s average 11.5 m/s: gusts above rated, where no controller reaches the bound.
+    assert 0.6 < s["capture_fraction"] < 1.05
     assert s["aero_energy"] == pytest.approx(s["electrical_energy"] + s["loss_energy"] + s["delta_kinetic_energy"], rel=1e-6)
     pi, _ = rollout(full, "pi", seeds=[0])
     lin, _ = rollout(full, "linear", seeds=[0], w=(0.0, 0.0, 0.0, 0.0))
@@ -86,9 +88,59 @@ def test_native_rollouts(spec: EnvSpec) -> None:
 
 
 def test_load_case_with_bem() -> None:
-    spec_b = EnvSpec(case="B", aero="bem", episode_steps=100, reference_forces=(2.0e5, 5.0e4, 5.0e4))
+    spec_b = EnvSpec(case="B", aero="bem", episode_steps=100, reference_loads={"fx": 4.0e5})
     summaries, _ = rollout(spec_b, "pi", seeds=[0])
-    assert summaries["mean_abs_fy"][0] > 1e3 and summaries["mean_flap_moment"][0] > 1e6
+    s = summaries.row(0, named=True)
+    # Rotor totals: thrust, and in-plane forces that cancel under uniform inflow.
+    assert s["mean_abs_fx"] > 1e5 and s["mean_abs_fy"] < 1e-6 * s["mean_abs_fx"]
+    assert s["mean_abs_fz"] < 1e-6 * s["mean_abs_fx"] and s["mean_flap_moment"] > 1e6
+    # The reference blade's in-plane forces do not cancel.
+    assert s["mean_abs_blade_fy"] > 1e3
+
+
+def test_case_b_resolves_the_pis_reference_loads_on_its_own_winds() -> None:
+    spec = EnvSpec(case="B", aero="bem", episode_steps=200)
+    ref = spec.reference_loads
+    assert ref is not None and set(ref) == {"power", "fx", "blade_fx", "blade_fy", "blade_fz", "fx_rate"}
+    assert 2e5 < ref["fx"] < 1e6 and 1e6 < ref["power"] < 5.1e6
+    # Computed once per process: a second spec with the same settings gets the same numbers.
+    assert EnvSpec(case="B", aero="bem", episode_steps=200).reference_loads == ref
+    # Thrust comes with the surface lookup too, so case B runs there (without blade loads).
+    fast = EnvSpec(case="B", episode_steps=200)
+    assert fast.reference_loads is not None and fast.reference_loads["fx"] == pytest.approx(ref["fx"], rel=0.02)
+    summaries, _ = rollout(fast, "pi", seeds=[0])
+    assert math.isnan(summaries["mean_abs_fy"][0]) and math.isnan(summaries["flap_del"][0] if "flap_del" in summaries.columns else math.nan)
+    # Explicit references win.
+    assert EnvSpec(case="B", reference_loads={"fx": 1.0}).reference_loads["fx"] == 1.0  # type: ignore[index]
+
+
+def test_every_controller_meets_the_same_speed_limit(spec: EnvSpec) -> None:
+    assert spec.trip and spec.trip_rotor_speed == pytest.approx(1.2 * spec.rated_rotor_speed)
+    summaries, _ = rollout(spec, "baseline", seeds=[0, 1, 2])
+    assert not summaries["tripped"].any()
+    assert (summaries["max_rotor_speed"] < spec.trip_rotor_speed).all()
+    assert (summaries["time_above_rated_s"] >= summaries["time_above_1p1_rated_s"]).all()
+    # A law that sheds torque in gusts runs the rotor away: it trips, and pays for every step left.
+    long = EnvSpec(case="A", episode_steps=4000)
+    runaway, _ = rollout(long, "linear", seeds=[0], w=[0.0, 0.0, -5.0, 0.0])
+    r = runaway.row(0, named=True)
+    assert r["tripped"] and r["steps"] < long.episode_steps
+    assert r["total_reward"] < -2.0 * (long.episode_steps - r["steps"])
+    free = EnvSpec(case="A", episode_steps=4000, trip=False)
+    assert not rollout(free, "linear", seeds=[0], w=[0.0, 0.0, -5.0, 0.0])[0]["tripped"][0]
+
+
+def test_episodes_start_from_trim_and_winds_differ_in_mean_and_intensity() -> None:
+    spec = EnvSpec(case="A", episode_steps=400)
+    summaries, _ = rollout(spec, "baseline", seeds=list(range(8)))
+    assert summaries["mean_wind"].std() > 0.2 and summaries["wind_ti"].std() > 0.005
+    # A 13 m/s wind starts at rated speed, not at lambda* (1.6 rad/s, 7 MW).
+    high = EnvSpec(case="A", wind_mean=13.0, episode_steps=40)
+    s, _ = rollout(high, "baseline", seeds=[0])
+    assert s["max_rotor_speed"][0] < 1.1 * high.rated_rotor_speed
+    old = EnvSpec(case="A", episode_steps=400, wind_record=None, initial="optimum")
+    periodic, _ = rollout(old, "baseline", seeds=list(range(4)))
+    assert periodic["mean_wind"].std() < 0.01
 
 
 def test_turbine_params_file(tmp_path: pathlib.Path) -> None:
@@ -108,10 +160,16 @@ def test_bad_input(spec: EnvSpec, tmp_path: pathlib.Path) -> None:
         env.step(np.zeros((3, 2)))
     with pytest.raises(errors.ConfigError, match="unknown observation channel"):
         EnvSpec(channels=["speed"])
-    with pytest.raises(errors.ConfigError, match="reference_forces"):
-        EnvSpec(case="B", aero="bem")
-    with pytest.raises(errors.OutOfRangeError, match="load reward needs BEM"):
-        EnvSpec(case="B", reference_forces=(1.0, 1.0, 1.0))
+    with pytest.raises(errors.ConfigError, match='reference_loads: unknown key "fy"'):
+        EnvSpec(case="B", reference_loads={"fy": 1.0})
+    with pytest.raises(errors.OutOfRangeError, match="blade's loads need BEM"):
+        EnvSpec(case="B", loads="blade", reference_loads={"blade_fx": 1.0, "blade_fy": 1.0, "blade_fz": 1.0})
+    with pytest.raises(errors.ConfigError, match="loads must be"):
+        EnvSpec(case="B", loads="tower")
+    with pytest.raises(errors.OutOfRangeError, match="weight_overspeed"):
+        EnvSpec(weight_overspeed=-1.0)
+    with pytest.raises(errors.OutOfRangeError, match="trip speed"):
+        EnvSpec(trip_speed=1.0)
     with pytest.raises(errors.ConfigError, match="'linear' needs w"):
         rollout(spec, "linear", seeds=[0])
     bad = tmp_path / "w.csv"

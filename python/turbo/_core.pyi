@@ -1,5 +1,5 @@
 # Hand-written stub of the native module; `python -m mypy.stubtest turbo._core` checks it.
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from os import PathLike
 from typing import Any, final
 
@@ -203,6 +203,7 @@ class WindSeries:
         duration: float = 100.0,
         dt: float = 0.025,
         seed: int = 0,
+        match_sigma: bool = False,
     ) -> WindSeries: ...
     @staticmethod
     def steady(speed: float) -> WindSeries: ...
@@ -242,15 +243,35 @@ class EnvSpec:
         wind_mean: float = 10.5,
         turbulence_class: str = "B",
         hub_height: float = 90.0,
+        wind_record: float | None = 600.0,
         channels: list[str] = ...,
-        tsr_weight: float = 1.0,
-        power_weight: float = 1.0,
-        load_weight: float = 1.0,
-        reference_forces: tuple[float, float, float] | None = None,
-        terminate_on_overspeed: bool = False,
+        weight_tsr: float = 1.0,
+        weight_power: float = 1.0,
+        weight_loads: float = 1.0,
+        loads: str = "thrust",
+        reference_loads: Mapping[str, float] | None = None,
+        trip: bool = True,
+        trip_speed: float | None = None,
+        weight_overspeed: float = 1.0,
+        trip_penalty: float = 2.0,
+        initial: str = "trim",
         terminate_on_overpower: bool = False,
         params: TurbineParams | None = None,
     ) -> EnvSpec: ...
+    @property
+    def aero(self) -> str: ...
+    @property
+    def loads(self) -> str: ...
+    @property
+    def reference_loads(self) -> dict[str, float] | None: ...
+    @property
+    def rated_rotor_speed(self) -> float: ...
+    @property
+    def trip_rotor_speed(self) -> float: ...
+    @property
+    def trip(self) -> bool: ...
+    @property
+    def rated_power(self) -> float: ...
     @property
     def obs_dim(self) -> int: ...
     @property
@@ -302,6 +323,7 @@ def rollout(
     controller: str,
     seeds: list[int],
     *,
+    episodes: list[int] | None = None,
     w: Sequence[float] | None = None,
     state_offset: Sequence[float] | None = None,
     state_scale: Sequence[float] | None = None,

@@ -41,8 +41,8 @@ pub struct EpisodeSummary {
     pub loss_energy_j: f64,
     /// Rotor kinetic energy at the end minus at the start, J.
     pub delta_kinetic_energy_j: f64,
-    /// Episode mean of `eta rho A Cp_max u^3 / 2` on the true wind: what no controller can
-    /// beat without borrowing rotor energy, W.
+    /// Episode mean of `eta rho A Cp_max u^3 / 2` on the true wind at the steps' ends: what no
+    /// controller can beat without borrowing rotor energy, W.
     pub cp_max_bound_w: f64,
     /// `mean_power_w / cp_max_bound_w`.
     pub capture_fraction: f64,
@@ -194,11 +194,10 @@ pub fn rollout(
         let action = [rate_pitch * inv_rate[0], rate_torque * inv_rate[1]];
         let (pitch0, torque0) = (env.state().pitch_rad, env.state().generator_torque_nm);
         let k = env.step_index();
-        let u0 = env.episode_wind()[k];
         let o = env.step(action, &mut obs)?;
         let st = env.state();
         let bound =
-            Reward::target_power_w(cfg.cp_max, u0, ctx.eta, ctx.rho, ctx.area_m2, f64::INFINITY);
+            Reward::target_power_w(cfg.cp_max, o.wind_m_s, ctx.eta, ctx.rho, ctx.area_m2, f64::INFINITY);
         s.add_step(&o, st, (pitch0, torque0), bound, speeds);
         wind_sum += o.wind_m_s;
         wind_sq += o.wind_m_s * o.wind_m_s;

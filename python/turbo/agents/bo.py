@@ -139,6 +139,15 @@ class GPLCB:
     def best_x(self) -> npt.NDArray[np.float64]:
         return self.xs[int(np.argmin(self.ys))].copy()
 
+    def recommend(self) -> tuple[npt.NDArray[np.float64], float]:
+        """The evaluated input with the lowest GP posterior mean, and that mean: on a noisy
+        objective (a new wind per evaluation) the best raw observation is biased low."""
+        if not self.ys:
+            raise InputError("recommend: no observations yet")
+        mu = self._gp().predict(self._to_unit(np.array(self.xs)))
+        i = int(np.argmin(mu))
+        return self.xs[i].copy(), float(mu[i])
+
     @property
     def best_y(self) -> float:
         return min(self.ys)
@@ -153,7 +162,10 @@ class GPLCB:
     def save(self, path: str | pathlib.Path) -> None:
         """Writes the configuration and every observation (JSON), for ``load`` to resume."""
         state = {"config": dataclasses.asdict(self.config), "xs": [x.tolist() for x in self.xs], "ys": self.ys}
-        pathlib.Path(path).write_text(json.dumps(state))
+        path = pathlib.Path(path)
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(json.dumps(state))
+        tmp.replace(path)
 
     @classmethod
     def load(cls, path: str | pathlib.Path) -> GPLCB:
@@ -178,19 +190,23 @@ class GPLCB:
 
 
 def minimize(
-    objective: Callable[[npt.NDArray[np.float64]], float],
+    objective: Callable[[npt.NDArray[np.float64]], float] | Callable[[npt.NDArray[np.float64], int], float],
     config: BOConfig | None = None,
     *,
     n_evals: int = 40,
     state_path: str | pathlib.Path | None = None,
+    indexed: bool = False,
 ) -> GPLCB:
     """Runs ``n_evals`` evaluations in all (40 by default, as in the seed). With ``state_path``,
-    the state is saved after every evaluation and a run resumes from it."""
+    the state is saved after every evaluation and a run resumes from it. With ``indexed``, the
+    objective is called as ``objective(x, i)`` with the evaluation's index ``i`` (0-based, also
+    after a resume), e.g. to pick the ``i``-th training wind."""
     path = pathlib.Path(state_path) if state_path is not None else None
     opt = GPLCB.load(path) if path is not None and path.exists() else GPLCB(config or BOConfig())
     while len(opt.ys) < n_evals:
         x = opt.suggest()
-        opt.observe(x, float(objective(x)))
+        y = objective(x, len(opt.ys)) if indexed else objective(x)  # type: ignore[call-arg]
+        opt.observe(x, float(y))
         if path is not None:
             opt.save(path)
     return opt

@@ -1,8 +1,11 @@
 """Experiment configurations: versioned TOML files that users copy and edit.
 
-The shipped ones are ``case_a`` (TSR tracking, reward r1) and ``case_b`` (power against loads,
-reward r2), with all of the seed's settings: T = 100 s, dt = 0.025 s, turbulent wind with mean
-10.5 m/s, noise 0.1 m/s, the Butterworth filter, 40 training episodes.
+The shipped ones are ``case_a`` (TSR tracking, reward r1), ``case_b`` (power against the rotor's
+thrust, reward r2) and ``case_b_fatigue`` (power against the thrust rate), with all of the
+seed's settings: T = 100 s, dt = 0.025 s, turbulent wind with mean 10.5 m/s, noise 0.1 m/s, the
+Butterworth filter, 40 training episodes; and the speed constraint that every controller meets.
+The ``[env]`` table is checked when the file loads: a bad value raises `ConfigError` naming the
+file and the key.
 
 >>> from turbo.experiments.config import load_config
 >>> cfg = load_config("case_a")
@@ -31,7 +34,7 @@ else:  # pragma: no cover - Python 3.10
 __all__ = ["BOSettings", "ExperimentConfig", "SHIPPED", "env_kwargs", "load_config"]
 
 CONFIG_DIR = pathlib.Path(__file__).parent / "configs"
-SHIPPED = ("case_a", "case_b")
+SHIPPED = ("case_a", "case_b", "case_b_fatigue")
 VERSION = 1
 
 
@@ -43,6 +46,7 @@ class BOSettings:
     bound: float = 5.0
     kappa: float = 2.0
     n_initial: int = 8
+    noise: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -53,7 +57,7 @@ class QuickSettings:
     evaluate: tuple[int, ...] = (1000, 1001)
     bo_episodes: int = 16
     ddpg_episodes: int = 6
-    sweep_load_weight: tuple[float, ...] = (0.0, 1.0, 4.0)
+    sweep_load_weight: tuple[float, ...] = (0.0, 0.1, 0.3, 1.0)
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,7 @@ class ExperimentConfig:
         eval_seeds: held-out winds for evaluation; disjoint from the training seeds.
         ddpg: fields of `turbo.agents.ddpg.DDPGConfig`.
         sweep_load_weight: load weights of the Pareto sweep (case B), empty for none.
+        sweep_seeds: training seeds per load weight (the first of ``train_seeds``).
     """
 
     name: str
@@ -76,6 +81,7 @@ class ExperimentConfig:
     bo: BOSettings = field(default_factory=BOSettings)
     ddpg: dict[str, Any] = field(default_factory=dict)
     sweep_load_weight: tuple[float, ...] = ()
+    sweep_seeds: int = 3
     quick_settings: QuickSettings = field(default_factory=QuickSettings)
     source: str = ""
 
@@ -87,8 +93,12 @@ class ExperimentConfig:
         overlap = set(self.train_seeds) & set(self.eval_seeds)
         if overlap:
             raise ConfigError(f"{self.source}: evaluation seeds {sorted(overlap)} are also training seeds")
-        if self.bo.episodes < 1 or self.bo.n_initial < 1 or not self.bo.bound > 0:
-            raise ConfigError(f"{self.source}: bo needs episodes >= 1, n_initial >= 1 and bound > 0")
+        if self.bo.episodes < 1 or self.bo.n_initial < 1 or not self.bo.bound > 0 or not self.bo.noise >= 0:
+            raise ConfigError(f"{self.source}: bo needs episodes >= 1, n_initial >= 1, bound > 0 and noise >= 0")
+        if any(not (w >= 0) for w in self.sweep_load_weight):
+            raise ConfigError(f"{self.source}: [sweep] load_weight must be >= 0, got {list(self.sweep_load_weight)}")
+        if self.sweep_seeds < 1:
+            raise ConfigError(f"{self.source}: [sweep] seeds must be >= 1, got {self.sweep_seeds}")
 
     @property
     def case(self) -> str:
@@ -120,11 +130,22 @@ class ExperimentConfig:
 
 def env_kwargs(env: Mapping[str, Any], **overrides: Any) -> dict[str, Any]:
     """Keyword arguments of `turbo.plant.EnvSpec` (and the Gymnasium envs) from an ``[env]`` table
-    with ``overrides``: TOML's and JSON's lists become the tuples the spec takes."""
-    kwargs = {**env, **overrides}
-    if kwargs.get("reference_forces") is not None:
-        kwargs["reference_forces"] = tuple(kwargs["reference_forces"])
-    return kwargs
+    with ``overrides``."""
+    return {**env, **overrides}
+
+
+def check_env(env: Mapping[str, Any], source: str) -> None:
+    """Builds the `turbo.plant.EnvSpec` of an ``[env]`` table; a bad key or value raises
+    `ConfigError` that names ``source`` and the key."""
+    from turbo.errors import TurboError
+    from turbo.plant import EnvSpec
+
+    try:
+        EnvSpec(**env_kwargs(env))
+    except TypeError as e:
+        raise ConfigError(f"{source}: [env]: {e}") from e
+    except TurboError as e:
+        raise ConfigError(f"{source}: [env]: {e}") from e
 
 
 def _table(d: dict[str, Any], key: str, source: str) -> dict[str, Any]:
@@ -165,6 +186,11 @@ def load_config(name_or_path: str | pathlib.Path) -> ExperimentConfig:
         raise ConfigError(f"{source}: unknown top-level keys {sorted(unknown)}")
     seeds = _table(raw, "seeds", source)
     sweep = _table(raw, "sweep", source)
+    unknown_sweep = set(sweep) - {"load_weight", "seeds"}
+    if unknown_sweep:
+        raise ConfigError(f"{source}: unknown keys in [sweep]: {sorted(unknown_sweep)}")
+    env = dict(_table(raw, "env", source))
+    check_env(env, source)
     try:
         train = tuple(int(s) for s in seeds["train"])
         evaluate = tuple(int(s) for s in seeds["evaluate"])
@@ -173,12 +199,13 @@ def load_config(name_or_path: str | pathlib.Path) -> ExperimentConfig:
     return ExperimentConfig(
         name=str(raw.get("name", path.stem)),
         title=str(raw.get("title", path.stem)),
-        env=dict(_table(raw, "env", source)),
+        env=env,
         train_seeds=train,
         eval_seeds=evaluate,
         bo=_settings(BOSettings, _table(raw, "bo", source), source, "bo"),
         ddpg=dict(_table(raw, "ddpg", source)),
         sweep_load_weight=tuple(float(w) for w in sweep.get("load_weight", ())),
+        sweep_seeds=int(sweep.get("seeds", 3)),
         quick_settings=_settings(QuickSettings, _table(raw, "quick", source), source, "quick"),
         source=source,
     )

@@ -127,20 +127,29 @@ def _sum(s: pl.Series) -> float:
 
 
 def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
-    """One row per episode of a step log (see `evaluate_policy`).
+    """One row per episode of a step log (see `evaluate_policy`), with the columns of
+    `turbo.plant.rollout`'s summaries.
 
-    Means are over the episode's steps. ``cp_max_bound`` is the episode mean of
-    ``eta rho A Cp_max u^3 / 2`` on the true wind at the steps' ends (for the periodic Kaimal
-    records, the same samples as the steps' starts); ``capture_fraction`` is mean power over it;
-    ``delta_kinetic_energy`` is ``J (omega_end^2 - omega_0^2) / 2``; travels are sums of absolute
-    changes; ``flap_del`` is the blade-root flapwise damage-equivalent load (rainflow, Wöhler
-    exponent 10, 1 Hz equivalent; 0 without BEM aerodynamics).
+    Means are over the episode's steps. ``mean_power`` is electrical (generator efficiency
+    included). ``mean_wind`` and ``wind_ti`` (std / mean) describe the episode's true wind;
+    ``cp_max_bound`` is the episode mean of ``eta rho A Cp_max u^3 / 2`` on the true wind at the
+    steps' ends; ``capture_fraction`` is mean power over it; ``delta_kinetic_energy`` is
+    ``J (omega_end^2 - omega_0^2) / 2``; ``time_above_rated_s`` and ``time_above_1p1_rated_s``
+    count the time above rated rotor speed and 1.1 x rated; ``tripped`` marks an episode ended
+    by the over-speed trip; travels are sums of absolute changes; ``mean_abs_fx`` (the rotor's
+    thrust), ``mean_abs_fy``, ``mean_abs_fz`` and ``mean_abs_my``, ``mean_abs_mz`` are rotor
+    totals in the hub frame, ``mean_abs_blade_f*`` the reference blade's; ``flap_del`` is the
+    blade-root flapwise damage-equivalent load (rainflow, Wöhler exponent 10, 1 Hz equivalent).
+    What surface aerodynamics do not compute (flap moment, in-plane forces, moments, blade
+    forces) is NaN.
     """
     from turbo.analysis.rainflow import damage_equivalent_load
 
     _, cp_max = spec.optimum
     area = math.pi * spec.radius**2
     rho, eta, inertia = spec.air_density, spec.generator_efficiency, spec.total_inertia
+    rated, dt, bem = spec.rated_rotor_speed, spec.dt, spec.aero == "bem"
+    nan = math.nan
     rows: list[dict[str, Any]] = []
     for key, ep in log.group_by(["controller", "train_seed", "eval_seed"], maintain_order=True):
         controller, train_seed, eval_seed = key
@@ -153,18 +162,28 @@ def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
         torque = np.concatenate([ep["initial_torque"].to_numpy()[:1], ep["torque"].to_numpy()])
         omega0 = float(ep["initial_rotor_speed"].to_numpy()[0])
         flap = ep["flap_moment"].to_numpy()
-        duration = n * spec.dt
+        thrust = ep["thrust"].to_numpy()
+
+        def loads(col: str) -> float:
+            return _mean(ep[col].abs()) if bem else nan
+
         rows.append(
             {
                 "controller": controller,
                 "train_seed": train_seed,
                 "eval_seed": eval_seed,
                 "steps": n,
+                "tripped": bool(spec.trip and ep["overspeed"][-1] > 0.5),
                 "total_reward": _sum(ep["reward"]),
                 "mean_power": float(power.mean()),
                 "mean_wind": float(u.mean()),
+                "wind_ti": float(u.std() / u.mean()),
                 "mean_tsr": _mean(ep["tsr"]),
                 "mean_rotor_speed": float(omega.mean()),
+                "min_rotor_speed": float(omega.min()),
+                "max_rotor_speed": float(omega.max()),
+                "time_above_rated_s": float(np.count_nonzero(omega > rated)) * dt,
+                "time_above_1p1_rated_s": float(np.count_nonzero(omega > 1.1 * rated)) * dt,
                 "mean_pitch_deg": math.degrees(_mean(ep["pitch"])),
                 "mean_torque": _mean(ep["torque"]),
                 "cp_max_bound": bound,
@@ -176,12 +195,19 @@ def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
                 "torque_saturated_steps": int(_sum(ep["torque_saturated"])),
                 "pitch_travel_deg": math.degrees(float(np.abs(np.diff(pitch)).sum())),
                 "torque_travel": float(np.abs(np.diff(torque)).sum()),
-                "mean_thrust": _mean(ep["thrust"]),
-                "mean_flap_moment": float(flap.mean()),
-                "flap_del": float(damage_equivalent_load(flap, duration_s=duration)) if np.any(flap) else 0.0,
+                "mean_thrust": float(thrust.mean()),
+                "mean_flap_moment": float(flap.mean()) if bem else nan,
+                "flap_del": float(damage_equivalent_load(flap, duration_s=n * dt)) if bem else nan,
                 "mean_abs_fx": _mean(ep["fx"].abs()),
-                "mean_abs_fy": _mean(ep["fy"].abs()),
-                "mean_abs_fz": _mean(ep["fz"].abs()),
+                "mean_abs_fy": loads("fy"),
+                "mean_abs_fz": loads("fz"),
+                "mean_abs_my": loads("my"),
+                "mean_abs_mz": loads("mz"),
+                "mean_abs_blade_fx": loads("blade_fx"),
+                "mean_abs_blade_fy": loads("blade_fy"),
+                "mean_abs_blade_fz": loads("blade_fz"),
+                # The first step's rate is 0, as in the environment's reward.
+                "mean_abs_fx_rate": float(np.abs(np.diff(thrust)).sum() / dt / n),
             }
         )
     return pl.DataFrame(rows, schema_overrides={"train_seed": pl.Int64})

@@ -31,7 +31,7 @@ from turbo.errors import ConfigError
 from turbo.experiments.config import ExperimentConfig
 from turbo.experiments.evaluate import evaluate_policy, zero_policy
 from turbo.experiments.sweep import Task, run_tasks
-from turbo.experiments.train import bo_gains, ddpg_winds, resolved_env
+from turbo.experiments.train import bo_gains, resolved_env, training_winds
 
 __all__ = ["evaluate_task", "run_experiment", "run_experiments"]
 
@@ -108,6 +108,7 @@ def _bo_task(env: Mapping[str, Any], cfg: ExperimentConfig, seed: int, out: path
             "bound": cfg.bo.bound,
             "kappa": cfg.bo.kappa,
             "n_initial": cfg.bo.n_initial,
+            "noise": cfg.bo.noise,
             "out_dir": out,
         },
         label=f"BO seed {seed}",
@@ -127,11 +128,11 @@ class _Plan:
 def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
     root = out / cfg.name
     root.mkdir(parents=True, exist_ok=True)
-    ddpg_episodes = int(cfg.ddpg.get("total_episodes", 40))
+    episodes = max(int(cfg.ddpg.get("total_episodes", 40)), cfg.bo.episodes)
     for t in cfg.train_seeds:
-        clash = set(ddpg_winds(t, ddpg_episodes)) & set(cfg.eval_seeds)
+        clash = set(training_winds(t, episodes)) & set(cfg.eval_seeds)
         if clash:
-            raise ConfigError(f"evaluation seeds {sorted(clash)} are DDPG training winds of seed {t}")
+            raise ConfigError(f"evaluation seeds {sorted(clash)} are training winds of seed {t}")
     env = resolved_env(cfg)
     (root / "config.json").write_text(
         json.dumps(
@@ -144,12 +145,13 @@ def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
                 "bo": dataclasses.asdict(cfg.bo),
                 "ddpg": cfg.ddpg,
                 "sweep_load_weight": cfg.sweep_load_weight,
+                "sweep_seeds": cfg.sweep_seeds,
             },
             indent=2,
         )
     )
-    # BO's Pareto sweep uses the first two training seeds.
-    sweep = [(w, t) for w in cfg.sweep_load_weight for t in cfg.train_seeds[:2]]
+    # BO's Pareto sweep: the first `sweep_seeds` training seeds at every load weight.
+    sweep = [(w, t) for w in cfg.sweep_load_weight for t in cfg.train_seeds[: cfg.sweep_seeds]]
     return _Plan(cfg, root, env, sweep)
 
 
@@ -165,7 +167,7 @@ def _training_tasks(p: _Plan) -> tuple[list[Task], list[Task]]:
         for t in cfg.train_seeds
     ]
     bo = [_bo_task(env, cfg, t, root / "bo" / f"seed_{t}") for t in cfg.train_seeds]
-    bo += [_bo_task({**env, "load_weight": w}, cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}") for w, t in p.sweep]
+    bo += [_bo_task({**env, "weight_loads": w}, cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}") for w, t in p.sweep]
     return ddpg, bo
 
 
@@ -173,7 +175,13 @@ def _learning(p: _Plan, ddpg: Sequence[pl.DataFrame], bo: Sequence[pl.DataFrame]
     seeds = p.cfg.train_seeds
     learning = pl.concat(
         [
-            h.select(pl.lit("bo").alias("agent"), pl.lit(t).alias("train_seed"), "episode", "return")
+            h.select(
+                pl.lit("bo").alias("agent"),
+                pl.lit(t).alias("train_seed"),
+                pl.col("episode").cast(pl.Int64),
+                pl.col("return").cast(pl.Float64),
+                pl.col("wind_seed").cast(pl.Int64),
+            )
             for h, t in zip(bo[: len(seeds)], seeds)
         ]
         + [
@@ -182,6 +190,7 @@ def _learning(p: _Plan, ddpg: Sequence[pl.DataFrame], bo: Sequence[pl.DataFrame]
                 pl.lit(t).alias("train_seed"),
                 pl.col("episode").cast(pl.Int64),
                 pl.col("return").cast(pl.Float64),
+                pl.col("seed").cast(pl.Int64).alias("wind_seed"),
             )
             for h, t in zip(ddpg, seeds)
         ],
@@ -207,7 +216,7 @@ def _eval_tasks(p: _Plan) -> list[Task]:
         jobs.append(job("ddpg", ev / f"ddpg_{t}.parquet", train_seed=t,
                         checkpoint=str(root / "ddpg" / f"seed_{t}" / "checkpoint.pt")))
     for w, t in p.sweep:
-        jobs.append(Task(target, {"env": {**env, "load_weight": w}, "controller": "bo", "seeds": seeds,
+        jobs.append(Task(target, {"env": {**env, "weight_loads": w}, "controller": "bo", "seeds": seeds,
                                   "train_seed": t, "gains": bo_gains(root / "sweep" / f"w_{w:g}" / f"seed_{t}"),
                                   "out_path": str(ev / "sweep" / f"bo_w{w:g}_{t}.parquet")}))
     return jobs

@@ -3,12 +3,18 @@
 Each run writes its results into its own folder and resumes from it, so an interrupted
 reproduction loses no completed work:
 
-- BO: ``bo.json`` (the optimiser's state after every evaluation) and ``history.parquet``;
+- BO: ``bo.json`` (the optimiser's state after every evaluation), ``history.parquet`` and
+  ``best.json``;
 - DDPG: ``episodes.parquet`` (after every episode) and ``checkpoint.pt``.
 
-BO trains on one fixed wind, the training seed's; DDPG's episode ``e`` resets with
-``ddpg_seed(train_seed) + e``. `ddpg_winds` lists them, so that callers can keep evaluation
-winds apart from every training wind.
+One training protocol: both agents train on the same stream of winds, a fresh one per episode.
+Episode ``e`` of training seed ``t`` plays the first episode of env seed
+``training_wind(t, e) = 100_000 + 1000 t + e`` (`training_winds` lists them), so callers can
+keep evaluation winds apart from every training wind.
+
+>>> from turbo.experiments.train import training_winds
+>>> list(training_winds(2, 3))
+[102000, 102001, 102002]
 """
 
 from __future__ import annotations
@@ -25,39 +31,30 @@ from turbo.agents.bo import BOConfig, minimize
 from turbo.experiments.config import ExperimentConfig, env_kwargs
 from turbo.plant import EnvSpec, rollout
 
-__all__ = ["bo_gains", "ddpg_seed", "ddpg_winds", "reference_forces", "resolved_env", "train_bo", "train_ddpg"]
+__all__ = ["bo_gains", "resolved_env", "train_bo", "train_ddpg", "training_wind", "training_winds"]
 
 
-def ddpg_seed(train_seed: int) -> int:
-    """DDPG's first episode seed for training seed ``t``: ``100_000 + 1000 t``."""
-    return 100_000 + 1000 * train_seed
+def training_wind(train_seed: int, episode: int) -> int:
+    """The env seed of training episode ``episode`` of ``train_seed``: ``100_000 + 1000 t + e``."""
+    return 100_000 + 1000 * train_seed + episode
 
 
-def ddpg_winds(train_seed: int, episodes: int) -> range:
-    """The wind seeds of DDPG's training episodes."""
-    return range(ddpg_seed(train_seed), ddpg_seed(train_seed) + episodes)
+def training_winds(train_seed: int, episodes: int) -> range:
+    """The env seeds of a training run's episodes, in order."""
+    return range(training_wind(train_seed, 0), training_wind(train_seed, episodes))
 
 
 def _spec(env: Mapping[str, Any]) -> EnvSpec:
     return EnvSpec(**env_kwargs(env))
 
 
-def reference_forces(env: Mapping[str, Any], seeds: list[int]) -> tuple[float, float, float]:
-    """The seed's PI episode means of |Fx|, |Fy|, |Fz| (N) on ``seeds``: case B's normalisation."""
-    kwargs = {**env, "case": "A"}
-    kwargs.pop("load_weight", None)
-    kwargs.pop("reference_forces", None)
-    summaries, _ = rollout(_spec(kwargs), "pi", seeds)
-    fx, fy, fz = (float(np.mean(summaries[c].to_numpy())) for c in ("mean_abs_fx", "mean_abs_fy", "mean_abs_fz"))
-    return fx, fy, fz
-
-
 def resolved_env(cfg: ExperimentConfig) -> dict[str, Any]:
-    """The config's ``[env]`` table, with case B's reference forces measured on the training
-    winds when the config leaves them out."""
+    """The config's ``[env]`` table, with case B's reference loads (the PI's episode means on
+    the spec's own reference winds) filled in when the config leaves them out, so that every
+    task and ``config.json`` use the same numbers."""
     env = dict(cfg.env)
-    if cfg.case == "B" and env.get("reference_forces") is None:
-        env["reference_forces"] = list(reference_forces(env, list(cfg.train_seeds)))
+    if cfg.case == "B" and env.get("reference_loads") is None:
+        env["reference_loads"] = _spec(env).reference_loads
     return env
 
 
@@ -70,34 +67,39 @@ def train_bo(
     kappa: float,
     n_initial: int,
     out_dir: pathlib.Path,
+    noise: float = 0.1,
 ) -> pl.DataFrame:
-    """GP-LCB over the linear law's gains on the training seed's wind; resumes from ``out_dir``.
+    """GP-LCB over the linear law's gains, episode ``e`` on wind ``training_wind(train_seed, e)``;
+    resumes from ``out_dir``. The law kept is the evaluated one with the best GP posterior mean
+    (the best single return on a noisy objective is biased by its lucky wind).
 
     Returns:
-        The history: ``episode``, ``return`` (the episode's total reward), ``best_return`` and the
-        four gains ``w0..w3``.
+        The history: ``episode``, ``wind_seed``, ``return`` (the episode's total reward),
+        ``best_return`` (running maximum) and the four gains ``w0..w3``.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     spec = _spec(env)
 
-    def objective(w: np.ndarray) -> float:
-        summaries, _ = rollout(spec, "linear", [train_seed], w=[float(v) for v in w])
+    def objective(w: np.ndarray, e: int) -> float:
+        summaries, _ = rollout(spec, "linear", [training_wind(train_seed, e)], w=[float(v) for v in w])
         return -float(summaries["total_reward"].to_numpy()[0])
 
-    config = BOConfig(bounds=((-bound, bound),) * 4, kappa=kappa, n_initial=n_initial, seed=train_seed)
-    opt = minimize(objective, config, n_evals=episodes, state_path=out_dir / "bo.json")
+    config = BOConfig(bounds=((-bound, bound),) * 4, kappa=kappa, n_initial=n_initial, noise=noise, seed=train_seed)
+    opt = minimize(objective, config, n_evals=episodes, state_path=out_dir / "bo.json", indexed=True)
     ys = -np.asarray(opt.ys)
     xs = np.asarray(opt.xs)
     history = pl.DataFrame(
         {
             "episode": np.arange(len(ys)),
+            "wind_seed": np.asarray(training_winds(train_seed, len(ys))),
             "return": ys,
             "best_return": np.maximum.accumulate(ys),
             **{f"w{i}": xs[:, i] for i in range(4)},
         }
     )
     history.write_parquet(out_dir / "history.parquet")
-    (out_dir / "best.json").write_text(json.dumps({"w": [float(v) for v in opt.best_x], "return": float(-opt.best_y)}))
+    best, mean = opt.recommend()
+    (out_dir / "best.json").write_text(json.dumps({"w": [float(v) for v in best], "predicted_return": -mean}))
     return history
 
 
@@ -128,6 +130,6 @@ def train_ddpg(
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = dict(ddpg)
     kwargs = env_kwargs(env, channels=list(settings.pop("observe", [])))
-    config = DDPGConfig(**{**settings, "seed": ddpg_seed(train_seed)})
+    config = DDPGConfig(**{**settings, "seed": training_wind(train_seed, 0)})
     result = train(config, env_kwargs=kwargs, out_dir=out_dir, resume=True, progress=progress)
     return result.log
