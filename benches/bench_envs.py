@@ -41,6 +41,10 @@ from numpy_env import NumpyBatchEnv, turbo_tables  # noqa: E402
 
 from turbo.plant import BatchEnv, EnvSpec, TurbineParams, WindSeries  # noqa: E402
 
+#: turbo's env set to the peer's model: 100-s periodic wind records, episodes from lambda*, no
+#: speed constraint (the defaults cut winds from 600-s records, start from trim and trip).
+PEER_MODEL = {"wind_record": None, "initial": "optimum", "trip": False, "weight_overspeed": 0.0}
+
 DT = 0.025
 EPISODE = 4000
 CORES = os.cpu_count() or 1
@@ -87,7 +91,7 @@ def check_same_model() -> list[str]:
          "random"),
     ]:
         wind = np.array([series.at(k * DT) for k in range(episode + 1)])
-        spec = EnvSpec(case="A", wind=series, noise_sigma=0.0, episode_steps=episode)
+        spec = EnvSpec(case="A", wind=series, noise_sigma=0.0, episode_steps=episode, **PEER_MODEL)
         turbo_env = BatchEnv(spec, n, seed=0)
         turbo_env.reset(seed=0)
         peer = NumpyBatchEnv(n, 0, wind=wind, noise_sigma=0.0, episode_steps=episode)
@@ -162,7 +166,7 @@ def peer_case(n: int) -> tuple[Callable[[], object], int]:
 def single_case(episodes: int) -> tuple[Callable[[], object], int]:
     import gymnasium as gym
 
-    env = gym.make("turbo/NREL5MW-v0", case="A")
+    env = gym.make("turbo/NREL5MW-v0", case="A", **PEER_MODEL)
     env.reset(seed=0)
     zero = np.zeros(2, dtype=np.float32)
 
@@ -178,7 +182,7 @@ def single_case(episodes: int) -> tuple[Callable[[], object], int]:
 def vec_case(n: int) -> tuple[Callable[[], object], int]:
     import gymnasium as gym
 
-    env = gym.make_vec("turbo/NREL5MW-v0", num_envs=n, case="A")
+    env = gym.make_vec("turbo/NREL5MW-v0", num_envs=n, case="A", **PEER_MODEL)
     env.reset(seed=0)
     zeros = np.zeros((n, 2), dtype=np.float32)
     calls = EPISODE + 1
@@ -191,7 +195,7 @@ def vec_case(n: int) -> tuple[Callable[[], object], int]:
 
 
 def raw_case(n: int) -> tuple[Callable[[], object], int]:
-    env = BatchEnv(EnvSpec(case="A"), num_envs=n, seed=0)
+    env = BatchEnv(EnvSpec(case="A", **PEER_MODEL), num_envs=n, seed=0)
     env.reset(seed=0)
     obs, rew = np.zeros((n, 2)), np.zeros(n)
     term, trunc = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)

@@ -63,13 +63,31 @@ def tiny(tmp_path: pathlib.Path, case: str) -> pathlib.Path:
 
 
 def test_shipped_configs_hold_the_seeds_settings() -> None:
-    for name, case in (("case_a", "A"), ("case_b", "B")):
+    for name, case in (("case_a", "A"), ("case_b", "B"), ("case_b_fatigue", "B")):
         cfg = load_config(name)
         assert cfg.case == case and cfg.env["episode_steps"] == 4000 and cfg.env["dt"] == 0.025
         assert cfg.env["wind_mean"] == 10.5 and cfg.env["noise_sigma"] == 0.1
         assert cfg.bo.episodes == 40 and cfg.ddpg["total_episodes"] == 40
         assert len(cfg.train_seeds) == 5 and not set(cfg.train_seeds) & set(cfg.eval_seeds)
     assert load_config("case_b").env["aero"] == "bem" and load_config("case_b").sweep_load_weight
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("weight_overspeed = -1.0", "weight_overspeed = -1 is out of range"),
+        ("weight_tsr = -0.5", "weight_tsr = -0.5 is out of range"),
+        ("trip_speed = 1.0", "trip speed .max_rotor_speed_rad_s. = 1 is out of range: above the rated"),
+        ('loads = "tower"', "loads must be 'thrust', 'blade' or 'thrust_rate'"),
+        ("tsr_weight = 1.0", "unexpected keyword argument 'tsr_weight'"),
+        ("trip_penalty = nan", "trip_penalty = NaN is out of range"),
+    ],
+)
+def test_bad_env_values_name_the_file_and_the_key(tmp_path: pathlib.Path, line: str, message: str) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f'version = 1\n[env]\ncase = "A"\n{line}\n[seeds]\ntrain = [0]\nevaluate = [9]\n')
+    with pytest.raises(ConfigError, match=f"{bad}: \\[env\\]: .*{message}"):
+        load_config(bad)
 
 
 def test_bad_configs(tmp_path: pathlib.Path) -> None:
@@ -135,13 +153,14 @@ def test_reproduce_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
     assert result.exit_code == 0, result.output
     report = (out / "REPORT.md").read_text()
     for needle in ("Table A", "Table B", "beside the seed's own numbers", "What the seed leaves out",
-                   "Cp_max bound", "Fy and Fz", "Sign of the deltas", "figures/power_curve.png"):
-        assert needle in report
+                   "Speed constraint", "What this run shows", "held-out evaluation winds", "figures/power_curve.png"):
+        assert needle in report, needle
     for fig in ("power_curve", "cp_contour", "tiny_A_state_plane", "tiny_B_loads", "tiny_A_learning", "tiny_B_pareto"):
         assert (out / "figures" / f"{fig}.png").stat().st_size > 5000
     summaries = pl.read_parquet(out / "tiny_B" / "summaries.parquet")
     assert set(summaries["controller"]) == {"no control", "baseline", "pi", "bo", "ddpg"}
-    assert (summaries["mean_abs_fy"] > 0).all()
+    # Rotor totals: the in-plane forces cancel under uniform inflow.
+    assert (summaries["mean_abs_fy"] < 1e-6 * summaries["mean_abs_fx"]).all()
     # A rerun reuses every finished task, and `turbo report` rebuilds the report alone.
     stamp = (out / "tiny_A" / "eval" / "bo_0.parquet").stat().st_mtime_ns
     assert CliRunner().invoke(main, args).exit_code == 0

@@ -222,6 +222,9 @@ def _training_winds(learning: pl.DataFrame) -> str | None:
         return (f"- **Training winds.** {agents} trained on the same {len(sets[0])} winds (seeds "
                 f"{min(sets[0])}–{max(sets[0])}); episodes per training seed: {counts}.")
     shared = set.intersection(*sets)
+    if any(shared == x for x in sets):
+        return (f"- **Training winds.** {agents} trained on one stream of winds but with different budgets "
+                f"({counts} episodes per seed): the shorter runs saw the first {len(shared)} of those winds.")
     return (f"- **Training winds.** {agents} trained on different winds ({counts} episodes per seed; "
             f"{len(shared)} winds in common).")
 
