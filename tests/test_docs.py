@@ -1,4 +1,4 @@
-"""Every documented example runs: module doctests and the README's Python blocks."""
+"""Every documented example runs: module doctests and the Python blocks of README.md and docs/*.md."""
 
 from __future__ import annotations
 
@@ -28,20 +28,85 @@ def test_native_docstrings_exist() -> None:
         assert cls.__module__ == "turbo.bem"
 
 
-def readme_blocks() -> list[str]:
-    text = (ROOT / "README.md").read_text()
-    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+DOC_FILES = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))]
+
+
+def doc_blocks(name: str) -> list[str]:
+    """The ```python blocks of one Markdown file (```sh blocks are not run)."""
+    text = (ROOT / name).read_text()
+    return re.findall(r"^```python\n(.*?)^```", text, flags=re.S | re.M)
+
+
+def readme_blocks() -> list[tuple[str, int]]:
+    """Every ```python block of README.md and docs/*.md, as (file, index)."""
+    return [(name, i) for name in DOC_FILES for i in range(len(doc_blocks(name)))]
 
 
 def test_readme_has_examples() -> None:
-    assert len(readme_blocks()) >= 2
+    assert len(doc_blocks("README.md")) >= 1
+    assert len(readme_blocks()) >= 10
 
 
-@pytest.mark.parametrize("index", range(len(readme_blocks())))
-def test_readme_python_blocks(index: int, tmp_path: pathlib.Path) -> None:
+@pytest.mark.parametrize("name", ["docs/bem.md", "docs/plant.md", "docs/envs.md", "docs/agents.md",
+                                  "docs/reproduce.md", "docs/benchmarks.md", "docs/file-formats.md"])
+def test_reference_pages_exist(name: str) -> None:
+    assert (ROOT / name).is_file()
+
+
+def test_links_resolve() -> None:
+    """Relative links of README.md, ARCHITECTURE.md and docs/*.md point at files that exist."""
+    for name in [*DOC_FILES, "ARCHITECTURE.md"]:
+        base = (ROOT / name).parent
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", (ROOT / name).read_text()):
+            if "://" in target:
+                continue
+            assert (base / target).exists(), f"{name}: broken link {target}"
+
+
+def test_no_reference_to_missing_design_notes() -> None:
+    for name in [*DOC_FILES, "ARCHITECTURE.md"]:
+        assert "DESIGN.md" not in (ROOT / name).read_text(), name
+
+
+def test_readme_commands_are_what_ci_runs() -> None:
+    readme = (ROOT / "README.md").read_text()
+    assert "pip install '.[rl]' && turbo reproduce --quick\n" in readme
+    test_command = "pip install '.[test,rl,ray]' && cargo test && pytest\n"
+    assert test_command in readme
+    ci = ROOT / ".ci" / "run"
+    if ci.is_file():
+        assert test_command in ci.read_text()
+
+
+def test_documented_env_keywords_exist() -> None:
+    """The EnvSpec keywords docs/plant.md lists are the constructor's, and the old ones are gone."""
+    from turbo.plant import EnvSpec
+
+    text = (ROOT / "docs" / "plant.md").read_text()
+    table = text[text.index("<!-- envspec-keywords -->") : text.index("<!-- /envspec-keywords -->")]
+    documented = set(re.findall(r"^\| `(\w+)` \|", table, flags=re.M))
+    signature = EnvSpec.__text_signature__ or ""
+    accepted = set(re.findall(r"(\w+)=", signature))
+    assert documented == accepted
+    for old in ("tsr_weight", "power_weight", "load_weight", "reference_forces", "terminate_on_overspeed"):
+        with pytest.raises(TypeError):
+            EnvSpec(**{old: 1.0})
+
+
+def test_documented_info_channels() -> None:
+    from turbo.plant import EnvSpec
+
+    text = (ROOT / "docs" / "envs.md").read_text()
+    for c in EnvSpec.info_channels():
+        assert f"`{c}`" in text, c
+    assert f"{len(EnvSpec.info_channels())} channels" in text
+
+
+@pytest.mark.parametrize(("name", "index"), readme_blocks(), ids=[f"{n}[{i}]" for n, i in readme_blocks()])
+def test_readme_python_blocks(name: str, index: int, tmp_path: pathlib.Path) -> None:
     cwd = os.getcwd()
     os.chdir(tmp_path)
     try:
-        exec(compile(readme_blocks()[index], f"README.md[{index}]", "exec"), {})
+        exec(compile(doc_blocks(name)[index], f"{name}[{index}]", "exec"), {"__name__": "__main__"})
     finally:
         os.chdir(cwd)
