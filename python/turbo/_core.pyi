@@ -243,7 +243,7 @@ class EnvSpec:
         wind_mean: float = 10.5,
         turbulence_class: str = "B",
         hub_height: float = 90.0,
-        wind_record: float | None = 600.0,
+        wind_record: float | None = ...,
         channels: list[str] = ...,
         weight_tsr: float = 1.0,
         weight_power: float = 1.0,

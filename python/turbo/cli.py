@@ -133,14 +133,15 @@ def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathl
         folder = out_dir / cfg.name / agent / f"seed_{seed}"
         if agent == "bo":
             hist = train_bo(env, train_seed=seed, episodes=episodes or cfg.bo.episodes, bound=cfg.bo.bound,
-                            kappa=cfg.bo.kappa, n_initial=cfg.bo.n_initial, out_dir=folder)
+                            kappa=cfg.bo.kappa, n_initial=cfg.bo.n_initial, noise=cfg.bo.noise, out_dir=folder)
         else:
             ddpg = {**cfg.ddpg, **({"total_episodes": episodes} if episodes else {})}
             hist = train_ddpg(env, ddpg, train_seed=seed, out_dir=folder, progress=True)
     except TurboError as e:
         _fail_on_input(e)
     best = float(np.max(hist["return"].to_numpy()))
-    click.echo(f"{agent} on case {case}, seed {seed}: best episode return {best:.1f}; wrote {folder}")
+    click.echo(f"{agent} on case {case}, seed {seed}: best training-episode return {best:.1f} (each episode on "
+               f"its own training wind); wrote {folder}")
 
 
 @main.command()
@@ -173,7 +174,9 @@ def evaluate(controller: str, case: str, gains: tuple[float, ...] | None, checkp
                                 checkpoint=None if checkpoint is None else str(checkpoint))
     except TurboError as e:
         _fail_on_input(e)
-    click.echo(summary.select("eval_seed", "total_reward", "mean_power", "mean_tsr", "capture_fraction"))
+    loads = ["mean_abs_fx"] if case == "B" else []
+    click.echo(summary.select("eval_seed", "total_reward", "mean_power", "mean_tsr", "capture_fraction", *loads,
+                              "max_rotor_speed", "time_above_rated_s", "tripped"))
     click.echo(f"wrote {path}")
 
 

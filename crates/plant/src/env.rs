@@ -198,8 +198,6 @@ impl EnvConfig {
 
     pub fn validate(&self) -> Result<()> {
         self.plant.params.validate()?;
-        self.reward.validate()?;
-        self.speed.validate()?;
         if self.reward.needs_blade_loads() && !self.plant.aero.is_bem() {
             return Err(PlantError::OutOfRange {
                 name: "loads",
@@ -207,6 +205,8 @@ impl EnvConfig {
                 expected: "the reference blade's loads need BEM aerodynamics",
             });
         }
+        self.reward.validate()?;
+        self.speed.validate()?;
         if !(self.noise_sigma_m_s.is_finite() && self.noise_sigma_m_s >= 0.0) {
             return Err(PlantError::OutOfRange {
                 name: "noise sigma",

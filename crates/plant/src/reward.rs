@@ -3,7 +3,7 @@
 //!
 //! - Test case A (tracking): `r1 = -w_tsr |lambda - lambda*| / lambda* - w_p |P_g - P*| / P*`,
 //!   with `P* = min(eta rho A Cp_max u^3 / 2, P_rated)` on the observed (filtered) wind; the
-//!   seed leaves P* ambiguous and this is the reading DESIGN.md takes.
+//!   seed leaves P* ambiguous and this is the reading the design notes take.
 //! - Test case B (loads): `r2 = w_p P_g / P_rated - w_l sum_i |L_i| / <|L_i|>_PI` over the
 //!   loads of a [`LoadSet`]. The default, [`LoadSet::Thrust`], is the rotor-total thrust alone:
 //!   the rotor's in-plane forces cancel under uniform inflow, so the seed's `||F~||_1` reduces

@@ -798,7 +798,7 @@ fn summary_row<'py>(
 /// Whole episodes of a native controller, one per seed, in parallel and without a Python step
 /// loop. `controller`: "baseline" (NREL 5-MW), "pi" (the seed's), or "linear" (with `w`, a
 /// row-major 2x2 gain from the normalised state to pitch and torque setpoints; the offsets and
-/// scales default to those of `Linear::around_optimum` at the episode's mean wind).
+/// scales default to those of `Linear::around_optimum` at the spec's mean wind).
 /// `episodes[i]` (default 0) picks the episode of `seeds[i]`'s sequence: what an env seeded with
 /// it plays after that many resets. Returns a polars DataFrame of summaries and, with
 /// `log=True`, a list of per-episode step-log DataFrames.

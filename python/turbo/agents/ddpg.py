@@ -2,7 +2,7 @@
 ``ddpg_continuous_action.py``: the config, the observation scaling, the actor and the critic,
 the replay buffer, the exploration noise, the agent, and the ``train`` loop.
 
-Networks (DESIGN.md, "Controllers"), float32, ReLU after every hidden layer (the seed names
+Networks (the design notes, "Controllers"), float32, ReLU after every hidden layer (the seed names
 no activation; ReLU is what cleanrl and SB3 use):
 
 - actor: ``s -> 32 -> 32``, then ``[h, s] -> 2`` and tanh, so a (saturated) linear law
