@@ -18,7 +18,6 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-
 from turbo.bem import Rotor
 
 DATA = pathlib.Path(__file__).resolve().parents[1] / "crates" / "bem" / "data" / "nrel5mw"
@@ -55,13 +54,24 @@ def ccblade_rotor(**opts: float) -> object | None:
     cache: dict[str, object] = {}
 
     def foil(name: str) -> object:
-        a, cl, cd, cm = np.loadtxt(DATA / "airfoils" / f"{name}.csv", delimiter=",", comments="#", skiprows=3).T
+        a, cl, cd, cm = np.loadtxt(
+            DATA / "airfoils" / f"{name}.csv", delimiter=",", comments="#", skiprows=3
+        ).T
         return CCAirfoil(a, [0.75e6], cl[:, None], cd[:, None], cm[:, None])
 
     afs = [cache.setdefault(r["airfoil"], foil(r["airfoil"])) for r in rows]
     kw = dict(precone=0.0, tilt=0.0, yaw=0.0, shearExp=0.0, nSector=1) | opts
-    return CCBlade([float(r["r_m"]) for r in rows], [float(r["chord_m"]) for r in rows],
-                   [float(r["twist_deg"]) for r in rows], afs, 1.5, 63.0, B=3, hubHt=90.0, **kw)
+    return CCBlade(
+        [float(r["r_m"]) for r in rows],
+        [float(r["chord_m"]) for r in rows],
+        [float(r["twist_deg"]) for r in rows],
+        afs,
+        1.5,
+        63.0,
+        B=3,
+        hubHt=90.0,
+        **kw,
+    )
 
 
 def main() -> None:
@@ -72,12 +82,29 @@ def main() -> None:
     rpm = OMEGA * 30 / np.pi
     grid_t, grid_p = np.meshgrid(TSR, PITCH, indexing="ij")
     grid_rpm = (grid_t * U / 63.0 * 30 / np.pi).ravel()
-    cases.append(("evaluate, 1 point (17 nodes, 1 sector)", lambda: rotor.evaluate(U, OMEGA, 0.0),
-                  (lambda: cc.evaluate([U], [rpm], [0.0], coefficients=True)) if cc else None))  # type: ignore[attr-defined]
-    cases.append(("surface, 675 points", lambda: rotor.surface(TSR, PITCH, wind_speed=U),
-                  (lambda: cc.evaluate(np.full(grid_rpm.size, U), grid_rpm, grid_p.ravel(), coefficients=True)) if cc else None))  # type: ignore[attr-defined]
-    cases.append(("evaluate, 1 point, 8 sectors (precone 2.5, tilt 5, shear 0.2)", lambda: rotor8.evaluate(U, OMEGA, 0.0),
-                  (lambda: cc8.evaluate([U], [rpm], [0.0], coefficients=True)) if cc8 else None))  # type: ignore[attr-defined]
+    cases.append(
+        (
+            "evaluate, 1 point (17 nodes, 1 sector)",
+            lambda: rotor.evaluate(U, OMEGA, 0.0),
+            (lambda: cc.evaluate([U], [rpm], [0.0], coefficients=True)) if cc else None,
+        )
+    )  # type: ignore[attr-defined]
+    cases.append(
+        (
+            "surface, 675 points",
+            lambda: rotor.surface(TSR, PITCH, wind_speed=U),
+            (lambda: cc.evaluate(np.full(grid_rpm.size, U), grid_rpm, grid_p.ravel(), coefficients=True))
+            if cc
+            else None,
+        )
+    )  # type: ignore[attr-defined]
+    cases.append(
+        (
+            "evaluate, 1 point, 8 sectors (precone 2.5, tilt 5, shear 0.2)",
+            lambda: rotor8.evaluate(U, OMEGA, 0.0),
+            (lambda: cc8.evaluate([U], [rpm], [0.0], coefficients=True)) if cc8 else None,
+        )
+    )  # type: ignore[attr-defined]
     print(f"cores: {os.cpu_count()}; CCBlade: {'present' if cc else 'not installed'}")
     print(f"{'case':64s} {'turbo':>12s} {'CCBlade':>12s} {'ratio':>9s}")
     for name, ours, peer in cases:

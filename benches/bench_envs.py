@@ -38,7 +38,6 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 from numpy_env import NumpyBatchEnv, turbo_tables  # noqa: E402
-
 from turbo.plant import BatchEnv, EnvSpec, TurbineParams, WindSeries  # noqa: E402
 
 #: turbo's env set to the peer's model: 100-s periodic wind records, episodes from lambda*, no
@@ -87,8 +86,13 @@ def check_same_model() -> list[str]:
     for label, series, steps, episode, mode in [
         ("steady 10.5 m/s", WindSeries.steady(10.5), 400, EPISODE, "zero"),
         ("step 9 -> 12 m/s at 2 s", WindSeries.step(9.0, 12.0, 2.0), 400, EPISODE, "zero"),
-        ("ramp 8 -> 13 m/s over 1..6 s, 300-step episodes", WindSeries.ramp(8.0, 13.0, 1.0, 6.0), 700, 300,
-         "random"),
+        (
+            "ramp 8 -> 13 m/s over 1..6 s, 300-step episodes",
+            WindSeries.ramp(8.0, 13.0, 1.0, 6.0),
+            700,
+            300,
+            "random",
+        ),
     ]:
         wind = np.array([series.at(k * DT) for k in range(episode + 1)])
         spec = EnvSpec(case="A", wind=series, noise_sigma=0.0, episode_steps=episode, **PEER_MODEL)
@@ -219,6 +223,7 @@ def main() -> None:
     print("same model (turbo BatchEnv vs numpy peer):")
     for line in check_same_model():
         print(f"  ok  {line}")
+
     # One group per env count; within a group the contenders' runs are interleaved.
     def group(n: int) -> list[tuple[str, tuple[Callable[[], object], int]]]:
         if n == 1:

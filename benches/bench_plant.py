@@ -18,7 +18,6 @@ import tempfile
 import time
 
 import numpy as np
-
 from turbo.plant import BatchEnv, EnvSpec, WindSeries, rollout
 
 DT = 0.025
@@ -51,17 +50,28 @@ def rosco_rate(wind: np.ndarray) -> float | None:
     paths = inps["path_params"]
     with contextlib.redirect_stdout(io.StringIO()):
         t = turbine.Turbine(inps["turbine_params"])
-        t.load_from_fast(paths["FAST_InputFile"], str(tune / paths["FAST_directory"]), rot_source="txt",
-                         txt_filename=str(tune / paths["rotor_performance_filename"]))
+        t.load_from_fast(
+            paths["FAST_InputFile"],
+            str(tune / paths["FAST_directory"]),
+            rot_source="txt",
+            txt_filename=str(tune / paths["rotor_performance_filename"]),
+        )
         c = controller.Controller(inps["controller_params"])
         c.tune_controller(t)
         tmp = pathlib.Path(tempfile.mkdtemp())
-        write_DISCON(t, c, param_file=str(tmp / "DISCON.IN"), txt_filename=str(tune / paths["rotor_performance_filename"]))
+        write_DISCON(
+            t,
+            c,
+            param_file=str(tmp / "DISCON.IN"),
+            txt_filename=str(tune / paths["rotor_performance_filename"]),
+        )
     times = np.arange(wind.size) * DT
 
     def run() -> None:
         with contextlib.redirect_stdout(io.StringIO()):
-            ci = control_interface.ControllerInterface(discon_lib_path, param_filename=str(tmp / "DISCON.IN"), sim_name="bench")
+            ci = control_interface.ControllerInterface(
+                discon_lib_path, param_filename=str(tmp / "DISCON.IN"), sim_name="bench"
+            )
             sim.Sim(t, ci).sim_ws_series(times, wind, rotor_rpm_init=11.0, make_plots=False)
 
     return rate(run, wind.size, repeats=2)
@@ -74,10 +84,24 @@ def main() -> None:
     bem = EnvSpec(case="A", aero="bem")
     seeds = list(range(4 * CORES))
     rows: list[tuple[str, float]] = []
-    rows.append(("turbo native rollout, lookup aero, all cores", rate(lambda: rollout(lookup, "baseline", seeds), 4000 * len(seeds))))
-    rows.append(("turbo native rollout, lookup aero, one core", rate(lambda: rollout(lookup, "baseline", [0]), 4000)))
-    rows.append(("turbo native rollout, BEM-coupled, all cores", rate(lambda: rollout(bem, "baseline", seeds[: 2 * CORES]), 8000 * CORES)))
-    rows.append(("turbo native rollout, BEM-coupled, one core", rate(lambda: rollout(bem, "baseline", [0]), 4000)))
+    rows.append(
+        (
+            "turbo native rollout, lookup aero, all cores",
+            rate(lambda: rollout(lookup, "baseline", seeds), 4000 * len(seeds)),
+        )
+    )
+    rows.append(
+        ("turbo native rollout, lookup aero, one core", rate(lambda: rollout(lookup, "baseline", [0]), 4000))
+    )
+    rows.append(
+        (
+            "turbo native rollout, BEM-coupled, all cores",
+            rate(lambda: rollout(bem, "baseline", seeds[: 2 * CORES]), 8000 * CORES),
+        )
+    )
+    rows.append(
+        ("turbo native rollout, BEM-coupled, one core", rate(lambda: rollout(bem, "baseline", [0]), 4000))
+    )
     for n in (1, 1024):
         env = BatchEnv(lookup, num_envs=n, seed=0)
         env.reset(seed=0)
@@ -87,13 +111,14 @@ def main() -> None:
         actions = np.zeros((n, 2))
         steps = max(200, 200_000 // n)
 
-        def loop(env: BatchEnv = env, steps: int = steps) -> None:
+        def loop(
+            env: BatchEnv = env, steps: int = steps, buffers: tuple = (actions, obs, rew, term, trunc, info)
+        ) -> None:
             for _ in range(steps):
-                env.step_into(actions, obs, rew, term, trunc, info)
+                env.step_into(*buffers)
 
         rows.append((f"turbo BatchEnv.step_into from Python, {n} envs", rate(loop, steps * n)))
     import gymnasium as gym
-
     import turbo  # noqa: F401  (registers turbo/NREL5MW-v0)
 
     single = gym.make("turbo/NREL5MW-v0", case="A")
@@ -110,8 +135,13 @@ def main() -> None:
     vec = gym.make_vec("turbo/NREL5MW-v0", num_envs=1024, case="A")
     vec.reset(seed=0)
     zeros = np.zeros((1024, 2), dtype=np.float32)
-    rows.append(("gymnasium.make_vec, 1024 envs (autoreset, info)", rate(lambda: [vec.step(zeros) for _ in range(200)], 200 * 1024)))
-    print(f"cores: {CORES}; ROSCO sim: {'%.0f steps/s' % peer if peer else 'not installed'}")
+    rows.append(
+        (
+            "gymnasium.make_vec, 1024 envs (autoreset, info)",
+            rate(lambda: [vec.step(zeros) for _ in range(200)], 200 * 1024),
+        )
+    )
+    print(f"cores: {CORES}; ROSCO sim: {f'{peer:.0f} steps/s' if peer else 'not installed'}")
     print(f"{'case':52s} {'steps/s':>14s} {'x ROSCO':>9s}")
     for name, r in rows:
         ratio = f"{r / peer:8.0f}x" if peer else "      n/a"

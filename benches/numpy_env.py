@@ -62,7 +62,15 @@ _clip: Any = getattr(getattr(getattr(np, "_core", None), "umath", None), "clip",
 _F64 = npt.NDArray[np.float64]
 
 INFO_CHANNELS = (
-    "power", "tsr", "rotor_speed", "pitch", "torque", "thrust", "aero_torque", "wind", "wind_filtered",
+    "power",
+    "tsr",
+    "rotor_speed",
+    "pitch",
+    "torque",
+    "thrust",
+    "aero_torque",
+    "wind",
+    "wind_filtered",
 )
 
 # NREL 5-MW (Jonkman et al. 2009), as in crates/plant/src/params.rs.
@@ -134,7 +142,9 @@ class _Axis:
         self.inv = 1.0 / step
         self.n = n
 
-    def bracket(self, x: npt.NDArray[np.float64], frac: npt.NDArray[np.float64], idx: npt.NDArray[np.intp]) -> None:
+    def bracket(
+        self, x: npt.NDArray[np.float64], frac: npt.NDArray[np.float64], idx: npt.NDArray[np.intp]
+    ) -> None:
         """Writes the interval indices of ``x`` into ``idx`` and the fractions into ``frac``
         (in place; ``frac`` may be ``x``)."""
         np.subtract(x, self.x0, out=frac)

@@ -28,7 +28,11 @@ def read_table(path: pathlib.Path) -> tuple[float, list[list[float]]]:
     re_m = next(float(ln.split()[0]) for ln in lines if ln.split()[1:2] == ["Re"])
     i = next(k for k, ln in enumerate(lines) if ln.split()[1:2] == ["NumAlf"])
     n = int(lines[i].split()[0])
-    rows = [[float(x) for x in ln.split()[:4]] for ln in lines[i + 1 :] if ln.strip() and not ln.lstrip().startswith("!")]
+    rows = [
+        [float(x) for x in ln.split()[:4]]
+        for ln in lines[i + 1 :]
+        if ln.strip() and not ln.lstrip().startswith("!")
+    ]
     return re_m, rows[:n]
 
 
@@ -38,8 +42,12 @@ def main() -> None:
     for name in NAMES:
         re_m, rows = read_table(src / f"{name}.dat")
         with open(OUT / f"{name}.csv", "w") as f:
-            f.write(f"# {name}: NREL 5-MW reference turbine polar (Jonkman et al. 2009, NREL/TP-500-38060),\n")
-            f.write(f"# converted from the AeroDyn 15 file shipped with NREL's ROSCO toolbox (Apache-2.0). Re = {re_m}e6.\n")
+            f.write(
+                f"# {name}: NREL 5-MW reference turbine polar (Jonkman et al. 2009, NREL/TP-500-38060),\n"
+            )
+            f.write(
+                f"# converted from the AeroDyn 15 file shipped with NREL's ROSCO toolbox (Apache-2.0). Re = {re_m}e6.\n"
+            )
             f.write("alpha_deg,cl,cd,cm\n")
             for a, cl, cd, cm in rows:
                 f.write(f"{a:g},{cl:g},{cd:g},{cm:g}\n")

@@ -29,7 +29,9 @@ CASES: dict[str, dict[str, float | bool | int]] = {
     "coned_tilted_sheared": dict(precone=2.5, tilt=5.0, yaw=0.0, shearExp=0.2, nSector=8),
     "yawed": dict(precone=2.5, tilt=5.0, yaw=15.0, shearExp=0.14, nSector=4),
     "no_losses": dict(precone=0.0, tilt=0.0, yaw=0.0, shearExp=0.0, nSector=1, tiploss=False, hubloss=False),
-    "no_swirl_no_drag": dict(precone=0.0, tilt=0.0, yaw=0.0, shearExp=0.0, nSector=1, wakerotation=False, usecd=False),
+    "no_swirl_no_drag": dict(
+        precone=0.0, tilt=0.0, yaw=0.0, shearExp=0.0, nSector=1, wakerotation=False, usecd=False
+    ),
 }
 WIND = [6.0, 10.5, 14.0]
 TSR = [4.0, 7.5, 11.0]
@@ -66,18 +68,46 @@ def main() -> None:
             omega = tsr * u / rotor.rotorR
             rpm = omega * 30.0 / np.pi
             out, _ = rotor.evaluate([u], [rpm], [pitch], coefficients=True)
-            totals.append(dict(case=name, wind_speed=u, tsr=tsr, rotor_speed=omega, pitch_deg=pitch,
-                               power=out["P"][0], thrust=out["T"][0], torque=out["Q"][0], flap_moment=out["Mb"][0],
-                               cp=out["CP"][0], ct=out["CT"][0], cq=out["CQ"][0]))
+            totals.append(
+                dict(
+                    case=name,
+                    wind_speed=u,
+                    tsr=tsr,
+                    rotor_speed=omega,
+                    pitch_deg=pitch,
+                    power=out["P"][0],
+                    thrust=out["T"][0],
+                    torque=out["Q"][0],
+                    flap_moment=out["Mb"][0],
+                    cp=out["CP"][0],
+                    ct=out["CT"][0],
+                    cq=out["CQ"][0],
+                )
+            )
         if name in NODE_CASES:
             for (u, tsr, pitch), az in itertools.product(NODE_OPS, AZIMUTHS):
                 omega = tsr * u / rotor.rotorR
                 loads, _ = rotor.distributedAeroLoads(u, omega * 30.0 / np.pi, pitch, az)
                 for i in range(len(r)):
-                    nodes.append(dict(case=name, wind_speed=u, rotor_speed=omega, pitch_deg=pitch, azimuth_deg=az,
-                                      node=i, r=r[i], np=loads["Np"][i], tp=loads["Tp"][i], a=loads["a"][i],
-                                      ap=loads["ap"][i], alpha_deg=loads["alpha"][i], cl=loads["Cl"][i],
-                                      cd=loads["Cd"][i], w=loads["W"][i]))
+                    nodes.append(
+                        dict(
+                            case=name,
+                            wind_speed=u,
+                            rotor_speed=omega,
+                            pitch_deg=pitch,
+                            azimuth_deg=az,
+                            node=i,
+                            r=r[i],
+                            np=loads["Np"][i],
+                            tp=loads["Tp"][i],
+                            a=loads["a"][i],
+                            ap=loads["ap"][i],
+                            alpha_deg=loads["alpha"][i],
+                            cl=loads["Cl"][i],
+                            cd=loads["Cd"][i],
+                            w=loads["W"][i],
+                        )
+                    )
     header = f"# CCBlade (WISDEM {wisdem.__version__}) on turbo's NREL 5-MW blade and polars; scripts/make_ccblade_refs.py\n"
     for fname, rows in [("ccblade_nrel5mw_cases.csv", totals), ("ccblade_nrel5mw_nodes.csv", nodes)]:
         with open(OUT / fname, "w", newline="") as f:

@@ -4,7 +4,6 @@ import pathlib
 
 import numpy as np
 import pytest
-
 from turbo.bem import Rotor
 
 DATA = pathlib.Path(__file__).parent / "data"

@@ -6,9 +6,8 @@ import pathlib
 
 import numpy as np
 import pytest
-from scipy.interpolate import splev, splrep
-
 from conftest import DATA
+from scipy.interpolate import splev, splrep
 from turbo.bem import Airfoil
 from turbo.errors import ParseError, PolarError, TurboError
 
@@ -131,11 +130,17 @@ def test_rosco_ad15_file_matches_converted_csv() -> None:
         ("alpha_deg,cl,cd\n0,0.1,0.01\n1,zz,0.01\n", ".csv", r"bad\.csv:3:"),
         ("alpha_deg,cl,cd\n0,0.1,0.01\n-1,0.2,0.01\n", ".csv", r"bad\.csv:3: alpha must increase"),
         ("alpha_deg,cl,cd\n0,0.1\n", ".csv", r"bad\.csv:2: expected alpha_deg, cl, cd"),
-        ("1 NumTabs\n0.75 Re\n5 NumAlf\n-180 0 0.5 0\n180 0 0.5 0\n", ".dat", r"bad\.dat:\d+: table 1: NumAlf = 5"),
+        (
+            "1 NumTabs\n0.75 Re\n5 NumAlf\n-180 0 0.5 0\n180 0 0.5 0\n",
+            ".dat",
+            r"bad\.dat:\d+: table 1: NumAlf = 5",
+        ),
         ("nothing here\nat all\n", ".dat", r"bad\.dat:3:"),
     ],
 )
-def test_malformed_files_name_file_and_line(tmp_path: pathlib.Path, text: str, suffix: str, match: str) -> None:
+def test_malformed_files_name_file_and_line(
+    tmp_path: pathlib.Path, text: str, suffix: str, match: str
+) -> None:
     path = tmp_path / f"bad{suffix}"
     path.write_text(text)
     with pytest.raises(ParseError, match=match):

@@ -14,7 +14,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats as scipy_stats
-
 from turbo.analysis import (
     count_cycles,
     damage_equivalent_load,
@@ -33,6 +32,7 @@ from turbo.analysis import (
 )
 from turbo.analysis.stats import mean_ci, seed_spread, spread_text
 from turbo.analysis.tables import (
+    SEED_LAMBDA_STAR,
     format_side_by_side,
     format_speed_table,
     seed_stats_table,
@@ -40,12 +40,11 @@ from turbo.analysis.tables import (
     spread_table,
     wind_table,
 )
-from turbo.analysis.tables import SEED_LAMBDA_STAR
+from turbo.errors import InputError, NonFiniteError, OutOfRangeError, ShapeError
 
 #: A rotor optimum for the tests (not the seed's 7.55, so that the parameter is seen to be used).
 LAMBDA_STAR = 7.7
 RATED = 1.2671
-from turbo.errors import InputError, NonFiniteError, OutOfRangeError, ShapeError
 
 
 @pytest.mark.parametrize(
@@ -474,7 +473,9 @@ def test_side_by_side() -> None:
     # Controllers the seed does not have are left out; a mapping can add them.
     renamed = _summaries().with_columns(pl.col("controller").replace("ddpg", "baseline"))
     assert "baseline" not in side_by_side_a(table_a(renamed, lambda_star=LAMBDA_STAR))["controller"].to_list()
-    mapped = side_by_side_a(table_a(renamed, lambda_star=LAMBDA_STAR), methods={"pi": "PI", "baseline": "DDPG"})
+    mapped = side_by_side_a(
+        table_a(renamed, lambda_star=LAMBDA_STAR), methods={"pi": "PI", "baseline": "DDPG"}
+    )
     assert "baseline" in mapped["controller"].to_list()
     b = side_by_side_b(table_b(_summaries()))
     assert b.filter(pl.col("controller") == "bo")["seed_quantity"].to_list() == [
@@ -494,7 +495,9 @@ def test_format_table_and_markdown_shape() -> None:
     assert "⟨P_g⟩ [MW]" in f.columns and "ΔP_g [%]" in f.columns and f.columns[-1] == "delta_convention"
     assert _row(f, "bo")["⟨P_g⟩ [MW]"] == mean_pm(4.6, 0.2, (4.6 - 0.4968, 4.6 + 0.4968))
     assert _row(f, "pi")["ΔP_g [%]"] == "–"
-    assert format_table(table_a(_summaries(), lambda_star=LAMBDA_STAR), decimals=4)["⟨P_g⟩ [MW]"][0] == "4.1000"
+    assert (
+        format_table(table_a(_summaries(), lambda_star=LAMBDA_STAR), decimals=4)["⟨P_g⟩ [MW]"][0] == "4.1000"
+    )
     md = to_markdown(f, caption="Δ = (X - PI)/PI")
     lines = md.split("\n")
     assert len(lines) == 2 + f.height + 2
@@ -527,7 +530,9 @@ def test_tables_from_a_native_rollout() -> None:
         s, logs = rollout(spec, name, [0, 1], log=True)
         assert logs is not None
         dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt) for log in logs]
-        frames.append(s.with_columns(pl.Series("flap_del", dels), train_seed=pl.col("seed"), eval_seed=pl.col("seed")))
+        frames.append(
+            s.with_columns(pl.Series("flap_del", dels), train_seed=pl.col("seed"), eval_seed=pl.col("seed"))
+        )
     df = pl.concat(frames)
     for t in (table_a(df, lambda_star=spec.optimum[0]), table_b(df), extras_table(df)):
         assert t["controller"].to_list()[0] == "pi" or "delta_convention" not in t.columns
@@ -589,7 +594,9 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
             _summaries(),
             _summaries()
             .filter(pl.col("controller") == "pi")
-            .with_columns(controller=pl.lit("baseline"), max_rotor_speed=pl.lit(1.35), time_above_1p1_rated_s=0.5),
+            .with_columns(
+                controller=pl.lit("baseline"), max_rotor_speed=pl.lit(1.35), time_above_1p1_rated_s=0.5
+            ),
         ],
         how="diagonal_relaxed",
     )
@@ -606,7 +613,9 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
     assert ddpg["max_over_rated"] == pytest.approx(1.52 / RATED)
     # Time above 1.1 x rated counts too: PI at the baseline's peak speed but longer above 1.1.
     longer = s.with_columns(
-        pl.when(pl.col("controller") == "pi").then(1.0).otherwise(pl.col("time_above_1p1_rated_s"))
+        pl.when(pl.col("controller") == "pi")
+        .then(1.0)
+        .otherwise(pl.col("time_above_1p1_rated_s"))
         .alias("time_above_1p1_rated_s")
     )
     assert _row(speed_table(longer, rated_rotor_speed_rad_s=RATED), "pi")["within_envelope"] is False
@@ -627,7 +636,10 @@ def test_wind_table_reads_each_wind_from_its_longest_episode() -> None:
 def test_seed_stats_and_spread_tables() -> None:
     t = seed_stats_table(_summaries())
     assert t.select("controller", "quantity").rows() == [
-        ("bo", "return"), ("bo", "power_mw"), ("ddpg", "return"), ("ddpg", "power_mw"),
+        ("bo", "return"),
+        ("bo", "power_mw"),
+        ("ddpg", "return"),
+        ("ddpg", "power_mw"),
     ]
     bo = t.row(1, named=True)
     assert bo["per_seed"] == pytest.approx([4.4, 4.6, 4.8]) and bo["median"] == pytest.approx(4.6)
@@ -655,7 +667,9 @@ def test_format_side_by_side_is_readable() -> None:
     row = f.filter((pl.col("controller") == "BO") & (pl.col("quantity") == "⟨|F_x|⟩ [kN]")).row(0, named=True)
     assert row["seed"] == "81.8" and row["ours − seed"] == "+44.8"  # 126.67 - 81.82
     assert row["ours (mean [95 % CI])"].startswith("126.7 [")
-    pi_fy = f.filter((pl.col("controller") == "pi") & (pl.col("quantity") == "⟨|F_y|⟩ [N]")).row(0, named=True)
+    pi_fy = f.filter((pl.col("controller") == "pi") & (pl.col("quantity") == "⟨|F_y|⟩ [N]")).row(
+        0, named=True
+    )
     assert pi_fy["seed"] == "0.051" and pi_fy["ours (mean [95 % CI])"] == "110"
     a = format_side_by_side(side_by_side_a(table_a(_summaries(), lambda_star=LAMBDA_STAR)))
     ddpg_power = a.filter((pl.col("controller") == "ddpg") & (pl.col("quantity") == "⟨P_g⟩ [MW]")).row(0)

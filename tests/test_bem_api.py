@@ -7,7 +7,6 @@ import pathlib
 import numpy as np
 import polars as pl
 import pytest
-
 from conftest import DATA
 from turbo.bem import Airfoil, CpSurface, Rotor
 
@@ -119,16 +118,32 @@ def test_polar_fit_modes_differ_as_documented() -> None:
 
 
 def test_custom_rotor_from_arrays() -> None:
-    af = Airfoil.from_table(np.array([-180.0, -10, 0, 10, 180]), np.array([0.0, -0.9, 0.2, 1.2, 0.0]),
-                            np.array([0.02, 0.02, 0.01, 0.02, 0.02]), polar_fit="linear")
+    af = Airfoil.from_table(
+        np.array([-180.0, -10, 0, 10, 180]),
+        np.array([0.0, -0.9, 0.2, 1.2, 0.0]),
+        np.array([0.02, 0.02, 0.01, 0.02, 0.02]),
+        polar_fit="linear",
+    )
     r = np.linspace(2.0, 19.0, 12)
-    rotor = Rotor(r, np.full(12, 1.0), np.linspace(10, 0, 12), [af], [0] * 12, hub_radius=1.0, tip_radius=20.0)
+    rotor = Rotor(
+        r, np.full(12, 1.0), np.linspace(10, 0, 12), [af], [0] * 12, hub_radius=1.0, tip_radius=20.0
+    )
     op = rotor.evaluate(8.0, 7.0 * 8.0 / 20.0, 0.0)
     assert 0 < op.cp < 16 / 27
 
 
 def test_aerodyn_blade_file_reproduces_shipped_rotor() -> None:
-    names = ["Cylinder1", "Cylinder1", "Cylinder2", "DU40_A17", "DU35_A17", "DU30_A17", "DU25_A17", "DU21_A17", "NACA64_A17"]
+    names = [
+        "Cylinder1",
+        "Cylinder1",
+        "Cylinder2",
+        "DU40_A17",
+        "DU35_A17",
+        "DU30_A17",
+        "DU25_A17",
+        "DU21_A17",
+        "NACA64_A17",
+    ]
     airfoil_dir = pathlib.Path(__file__).parents[1] / "crates" / "bem" / "data" / "nrel5mw" / "airfoils"
     files = [airfoil_dir / f"{n}.csv" for n in names[1:]]
     rotor = Rotor.from_aerodyn(DATA / "NRELOffshrBsline5MW_AeroDyn_blade.dat", files, hub_radius=1.5)

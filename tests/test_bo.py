@@ -6,8 +6,7 @@ import pathlib
 
 import numpy as np
 import pytest
-
-from turbo.agents.bo import BOConfig, GPLCB, minimize
+from turbo.agents.bo import GPLCB, BOConfig, minimize
 from turbo.errors import ConfigError, InputError
 from turbo.plant import EnvSpec, rollout
 
@@ -69,7 +68,9 @@ def episode_reward(spec: EnvSpec, w: np.ndarray, seeds: list[int]) -> float:
 def test_learns_a_linear_law_on_case_a_that_beats_zero_and_the_pi() -> None:
     # The seed's budget: 40 episodes on one training wind (seed 0), W in [-5, 5]^4.
     spec = EnvSpec(case="A")
-    opt = minimize(lambda w: -episode_reward(spec, w, [0]), BOConfig(bounds=((-5.0, 5.0),) * 4, seed=0), n_evals=40)
+    opt = minimize(
+        lambda w: -episode_reward(spec, w, [0]), BOConfig(bounds=((-5.0, 5.0),) * 4, seed=0), n_evals=40
+    )
     best = -opt.best_y
     zero = episode_reward(spec, np.zeros(4), [0])
     pi = float(rollout(spec, "pi", [0])[0]["total_reward"][0])
@@ -77,4 +78,6 @@ def test_learns_a_linear_law_on_case_a_that_beats_zero_and_the_pi() -> None:
     assert best >= pi > zero
     assert best - zero > 500.0
     # The law is not tuned to one wind: on held-out winds it still beats the zero law.
-    assert episode_reward(spec, opt.best_x, [100, 101]) > episode_reward(spec, np.zeros(4), [100, 101]) + 300.0
+    assert (
+        episode_reward(spec, opt.best_x, [100, 101]) > episode_reward(spec, np.zeros(4), [100, 101]) + 300.0
+    )

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import read_csv
 from turbo.bem import Rotor
 
@@ -64,11 +63,26 @@ def test_node_loads_match_ccblade(case: str) -> None:
     ref = read_csv("ccblade_nrel5mw_nodes.csv")
     rotor = Rotor.nrel5mw(**CASES[case])  # type: ignore[arg-type]
     sel = ref["case"] == case
-    keys = sorted({(u, w, p, az) for u, w, p, az in zip(ref["wind_speed"][sel], ref["rotor_speed"][sel],
-                                                          ref["pitch_deg"][sel], ref["azimuth_deg"][sel])})
+    keys = sorted(
+        {
+            (u, w, p, az)
+            for u, w, p, az in zip(
+                ref["wind_speed"][sel],
+                ref["rotor_speed"][sel],
+                ref["pitch_deg"][sel],
+                ref["azimuth_deg"][sel],
+            )
+        }
+    )
     assert len(keys) == 8
     for u, w, p, az in keys:
-        rows = sel & (ref["wind_speed"] == u) & (ref["rotor_speed"] == w) & (ref["pitch_deg"] == p) & (ref["azimuth_deg"] == az)
+        rows = (
+            sel
+            & (ref["wind_speed"] == u)
+            & (ref["rotor_speed"] == w)
+            & (ref["pitch_deg"] == p)
+            & (ref["azimuth_deg"] == az)
+        )
         nodes = rotor.blade_loads(u, w, p, az).nodes
         for col in ("np", "tp", "w", "cl", "cd", "a", "ap"):
             want = ref[col][rows]

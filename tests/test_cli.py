@@ -5,7 +5,6 @@ from __future__ import annotations
 import pathlib
 
 from click.testing import CliRunner
-
 from turbo.bem import CpSurface
 from turbo.cli import main
 

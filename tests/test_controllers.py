@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from turbo.controllers import Controller, LinearPolicy, NativePolicy, baseline, seed_pi
 from turbo.errors import ConfigError, NonFiniteError, ShapeError
 from turbo.plant import BatchEnv, EnvSpec, rollout

@@ -12,10 +12,9 @@ import numpy as np
 import polars as pl
 import pytest
 import torch
+import turbo  # noqa: F401  (registers the environments)
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
-
-import turbo  # noqa: F401  (registers the environments)
 from turbo.agents import ddpg, episode_log
 from turbo.agents.ddpg import (
     EPISODE_SCHEMA,
@@ -279,7 +278,11 @@ def test_bad_config(change: dict[str, Any], match: str) -> None:
 
 
 def test_config_takes_lists_as_toml_gives_them() -> None:
-    from_toml: dict[str, Any] = {"actor_hidden": [64, 64], "obs_offset": [10.5, 1.27], "obs_scale": [1.5, 0.1]}
+    from_toml: dict[str, Any] = {
+        "actor_hidden": [64, 64],
+        "obs_offset": [10.5, 1.27],
+        "obs_scale": [1.5, 0.1],
+    }
     cfg = DDPGConfig(**from_toml)
     assert cfg.actor_hidden == (64, 64) and cfg.obs_offset == (10.5, 1.27)
     assert cfg == DDPGConfig(actor_hidden=(64, 64), obs_offset=(10.5, 1.27), obs_scale=(1.5, 0.1))

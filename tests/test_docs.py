@@ -9,11 +9,26 @@ import pathlib
 import re
 
 import pytest
-
 import turbo
 
 ROOT = pathlib.Path(__file__).parents[1]
-MODULES = ["turbo", "turbo.bem", "turbo.errors", "turbo.cli", "turbo.plant", "turbo.envs", "turbo.agents.bo", "turbo.controllers", "turbo.plots", "turbo.analysis.rainflow", "turbo.analysis.stats", "turbo.analysis.tables", "turbo.experiments.config", "turbo.experiments.evaluate", "turbo.experiments.sweep"]
+MODULES = [
+    "turbo",
+    "turbo.bem",
+    "turbo.errors",
+    "turbo.cli",
+    "turbo.plant",
+    "turbo.envs",
+    "turbo.agents.bo",
+    "turbo.controllers",
+    "turbo.plots",
+    "turbo.analysis.rainflow",
+    "turbo.analysis.stats",
+    "turbo.analysis.tables",
+    "turbo.experiments.config",
+    "turbo.experiments.evaluate",
+    "turbo.experiments.sweep",
+]
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -47,8 +62,18 @@ def test_readme_has_examples() -> None:
     assert len(readme_blocks()) >= 10
 
 
-@pytest.mark.parametrize("name", ["docs/bem.md", "docs/plant.md", "docs/envs.md", "docs/agents.md",
-                                  "docs/reproduce.md", "docs/benchmarks.md", "docs/file-formats.md"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "docs/bem.md",
+        "docs/plant.md",
+        "docs/envs.md",
+        "docs/agents.md",
+        "docs/reproduce.md",
+        "docs/benchmarks.md",
+        "docs/file-formats.md",
+    ],
+)
 def test_reference_pages_exist(name: str) -> None:
     assert (ROOT / name).is_file()
 

@@ -5,10 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+import turbo  # noqa: F401  (registers the environments)
 from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-
-import turbo  # noqa: F401  (registers the environments)
 from turbo import errors
 from turbo.envs import ENV_ID, TurbineEnv, TurbineVectorEnv
 
@@ -42,7 +41,9 @@ def test_native_vector_env_equals_sync_vector_env() -> None:
     kwargs = dict(case="A", episode_steps=30, channels=["pitch", "tsr"])
     n = 4
     native = TurbineVectorEnv(num_envs=n, **kwargs)
-    sync = SyncVectorEnv([lambda: TurbineEnv(**kwargs) for _ in range(n)], autoreset_mode=AutoresetMode.NEXT_STEP)
+    sync = SyncVectorEnv(
+        [lambda: TurbineEnv(**kwargs) for _ in range(n)], autoreset_mode=AutoresetMode.NEXT_STEP
+    )
     o1, _ = native.reset(seed=11)
     o2, _ = sync.reset(seed=11)
     assert np.array_equal(o1, o2)
@@ -65,5 +66,5 @@ def test_bad_actions() -> None:
     vec.reset(seed=0)
     with pytest.raises(errors.ShapeError, match=r"shape \(2, 2\)"):
         vec.step(np.zeros((3, 2), dtype=np.float32))
-    obs, rew, *_ , info = vec.step(np.array([[np.nan, 0.0], [0.0, 0.0]], dtype=np.float32))
+    obs, rew, *_, info = vec.step(np.array([[np.nan, 0.0], [0.0, 0.0]], dtype=np.float32))
     assert info["invalid_action"][0] == 1.0 and np.all(np.isfinite(obs))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from turbo import errors
 from turbo.bem import Airfoil, CpSurface, Rotor
 
@@ -15,12 +14,18 @@ from turbo.bem import Airfoil, CpSurface, Rotor
         (dict(wind_speed=0.0, rotor_speed=1.0), errors.OutOfRangeError, "wind_speed = 0 is out of range"),
         (dict(wind_speed=-3.0, rotor_speed=1.0), errors.OutOfRangeError, "wind_speed"),
         (dict(wind_speed=float("nan"), rotor_speed=1.0), errors.NonFiniteError, "wind_speed must be finite"),
-        (dict(wind_speed=10.0, rotor_speed=float("inf")), errors.NonFiniteError, "rotor_speed must be finite"),
+        (
+            dict(wind_speed=10.0, rotor_speed=float("inf")),
+            errors.NonFiniteError,
+            "rotor_speed must be finite",
+        ),
         (dict(wind_speed=10.0, rotor_speed=-1.0), errors.OutOfRangeError, "rotor_speed"),
         (dict(wind_speed=10.0, rotor_speed=1.0, pitch_deg=float("nan")), errors.NonFiniteError, "pitch"),
     ],
 )
-def test_bad_operating_points(rotor: Rotor, kwargs: dict[str, float], exc: type[Exception], match: str) -> None:
+def test_bad_operating_points(
+    rotor: Rotor, kwargs: dict[str, float], exc: type[Exception], match: str
+) -> None:
     with pytest.raises(exc, match=match):
         rotor.evaluate(**kwargs)
     assert issubclass(exc, errors.TurboError) and issubclass(exc, ValueError)
@@ -50,7 +55,9 @@ def test_bad_surfaces(rotor: Rotor) -> None:
     with pytest.raises(errors.NonFiniteError):
         surf.cp_at(np.nan, 0.0)
     with pytest.raises(errors.ShapeError, match="cp rows"):
-        CpSurface(np.array([1.0, 2.0]), np.array([0.0, 1.0]), np.zeros((3, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
+        CpSurface(
+            np.array([1.0, 2.0]), np.array([0.0, 1.0]), np.zeros((3, 2)), np.zeros((2, 2)), np.zeros((2, 2))
+        )
 
 
 def test_bad_geometry() -> None:
@@ -96,7 +103,9 @@ def test_bad_options() -> None:
 
 def test_malformed_surface_file(tmp_path: pytest.TempPathFactory) -> None:
     path = tmp_path / "cp.txt"  # type: ignore[operator]
-    path.write_text("# Pitch angle vector\n0 1\n# TSR vector\n2 3\n# Wind speed vector\n10\n# Power coefficient\n\n0.1 0.2\n0.3\n")
+    path.write_text(
+        "# Pitch angle vector\n0 1\n# TSR vector\n2 3\n# Wind speed vector\n10\n# Power coefficient\n\n0.1 0.2\n0.3\n"
+    )
     with pytest.raises(errors.ParseError, match=r"cp\.txt:10: Power row has 1 values"):
         CpSurface.load(path)
     with pytest.raises(errors.TurboFileError):

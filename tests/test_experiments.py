@@ -10,7 +10,6 @@ import numpy as np
 import polars as pl
 import pytest
 from click.testing import CliRunner
-
 from turbo.cli import main
 from turbo.errors import ConfigError
 from turbo.experiments.config import load_config
@@ -97,10 +96,12 @@ def test_bad_configs(tmp_path: pathlib.Path) -> None:
     bad.write_text('version = 1\n[env]\ncase = "A"\n[seeds]\ntrain = [0, 1]\nevaluate = [1]\n')
     with pytest.raises(ConfigError, match="also training seeds"):
         load_config(bad)
-    bad.write_text('version = 2\n')
+    bad.write_text("version = 2\n")
     with pytest.raises(ConfigError, match="version must be 1"):
         load_config(bad)
-    bad.write_text('version = 1\n[env]\ncase = "A"\n[seeds]\ntrain = [0]\nevaluate = [9]\n[bo]\nepisods = 3\n')
+    bad.write_text(
+        'version = 1\n[env]\ncase = "A"\n[seeds]\ntrain = [0]\nevaluate = [9]\n[bo]\nepisods = 3\n'
+    )
     with pytest.raises(ConfigError, match="unknown keys in \\[bo\\]"):
         load_config(bad)
     with pytest.raises(ConfigError, match="overlap"):
@@ -113,11 +114,28 @@ def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path)
     summary = evaluate_task(env, "baseline", [7, 8], str(tmp_path / "b.parquet"))
     native, _ = rollout(make_spec(env), "baseline", [7, 8])
     # One definition of every column: the two agree to round-off.
-    for col in ["total_reward", "mean_power", "mean_tsr", "delta_kinetic_energy", "torque_travel",
-                "pitch_saturated_steps", "cp_max_bound", "capture_fraction", "mean_wind", "wind_ti",
-                "min_rotor_speed", "max_rotor_speed", "time_above_rated_s", "time_above_1p1_rated_s",
-                "mean_abs_fx", "mean_abs_fx_rate", "mean_thrust"]:
-        np.testing.assert_allclose(summary[col].to_numpy(), native[col].to_numpy(), rtol=1e-9, atol=1e-6, err_msg=col)
+    for col in [
+        "total_reward",
+        "mean_power",
+        "mean_tsr",
+        "delta_kinetic_energy",
+        "torque_travel",
+        "pitch_saturated_steps",
+        "cp_max_bound",
+        "capture_fraction",
+        "mean_wind",
+        "wind_ti",
+        "min_rotor_speed",
+        "max_rotor_speed",
+        "time_above_rated_s",
+        "time_above_1p1_rated_s",
+        "mean_abs_fx",
+        "mean_abs_fx_rate",
+        "mean_thrust",
+    ]:
+        np.testing.assert_allclose(
+            summary[col].to_numpy(), native[col].to_numpy(), rtol=1e-9, atol=1e-6, err_msg=col
+        )
     assert summary["tripped"].to_list() == native["tripped"].to_list()
     # Surface aerodynamics compute no in-plane loads: NaN in both.
     assert summary["mean_abs_fy"].is_nan().all() and native["mean_abs_fy"].is_nan().all()
@@ -126,8 +144,9 @@ def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path)
 
 
 def test_no_control_holds_the_actuators() -> None:
-    logs, summary = evaluate_policy({"case": "A", "episode_steps": 50}, lambda o, f: np.zeros((o.shape[0], 2)),
-                                    [3], label="no control")
+    logs, summary = evaluate_policy(
+        {"case": "A", "episode_steps": 50}, lambda o, f: np.zeros((o.shape[0], 2)), [3], label="no control"
+    )
     assert summary["pitch_travel_deg"][0] == 0.0 and summary["torque_travel"][0] == 0.0
     assert logs["action_pitch"].abs().max() == 0.0
 
@@ -147,15 +166,39 @@ def test_process_pool_and_ray_run_tasks() -> None:
 @pytest.mark.slow
 def test_reproduce_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
     out = tmp_path / "out"
-    args = ["reproduce", "--out", str(out), "--config", str(tiny(tmp_path, "A")), "--config", str(tiny(tmp_path, "B")),
-            "--workers", "2"]
+    args = [
+        "reproduce",
+        "--out",
+        str(out),
+        "--config",
+        str(tiny(tmp_path, "A")),
+        "--config",
+        str(tiny(tmp_path, "B")),
+        "--workers",
+        "2",
+    ]
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     report = (out / "REPORT.md").read_text()
-    for needle in ("Table A", "Table B", "beside the seed's own numbers", "What the seed leaves out",
-                   "Speed constraint", "What this run shows", "held-out evaluation winds", "figures/power_curve.png"):
+    for needle in (
+        "Table A",
+        "Table B",
+        "beside the seed's own numbers",
+        "What the seed leaves out",
+        "Speed constraint",
+        "What this run shows",
+        "held-out evaluation winds",
+        "figures/power_curve.png",
+    ):
         assert needle in report, needle
-    for fig in ("power_curve", "cp_contour", "tiny_A_state_plane", "tiny_B_loads", "tiny_A_learning", "tiny_B_pareto"):
+    for fig in (
+        "power_curve",
+        "cp_contour",
+        "tiny_A_state_plane",
+        "tiny_B_loads",
+        "tiny_A_learning",
+        "tiny_B_pareto",
+    ):
         assert (out / "figures" / f"{fig}.png").stat().st_size > 5000
     summaries = pl.read_parquet(out / "tiny_B" / "summaries.parquet")
     assert set(summaries["controller"]) == {"no control", "baseline", "pi", "bo", "ddpg"}

@@ -9,7 +9,6 @@ import numpy as np
 import polars as pl
 import pytest
 from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
-
 from turbo import errors
 from turbo.plant import BatchEnv, EnvSpec, TurbineParams, WindSeries, butter_lowpass, lowpass, rollout
 
@@ -31,14 +30,27 @@ def test_butterworth_equals_scipy() -> None:
     assert np.max(np.abs(h_ours - h_ref)) < 1e-10
     for order, cutoff, fs in [(2, 1.0, 100.0), (3, 0.1, 10.0), (8, 4.0, 20.0)]:
         y = np.sin(np.arange(500) * 0.2)
-        assert np.max(np.abs(lowpass(y, order=order, cutoff=cutoff, fs=fs) - sosfilt(butter(order, cutoff, fs=fs, output="sos"), y))) < 1e-9
+        assert (
+            np.max(
+                np.abs(
+                    lowpass(y, order=order, cutoff=cutoff, fs=fs)
+                    - sosfilt(butter(order, cutoff, fs=fs, output="sos"), y)
+                )
+            )
+            < 1e-9
+        )
 
 
 def test_kaimal_record_is_reproducible_and_turbulent() -> None:
     a = WindSeries.kaimal(seed=3)
     b = WindSeries.kaimal(seed=3)
     assert np.array_equal(a.speed, b.speed) and a.speed.size == 4001
-    ti = np.mean([WindSeries.kaimal(seed=s, duration=3600.0, turbulence_class="C").speed.std() for s in range(4)]) / 10.5
+    ti = (
+        np.mean(
+            [WindSeries.kaimal(seed=s, duration=3600.0, turbulence_class="C").speed.std() for s in range(4)]
+        )
+        / 10.5
+    )
     assert ti == pytest.approx(0.12 * (0.75 * 10.5 + 5.6) / 10.5, rel=0.05)
 
 
@@ -79,7 +91,9 @@ def test_native_rollouts(spec: EnvSpec) -> None:
     s = summaries.row(0, named=True)
     # Seed 0's 100 s average 11.5 m/s: gusts above rated, where no controller reaches the bound.
     assert 0.6 < s["capture_fraction"] < 1.05
-    assert s["aero_energy"] == pytest.approx(s["electrical_energy"] + s["loss_energy"] + s["delta_kinetic_energy"], rel=1e-6)
+    assert s["aero_energy"] == pytest.approx(
+        s["electrical_energy"] + s["loss_energy"] + s["delta_kinetic_energy"], rel=1e-6
+    )
     pi, _ = rollout(full, "pi", seeds=[0])
     lin, _ = rollout(full, "linear", seeds=[0], w=(0.0, 0.0, 0.0, 0.0))
     assert pi.height == lin.height == 1
@@ -107,9 +121,13 @@ def test_case_b_resolves_the_pis_reference_loads_on_its_own_winds() -> None:
     assert EnvSpec(case="B", aero="bem", episode_steps=200).reference_loads == ref
     # Thrust comes with the surface lookup too, so case B runs there (without blade loads).
     fast = EnvSpec(case="B", episode_steps=200)
-    assert fast.reference_loads is not None and fast.reference_loads["fx"] == pytest.approx(ref["fx"], rel=0.02)
+    assert fast.reference_loads is not None and fast.reference_loads["fx"] == pytest.approx(
+        ref["fx"], rel=0.02
+    )
     summaries, _ = rollout(fast, "pi", seeds=[0])
-    assert math.isnan(summaries["mean_abs_fy"][0]) and math.isnan(summaries["flap_del"][0] if "flap_del" in summaries.columns else math.nan)
+    assert math.isnan(summaries["mean_abs_fy"][0]) and math.isnan(
+        summaries["flap_del"][0] if "flap_del" in summaries.columns else math.nan
+    )
     # Explicit references win.
     assert EnvSpec(case="B", reference_loads={"fx": 1.0}).reference_loads["fx"] == 1.0  # type: ignore[index]
 

@@ -12,7 +12,6 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 from matplotlib.lines import Line2D
-
 from turbo import errors, plots
 from turbo.bem import CpSurface, Rotor
 from turbo.plant import EnvSpec, rollout
@@ -47,7 +46,9 @@ def assert_all_finite(fig: Figure) -> None:
     for ax in fig.axes:
         for ln in ax.get_lines():
             xy = np.asarray(ln.get_xydata(), dtype=np.float64)
-            assert np.all(np.isfinite(xy)), f"non-finite data in line {ln.get_label()!r} of {ax.get_ylabel()!r}"
+            assert np.all(np.isfinite(xy)), (
+                f"non-finite data in line {ln.get_label()!r} of {ax.get_ylabel()!r}"
+            )
         for c in ax.collections:
             off = np.asarray(c.get_offsets(), dtype=np.float64)
             assert np.all(np.isfinite(off)), f"non-finite offsets in {ax.get_ylabel()!r}"
@@ -184,7 +185,9 @@ def test_time_series_panels_and_lines(tmp_path: pathlib.Path) -> None:
     assert data_lines(fig.axes[5]) == [] and fig.axes[5].texts[0].get_text() == "not computed"
     assert_all_finite(fig)
     with pytest.raises(errors.InputError):
-        plots.time_series({"x": logs["PI"].drop("thrust")}, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP)
+        plots.time_series(
+            {"x": logs["PI"].drop("thrust")}, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP
+        )
 
 
 @pytest.mark.parametrize("colour_by", ["actions", "positions"])

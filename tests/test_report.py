@@ -17,7 +17,6 @@ import re
 import numpy as np
 import polars as pl
 import pytest
-
 from turbo.experiments.config import ExperimentConfig, load_config
 from turbo.experiments.report import CaseConstants, discussion, episode_mean_nodes, load_results, write_report
 
@@ -104,8 +103,13 @@ def summaries(*, shift: float = 0.0, steps: int = 4000, seeds: tuple[int, ...] =
 
 def learning(*, shift: float = 0.0, seeds: tuple[int, ...] = TRAIN) -> pl.DataFrame:
     rows = [
-        {"agent": a, "train_seed": t, "episode": ep, "return": -300.0 + 5 * ep + 3 * t + 20 * shift + (k * 7),
-         "wind_seed": 10_000 + 100 * t + ep + int(100 * shift)}
+        {
+            "agent": a,
+            "train_seed": t,
+            "episode": ep,
+            "return": -300.0 + 5 * ep + 3 * t + 20 * shift + (k * 7),
+            "wind_seed": 10_000 + 100 * t + ep + int(100 * shift),
+        }
         for k, a in enumerate(("bo", "ddpg"))
         for t in seeds
         for ep in range(12)
@@ -139,7 +143,11 @@ def config(name: str, *, train: tuple[int, ...] = TRAIN) -> ExperimentConfig:
     case = name[-1].upper()
     env = {"case": case, "aero": "bem" if case == "B" else "surface", "episode_steps": 4000, "dt": 0.025}
     return ExperimentConfig(
-        name=name, title=f"Test case {case}", env=env, train_seeds=train, eval_seeds=EVAL,
+        name=name,
+        title=f"Test case {case}",
+        env=env,
+        train_seeds=train,
+        eval_seeds=EVAL,
         ddpg={"total_episodes": 12, "observe": ["pitch", "torque"]},
     )
 
@@ -178,8 +186,16 @@ def test_report_from_synthetic_results(tmp_path: pathlib.Path) -> None:
     k = {"case_a": constants(), "case_b": constants(aero="bem")}
     path = write_report(tmp_path, cfgs, res, elapsed_s=90.0, constants=k, figures=False)
     text = path.read_text()
-    for heading in ("Table A", "Table B", "Speed constraint", "beside the seed", "Agents over training seeds",
-                    "Wind-to-wind spread", "held-out evaluation winds", "What this run shows"):
+    for heading in (
+        "Table A",
+        "Table B",
+        "Speed constraint",
+        "beside the seed",
+        "Agents over training seeds",
+        "Wind-to-wind spread",
+        "held-out evaluation winds",
+        "What this run shows",
+    ):
         assert heading in text
     assert "nan" not in text.lower().replace("nancy", "")
     assert "electrical** (η = 0.944" in text and "λ* = 7.71" in text
@@ -205,7 +221,9 @@ def test_the_text_follows_the_results() -> None:
 
     # BO's power above the Cp_max bound.
     above = s.with_columns(
-        pl.when(pl.col("controller") == "bo").then(pl.col("cp_max_bound") * 1.05).otherwise(pl.col("mean_power"))
+        pl.when(pl.col("controller") == "bo")
+        .then(pl.col("cp_max_bound") * 1.05)
+        .otherwise(pl.col("mean_power"))
         .alias("mean_power")
     )
     bound = text_a({**frames, "summaries": above})["The Cp_max bound."]
@@ -214,8 +232,12 @@ def test_the_text_follows_the_results() -> None:
 
     # DDPG stalls on one training seed.
     stall = s.with_columns(
-        pl.when((pl.col("controller") == "ddpg") & (pl.col("train_seed") == 1) & (pl.col("eval_seed") == 1002))
-        .then(0.5).otherwise(pl.col("min_rotor_speed")).alias("min_rotor_speed")
+        pl.when(
+            (pl.col("controller") == "ddpg") & (pl.col("train_seed") == 1) & (pl.col("eval_seed") == 1002)
+        )
+        .then(0.5)
+        .otherwise(pl.col("min_rotor_speed"))
+        .alias("min_rotor_speed")
     )
     t = text_a({**frames, "summaries": stall})["Stalls and trips."]
     assert "Stalled: DDPG in 1 of 12 episodes, training seed 1" in t
@@ -224,10 +246,14 @@ def test_the_text_follows_the_results() -> None:
 
     # A trip.
     trip = s.with_columns(
-        pl.when((pl.col("controller") == "no control") & (pl.col("eval_seed") == 1000)).then(True)
-        .otherwise(pl.col("tripped")).alias("tripped"),
-        pl.when((pl.col("controller") == "no control") & (pl.col("eval_seed") == 1000)).then(1200)
-        .otherwise(pl.col("steps")).alias("steps"),
+        pl.when((pl.col("controller") == "no control") & (pl.col("eval_seed") == 1000))
+        .then(True)
+        .otherwise(pl.col("tripped"))
+        .alias("tripped"),
+        pl.when((pl.col("controller") == "no control") & (pl.col("eval_seed") == 1000))
+        .then(1200)
+        .otherwise(pl.col("steps"))
+        .alias("steps"),
     )
     tt = text_a({**frames, "summaries": trip})
     assert "Tripped: no control in 1 of 4 episodes" in tt["Stalls and trips."]
@@ -235,19 +261,29 @@ def test_the_text_follows_the_results() -> None:
 
     # Episode length and lambda* come from the data and the plant.
     short = text_a({**frames, "summaries": s.with_columns(steps=pl.lit(2000))})["Episodes and winds."]
-    assert "runs 50 s (2000 steps of 0.025 s)" in short and "runs 100 s (4000 steps" in base["Episodes and winds."]
+    assert (
+        "runs 50 s (2000 steps of 0.025 s)" in short
+        and "runs 100 s (4000 steps" in base["Episodes and winds."]
+    )
     assert "λ* = 7.40" in text_a(frames, constants(tsr_opt=7.40))["Tip-speed ratio."]
     assert "0.09 below λ*" in text_a(frames, constants(tsr_opt=7.40))["Tip-speed ratio."]  # PI's mean λ 7.315
 
     # The like-for-like rule: BO inside the baseline's envelope, DDPG outside it.
     assert "Within that envelope: PI and BO." in base["Speed envelope."]
-    assert "Outside it (†): no control" in base["Speed envelope."] and "DDPG (max ω" in base["Speed envelope."]
+    assert (
+        "Outside it (†): no control" in base["Speed envelope."] and "DDPG (max ω" in base["Speed envelope."]
+    )
     gains = base["Gains over the PI"]
     assert re.search(r"Like for like: NREL baseline \(.*\) and BO \(ΔP_g \+[0-9.]+ %", gains)
-    assert re.search(r"Not like for like: DDPG \(ΔP_g \+[0-9.]+ %.*\) † exceeds the baseline's speed envelope", gains)
+    assert re.search(
+        r"Not like for like: DDPG \(ΔP_g \+[0-9.]+ %.*\) † exceeds the baseline's speed envelope", gains
+    )
     # BO pushed past the baseline's peak speed loses its like-for-like gain.
     fast = s.with_columns(
-        pl.when(pl.col("controller") == "bo").then(1.40).otherwise(pl.col("max_rotor_speed")).alias("max_rotor_speed")
+        pl.when(pl.col("controller") == "bo")
+        .then(1.40)
+        .otherwise(pl.col("max_rotor_speed"))
+        .alias("max_rotor_speed")
     )
     g = text_a({**frames, "summaries": fast})["Gains over the PI"]
     like, unlike = g.split("Not like for like")
@@ -260,8 +296,10 @@ def test_the_text_follows_the_results() -> None:
     # Seeds that beat the PI.
     assert "3 of 3 seeds beat the PI's held-out mean return" in base["BO over 3 training seeds."]
     weak = s.with_columns(
-        pl.when((pl.col("controller") == "bo") & (pl.col("train_seed") > 0)).then(-1000.0)
-        .otherwise(pl.col("total_reward")).alias("total_reward")
+        pl.when((pl.col("controller") == "bo") & (pl.col("train_seed") > 0))
+        .then(-1000.0)
+        .otherwise(pl.col("total_reward"))
+        .alias("total_reward")
     )
     assert "1 of 3 seeds beat" in text_a({**frames, "summaries": weak})["BO over 3 training seeds."]
 
@@ -271,31 +309,54 @@ def test_case_b_says_how_each_agent_sheds_load() -> None:
     s = frames["summaries"]
     k = constants(aero="bem")
     pitched = s.with_columns(
-        pl.when(pl.col("controller") == "bo").then(7.0).otherwise(pl.col("mean_pitch_deg")).alias("mean_pitch_deg"),
-        pl.when(pl.col("controller") == "bo").then(pl.col("mean_abs_fx") * 0.3).otherwise(pl.col("mean_abs_fx"))
+        pl.when(pl.col("controller") == "bo")
+        .then(7.0)
+        .otherwise(pl.col("mean_pitch_deg"))
+        .alias("mean_pitch_deg"),
+        pl.when(pl.col("controller") == "bo")
+        .then(pl.col("mean_abs_fx") * 0.3)
+        .otherwise(pl.col("mean_abs_fx"))
         .alias("mean_abs_fx"),
         pl.when(pl.col("controller") == "bo").then(2.2e6).otherwise(pl.col("mean_power")).alias("mean_power"),
     )
     t = bullets(discussion("B", {**frames, "summaries": pitched}, k))
-    assert "It sheds thrust (|F_x| -" in t["How BO sheds load."] and "by pitching: mean pitch 7.0°" in t["How BO sheds load."]
+    assert (
+        "It sheds thrust (|F_x| -" in t["How BO sheds load."]
+        and "by pitching: mean pitch 7.0°" in t["How BO sheds load."]
+    )
     slowed = s.with_columns(
-        pl.when(pl.col("controller") == "bo").then(1.0).otherwise(pl.col("mean_rotor_speed")).alias("mean_rotor_speed"),
-        pl.when(pl.col("controller") == "bo").then(pl.col("mean_abs_fx") * 0.5).otherwise(pl.col("mean_abs_fx"))
+        pl.when(pl.col("controller") == "bo")
+        .then(1.0)
+        .otherwise(pl.col("mean_rotor_speed"))
+        .alias("mean_rotor_speed"),
+        pl.when(pl.col("controller") == "bo")
+        .then(pl.col("mean_abs_fx") * 0.5)
+        .otherwise(pl.col("mean_abs_fx"))
         .alias("mean_abs_fx"),
     )
     t2 = bullets(discussion("B", {**frames, "summaries": slowed}, k))
-    assert "by slowing the rotor:" in t2["How BO sheds load."] and "ω 1.000 against 1.201 rad/s" in t2["How BO sheds load."]
-    both = slowed.with_columns(
-        pl.when(pl.col("controller") == "bo").then(6.0).otherwise(pl.col("mean_pitch_deg")).alias("mean_pitch_deg")
+    assert (
+        "by slowing the rotor:" in t2["How BO sheds load."]
+        and "ω 1.000 against 1.201 rad/s" in t2["How BO sheds load."]
     )
-    assert "by pitching and slowing the rotor" in bullets(discussion("B", {**frames, "summaries": both}, k))[
-        "How BO sheds load."]
+    both = slowed.with_columns(
+        pl.when(pl.col("controller") == "bo")
+        .then(6.0)
+        .otherwise(pl.col("mean_pitch_deg"))
+        .alias("mean_pitch_deg")
+    )
+    assert (
+        "by pitching and slowing the rotor"
+        in bullets(discussion("B", {**frames, "summaries": both}, k))["How BO sheds load."]
+    )
     base = bullets(discussion("B", frames, k))
     assert "does not shed thrust" in base["How DDPG sheds load."]
     assert "small beside the thrust" in base["In-plane rotor forces."]
     assert "interior" in base["Pareto front."] and "6 load weights" in base["Pareto front."]
-    assert "less load at a cost in power, as in the seed" in bullets(discussion("B", {**frames, "summaries": pitched}, k))[
-        "The seed's claims."]
+    assert (
+        "less load at a cost in power, as in the seed"
+        in bullets(discussion("B", {**frames, "summaries": pitched}, k))["The seed's claims."]
+    )
 
 
 def test_no_discussion_sentence_is_a_literal() -> None:
@@ -315,7 +376,9 @@ def test_quick_mode_labels_intervals_as_not_meaningful(tmp_path: pathlib.Path) -
     seeds = (0, 1)
     cfg = config("case_a", train=seeds)
     res = {"case_a": {"summaries": summaries(seeds=seeds), "learning": learning(seeds=seeds)}}
-    text = write_report(tmp_path, [cfg], res, quick=True, constants={"case_a": constants()}, figures=False).read_text()
+    text = write_report(
+        tmp_path, [cfg], res, quick=True, constants={"case_a": constants()}, figures=False
+    ).read_text()
     assert "2 seeds: no meaningful CI" in text
     table = (tmp_path / "tables" / "case_a_table.md").read_text()
     bo = next(row for row in table.splitlines() if row.startswith("| BO"))
@@ -329,22 +392,46 @@ def write_step_logs(root: pathlib.Path, steps: int = 240) -> None:
     ev.mkdir(parents=True)
     t = np.arange(steps) * 0.025
     for c, (p, _, w, *_rest) in PROFILE.items():
-        for seed in (TRAIN if c in ("bo", "ddpg") else (None,)):
+        for seed in TRAIN if c in ("bo", "ddpg") else (None,):
             frames = []
             for e in EVAL[:2]:
                 wind = 10.5 + 0.5 * np.sin(0.3 * t + e)
                 frames.append(
                     pl.DataFrame(
                         {
-                            "controller": c, "train_seed": pl.Series([seed] * steps, dtype=pl.Int64), "eval_seed": e,
-                            "step": np.arange(steps), "time": t, "reward": -0.1, "action_pitch": 0.0,
-                            "action_torque": 0.0, "power": p * 1e6 + 1e5 * np.sin(t), "aero_power": p * 1.06e6,
-                            "tsr": 7.5, "rotor_speed": w + 0.02 * np.sin(t), "pitch": np.radians(1.0 + np.sin(t)),
-                            "torque": 4.0e4 + 1e3 * np.sin(t), "thrust": 3.0e5, "aero_torque": 4.0e6,
-                            "flap_moment": 1e7, "edge_moment": 1e6, "fx": 3.0e5, "fy": 0.0, "fz": 0.0, "my": 0.0,
-                            "mz": 0.0, "wind": wind, "wind_filtered": wind - 0.1, "pitch_saturated": 0.0,
-                            "torque_saturated": 0.0, "overspeed": 0.0, "overpower": 0.0, "invalid_action": 0.0,
-                            "initial_rotor_speed": w, "initial_pitch": np.radians(1.0), "initial_torque": 4.0e4,
+                            "controller": c,
+                            "train_seed": pl.Series([seed] * steps, dtype=pl.Int64),
+                            "eval_seed": e,
+                            "step": np.arange(steps),
+                            "time": t,
+                            "reward": -0.1,
+                            "action_pitch": 0.0,
+                            "action_torque": 0.0,
+                            "power": p * 1e6 + 1e5 * np.sin(t),
+                            "aero_power": p * 1.06e6,
+                            "tsr": 7.5,
+                            "rotor_speed": w + 0.02 * np.sin(t),
+                            "pitch": np.radians(1.0 + np.sin(t)),
+                            "torque": 4.0e4 + 1e3 * np.sin(t),
+                            "thrust": 3.0e5,
+                            "aero_torque": 4.0e6,
+                            "flap_moment": 1e7,
+                            "edge_moment": 1e6,
+                            "fx": 3.0e5,
+                            "fy": 0.0,
+                            "fz": 0.0,
+                            "my": 0.0,
+                            "mz": 0.0,
+                            "wind": wind,
+                            "wind_filtered": wind - 0.1,
+                            "pitch_saturated": 0.0,
+                            "torque_saturated": 0.0,
+                            "overspeed": 0.0,
+                            "overpower": 0.0,
+                            "invalid_action": 0.0,
+                            "initial_rotor_speed": w,
+                            "initial_pitch": np.radians(1.0),
+                            "initial_torque": 4.0e4,
                         }
                     )
                 )
@@ -361,9 +448,18 @@ def test_figures_from_the_step_logs(tmp_path: pathlib.Path) -> None:
     text = write_report(tmp_path, cfgs, res, constants=k).read_text()
     figs = sorted(p.name for p in (tmp_path / "figures").glob("*.png"))
     assert figs == sorted(
-        ["power_curve.png", "cp_contour.png", "case_a_time_series.png", "case_a_state_plane.png",
-         "case_a_learning.png", "case_b_time_series.png", "case_b_state_plane.png", "case_b_learning.png",
-         "case_b_loads.png", "case_b_pareto.png"]
+        [
+            "power_curve.png",
+            "cp_contour.png",
+            "case_a_time_series.png",
+            "case_a_state_plane.png",
+            "case_a_learning.png",
+            "case_b_time_series.png",
+            "case_b_state_plane.png",
+            "case_b_learning.png",
+            "case_b_loads.png",
+            "case_b_pareto.png",
+        ]
     )  # no loads figure for the surface-aerodynamics case A
     for name in figs:
         assert f"(figures/{name})" in text
@@ -375,8 +471,9 @@ def test_episode_mean_nodes_averages_the_bem_over_logged_steps(rotor: object) ->
 
     assert isinstance(rotor, Rotor)
     steps = np.arange(60)
-    log = pl.DataFrame({"step": steps, "wind": np.where(steps < 30, 9.0, 11.0), "rotor_speed": 1.1,
-                        "pitch": np.radians(2.0)})
+    log = pl.DataFrame(
+        {"step": steps, "wind": np.where(steps < 30, 9.0, 11.0), "rotor_speed": 1.1, "pitch": np.radians(2.0)}
+    )
     nodes = episode_mean_nodes(rotor, log, every=20)  # steps 0, 20 at 9 m/s; 40 at 11 m/s
     a, b = rotor.evaluate(9.0, 1.1, 2.0).nodes, rotor.evaluate(11.0, 1.1, 2.0).nodes
     assert nodes["samples"][0] == 3
@@ -391,11 +488,21 @@ def test_load_results_round_trip_and_new_columns(tmp_path: pathlib.Path) -> None
     root = tmp_path / cfg.name
     root.mkdir()
     frames = results("B")
-    (root / "config.json").write_text(json.dumps({
-        "name": cfg.name, "source": cfg.source, "env": cfg.env, "train_seeds": list(TRAIN), "eval_seeds": list(EVAL),
-        "bo": dataclasses.asdict(cfg.bo), "ddpg": cfg.ddpg, "sweep_load_weight": [0.0, 0.03, 0.1, 0.3, 1.0, 3.0],
-        "something_new": 1,
-    }))
+    (root / "config.json").write_text(
+        json.dumps(
+            {
+                "name": cfg.name,
+                "source": cfg.source,
+                "env": cfg.env,
+                "train_seeds": list(TRAIN),
+                "eval_seeds": list(EVAL),
+                "bo": dataclasses.asdict(cfg.bo),
+                "ddpg": cfg.ddpg,
+                "sweep_load_weight": [0.0, 0.03, 0.1, 0.3, 1.0, 3.0],
+                "something_new": 1,
+            }
+        )
+    )
     frames["summaries"].with_columns(brand_new=pl.lit(1.0)).write_parquet(root / "summaries.parquet")
     frames["learning"].write_parquet(root / "learning.parquet")
     frames["pareto"].write_parquet(root / "pareto.parquet")

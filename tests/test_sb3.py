@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3 import TD3
-
 import turbo  # noqa: F401  (registers the environments)
+from stable_baselines3 import TD3
 from turbo.envs import ENV_ID
 
 

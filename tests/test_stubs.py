@@ -10,7 +10,9 @@ ROOT = pathlib.Path(__file__).parents[1]
 
 
 def test_stubtest() -> None:
-    out = subprocess.run([sys.executable, "-m", "mypy.stubtest", "turbo._core"], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "turbo._core"], capture_output=True, text=True, cwd=ROOT
+    )
     assert out.returncode == 0, out.stdout + out.stderr
 
 

@@ -29,14 +29,31 @@ def main() -> None:
 
 
 @main.command()
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path), default="out",
-              show_default=True, help="Folder for the surface file (created if missing).")
-@click.option("--polar-fit", type=click.Choice(["smoothing", "cubic", "linear"]), default="smoothing",
-              show_default=True, help="Airfoil polar fit; 'smoothing' reproduces CCBlade.")
-@click.option("--wind-speed", type=float, default=10.5, show_default=True, help="Wind speed of the surface, m/s.")
-@click.option("--tsr-step", type=float, default=0.5, show_default=True, help="Tip-speed-ratio step over 2..14.")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=pathlib.Path),
+    default="out",
+    show_default=True,
+    help="Folder for the surface file (created if missing).",
+)
+@click.option(
+    "--polar-fit",
+    type=click.Choice(["smoothing", "cubic", "linear"]),
+    default="smoothing",
+    show_default=True,
+    help="Airfoil polar fit; 'smoothing' reproduces CCBlade.",
+)
+@click.option(
+    "--wind-speed", type=float, default=10.5, show_default=True, help="Wind speed of the surface, m/s."
+)
+@click.option(
+    "--tsr-step", type=float, default=0.5, show_default=True, help="Tip-speed-ratio step over 2..14."
+)
 @click.option("--pitch-step", type=float, default=1.0, show_default=True, help="Pitch step over -2..24 deg.")
-def surface(out_dir: pathlib.Path, polar_fit: str, wind_speed: float, tsr_step: float, pitch_step: float) -> None:
+def surface(
+    out_dir: pathlib.Path, polar_fit: str, wind_speed: float, tsr_step: float, pitch_step: float
+) -> None:
     """Compute the NREL 5-MW Cp/Ct/Cq surface, print a summary and save it in ROSCO's format."""
     try:
         if tsr_step <= 0 or pitch_step <= 0:
@@ -55,7 +72,9 @@ def surface(out_dir: pathlib.Path, polar_fit: str, wind_speed: float, tsr_step: 
         sys.exit(2)
     cp_max, tsr_opt, pitch_opt = surf.cp_max
     click.echo(f"NREL 5-MW Cp/Ct/Cq surface ({polar_fit} polars, U = {wind_speed} m/s)")
-    click.echo(f"  grid: {len(tsr)} tsr x {len(pitch)} pitch = {tsr.size * pitch.size} points in {elapsed * 1e3:.1f} ms")
+    click.echo(
+        f"  grid: {len(tsr)} tsr x {len(pitch)} pitch = {tsr.size * pitch.size} points in {elapsed * 1e3:.1f} ms"
+    )
     click.echo(f"  Cp_max = {cp_max:.4f} at tsr = {tsr_opt:g}, pitch = {pitch_opt:g} deg")
     click.echo(f"  CCBlade (same blade, polars, options): {CCBLADE_CP_MAX:.4f} at tsr = {CCBLADE_TSR:g}")
     click.echo(f"  seed study (Schena et al. 2022):         {SEED_CP_MAX:.3f} at tsr = {SEED_TSR:g}")
@@ -69,26 +88,58 @@ def _fail_on_input(e: Exception) -> None:
 
 
 OUT_OPTION = click.option(
-    "--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path), default="out", show_default=True,
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=pathlib.Path),
+    default="out",
+    show_default=True,
     help="Output folder (created if missing). Finished work in it is reused: a rerun resumes.",
 )
 BACKEND_OPTION = click.option(
-    "--backend", type=click.Choice(["process", "ray", "serial"]), default="process", show_default=True,
+    "--backend",
+    type=click.Choice(["process", "ray", "serial"]),
+    default="process",
+    show_default=True,
     help="Where independent runs go: a local process pool, Ray (local, or --ray-address), or this process.",
 )
 
 
 @main.command()
-@click.option("--quick", is_flag=True, help="Fewer seeds and episodes (each config's [quick] table): minutes, not half an hour.")
-@click.option("--seeds", "n_seeds", type=int, default=None, help="Training seeds per experiment [default: the config's, 5].")
+@click.option(
+    "--quick",
+    is_flag=True,
+    help="Fewer seeds and episodes (each config's [quick] table): minutes, not half an hour.",
+)
+@click.option(
+    "--seeds",
+    "n_seeds",
+    type=int,
+    default=None,
+    help="Training seeds per experiment [default: the config's, 5].",
+)
 @OUT_OPTION
-@click.option("--config", "configs", multiple=True, default=("case_a", "case_b"), show_default=True,
-              help="Experiment config: a shipped name (case_a, case_b) or a TOML path. Repeat for several.")
+@click.option(
+    "--config",
+    "configs",
+    multiple=True,
+    default=("case_a", "case_b"),
+    show_default=True,
+    help="Experiment config: a shipped name (case_a, case_b) or a TOML path. Repeat for several.",
+)
 @BACKEND_OPTION
 @click.option("--workers", type=int, default=None, help="Process-pool size [default: the number of CPUs].")
-@click.option("--ray-address", default=None, help="Ray cluster address (backend ray); a local Ray by default.")
-def reproduce(quick: bool, n_seeds: int | None, out_dir: pathlib.Path, configs: tuple[str, ...], backend: str,
-              workers: int | None, ray_address: str | None) -> None:
+@click.option(
+    "--ray-address", default=None, help="Ray cluster address (backend ray); a local Ray by default."
+)
+def reproduce(
+    quick: bool,
+    n_seeds: int | None,
+    out_dir: pathlib.Path,
+    configs: tuple[str, ...],
+    backend: str,
+    workers: int | None,
+    ray_address: str | None,
+) -> None:
     """Reproduce the seed study: train BO and DDPG on test cases A and B, evaluate every controller
     on held-out winds, and write tables, figures and REPORT.md into --out."""
     from turbo.experiments.config import load_config
@@ -104,13 +155,19 @@ def reproduce(quick: bool, n_seeds: int | None, out_dir: pathlib.Path, configs: 
         _fail_on_input(e)
     t0 = time.perf_counter()
     for cfg in cfgs:
-        click.echo(f"{cfg.title}: {len(cfg.train_seeds)} training seeds, {len(cfg.eval_seeds)} held-out winds")
+        click.echo(
+            f"{cfg.title}: {len(cfg.train_seeds)} training seeds, {len(cfg.eval_seeds)} held-out winds"
+        )
     try:
-        results = run_experiments(cfgs, out_dir, backend=backend, max_workers=workers, ray_address=ray_address)
+        results = run_experiments(
+            cfgs, out_dir, backend=backend, max_workers=workers, ray_address=ray_address
+        )
     except ConfigError as e:
         _fail_on_input(e)
     except TurboError as e:
-        click.echo(f"error: a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)", err=True)
+        click.echo(
+            f"error: a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)", err=True
+        )
         sys.exit(1)
     report = write_report(out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick)
     click.echo(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
@@ -118,7 +175,13 @@ def reproduce(quick: bool, n_seeds: int | None, out_dir: pathlib.Path, configs: 
 
 @main.command()
 @click.argument("agent", type=click.Choice(["bo", "ddpg"]))
-@click.option("--case", type=click.Choice(["A", "B"]), default="A", show_default=True, help="Test case (reward r1 or r2).")
+@click.option(
+    "--case",
+    type=click.Choice(["A", "B"]),
+    default="A",
+    show_default=True,
+    help="Test case (reward r1 or r2).",
+)
 @click.option("--seed", type=int, default=0, show_default=True, help="Training seed.")
 @click.option("--episodes", type=int, default=None, help="Training episodes [default: the config's, 40].")
 @OUT_OPTION
@@ -132,35 +195,72 @@ def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathl
         env = resolved_env(cfg)
         folder = out_dir / cfg.name / agent / f"seed_{seed}"
         if agent == "bo":
-            hist = train_bo(env, train_seed=seed, episodes=episodes or cfg.bo.episodes, bound=cfg.bo.bound,
-                            kappa=cfg.bo.kappa, n_initial=cfg.bo.n_initial, noise=cfg.bo.noise, out_dir=folder)
+            hist = train_bo(
+                env,
+                train_seed=seed,
+                episodes=episodes or cfg.bo.episodes,
+                bound=cfg.bo.bound,
+                kappa=cfg.bo.kappa,
+                n_initial=cfg.bo.n_initial,
+                noise=cfg.bo.noise,
+                out_dir=folder,
+            )
         else:
             ddpg = {**cfg.ddpg, **({"total_episodes": episodes} if episodes else {})}
             hist = train_ddpg(env, ddpg, train_seed=seed, out_dir=folder, progress=True)
     except TurboError as e:
         _fail_on_input(e)
     best = float(np.max(hist["return"].to_numpy()))
-    click.echo(f"{agent} on case {case}, seed {seed}: best training-episode return {best:.1f} (each episode on "
-               f"its own training wind); wrote {folder}")
+    click.echo(
+        f"{agent} on case {case}, seed {seed}: best training-episode return {best:.1f} (each episode on "
+        f"its own training wind); wrote {folder}"
+    )
 
 
 @main.command()
 @click.argument("controller", type=click.Choice(["none", "baseline", "pi", "linear", "ddpg"]))
-@click.option("--case", type=click.Choice(["A", "B"]), default="A", show_default=True, help="Test case (reward r1 or r2).")
-@click.option("--w", "gains", type=float, nargs=4, default=None, help="Linear-law gains, row-major (controller linear).")
-@click.option("--checkpoint", type=click.Path(dir_okay=False, exists=True, path_type=pathlib.Path), default=None,
-              help="DDPG checkpoint (controller ddpg).")
-@click.option("--seed", "seeds", type=int, multiple=True, default=(1000, 1001, 1002, 1003), show_default=True,
-              help="Wind seeds to evaluate on; repeat for several.")
+@click.option(
+    "--case",
+    type=click.Choice(["A", "B"]),
+    default="A",
+    show_default=True,
+    help="Test case (reward r1 or r2).",
+)
+@click.option(
+    "--w", "gains", type=float, nargs=4, default=None, help="Linear-law gains, row-major (controller linear)."
+)
+@click.option(
+    "--checkpoint",
+    type=click.Path(dir_okay=False, exists=True, path_type=pathlib.Path),
+    default=None,
+    help="DDPG checkpoint (controller ddpg).",
+)
+@click.option(
+    "--seed",
+    "seeds",
+    type=int,
+    multiple=True,
+    default=(1000, 1001, 1002, 1003),
+    show_default=True,
+    help="Wind seeds to evaluate on; repeat for several.",
+)
 @OUT_OPTION
-def evaluate(controller: str, case: str, gains: tuple[float, ...] | None, checkpoint: pathlib.Path | None,
-             seeds: tuple[int, ...], out_dir: pathlib.Path) -> None:
+def evaluate(
+    controller: str,
+    case: str,
+    gains: tuple[float, ...] | None,
+    checkpoint: pathlib.Path | None,
+    seeds: tuple[int, ...],
+    out_dir: pathlib.Path,
+) -> None:
     """Evaluate one controller on given winds: step logs to parquet, a summary table on stdout."""
     from turbo.experiments.config import load_config
     from turbo.experiments.reproduce import evaluate_task
     from turbo.experiments.train import resolved_env
 
-    label = {"none": "no control", "baseline": "baseline", "pi": "pi", "linear": "bo", "ddpg": "ddpg"}[controller]
+    label = {"none": "no control", "baseline": "baseline", "pi": "pi", "linear": "bo", "ddpg": "ddpg"}[
+        controller
+    ]
     try:
         if controller == "linear" and gains is None:
             raise click.BadParameter("controller linear needs --w (4 gains)")
@@ -170,54 +270,103 @@ def evaluate(controller: str, case: str, gains: tuple[float, ...] | None, checkp
         env = resolved_env(cfg)
         path = out_dir / f"evaluate_{cfg.name}_{controller}.parquet"
         path.unlink(missing_ok=True)
-        summary = evaluate_task(env, label, list(seeds), str(path), gains=gains,
-                                checkpoint=None if checkpoint is None else str(checkpoint))
+        summary = evaluate_task(
+            env,
+            label,
+            list(seeds),
+            str(path),
+            gains=gains,
+            checkpoint=None if checkpoint is None else str(checkpoint),
+        )
     except TurboError as e:
         _fail_on_input(e)
     loads = ["mean_abs_fx"] if case == "B" else []
-    click.echo(summary.select("eval_seed", "total_reward", "mean_power", "mean_tsr", "capture_fraction", *loads,
-                              "max_rotor_speed", "time_above_rated_s", "tripped"))
+    click.echo(
+        summary.select(
+            "eval_seed",
+            "total_reward",
+            "mean_power",
+            "mean_tsr",
+            "capture_fraction",
+            *loads,
+            "max_rotor_speed",
+            "time_above_rated_s",
+            "tripped",
+        )
+    )
     click.echo(f"wrote {path}")
 
 
 @main.command()
 @click.option("--mean", "mean_m_s", type=float, default=10.5, show_default=True, help="Mean wind speed, m/s.")
-@click.option("--class", "turbulence_class", type=click.Choice(["A", "B", "C"]), default="B", show_default=True,
-              help="IEC 61400-1 turbulence class.")
+@click.option(
+    "--class",
+    "turbulence_class",
+    type=click.Choice(["A", "B", "C"]),
+    default="B",
+    show_default=True,
+    help="IEC 61400-1 turbulence class.",
+)
 @click.option("--duration", type=float, default=100.0, show_default=True, help="Record length, s.")
 @click.option("--dt", type=float, default=0.025, show_default=True, help="Time step, s.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the record.")
-@click.option("--read", "read_path", type=click.Path(dir_okay=False, exists=True, path_type=pathlib.Path), default=None,
-              help="Summarise this wind file (.bts hub point, .hh/.wnd, .csv) instead of synthesising one.")
-@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=pathlib.Path), default=None,
-              help="Write the record as CSV (time_s, wind_speed_m_s).")
-def wind(mean_m_s: float, turbulence_class: str, duration: float, dt: float, seed: int,
-         read_path: pathlib.Path | None, csv_path: pathlib.Path | None) -> None:
+@click.option(
+    "--read",
+    "read_path",
+    type=click.Path(dir_okay=False, exists=True, path_type=pathlib.Path),
+    default=None,
+    help="Summarise this wind file (.bts hub point, .hh/.wnd, .csv) instead of synthesising one.",
+)
+@click.option(
+    "--csv",
+    "csv_path",
+    type=click.Path(dir_okay=False, path_type=pathlib.Path),
+    default=None,
+    help="Write the record as CSV (time_s, wind_speed_m_s).",
+)
+def wind(
+    mean_m_s: float,
+    turbulence_class: str,
+    duration: float,
+    dt: float,
+    seed: int,
+    read_path: pathlib.Path | None,
+    csv_path: pathlib.Path | None,
+) -> None:
     """Synthesise a seeded Kaimal record (or read a wind file) and print its statistics."""
     from turbo.plant import WindSeries
 
     try:
         if read_path is not None:
             suffix = read_path.suffix.lower()
-            readers = {".bts": WindSeries.from_turbsim, ".hh": WindSeries.from_uniform_wind,
-                       ".wnd": WindSeries.from_uniform_wind, ".csv": WindSeries.from_csv}
+            readers = {
+                ".bts": WindSeries.from_turbsim,
+                ".hh": WindSeries.from_uniform_wind,
+                ".wnd": WindSeries.from_uniform_wind,
+                ".csv": WindSeries.from_csv,
+            }
             if suffix not in readers:
                 raise click.BadParameter(f"unknown wind file type {suffix!r} (.bts, .hh, .wnd, .csv)")
             series = readers[suffix](read_path)
             what = str(read_path)
         else:
-            series = WindSeries.kaimal(mean=mean_m_s, turbulence_class=turbulence_class, duration=duration, dt=dt,
-                                       seed=seed)
+            series = WindSeries.kaimal(
+                mean=mean_m_s, turbulence_class=turbulence_class, duration=duration, dt=dt, seed=seed
+            )
             what = f"Kaimal class {turbulence_class}, {mean_m_s} m/s, {duration} s, seed {seed}"
     except TurboError as e:
         _fail_on_input(e)
     u = np.asarray(series.speed)
     click.echo(what)
-    click.echo(f"  samples {u.size}, mean {u.mean():.3f} m/s, std {u.std():.3f} m/s, TI {u.std() / u.mean():.3f}")
+    click.echo(
+        f"  samples {u.size}, mean {u.mean():.3f} m/s, std {u.std():.3f} m/s, TI {u.std() / u.mean():.3f}"
+    )
     click.echo(f"  min {u.min():.2f} m/s, max {u.max():.2f} m/s")
     if csv_path is not None:
         t = np.asarray(series.time)
-        np.savetxt(csv_path, np.column_stack([t, u]), delimiter=",", header="time_s,wind_speed_m_s", comments="")
+        np.savetxt(
+            csv_path, np.column_stack([t, u]), delimiter=",", header="time_s,wind_speed_m_s", comments=""
+        )
         click.echo(f"  wrote {csv_path}")
 
 

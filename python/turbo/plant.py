@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from turbo._core import EnvSpec, TurbineParams, WindSeries, butter_lowpass, lowpass, rollout
 from turbo._core import BatchEnv as _NativeBatchEnv
+from turbo._core import EnvSpec, TurbineParams, WindSeries, butter_lowpass, lowpass, rollout
 
 __all__ = ["BatchEnv", "EnvSpec", "TurbineParams", "WindSeries", "butter_lowpass", "lowpass", "rollout"]
 
@@ -67,7 +67,13 @@ class BatchEnv:
     ]:
         """``(obs, rewards, terminated, truncated, info)``; fresh arrays each call."""
         self.step_into(actions, self._obs, self._rewards, self._terminated, self._truncated, self._info)
-        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), self._info.copy()
+        return (
+            self._obs.copy(),
+            self._rewards.copy(),
+            self._terminated.copy(),
+            self._truncated.copy(),
+            self._info.copy(),
+        )
 
     def step_into(
         self,

@@ -285,6 +285,7 @@ def power_curve(
     else:
         u = np.asarray(wind_speeds, dtype=np.float64)
     marks = [] if mark_wind_m_s is None else list(np.atleast_1d(np.asarray(mark_wind_m_s, dtype=np.float64)))
+
     def solve(winds: _F64) -> pl.DataFrame:
         return steady_state(
             rotor_or_surface, winds, params=params, radius_m=radius_m, limit_rotor_speed=limit_rotor_speed
@@ -401,7 +402,10 @@ def time_series(
     fig = Figure(figsize=(8.0, 11.0), layout="constrained")
     axes = fig.subplots(6, 1, sharex=True)
     first = next(iter(logs.values()))
-    for col, label, style in (("wind", "true wind $u_\\infty$", "-"), ("wind_filtered", "filtered $u_f$", "--")):
+    for col, label, style in (
+        ("wind", "true wind $u_\\infty$", "-"),
+        ("wind_filtered", "filtered $u_f$", "--"),
+    ):
         x, y = _finite_xy(first["time"], first[col])
         axes[0].plot(x, y, style, lw=1.0, label=label)
     axes[0].set_ylabel("wind [m/s]")
@@ -506,8 +510,17 @@ def state_plane(
                 ax.plot(x[:1], y[:1], marker="s", color="k", ms=5, ls="none", zorder=3, label="start")
             tx, ty = thinned[name][wind].to_numpy(), thinned[name]["rotor_speed"].to_numpy()
             keep = np.isfinite(tx) & np.isfinite(ty) & np.isfinite(c)
-            mappable = ax.scatter(tx[keep], ty[keep], c=c[keep], cmap=cmap, norm=norm, s=22, edgecolors="k",
-                                  linewidths=0.3, zorder=2)
+            mappable = ax.scatter(
+                tx[keep],
+                ty[keep],
+                c=c[keep],
+                cmap=cmap,
+                norm=norm,
+                s=22,
+                edgecolors="k",
+                linewidths=0.3,
+                zorder=2,
+            )
             ax.grid(alpha=0.3)
             if row == 0:
                 ax.set_title(name, fontsize=10)
@@ -643,10 +656,17 @@ def learning_curves(
             .sort("episode")
         )
         x = stats["episode"].to_numpy().astype(np.float64)
-        ax.plot(x, stats["mean"].to_numpy(), color=colour, lw=1.6,
-                label=f"{shown} {what} ({seeds} seed{'s' if seeds != 1 else ''})")
+        ax.plot(
+            x,
+            stats["mean"].to_numpy(),
+            color=colour,
+            lw=1.6,
+            label=f"{shown} {what} ({seeds} seed{'s' if seeds != 1 else ''})",
+        )
         if seeds > 1:
-            ax.fill_between(x, stats["min"].to_numpy(), stats["max"].to_numpy(), color=colour, alpha=0.15, lw=0)
+            ax.fill_between(
+                x, stats["min"].to_numpy(), stats["max"].to_numpy(), color=colour, alpha=0.15, lw=0
+            )
     for j, (label, value) in enumerate((references or {}).items()):
         if math.isfinite(value):
             ax.axhline(value, color=f"C{j + 5}", ls="--", lw=1.0, label=label)
@@ -745,15 +765,42 @@ def pareto_front(
     for k, row in enumerate(means.iter_rows(named=True)):
         colour = cmap[k]
         seeds = per_seed.filter(pl.col("weight_loads") == row["weight_loads"])
-        ax.plot(seeds[load].to_numpy() * load_scale, seeds["mean_power"].to_numpy() / 1e6, ls="none",
-                marker=".", ms=5, color=colour, alpha=0.6, zorder=2)
-        ax.errorbar(f[k], p[k], xerr=row["f_std"] * load_scale, yerr=row["p_std"] / 1e6, fmt="o", ms=8,
-                    color=colour, mfc=colour if front[k] else "white", capsize=3, zorder=3,
-                    label=f"BO, w = {row['weight_loads']:g} ({row['n']} seed{'s' if row['n'] != 1 else ''})")
+        ax.plot(
+            seeds[load].to_numpy() * load_scale,
+            seeds["mean_power"].to_numpy() / 1e6,
+            ls="none",
+            marker=".",
+            ms=5,
+            color=colour,
+            alpha=0.6,
+            zorder=2,
+        )
+        ax.errorbar(
+            f[k],
+            p[k],
+            xerr=row["f_std"] * load_scale,
+            yerr=row["p_std"] / 1e6,
+            fmt="o",
+            ms=8,
+            color=colour,
+            mfc=colour if front[k] else "white",
+            capsize=3,
+            zorder=3,
+            label=f"BO, w = {row['weight_loads']:g} ({row['n']} seed{'s' if row['n'] != 1 else ''})",
+        )
     for j, (label, x, y) in enumerate(references):
         if math.isfinite(x) and math.isfinite(y):
-            ax.plot([x * load_scale], [y / 1e6], ls="none", marker=_REF_MARKERS[j % len(_REF_MARKERS)], ms=10,
-                    color=f"C{j}", mec="k", zorder=4, label=label)
+            ax.plot(
+                [x * load_scale],
+                [y / 1e6],
+                ls="none",
+                marker=_REF_MARKERS[j % len(_REF_MARKERS)],
+                ms=10,
+                color=f"C{j}",
+                mec="k",
+                zorder=4,
+                label=label,
+            )
     ax.margins(0.08)
     ax.set_xlabel(load_label)
     ax.set_ylabel("mean electrical power $\\langle P_g \\rangle$ [MW]")

@@ -38,7 +38,7 @@ pub enum WindSource {
 #[derive(Clone, Debug)]
 pub enum InitialState {
     /// The steady state of the baseline's schedule at the episode's first wind sample.
-    Trim(Baseline),
+    Trim(Box<Baseline>),
     /// The rotor at `tsr_opt` in the first wind sample, pitch `initial_pitch_rad`, torque
     /// `region2_k (N omega)^2` (the behaviour before trim starts; it may start above rated).
     Optimum,
@@ -51,6 +51,40 @@ pub struct Channels {
     pub torque: bool,
     pub wind_raw: bool,
     pub tsr: bool,
+}
+
+impl Channels {
+    /// Channels by name: `pitch`, `torque`, `wind_raw`, `tsr`.
+    pub fn from_names<S: AsRef<str>>(names: &[S]) -> std::result::Result<Self, String> {
+        let mut c = Self::default();
+        for name in names {
+            match name.as_ref() {
+                "pitch" => c.pitch = true,
+                "torque" => c.torque = true,
+                "wind_raw" => c.wind_raw = true,
+                "tsr" => c.tsr = true,
+                other => {
+                    return Err(format!(
+                        "unknown observation channel {other:?}; known: pitch, torque, wind_raw, tsr"
+                    ))
+                }
+            }
+        }
+        Ok(c)
+    }
+}
+
+impl std::str::FromStr for InitialState {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "trim" => Ok(Self::Trim(Box::new(Baseline::nrel5mw()))),
+            "optimum" => Ok(Self::Optimum),
+            other => Err(format!(
+                "initial must be 'trim' or 'optimum', got {other:?}"
+            )),
+        }
+    }
 }
 
 /// Everything fixed about an environment.
@@ -136,7 +170,7 @@ impl EnvConfig {
             noise_sigma_m_s: 0.1,
             reward,
             speed: SpeedConstraint::default(),
-            initial: InitialState::Trim(Baseline::nrel5mw()),
+            initial: InitialState::Trim(Box::new(Baseline::nrel5mw())),
             channels: Channels::default(),
             tsr_opt,
             cp_max,

@@ -17,6 +17,19 @@ pub enum Integrator {
     Rk4,
 }
 
+impl std::str::FromStr for Integrator {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "euler" => Ok(Self::Euler),
+            "rk4" => Ok(Self::Rk4),
+            other => Err(format!(
+                "integrator must be 'euler' or 'rk4', got {other:?}"
+            )),
+        }
+    }
+}
+
 /// Everything fixed about a plant.
 #[derive(Clone, Debug)]
 pub struct PlantConfig {

@@ -10,6 +10,7 @@ use crate::env::{Env, EnvConfig, Outcome, INFO_CHANNELS};
 use crate::error::Result;
 use crate::plant::PlantState;
 use crate::reward::{LoadReference, Reward};
+use crate::TurbineParams;
 
 /// Per-episode summary. Means are over the episode's steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -124,6 +125,54 @@ impl EpisodeSummary {
     }
 }
 
+/// Sums of squares and of the wind over an episode, for its spreads.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    wind: f64,
+    wind_sq: f64,
+    flap_sq: f64,
+}
+
+impl EpisodeSummary {
+    /// Turns the per-step sums into means and spreads at the episode's end.
+    fn finish(&mut self, sums: &Sums, dt: f64, end: &PlantState, p: &TurbineParams, ke0: f64) {
+        let n = self.steps as f64;
+        for v in [
+            &mut self.mean_power_w,
+            &mut self.mean_tsr,
+            &mut self.mean_rotor_speed_rad_s,
+            &mut self.mean_pitch_rad,
+            &mut self.mean_torque_nm,
+            &mut self.cp_max_bound_w,
+            &mut self.mean_thrust_n,
+            &mut self.mean_flap_moment_nm,
+            &mut self.mean_abs_fx_rate_n_s,
+        ] {
+            *v /= n;
+        }
+        self.time_above_rated_s *= dt;
+        self.time_above_1p1_rated_s *= dt;
+        self.mean_abs_rotor_force_n.iter_mut().for_each(|v| *v /= n);
+        self.mean_abs_rotor_moment_nm
+            .iter_mut()
+            .for_each(|v| *v /= n);
+        self.mean_abs_blade_force_n.iter_mut().for_each(|v| *v /= n);
+        self.mean_wind_m_s = sums.wind / n;
+        self.wind_ti = (sums.wind_sq / n - self.mean_wind_m_s.powi(2))
+            .max(0.0)
+            .sqrt()
+            / self.mean_wind_m_s;
+        self.std_flap_moment_nm = (sums.flap_sq / n - self.mean_flap_moment_nm.powi(2))
+            .max(0.0)
+            .sqrt();
+        self.aero_energy_j = end.aero_energy_j;
+        self.electrical_energy_j = p.generator_efficiency * end.generator_energy_j;
+        self.loss_energy_j = (1.0 - p.generator_efficiency) * end.generator_energy_j;
+        self.delta_kinetic_energy_j = end.kinetic_energy_j(p) - ke0;
+        self.capture_fraction = self.mean_power_w / self.cp_max_bound_w;
+    }
+}
+
 /// A step log: one column per [`LOG_COLUMNS`] entry, one row per step.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StepLog {
@@ -175,7 +224,7 @@ pub fn rollout(
         ..EpisodeSummary::default()
     };
     let speeds = (p.rated_rotor_speed_rad_s, cfg.speed.trip);
-    let (mut wind_sum, mut wind_sq) = (0.0, 0.0);
+    let mut sums = Sums::default();
     let m = INFO_CHANNELS.len();
     let mut info = vec![0.0; m];
     let mut cols: Vec<Vec<f64>> = if log {
@@ -183,7 +232,6 @@ pub fn rollout(
     } else {
         Vec::new()
     };
-    let mut flap_sq = 0.0;
     let inv_rate = [
         1.0 / p.max_pitch_rate_rad_s,
         1.0 / p.max_generator_torque_rate_nm_s,
@@ -196,12 +244,18 @@ pub fn rollout(
         let k = env.step_index();
         let o = env.step(action, &mut obs)?;
         let st = env.state();
-        let bound =
-            Reward::target_power_w(cfg.cp_max, o.wind_m_s, ctx.eta, ctx.rho, ctx.area_m2, f64::INFINITY);
+        let bound = Reward::target_power_w(
+            cfg.cp_max,
+            o.wind_m_s,
+            ctx.eta,
+            ctx.rho,
+            ctx.area_m2,
+            f64::INFINITY,
+        );
         s.add_step(&o, st, (pitch0, torque0), bound, speeds);
-        wind_sum += o.wind_m_s;
-        wind_sq += o.wind_m_s * o.wind_m_s;
-        flap_sq += o.info.loads.flap_moment_nm.powi(2);
+        sums.wind += o.wind_m_s;
+        sums.wind_sq += o.wind_m_s * o.wind_m_s;
+        sums.flap_sq += o.info.loads.flap_moment_nm.powi(2);
         if log {
             o.write_info(
                 st.rotor_speed_rad_s,
@@ -224,36 +278,7 @@ pub fn rollout(
             break;
         }
     }
-    let n = s.steps as f64;
-    for v in [
-        &mut s.mean_power_w,
-        &mut s.mean_tsr,
-        &mut s.mean_rotor_speed_rad_s,
-        &mut s.mean_pitch_rad,
-        &mut s.mean_torque_nm,
-        &mut s.cp_max_bound_w,
-        &mut s.mean_thrust_n,
-        &mut s.mean_flap_moment_nm,
-        &mut s.mean_abs_fx_rate_n_s,
-    ] {
-        *v /= n;
-    }
-    s.time_above_rated_s *= dt;
-    s.time_above_1p1_rated_s *= dt;
-    s.mean_abs_rotor_force_n.iter_mut().for_each(|v| *v /= n);
-    s.mean_abs_rotor_moment_nm.iter_mut().for_each(|v| *v /= n);
-    s.mean_abs_blade_force_n.iter_mut().for_each(|v| *v /= n);
-    s.mean_wind_m_s = wind_sum / n;
-    s.wind_ti = (wind_sq / n - s.mean_wind_m_s.powi(2)).max(0.0).sqrt() / s.mean_wind_m_s;
-    s.std_flap_moment_nm = (flap_sq / n - s.mean_flap_moment_nm.powi(2))
-        .max(0.0)
-        .sqrt();
-    let st = env.state();
-    s.aero_energy_j = st.aero_energy_j;
-    s.electrical_energy_j = p.generator_efficiency * st.generator_energy_j;
-    s.loss_energy_j = (1.0 - p.generator_efficiency) * st.generator_energy_j;
-    s.delta_kinetic_energy_j = st.kinetic_energy_j(p) - ke0;
-    s.capture_fraction = s.mean_power_w / s.cp_max_bound_w;
+    s.finish(&sums, dt, env.state(), p, ke0);
     Ok((s, log.then_some(StepLog { columns: cols })))
 }
 

@@ -36,6 +36,20 @@ impl TurbulenceClass {
     }
 }
 
+impl std::str::FromStr for TurbulenceClass {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "A" | "a" => Ok(Self::A),
+            "B" | "b" => Ok(Self::B),
+            "C" | "c" => Ok(Self::C),
+            other => Err(format!(
+                "turbulence_class must be 'A', 'B' or 'C', got {other:?}"
+            )),
+        }
+    }
+}
+
 /// A Kaimal hub-height turbulence record (IEC 61400-1 ed. 3, normal turbulence model).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kaimal {

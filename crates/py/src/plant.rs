@@ -12,7 +12,6 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, InfoLayout};
-use turbo_plant::controller::Baseline;
 use turbo_plant::env::{Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
 use turbo_plant::filter::{Sos, SosState};
 use turbo_plant::nrel5mw::Nrel5mw;
@@ -21,9 +20,7 @@ use turbo_plant::reward::{
     LoadMitigation, LoadReference, LoadSet, Reward, SpeedConstraint, Tracking,
 };
 use turbo_plant::rollout::{log_columns, pi_reference, rollouts, EpisodeSummary};
-use turbo_plant::wind::{
-    read_turbsim_bts, FieldReduction, Kaimal, TurbulenceClass, WindSeries as CoreWind,
-};
+use turbo_plant::wind::{read_turbsim_bts, FieldReduction, Kaimal, WindSeries as CoreWind};
 use turbo_plant::{PlantError, TurbineParams as CoreParams};
 
 use crate::controllers::{controller_factory, linear_around_optimum, LinearScales};
@@ -89,17 +86,6 @@ pub struct WindSeries {
     inner: Arc<CoreWind>,
 }
 
-fn class(name: &str) -> PyResult<TurbulenceClass> {
-    match name {
-        "A" | "a" => Ok(TurbulenceClass::A),
-        "B" | "b" => Ok(TurbulenceClass::B),
-        "C" | "c" => Ok(TurbulenceClass::C),
-        other => Err(config_error(format!(
-            "turbulence_class must be 'A', 'B' or 'C', got {other:?}"
-        ))),
-    }
-}
-
 #[pymethods]
 impl WindSeries {
     /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`; with
@@ -118,7 +104,7 @@ impl WindSeries {
     ) -> PyResult<Self> {
         let k = Kaimal {
             mean_m_s: mean,
-            class: class(turbulence_class)?,
+            class: parse(turbulence_class)?,
             hub_height_m: hub_height,
             duration_s: duration,
             dt_s: dt,
@@ -384,15 +370,7 @@ impl EnvSpec {
                 )))
             }
         };
-        let integrator_kind = match integrator {
-            "euler" => Integrator::Euler,
-            "rk4" => Integrator::Rk4,
-            other => {
-                return Err(config_error(format!(
-                    "integrator must be 'euler' or 'rk4', got {other:?}"
-                )))
-            }
-        };
+        let integrator_kind: Integrator = parse(integrator)?;
         let load_set: LoadSet = parse(loads)?;
         let tracking = Reward::Tracking(Tracking {
             weight_tsr,
@@ -403,20 +381,7 @@ impl EnvSpec {
                 "case must be 'A' or 'B', got {case:?}"
             )));
         }
-        let mut ch = Channels::default();
-        for c in &channels {
-            match c.as_str() {
-                "pitch" => ch.pitch = true,
-                "torque" => ch.torque = true,
-                "wind_raw" => ch.wind_raw = true,
-                "tsr" => ch.tsr = true,
-                other => {
-                    return Err(config_error(format!(
-                    "unknown observation channel {other:?}; known: pitch, torque, wind_raw, tsr"
-                )))
-                }
-            }
-        }
+        let ch = Channels::from_names(&channels).map_err(config_error)?;
         let mut params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
         if let Some(v) = trip_speed {
             params.max_rotor_speed_rad_s = v;
@@ -425,7 +390,7 @@ impl EnvSpec {
             Some(w) => WindSource::Series(Arc::clone(&w.inner)),
             None => EnvConfig::kaimal_wind(
                 wind_mean,
-                class(turbulence_class)?,
+                parse(turbulence_class)?,
                 hub_height,
                 wind_record,
                 episode_steps,
@@ -450,24 +415,15 @@ impl EnvSpec {
             weight_overspeed,
             trip_penalty,
         };
-        cfg.initial = match initial {
-            "trim" => InitialState::Trim(Baseline::nrel5mw()),
-            "optimum" => InitialState::Optimum,
-            other => {
-                return Err(config_error(format!(
-                    "initial must be 'trim' or 'optimum', got {other:?}"
-                )))
-            }
-        };
+        cfg.initial = parse(initial)?;
         core(cfg.validate())?;
         if case == "B" {
-            let reference = match reference_loads {
-                Some(d) => reference_from_dict(&d)?,
-                None => {
-                    let key = format!("{aero}|{integrator}");
-                    let probe = cfg.clone();
-                    run(py, move || cached_reference(&probe, &key))?
-                }
+            let reference = if let Some(d) = reference_loads {
+                reference_from_dict(&d)?
+            } else {
+                let key = format!("{aero}|{integrator}");
+                let probe = cfg.clone();
+                run(py, move || cached_reference(&probe, &key))?
             };
             cfg.reward = Reward::LoadMitigation(LoadMitigation {
                 weight_power,

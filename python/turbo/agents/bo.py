@@ -117,7 +117,12 @@ class GPLCB:
             mu, sd = gp.predict(u.reshape(1, -1), return_std=True)
             return float(mu[0] - kappa * sd[0])
 
-        starts = np.vstack([self._to_unit(np.array(self.xs))[int(np.argmin(self.ys))], self._rng.random((self.config.n_restarts - 1, self.dim))])
+        starts = np.vstack(
+            [
+                self._to_unit(np.array(self.xs))[int(np.argmin(self.ys))],
+                self._rng.random((self.config.n_restarts - 1, self.dim)),
+            ]
+        )
         best_u, best_v = starts[0], math.inf
         for s in starts:
             res = scipy_minimize(lcb, s, method="L-BFGS-B", bounds=[(0.0, 1.0)] * self.dim)
@@ -157,11 +162,18 @@ class GPLCB:
         cols: dict[str, Any] = {f"x{i}": [x[i] for x in self.xs] for i in range(self.dim)}
         cols["y"] = self.ys
         cols["best_y"] = np.minimum.accumulate(self.ys).tolist() if self.ys else []
-        return pl.DataFrame(cols, schema={**{f"x{i}": pl.Float64 for i in range(self.dim)}, "y": pl.Float64, "best_y": pl.Float64})
+        return pl.DataFrame(
+            cols,
+            schema={**{f"x{i}": pl.Float64 for i in range(self.dim)}, "y": pl.Float64, "best_y": pl.Float64},
+        )
 
     def save(self, path: str | pathlib.Path) -> None:
         """Writes the configuration and every observation (JSON), for ``load`` to resume."""
-        state = {"config": dataclasses.asdict(self.config), "xs": [x.tolist() for x in self.xs], "ys": self.ys}
+        state = {
+            "config": dataclasses.asdict(self.config),
+            "xs": [x.tolist() for x in self.xs],
+            "ys": self.ys,
+        }
         path = pathlib.Path(path)
         tmp = path.with_name(f".{path.name}.tmp")
         tmp.write_text(json.dumps(state))

@@ -165,8 +165,14 @@ class DDPGConfig:
     torch_threads: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("actor_hidden", "critic_action_hidden", "critic_state_hidden", "critic_hidden",
-                     "obs_offset", "obs_scale"):
+        for name in (
+            "actor_hidden",
+            "critic_action_hidden",
+            "critic_state_hidden",
+            "critic_hidden",
+            "obs_offset",
+            "obs_scale",
+        ):
             if isinstance(getattr(self, name), list):  # e.g. from TOML or JSON
                 object.__setattr__(self, name, tuple(getattr(self, name)))
 

@@ -86,9 +86,7 @@ class EpisodeLog:
         except Exception as e:  # polars raises its own ComputeError/OSError family
             raise TurboFileError(f"{p}: cannot read the episode log ({e})") from e
         if frame.schema != schema:
-            raise ConfigError(
-                f"{p}: episode log has columns {dict(frame.schema)}, expected {dict(schema)}"
-            )
+            raise ConfigError(f"{p}: episode log has columns {dict(frame.schema)}, expected {dict(schema)}")
         if keep is not None:
             if frame.height < keep:
                 raise TurboFileError(

@@ -334,7 +334,7 @@ def speed_table(
     summaries: pl.DataFrame,
     *,
     rated_rotor_speed_rad_s: float,
-    stall_fraction: float = 0.7,
+    stall_fraction: float = 0.5,
     reference: str = "baseline",
 ) -> pl.DataFrame:
     """The speed constraint for every controller, over all its evaluation episodes.
@@ -387,8 +387,9 @@ def speed_table(
     t_max = float(ref["time_above_1p1_rated_s"][0])
     eps = 1e-9
     return out.with_columns(
-        ((pl.col("max_rotor_speed") <= w_max + eps) & (pl.col("time_above_1p1_rated_s") <= t_max + eps))
-        .alias("within_envelope")
+        (
+            (pl.col("max_rotor_speed") <= w_max + eps) & (pl.col("time_above_1p1_rated_s") <= t_max + eps)
+        ).alias("within_envelope")
     )
 
 
@@ -445,7 +446,10 @@ def seed_stats_table(
     summaries: pl.DataFrame,
     *,
     reference: str = "pi",
-    values: Sequence[tuple[str, float, str]] = (("total_reward", 1.0, "return"), ("mean_power", 1e-6, "power_mw")),
+    values: Sequence[tuple[str, float, str]] = (
+        ("total_reward", 1.0, "return"),
+        ("mean_power", 1e-6, "power_mw"),
+    ),
     confidence: float = 0.95,
 ) -> pl.DataFrame:
     """Agents trained on several seeds: per-seed values, median, IQR, mean and interval, and how
@@ -481,18 +485,39 @@ def seed_stats_table(
             x = (per_seed[column] * scale).to_list()
             finite = [float(v) for v in x if v is not None and not math.isnan(v)]
             ref_mean = _series_mean(ref[column]) * scale if ref.height else math.nan
-            row: dict[str, object] = {"controller": controller, "quantity": name, "n_seeds": len(finite),
-                                      "per_seed": finite, "reference_mean": ref_mean}
+            row: dict[str, object] = {
+                "controller": controller,
+                "quantity": name,
+                "n_seeds": len(finite),
+                "per_seed": finite,
+                "reference_mean": ref_mean,
+            }
             if finite:
                 s = seed_spread(finite, confidence=confidence)
-                row |= {"mean": s.mean, "std": s.std, "ci_low": s.ci[0] if s.ci else None,
-                        "ci_high": s.ci[1] if s.ci else None, "median": s.median, "q1": s.q1, "q3": s.q3,
-                        "k_better": sum(v > ref_mean for v in finite) if ref.height else None}
+                row |= {
+                    "mean": s.mean,
+                    "std": s.std,
+                    "ci_low": s.ci[0] if s.ci else None,
+                    "ci_high": s.ci[1] if s.ci else None,
+                    "median": s.median,
+                    "q1": s.q1,
+                    "q3": s.q3,
+                    "k_better": sum(v > ref_mean for v in finite) if ref.height else None,
+                }
             rows.append(row)
     schema: dict[str, pl.DataType | type[pl.DataType]] = {
-        "controller": pl.String, "quantity": pl.String, "n_seeds": pl.Int64, "per_seed": pl.List(pl.Float64),
-        "mean": pl.Float64, "std": pl.Float64, "ci_low": pl.Float64, "ci_high": pl.Float64,
-        "median": pl.Float64, "q1": pl.Float64, "q3": pl.Float64, "reference_mean": pl.Float64,
+        "controller": pl.String,
+        "quantity": pl.String,
+        "n_seeds": pl.Int64,
+        "per_seed": pl.List(pl.Float64),
+        "mean": pl.Float64,
+        "std": pl.Float64,
+        "ci_low": pl.Float64,
+        "ci_high": pl.Float64,
+        "median": pl.Float64,
+        "q1": pl.Float64,
+        "q3": pl.Float64,
+        "reference_mean": pl.Float64,
         "k_better": pl.Int64,
     }
     return pl.DataFrame(rows, schema=schema)
@@ -502,7 +527,10 @@ def spread_table(
     summaries: pl.DataFrame,
     *,
     controllers: Sequence[str] = ("pi", "baseline"),
-    values: Sequence[tuple[str, float, str]] = (("total_reward", 1.0, "return"), ("mean_power", 1e-6, "power_mw")),
+    values: Sequence[tuple[str, float, str]] = (
+        ("total_reward", 1.0, "return"),
+        ("mean_power", 1e-6, "power_mw"),
+    ),
 ) -> pl.DataFrame:
     """Wind-to-wind spread of untrained controllers: mean, std, min and max over the evaluation winds.
 
@@ -529,8 +557,15 @@ def spread_table(
                     v.max().alias("max"),
                 )
             )
-    schema = {"controller": pl.String, "quantity": pl.String, "n_winds": pl.Int64, "mean": pl.Float64,
-              "std": pl.Float64, "min": pl.Float64, "max": pl.Float64}
+    schema = {
+        "controller": pl.String,
+        "quantity": pl.String,
+        "n_winds": pl.Int64,
+        "mean": pl.Float64,
+        "std": pl.Float64,
+        "min": pl.Float64,
+        "max": pl.Float64,
+    }
     return pl.concat(frames) if frames else pl.DataFrame(schema=schema)
 
 
@@ -665,8 +700,9 @@ def format_side_by_side(df: pl.DataFrame, *, labels: Mapping[str, str] | None = 
                 "controller": names.get(r["controller"], r["controller"]),
                 "quantity": label,
                 "seed": format(r["seed"], spec),
-                "ours (mean [95 % CI])": mean_ci(r["ours_mean"], (r["ours_ci_low"], r["ours_ci_high"]),
-                                                 n=n, decimals=decimals, fmt=fmt),
+                "ours (mean [95 % CI])": mean_ci(
+                    r["ours_mean"], (r["ours_ci_low"], r["ours_ci_high"]), n=n, decimals=decimals, fmt=fmt
+                ),
                 "ours − seed": "–" if diff is None or math.isnan(diff) else format(diff, "+" + spec),
             }
         )

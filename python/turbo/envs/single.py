@@ -57,4 +57,10 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._action[0] = a
         self._native.step_into(self._action, self._obs, self._rew, self._term, self._trunc, self._info)
         info = dict(zip(self._channels, self._info[0].tolist()))
-        return self._obs[0].astype(np.float32), float(self._rew[0]), bool(self._term[0]), bool(self._trunc[0]), info
+        return (
+            self._obs[0].astype(np.float32),
+            float(self._rew[0]),
+            bool(self._term[0]),
+            bool(self._trunc[0]),
+            info,
+        )

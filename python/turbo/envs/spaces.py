@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
-import numpy.typing as npt
 from gymnasium import spaces
 
 from turbo.plant import EnvSpec
@@ -26,7 +23,9 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
         "tsr": (0.0, 1000.0),
     }
     low, high = zip(*(bounds[c] for c in spec.observation_channels))
-    return spaces.Box(low=np.array(low, dtype=np.float32), high=np.array(high, dtype=np.float32), dtype=np.float32)
+    return spaces.Box(
+        low=np.array(low, dtype=np.float32), high=np.array(high, dtype=np.float32), dtype=np.float32
+    )
 
 
 def action_space() -> spaces.Box:

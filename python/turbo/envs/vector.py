@@ -50,13 +50,19 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
     def step(
         self, actions: npt.NDArray[np.float32]
     ) -> tuple[
-        npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
     ]:
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise ShapeError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
         # A fresh channel-major info array per step: the info dict's arrays are its rows.
         info_rows = np.empty((self._n_info, self.num_envs))
-        self._native.step_into(a, self._obs, self._rew, self._term, self._trunc, info_rows, info_layout="channel")
+        self._native.step_into(
+            a, self._obs, self._rew, self._term, self._trunc, info_rows, info_layout="channel"
+        )
         info = dict(zip(self._info_channels, info_rows))
         return self._obs.astype(np.float32), self._rew.copy(), self._term.copy(), self._trunc.copy(), info

@@ -94,9 +94,13 @@ class ExperimentConfig:
         if overlap:
             raise ConfigError(f"{self.source}: evaluation seeds {sorted(overlap)} are also training seeds")
         if self.bo.episodes < 1 or self.bo.n_initial < 1 or not self.bo.bound > 0 or not self.bo.noise >= 0:
-            raise ConfigError(f"{self.source}: bo needs episodes >= 1, n_initial >= 1, bound > 0 and noise >= 0")
+            raise ConfigError(
+                f"{self.source}: bo needs episodes >= 1, n_initial >= 1, bound > 0 and noise >= 0"
+            )
         if any(not (w >= 0) for w in self.sweep_load_weight):
-            raise ConfigError(f"{self.source}: [sweep] load_weight must be >= 0, got {list(self.sweep_load_weight)}")
+            raise ConfigError(
+                f"{self.source}: [sweep] load_weight must be >= 0, got {list(self.sweep_load_weight)}"
+            )
         if self.sweep_seeds < 1:
             raise ConfigError(f"{self.source}: [sweep] seeds must be >= 1, got {self.sweep_seeds}")
 
@@ -111,7 +115,9 @@ class ExperimentConfig:
             self,
             train_seeds=q.train,
             eval_seeds=q.evaluate,
-            bo=dataclasses.replace(self.bo, episodes=q.bo_episodes, n_initial=min(self.bo.n_initial, q.bo_episodes)),
+            bo=dataclasses.replace(
+                self.bo, episodes=q.bo_episodes, n_initial=min(self.bo.n_initial, q.bo_episodes)
+            ),
             ddpg={**self.ddpg, "total_episodes": q.ddpg_episodes},
             sweep_load_weight=q.sweep_load_weight if self.sweep_load_weight else (),
         )
@@ -124,7 +130,9 @@ class ExperimentConfig:
         while len(seeds) < n:
             seeds.append(max(seeds) + 1)
         if set(seeds[:n]) & set(self.eval_seeds):
-            raise ConfigError(f"training seeds {seeds[:n]} would overlap the evaluation seeds {list(self.eval_seeds)}")
+            raise ConfigError(
+                f"training seeds {seeds[:n]} would overlap the evaluation seeds {list(self.eval_seeds)}"
+            )
         return dataclasses.replace(self, train_seeds=tuple(seeds[:n]))
 
 
@@ -173,7 +181,9 @@ def load_config(name_or_path: str | pathlib.Path) -> ExperimentConfig:
     if str(name_or_path) in SHIPPED:
         path = CONFIG_DIR / f"{name_or_path}.toml"
     if not path.is_file():
-        raise ConfigError(f"no experiment config {str(name_or_path)!r} (shipped: {', '.join(SHIPPED)}, or a .toml path)")
+        raise ConfigError(
+            f"no experiment config {str(name_or_path)!r} (shipped: {', '.join(SHIPPED)}, or a .toml path)"
+        )
     source = str(path)
     try:
         raw = tomllib.loads(path.read_text())

@@ -164,7 +164,7 @@ def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
         flap = ep["flap_moment"].to_numpy()
         thrust = ep["thrust"].to_numpy()
 
-        def loads(col: str) -> float:
+        def loads(col: str, ep: pl.DataFrame = ep) -> float:
             return _mean(ep[col].abs()) if bem else nan
 
         rows.append(

@@ -39,20 +39,33 @@ from turbo.analysis import tables
 from turbo.analysis.stats import seed_spread, spread_text
 from turbo.experiments.config import BOSettings, ExperimentConfig, load_config
 
-__all__ = ["CaseConstants", "case_constants", "discussion", "episode_mean_nodes", "load_results", "write_report"]
+__all__ = [
+    "CaseConstants",
+    "case_constants",
+    "discussion",
+    "episode_mean_nodes",
+    "load_results",
+    "write_report",
+]
 
 LABELS = {"no control": "no control", "baseline": "NREL baseline", "pi": "PI", "bo": "BO", "ddpg": "DDPG"}
 ORDER = ("no control", "baseline", "pi", "bo", "ddpg")
 AGENTS = ("bo", "ddpg")
 
-#: An episode stalls when its minimum rotor speed is below this fraction of the rated speed.
-STALL_FRACTION = 0.7
+#: An episode stalls when its minimum rotor speed is below this fraction of the rated speed: half
+#: rated (0.63 rad/s on the NREL 5-MW) lies under the generator's cut-in speed (670 rpm, 0.72
+#: rad/s at the rotor), which a controller on its region-2 schedule does not leave, whereas 0.7 x
+#: rated is reached in an ordinary lull of a turbulent wind.
+STALL_FRACTION = 0.5
 #: Load shedding: a pitch this much above the PI's (deg) is "pitching", a rotor speed this fraction
 #: below the PI's is "slowing".
 PITCH_SHED_DEG = 0.5
 SPEED_SHED_FRACTION = 0.02
 #: The seed's own case-B points (its Table B): power W, thrust N.
-SEED_B_POINTS = (("seed's BO (2.8 MW, 81.8 kN)", 81.82e3, 2.8e6), ("seed's PI (4.05 MW, 295.2 kN)", 295.162e3, 4.05e6))
+SEED_B_POINTS = (
+    ("seed's BO (2.8 MW, 81.8 kN)", 81.82e3, 2.8e6),
+    ("seed's PI (4.05 MW, 295.2 kN)", 295.162e3, 4.05e6),
+)
 NOT_COMPUTED = "not computed (surface aerodynamics)"
 
 
@@ -133,7 +146,9 @@ def load_results(out: pathlib.Path) -> tuple[list[ExperimentConfig], dict[str, d
         cfgs.append(cfg)
         results[cfg.name] = frames
     if not cfgs:
-        raise FileNotFoundError(f"no experiment results under {out} (run `turbo reproduce --out {out}` first)")
+        raise FileNotFoundError(
+            f"no experiment results under {out} (run `turbo reproduce --out {out}` first)"
+        )
     return cfgs, results
 
 
@@ -214,19 +229,27 @@ def _training_winds(learning: pl.DataFrame) -> str | None:
     if len(winds) < 2:
         return None
     sets = list(winds.values())
-    per = {a: int(learning.filter(pl.col("agent") == a).group_by("train_seed").len()["len"].to_numpy().max())
-           for a in winds}
+    per = {
+        a: int(learning.filter(pl.col("agent") == a).group_by("train_seed").len()["len"].to_numpy().max())
+        for a in winds
+    }
     agents = _join([_name(a) for a in winds])
     counts = ", ".join(f"{_name(a)} {per[a]}" for a in winds)
     if all(x == sets[0] for x in sets):
-        return (f"- **Training winds.** {agents} trained on the same {len(sets[0])} winds (seeds "
-                f"{min(sets[0])}–{max(sets[0])}); episodes per training seed: {counts}.")
+        return (
+            f"- **Training winds.** {agents} trained on the same {len(sets[0])} winds (seeds "
+            f"{min(sets[0])}–{max(sets[0])}); episodes per training seed: {counts}."
+        )
     shared = set.intersection(*sets)
     if any(shared == x for x in sets):
-        return (f"- **Training winds.** {agents} trained on one stream of winds but with different budgets "
-                f"({counts} episodes per seed): the shorter runs saw the first {len(shared)} of those winds.")
-    return (f"- **Training winds.** {agents} trained on different winds ({counts} episodes per seed; "
-            f"{len(shared)} winds in common).")
+        return (
+            f"- **Training winds.** {agents} trained on one stream of winds but with different budgets "
+            f"({counts} episodes per seed): the shorter runs saw the first {len(shared)} of those winds."
+        )
+    return (
+        f"- **Training winds.** {agents} trained on different winds ({counts} episodes per seed; "
+        f"{len(shared)} winds in common)."
+    )
 
 
 def _bound(s: pl.DataFrame, k: CaseConstants) -> str:
@@ -241,13 +264,17 @@ def _bound(s: pl.DataFrame, k: CaseConstants) -> str:
         parts.append(f"{_name(c)} {p:.2f} MW ({p / b * 100:.1f} %)")
         if p > b:
             ke = _mean(rows, "delta_kinetic_energy") / 1e6
-            above.append(f"{_name(c)} exceeds it by {p - b:.2f} MW (its mean ΔE_kin over an episode is {ke:+.1f} MJ)")
+            above.append(
+                f"{_name(c)} exceeds it by {p - b:.2f} MW (its mean ΔE_kin over an episode is {ke:+.1f} MJ)"
+            )
     text = (
         f"- **The Cp_max bound.** On these winds η·½ρA·Cp_max·u³ averages {bound_all:.2f} MW (Cp_max = "
         f"{k.cp_max:.3f}, η = {k.generator_efficiency:.3f}); the controllers average {_join(parts)} of it."
     )
     if above:
-        text += " " + "; ".join(above) + ": power above the bound is borrowed from the rotor's kinetic energy."
+        text += (
+            " " + "; ".join(above) + ": power above the bound is borrowed from the rotor's kinetic energy."
+        )
     else:
         text += " No controller exceeds the bound."
     return text
@@ -256,11 +283,16 @@ def _bound(s: pl.DataFrame, k: CaseConstants) -> str:
 def _envelope(speeds: pl.DataFrame, k: CaseConstants) -> str:
     base = _of(speeds, "baseline")
     if base.height == 0:
-        return ("- **Speed envelope.** This run has no NREL baseline, so no gain over the PI is checked like for "
-                f"like; the highest ω of any controller is {float(speeds['max_rotor_speed'].max()):.3f} rad/s.")  # type: ignore[arg-type]
+        return (
+            "- **Speed envelope.** This run has no NREL baseline, so no gain over the PI is checked like for "
+            f"like; the highest ω of any controller is {float(speeds['max_rotor_speed'].max()):.3f} rad/s."
+        )  # type: ignore[arg-type]
     b = base.row(0, named=True)
-    inside = [_name(r["controller"]) for r in speeds.iter_rows(named=True)
-              if r["within_envelope"] and r["controller"] != "baseline"]
+    inside = [
+        _name(r["controller"])
+        for r in speeds.iter_rows(named=True)
+        if r["within_envelope"] and r["controller"] != "baseline"
+    ]
     outside = [
         f"{_name(r['controller'])} (max ω {r['max_rotor_speed']:.3f} rad/s, "
         f"{r['time_above_1p1_rated_s']:.1f} s above "
@@ -301,11 +333,17 @@ def _gains(s: pl.DataFrame, speeds: pl.DataFrame, case: str) -> str:
         elif within.get(c) is True:
             stated.append(what)
         else:
-            reason = "no baseline to check it against" if within.get(c) is None else "exceeds the baseline's speed envelope"
+            reason = (
+                "no baseline to check it against"
+                if within.get(c) is None
+                else "exceeds the baseline's speed envelope"
+            )
             flagged.append(f"{what} † {reason}")
     objective = "return" if case == "B" else "power"
     text = f"- **Gains over the PI** (in {objective}, the case's objective; PI {p_pi / 1e6:.2f} MW, return {r_pi:.3g})."
-    text += f" Like for like: {_join(stated)}." if stated else " No controller gains over the PI like for like."
+    text += (
+        f" Like for like: {_join(stated)}." if stated else " No controller gains over the PI like for like."
+    )
     if flagged:
         text += f" Not like for like: {_join(flagged)}."
     if losses:
@@ -324,7 +362,11 @@ def _stalls_and_trips(s: pl.DataFrame, k: CaseConstants) -> str:
         for c in _present(hits):
             mine, all_c = _of(hits, c), _of(s, c)
             seeds = sorted({int(t) for t in mine["train_seed"].drop_nulls().to_list()})
-            where = f", training seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}" if seeds else ""
+            where = (
+                f", training seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}"
+                if seeds
+                else ""
+            )
             items.append(f"{_name(c)} in {mine.height} of {all_c.height} episodes{where}")
         parts.append(f"{label}: {_join(items)}")
     low = s.sort("min_rotor_speed").row(0, named=True)
@@ -334,7 +376,9 @@ def _stalls_and_trips(s: pl.DataFrame, k: CaseConstants) -> str:
         "trip is at "
         f"{k.trip_rotor_speed_rad_s:.3f} rad/s. "
     )
-    text += ("; ".join(p[0].upper() + p[1:] for p in parts) + ".") if parts else "No episode stalled or tripped."
+    text += (
+        ("; ".join(p[0].upper() + p[1:] for p in parts) + ".") if parts else "No episode stalled or tripped."
+    )
     text += (
         f" The lowest ω of any episode is {low['min_rotor_speed']:.3f} rad/s ({_name(low['controller'])}), "
         "the "
@@ -381,13 +425,17 @@ def _spread(s: pl.DataFrame) -> str | None:
             f"{p['std']:.3f} MW ({p['min']:.2f}–{p['max']:.2f} MW)"
         )
     n = int(sp["n_winds"].max())  # type: ignore[arg-type]
-    return (f"- **Wind-to-wind spread** over the {n} held-out winds: {_join(parts)}. A difference between "
-            "controllers smaller than this spread is not resolved by these winds.")
+    return (
+        f"- **Wind-to-wind spread** over the {n} held-out winds: {_join(parts)}. A difference between "
+        "controllers smaller than this spread is not resolved by these winds."
+    )
 
 
 def _tracking(s: pl.DataFrame, k: CaseConstants) -> str:
     parts = [
-        f"{_name(c)} {_mean(_of(s, c), 'mean_tsr'):.2f}" for c in _present(s) if math.isfinite(_mean(_of(s, c), "mean_tsr"))
+        f"{_name(c)} {_mean(_of(s, c), 'mean_tsr'):.2f}"
+        for c in _present(s)
+        if math.isfinite(_mean(_of(s, c), "mean_tsr"))
     ]
     pi = _mean(_of(s, "pi"), "mean_tsr")
     text = f"- **Tip-speed ratio.** Mean λ against the rotor's λ* = {k.tsr_opt:.2f}: {_join(parts)}."
@@ -414,15 +462,23 @@ def _shedding(s: pl.DataFrame) -> list[str]:
     pi = _of(s, "pi")
     if pi.height == 0:
         return []
-    b0, w0, p0, f0 = (_mean(pi, c) for c in ("mean_pitch_deg", "mean_rotor_speed", "mean_power", "mean_abs_fx"))
+    b0, w0, p0, f0 = (
+        _mean(pi, c) for c in ("mean_pitch_deg", "mean_rotor_speed", "mean_power", "mean_abs_fx")
+    )
     lines = []
     for c in [c for c in _present(s) if c in AGENTS]:
         rows = _of(s, c)
-        b, w, p, f = (_mean(rows, col) for col in ("mean_pitch_deg", "mean_rotor_speed", "mean_power", "mean_abs_fx"))
+        b, w, p, f = (
+            _mean(rows, col) for col in ("mean_pitch_deg", "mean_rotor_speed", "mean_power", "mean_abs_fx")
+        )
         pitching = b - b0 > PITCH_SHED_DEG
         slowing = (w - w0) / w0 < -SPEED_SHED_FRACTION
-        how = {(True, True): "by pitching and slowing the rotor", (True, False): "by pitching",
-               (False, True): "by slowing the rotor", (False, False): "with neither more pitch nor a slower rotor"}
+        how = {
+            (True, True): "by pitching and slowing the rotor",
+            (True, False): "by pitching",
+            (False, True): "by slowing the rotor",
+            (False, False): "with neither more pitch nor a slower rotor",
+        }
         df = (f - f0) / f0 * 100 if math.isfinite(f) and math.isfinite(f0) else math.nan
         if not math.isfinite(df):
             what = "Its thrust is not computed"
@@ -451,8 +507,11 @@ def _in_plane(s: pl.DataFrame) -> str | None:
         f"- **In-plane rotor forces.** Under the PI the rotor-total |F_y| and |F_z| average {fy:.3g} N and "
         f"{fz:.3g} N, "
         f"{fy / fx * 100:.2g} % and {fz / fx * 100:.2g} % of |F_x| = {fx / 1e3:.1f} kN"
-        + (": small beside the thrust, as the axisymmetric inflow makes them." if max(fy, fz) < 0.01 * fx
-           else ": not small beside the thrust.")
+        + (
+            ": small beside the thrust, as the axisymmetric inflow makes them."
+            if max(fy, fz) < 0.01 * fx
+            else ": not small beside the thrust."
+        )
     )
 
 
@@ -462,7 +521,9 @@ def _pareto(pareto: pl.DataFrame) -> str | None:
     need = {"weight_loads", "train_seed", "mean_power", "mean_abs_fx"}
     if not need <= set(pareto.columns) or pareto.height == 0:
         return None
-    per_seed = pareto.group_by("weight_loads", "train_seed").agg(pl.col("mean_power").mean(), pl.col("mean_abs_fx").mean())
+    per_seed = pareto.group_by("weight_loads", "train_seed").agg(
+        pl.col("mean_power").mean(), pl.col("mean_abs_fx").mean()
+    )
     m = (
         per_seed.group_by("weight_loads")
         .agg(pl.col("mean_power").mean(), pl.col("mean_abs_fx").mean(), pl.len().alias("n"))
@@ -513,11 +574,16 @@ def _seed_claims(case: str, s: pl.DataFrame, speeds: pl.DataFrame) -> str | None
             if dp > 0 and within.get(c):
                 verdict = "holds like for like"
             elif dp > 0:
-                verdict = "holds only outside the baseline's speed envelope (†)" if within.get(c) is False else \
-                    "holds in sign, unchecked against a baseline"
+                verdict = (
+                    "holds only outside the baseline's speed envelope (†)"
+                    if within.get(c) is False
+                    else "holds in sign, unchecked against a baseline"
+                )
             else:
                 verdict = "does not hold"
-            parts.append(f"the seed's {method} gains {_pct(sp)} power over its PI; ours {_pct(dp)}: the claim {verdict}")
+            parts.append(
+                f"the seed's {method} gains {_pct(sp)} power over its PI; ours {_pct(dp)}: the claim {verdict}"
+            )
         else:
             f_pi, f = _mean(pi, "mean_abs_fx"), _mean(rows, "mean_abs_fx")
             df = (f - f_pi) / f_pi * 100
@@ -534,8 +600,10 @@ def _seed_claims(case: str, s: pl.DataFrame, speeds: pl.DataFrame) -> str | None
     text = "- **The seed's claims.** " + joined[0].upper() + joined[1:] + "."
     if case == "A":
         bound = _mean(s, "cp_max_bound") / 1e6
-        sides = [f"{m} {by[m]['power_mw']:.2f} MW ({'above' if by[m]['power_mw'] > bound else 'below'})"
-                 for m in ("PI", "BO", "DDPG")]
+        sides = [
+            f"{m} {by[m]['power_mw']:.2f} MW ({'above' if by[m]['power_mw'] > bound else 'below'})"
+            for m in ("PI", "BO", "DDPG")
+        ]
         text += f" Against our Cp_max bound of {bound:.2f} MW on these winds the seed's powers are {_join(sides)}."
     return text
 
@@ -561,9 +629,17 @@ def discussion(case: str, frames: Mapping[str, pl.DataFrame], k: CaseConstants) 
             lines.append(t)
     if {"mean_power", "cp_max_bound"} <= set(s.columns):
         lines.append(_bound(s, k))
-    speed_cols = {"time_above_rated_s", "time_above_1p1_rated_s", "max_rotor_speed", "min_rotor_speed", "tripped"}
+    speed_cols = {
+        "time_above_rated_s",
+        "time_above_1p1_rated_s",
+        "max_rotor_speed",
+        "min_rotor_speed",
+        "tripped",
+    }
     if speed_cols <= set(s.columns):
-        speeds = tables.speed_table(s, rated_rotor_speed_rad_s=k.rated_rotor_speed_rad_s, stall_fraction=STALL_FRACTION)
+        speeds = tables.speed_table(
+            s, rated_rotor_speed_rad_s=k.rated_rotor_speed_rad_s, stall_fraction=STALL_FRACTION
+        )
         lines.append(_envelope(speeds, k))
         if "total_reward" in s.columns:
             lines.append(_gains(s, speeds, case))
@@ -602,8 +678,7 @@ def discussion(case: str, frames: Mapping[str, pl.DataFrame], k: CaseConstants) 
 def _setup(cfg: ExperimentConfig, k: CaseConstants) -> list[str]:
     observe = cfg.ddpg.get("observe")
     dd = f" DDPG observes [u_filtered, ω{''.join(', ' + str(o) for o in observe)}]." if observe else ""
-    seed_note = ("the seed's 7.55" if abs(k.tsr_opt - tables.SEED_LAMBDA_STAR) >= 0.005 else
-                 "the seed's value")
+    seed_note = "the seed's 7.55" if abs(k.tsr_opt - tables.SEED_LAMBDA_STAR) >= 0.005 else "the seed's value"
     return [
         f"- Power is **electrical** (η = {k.generator_efficiency:.3f} included) throughout: the tables, "
         "the Cp_max "
@@ -614,7 +689,11 @@ def _setup(cfg: ExperimentConfig, k: CaseConstants) -> list[str]:
         f"- Rated rotor speed {k.rated_rotor_speed_rad_s:.3f} rad/s, over-speed trip at "
         f"{k.trip_rotor_speed_rad_s:.3f} "
         f"rad/s, rated power {k.rated_power_w / 1e6:.2f} MW; aerodynamics: {k.aero}"
-        + (" (Cp/Ct tables: blade loads, F_y, F_z, M_y, M_z are not computed)." if k.aero == "surface" else " (BEM).")
+        + (
+            " (Cp/Ct tables: blade loads, F_y, F_z, M_y, M_z are not computed)."
+            if k.aero == "surface"
+            else " (BEM)."
+        )
         + dd,
         f"- Deltas are ours, (X − PI)/PI: a positive ΔP_g is a power gain. {tables.SEED_DELTA_NOTE}",
     ]
@@ -631,7 +710,9 @@ def _md(df: pl.DataFrame, caption: str | None = None) -> str:
 def _dagger(df: pl.DataFrame, within: Mapping[str, bool | None]) -> pl.DataFrame:
     names = [_name(c) + (" †" if within.get(c) is False else "") for c in df["controller"].to_list()]
     out = df.with_columns(pl.Series("controller", names, dtype=pl.String))
-    return out.rename({k: v for k, v in (("n_train_seeds", "seeds"), ("n_episodes", "episodes")) if k in out.columns})
+    return out.rename(
+        {k: v for k, v in (("n_train_seeds", "seeds"), ("n_episodes", "episodes")) if k in out.columns}
+    )
 
 
 def _case_tables(
@@ -639,7 +720,9 @@ def _case_tables(
 ) -> list[str]:
     s = frames["summaries"]
     missing = NOT_COMPUTED if k.aero == "surface" else "–"
-    speeds = tables.speed_table(s, rated_rotor_speed_rad_s=k.rated_rotor_speed_rad_s, stall_fraction=STALL_FRACTION)
+    speeds = tables.speed_table(
+        s, rated_rotor_speed_rad_s=k.rated_rotor_speed_rad_s, stall_fraction=STALL_FRACTION
+    )
     within = {r["controller"]: r["within_envelope"] for r in speeds.iter_rows(named=True)}
     if cfg.case == "A":
         main, title = tables.table_a(s, lambda_star=k.tsr_opt), "Table A"
@@ -651,29 +734,53 @@ def _case_tables(
     agents = tables.seed_stats_table(s)
     spread = tables.spread_table(s)
     winds = tables.wind_table(s)
-    for name, df in (("table", main), ("extras", extras), ("vs_seed", seed), ("speed", speeds), ("winds", winds),
-                     ("spread", spread)):
+    for name, df in (
+        ("table", main),
+        ("extras", extras),
+        ("vs_seed", seed),
+        ("speed", speeds),
+        ("winds", winds),
+        ("spread", spread),
+    ):
         df.write_csv(table_dir / f"{cfg.name}_{name}.csv")
     agents.with_columns(pl.col("per_seed").cast(pl.List(pl.String)).list.join(" ")).write_csv(
         table_dir / f"{cfg.name}_agents.csv"
     )
     note = "† exceeds the NREL baseline's speed envelope: its gain over the PI is not like for like."
     shown = [
-        ("table", _dagger(tables.format_table(main.drop("delta_convention"), missing=missing), within),
-         f"{title}: mean ± std [95 % CI] over training seeds (no interval below 3 seeds). {note}"),
-        ("speed", tables.format_speed_table(speeds, labels=LABELS),
-         f"Speed constraint, every controller over all its episodes: rated {k.rated_rotor_speed_rad_s:.3f} "
-         "rad/s, "
-         f"trip {k.trip_rotor_speed_rad_s:.3f} rad/s, stall below {STALL_FRACTION:g} × rated."),
-        ("vs_seed", tables.format_side_by_side(seed, labels=LABELS), f"{title} beside the seed's own numbers"),
+        (
+            "table",
+            _dagger(tables.format_table(main.drop("delta_convention"), missing=missing), within),
+            f"{title}: mean ± std [95 % CI] over training seeds (no interval below 3 seeds). {note}",
+        ),
+        (
+            "speed",
+            tables.format_speed_table(speeds, labels=LABELS),
+            f"Speed constraint, every controller over all its episodes: rated {k.rated_rotor_speed_rad_s:.3f} "
+            "rad/s, "
+            f"trip {k.trip_rotor_speed_rad_s:.3f} rad/s, stall below {STALL_FRACTION:g} × rated.",
+        ),
+        (
+            "vs_seed",
+            tables.format_side_by_side(seed, labels=LABELS),
+            f"{title} beside the seed's own numbers",
+        ),
         ("agents", _agents_md(agents), "Agents over training seeds (held-out return and power)"),
-        ("spread", _spread_md(spread), "Wind-to-wind spread of the untrained controllers over the held-out winds"),
-        ("winds", winds.select(
-            pl.col("eval_seed").cast(pl.String).alias("wind seed"),
-            (pl.col("steps") * k.dt_s).round(1).cast(pl.String).alias("duration [s]"),
-            pl.col("mean_wind").round(2).cast(pl.String).alias("mean wind [m/s]"),
-            (pl.col("wind_ti") * 100).round(1).cast(pl.String).alias("TI [%]"),
-        ), "The held-out evaluation winds (true wind, from each wind's longest episode)"),
+        (
+            "spread",
+            _spread_md(spread),
+            "Wind-to-wind spread of the untrained controllers over the held-out winds",
+        ),
+        (
+            "winds",
+            winds.select(
+                pl.col("eval_seed").cast(pl.String).alias("wind seed"),
+                (pl.col("steps") * k.dt_s).round(1).cast(pl.String).alias("duration [s]"),
+                pl.col("mean_wind").round(2).cast(pl.String).alias("mean wind [m/s]"),
+                (pl.col("wind_ti") * 100).round(1).cast(pl.String).alias("TI [%]"),
+            ),
+            "The held-out evaluation winds (true wind, from each wind's longest episode)",
+        ),
         ("extras", _dagger(tables.format_table(extras, missing=missing), within), "What the seed leaves out"),
     ]
     body: list[str] = []
@@ -691,14 +798,18 @@ def _agents_md(agents: pl.DataFrame) -> pl.DataFrame:
             continue
         d = 1 if r["quantity"] == "return" else 2
         s = seed_spread(r["per_seed"])
-        rows.append({
-            "agent": _name(r["controller"]),
-            "quantity": "held-out return" if r["quantity"] == "return" else "⟨P_g⟩ [MW]",
-            "per seed": ", ".join(f"{v:.{d}f}" for v in r["per_seed"]),
-            "median [IQR]": f"{s.median:.{d}f} [{s.q1:.{d}f}, {s.q3:.{d}f}]",
-            "mean [95 % CI]": spread_text(s, decimals=d, per_seed=False).split(";")[0],
-            "seeds beating the PI": "–" if r["k_better"] is None else f"{r['k_better']} of {r['n_seeds']}",
-        })
+        rows.append(
+            {
+                "agent": _name(r["controller"]),
+                "quantity": "held-out return" if r["quantity"] == "return" else "⟨P_g⟩ [MW]",
+                "per seed": ", ".join(f"{v:.{d}f}" for v in r["per_seed"]),
+                "median [IQR]": f"{s.median:.{d}f} [{s.q1:.{d}f}, {s.q3:.{d}f}]",
+                "mean [95 % CI]": spread_text(s, decimals=d, per_seed=False).split(";")[0],
+                "seeds beating the PI": "–"
+                if r["k_better"] is None
+                else f"{r['k_better']} of {r['n_seeds']}",
+            }
+        )
     cols = ["agent", "quantity", "per seed", "median [IQR]", "mean [95 % CI]", "seeds beating the PI"]
     return pl.DataFrame(rows, schema={c: pl.String for c in cols})
 
@@ -708,14 +819,16 @@ def _spread_md(spread: pl.DataFrame) -> pl.DataFrame:
     for r in spread.iter_rows(named=True):
         d = 1 if r["quantity"] == "return" else 3
         std = "–" if r["std"] is None else f"{r['std']:.{d}f}"
-        rows.append({
-            "controller": _name(r["controller"]),
-            "quantity": "return" if r["quantity"] == "return" else "⟨P_g⟩ [MW]",
-            "winds": str(r["n_winds"]),
-            "mean": f"{r['mean']:.{d}f}",
-            "std over winds": std,
-            "range": f"{r['min']:.{d}f} to {r['max']:.{d}f}",
-        })
+        rows.append(
+            {
+                "controller": _name(r["controller"]),
+                "quantity": "return" if r["quantity"] == "return" else "⟨P_g⟩ [MW]",
+                "winds": str(r["n_winds"]),
+                "mean": f"{r['mean']:.{d}f}",
+                "std over winds": std,
+                "range": f"{r['min']:.{d}f} to {r['max']:.{d}f}",
+            }
+        )
     cols = ["controller", "quantity", "winds", "mean", "std over winds", "range"]
     return pl.DataFrame(rows, schema={c: pl.String for c in cols})
 
@@ -735,20 +848,30 @@ def episode_mean_nodes(rotor: Any, logs: pl.DataFrame, *, every: int = 20) -> pl
         ``r`` (m), ``np``, ``tp`` (N/m, normal and tangential to the rotor plane), ``samples``.
     """
     picked = logs.filter(pl.col("step") % every == 0)
-    picked = picked.filter(pl.col("wind").is_finite() & pl.col("rotor_speed").is_finite() & pl.col("pitch").is_finite())
+    picked = picked.filter(
+        pl.col("wind").is_finite() & pl.col("rotor_speed").is_finite() & pl.col("pitch").is_finite()
+    )
     if picked.height == 0:
         raise ValueError("episode_mean_nodes: no finite logged step")
     normal: list[np.ndarray] = []
     tangential: list[np.ndarray] = []
     r: np.ndarray | None = None
     for u, w, b in picked.select("wind", "rotor_speed", "pitch").iter_rows():
-        nodes = rotor.evaluate(wind_speed=float(u), rotor_speed=float(w), pitch_deg=math.degrees(float(b))).nodes
+        nodes = rotor.evaluate(
+            wind_speed=float(u), rotor_speed=float(w), pitch_deg=math.degrees(float(b))
+        ).nodes
         r = nodes["r"].to_numpy()
         normal.append(nodes["np"].to_numpy())
         tangential.append(nodes["tp"].to_numpy())
     assert r is not None
-    return pl.DataFrame({"r": r, "np": np.mean(normal, axis=0), "tp": np.mean(tangential, axis=0),
-                         "samples": np.full(r.size, len(normal))})
+    return pl.DataFrame(
+        {
+            "r": r,
+            "np": np.mean(normal, axis=0),
+            "tp": np.mean(tangential, axis=0),
+            "samples": np.full(r.size, len(normal)),
+        }
+    )
 
 
 def _eval_logs(root: pathlib.Path, controller: str) -> list[pathlib.Path]:
@@ -760,8 +883,14 @@ def _eval_logs(root: pathlib.Path, controller: str) -> list[pathlib.Path]:
 def _with_rates(log: pl.DataFrame) -> pl.DataFrame:
     """Applied pitch and torque rates (after the actuators' limits), from the positions."""
     dt = float(log["time"][1] - log["time"][0]) if log.height > 1 else 1.0
-    first_pitch = pl.col("pitch").first() - pl.col("initial_pitch").first() if "initial_pitch" in log.columns else 0.0
-    first_torque = pl.col("torque").first() - pl.col("initial_torque").first() if "initial_torque" in log.columns else 0.0
+    first_pitch = (
+        pl.col("pitch").first() - pl.col("initial_pitch").first() if "initial_pitch" in log.columns else 0.0
+    )
+    first_torque = (
+        pl.col("torque").first() - pl.col("initial_torque").first()
+        if "initial_torque" in log.columns
+        else 0.0
+    )
     return log.with_columns(
         (pl.col("pitch").diff().fill_null(first_pitch) / dt).alias("pitch_rate"),
         (pl.col("torque").diff().fill_null(first_torque) / dt).alias("torque_rate"),
@@ -791,30 +920,47 @@ def _case_figures(
         if log.height:
             one[_name(c)] = log
     if one:
-        seed_of = {_name(c): str(pl.read_parquet(_eval_logs(root, c)[0])["train_seed"][0]) for c in AGENTS
-                   if _eval_logs(root, c)}
+        seed_of = {
+            _name(c): str(pl.read_parquet(_eval_logs(root, c)[0])["train_seed"][0])
+            for c in AGENTS
+            if _eval_logs(root, c)
+        }
         which = ", ".join(f"{n} training seed {t}" for n, t in seed_of.items())
-        save(plots.time_series(one, rated_rotor_speed_rad_s=k.rated_rotor_speed_rad_s,
-                               trip_rotor_speed_rad_s=k.trip_rotor_speed_rad_s, title=f"{cfg.title}: wind seed {e0}"),
-             "time_series",
-             f"{cfg.title}: every controller on held-out wind {e0} against time ({which}); rated speed "
-             "dotted, "
-             "the over-speed trip dashed")
-        save(plots.state_plane({n: _with_rates(v) for n, v in one.items()}),
-             "state_plane",
-             f"{cfg.title}: trajectories in the state plane on wind {e0}, as lines in time order, every "
-             "50th step "
-             "coloured by the applied pitch and torque rates")
+        save(
+            plots.time_series(
+                one,
+                rated_rotor_speed_rad_s=k.rated_rotor_speed_rad_s,
+                trip_rotor_speed_rad_s=k.trip_rotor_speed_rad_s,
+                title=f"{cfg.title}: wind seed {e0}",
+            ),
+            "time_series",
+            f"{cfg.title}: every controller on held-out wind {e0} against time ({which}); rated speed "
+            "dotted, "
+            "the over-speed trip dashed",
+        )
+        save(
+            plots.state_plane({n: _with_rates(v) for n, v in one.items()}),
+            "state_plane",
+            f"{cfg.title}: trajectories in the state plane on wind {e0}, as lines in time order, every "
+            "50th step "
+            "coloured by the applied pitch and torque rates",
+        )
     learning = frames.get("learning")
     if learning is not None and learning.height:
-        refs = {f"{_name(c)} (held-out mean)": _mean(_of(s, c), "total_reward") for c in ("pi", "baseline")
-                if _of(s, c).height}
-        save(plots.learning_curves(learning, references=refs, labels=LABELS), "learning",
-             f"{cfg.title}: training returns (on training winds) per episode, BO's best so far beside its "
-             "raw "
-             "evaluations and DDPG's returns, mean over training seeds with the min-max band; the PI's and "
-             "the "
-             "baseline's mean returns are on the held-out winds")
+        refs = {
+            f"{_name(c)} (held-out mean)": _mean(_of(s, c), "total_reward")
+            for c in ("pi", "baseline")
+            if _of(s, c).height
+        }
+        save(
+            plots.learning_curves(learning, references=refs, labels=LABELS),
+            "learning",
+            f"{cfg.title}: training returns (on training winds) per episode, BO's best so far beside its "
+            "raw "
+            "evaluations and DDPG's returns, mean over training seeds with the min-max band; the PI's and "
+            "the "
+            "baseline's mean returns are on the held-out winds",
+        )
     if k.aero == "bem":
         from turbo.bem import Rotor
 
@@ -823,23 +969,34 @@ def _case_figures(
         for c in ("no control", "pi", "bo", "ddpg"):
             paths = _eval_logs(root, c)
             if paths:
-                nodes[_name(c)] = episode_mean_nodes(rotor, pl.concat([pl.read_parquet(p) for p in paths],
-                                                                      how="diagonal_relaxed"))
+                nodes[_name(c)] = episode_mean_nodes(
+                    rotor, pl.concat([pl.read_parquet(p) for p in paths], how="diagonal_relaxed")
+                )
         if nodes:
-            save(plots.loads_per_node(nodes, style="bar", title="Episode-mean loads per unit length at each node"),
-                 "loads",
-                 f"{cfg.title}: episode-mean loads per unit length along the blade (BEM at every 20th step "
-                 "of every "
-                 "evaluation episode, all training seeds)")
+            save(
+                plots.loads_per_node(
+                    nodes, style="bar", title="Episode-mean loads per unit length at each node"
+                ),
+                "loads",
+                f"{cfg.title}: episode-mean loads per unit length along the blade (BEM at every 20th step "
+                "of every "
+                "evaluation episode, all training seeds)",
+            )
     pareto = frames.get("pareto")
     if pareto is not None and pareto.height:
-        refs3 = [(_name(c), _mean(_of(s, c), "mean_abs_fx"), _mean(_of(s, c), "mean_power")) for c in ("pi", "baseline")
-                 if _of(s, c).height]
-        save(plots.pareto_front(pareto, references=[*refs3, *SEED_B_POINTS]), "pareto",
-             f"{cfg.title}: BO's mean power against mean rotor thrust over a sweep of r2's load weight "
-             "(means over "
-             "training seeds with std bars, per-seed dots), with the PI, the baseline and the seed's own "
-             "points")
+        refs3 = [
+            (_name(c), _mean(_of(s, c), "mean_abs_fx"), _mean(_of(s, c), "mean_power"))
+            for c in ("pi", "baseline")
+            if _of(s, c).height
+        ]
+        save(
+            plots.pareto_front(pareto, references=[*refs3, *SEED_B_POINTS]),
+            "pareto",
+            f"{cfg.title}: BO's mean power against mean rotor thrust over a sweep of r2's load weight "
+            "(means over "
+            "training seeds with std bars, per-seed dots), with the PI, the baseline and the seed's own "
+            "points",
+        )
     return made
 
 
@@ -872,8 +1029,11 @@ def write_report(
     table_dir.mkdir(parents=True, exist_ok=True)
     consts = dict(constants) if constants is not None else {c.name: case_constants(c) for c in cfgs}
     body: list[str] = ["# turbo: reproduction of Schena et al. (ECCOMAS 2022)", ""]
-    mode = "quick mode (`--quick`: intervals over fewer than 3 seeds are not meaningful and not shown)" if quick \
+    mode = (
+        "quick mode (`--quick`: intervals over fewer than 3 seeds are not meaningful and not shown)"
+        if quick
         else "full settings"
+    )
     body.append(f"Run with {mode}" + (f", in {elapsed_s / 60:.1f} min." if elapsed_s is not None else "."))
     body.append("")
     made: list[tuple[str, str]] = []
@@ -884,10 +1044,18 @@ def write_report(
         fig_dir = out / "figures"
         rotor = Rotor.nrel5mw()
         surface = rotor.surface(np.arange(2.0, 14.0 + 1e-9, 0.25), np.arange(-2.0, 26.0 + 1e-9, 0.5))
-        made.append(("Power curve of the NREL 5-MW (steady state), the investigated 10.5 m/s marked",
-                     str(plots.save(plots.power_curve(rotor), fig_dir / "power_curve.png").relative_to(out))))
-        made.append(("Cp(λ, β) of the rotor, from turbo's BEM",
-                     str(plots.save(plots.cp_contour(surface), fig_dir / "cp_contour.png").relative_to(out))))
+        made.append(
+            (
+                "Power curve of the NREL 5-MW (steady state), the investigated 10.5 m/s marked",
+                str(plots.save(plots.power_curve(rotor), fig_dir / "power_curve.png").relative_to(out)),
+            )
+        )
+        made.append(
+            (
+                "Cp(λ, β) of the rotor, from turbo's BEM",
+                str(plots.save(plots.cp_contour(surface), fig_dir / "cp_contour.png").relative_to(out)),
+            )
+        )
     for cfg in cfgs:
         frames = results[cfg.name]
         k = consts[cfg.name]

@@ -167,7 +167,10 @@ def _training_tasks(p: _Plan) -> tuple[list[Task], list[Task]]:
         for t in cfg.train_seeds
     ]
     bo = [_bo_task(env, cfg, t, root / "bo" / f"seed_{t}") for t in cfg.train_seeds]
-    bo += [_bo_task({**env, "weight_loads": w}, cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}") for w, t in p.sweep]
+    bo += [
+        _bo_task({**env, "weight_loads": w}, cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}")
+        for w, t in p.sweep
+    ]
     return ddpg, bo
 
 
@@ -208,17 +211,37 @@ def _eval_tasks(p: _Plan) -> list[Task]:
     target = "turbo.experiments.reproduce:evaluate_task"
 
     def job(controller: str, path: pathlib.Path, **kw: Any) -> Task:
-        return Task(target, {"env": env, "controller": controller, "seeds": seeds, "out_path": str(path), **kw})
+        return Task(
+            target, {"env": env, "controller": controller, "seeds": seeds, "out_path": str(path), **kw}
+        )
 
     jobs = [job(c, ev / f"{_slug(c)}.parquet") for c in ("no control", "baseline", "pi")]
     for t in cfg.train_seeds:
-        jobs.append(job("bo", ev / f"bo_{t}.parquet", train_seed=t, gains=bo_gains(root / "bo" / f"seed_{t}")))
-        jobs.append(job("ddpg", ev / f"ddpg_{t}.parquet", train_seed=t,
-                        checkpoint=str(root / "ddpg" / f"seed_{t}" / "checkpoint.pt")))
+        jobs.append(
+            job("bo", ev / f"bo_{t}.parquet", train_seed=t, gains=bo_gains(root / "bo" / f"seed_{t}"))
+        )
+        jobs.append(
+            job(
+                "ddpg",
+                ev / f"ddpg_{t}.parquet",
+                train_seed=t,
+                checkpoint=str(root / "ddpg" / f"seed_{t}" / "checkpoint.pt"),
+            )
+        )
     for w, t in p.sweep:
-        jobs.append(Task(target, {"env": {**env, "weight_loads": w}, "controller": "bo", "seeds": seeds,
-                                  "train_seed": t, "gains": bo_gains(root / "sweep" / f"w_{w:g}" / f"seed_{t}"),
-                                  "out_path": str(ev / "sweep" / f"bo_w{w:g}_{t}.parquet")}))
+        jobs.append(
+            Task(
+                target,
+                {
+                    "env": {**env, "weight_loads": w},
+                    "controller": "bo",
+                    "seeds": seeds,
+                    "train_seed": t,
+                    "gains": bo_gains(root / "sweep" / f"w_{w:g}" / f"seed_{t}"),
+                    "out_path": str(ev / "sweep" / f"bo_w{w:g}_{t}.parquet"),
+                },
+            )
+        )
     return jobs
 
 
@@ -258,8 +281,14 @@ def run_experiments(
     plans = [_prepare(c, out) for c in cfgs]
 
     def run(tasks: list[Task], description: str) -> list[Any]:
-        return run_tasks(tasks, backend=backend, max_workers=max_workers, ray_address=ray_address,
-                         progress=progress, description=description)
+        return run_tasks(
+            tasks,
+            backend=backend,
+            max_workers=max_workers,
+            ray_address=ray_address,
+            progress=progress,
+            description=description,
+        )
 
     split = [_training_tasks(p) for p in plans]
     ddpg_tasks = [t for d, _ in split for t in d]

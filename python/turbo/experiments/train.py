@@ -84,7 +84,9 @@ def train_bo(
         summaries, _ = rollout(spec, "linear", [training_wind(train_seed, e)], w=[float(v) for v in w])
         return -float(summaries["total_reward"].to_numpy()[0])
 
-    config = BOConfig(bounds=((-bound, bound),) * 4, kappa=kappa, n_initial=n_initial, noise=noise, seed=train_seed)
+    config = BOConfig(
+        bounds=((-bound, bound),) * 4, kappa=kappa, n_initial=n_initial, noise=noise, seed=train_seed
+    )
     opt = minimize(objective, config, n_evals=episodes, state_path=out_dir / "bo.json", indexed=True)
     ys = -np.asarray(opt.ys)
     xs = np.asarray(opt.xs)
