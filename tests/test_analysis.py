@@ -345,7 +345,7 @@ def _summaries() -> pl.DataFrame:
         time_above_rated_s=pl.Series([5.0, 7.0, 9.0, 11.0, 20.0, 22.0, 40.0, 60.0, 0.0, 2.0]),
         time_above_1p1_rated_s=pl.Series([0.0, 0.0, 0.0, 0.5, 1.0, 3.0, 10.0, 30.0, 0.0, 0.0]),
         max_rotor_speed=pl.Series([1.30, 1.32, 1.31, 1.33, 1.40, 1.44, 1.48, 1.52, 1.28, 1.29]),
-        min_rotor_speed=pl.Series([1.10, 1.12, 1.11, 1.13, 1.10, 1.14, 1.00, 0.80, 1.08, 1.09]),
+        min_rotor_speed=pl.Series([1.10, 1.12, 1.11, 1.13, 1.10, 1.14, 1.00, 0.50, 1.08, 1.09]),
         tripped=pl.Series([False] * 7 + [True, False, False]),
         overpower_steps=pl.lit(0),
         pitch_saturated_steps=pl.lit(5),
@@ -607,7 +607,7 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
     assert bo["time_above_1p1_rated_s"] == pytest.approx(4.5 / 6)
     assert bo["n_train_seeds"] == 3 and pi["n_train_seeds"] == 1 and bo["n_episodes"] == 6
     # BO peaks above the baseline's 1.35; PI stays inside; DDPG tripped once and stalled once
-    # (min 0.80 < 0.7 x 1.2671 = 0.887).
+    # (min 0.50 < 0.5 x 1.2671 = 0.634).
     assert (bo["within_envelope"], pi["within_envelope"], base["within_envelope"]) == (False, True, True)
     assert (ddpg["trips"], ddpg["stalls"], bo["trips"], bo["stalls"]) == (1, 1, 0, 0)
     assert ddpg["max_over_rated"] == pytest.approx(1.52 / RATED)

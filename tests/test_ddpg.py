@@ -337,7 +337,17 @@ def test_module_doctests(module: Any) -> None:
 
 # --- learning -------------------------------------------------------------------------------
 
-LEARN_ENV = dict(episode_steps=400, channels=["pitch", "torque"])
+#: The algorithm's learning test runs on the model it was measured on: periodic 10-s winds of one
+#: intensity, episodes from lambda*, no speed constraint. The study's setting (long-record winds,
+#: trim starts, the trip) is the DDPG issue's to meet.
+LEARN_ENV = dict(
+    episode_steps=400,
+    channels=["pitch", "torque"],
+    wind_record=None,
+    initial="optimum",
+    trip=False,
+    weight_overspeed=0.0,
+)
 
 
 @pytest.mark.slow

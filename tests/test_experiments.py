@@ -220,7 +220,7 @@ def test_cli_exit_codes(tmp_path: pathlib.Path) -> None:
     clash = tmp_path / "clash.toml"
     clash.write_text(tiny(tmp_path, "A").read_text().replace("evaluate = [500]", "evaluate = [100001]", 1))
     r = runner.invoke(main, ["reproduce", "--config", str(clash), "--out", str(tmp_path / "c")])
-    assert r.exit_code == 2 and "DDPG training winds" in r.output
+    assert r.exit_code == 2 and "are training winds of seed 0" in r.output
     with pytest.raises(ConfigError, match="unknown controller"):
         evaluate_task({"case": "A", "episode_steps": 10}, "mpc", [1], str(tmp_path / "x.parquet"))
     assert runner.invoke(main, ["report", "--out", str(tmp_path / "nothing")]).exit_code == 2

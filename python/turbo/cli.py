@@ -11,6 +11,7 @@ import time
 
 import click
 import numpy as np
+import polars as pl
 
 from turbo import __version__
 from turbo.bem import Rotor
@@ -281,19 +282,9 @@ def evaluate(
     except TurboError as e:
         _fail_on_input(e)
     loads = ["mean_abs_fx"] if case == "B" else []
-    click.echo(
-        summary.select(
-            "eval_seed",
-            "total_reward",
-            "mean_power",
-            "mean_tsr",
-            "capture_fraction",
-            *loads,
-            "max_rotor_speed",
-            "time_above_rated_s",
-            "tripped",
-        )
-    )
+    cols = ["eval_seed", "total_reward", "mean_power", "mean_tsr", "capture_fraction", *loads]
+    with pl.Config(tbl_cols=-1, tbl_width_chars=200):
+        click.echo(summary.select(*cols, "max_rotor_speed", "time_above_rated_s", "tripped"))
     click.echo(f"wrote {path}")
 
 

@@ -361,7 +361,7 @@ def speed_table(
     >>> import polars as pl
     >>> s = pl.DataFrame({"controller": ["baseline", "bo", "bo"], "train_seed": [None, 0, 1],
     ...     "time_above_rated_s": [2.0, 9.0, 1.0], "time_above_1p1_rated_s": [0.0, 3.0, 0.0],
-    ...     "max_rotor_speed": [1.35, 1.45, 1.30], "min_rotor_speed": [1.1, 0.8, 1.0],
+    ...     "max_rotor_speed": [1.35, 1.45, 1.30], "min_rotor_speed": [1.1, 0.5, 1.0],
     ...     "tripped": [False, False, False]})
     >>> speed_table(s, rated_rotor_speed_rad_s=1.267).select("controller", "stalls", "within_envelope").rows()
     [('baseline', 0, True), ('bo', 1, False)]

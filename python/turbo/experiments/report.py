@@ -280,13 +280,17 @@ def _bound(s: pl.DataFrame, k: CaseConstants) -> str:
     return text
 
 
+def _max(df: pl.DataFrame, col: str) -> float:
+    return float(np.max(df[col].to_numpy()))
+
+
 def _envelope(speeds: pl.DataFrame, k: CaseConstants) -> str:
     base = _of(speeds, "baseline")
     if base.height == 0:
         return (
             "- **Speed envelope.** This run has no NREL baseline, so no gain over the PI is checked like for "
-            f"like; the highest ω of any controller is {float(speeds['max_rotor_speed'].max()):.3f} rad/s."
-        )  # type: ignore[arg-type]
+            f"like; the highest ω of any controller is {_max(speeds, 'max_rotor_speed'):.3f} rad/s."
+        )
     b = base.row(0, named=True)
     inside = [
         _name(r["controller"])
