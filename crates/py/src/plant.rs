@@ -491,6 +491,12 @@ impl EnvSpec {
     fn rated_power(&self) -> f64 {
         self.inner.plant.params.rated_power_w
     }
+    /// The optimal-torque gain `K = rho pi R^5 Cp_max / (2 lambda*^3 N^3)` on the generator side,
+    /// N m / (rad/s)^2, from the rotor's own optimum: the seed's PI's torque law.
+    #[getter]
+    fn region2_k(&self) -> f64 {
+        self.inner.region2_k
+    }
     #[getter]
     fn obs_dim(&self) -> usize {
         self.inner.obs_dim()

@@ -83,6 +83,8 @@ class CaseConstants:
         rated_power_w: rated electrical power, W.
         generator_efficiency: η (electrical power = η x mechanical power).
         aero: ``"surface"`` (Cp/Ct tables: no blade loads) or ``"bem"``.
+        pi_torque_gain: the seed's PI's region-2 torque gain from λ* and Cp_max, N m/(rad/s)² on the
+            generator side (None: not stated).
     """
 
     tsr_opt: float
@@ -94,6 +96,7 @@ class CaseConstants:
     rated_power_w: float
     generator_efficiency: float
     aero: str
+    pi_torque_gain: float | None = None
 
 
 def case_constants(cfg: ExperimentConfig) -> CaseConstants:
@@ -112,6 +115,7 @@ def case_constants(cfg: ExperimentConfig) -> CaseConstants:
         rated_power_w=float(spec.rated_power),
         generator_efficiency=float(spec.generator_efficiency),
         aero=str(spec.aero),
+        pi_torque_gain=float(spec.region2_k),
     )
 
 
@@ -689,7 +693,14 @@ def _setup(cfg: ExperimentConfig, k: CaseConstants) -> list[str]:
         "bound and the rewards.",
         f"- λ* = {k.tsr_opt:.2f} and Cp_max = {k.cp_max:.3f} are the rotor's own optimum (from the plant), "
         "against "
-        f"{seed_note} and 0.482; the same λ* is in the reward r1 and the tables.",
+        f"{seed_note} and 0.482; the same λ* is in the reward r1 and the tables"
+        + (
+            f", and in the seed's PI's region-2 torque law, K = ρπR⁵Cp_max/(2λ*³N³) = {k.pi_torque_gain:.3f} "
+            "N m/(rad/s)² (generator side; DISCON's 2.332 is tuned for λ = 7.55, Cp = 0.482, and stays the "
+            "NREL baseline's)."
+            if k.pi_torque_gain is not None
+            else "."
+        ),
         f"- Rated rotor speed {k.rated_rotor_speed_rad_s:.3f} rad/s, over-speed trip at "
         f"{k.trip_rotor_speed_rad_s:.3f} "
         f"rad/s, rated power {k.rated_power_w / 1e6:.2f} MW; aerodynamics: {k.aero}"
