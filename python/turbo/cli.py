@@ -204,6 +204,7 @@ def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathl
                 kappa=cfg.bo.kappa,
                 n_initial=cfg.bo.n_initial,
                 noise=cfg.bo.noise,
+                warp=cfg.bo.warp,
                 out_dir=folder,
             )
         else:

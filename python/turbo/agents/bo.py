@@ -53,6 +53,10 @@ class BOConfig:
     noise: float = 1e-6
     n_restarts: int = 16
     seed: int = 0
+    #: With a scale ``s``, the GP models ``asinh(y / s)`` instead of ``y``: values within a few
+    #: ``s`` of 0 keep their scale, rare large ones (an episode ended by a trip) are compressed
+    #: and no longer flatten the rest of the surrogate. ``None``: the GP models ``y``.
+    warp: float | None = None
 
     def __post_init__(self) -> None:
         if not self.bounds:
@@ -64,6 +68,8 @@ class BOConfig:
             raise InputError("n_initial and n_restarts must be >= 1")
         if not (self.kappa >= 0 and self.length_scale > 0 and self.noise >= 0):
             raise InputError("kappa and noise must be >= 0, length_scale > 0")
+        if self.warp is not None and not (math.isfinite(self.warp) and self.warp > 0):
+            raise InputError(f"warp must be a finite scale > 0 or None, got {self.warp}")
 
 
 class GPLCB:
@@ -102,8 +108,12 @@ class GPLCB:
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            gp.fit(self._to_unit(np.array(self.xs)), np.array(self.ys))
+            gp.fit(self._to_unit(np.array(self.xs)), self._warped(np.array(self.ys)))
         return gp
+
+    def _warped(self, y: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        w = self.config.warp
+        return y if w is None else np.asarray(np.arcsinh(y / w), dtype=np.float64)
 
     def suggest(self) -> npt.NDArray[np.float64]:
         """The next input: the initial design first, then the minimiser of the LCB."""
@@ -151,7 +161,8 @@ class GPLCB:
             raise InputError("recommend: no observations yet")
         mu = self._gp().predict(self._to_unit(np.array(self.xs)))
         i = int(np.argmin(mu))
-        return self.xs[i].copy(), float(mu[i])
+        w = self.config.warp
+        return self.xs[i].copy(), float(mu[i] if w is None else w * np.sinh(mu[i]))
 
     @property
     def best_y(self) -> float:

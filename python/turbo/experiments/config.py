@@ -47,6 +47,7 @@ class BOSettings:
     kappa: float = 2.0
     n_initial: int = 8
     noise: float = 0.1
+    warp: float | None = None
 
 
 @dataclass(frozen=True)

@@ -109,6 +109,7 @@ def _bo_task(env: Mapping[str, Any], cfg: ExperimentConfig, seed: int, out: path
             "kappa": cfg.bo.kappa,
             "n_initial": cfg.bo.n_initial,
             "noise": cfg.bo.noise,
+            "warp": cfg.bo.warp,
             "out_dir": out,
         },
         label=f"BO seed {seed}",

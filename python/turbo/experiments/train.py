@@ -68,6 +68,7 @@ def train_bo(
     n_initial: int,
     out_dir: pathlib.Path,
     noise: float = 0.1,
+    warp: float | None = None,
 ) -> pl.DataFrame:
     """GP-LCB over the linear law's gains, episode ``e`` on wind ``training_wind(train_seed, e)``;
     resumes from ``out_dir``. The law kept is the evaluated one with the best GP posterior mean
@@ -85,7 +86,12 @@ def train_bo(
         return -float(summaries["total_reward"].to_numpy()[0])
 
     config = BOConfig(
-        bounds=((-bound, bound),) * 4, kappa=kappa, n_initial=n_initial, noise=noise, seed=train_seed
+        bounds=((-bound, bound),) * 4,
+        kappa=kappa,
+        n_initial=n_initial,
+        noise=noise,
+        warp=warp,
+        seed=train_seed,
     )
     opt = minimize(objective, config, n_evals=episodes, state_path=out_dir / "bo.json", indexed=True)
     ys = -np.asarray(opt.ys)
