@@ -81,3 +81,20 @@ def test_learns_a_linear_law_on_case_a_that_beats_zero_and_the_pi() -> None:
     assert (
         episode_reward(spec, opt.best_x, [100, 101]) > episode_reward(spec, np.zeros(4), [100, 101]) + 300.0
     )
+
+
+def test_an_output_warp_keeps_rare_large_losses_from_flattening_the_surrogate() -> None:
+    # A bowl at x = 0.3, with a cliff (a 'trip') beyond x = 0.8 that costs 50 times the bowl's range.
+    def f(x: np.ndarray) -> float:
+        return float(2.0 + (x[0] - 0.3) ** 2 + (50.0 if x[0] > 0.8 else 0.0))
+
+    for warp in (None, 0.5):
+        opt = minimize(
+            f, BOConfig(bounds=((0.0, 1.0),), n_initial=4, noise=1e-6, warp=warp, seed=1), n_evals=15
+        )
+        x, mean = opt.recommend()
+        # The recommendation and its predicted value are in the objective's own units (the warped
+        # value of 2.0 would be asinh(4) = 2.09).
+        assert 0.0 <= x[0] <= 0.8 and abs(mean - f(x)) < 0.05, (warp, x, mean)
+    with pytest.raises(InputError, match="warp"):
+        BOConfig(warp=0.0)
