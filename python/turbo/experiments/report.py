@@ -580,7 +580,9 @@ def _seed_claims(case: str, s: pl.DataFrame, speeds: pl.DataFrame) -> str | None
         sp = (by[method]["power_mw"] - by["PI"]["power_mw"]) / by["PI"]["power_mw"] * 100
         if case == "A":
             if dp > 0 and within.get(c):
-                verdict = "holds like for like"
+                verdict = "holds like for like" + (
+                    "" if dp >= sp else f" in sign, at {dp / sp:.0%} of the seed's size"
+                )
             elif dp > 0:
                 verdict = (
                     "holds only outside the baseline's speed envelope (†)"
