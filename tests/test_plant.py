@@ -188,6 +188,11 @@ def test_bad_input(spec: EnvSpec, tmp_path: pathlib.Path) -> None:
         EnvSpec(weight_overspeed=-1.0)
     with pytest.raises(errors.OutOfRangeError, match="trip speed"):
         EnvSpec(trip_speed=1.0)
+    # A record too long to allocate is refused before anything is allocated.
+    with pytest.raises(errors.OutOfRangeError, match="wind record duration / dt"):
+        EnvSpec(wind_record=1e12)
+    with pytest.raises(errors.OutOfRangeError, match="wind record duration"):
+        EnvSpec(wind_record=50.0)
     with pytest.raises(errors.ConfigError, match="'linear' needs w"):
         rollout(spec, "linear", seeds=[0])
     bad = tmp_path / "w.csv"
