@@ -370,14 +370,6 @@ pub(crate) struct EpisodeStart {
     pub wind_raw: f64,
 }
 
-/// The seed of episode `index` (0-based) of the sequence that an environment seeded with
-/// `env_seed` plays: what `Env::new(cfg, env_seed)` followed by `index` resets would draw.
-pub fn episode_seed(env_seed: u64, index: u64) -> u64 {
-    let mut seeds = ChaCha8Rng::seed_from_u64(env_seed);
-    seeds.set_word_pos(2 * u128::from(index));
-    seeds.next_u64()
-}
-
 /// Draws the next episode from `seeds`: writes its true wind record into `wind`
 /// ([`EnvConfig::record_samples`] samples) and the filter's steady state into `filter`.
 pub(crate) fn episode_start(
@@ -534,9 +526,11 @@ impl Env {
         Ok(())
     }
 
-    /// Starts episode `index` of the sequence of `env_seed` (see [`episode_seed`]).
+    /// Starts episode `index` (0-based) of the sequence that `Env::new(cfg, env_seed)` plays:
+    /// what `index` resets after it would start, without synthesising the ones skipped.
     pub fn reset_at(&mut self, env_seed: u64, index: u64) -> Result<()> {
         self.seeds = ChaCha8Rng::seed_from_u64(env_seed);
+        // Each episode draws one u64 (two words) from the sequence.
         self.seeds.set_word_pos(2 * u128::from(index));
         self.reset(None)
     }

@@ -952,15 +952,13 @@ def _case_figures(
             ),
             "time_series",
             f"{cfg.title}: every controller on held-out wind {e0} against time ({which}); rated speed "
-            "dotted, "
-            "the over-speed trip dashed",
+            "dotted, the over-speed trip dashed",
         )
         save(
             plots.state_plane({n: _with_rates(v) for n, v in one.items()}),
             "state_plane",
             f"{cfg.title}: trajectories in the state plane on wind {e0}, as lines in time order, every "
-            "50th step "
-            "coloured by the applied pitch and torque rates",
+            "50th step coloured by the applied pitch and torque rates",
         )
     learning = frames.get("learning")
     if learning is not None and learning.height:
@@ -973,10 +971,8 @@ def _case_figures(
             plots.learning_curves(learning, references=refs, labels=LABELS),
             "learning",
             f"{cfg.title}: training returns (on training winds) per episode, BO's best so far beside its "
-            "raw "
-            "evaluations and DDPG's returns, mean over training seeds with the min-max band; the PI's and "
-            "the "
-            "baseline's mean returns are on the held-out winds",
+            "raw evaluations and DDPG's returns, mean over training seeds with the min-max band; the PI's "
+            "and the baseline's mean returns are on the held-out winds",
         )
     if k.aero == "bem":
         from turbo.bem import Rotor
@@ -996,8 +992,7 @@ def _case_figures(
                 ),
                 "loads",
                 f"{cfg.title}: episode-mean loads per unit length along the blade (BEM at every 20th step "
-                "of every "
-                "evaluation episode, all training seeds)",
+                "of every evaluation episode, all training seeds)",
             )
     pareto = frames.get("pareto")
     if pareto is not None and pareto.height:
