@@ -15,9 +15,10 @@ use rayon::iter::Either;
 use rayon::prelude::*;
 
 use crate::aero::{AeroLoads, AeroScratch};
+use crate::controller::{Controller, SeedPi};
 use crate::env::{
-    episode_start, noisy, thrust_rate, write_obs, EnvConfig, Outcome, INFO_CHANNELS,
-    MAX_BATCH_WIND_SAMPLES,
+    action_rates, episode_start, noisy, pi_measurement, thrust_rate, write_obs, EnvConfig, Outcome,
+    INFO_CHANNELS, MAX_BATCH_WIND_SAMPLES,
 };
 use crate::error::{PlantError, Result};
 use crate::plant::{wrap_azimuth, Integrator, PlantState, StepInfo};
@@ -104,6 +105,10 @@ struct Block {
     last_thrust_n: Vec<f64>,
     noise: Vec<ChaCha8Rng>,
     seeds: Vec<ChaCha8Rng>,
+    /// Each lane's PI, for [`ActionForm::PiResidual`](crate::env::ActionForm::PiResidual).
+    pi: Vec<SeedPi>,
+    /// Reward summed over the plant steps of the current env step.
+    reward_sum: Vec<f64>,
     step_index: Vec<usize>,
     needs_reset: Vec<bool>,
     wind_raw: Vec<f64>,
@@ -132,6 +137,8 @@ impl Block {
             last_thrust_n: vec![f64::NAN; len],
             noise: vec![ChaCha8Rng::seed_from_u64(0); len],
             seeds: vec![ChaCha8Rng::seed_from_u64(0); len],
+            pi: vec![SeedPi::for_config(cfg); len],
+            reward_sum: z.clone(),
             step_index: vec![0; len],
             needs_reset: vec![false; len],
             wind_raw: z.clone(),
@@ -169,6 +176,7 @@ impl Block {
         self.wind_filtered[i] = start.wind_raw;
         self.step_index[i] = 0;
         self.needs_reset[i] = false;
+        self.pi[i].reset(&pi_measurement(cfg, start.state.measured(), start.wind_raw));
         Ok(())
     }
 
@@ -232,6 +240,82 @@ impl Block {
         Ok(plant.step_info(&act, loads, &inc))
     }
 
+    /// Pass 1 of a plant step: the actions and the plant, for the `active` lanes.
+    fn plant_pass(
+        &mut self,
+        cfg: &EnvConfig,
+        actions: &[f64],
+        active: &[bool; LANES],
+    ) -> Result<()> {
+        for i in 0..self.len {
+            if !active[i] {
+                continue;
+            }
+            let (a0, a1) = (actions[2 * i], actions[2 * i + 1]);
+            let invalid_action = a0.is_nan() || a1.is_nan();
+            let clean = |v: f64| if v.is_nan() { 0.0 } else { v };
+            let x = [
+                self.rotor_speed_rad_s[i],
+                self.pitch_rad[i],
+                self.torque_nm[i],
+            ];
+            let m = pi_measurement(cfg, x, self.wind_filtered[i]);
+            let rates = action_rates(cfg, &mut self.pi[i], [clean(a0), clean(a1)], &m);
+            let info = self.plant_step(cfg, i, rates)?;
+            self.step_index[i] += 1;
+            self.outcome[i] = Outcome {
+                info,
+                invalid_action,
+                ..Outcome::default()
+            };
+        }
+        Ok(())
+    }
+
+    /// Pass 2 of a plant step: the measured and filtered wind, rewards and episode ends of the
+    /// `active` lanes; a lane whose episode ends leaves `active`.
+    fn measure_pass(&mut self, cfg: &EnvConfig, ctx: &RewardContext, active: &mut [bool; LANES]) {
+        let ns = cfg.filter.sections().len();
+        let r = cfg.plant.aero.radius_m();
+        for i in 0..self.len {
+            if !active[i] {
+                continue;
+            }
+            let o = &mut self.outcome[i];
+            let u = self.wind[self.step_index[i] * self.len + i];
+            self.wind_raw[i] = noisy(&mut self.noise[i], u, cfg.noise_sigma_m_s);
+            self.wind_filtered[i] = cfg
+                .filter
+                .step_delays(&mut self.filter[i * ns..(i + 1) * ns], self.wind_raw[i]);
+            let tsr = self.rotor_speed_rad_s[i] * (r / u.max(0.1));
+            let thrust = o.info.loads.thrust_n;
+            o.thrust_rate_n_s = thrust_rate(self.last_thrust_n[i], thrust, cfg.plant.dt_s);
+            self.last_thrust_n[i] = thrust;
+            (o.reward, o.terminated, o.truncated) = cfg.end_step(
+                ctx,
+                &o.info,
+                &RewardInput {
+                    tsr,
+                    rotor_speed_rad_s: self.rotor_speed_rad_s[i],
+                    electrical_power_w: o.info.electrical_power_w,
+                    observed_wind_m_s: self.wind_filtered[i],
+                    thrust_n: thrust,
+                    thrust_rate_n_s: o.thrust_rate_n_s,
+                    blade_force_n: o.info.loads.blade_force_n,
+                },
+                self.step_index[i],
+            );
+            o.tsr = tsr;
+            o.wind_m_s = u;
+            o.wind_filtered_m_s = self.wind_filtered[i];
+            self.reward_sum[i] += o.reward;
+            if o.terminated || o.truncated {
+                self.needs_reset[i] = true;
+                active[i] = false;
+            }
+        }
+    }
+
     /// One step of every lane; `actions` is `len * 2`, the outputs are this block's rows. With
     /// `info_rows` false, the info goes to `info_by_channel` and `out.info` is not touched.
     fn step(
@@ -242,11 +326,11 @@ impl Block {
         out: BatchOutputs<'_>,
         info_rows: bool,
     ) -> Result<()> {
-        let p = &cfg.plant.params;
         let d = cfg.obs_dim();
-        let ns = cfg.filter.sections().len();
-        // Pass 1: autoresets, actions and the plant.
+        // Autoresets; the other lanes step `action_repeat` plant steps or to their episode's end.
+        let mut active = [false; LANES];
         for i in 0..self.len {
+            self.reward_sum[i] = 0.0;
             if self.needs_reset[i] {
                 self.reset_lane(cfg, i, None)?;
                 self.outcome[i] = Outcome {
@@ -255,59 +339,21 @@ impl Block {
                     wind_filtered_m_s: self.wind_filtered[i],
                     ..Outcome::default()
                 };
-                continue;
+            } else {
+                active[i] = true;
             }
-            let (a0, a1) = (actions[2 * i], actions[2 * i + 1]);
-            let invalid_action = a0.is_nan() || a1.is_nan();
-            let clean = |v: f64| if v.is_nan() { 0.0 } else { v };
-            let rates = [
-                clean(a0) * p.max_pitch_rate_rad_s,
-                clean(a1) * p.max_generator_torque_rate_nm_s,
-            ];
-            let info = self.plant_step(cfg, i, rates)?;
-            self.step_index[i] += 1;
-            self.outcome[i] = Outcome {
-                info,
-                invalid_action,
-                ..Outcome::default()
-            };
         }
-        // Pass 2: the measured and filtered wind, rewards, episode ends and outputs.
-        let r = cfg.plant.aero.radius_m();
+        for _ in 0..cfg.action_repeat {
+            if !active[..self.len].iter().any(|&a| a) {
+                break;
+            }
+            self.plant_pass(cfg, actions, &active)?;
+            self.measure_pass(cfg, ctx, &mut active);
+        }
         let m = INFO_CHANNELS.len();
         for i in 0..self.len {
-            let o = &mut self.outcome[i];
-            if !o.reset {
-                let u = self.wind[self.step_index[i] * self.len + i];
-                self.wind_raw[i] = noisy(&mut self.noise[i], u, cfg.noise_sigma_m_s);
-                self.wind_filtered[i] = cfg
-                    .filter
-                    .step_delays(&mut self.filter[i * ns..(i + 1) * ns], self.wind_raw[i]);
-                let tsr = self.rotor_speed_rad_s[i] * (r / u.max(0.1));
-                let thrust = o.info.loads.thrust_n;
-                o.thrust_rate_n_s = thrust_rate(self.last_thrust_n[i], thrust, cfg.plant.dt_s);
-                self.last_thrust_n[i] = thrust;
-                (o.reward, o.terminated, o.truncated) = cfg.end_step(
-                    ctx,
-                    &o.info,
-                    &RewardInput {
-                        tsr,
-                        rotor_speed_rad_s: self.rotor_speed_rad_s[i],
-                        electrical_power_w: o.info.electrical_power_w,
-                        observed_wind_m_s: self.wind_filtered[i],
-                        thrust_n: thrust,
-                        thrust_rate_n_s: o.thrust_rate_n_s,
-                        blade_force_n: o.info.loads.blade_force_n,
-                    },
-                    self.step_index[i],
-                );
-                o.tsr = tsr;
-                o.wind_m_s = u;
-                o.wind_filtered_m_s = self.wind_filtered[i];
-                self.needs_reset[i] = o.terminated || o.truncated;
-            }
             let o = self.outcome[i];
-            out.rewards[i] = o.reward;
+            out.rewards[i] = self.reward_sum[i];
             out.terminated[i] = o.terminated;
             out.truncated[i] = o.truncated;
             if info_rows {

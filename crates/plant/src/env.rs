@@ -3,8 +3,12 @@
 //!
 //! - Observation: `[u_filtered, omega]`, then the optional channels in the order pitch (rad),
 //!   generator torque (N m), raw measured wind (m/s), tip-speed ratio (on the filtered wind).
-//! - Action: `[pitch rate, torque rate]` in [-1, 1], scaled by the rate limits. Values outside
-//!   are clipped; NaN counts as 0 and raises the `invalid_action` flag. Neither reaches the state.
+//! - Action ([`ActionForm`]): `[pitch rate, torque rate]` in [-1, 1], scaled by the rate limits
+//!   (the seed's; values outside are clipped), or offsets to the seed's PI setpoints. NaN counts
+//!   as 0 and raises the `invalid_action` flag; it never reaches the state.
+//! - One step of the env is `action_repeat` plant steps with the action held (a decision
+//!   interval of `action_repeat * dt`): the reward is their sum, the observation and info are
+//!   the last one's, and an episode that ends within the interval ends the step there.
 //! - Episodes end by truncation after `episode_steps`, or by termination on over-speed or
 //!   over-power where enabled. The batch resets finished sub-envs on their next step
 //!   (Gymnasium's NEXT_STEP autoreset: that step ignores the action and returns the first
@@ -16,7 +20,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::controller::Baseline;
+use crate::controller::{Baseline, Controller, Measurement, SeedPi};
 use crate::error::{finite, PlantError, Result};
 use crate::filter::Sos;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
@@ -42,6 +46,46 @@ pub enum InitialState {
     /// The rotor at `tsr_opt` in the first wind sample, pitch `initial_pitch_rad`, torque
     /// `region2_k (N omega)^2` (the behaviour before trim starts; it may start above rated).
     Optimum,
+}
+
+/// What an env's action means.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum ActionForm {
+    /// `[pitch rate, torque rate]` as fractions of the rate limits (the seed's form).
+    #[default]
+    Rate,
+    /// A residual around the seed's PI, run inside the env at every plant step: setpoints
+    /// `pitch* = PI pitch + a0 pitch_rad` and `torque* = K (N omega)^2 + a1 torque_nm`, the
+    /// actuators driven toward them through their rate limits, with `a` clipped to [-1, 1].
+    /// `a = 0` is the PI itself, so the default action is a stable controller.
+    PiResidual { pitch_rad: f64, torque_nm: f64 },
+}
+
+impl ActionForm {
+    /// `"rate"`, or `"pi_residual"` with the given scales.
+    pub fn from_name(
+        name: &str,
+        pitch_rad: f64,
+        torque_nm: f64,
+    ) -> std::result::Result<Self, String> {
+        match name {
+            "rate" => Ok(Self::Rate),
+            "pi_residual" => Ok(Self::PiResidual {
+                pitch_rad,
+                torque_nm,
+            }),
+            other => Err(format!(
+                "action must be 'rate' or 'pi_residual', got {other:?}"
+            )),
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Rate => "rate",
+            Self::PiResidual { .. } => "pi_residual",
+        }
+    }
 }
 
 /// Optional observation channels.
@@ -108,6 +152,9 @@ pub struct EnvConfig {
     /// `cp_max`: the seed's PI's torque law, the linear law's operating point and
     /// [`InitialState::Optimum`]'s torque.
     pub region2_k: f64,
+    pub action: ActionForm,
+    /// Plant steps per env step, >= 1.
+    pub action_repeat: usize,
 }
 
 /// The longest episode, in steps.
@@ -176,6 +223,8 @@ impl EnvConfig {
             cp_max,
             initial_pitch_rad: 0.0,
             region2_k,
+            action: ActionForm::Rate,
+            action_repeat: 1,
         })
     }
 
@@ -256,6 +305,31 @@ impl EnvConfig {
             });
         }
         finite("initial pitch", self.initial_pitch_rad)?;
+        if !(1..=100_000).contains(&self.action_repeat) {
+            return Err(PlantError::OutOfRange {
+                name: "action_repeat",
+                value: self.action_repeat as f64,
+                expected: "1 to 100,000 plant steps",
+            });
+        }
+        if let ActionForm::PiResidual {
+            pitch_rad,
+            torque_nm,
+        } = self.action
+        {
+            for (name, v) in [
+                ("residual_pitch", pitch_rad),
+                ("residual_torque", torque_nm),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(PlantError::OutOfRange {
+                        name,
+                        value: v,
+                        expected: "finite and >= 0",
+                    });
+                }
+            }
+        }
         for (name, v) in [("tsr_opt", self.tsr_opt), ("cp_max", self.cp_max)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(PlantError::OutOfRange {
@@ -361,6 +435,8 @@ pub struct Env {
     wind_filtered: f64,
     /// Rotor thrust of the last step, N (NaN at an episode's start).
     last_thrust_n: f64,
+    /// The PI of [`ActionForm::PiResidual`].
+    pi: SeedPi,
 }
 
 /// The start of an episode: its noise stream, initial plant state and first measured wind.
@@ -438,6 +514,51 @@ pub(crate) fn thrust_rate(last_thrust_n: f64, thrust_n: f64, dt_s: f64) -> f64 {
     }
 }
 
+/// What the env's PI measures: the plant's state and the filtered wind.
+#[inline]
+pub(crate) fn pi_measurement(
+    cfg: &EnvConfig,
+    [rotor_speed_rad_s, pitch_rad, generator_torque_nm]: [f64; 3],
+    wind_filtered: f64,
+) -> Measurement {
+    Measurement {
+        rotor_speed_rad_s,
+        pitch_rad,
+        generator_torque_nm,
+        wind_m_s: wind_filtered,
+        dt_s: cfg.plant.dt_s,
+    }
+}
+
+/// The actuator rates (rad/s, N m/s) of a NaN-free action under `cfg.action`; the PI runs one
+/// step only for [`ActionForm::PiResidual`].
+#[inline]
+pub(crate) fn action_rates(
+    cfg: &EnvConfig,
+    pi: &mut SeedPi,
+    a: [f64; 2],
+    m: &Measurement,
+) -> [f64; 2] {
+    let p = &cfg.plant.params;
+    match cfg.action {
+        ActionForm::Rate => [
+            a[0] * p.max_pitch_rate_rad_s,
+            a[1] * p.max_generator_torque_rate_nm_s,
+        ],
+        ActionForm::PiResidual {
+            pitch_rad,
+            torque_nm,
+        } => {
+            let (rate_pitch, rate_torque) = pi.act(m);
+            let inv_dt = 1.0 / m.dt_s;
+            [
+                rate_pitch + a[0].clamp(-1.0, 1.0) * pitch_rad * inv_dt,
+                rate_torque + a[1].clamp(-1.0, 1.0) * torque_nm * inv_dt,
+            ]
+        }
+    }
+}
+
 /// Writes an observation (length [`EnvConfig::obs_dim`]) from a plant's measured quantities.
 #[inline]
 pub(crate) fn write_obs(
@@ -487,6 +608,7 @@ impl Env {
             wind_raw: 0.0,
             wind_filtered: 0.0,
             last_thrust_n: f64::NAN,
+            pi: SeedPi::for_config(&cfg),
             cfg,
         };
         env.reset(Some(seed))?;
@@ -523,6 +645,11 @@ impl Env {
         self.step_index = 0;
         self.needs_reset = false;
         self.last_thrust_n = f64::NAN;
+        self.pi.reset(&pi_measurement(
+            &self.cfg,
+            self.state.measured(),
+            self.wind_filtered,
+        ));
         Ok(())
     }
 
@@ -549,7 +676,8 @@ impl Env {
         );
     }
 
-    /// One step with a normalised action; writes the next observation into `obs`.
+    /// One env step (`action_repeat` plant steps) with a normalised action; writes the next
+    /// observation into `obs`.
     pub fn step(&mut self, action: [f64; 2], obs: &mut [f64]) -> Result<Outcome> {
         if self.needs_reset {
             self.reset(None)?;
@@ -562,14 +690,29 @@ impl Env {
             });
         }
         let invalid_action = action.iter().any(|a| a.is_nan());
-        // Out-of-range actions reach the actuators, which clip them and flag the saturation.
         let a = action.map(|v| if v.is_nan() { 0.0 } else { v });
+        let mut total = 0.0;
+        let mut o = Outcome::default();
+        for _ in 0..self.cfg.action_repeat {
+            o = self.plant_step(a)?;
+            total += o.reward;
+            if o.terminated || o.truncated {
+                break;
+            }
+        }
+        o.reward = total;
+        o.invalid_action = invalid_action;
+        self.needs_reset = o.terminated || o.truncated;
+        self.observe(obs);
+        Ok(o)
+    }
+
+    /// One plant step with a NaN-free action.
+    fn plant_step(&mut self, a: [f64; 2]) -> Result<Outcome> {
         let cfg: &EnvConfig = &self.cfg;
-        let p = &cfg.plant.params;
-        let (rate_pitch, rate_torque) = (
-            a[0] * p.max_pitch_rate_rad_s,
-            a[1] * p.max_generator_torque_rate_nm_s,
-        );
+        // Out-of-range rate actions reach the actuators, which clip them and flag the saturation.
+        let m = pi_measurement(cfg, self.state.measured(), self.wind_filtered);
+        let [rate_pitch, rate_torque] = action_rates(cfg, &mut self.pi, a, &m);
         let k = self.step_index;
         let info = cfg.plant.step(
             &mut self.state,
@@ -599,8 +742,6 @@ impl Env {
             },
             self.step_index,
         );
-        self.needs_reset = terminated || truncated;
-        self.observe(obs);
         Ok(Outcome {
             reward,
             terminated,
@@ -610,7 +751,7 @@ impl Env {
             tsr,
             wind_m_s: u,
             wind_filtered_m_s: self.wind_filtered,
-            invalid_action,
+            invalid_action: false,
             thrust_rate_n_s,
         })
     }

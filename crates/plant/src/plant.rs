@@ -91,6 +91,15 @@ pub struct PlantState {
 }
 
 impl PlantState {
+    /// `[rotor speed, pitch, generator torque]`, what a controller measures.
+    pub fn measured(&self) -> [f64; 3] {
+        [
+            self.rotor_speed_rad_s,
+            self.pitch_rad,
+            self.generator_torque_nm,
+        ]
+    }
+
     pub fn new(rotor_speed_rad_s: f64, pitch_rad: f64, generator_torque_nm: f64) -> Self {
         Self {
             rotor_speed_rad_s,

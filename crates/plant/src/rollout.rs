@@ -6,8 +6,8 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::controller::{Controller, Measurement, SeedPi};
-use crate::env::{Env, EnvConfig, Outcome, INFO_CHANNELS};
-use crate::error::Result;
+use crate::env::{ActionForm, Env, EnvConfig, Outcome, INFO_CHANNELS};
+use crate::error::{PlantError, Result};
 use crate::plant::PlantState;
 use crate::reward::{LoadReference, Reward};
 use crate::TurbineParams;
@@ -194,6 +194,13 @@ pub fn rollout(
     episode: u64,
     log: bool,
 ) -> Result<(EpisodeSummary, Option<StepLog>)> {
+    if cfg.action != ActionForm::Rate || cfg.action_repeat != 1 {
+        return Err(PlantError::OutOfRange {
+            name: "action_repeat",
+            value: cfg.action_repeat as f64,
+            expected: "1, with action 'rate': native controllers command rates at every step",
+        });
+    }
     let mut env = Env::new(Arc::clone(cfg), seed)?;
     if episode > 0 {
         env.reset_at(seed, episode)?;
@@ -301,6 +308,7 @@ pub const REFERENCE_SEEDS: std::ops::Range<u64> = 0..8;
 /// aerodynamics for the blade forces (else they are 0).
 pub fn pi_reference(cfg: &EnvConfig) -> Result<LoadReference> {
     let mut c = cfg.clone();
+    (c.action, c.action_repeat) = (ActionForm::Rate, 1);
     c.reward = Reward::Tracking(crate::reward::Tracking {
         weight_tsr: 1.0,
         weight_power: 1.0,

@@ -8,7 +8,7 @@ use turbo_bem::{CpSurface, OperatingPoint, PolarFit, Rotor};
 use turbo_plant::aero::{Aero, AeroScratch};
 use turbo_plant::batch::{BatchBuffers, BatchEnv, InfoLayout};
 use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
-use turbo_plant::env::{Env, EnvConfig, WindSource, INFO_CHANNELS};
+use turbo_plant::env::{ActionForm, Env, EnvConfig, Outcome, WindSource, INFO_CHANNELS};
 use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{LoadMitigation, LoadReference, LoadSet, Reward, Tracking};
 use turbo_plant::rollout::{rollout, rollouts};
@@ -547,4 +547,72 @@ fn the_pis_reference_loads_normalise_r2() {
     // The PI on one of the reference winds: power share minus about one unit of load.
     let per_step = s.total_reward / s.steps as f64;
     assert!(per_step > -0.6 && per_step < 0.2, "{per_step}");
+}
+
+#[test]
+fn batch_equals_single_envs_with_pi_residual_actions_and_action_repeat() {
+    let mut cfg = (*config(surface_aero(), kaimal(95), 95, tracking())).clone();
+    cfg.action = ActionForm::PiResidual {
+        pitch_rad: 2f64.to_radians(),
+        torque_nm: 4000.0,
+    };
+    cfg.action_repeat = 10;
+    // 95-step episodes of 10-step decisions: the tenth decision ends after 5 plant steps.
+    let resets = assert_batch_equals_singles(&Arc::new(cfg), 5, 25);
+    assert_eq!(resets, 2 * 5);
+}
+
+#[test]
+fn an_action_repeat_sums_the_rewards_of_its_plant_steps() {
+    let cfg = config(surface_aero(), kaimal(40), 40, tracking());
+    let mut repeated = (*cfg).clone();
+    repeated.action_repeat = 4;
+    let mut one = Env::new(Arc::clone(&cfg), 3).unwrap();
+    let mut four = Env::new(Arc::new(repeated), 3).unwrap();
+    let (mut obs1, mut obs4) = (vec![0.0; 2], vec![0.0; 2]);
+    for k in 0..10 {
+        let a = [0.1 * (k % 3) as f64 - 0.1, 0.2];
+        let mut sum = 0.0;
+        let mut last = Outcome::default();
+        for _ in 0..4 {
+            last = one.step(a, &mut obs1).unwrap();
+            sum += last.reward;
+        }
+        let o = four.step(a, &mut obs4).unwrap();
+        assert_eq!(o.reward.to_bits(), sum.to_bits(), "decision {k}");
+        assert_eq!(obs4, obs1);
+        assert_eq!(o.truncated, last.truncated);
+    }
+    assert!(four.step([0.0; 2], &mut obs4).unwrap().reset);
+}
+
+#[test]
+fn a_zero_pi_residual_is_the_pi() {
+    let cfg = config(surface_aero(), kaimal(400), 400, tracking());
+    let (pi, _) = rollout(&cfg, &mut SeedPi::for_config(&cfg), 7, 0, false).unwrap();
+    let mut residual = (*cfg).clone();
+    residual.action = ActionForm::PiResidual {
+        pitch_rad: 0.05,
+        torque_nm: 5000.0,
+    };
+    let residual = Arc::new(residual);
+    let mut env = Env::new(Arc::clone(&residual), 7).unwrap();
+    let mut obs = vec![0.0; 2];
+    let mut total = 0.0;
+    loop {
+        let o = env.step([0.0, 0.0], &mut obs).unwrap();
+        total += o.reward;
+        if o.terminated || o.truncated {
+            break;
+        }
+    }
+    // The PI's rates round-trip through the normalised action in the rollout: equal to round-off.
+    assert!(
+        (total - pi.total_reward).abs() < 1e-9 * pi.total_reward.abs(),
+        "{total} {}",
+        pi.total_reward
+    );
+    // Native controllers refuse an env whose actions are not rates.
+    let err = rollout(&residual, &mut SeedPi::for_config(&residual), 7, 0, false).unwrap_err();
+    assert!(err.to_string().contains("action"), "{err}");
 }
