@@ -255,6 +255,10 @@ class EnvSpec:
         weight_overspeed: float = 1.0,
         trip_penalty: float = 2.0,
         initial: str = "trim",
+        action: str = "rate",
+        residual_pitch_deg: float = 2.0,
+        residual_torque_nm: float = 4000.0,
+        action_repeat: int = 1,
         terminate_on_overpower: bool = False,
         params: TurbineParams | None = None,
     ) -> EnvSpec: ...
@@ -264,6 +268,12 @@ class EnvSpec:
     def loads(self) -> str: ...
     @property
     def reference_loads(self) -> dict[str, float] | None: ...
+    @property
+    def action(self) -> str: ...
+    @property
+    def action_repeat(self) -> int: ...
+    @property
+    def residual_scales(self) -> tuple[float, float] | None: ...
     @property
     def rated_rotor_speed(self) -> float: ...
     @property

@@ -12,7 +12,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, InfoLayout};
-use turbo_plant::env::{Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
+use turbo_plant::env::{ActionForm, Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
 use turbo_plant::filter::{Sos, SosState};
 use turbo_plant::nrel5mw::Nrel5mw;
 use turbo_plant::plant::{Integrator, PlantConfig};
@@ -332,7 +332,8 @@ impl EnvSpec {
         noise_sigma = 0.1, wind = None, wind_mean = 10.5, turbulence_class = "B", hub_height = 90.0,
         wind_record = Some(600.0), channels = Vec::new(), weight_tsr = 1.0, weight_power = 1.0, weight_loads = 1.0,
         loads = "thrust", reference_loads = None, trip = true, trip_speed = None, weight_overspeed = 1.0,
-        trip_penalty = 2.0, initial = "trim", terminate_on_overpower = false, params = None))]
+        trip_penalty = 2.0, initial = "trim", action = "rate", residual_pitch_deg = 2.0,
+        residual_torque_nm = 4000.0, action_repeat = 1, terminate_on_overpower = false, params = None))]
     fn new(
         py: Python<'_>,
         case: &str,
@@ -357,6 +358,10 @@ impl EnvSpec {
         weight_overspeed: f64,
         trip_penalty: f64,
         initial: &str,
+        action: &str,
+        residual_pitch_deg: f64,
+        residual_torque_nm: f64,
+        action_repeat: usize,
         terminate_on_overpower: bool,
         params: Option<PyRef<'_, TurbineParams>>,
     ) -> PyResult<Self> {
@@ -433,6 +438,12 @@ impl EnvSpec {
             });
             core(cfg.validate())?;
         }
+        // After the PI's reference: it runs on rates.
+        cfg.action =
+            ActionForm::from_name(action, residual_pitch_deg.to_radians(), residual_torque_nm)
+                .map_err(config_error)?;
+        cfg.action_repeat = action_repeat;
+        core(cfg.validate())?;
         Ok(Self {
             inner: Arc::new(cfg),
             case: case.to_owned(),
@@ -469,6 +480,27 @@ impl EnvSpec {
                 Some(REFERENCE_KEYS.into_iter().zip(vals).collect())
             }
             Reward::Tracking(_) => None,
+        }
+    }
+    /// What an action means: "rate" or "pi_residual".
+    #[getter]
+    fn action(&self) -> &'static str {
+        self.inner.action.name()
+    }
+    /// Plant steps per env step.
+    #[getter]
+    fn action_repeat(&self) -> usize {
+        self.inner.action_repeat
+    }
+    /// The residual's scales `(pitch deg, torque N m)` for action "pi_residual"; None otherwise.
+    #[getter]
+    fn residual_scales(&self) -> Option<(f64, f64)> {
+        match self.inner.action {
+            ActionForm::PiResidual {
+                pitch_rad,
+                torque_nm,
+            } => Some((pitch_rad.to_degrees(), torque_nm)),
+            ActionForm::Rate => None,
         }
     }
     /// Rated rotor speed, rad/s.

@@ -76,6 +76,7 @@ from turbo.agents.episode_log import EpisodeLog, write_atomic
 from turbo.errors import ConfigError, NonFiniteError, ShapeError, TurboFileError
 
 __all__ = [
+    "ACTION_KEYS",
     "CHANNEL_SCALING",
     "EPISODE_SCHEMA",
     "Actor",
@@ -88,15 +89,19 @@ __all__ = [
     "OrnsteinUhlenbeckNoise",
     "ReplayBuffer",
     "TrainResult",
+    "env_options",
     "evaluate",
     "n_parameters",
     "train",
+    "with_env_options",
 ]
 
 ENV_ID = "turbo/NREL5MW-v0"
 CHECKPOINT_NAME = "checkpoint.pt"
 LOG_NAME = "episodes.parquet"
-_FORMAT = "turbo.ddpg/1"
+_FORMAT = "turbo.ddpg/2"
+#: Env keywords that fix what an action means; a checkpoint records them (`env_options`).
+ACTION_KEYS = ("action", "action_repeat", "residual_pitch_deg", "residual_torque_nm")
 
 F32 = npt.NDArray[np.float32]
 F64 = npt.NDArray[np.float64]
@@ -498,6 +503,9 @@ class DDPGAgent:
             `ObsScaling.for_channels` of ``channels``.
         channels: names of the observation channels, for scaling and error messages.
         action_low, action_high: the env's action box ``(act_dim,)``, [-1, 1] by default.
+        env_options: what the env's actions mean (`ACTION_KEYS` of `turbo.plant.EnvSpec`: the
+            action form and the decision interval); `evaluate` and checkpoints carry them, so a
+            policy always plays the env it was trained on. Rate actions every step by default.
     """
 
     def __init__(
@@ -510,9 +518,14 @@ class DDPGAgent:
         channels: Sequence[str] = ("wind_filtered", "rotor_speed"),
         action_low: Sequence[float] | None = None,
         action_high: Sequence[float] | None = None,
+        env_options: Mapping[str, Any] | None = None,
     ) -> None:
         cfg = config if config is not None else DDPGConfig()
         self.config = cfg
+        self.env_options: dict[str, Any] = dict(env_options or {"action": "rate", "action_repeat": 1})
+        unknown = set(self.env_options) - set(ACTION_KEYS)
+        if unknown:
+            raise ConfigError(f"env_options: unknown keys {sorted(unknown)}; known: {', '.join(ACTION_KEYS)}")
         self.obs_dim, self.act_dim = obs_dim, act_dim
         names = tuple(channels)
         self.channels = names if len(names) == obs_dim else tuple(f"obs{i}" for i in range(obs_dim))
@@ -665,6 +678,7 @@ class DDPGAgent:
             "scaling": {"offset": self.scaling.offset, "scale": self.scaling.scale},
             "channels": self.channels,
             "action_box": (tuple(self.action_low.tolist()), tuple(self.action_high.tolist())),
+            "env_options": self.env_options,
             "actor": self.actor.state_dict(),
             "critic": self.critic.state_dict(),
             "actor_target": self.actor_target.state_dict(),
@@ -691,6 +705,12 @@ class DDPGAgent:
             raise TurboFileError(f"{path}: no such checkpoint") from e
         except Exception as e:  # torch raises pickle, zip and runtime errors alike
             raise ConfigError(f"{path}: not a DDPG checkpoint ({e})") from e
+        if isinstance(state, dict) and state.get("format") == "turbo.ddpg/1":
+            raise ConfigError(
+                f"{path}: a DDPG checkpoint of format 'turbo.ddpg/1', whose actions were actuator rates "
+                f"at every plant step; checkpoints of {_FORMAT!r} record the env's action form and "
+                "decision interval. Retrain: loading it would misread the policy"
+            )
         if not isinstance(state, dict) or state.get("format") != _FORMAT:
             raise ConfigError(f"{path}: not a DDPG checkpoint (format {_FORMAT!r} expected)")
         return state
@@ -720,6 +740,7 @@ class DDPGAgent:
             raise ConfigError(f"{path}: architecture mismatch in the saved networks ({e})") from e
         self.scaling = ObsScaling(tuple(state["scaling"]["offset"]), tuple(state["scaling"]["scale"]))
         self.channels = tuple(state["channels"])
+        self.env_options = dict(state["env_options"])
         low, high = state["action_box"]
         self.action_low = np.asarray(low, dtype=np.float64)
         self.action_high = np.asarray(high, dtype=np.float64)
@@ -744,6 +765,7 @@ class DDPGAgent:
                 int(shape["act_dim"]),
                 channels=tuple(state["channels"]),
                 scaling=ObsScaling(tuple(scaling["offset"]), tuple(scaling["scale"])),
+                env_options=state["env_options"],
             )
         except (KeyError, TypeError) as e:
             raise ConfigError(f"{path}: not a DDPG checkpoint ({e})") from e
@@ -799,6 +821,19 @@ def _make_envs(num_envs: int, env_kwargs: Mapping[str, Any] | None) -> Vec:
     return gymnasium.make_vec(ENV_ID, num_envs=num_envs, **{"case": "A", **(env_kwargs or {})})
 
 
+def env_options(spec: Any) -> dict[str, Any]:
+    """`ACTION_KEYS` of a `turbo.plant.EnvSpec`: what its actions mean."""
+    opts: dict[str, Any] = {"action": spec.action, "action_repeat": spec.action_repeat}
+    if spec.residual_scales is not None:
+        opts["residual_pitch_deg"], opts["residual_torque_nm"] = spec.residual_scales
+    return opts
+
+
+def _env_options(envs: Vec) -> dict[str, Any] | None:
+    spec = getattr(envs.unwrapped, "spec_plant", None)
+    return None if spec is None else env_options(spec)
+
+
 def _channels(envs: Vec, obs_dim: int) -> tuple[str, ...]:
     channels = getattr(getattr(envs.unwrapped, "spec_plant", None), "observation_channels", None)
     if channels is not None and len(channels) == obs_dim:
@@ -852,7 +887,9 @@ def _run_round(
     c_sum, c_n, a_sum, a_n = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     while live.any():
         if agent.global_step < cfg.learning_starts:
-            actions = agent.rng.uniform(-1.0, 1.0, size=(n, agent.act_dim))
+            # Warm-up: the default action (0: hold the actuators, or the PI for residual
+            # actions) plus the exploration noise.
+            actions = np.clip(agent.noise.sample(agent.rng), -1.0, 1.0)
         else:
             actions = agent.explore(obs)
         next_obs, rewards, terminated, truncated, info = envs.step(agent._to_env(actions))
@@ -905,6 +942,8 @@ def _check_resume(agent: DDPGAgent, ckpt: pathlib.Path) -> None:
         for k, v in dataclasses.asdict(agent.config).items()
         if k not in free and theirs.get(k) != (tuple(v) if isinstance(v, list) else v)
     ]
+    if dict(state["env_options"]) != agent.env_options:
+        diff.append(f"env actions {state['env_options']} in the checkpoint, {agent.env_options} here")
     if tuple(state["channels"]) != agent.channels:
         saved = tuple(state["channels"])
         diff.append(f"observation channels {saved} in the checkpoint, {agent.channels} here")
@@ -970,6 +1009,7 @@ def train(
             channels=_channels(vec, obs_shape[0]),
             action_low=None if low is None else np.asarray(low, dtype=np.float64).tolist(),
             action_high=None if high is None else np.asarray(high, dtype=np.float64).tolist(),
+            env_options=_env_options(vec),
         )
         ckpt = pathlib.Path(out_dir) / CHECKPOINT_NAME if out_dir is not None else None
         log_path = pathlib.Path(out_dir) / LOG_NAME if out_dir is not None else None
@@ -1005,6 +1045,19 @@ def train(
             vec.close()
 
 
+def with_env_options(agent: DDPGAgent, env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``env_kwargs`` with the agent's `env_options`; ConfigError where they disagree."""
+    kwargs = dict(env_kwargs or {})
+    clash = [
+        f"{k}={kwargs[k]!r} (trained with {v!r})"
+        for k, v in agent.env_options.items()
+        if k in kwargs and kwargs[k] != v
+    ]
+    if clash:
+        raise ConfigError("the env's actions differ from the agent's: " + ", ".join(clash))
+    return {**kwargs, **agent.env_options}
+
+
 def evaluate(
     agent: DDPGAgent, *, episodes: int = 4, seed: int = 10_000, env_kwargs: Mapping[str, Any] | None = None
 ) -> pl.DataFrame:
@@ -1016,7 +1069,7 @@ def evaluate(
     """
     if episodes < 1:
         raise ConfigError(f"episodes must be >= 1, got {episodes}")
-    vec = _make_envs(episodes, env_kwargs)
+    vec = _make_envs(episodes, with_env_options(agent, env_kwargs))
     try:
         if vec.single_observation_space.shape != (agent.obs_dim,):
             shape = vec.single_observation_space.shape

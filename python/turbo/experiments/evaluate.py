@@ -63,15 +63,17 @@ def evaluate_policy(
     *,
     label: str,
     train_seed: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
 ) -> tuple[pl.DataFrame, pl.DataFrame]:
-    """Plays one episode per wind seed with ``policy``.
+    """Plays one episode per wind seed with ``policy``, one call per plant step; ``overrides``
+    are `EnvSpec` keywords over ``env`` (e.g. a DDPG agent's action form).
 
     Returns:
         The step logs of all episodes (columns ``controller``, ``train_seed``, ``eval_seed``,
         ``step``, ``time``, ``reward``, ``action_pitch``, ``action_torque`` and the info
         channels) and one `summarise` row per episode.
     """
-    spec = make_spec(env)
+    spec = make_spec(env, **(overrides or {}))
     channels = EnvSpec.info_channels()
     logs: list[pl.DataFrame] = []
     for run in _runs(list(seeds)):

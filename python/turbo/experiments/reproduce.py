@@ -61,6 +61,7 @@ def evaluate_task(
         return summarise(pl.read_parquet(path), make_spec(env))
     spec = make_spec(env)
     policy: Any
+    overrides: dict[str, Any] = {}
     if controller == "no control":
         policy = zero_policy
     elif controller in ("baseline", "pi", "bo"):
@@ -84,13 +85,25 @@ def evaluate_task(
             raise ConfigError("DDPG evaluation needs a checkpoint")
         agent = DDPGAgent.from_checkpoint(checkpoint)
         cols = [spec.observation_channels.index(c) for c in agent.channels]
+        # Evaluated step by step like every controller, on the env's actions the agent trained
+        # with, each decision held for its `action_repeat` plant steps as the training env did.
+        overrides = {**agent.env_options, "action_repeat": 1}
+        repeat = int(agent.env_options.get("action_repeat", 1))
+        step, held = 0, np.zeros((0, 2))
 
         def policy(obs: np.ndarray, first: bool) -> np.ndarray:
-            return np.asarray(agent.act(obs[:, cols]), dtype=np.float64)
+            nonlocal step, held
+            step = 0 if first else step
+            if step % repeat == 0:
+                held = np.asarray(agent.act(obs[:, cols]), dtype=np.float64)
+            step += 1
+            return held
 
     else:
         raise ConfigError(f"unknown controller {controller!r} (no control, baseline, pi, bo, ddpg)")
-    logs, summaries = evaluate_policy(env, policy, seeds, label=controller, train_seed=train_seed)
+    logs, summaries = evaluate_policy(
+        env, policy, seeds, label=controller, train_seed=train_seed, overrides=overrides
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     logs.write_parquet(tmp)

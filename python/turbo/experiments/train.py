@@ -127,17 +127,19 @@ def train_ddpg(
 ) -> pl.DataFrame:
     """DDPG (`turbo.agents.ddpg.train`) on the experiment's env; resumes from ``out_dir``.
 
-    ``ddpg`` holds `turbo.agents.ddpg.DDPGConfig` fields and ``observe``, the extra observation
-    channels (e.g. ``["pitch", "torque"]``).
+    ``ddpg`` holds `turbo.agents.ddpg.DDPGConfig` fields, ``observe`` (the extra observation
+    channels, e.g. ``["pitch", "torque"]``) and the env's action keywords
+    (`turbo.agents.ddpg.ACTION_KEYS`: ``action``, ``action_repeat``, ``residual_*``).
 
     Returns:
         The training log, one row per episode (``return`` among its columns).
     """
-    from turbo.agents.ddpg import DDPGConfig, train
+    from turbo.agents.ddpg import ACTION_KEYS, DDPGConfig, train
 
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = dict(ddpg)
-    kwargs = env_kwargs(env, channels=list(settings.pop("observe", [])))
+    actions = {k: settings.pop(k) for k in ACTION_KEYS if k in settings}
+    kwargs = env_kwargs(env, channels=list(settings.pop("observe", [])), **actions)
     config = DDPGConfig(**{**settings, "seed": training_wind(train_seed, 0)})
     result = train(config, env_kwargs=kwargs, out_dir=out_dir, resume=True, progress=progress)
     return result.log
