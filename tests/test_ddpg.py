@@ -370,3 +370,48 @@ def test_ddpg_learns_case_a() -> None:
     assert gain > 20.0, (initial["return"].to_list(), final["return"].to_list())
     returns = log["return"].to_numpy()
     assert returns[-5:].mean() > returns[:5].mean() + 15.0, returns.tolist()
+
+
+def test_a_residual_agent_plays_the_same_episodes_step_by_step(tmp_path: pathlib.Path) -> None:
+    """`evaluate` on the decision env and the study's step-by-step evaluation (each decision held
+    for its plant steps) play the same episodes: equal returns to the float32 arithmetic of the
+    actor, which torch may order differently between calls."""
+    from turbo.experiments.reproduce import evaluate_task
+
+    kw = dict(episode_steps=95, channels=["pitch", "torque"], action="pi_residual", action_repeat=10)
+    agent = DDPGAgent(
+        DDPGConfig(seed=5, final_layer_init=None),
+        obs_dim=4,
+        channels=["wind_filtered", "rotor_speed", "pitch", "torque"],
+        env_options=ddpg.env_options(turbo.plant.EnvSpec(**kw)),
+    )
+    path = tmp_path / "ckpt.pt"
+    agent.save_checkpoint(path)
+    direct = evaluate(agent, episodes=2, seed=1000, env_kwargs=kw)
+    assert direct["length"].to_list() == [10, 10]  # 9 decisions of 10 steps, one of 5
+    study = evaluate_task({"episode_steps": 95}, "ddpg", [1000, 1001], str(tmp_path / "e.parquet"), checkpoint=str(path))
+    assert study["steps"].to_list() == [95, 95]
+    np.testing.assert_allclose(study["total_reward"].to_numpy(), direct["return"].to_numpy(), rtol=1e-7)
+    # The untrained actor is not the PI: the comparison is not trivially of zero actions.
+    pi = evaluate_task({"episode_steps": 95}, "pi", [1000, 1001], str(tmp_path / "p.parquet"))
+    assert not np.allclose(pi["total_reward"].to_numpy(), study["total_reward"].to_numpy())
+
+
+def test_an_old_checkpoint_is_refused_by_name(tmp_path: pathlib.Path) -> None:
+    agent = DDPGAgent(DDPGConfig(seed=0))
+    path = tmp_path / "old.pt"
+    agent.save_checkpoint(path)
+    state = torch.load(path, weights_only=True)
+    state["format"] = "turbo.ddpg/1"
+    del state["env_options"]
+    torch.save(state, path)
+    with pytest.raises(ConfigError, match=r"turbo\.ddpg/1.*rates.*Retrain"):
+        DDPGAgent.from_checkpoint(path)
+
+
+def test_env_options_must_match_the_agents() -> None:
+    agent = DDPGAgent(DDPGConfig(seed=0), env_options={"action": "pi_residual", "action_repeat": 10})
+    with pytest.raises(ConfigError, match="action_repeat=1"):
+        evaluate(agent, episodes=1, env_kwargs={"action_repeat": 1, "episode_steps": 20})
+    with pytest.raises(ConfigError, match="unknown keys"):
+        DDPGAgent(DDPGConfig(seed=0), env_options={"actoin": "rate"})

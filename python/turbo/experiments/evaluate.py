@@ -45,6 +45,22 @@ def zero_policy(obs: npt.NDArray[np.float64], first: bool) -> npt.NDArray[np.flo
     return np.zeros((obs.shape[0], 2))
 
 
+def held_policy(act: Callable[[npt.NDArray[np.float64]], npt.ArrayLike], repeat: int) -> Policy:
+    """A `Policy` that calls ``act`` every ``repeat`` plant steps and holds its action between:
+    a policy trained with ``action_repeat = repeat``, played one plant step at a time."""
+    step, held = 0, np.zeros((0, 2))
+
+    def policy(obs: npt.NDArray[np.float64], first: bool) -> npt.NDArray[np.float64]:
+        nonlocal step, held
+        step = 0 if first else step
+        if step % repeat == 0:
+            held = np.asarray(act(obs), dtype=np.float64)
+        step += 1
+        return held
+
+    return policy
+
+
 def _runs(seeds: Sequence[int]) -> list[list[int]]:
     """Splits seeds into runs of consecutive values (one batch each: sub-env i gets seed + i)."""
     runs: list[list[int]] = []

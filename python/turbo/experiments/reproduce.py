@@ -54,7 +54,7 @@ def evaluate_task(
 ) -> pl.DataFrame:
     """Evaluates one controller on ``seeds``; writes the step logs to ``out_path`` (parquet)
     and returns the summaries. Reuses the file when it is already there."""
-    from turbo.experiments.evaluate import make_spec, summarise
+    from turbo.experiments.evaluate import held_policy, make_spec, summarise
 
     path = pathlib.Path(out_path)
     if path.exists():
@@ -89,15 +89,8 @@ def evaluate_task(
         # with, each decision held for its `action_repeat` plant steps as the training env did.
         overrides = {**agent.env_options, "action_repeat": 1}
         repeat = int(agent.env_options.get("action_repeat", 1))
-        step, held = 0, np.zeros((0, 2))
-
-        def policy(obs: np.ndarray, first: bool) -> np.ndarray:
-            nonlocal step, held
-            step = 0 if first else step
-            if step % repeat == 0:
-                held = np.asarray(agent.act(obs[:, cols]), dtype=np.float64)
-            step += 1
-            return held
+        # float32, as the Gymnasium env gave them in training.
+        policy = held_policy(lambda obs: agent.act(obs[:, cols].astype(np.float32)), repeat)
 
     else:
         raise ConfigError(f"unknown controller {controller!r} (no control, baseline, pi, bo, ddpg)")
