@@ -98,3 +98,16 @@ def test_an_output_warp_keeps_rare_large_losses_from_flattening_the_surrogate() 
         assert 0.0 <= x[0] <= 0.8 and abs(mean - f(x)) < 0.05, (warp, x, mean)
     with pytest.raises(InputError, match="warp"):
         BOConfig(warp=0.0)
+
+
+def test_recommend_keeps_only_admissible_inputs() -> None:
+    opt = GPLCB(BOConfig(bounds=((-1.0, 1.0),), n_initial=3, seed=0))
+    for x in (-0.9, 0.0, 0.9):
+        opt.observe([x], x**2)
+    best, _ = opt.recommend()
+    assert best[0] == 0.0
+    best, _ = opt.recommend(admissible=[True, False, True])
+    assert abs(best[0]) == 0.9
+    assert opt.recommend(admissible=[False, False, False])[0][0] == 0.0  # none admissible: all compete
+    with pytest.raises(InputError, match="3 flags"):
+        opt.recommend(admissible=[True])

@@ -154,12 +154,20 @@ class GPLCB:
     def best_x(self) -> npt.NDArray[np.float64]:
         return self.xs[int(np.argmin(self.ys))].copy()
 
-    def recommend(self) -> tuple[npt.NDArray[np.float64], float]:
+    def recommend(self, admissible: Sequence[bool] | None = None) -> tuple[npt.NDArray[np.float64], float]:
         """The evaluated input with the lowest GP posterior mean, and that mean: on a noisy
-        objective (a new wind per evaluation) the best raw observation is biased low."""
+        objective (a new wind per evaluation) the best raw observation is biased low. With
+        ``admissible`` (one flag per evaluation), only the flagged inputs compete, unless none
+        is flagged."""
         if not self.ys:
             raise InputError("recommend: no observations yet")
         mu = self._gp().predict(self._to_unit(np.array(self.xs)))
+        if admissible is not None:
+            ok = np.asarray(admissible, dtype=bool)
+            if ok.shape != mu.shape:
+                raise InputError(f"admissible needs {mu.size} flags, got {ok.size}")
+            if ok.any():
+                mu = np.where(ok, mu, np.inf)
         i = int(np.argmin(mu))
         w = self.config.warp
         return self.xs[i].copy(), float(mu[i] if w is None else w * np.sinh(mu[i]))

@@ -72,11 +72,12 @@ def train_bo(
 ) -> pl.DataFrame:
     """GP-LCB over the linear law's gains, episode ``e`` on wind ``training_wind(train_seed, e)``;
     resumes from ``out_dir``. The law kept is the evaluated one with the best GP posterior mean
-    (the best single return on a noisy objective is biased by its lucky wind).
+    (the best single return on a noisy objective is biased by its lucky wind) among those whose
+    training episode did not trip.
 
     Returns:
         The history: ``episode``, ``wind_seed``, ``return`` (the episode's total reward),
-        ``best_return`` (running maximum) and the four gains ``w0..w3``.
+        ``best_return`` (running maximum), ``tripped`` and the four gains ``w0..w3``.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     spec = _spec(env)
@@ -96,17 +97,25 @@ def train_bo(
     opt = minimize(objective, config, n_evals=episodes, state_path=out_dir / "bo.json", indexed=True)
     ys = -np.asarray(opt.ys)
     xs = np.asarray(opt.xs)
+    winds = list(training_winds(train_seed, len(ys)))
+    # Which evaluations tripped, replayed (native rollouts are cheap) so that a resumed run
+    # needs no extra state: a law whose training episode tripped is not kept.
+    tripped = [
+        bool(rollout(spec, "linear", [wind], w=[float(v) for v in x])[0]["tripped"][0])
+        for x, wind in zip(xs, winds)
+    ]
     history = pl.DataFrame(
         {
             "episode": np.arange(len(ys)),
-            "wind_seed": np.asarray(training_winds(train_seed, len(ys))),
+            "wind_seed": np.asarray(winds),
             "return": ys,
             "best_return": np.maximum.accumulate(ys),
+            "tripped": tripped,
             **{f"w{i}": xs[:, i] for i in range(4)},
         }
     )
     history.write_parquet(out_dir / "history.parquet")
-    best, mean = opt.recommend()
+    best, mean = opt.recommend(admissible=[not t for t in tripped])
     (out_dir / "best.json").write_text(json.dumps({"w": [float(v) for v in best], "predicted_return": -mean}))
     return history
 
