@@ -472,6 +472,27 @@ impl BatchEnv {
         self.reset_all(seed, Some(obs))
     }
 
+    /// Starts the next episode of each sub-env whose `mask` entry is set (continuing its
+    /// sequence, as its autoreset would) and writes its observation row into `obs`
+    /// (`n * obs_dim`); the other rows are left as they are. For same-step autoreset on top of
+    /// the batch: a sub-env reset here has no pending autoreset.
+    pub fn reset_lanes(&mut self, mask: &[bool], obs: &mut [f64]) -> Result<()> {
+        let d = self.cfg.obs_dim();
+        expect_len("reset mask (num_envs)", self.n, mask.len())?;
+        expect_len("observation buffer", self.n * d, obs.len())?;
+        let cfg = &*self.cfg;
+        for (b, block) in self.blocks.iter_mut().enumerate() {
+            for i in 0..block.len {
+                let lane = b * LANES + i;
+                if mask[lane] {
+                    block.reset_lane(cfg, i, None)?;
+                    block.observe(cfg, i, &mut obs[d * lane..d * (lane + 1)]);
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Steps every sub-env with its row of `actions` (`n * 2`); the info is env-major.
     pub fn step(&mut self, actions: &[f64], out: &mut BatchOutputs<'_>) -> Result<()> {
         self.step_with(actions, out, InfoLayout::EnvMajor)

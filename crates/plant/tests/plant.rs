@@ -616,3 +616,32 @@ fn a_zero_pi_residual_is_the_pi() {
     let err = rollout(&residual, &mut SeedPi::for_config(&residual), 7, 0, false).unwrap_err();
     assert!(err.to_string().contains("action"), "{err}");
 }
+
+#[test]
+fn reset_lanes_starts_what_the_autoreset_would() {
+    let cfg = config(surface_aero(), kaimal(20), 20, tracking());
+    let mut a = BatchEnv::new(Arc::clone(&cfg), 3, 5).unwrap();
+    let mut b = a.clone();
+    let mut out_a = BatchBuffers::for_batch(&a);
+    let mut out_b = BatchBuffers::for_batch(&b);
+    let act = vec![0.1; 6];
+    for _ in 0..7 {
+        a.step(&act, &mut out_a.outputs()).unwrap();
+        b.step(&act, &mut out_b.outputs()).unwrap();
+    }
+    // Lane 1 starts its next episode now in `b`; in `a` it plays on to its end and autoresets.
+    let mut obs = out_b.obs.clone();
+    b.reset_lanes(&[false, true, false], &mut obs).unwrap();
+    assert_eq!(obs[..2], out_b.obs[..2]);
+    assert_eq!(b.episode_wind(0), a.episode_wind(0));
+    let mut guard = 0;
+    while !out_a.truncated[1] {
+        a.step(&act, &mut out_a.outputs()).unwrap();
+        guard += 1;
+        assert!(guard < 30);
+    }
+    a.step(&act, &mut out_a.outputs()).unwrap(); // the autoreset step
+    assert_eq!(a.episode_wind(1), b.episode_wind(1));
+    assert_eq!(out_a.obs[2..4], obs[2..4]);
+    assert!(b.reset_lanes(&[true], &mut obs).is_err());
+}

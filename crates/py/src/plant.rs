@@ -658,6 +658,42 @@ impl BatchEnv {
             .reshape([self.inner.len(), self.obs_dim])
     }
 
+    /// Starts the next episode of the sub-envs where `mask` `(num_envs,)` is True (what their
+    /// autoreset would start) and writes their observations into those rows of `obs`
+    /// `(num_envs, obs_dim)`; a sub-env reset so has no autoreset pending. Releases the GIL.
+    fn reset_lanes(
+        &mut self,
+        py: Python<'_>,
+        mask: PyReadonlyArray1<'_, bool>,
+        obs: &Bound<'_, PyArray2<f64>>,
+    ) -> PyResult<()> {
+        let n = self.inner.len();
+        if obs.shape() != [n, self.obs_dim] {
+            return Err(shape_error(format!(
+                "obs must have shape ({n}, {}), got {:?}",
+                self.obs_dim,
+                obs.shape()
+            )));
+        }
+        let mask = mask
+            .as_slice()
+            .map_err(|_| shape_error("mask must be a C-contiguous bool array"))?;
+        if mask.len() != n {
+            return Err(shape_error(format!(
+                "mask must have shape ({n},), got ({},)",
+                mask.len()
+            )));
+        }
+        let mut obs = obs
+            .try_readwrite()
+            .map_err(|_| shape_error("obs is not writeable"))?;
+        let obs = obs
+            .as_slice_mut()
+            .map_err(|_| shape_error("obs must be a C-contiguous array"))?;
+        let inner = &mut self.inner;
+        run(py, || inner.reset_lanes(mask, obs))
+    }
+
     /// Steps with normalised actions `(num_envs, 2)` into the given output arrays:
     /// obs `(n, obs_dim)`, rewards `(n,)`, terminated and truncated `(n,)` bool, info
     /// `(n, len(EnvSpec.info_channels()))`, or `(channels, n)` with `info_layout="channel"`.
