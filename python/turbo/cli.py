@@ -210,12 +210,34 @@ def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathl
         else:
             ddpg = {**cfg.ddpg, **({"total_episodes": episodes} if episodes else {})}
             hist = train_ddpg(env, ddpg, train_seed=seed, out_dir=folder, progress=True)
+        # The final policy on the held-out winds, beside the PI on the same winds.
+        from turbo.experiments.reproduce import evaluate_task
+        from turbo.experiments.train import bo_gains
+
+        winds = list(cfg.eval_seeds)
+        kept = (
+            evaluate_task(
+                env, "bo", winds, str(folder / "eval.parquet"), train_seed=seed, gains=bo_gains(folder)
+            )
+            if agent == "bo"
+            else evaluate_task(
+                env,
+                "ddpg",
+                winds,
+                str(folder / "eval.parquet"),
+                train_seed=seed,
+                checkpoint=str(folder / "checkpoint.pt"),
+            )
+        )
+        pi = evaluate_task(env, "pi", winds, str(folder / "eval_pi.parquet"))
     except TurboError as e:
         _fail_on_input(e)
-    best = float(np.max(hist["return"].to_numpy()))
+    ret, pi_ret = float(kept["total_reward"].mean()), float(pi["total_reward"].mean())  # type: ignore[arg-type]
     click.echo(
-        f"{agent} on case {case}, seed {seed}: best training-episode return {best:.1f} (each episode on "
-        f"its own training wind); wrote {folder}"
+        f"{agent} on case {case}, seed {seed}, {hist.height} training episodes: held-out return {ret:.1f} "
+        f"against the PI's {pi_ret:.1f} (means over winds {winds[0]}..{winds[-1]}), mean power "
+        f"{float(kept['mean_power'].mean()) / 1e6:.2f} MW, {int(kept['tripped'].sum())} of {len(winds)} "  # type: ignore[arg-type]
+        f"episodes tripped; wrote {folder}"
     )
 
 
