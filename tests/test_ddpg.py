@@ -337,39 +337,38 @@ def test_module_doctests(module: Any) -> None:
 
 # --- learning -------------------------------------------------------------------------------
 
-#: The algorithm's learning test runs on the model it was measured on: periodic 10-s winds of one
-#: intensity, episodes from lambda*, no speed constraint. The study's setting (long-record winds,
-#: trim starts, the trip) is the DDPG issue's to meet.
-LEARN_ENV = dict(
-    episode_steps=400,
-    channels=["pitch", "torque"],
-    wind_record=None,
-    initial="optimum",
-    trip=False,
-    weight_overspeed=0.0,
-)
-
 
 @pytest.mark.slow
-def test_ddpg_learns_case_a() -> None:
-    """20 episodes of 10 s on case A (5 of them uniform random actions), seed 0.
+def test_ddpg_beats_the_pi_on_held_out_winds(tmp_path: pathlib.Path) -> None:
+    """The study's case A and its [ddpg] settings (a residual around the PI, 0.25-s decisions),
+    on a short budget: 3 training seeds of 12 episodes, each evaluated on 4 held-out winds.
 
-    The observation adds pitch and torque: with rate actions these are the plant's integrator
-    states, and without them DDPG does not learn in this budget. Measured with this config
-    (seeds 0..5): the final deterministic policy's mean return on evaluation seeds
-    10000..10003 beats the initial one's (about -103, like holding the actuators) by 38.6 to
-    55.0 (seed 0: 53.3), reaching -47 to -63 against -74.5 for the NREL baseline; the mean of
-    the last 5 training episodes beats the first 5 by 34 to 46 (seed 0: 46).
+    Measured (benches/bench_ddpg.py --episodes 12 --seeds 5): every seed beats the PI's mean
+    held-out return; the full budget of 40 episodes is benches/bench_ddpg.py's.
     """
-    cfg = DDPGConfig(total_episodes=20, seed=0, learning_starts=2000)
-    untrained = DDPGAgent(cfg, obs_dim=4, channels=["wind_filtered", "rotor_speed", "pitch", "torque"])
-    initial = evaluate(untrained, env_kwargs=LEARN_ENV)
-    agent, log = train(cfg, env_kwargs=LEARN_ENV, progress=False)
-    final = evaluate(agent, env_kwargs=LEARN_ENV)
-    gain = final["return"].mean() - initial["return"].mean()
-    assert gain > 20.0, (initial["return"].to_list(), final["return"].to_list())
-    returns = log["return"].to_numpy()
-    assert returns[-5:].mean() > returns[:5].mean() + 15.0, returns.tolist()
+    from turbo.experiments.config import load_config
+    from turbo.experiments.reproduce import evaluate_task
+    from turbo.experiments.train import train_ddpg
+
+    cfg = load_config("case_a")
+    winds = [1000, 1001, 1002, 1003]
+    pi = evaluate_task(cfg.env, "pi", winds, str(tmp_path / "pi.parquet"))
+    wins = []
+    for t in range(3):
+        out = tmp_path / f"seed_{t}"
+        train_ddpg(cfg.env, {**cfg.ddpg, "total_episodes": 12}, train_seed=t, out_dir=out)
+        ev = evaluate_task(
+            cfg.env,
+            "ddpg",
+            winds,
+            str(out / "eval.parquet"),
+            train_seed=t,
+            checkpoint=str(out / "checkpoint.pt"),
+        )
+        assert not ev["tripped"].any()
+        assert ev["min_rotor_speed"].min() > 0.7 * 1.2671  # no stall
+        wins.append(ev["total_reward"].mean() > pi["total_reward"].mean())
+    assert sum(wins) >= 3, wins
 
 
 def test_a_residual_agent_plays_the_same_episodes_step_by_step(tmp_path: pathlib.Path) -> None:
@@ -389,7 +388,9 @@ def test_a_residual_agent_plays_the_same_episodes_step_by_step(tmp_path: pathlib
     agent.save_checkpoint(path)
     direct = evaluate(agent, episodes=2, seed=1000, env_kwargs=kw)
     assert direct["length"].to_list() == [10, 10]  # 9 decisions of 10 steps, one of 5
-    study = evaluate_task({"episode_steps": 95}, "ddpg", [1000, 1001], str(tmp_path / "e.parquet"), checkpoint=str(path))
+    study = evaluate_task(
+        {"episode_steps": 95}, "ddpg", [1000, 1001], str(tmp_path / "e.parquet"), checkpoint=str(path)
+    )
     assert study["steps"].to_list() == [95, 95]
     np.testing.assert_allclose(study["total_reward"].to_numpy(), direct["return"].to_numpy(), rtol=1e-7)
     # The untrained actor is not the PI: the comparison is not trivially of zero actions.
@@ -415,3 +416,17 @@ def test_env_options_must_match_the_agents() -> None:
         evaluate(agent, episodes=1, env_kwargs={"action_repeat": 1, "episode_steps": 20})
     with pytest.raises(ConfigError, match="unknown keys"):
         DDPGAgent(DDPGConfig(seed=0), env_options={"actoin": "rate"})
+
+
+def test_training_writes_tensorboard_scalars(tmp_path: pathlib.Path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    train(TINY, env_kwargs=SHORT, out_dir=tmp_path, progress=False)
+    events = EventAccumulator(str(tmp_path / "tensorboard"))
+    events.Reload()
+    returns = events.Scalars("episode/return")
+    assert len(returns) == TINY.total_episodes
+    log = pl.read_parquet(tmp_path / "episodes.parquet")
+    np.testing.assert_allclose([e.value for e in returns], log["return"].to_numpy(), rtol=1e-6)
+    with pytest.raises(ConfigError, match="needs an out_dir"):
+        train(TINY, env_kwargs=SHORT, progress=False, tensorboard=True)

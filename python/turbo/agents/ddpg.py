@@ -932,6 +932,21 @@ def _run_round(
         obs = next_obs
 
 
+def _tensorboard_writer(out_dir: str | os.PathLike[str] | None, wanted: bool | None) -> Any:
+    """A TensorBoard ``SummaryWriter`` into ``out_dir/tensorboard``, or None (see `train`)."""
+    if wanted is False or (wanted is None and out_dir is None):
+        return None
+    if out_dir is None:
+        raise ConfigError("tensorboard=True needs an out_dir")
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError as e:
+        if wanted:
+            raise ConfigError(f"tensorboard=True, but TensorBoard is not installed ({e})") from e
+        return None
+    return SummaryWriter(log_dir=str(pathlib.Path(out_dir) / "tensorboard"))
+
+
 def _check_resume(agent: DDPGAgent, ckpt: pathlib.Path) -> None:
     """ConfigError unless the checkpoint was made with the same settings and channels."""
     state = DDPGAgent._read(ckpt)
@@ -960,6 +975,7 @@ def train(
     resume: bool = False,
     callback: Callable[[dict[str, Any]], None] | None = None,
     progress: bool = True,
+    tensorboard: bool | None = None,
 ) -> TrainResult:
     """Trains DDPG for ``config.total_episodes`` completed episodes.
 
@@ -977,6 +993,9 @@ def train(
         callback: called with each episode's log row once it is on disk; an exception it
             raises stops training there, with the log and the last checkpoint kept.
         progress: show a tqdm bar with the latest return and mean power.
+        tensorboard: also write each episode's return, mean power and losses as TensorBoard
+            scalars to ``out_dir/tensorboard``; ``None`` (the default) does so when ``out_dir``
+            is given and ``tensorboard`` is installed.
 
     Returns:
         The agent and the log of every episode of the training, resumed runs included.
@@ -1026,9 +1045,16 @@ def train(
             total=cfg.total_episodes, initial=agent.episodes, desc="DDPG", unit="ep", disable=not progress
         )
 
+        writer = _tensorboard_writer(out_dir, tensorboard)
+
         def on_episode(row: dict[str, Any]) -> None:
             bar.update(1)
             bar.set_postfix(ret=f"{row['return']:.1f}", power_MW=f"{row['mean_power'] / 1e6:.2f}")
+            if writer is not None:
+                for key in ("return", "mean_power", "mean_tsr", "critic_loss", "actor_loss"):
+                    if row[key] is not None:
+                        writer.add_scalar(f"episode/{key}", row[key], row["global_step"])
+                writer.flush()
             if callback is not None:
                 callback(row)
 
@@ -1039,6 +1065,8 @@ def train(
                 agent.elapsed_s += time.perf_counter() - started
                 if ckpt is not None:
                     agent.save_checkpoint(ckpt)
+        if writer is not None:
+            writer.close()
         return TrainResult(agent, log.frame())
     finally:
         if envs is None:
