@@ -17,9 +17,8 @@ from turbo import __version__
 from turbo.bem import Rotor
 from turbo.errors import ConfigError, TurboError
 
-# The seed study's anchor (Schena et al. 2022, Table 1) and CCBlade's value on the same
-# blade and polars (WISDEM 4.2.9, measured; tests/data/ccblade_nrel5mw_axisym_surface.csv).
-SEED_CP_MAX, SEED_TSR = 0.482, 7.55
+# CCBlade's optimum on the same blade and polars (WISDEM 4.2.9, measured;
+# tests/data/ccblade_nrel5mw_axisym_surface.csv).
 CCBLADE_CP_MAX, CCBLADE_TSR = 0.4780, 7.5
 
 
@@ -71,6 +70,8 @@ def surface(
     except TurboError as e:
         click.echo(f"error: {e}", err=True)
         sys.exit(2)
+    from turbo.analysis.tables import SEED_CP_MAX, SEED_LAMBDA_STAR
+
     cp_max, tsr_opt, pitch_opt = surf.cp_max
     click.echo(f"NREL 5-MW Cp/Ct/Cq surface ({polar_fit} polars, U = {wind_speed} m/s)")
     click.echo(
@@ -78,7 +79,7 @@ def surface(
     )
     click.echo(f"  Cp_max = {cp_max:.4f} at tsr = {tsr_opt:g}, pitch = {pitch_opt:g} deg")
     click.echo(f"  CCBlade (same blade, polars, options): {CCBLADE_CP_MAX:.4f} at tsr = {CCBLADE_TSR:g}")
-    click.echo(f"  seed study (Schena et al. 2022):         {SEED_CP_MAX:.3f} at tsr = {SEED_TSR:g}")
+    click.echo(f"  seed study (Schena et al. 2022):         {SEED_CP_MAX:.3f} at tsr = {SEED_LAMBDA_STAR:g}")
     click.echo(f"  Ct at Cp_max = {float(surf.ct_at(tsr_opt, pitch_opt)):.4f}")
     click.echo(f"  wrote {path}")
 

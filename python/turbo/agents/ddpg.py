@@ -78,6 +78,7 @@ from turbo.errors import ConfigError, NonFiniteError, ShapeError, TurboFileError
 __all__ = [
     "ACTION_KEYS",
     "CHANNEL_SCALING",
+    "TSR_SCALE",
     "EPISODE_SCHEMA",
     "Actor",
     "Batch",
@@ -250,8 +251,9 @@ CHANNEL_SCALING: dict[str, tuple[float, float]] = {
     "rotor_speed": (1.267, 0.1),  # rad/s
     "pitch": (0.0, 0.05),  # rad (about 3 deg)
     "torque": (38_000.0, 4_000.0),  # N m, generator (high-speed shaft)
-    "tsr": (7.55, 0.5),  # around the optimal tip-speed ratio
 }
+#: The ``tsr`` channel's scale, around the rotor's own optimum (`ObsScaling.for_channels`).
+TSR_SCALE = 0.5
 
 
 @dataclass(frozen=True)
@@ -274,9 +276,15 @@ class ObsScaling:
             )
 
     @classmethod
-    def for_channels(cls, channels: Sequence[str]) -> ObsScaling:
-        """`CHANNEL_SCALING` of each channel; (0, 1) for a channel it does not know."""
-        pairs = [CHANNEL_SCALING.get(c, (0.0, 1.0)) for c in channels]
+    def for_channels(cls, channels: Sequence[str], *, tsr_opt: float | None = None) -> ObsScaling:
+        """`CHANNEL_SCALING` of each channel, ``(tsr_opt, TSR_SCALE)`` for ``tsr`` (the env's
+        optimum, `turbo.plant.EnvSpec.optimum`), and (0, 1) for a channel it does not know."""
+        if "tsr" in channels and tsr_opt is None:
+            raise ConfigError(
+                "the 'tsr' channel's scaling needs the rotor's optimal tip-speed ratio (tsr_opt)"
+            )
+        known = {**CHANNEL_SCALING, "tsr": (tsr_opt or 0.0, TSR_SCALE)}
+        pairs = [known.get(c, (0.0, 1.0)) for c in channels]
         return cls(tuple(p[0] for p in pairs), tuple(p[1] for p in pairs))
 
     @property
@@ -1021,11 +1029,16 @@ def train(
             raise ShapeError(f"DDPG needs flat observation and action spaces, got {obs_shape}, {act_shape}")
         low = getattr(vec.single_action_space, "low", None)
         high = getattr(vec.single_action_space, "high", None)
+        channels = _channels(vec, obs_shape[0])
+        spec = getattr(vec.unwrapped, "spec_plant", None)
         agent = DDPGAgent(
             cfg,
             obs_shape[0],
             act_shape[0],
-            channels=_channels(vec, obs_shape[0]),
+            channels=channels,
+            scaling=None
+            if cfg.obs_offset is not None or spec is None
+            else ObsScaling.for_channels(channels, tsr_opt=spec.optimum[0]),
             action_low=None if low is None else np.asarray(low, dtype=np.float64).tolist(),
             action_high=None if high is None else np.asarray(high, dtype=np.float64).tolist(),
             env_options=_env_options(vec),

@@ -51,6 +51,7 @@ from turbo.errors import InputError
 
 __all__ = [
     "DELTA_CONVENTION",
+    "SEED_CP_MAX",
     "SEED_DELTA_NOTE",
     "SEED_LAMBDA_STAR",
     "SEED_METHODS",
@@ -74,6 +75,8 @@ __all__ = [
 #: The seed's λ* (its Table 2: 7.55), used only to read the seed's own Δ⟨λ⟩ column; our tables take
 #: the rotor's own optimum as a parameter.
 SEED_LAMBDA_STAR = 7.55
+#: The seed's Cp_max of the NREL 5-MW (its Table 1), at `SEED_LAMBDA_STAR`.
+SEED_CP_MAX = 0.482
 
 #: Our delta convention; ``{ref}`` is the reference controller's name.
 DELTA_CONVENTION = "(X - {ref}) / {ref} * 100"
