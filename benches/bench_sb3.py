@@ -16,9 +16,9 @@ Prints env steps per second (`VecEnv.step` calls times N) and the ratio for:
   - `PPO.learn` with SB3's default update (10 epochs of minibatches of 64), which costs both
     the same and so narrows the ratio.
 The policy is a small MLP (16, 16) on one torch thread (a second thread only spins on 2 cores).
-The best of `--repeats` windows counts, the contenders' windows take turns (as in
-bench_envs.py), and "in batch" says how many of our sub-envs were still stepped in the batch
-at the end (a sub-env whose episode ends alone, a trip, steps on its own from then on).
+The best of `--repeats` windows counts and the contenders' windows take turns (as in
+bench_envs.py). A sub-env whose episode ends alone (a trip) is reset in the batch
+(`BatchEnv.reset_lanes`), so all N stay in one native call per step.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def check_same(n: int, env_kwargs: dict[str, Any], calls: int) -> str:
     if not np.array_equal(ours.reset(), peer.reset()):
         raise AssertionError("first observations differ")
     rng = np.random.default_rng(1)
-    dones = 0
+    dones = alone = 0
     for k in range(calls):
         a = rng.uniform(-1.0, 1.0, (n, 2)).astype(np.float32)
         a[:, 1] = np.clip(a[:, 1] - 0.5, -1.0, 1.0)  # torque leans down: some trips
@@ -71,8 +71,10 @@ def check_same(n: int, env_kwargs: dict[str, Any], calls: int) -> str:
         if not (np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)):
             raise AssertionError(f"step {k}: observations, rewards or dones differ")
         dones += int(d1.sum())
+        alone += int(d1.sum()) if not d1.all() else 0
     return (
-        f"{calls} steps x {n} envs, {dones} episode ends: observations, rewards and dones equal bit for bit"
+        f"{calls} steps x {n} envs, {dones} episode ends ({alone} out of step): observations, "
+        "rewards and dones equal bit for bit"
     )
 
 
@@ -148,7 +150,7 @@ def main() -> None:
     print("same results (TurbineSB3VecEnv vs make_vec_env):")
     print(f"  ok  {check_same(n, env_kwargs, 300)}")
 
-    rows: list[tuple[str, int, float, float, int]] = []
+    rows: list[tuple[str, int, float, float]] = []
     for name, build, env_steps in [
         ("VecEnv.step, random actions", lambda v: step_case(v, n, calls), calls * n),
         (f"PPO.collect_rollouts, n_steps={rollout}", lambda v: collect_case(v, rollout), rollout * n),
@@ -156,19 +158,15 @@ def main() -> None:
     ]:
         ours, peer = make_pair(n, env_kwargs)
         t_ours, t_peer = race([build(ours), build(peer)], args.repeats)
-        rows.append((name, env_steps, env_steps / t_ours, env_steps / t_peer, ours.unwrapped.lanes_in_batch))
+        rows.append((name, env_steps, env_steps / t_ours, env_steps / t_peer))
 
     print(
         f"\nN = {n} sub-envs; EnvSpec {env_kwargs}; {os.cpu_count()} cores, load average at start "
         f"{load:.2f}; best of {args.repeats}, contenders interleaved; one torch thread"
     )
-    print(
-        f"{'case':44s} {'env steps':>9s} {'turbo steps/s':>14s} {'make_vec_env':>13s} {'ratio':>7s} {'in batch':>8s}"
-    )
-    for name, env_steps, r_ours, r_peer, live in rows:
-        print(
-            f"{name:44s} {env_steps:9d} {r_ours:14,.0f} {r_peer:13,.0f} {r_ours / r_peer:6.2f}x {live:5d}/{n}"
-        )
+    print(f"{'case':44s} {'env steps':>9s} {'turbo steps/s':>14s} {'make_vec_env':>13s} {'ratio':>7s}")
+    for name, env_steps, r_ours, r_peer in rows:
+        print(f"{name:44s} {env_steps:9d} {r_ours:14,.0f} {r_peer:13,.0f} {r_ours / r_peer:6.2f}x")
     print(f"\nwall time {time.perf_counter() - t_start:.0f} s")
 
 

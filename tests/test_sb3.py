@@ -23,7 +23,7 @@ from turbo.errors import ConfigError, InputError, NonFiniteError, OutOfRangeErro
 
 N = 4
 #: A trip speed low enough that random actions with torque pushed down trip sub-envs at
-#: different steps, so that episodes end out of step (the sub-envs leave the batch).
+#: different steps, so that episodes end out of step (some sub-envs reset, others go on).
 TRIPPING = {"case": "A", "episode_steps": 100, "trip_speed": 1.3}
 #: No trip: every episode ends on the time limit, all sub-envs on the same step.
 IN_STEP = {"case": "A", "episode_steps": 100, "trip": False}
@@ -118,9 +118,9 @@ def test_vec_env_equals_single_envs_bit_for_bit(kwargs: dict[str, Any]) -> None:
             partial_dones += int(0 < dones.sum() < N)
             full_dones += int(dones.all())
     if kwargs is TRIPPING:
-        assert partial_dones > 0 and venv.lanes_in_batch < N
+        assert partial_dones > 0
     elif kwargs is IN_STEP:
-        assert partial_dones == 0 and full_dones == 5 and venv.lanes_in_batch == N
+        assert partial_dones == 0 and full_dones == 5
 
 
 def test_terminated_and_truncated_flags() -> None:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -31,9 +31,6 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvO
 from turbo.envs.spaces import action_space, observation_space
 from turbo.errors import ConfigError, InputError, NonFiniteError, OutOfRangeError, ShapeError, TurboError
 from turbo.plant import BatchEnv, EnvSpec
-
-if TYPE_CHECKING:
-    from turbo._core import BatchEnv as NativeBatchEnv
 
 __all__ = ["SubEnv", "TurbineSB3VecEnv", "make_sb3_vec_env"]
 
@@ -79,12 +76,9 @@ class TurbineSB3VecEnv(VecEnv):
     equals SB3's ``DummyVecEnv`` over `turbo.envs.TurbineEnv`, bit for bit.
 
     The native batch autoresets on the next step (Gymnasium's NEXT_STEP: that step ignores its
-    action) and cannot reset one lane alone. While all sub-envs end their episodes on the same
-    step (time limits only), that reset step runs at once for the whole batch. A sub-env whose
-    episode ends while others go on (a trip) leaves the batch: it is rebuilt as a one-lane
-    native env at its next episode, by replaying its seed's resets, and is stepped on its own
-    until the next seeded `reset` joins every sub-env into the batch again
-    (`lanes_in_batch` counts those still in it).
+    action); after each step the adapter starts the next episode of the done sub-envs at once
+    (`BatchEnv.reset_lanes`, one native call for all of them, which clears their pending
+    autoreset), so every sub-env stays in the batch whether episodes end together or not.
     """
 
     def __init__(self, num_envs: int, **kwargs: Any) -> None:
@@ -104,26 +98,8 @@ class TurbineSB3VecEnv(VecEnv):
         self._term = np.zeros(n, dtype=bool)
         self._trunc = np.zeros(n, dtype=bool)
         self._info = np.zeros((n, m))  # env-major: row i is sub-env i's info dict
-        # Outputs of the reset steps, which nobody reads but the reset observations.
-        self._reset_obs = np.zeros((n, d))
-        self._reset_rew = np.zeros(n)
-        self._reset_term = np.zeros(n, dtype=bool)
-        self._reset_trunc = np.zeros(n, dtype=bool)
-        self._reset_info = np.zeros((n, m))
-        self._zeros = np.zeros(self._action_shape)
-        # Lane bookkeeping: the seed of the last seeded reset, and per lane the unseeded
-        # resets since then (for the replay that rebuilds a lane outside the batch).
-        self._seed_base = 0
-        self._resets = np.zeros(n, dtype=np.int64)
-        self._live = np.ones(n, dtype=bool)
-        self._solo: list[NativeBatchEnv | None] = [None] * n
         self._actions: npt.NDArray[np.float64] | None = None
         self._closed = False
-
-    @property
-    def lanes_in_batch(self) -> int:
-        """How many sub-envs are still stepped in the batch (the others step alone)."""
-        return int(self._live.sum())
 
     # ------------------------------------------------------------------ reset and step
 
@@ -132,20 +108,9 @@ class TurbineSB3VecEnv(VecEnv):
         self._check_open()
         seeds = self._seeds
         if all(s is None for s in seeds):
-            if self._live.any():
-                obs = self._batch.reset(None)
-                self._obs[self._live] = obs[self._live]
-                self._resets[self._live] += 1
-            for i, solo in enumerate(self._solo):
-                if solo is not None:
-                    self._obs[i] = solo.reset(None)[0]
+            self._obs[:] = self._batch.reset(None)  # each sub-env's sequence goes on
         else:
-            base = self._consecutive_seed(seeds)
-            self._obs[:] = self._batch.reset(base)
-            self._seed_base = base
-            self._resets[:] = 0
-            self._live[:] = True
-            self._solo = [None] * self.num_envs
+            self._obs[:] = self._batch.reset(self._consecutive_seed(seeds))
         self.reset_infos = [{} for _ in range(self.num_envs)]
         self._reset_seeds()
         self._reset_options()
@@ -173,71 +138,18 @@ class TurbineSB3VecEnv(VecEnv):
             raise TurboError("step_wait() needs a step_async(actions) first")
         self._actions = None
         obs, rew, term, trunc, info = self._obs, self._rew, self._term, self._trunc, self._info
-        if self._live.any():
-            # Every row; those of lanes that left the batch are overwritten below.
-            self._batch.step_into(a, obs, rew, term, trunc, info)
-        for i, solo in enumerate(self._solo):
-            if solo is not None:
-                s = slice(i, i + 1)
-                solo.step_into(a[s], obs[s], rew[s], term[s], trunc[s], info[s])
+        self._batch.step_into(a, obs, rew, term, trunc, info)
         dones = term | trunc
         infos: list[dict[str, Any]] = [dict(zip(self._channels, row)) for row in info.tolist()]
         for d, t in zip(infos, (trunc & ~term).tolist()):
             d["TimeLimit.truncated"] = t
         if dones.any():
-            self._autoreset(dones, infos)
+            # Same-step autoreset: keep the last observations, then start the next episodes.
+            for i in np.flatnonzero(dones).tolist():
+                infos[i]["terminal_observation"] = obs[i].astype(np.float32)
+                self.reset_infos[i] = {}
+            self._batch.reset_lanes(dones, obs)
         return obs.astype(np.float32), rew.astype(np.float32), dones, infos
-
-    def _autoreset(self, dones: npt.NDArray[np.bool_], infos: list[dict[str, Any]]) -> None:
-        """Starts the next episode of every done sub-env now, writing its first observation."""
-        for i in np.flatnonzero(dones).tolist():
-            infos[i]["terminal_observation"] = self._obs[i].astype(np.float32)
-            self.reset_infos[i] = {}
-        batch_done = dones & self._live
-        solo_done = dones & ~self._live  # before any lane leaves the batch
-        if batch_done.any():
-            if np.array_equal(batch_done, self._live):
-                # Every lane still in the batch ended: its reset step, all at once (lanes that
-                # left the batch take a step of no consequence).
-                self._batch.step_into(
-                    self._zeros,
-                    self._reset_obs,
-                    self._reset_rew,
-                    self._reset_term,
-                    self._reset_trunc,
-                    self._reset_info,
-                )
-                self._obs[batch_done] = self._reset_obs[batch_done]
-                self._resets[batch_done] += 1
-            else:
-                for i in np.flatnonzero(batch_done).tolist():
-                    self._leave_batch(i)
-        for i in np.flatnonzero(solo_done).tolist():
-            solo = self._solo[i]
-            assert solo is not None
-            s = slice(i, i + 1)
-            solo.step_into(
-                self._zeros[s],
-                self._reset_obs[s],
-                self._reset_rew[s],
-                self._reset_term[s],
-                self._reset_trunc[s],
-                self._reset_info[s],
-            )
-            self._obs[i] = self._reset_obs[i]
-
-    def _leave_batch(self, i: int) -> None:
-        """Rebuilds lane ``i`` alone at its next episode and writes that episode's first obs.
-
-        The replay synthesises the wind of every episode the lane played since its seed (about
-        1 ms each with 600-s records), once per lane and seeded reset.
-        """
-        solo = BatchEnv(self.spec_plant, num_envs=1, seed=self._seed_base + i).native
-        for _ in range(int(self._resets[i])):
-            solo.reset(None)
-        self._obs[i] = solo.reset(None)[0]
-        self._solo[i] = solo
-        self._live[i] = False
 
     def _consecutive_seed(self, seeds: Sequence[int | None]) -> int:
         """The base of the seeds ``seed + i`` that `seed` sets (the batch takes one seed)."""
@@ -256,9 +168,8 @@ class TurbineSB3VecEnv(VecEnv):
             raise TurboError("this TurbineSB3VecEnv is closed")
 
     def close(self) -> None:
-        """Releases the native envs; any later call but `close` raises TurboError."""
+        """Any later call but `close` raises TurboError."""
         self._closed = True
-        self._solo = [None] * self.num_envs
 
     # ------------------------------------------------------------------ sub-env access
 
