@@ -16,6 +16,7 @@ MODULES = [
     "turbo",
     "turbo.bem",
     "turbo.errors",
+    "turbo.atomic_io",
     "turbo.cli",
     "turbo.plant",
     "turbo.envs",

@@ -36,6 +36,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import Matern
 
+from turbo.atomic_io import write_text_atomic
 from turbo.errors import ConfigError, InputError
 
 __all__ = ["BOConfig", "GPLCB", "minimize"]
@@ -193,10 +194,7 @@ class GPLCB:
             "xs": [x.tolist() for x in self.xs],
             "ys": self.ys,
         }
-        path = pathlib.Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(state))
-        tmp.replace(path)
+        write_text_atomic(path, json.dumps(state))
 
     @classmethod
     def load(cls, path: str | pathlib.Path) -> GPLCB:

@@ -72,7 +72,8 @@ from gymnasium.vector import VectorEnv
 from torch import nn
 from tqdm.auto import tqdm
 
-from turbo.agents.episode_log import EpisodeLog, write_atomic
+from turbo.agents.episode_log import EpisodeLog
+from turbo.atomic_io import write_atomic
 from turbo.errors import ConfigError, NonFiniteError, ShapeError, TurboFileError
 
 __all__ = [

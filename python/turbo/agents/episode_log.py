@@ -19,37 +19,15 @@ from __future__ import annotations
 
 import os
 import pathlib
-import tempfile
-from collections.abc import Callable, Mapping
-from typing import Any, BinaryIO
+from collections.abc import Mapping
+from typing import Any
 
 import polars as pl
 
+from turbo.atomic_io import write_parquet_atomic
 from turbo.errors import ConfigError, TurboFileError
 
-__all__ = ["EpisodeLog", "write_atomic", "write_parquet_atomic"]
-
-
-def write_atomic(path: str | os.PathLike[str], write: Callable[[BinaryIO], None]) -> None:
-    """Calls ``write`` on a temporary file beside ``path``, syncs it, then moves it onto ``path``,
-    so that readers see the old file or the new one, never a part of one."""
-    target = pathlib.Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def write_parquet_atomic(frame: pl.DataFrame, path: str | os.PathLike[str]) -> None:
-    """Writes ``frame`` to ``path`` with `write_atomic`."""
-    write_atomic(path, frame.write_parquet)
+__all__ = ["EpisodeLog"]
 
 
 class EpisodeLog:

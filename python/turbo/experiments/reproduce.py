@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
+from turbo.atomic_io import write_parquet_atomic, write_text_atomic
 from turbo.errors import ConfigError
 from turbo.experiments.config import ExperimentConfig
 from turbo.experiments.evaluate import evaluate_policy, zero_policy
@@ -97,10 +98,7 @@ def evaluate_task(
     logs, summaries = evaluate_policy(
         env, policy, seeds, label=controller, train_seed=train_seed, overrides=overrides
     )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    logs.write_parquet(tmp)
-    tmp.replace(path)
+    write_parquet_atomic(logs, path)
     return summaries
 
 
@@ -141,7 +139,8 @@ def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
         if clash:
             raise ConfigError(f"evaluation seeds {sorted(clash)} are training winds of seed {t}")
     env = resolved_env(cfg)
-    (root / "config.json").write_text(
+    write_text_atomic(
+        root / "config.json",
         json.dumps(
             {
                 "name": cfg.name,
@@ -155,7 +154,7 @@ def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
                 "sweep_seeds": cfg.sweep_seeds,
             },
             indent=2,
-        )
+        ),
     )
     # BO's Pareto sweep: the first `sweep_seeds` training seeds at every load weight.
     sweep = [(w, t) for w in cfg.sweep_load_weight for t in cfg.train_seeds[: cfg.sweep_seeds]]
@@ -206,7 +205,7 @@ def _learning(p: _Plan, ddpg: Sequence[pl.DataFrame], bo: Sequence[pl.DataFrame]
         ],
         how="vertical_relaxed",
     )
-    learning.write_parquet(p.root / "learning.parquet")
+    write_parquet_atomic(learning, p.root / "learning.parquet")
     return learning
 
 
@@ -255,14 +254,14 @@ def _eval_tasks(p: _Plan) -> list[Task]:
 def _evaluation(p: _Plan, results: Sequence[pl.DataFrame]) -> dict[str, pl.DataFrame]:
     n_main = 3 + 2 * len(p.cfg.train_seeds)
     summaries = pl.concat(results[:n_main], how="vertical_relaxed")
-    summaries.write_parquet(p.root / "summaries.parquet")
+    write_parquet_atomic(summaries, p.root / "summaries.parquet")
     frames = {"summaries": summaries}
     if p.sweep:
         pareto = pl.concat(
             [r.with_columns(pl.lit(w).alias("weight_loads")) for r, (w, _) in zip(results[n_main:], p.sweep)],
             how="vertical_relaxed",
         )
-        pareto.write_parquet(p.root / "pareto.parquet")
+        write_parquet_atomic(pareto, p.root / "pareto.parquet")
         frames["pareto"] = pareto
     return frames
 

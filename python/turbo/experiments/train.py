@@ -28,6 +28,7 @@ import numpy as np
 import polars as pl
 
 from turbo.agents.bo import BOConfig, minimize
+from turbo.atomic_io import write_parquet_atomic, write_text_atomic
 from turbo.experiments.config import ExperimentConfig, env_kwargs
 from turbo.plant import EnvSpec, rollout
 
@@ -114,9 +115,11 @@ def train_bo(
             **{f"w{i}": xs[:, i] for i in range(4)},
         }
     )
-    history.write_parquet(out_dir / "history.parquet")
+    write_parquet_atomic(history, out_dir / "history.parquet")
     best, mean = opt.recommend(admissible=[not t for t in tripped])
-    (out_dir / "best.json").write_text(json.dumps({"w": [float(v) for v in best], "predicted_return": -mean}))
+    write_text_atomic(
+        out_dir / "best.json", json.dumps({"w": [float(v) for v in best], "predicted_return": -mean})
+    )
     return history
 
 
