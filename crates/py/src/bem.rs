@@ -13,8 +13,8 @@ use pyo3::types::{PyDict, PyTuple};
 use turbo_bem as core_bem;
 use turbo_bem::{BemError, BemOptions, NodeState, PolarFit, RotorTotals};
 
+use crate::boundary::{core, run};
 use crate::errors::{config_error, shape_error, CoreError};
-use crate::{core, run};
 
 // ---------------------------------------------------------------------------------------------
 // Argument helpers

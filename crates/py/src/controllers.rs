@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use turbo_plant::controller::{Baseline, Controller, Linear, Measurement, SeedPi};
 use turbo_plant::env::EnvConfig;
 
+use crate::boundary::matrix;
 use crate::errors::{config_error, shape_error};
 use crate::plant::EnvSpec;
 
@@ -111,7 +112,7 @@ pub struct NativePolicy {
 impl NativePolicy {
     fn measurements(&self, obs: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Measurement>> {
         let d = self.cfg.obs_dim();
-        let o = crate::matrix("obs", obs, self.controllers.len(), d)?;
+        let o = matrix("obs", obs, self.controllers.len(), d)?;
         let [cu, cw, cp, ct] = self.columns;
         let dt_s = self.cfg.plant.dt_s;
         o.chunks(d)

@@ -1,45 +1,14 @@
 //! `turbo._core`: thin bindings over the turbo crates. Every body converts its arguments, calls
-//! the core and converts the result back; batched calls release the GIL through [`run`].
+//! the core and converts the result back; batched calls release the GIL through
+//! [`boundary::run`].
 
 mod bem;
+mod boundary;
 mod controllers;
 mod errors;
 mod plant;
 
 use pyo3::prelude::*;
-
-use crate::errors::CoreError;
-
-/// Releases the GIL, runs the core closure and maps its error, in one call.
-pub(crate) fn run<T: Send, E: Into<CoreError> + Send>(
-    py: Python<'_>,
-    f: impl FnOnce() -> Result<T, E> + Send,
-) -> PyResult<T> {
-    py.detach(f).map_err(|e| e.into().into())
-}
-
-/// Maps a core result without releasing the GIL (for calls too short to be worth it).
-pub(crate) fn core<T, E: Into<CoreError>>(r: Result<T, E>) -> PyResult<T> {
-    r.map_err(|e| e.into().into())
-}
-
-/// A C-contiguous float64 array of shape `(rows, cols)`, read as a slice; errors name `what`.
-pub(crate) fn matrix<'a>(
-    what: &str,
-    a: &'a numpy::PyReadonlyArray2<'_, f64>,
-    rows: usize,
-    cols: usize,
-) -> PyResult<&'a [f64]> {
-    use numpy::PyUntypedArrayMethods;
-    if a.shape() != [rows, cols] {
-        return Err(errors::shape_error(format!(
-            "{what} must have shape ({rows}, {cols}), got {:?}",
-            a.shape()
-        )));
-    }
-    a.as_slice()
-        .map_err(|_| errors::shape_error(format!("{what} must be a C-contiguous float64 array")))
-}
 
 #[pymodule]
 mod _core {

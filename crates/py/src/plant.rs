@@ -23,9 +23,9 @@ use turbo_plant::rollout::{log_columns, pi_reference, rollouts, EpisodeSummary};
 use turbo_plant::wind::{read_turbsim_bts, FieldReduction, Kaimal, WindSeries as CoreWind};
 use turbo_plant::{PlantError, TurbineParams as CoreParams};
 
+use crate::boundary::{core, matrix, run};
 use crate::controllers::{controller_factory, linear_around_optimum, LinearScales};
 use crate::errors::{config_error, shape_error};
-use crate::{core, run};
 
 /// Turbine parameters (drivetrain, generator, actuators, limits), SI units.
 #[pyclass(module = "turbo.plant", frozen)]
@@ -667,7 +667,7 @@ impl BatchEnv {
                 obs.shape()
             )));
         }
-        let a = crate::matrix("actions", &actions, n, 2)?;
+        let a = matrix("actions", &actions, n, 2)?;
         let mut obs = obs
             .try_readwrite()
             .map_err(|_| shape_error("obs is not writeable"))?;
