@@ -330,6 +330,19 @@ impl Linear {
         }
     }
 
+    /// [`around_optimum`](Self::around_optimum) for `cfg`: at the episodes' mean wind, on the
+    /// rotor's own optimum (`cfg.tsr_opt`, `cfg.region2_k`) and `cfg`'s turbine.
+    pub fn for_config(cfg: &crate::env::EnvConfig, w: [f64; 4]) -> Self {
+        Self::around_optimum(
+            w,
+            cfg.mean_wind_m_s(),
+            cfg.tsr_opt,
+            cfg.plant.aero.radius_m(),
+            cfg.region2_k,
+            cfg.plant.params.gearbox_ratio,
+        )
+    }
+
     /// Pitch (rad) and torque (N m) setpoints at filtered wind `u` and rotor speed `omega`.
     pub fn setpoints(&self, u_m_s: f64, omega_rad_s: f64) -> [f64; 2] {
         let s0 = (u_m_s - self.state_offset[0]) / self.state_scale[0];
@@ -350,6 +363,88 @@ impl Controller for Linear {
             (pitch - m.pitch_rad) / m.dt_s,
             (torque - m.generator_torque_nm) / m.dt_s,
         )
+    }
+}
+
+/// The linear law's overrides of its default scales (those of [`Linear::for_config`]); `w` has
+/// no default.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LinearScales {
+    pub w: Option<[f64; 4]>,
+    pub state_offset: Option<[f64; 2]>,
+    pub state_scale: Option<[f64; 2]>,
+    pub setpoint_offset: Option<[f64; 2]>,
+    pub setpoint_scale: Option<[f64; 2]>,
+}
+
+/// A native controller chosen by name ("baseline", "pi" or "linear") for an environment, its
+/// name and gains checked once; [`make`](Self::make) gives fresh controllers from it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NativeController {
+    /// The NREL 5-MW baseline ([`Baseline::nrel5mw`]).
+    Baseline,
+    /// The seed's PI on the environment's turbine ([`SeedPi::for_config`]).
+    Pi(SeedPi),
+    /// The linear law around the environment's optimum, with any overrides applied.
+    Linear(Linear),
+}
+
+impl NativeController {
+    /// The controller `name` for `cfg`. "linear" needs `scales.w`; the gains and offsets must be
+    /// finite and the scales finite and non-zero. Errors are messages for the caller to raise.
+    pub fn new(
+        name: &str,
+        cfg: &crate::env::EnvConfig,
+        scales: &LinearScales,
+    ) -> Result<Self, String> {
+        Ok(match name {
+            "baseline" => Self::Baseline,
+            "pi" => Self::Pi(SeedPi::for_config(cfg)),
+            "linear" => {
+                let w = scales
+                    .w
+                    .ok_or_else(|| "controller 'linear' needs w (4 gains, row-major)".to_owned())?;
+                if !w.iter().all(|v| v.is_finite()) {
+                    return Err(format!("w must be finite, got {w:?}"));
+                }
+                let mut l = Linear::for_config(cfg, w);
+                l.state_offset = scales.state_offset.unwrap_or(l.state_offset);
+                l.state_scale = scales.state_scale.unwrap_or(l.state_scale);
+                l.setpoint_offset = scales.setpoint_offset.unwrap_or(l.setpoint_offset);
+                l.setpoint_scale = scales.setpoint_scale.unwrap_or(l.setpoint_scale);
+                for (what, v) in [
+                    ("state_offset", l.state_offset),
+                    ("setpoint_offset", l.setpoint_offset),
+                ] {
+                    if !v.iter().all(|x| x.is_finite()) {
+                        return Err(format!("{what} must be finite, got {v:?}"));
+                    }
+                }
+                for (what, v) in [
+                    ("state_scale", l.state_scale),
+                    ("setpoint_scale", l.setpoint_scale),
+                ] {
+                    if !v.iter().all(|x| x.is_finite() && *x != 0.0) {
+                        return Err(format!("{what} must be finite and non-zero, got {v:?}"));
+                    }
+                }
+                Self::Linear(l)
+            }
+            other => {
+                return Err(format!(
+                    "controller must be 'baseline', 'pi' or 'linear', got {other:?}"
+                ))
+            }
+        })
+    }
+
+    /// A fresh controller, at the start of its first episode.
+    pub fn make(&self) -> Box<dyn Controller> {
+        match self {
+            Self::Baseline => Box::new(Baseline::nrel5mw()),
+            Self::Pi(pi) => Box::new(pi.clone()),
+            Self::Linear(l) => Box::new(*l),
+        }
     }
 }
 
@@ -390,5 +485,126 @@ mod tests {
             dt_s: 0.5,
         };
         assert_eq!(l.act(&m), (-0.2, 1000.0));
+    }
+
+    /// A cheap environment: a flat 2x2 surface on the NREL 5-MW's turbine.
+    fn config(wind: crate::env::WindSource) -> crate::env::EnvConfig {
+        use std::sync::Arc;
+        let surface = turbo_bem::CpSurface::new(
+            vec![4.0, 11.0],
+            vec![0.0, 0.1],
+            10.5,
+            vec![0.45; 4],
+            vec![0.8; 4],
+            vec![0.05; 4],
+            vec![],
+        )
+        .unwrap();
+        let aero = crate::aero::Aero::Surface {
+            surface: Arc::new(surface),
+            radius_m: 63.0,
+        };
+        let plant =
+            crate::plant::PlantConfig::new(crate::TurbineParams::nrel5mw(), aero, 0.025).unwrap();
+        let reward = crate::reward::Reward::Tracking(crate::reward::Tracking {
+            weight_tsr: 1.0,
+            weight_power: 1.0,
+        });
+        crate::env::EnvConfig::seed_setup(plant, wind, reward, 7.5, 0.48).unwrap()
+    }
+
+    fn kaimal() -> crate::env::WindSource {
+        crate::env::EnvConfig::kaimal_wind(
+            10.5,
+            crate::wind::TurbulenceClass::B,
+            90.0,
+            Some(600.0),
+            400,
+            0.025,
+        )
+    }
+
+    #[test]
+    fn linear_for_config_sits_on_the_optimum_at_the_mean_wind() {
+        let cfg = config(kaimal());
+        let w = [0.5, -1.0, 2.0, 0.25];
+        let l = Linear::for_config(&cfg, w);
+        let omega0 = 7.5 * 10.5 / 63.0;
+        assert_eq!(l.w, w);
+        assert_eq!(l.state_offset, [10.5, omega0]);
+        assert_eq!(l.state_scale, [1.0, 0.1]);
+        assert_eq!(
+            l.setpoint_offset,
+            [
+                0.0,
+                cfg.region2_k * (cfg.plant.params.gearbox_ratio * omega0).powi(2)
+            ]
+        );
+        assert_eq!(l.setpoint_scale, [1f64.to_radians(), 5_000.0]);
+        // A recorded wind: the offset is the record's sample mean.
+        let series = crate::wind::WindSeries::new(vec![0.0, 1.0, 2.0], vec![8.0, 9.0, 13.0]);
+        let cfg = config(crate::env::WindSource::Series(std::sync::Arc::new(
+            series.unwrap(),
+        )));
+        assert_eq!(Linear::for_config(&cfg, w).state_offset[0], 10.0);
+    }
+
+    #[test]
+    fn native_controllers_by_name() {
+        let cfg = config(kaimal());
+        let none = LinearScales::default();
+        assert_eq!(
+            NativeController::new("baseline", &cfg, &none),
+            Ok(NativeController::Baseline)
+        );
+        assert_eq!(
+            NativeController::new("pi", &cfg, &none),
+            Ok(NativeController::Pi(SeedPi::for_config(&cfg)))
+        );
+        assert_eq!(
+            NativeController::new("linear", &cfg, &none),
+            Err("controller 'linear' needs w (4 gains, row-major)".to_owned())
+        );
+        let w = [1.0, 0.0, 0.0, 1.0];
+        let scales = LinearScales {
+            w: Some(w),
+            setpoint_scale: Some([0.5, 100.0]),
+            ..LinearScales::default()
+        };
+        let expected = Linear {
+            setpoint_scale: [0.5, 100.0],
+            ..Linear::for_config(&cfg, w)
+        };
+        assert_eq!(
+            NativeController::new("linear", &cfg, &scales),
+            Ok(NativeController::Linear(expected))
+        );
+        let zero = LinearScales {
+            state_scale: Some([0.0, 1.0]),
+            ..scales
+        };
+        assert_eq!(
+            NativeController::new("linear", &cfg, &zero),
+            Err("state_scale must be finite and non-zero, got [0.0, 1.0]".to_owned())
+        );
+        assert_eq!(
+            NativeController::new("bo", &cfg, &none),
+            Err("controller must be 'baseline', 'pi' or 'linear', got \"bo\"".to_owned())
+        );
+        // Each controller made is fresh: the same measurements give the same actions.
+        let m = Measurement {
+            rotor_speed_rad_s: 1.2,
+            pitch_rad: 0.01,
+            generator_torque_nm: 30_000.0,
+            wind_m_s: 11.0,
+            dt_s: 0.025,
+        };
+        let pi = NativeController::new("pi", &cfg, &none).unwrap();
+        let (mut a, mut b) = (pi.make(), pi.make());
+        a.reset(&m);
+        let first = a.act(&m);
+        a.act(&m);
+        b.reset(&m);
+        assert_eq!(b.act(&m), first);
     }
 }

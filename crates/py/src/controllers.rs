@@ -1,100 +1,16 @@
-//! Bindings of the native controllers: one factory for rollouts, and `NativePolicy`, a batch of
-//! controllers acting on observation arrays from Python.
+//! Bindings of the native controllers: `NativePolicy`, a batch of controllers (made by
+//! `turbo_plant::controller::NativeController`) acting on observation arrays from Python.
 
 use std::sync::Arc;
 
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
-use turbo_plant::controller::{Baseline, Controller, Linear, Measurement, SeedPi};
+use turbo_plant::controller::{Controller, LinearScales, Measurement, NativeController};
 use turbo_plant::env::EnvConfig;
 
 use crate::boundary::matrix;
 use crate::errors::{config_error, shape_error};
 use crate::plant::EnvSpec;
-
-/// The linear law's overrides of its default scales (see `Linear::around_optimum`).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct LinearScales {
-    pub w: Option<[f64; 4]>,
-    pub state_offset: Option<[f64; 2]>,
-    pub state_scale: Option<[f64; 2]>,
-    pub setpoint_offset: Option<[f64; 2]>,
-    pub setpoint_scale: Option<[f64; 2]>,
-}
-
-/// The linear law's default scales for `cfg`, at the episode's mean wind.
-pub fn linear_around_optimum(cfg: &EnvConfig, w: [f64; 4]) -> Linear {
-    Linear::around_optimum(
-        w,
-        cfg.mean_wind_m_s(),
-        cfg.tsr_opt,
-        cfg.plant.aero.radius_m(),
-        cfg.region2_k,
-        cfg.plant.params.gearbox_ratio,
-    )
-}
-
-/// Checks the name and the gains once, and returns a maker of fresh controllers.
-pub fn controller_factory(
-    cfg: &EnvConfig,
-    name: &str,
-    scales: &LinearScales,
-) -> PyResult<impl Fn() -> Box<dyn Controller> + use<>> {
-    #[derive(Clone)]
-    enum Kind {
-        Baseline,
-        Pi(SeedPi),
-        Linear(Linear),
-    }
-    let kind = match name {
-        "baseline" => Kind::Baseline,
-        "pi" => Kind::Pi(SeedPi::for_config(cfg)),
-        "linear" => {
-            let w = scales
-                .w
-                .ok_or_else(|| config_error("controller 'linear' needs w (4 gains, row-major)"))?;
-            if !w.iter().all(|v| v.is_finite()) {
-                return Err(config_error(format!("w must be finite, got {w:?}")));
-            }
-            let mut l = linear_around_optimum(cfg, w);
-            l.state_offset = scales.state_offset.unwrap_or(l.state_offset);
-            l.state_scale = scales.state_scale.unwrap_or(l.state_scale);
-            l.setpoint_offset = scales.setpoint_offset.unwrap_or(l.setpoint_offset);
-            l.setpoint_scale = scales.setpoint_scale.unwrap_or(l.setpoint_scale);
-            for (what, v) in [
-                ("state_offset", l.state_offset),
-                ("setpoint_offset", l.setpoint_offset),
-            ] {
-                if !v.iter().all(|x| x.is_finite()) {
-                    return Err(config_error(format!("{what} must be finite, got {v:?}")));
-                }
-            }
-            for (what, v) in [
-                ("state_scale", l.state_scale),
-                ("setpoint_scale", l.setpoint_scale),
-            ] {
-                if !v.iter().all(|x| x.is_finite() && *x != 0.0) {
-                    return Err(config_error(format!(
-                        "{what} must be finite and non-zero, got {v:?}"
-                    )));
-                }
-            }
-            Kind::Linear(l)
-        }
-        other => {
-            return Err(config_error(format!(
-                "controller must be 'baseline', 'pi' or 'linear', got {other:?}"
-            )))
-        }
-    };
-    Ok(move || -> Box<dyn Controller> {
-        match &kind {
-            Kind::Baseline => Box::new(Baseline::nrel5mw()),
-            Kind::Pi(pi) => Box::new(pi.clone()),
-            Kind::Linear(l) => Box::new(*l),
-        }
-    })
-}
 
 /// A native controller per sub-env ("baseline", "pi" or "linear"), acting on observation
 /// arrays `(n, obs_dim)` that include the pitch and torque channels. Actions come back
@@ -165,9 +81,9 @@ impl NativePolicy {
             setpoint_offset,
             setpoint_scale,
         };
-        let make = controller_factory(&cfg, controller, &scales)?;
+        let native = NativeController::new(controller, &cfg, &scales).map_err(config_error)?;
         Ok(Self {
-            controllers: (0..num_envs).map(|_| make()).collect(),
+            controllers: (0..num_envs).map(|_| native.make()).collect(),
             // Columns: wind, rotor speed, then pitch and torque (the first extra channels).
             columns: [0, 1, 2, 3],
             cfg,

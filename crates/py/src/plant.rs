@@ -12,6 +12,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, InfoLayout};
+use turbo_plant::controller::{Linear, LinearScales, NativeController};
 use turbo_plant::env::{Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
 use turbo_plant::filter::{Sos, SosState};
 use turbo_plant::nrel5mw::Nrel5mw;
@@ -24,7 +25,6 @@ use turbo_plant::wind::{read_turbsim_bts, FieldReduction, Kaimal, WindSeries as 
 use turbo_plant::{PlantError, TurbineParams as CoreParams};
 
 use crate::boundary::{core, matrix, run};
-use crate::controllers::{controller_factory, linear_around_optimum, LinearScales};
 use crate::errors::{config_error, shape_error};
 
 /// Turbine parameters (drivetrain, generator, actuators, limits), SI units.
@@ -570,7 +570,7 @@ impl EnvSpec {
     /// `rollout(..., "linear")`: `state_offset` `(u0 m/s, omega0 rad/s)`, `state_scale`,
     /// `setpoint_offset` `(pitch0 rad, torque0 N m)` and `setpoint_scale`.
     fn linear_scales(&self) -> [(&'static str, (f64, f64)); 4] {
-        let l = linear_around_optimum(&self.inner, [0.0; 4]);
+        let l = Linear::for_config(&self.inner, [0.0; 4]);
         let t = |v: [f64; 2]| (v[0], v[1]);
         [
             ("state_offset", t(l.state_offset)),
@@ -788,7 +788,7 @@ pub fn rollout<'py>(
         setpoint_offset,
         setpoint_scale,
     };
-    let make = controller_factory(&cfg, controller, &scales)?;
+    let native = NativeController::new(controller, &cfg, &scales).map_err(config_error)?;
     let episodes = episodes.unwrap_or_else(|| vec![0; seeds.len()]);
     if episodes.len() != seeds.len() {
         return Err(shape_error(format!(
@@ -801,7 +801,7 @@ pub fn rollout<'py>(
     let jobs = seeds
         .iter()
         .zip(&episodes)
-        .map(|(&s, &e)| (make(), s, e))
+        .map(|(&s, &e)| (native.make(), s, e))
         .collect();
     let results = run(py, move || rollouts(&cfg, jobs, log))?;
     let pl = py.import("polars")?;
