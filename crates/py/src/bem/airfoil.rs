@@ -1,0 +1,172 @@
+//! `Airfoil`: a fitted polar, read from a file or built from one table.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyReadonlyArray1,
+    PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use turbo_bem as core_bem;
+use turbo_bem::{BemError, PolarFit};
+
+use super::slice;
+use crate::boundary::run;
+use crate::errors::{config_error, CoreError};
+
+/// The polar fit named `name` (the `polar_fit` keyword of the constructors).
+pub(super) fn polar_fit(name: &str) -> PyResult<PolarFit> {
+    match name {
+        "smoothing" | "ccblade" => Ok(PolarFit::CCBLADE),
+        "linear" => Ok(PolarFit::Linear),
+        "cubic" => Ok(PolarFit::Cubic),
+        other => Err(config_error(format!(
+            "polar_fit must be 'smoothing', 'cubic' or 'linear', got {other:?}"
+        ))),
+    }
+}
+
+/// A fitted airfoil polar (one or more tables over Reynolds number), full-circle in alpha.
+#[pyclass(module = "turbo.bem", frozen)]
+pub struct Airfoil {
+    pub(super) inner: Arc<core_bem::Airfoil>,
+}
+
+#[pymethods]
+impl Airfoil {
+    /// Reads an AeroDyn 15, AeroDyn 13 or CSV (`alpha_deg, cl, cd[, cm]`) polar file.
+    #[staticmethod]
+    #[pyo3(signature = (path, *, polar_fit = "smoothing", cd_max = 1.29))]
+    fn from_file(py: Python<'_>, path: PathBuf, polar_fit: &str, cd_max: f64) -> PyResult<Self> {
+        let fit = self::polar_fit(polar_fit)?;
+        let inner = run(py, || {
+            let tables = core_bem::airfoil_io::read_polar_file(&path)?;
+            let name = path.file_stem().map_or_else(
+                || path.display().to_string(),
+                |s| s.to_string_lossy().into_owned(),
+            );
+            core_bem::Airfoil::new(&name, tables, fit, core_bem::Viterna { cd_max })
+        })?;
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
+    }
+
+    /// An airfoil from one table; angles in degrees.
+    #[staticmethod]
+    #[pyo3(signature = (alpha_deg, cl, cd, cm = None, *, reynolds = None, name = "airfoil", polar_fit = "smoothing", cd_max = 1.29))]
+    fn from_table(
+        py: Python<'_>,
+        alpha_deg: PyReadonlyArray1<'_, f64>,
+        cl: PyReadonlyArray1<'_, f64>,
+        cd: PyReadonlyArray1<'_, f64>,
+        cm: Option<PyReadonlyArray1<'_, f64>>,
+        reynolds: Option<f64>,
+        name: &str,
+        polar_fit: &str,
+        cd_max: f64,
+    ) -> PyResult<Self> {
+        let fit = self::polar_fit(polar_fit)?;
+        let alpha_rad: Vec<f64> = slice("alpha_deg", &alpha_deg)?
+            .iter()
+            .map(|a| a.to_radians())
+            .collect();
+        let n = alpha_rad.len();
+        let table = core_bem::PolarTable {
+            reynolds,
+            alpha_rad,
+            cl: slice("cl", &cl)?.to_vec(),
+            cd: slice("cd", &cd)?.to_vec(),
+            cm: match &cm {
+                Some(c) => slice("cm", c)?.to_vec(),
+                None => vec![0.0; n],
+            },
+        };
+        let inner = run(py, || {
+            core_bem::Airfoil::new(name, vec![table], fit, core_bem::Viterna { cd_max })
+        })?;
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    #[getter]
+    fn polar_fit(&self) -> &'static str {
+        self.inner.fit().name()
+    }
+
+    /// `(cl, cd, cm)` arrays at `alpha_deg` (any shape) and Reynolds number `reynolds`.
+    #[pyo3(signature = (alpha_deg, reynolds = 1.0e6))]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        alpha_deg: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        reynolds: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let shape = alpha_deg.shape().to_vec();
+        let a = alpha_deg.as_array();
+        let mut out = [
+            Vec::with_capacity(a.len()),
+            Vec::with_capacity(a.len()),
+            Vec::with_capacity(a.len()),
+        ];
+        for &x in &a {
+            if !x.is_finite() {
+                return Err(CoreError::Bem(BemError::NonFinite {
+                    name: "alpha_deg",
+                    value: x,
+                })
+                .into());
+            }
+            let c = self.inner.coefficients(x.to_radians(), reynolds);
+            for k in 0..3 {
+                out[k].push(c[k]);
+            }
+        }
+        let [cl, cd, cm] = out;
+        let to = |v: Vec<f64>| -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+            v.into_pyarray(py).reshape(shape.clone())
+        };
+        PyTuple::new(py, [to(cl)?, to(cd)?, to(cm)?])
+    }
+
+    /// The full-circle tables behind the fit, as dicts of `alpha_deg`, `cl`, `cd`, `cm`, `reynolds`.
+    fn tables<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .tables()
+            .iter()
+            .map(|t| {
+                let d = PyDict::new(py);
+                d.set_item(
+                    "alpha_deg",
+                    t.alpha_rad
+                        .iter()
+                        .map(|a| a.to_degrees())
+                        .collect::<Vec<_>>()
+                        .into_pyarray(py),
+                )?;
+                d.set_item("cl", t.cl.clone().into_pyarray(py))?;
+                d.set_item("cd", t.cd.clone().into_pyarray(py))?;
+                d.set_item("cm", t.cm.clone().into_pyarray(py))?;
+                d.set_item("reynolds", t.reynolds)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Airfoil({:?}, tables={}, polar_fit={:?})",
+            self.inner.name(),
+            self.inner.tables().len(),
+            self.inner.fit().name()
+        )
+    }
+}
