@@ -7,7 +7,8 @@ use std::path::Path;
 use crate::airfoil::{Airfoil, PolarFit, Viterna};
 use crate::airfoil_io::parse_csv;
 use crate::error::{BemError, Result};
-use crate::rotor::{BemOptions, Rotor, Section};
+use crate::options::BemOptions;
+use crate::rotor::{Rotor, Section};
 
 pub const HUB_RADIUS_M: f64 = 1.5;
 pub const TIP_RADIUS_M: f64 = 63.0;

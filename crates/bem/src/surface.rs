@@ -1,5 +1,5 @@
 //! Cp/Ct/Cq surfaces over (tip-speed ratio, pitch): computed in parallel, looked up bilinearly,
-//! and saved in ROSCO's `Cp_Ct_Cq.*.txt` format.
+//! and saved in ROSCO's `Cp_Ct_Cq.*.txt` format; and a rotor's Cp optimum over tsr.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -394,6 +394,48 @@ impl CpSurface {
             .max_by(|a, b| a.1.total_cmp(b.1))
             .unwrap_or((0, &f64::NAN));
         (cp, self.tsr.values[k / np], self.pitch_rad.values[k % np])
+    }
+}
+
+impl Rotor {
+    /// The tip-speed ratio in `[tsr_lo, tsr_hi]` that maximises Cp at `pitch_rad` (golden-section
+    /// search to 1e-6 in tsr, at a wind speed of 10 m/s): `(tsr, cp)`.
+    pub fn cp_optimum(&self, pitch_rad: f64, tsr_lo: f64, tsr_hi: f64) -> Result<(f64, f64)> {
+        finite("pitch", pitch_rad)?;
+        if !(tsr_lo > 0.0 && tsr_hi > tsr_lo && tsr_hi.is_finite()) {
+            return Err(BemError::OutOfRange {
+                name: "tsr range",
+                value: tsr_hi,
+                expected: "0 < tsr_lo < tsr_hi",
+            });
+        }
+        let u = 10.0;
+        let mut scratch = vec![NodeState::default(); self.sections().len()];
+        let mut cp = |tsr: f64| -> Result<f64> {
+            let op = OperatingPoint {
+                wind_speed_m_s: u,
+                rotor_speed_rad_s: tsr * u / self.radius_m(),
+                pitch_rad,
+            };
+            Ok(self.totals_with(&op, &mut scratch)?.cp)
+        };
+        let g = (5.0_f64.sqrt() - 1.0) / 2.0;
+        let (mut a, mut b) = (tsr_lo, tsr_hi);
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (cp(c)?, cp(d)?);
+        while b - a > 1e-6 {
+            if fc > fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - g * (b - a);
+                fc = cp(c)?;
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + g * (b - a);
+                fd = cp(d)?;
+            }
+        }
+        let t = 0.5 * (a + b);
+        Ok((t, cp(t)?))
     }
 }
 
