@@ -247,8 +247,8 @@ impl Block {
         actions: &[f64],
         active: &[bool; LANES],
     ) -> Result<()> {
-        for i in 0..self.len {
-            if !active[i] {
+        for (i, &on) in active.iter().enumerate().take(self.len) {
+            if !on {
                 continue;
             }
             let (a0, a1) = (actions[2 * i], actions[2 * i + 1]);
@@ -277,8 +277,8 @@ impl Block {
     fn measure_pass(&mut self, cfg: &EnvConfig, ctx: &RewardContext, active: &mut [bool; LANES]) {
         let ns = cfg.filter.sections().len();
         let r = cfg.plant.aero.radius_m();
-        for i in 0..self.len {
-            if !active[i] {
+        for (i, on) in active.iter_mut().enumerate().take(self.len) {
+            if !*on {
                 continue;
             }
             let o = &mut self.outcome[i];
@@ -311,7 +311,7 @@ impl Block {
             self.reward_sum[i] += o.reward;
             if o.terminated || o.truncated {
                 self.needs_reset[i] = true;
-                active[i] = false;
+                *on = false;
             }
         }
     }
