@@ -329,7 +329,7 @@ impl Block {
         let d = cfg.obs_dim();
         // Autoresets; the other lanes step `action_repeat` plant steps or to their episode's end.
         let mut active = [false; LANES];
-        for i in 0..self.len {
+        for (i, on) in active.iter_mut().enumerate().take(self.len) {
             self.reward_sum[i] = 0.0;
             if self.needs_reset[i] {
                 self.reset_lane(cfg, i, None)?;
@@ -340,7 +340,7 @@ impl Block {
                     ..Outcome::default()
                 };
             } else {
-                active[i] = true;
+                *on = true;
             }
         }
         for _ in 0..cfg.action_repeat {
