@@ -571,7 +571,7 @@ fn an_action_repeat_sums_the_rewards_of_its_plant_steps() {
     let mut four = Env::new(Arc::new(repeated), 3).unwrap();
     let (mut obs1, mut obs4) = (vec![0.0; 2], vec![0.0; 2]);
     for k in 0..10 {
-        let a = [0.1 * (k % 3) as f64 - 0.1, 0.2];
+        let a = [0.1 * f64::from(k % 3) - 0.1, 0.2];
         let mut sum = 0.0;
         let mut last = Outcome::default();
         for _ in 0..4 {
