@@ -22,7 +22,7 @@ import pathlib
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from turbo.errors import ConfigError
 
@@ -31,7 +31,10 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["BOSettings", "ExperimentConfig", "SHIPPED", "env_kwargs", "load_config"]
+if TYPE_CHECKING:
+    from turbo.plant import EnvSpec
+
+__all__ = ["BOSettings", "ExperimentConfig", "SHIPPED", "env_kwargs", "env_spec", "load_config"]
 
 CONFIG_DIR = pathlib.Path(__file__).parent / "configs"
 SHIPPED = ("case_a", "case_b", "case_b_fatigue")
@@ -143,14 +146,21 @@ def env_kwargs(env: Mapping[str, Any], **overrides: Any) -> dict[str, Any]:
     return {**env, **overrides}
 
 
+def env_spec(env: Mapping[str, Any], **overrides: Any) -> EnvSpec:
+    """The `turbo.plant.EnvSpec` of an ``[env]`` table with ``overrides``: the one place a config
+    becomes an env."""
+    from turbo.plant import EnvSpec
+
+    return EnvSpec(**env_kwargs(env, **overrides))
+
+
 def check_env(env: Mapping[str, Any], source: str) -> None:
     """Builds the `turbo.plant.EnvSpec` of an ``[env]`` table; a bad key or value raises
     `ConfigError` that names ``source`` and the key."""
     from turbo.errors import TurboError
-    from turbo.plant import EnvSpec
 
     try:
-        EnvSpec(**env_kwargs(env))
+        env_spec(env)
     except TypeError as e:
         raise ConfigError(f"{source}: [env]: {e}") from e
     except TurboError as e:

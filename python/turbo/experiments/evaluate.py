@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 import polars as pl
 
-from turbo.experiments.config import env_kwargs
+from turbo.experiments.config import env_spec
 from turbo.plant import BatchEnv, EnvSpec
 
 __all__ = ["OBS_CHANNELS", "Policy", "evaluate_policy", "make_spec", "summarise", "zero_policy"]
@@ -37,7 +37,7 @@ Policy = Callable[[npt.NDArray[np.float64], bool], npt.NDArray[np.float64]]
 
 def make_spec(env: Mapping[str, Any], **overrides: Any) -> EnvSpec:
     """An `EnvSpec` from a config's ``[env]`` table, observing `OBS_CHANNELS` too."""
-    return EnvSpec(**env_kwargs(env, **overrides, channels=OBS_CHANNELS))
+    return env_spec(env, **overrides, channels=OBS_CHANNELS)
 
 
 def zero_policy(obs: npt.NDArray[np.float64], first: bool) -> npt.NDArray[np.float64]:

@@ -29,8 +29,8 @@ import polars as pl
 
 from turbo.agents.bo import BOConfig, minimize
 from turbo.atomic_io import write_parquet_atomic, write_text_atomic
-from turbo.experiments.config import ExperimentConfig, env_kwargs
-from turbo.plant import EnvSpec, rollout
+from turbo.experiments.config import ExperimentConfig, env_kwargs, env_spec
+from turbo.plant import rollout
 
 __all__ = ["bo_gains", "resolved_env", "train_bo", "train_ddpg", "training_wind", "training_winds"]
 
@@ -45,17 +45,13 @@ def training_winds(train_seed: int, episodes: int) -> range:
     return range(training_wind(train_seed, 0), training_wind(train_seed, episodes))
 
 
-def _spec(env: Mapping[str, Any]) -> EnvSpec:
-    return EnvSpec(**env_kwargs(env))
-
-
 def resolved_env(cfg: ExperimentConfig) -> dict[str, Any]:
     """The config's ``[env]`` table, with case B's reference loads (the PI's episode means on
     the spec's own reference winds) filled in when the config leaves them out, so that every
     task and ``config.json`` use the same numbers."""
     env = dict(cfg.env)
     if cfg.case == "B" and env.get("reference_loads") is None:
-        env["reference_loads"] = _spec(env).reference_loads
+        env["reference_loads"] = env_spec(env).reference_loads
     return env
 
 
@@ -81,7 +77,7 @@ def train_bo(
         ``best_return`` (running maximum), ``tripped`` and the four gains ``w0..w3``.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
-    spec = _spec(env)
+    spec = env_spec(env)
 
     def objective(w: np.ndarray, e: int) -> float:
         summaries, _ = rollout(spec, "linear", [training_wind(train_seed, e)], w=[float(v) for v in w])
