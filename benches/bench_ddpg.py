@@ -120,6 +120,7 @@ def main() -> None:
     ap.add_argument(
         "--set", action="append", default=[], metavar="KEY=JSON", help="override a [ddpg] key (repeatable)"
     )
+    ap.add_argument("--label", default=None, help="the row's name in REPORT.md's ablation table")
     ap.add_argument("--first-seed", type=int, default=0, help="the first training seed")
     ap.add_argument("--timing-baseline", action="store_true", help="also time one run of the old settings")
     ap.add_argument("--out", type=pathlib.Path, default=None, help="JSON results")
@@ -161,6 +162,7 @@ def main() -> None:
             )
         summary: dict[str, Any] = {
             "case": args.case,
+            "label": args.label,
             "overrides": args.set,
             "pi_mean_return": pi_return,
             "pi": pi_stats,

@@ -512,3 +512,30 @@ def test_load_results_round_trip_and_new_columns(tmp_path: pathlib.Path) -> None
     assert "brand_new" in back["case_b"]["summaries"].columns
     path = write_report(tmp_path, cfgs, back, constants={"case_b": constants(aero="bem")}, figures=False)
     assert "Pareto front." in path.read_text()
+
+
+def test_the_ablation_table_comes_from_the_bench_files(tmp_path: pathlib.Path) -> None:
+    from turbo.experiments.report import ablation_table
+
+    assert ablation_table(tmp_path) is None
+    (tmp_path / "ablation").mkdir()
+    summary = {
+        "case": "a",
+        "label": "rate actions",
+        "overrides": ['action="rate"'],
+        "beats_pi": 1,
+        "seeds": 3,
+        "clopper_pearson_95": [0.008, 0.906],
+        "margin_median": -12.4,
+        "margin_iqr": [-20.0, 3.0],
+        "eval_trips": 2,
+        "eval_stalls": 1,
+        "eval_episodes": 24,
+        "train_wall_s_median": 41.2,
+    }
+    (tmp_path / "ablation" / "b.json").write_text(json.dumps({"summary": summary, "seeds": []}))
+    table = ablation_table(tmp_path)
+    assert table is not None and table.height == 1
+    row = table.row(0, named=True)
+    assert row["variant"] == "rate actions" and row["seeds beating the PI"] == "1 of 3 [0.01, 0.91]"
+    assert row["margin, median [IQR]"] == "-12 [-20, +3]" and row["trips"] == "2 of 24"

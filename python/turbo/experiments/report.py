@@ -1012,6 +1012,29 @@ def _case_figures(
     return made
 
 
+def ablation_table(out: pathlib.Path) -> pl.DataFrame | None:
+    """The DDPG ablation rows that ``benches/bench_ddpg.py --out <out>/ablation/<name>.json``
+    wrote, one per file (sorted by name); None when there are none."""
+    rows = []
+    for path in sorted((out / "ablation").glob("*.json")):
+        s = json.loads(path.read_text())["summary"]
+        lo, hi = s["clopper_pearson_95"]
+        q1, q3 = s["margin_iqr"]
+        rows.append(
+            {
+                "variant": s.get("label") or path.stem,
+                "case": str(s["case"]).upper(),
+                "changes": ", ".join(s["overrides"]) or "none (the config's [ddpg])",
+                "seeds beating the PI": f"{s['beats_pi']} of {s['seeds']} [{lo:.2f}, {hi:.2f}]",
+                "margin, median [IQR]": f"{s['margin_median']:+.0f} [{q1:+.0f}, {q3:+.0f}]",
+                "trips": f"{s['eval_trips']} of {s['eval_episodes']}",
+                "stalls": f"{s['eval_stalls']} of {s['eval_episodes']}",
+                "training time (median)": f"{s['train_wall_s_median']:.0f} s",
+            }
+        )
+    return pl.DataFrame(rows) if rows else None
+
+
 def write_report(
     out: pathlib.Path,
     cfgs: Sequence[ExperimentConfig],
@@ -1083,6 +1106,19 @@ def write_report(
         body += _case_tables(cfg, frames, k, table_dir)
         if figures:
             made += _case_figures(out, cfg, frames, k)
+    ablation = ablation_table(out)
+    if ablation is not None:
+        body += [
+            "## DDPG ablation",
+            "",
+            "Each row is a run of `benches/bench_ddpg.py` whose `--out` is in this folder's `ablation/`: "
+            "DDPG trained on the config's training winds with the `[ddpg]` table changed as listed, "
+            "the final policies played on the config's held-out winds; margins are held-out returns "
+            "over the PI's, with 95 % Clopper-Pearson intervals on the share of seeds.",
+            "",
+            _md(ablation),
+            "",
+        ]
     if made:
         body += ["## Figures", ""]
         for caption, rel in made:
