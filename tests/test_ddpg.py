@@ -343,8 +343,10 @@ def test_ddpg_beats_the_pi_on_held_out_winds(tmp_path: pathlib.Path) -> None:
     """The study's case A and its [ddpg] settings (a residual around the PI, 0.25-s decisions),
     on a short budget: 3 training seeds of 12 episodes, each evaluated on 4 held-out winds.
 
-    Measured (benches/bench_ddpg.py --episodes 12 --seeds 5): every seed beats the PI's mean
-    held-out return; the full budget of 40 episodes is benches/bench_ddpg.py's.
+    Measured with ``python benches/bench_ddpg.py --episodes 12 --seeds 5`` (8 held-out winds):
+    4 of 5 seeds beat the PI's mean held-out return (by +43 to +105; seed 4 falls short by 86),
+    with no trip and no stall; seeds 0-2 beat it here. The test asks for 2 of 3, so that a
+    change of torch's arithmetic does not fail it; 40 episodes and 10 seeds are the bench's.
     """
     from turbo.experiments.config import load_config
     from turbo.experiments.reproduce import evaluate_task
@@ -368,7 +370,7 @@ def test_ddpg_beats_the_pi_on_held_out_winds(tmp_path: pathlib.Path) -> None:
         assert not ev["tripped"].any()
         assert ev["min_rotor_speed"].min() > 0.7 * 1.2671  # no stall
         wins.append(ev["total_reward"].mean() > pi["total_reward"].mean())
-    assert sum(wins) >= 3, wins
+    assert sum(wins) >= 2, wins
 
 
 def test_a_residual_agent_plays_the_same_episodes_step_by_step(tmp_path: pathlib.Path) -> None:
