@@ -161,6 +161,20 @@ def _prepare(cfg: ExperimentConfig, out: pathlib.Path) -> _Plan:
     return _Plan(cfg, root, env, sweep)
 
 
+def swept_env(env: Mapping[str, Any], weight_loads: float) -> dict[str, Any]:
+    """The ``[env]`` table of the Pareto sweep at load weight ``weight_loads``. Above weight 1
+    the trip's penalty per step left grows with the weight, ``trip_penalty * weight_loads``: a
+    law that loads the rotor as the PI does pays ``weight_loads`` per step for its thrust (r2
+    divides it by the PI's mean), so at weight 3 a trip at the default penalty of 2 per step
+    left would cost less than running on.
+
+    >>> swept_env({"trip_penalty": 2.0}, 3.0)
+    {'trip_penalty': 6.0, 'weight_loads': 3.0}
+    """
+    penalty = float(env.get("trip_penalty", 2.0)) * max(1.0, weight_loads)
+    return {**env, "trip_penalty": penalty, "weight_loads": weight_loads}
+
+
 def _training_tasks(p: _Plan) -> tuple[list[Task], list[Task]]:
     """(DDPG tasks, BO tasks): BO per seed, then BO per load weight of the sweep."""
     cfg, root, env = p.cfg, p.root, p.env
@@ -173,10 +187,7 @@ def _training_tasks(p: _Plan) -> tuple[list[Task], list[Task]]:
         for t in cfg.train_seeds
     ]
     bo = [_bo_task(env, cfg, t, root / "bo" / f"seed_{t}") for t in cfg.train_seeds]
-    bo += [
-        _bo_task({**env, "weight_loads": w}, cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}")
-        for w, t in p.sweep
-    ]
+    bo += [_bo_task(swept_env(env, w), cfg, t, root / "sweep" / f"w_{w:g}" / f"seed_{t}") for w, t in p.sweep]
     return ddpg, bo
 
 
@@ -239,7 +250,7 @@ def _eval_tasks(p: _Plan) -> list[Task]:
             Task(
                 target,
                 {
-                    "env": {**env, "weight_loads": w},
+                    "env": swept_env(env, w),
                     "controller": "bo",
                     "seeds": seeds,
                     "train_seed": t,
