@@ -23,6 +23,7 @@ __all__ = [
     "butter_lowpass",
     "lowpass",
     "rollout",
+    "summarise_episode",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -311,6 +312,12 @@ class EnvSpec:
     def linear_scales(self) -> list[tuple[str, tuple[float, float]]]: ...
     @staticmethod
     def info_channels() -> list[str]: ...
+    @staticmethod
+    def summary_columns() -> list[str]: ...
+    @staticmethod
+    def rollout_only_columns() -> list[str]: ...
+    @staticmethod
+    def summary_inputs() -> list[str]: ...
 
 @final
 class BatchEnv:
@@ -344,6 +351,7 @@ def rollout(
     setpoint_scale: Sequence[float] | None = None,
     log: bool = False,
 ) -> tuple[pl.DataFrame, list[pl.DataFrame] | None]: ...
+def summarise_episode(spec: EnvSpec, columns: Mapping[str, _F64]) -> dict[str, Any]: ...
 
 @final
 class NativePolicy:

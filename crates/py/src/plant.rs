@@ -20,7 +20,13 @@ use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{
     LoadMitigation, LoadReference, LoadSet, Reward, SpeedConstraint, Tracking,
 };
-use turbo_plant::rollout::{log_columns, pi_reference, rollouts, EpisodeSummary};
+use turbo_plant::rollout::{
+    log_columns, pi_reference, rollouts, EpisodeSummary, LOG_START_COLUMNS,
+};
+use turbo_plant::summary::{
+    summarise_log, summary_columns, EpisodeStart, SummaryValue, ROLLOUT_ONLY_COLUMNS,
+    SUMMARY_INPUTS,
+};
 use turbo_plant::wind::{read_turbsim_bts, FieldReduction, Kaimal, WindSeries as CoreWind};
 use turbo_plant::{PlantError, TurbineParams as CoreParams};
 
@@ -616,6 +622,28 @@ impl EnvSpec {
     fn info_channels() -> Vec<&'static str> {
         INFO_CHANNELS.to_vec()
     }
+    /// Names of the summary columns, in order, of `rollout`'s summaries (after `controller`,
+    /// `seed`, `episode`) and `summarise_episode`'s rows.
+    #[staticmethod]
+    fn summary_columns() -> Vec<&'static str> {
+        summary_columns()
+    }
+    /// The summary columns only `rollout` fills (NaN in a step log's summary): the energies
+    /// the plant integrates over its substeps.
+    #[staticmethod]
+    fn rollout_only_columns() -> Vec<&'static str> {
+        ROLLOUT_ONLY_COLUMNS.to_vec()
+    }
+    /// The step-log columns `summarise_episode` reads: the reward, info channels, and the
+    /// episode's start (`initial_rotor_speed`, `initial_pitch`, `initial_torque`).
+    #[staticmethod]
+    fn summary_inputs() -> Vec<&'static str> {
+        SUMMARY_INPUTS
+            .iter()
+            .chain(&LOG_START_COLUMNS)
+            .copied()
+            .collect()
+    }
 }
 
 /// `num_envs` turbines stepped in parallel, with NEXT_STEP autoreset.
@@ -775,53 +803,61 @@ fn summary_row<'py>(
     bem: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    // Loads that surface aerodynamics do not compute are NaN, never 0.
-    let b = |v: f64| if bem { v } else { f64::NAN };
     d.set_item("controller", controller)?;
     d.set_item("seed", s.seed)?;
     d.set_item("episode", s.episode)?;
-    d.set_item("steps", s.steps)?;
-    d.set_item("terminated", s.terminated)?;
-    d.set_item("tripped", s.tripped)?;
-    d.set_item("total_reward", s.total_reward)?;
-    d.set_item("mean_power", s.mean_power_w)?;
-    d.set_item("mean_wind", s.mean_wind_m_s)?;
-    d.set_item("wind_ti", s.wind_ti)?;
-    d.set_item("mean_tsr", s.mean_tsr)?;
-    d.set_item("mean_rotor_speed", s.mean_rotor_speed_rad_s)?;
-    d.set_item("min_rotor_speed", s.min_rotor_speed_rad_s)?;
-    d.set_item("max_rotor_speed", s.max_rotor_speed_rad_s)?;
-    d.set_item("time_above_rated_s", s.time_above_rated_s)?;
-    d.set_item("time_above_1p1_rated_s", s.time_above_1p1_rated_s)?;
-    d.set_item("mean_pitch_deg", s.mean_pitch_rad.to_degrees())?;
-    d.set_item("mean_torque", s.mean_torque_nm)?;
-    d.set_item("aero_energy", s.aero_energy_j)?;
-    d.set_item("electrical_energy", s.electrical_energy_j)?;
-    d.set_item("loss_energy", s.loss_energy_j)?;
-    d.set_item("delta_kinetic_energy", s.delta_kinetic_energy_j)?;
-    d.set_item("cp_max_bound", s.cp_max_bound_w)?;
-    d.set_item("capture_fraction", s.capture_fraction)?;
-    d.set_item("overspeed_steps", s.overspeed_steps)?;
-    d.set_item("overpower_steps", s.overpower_steps)?;
-    d.set_item("pitch_saturated_steps", s.pitch_saturated_steps)?;
-    d.set_item("torque_saturated_steps", s.torque_saturated_steps)?;
-    d.set_item("invalid_action_steps", s.invalid_action_steps)?;
-    d.set_item("pitch_travel_deg", s.pitch_travel_rad.to_degrees())?;
-    d.set_item("torque_travel", s.torque_travel_nm)?;
-    d.set_item("mean_thrust", s.mean_thrust_n)?;
-    d.set_item("max_thrust", s.max_thrust_n)?;
-    d.set_item("mean_flap_moment", b(s.mean_flap_moment_nm))?;
-    d.set_item("std_flap_moment", b(s.std_flap_moment_nm))?;
-    d.set_item("max_flap_moment", b(s.max_flap_moment_nm))?;
-    d.set_item("mean_abs_fx", s.mean_abs_rotor_force_n[0])?;
-    d.set_item("mean_abs_fy", b(s.mean_abs_rotor_force_n[1]))?;
-    d.set_item("mean_abs_fz", b(s.mean_abs_rotor_force_n[2]))?;
-    d.set_item("mean_abs_my", b(s.mean_abs_rotor_moment_nm[0]))?;
-    d.set_item("mean_abs_mz", b(s.mean_abs_rotor_moment_nm[1]))?;
-    d.set_item("mean_abs_blade_fx", b(s.mean_abs_blade_force_n[0]))?;
-    d.set_item("mean_abs_blade_fy", b(s.mean_abs_blade_force_n[1]))?;
-    d.set_item("mean_abs_blade_fz", b(s.mean_abs_blade_force_n[2]))?;
-    d.set_item("mean_abs_fx_rate", s.mean_abs_fx_rate_n_s)?;
+    set_summary(&d, s, bem)?;
+    Ok(d)
+}
+
+/// The summary's columns into `d`, as the core names them.
+fn set_summary(d: &Bound<'_, PyDict>, s: &EpisodeSummary, bem: bool) -> PyResult<()> {
+    for (name, v) in s.columns(bem) {
+        match v {
+            SummaryValue::Count(n) => d.set_item(name, n)?,
+            SummaryValue::Flag(b) => d.set_item(name, b)?,
+            SummaryValue::Real(x) => d.set_item(name, x)?,
+        }
+    }
+    Ok(())
+}
+
+/// The summary of one episode's step log (one row per plant step): `columns` maps at least
+/// `EnvSpec.summary_inputs()` to float arrays, flags as 1.0 or 0.0 and the start columns
+/// constant. Returns the `EnvSpec.summary_columns()` of `rollout`'s summary of the same steps,
+/// bit for bit, but for `EnvSpec.rollout_only_columns()` (NaN).
+#[pyfunction]
+pub fn summarise_episode<'py>(
+    py: Python<'py>,
+    spec: PyRef<'_, EnvSpec>,
+    columns: HashMap<String, PyReadonlyArray1<'py, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let column = |name: &str| {
+        columns
+            .get(name)
+            .ok_or_else(|| shape_error(format!("the step log has no column {name:?}")))?
+            .as_slice()
+            .map_err(|_| shape_error(format!("column {name:?} must be C-contiguous")))
+    };
+    let inputs = SUMMARY_INPUTS
+        .iter()
+        .map(|n| column(n))
+        .collect::<PyResult<Vec<_>>>()?;
+    let first = |name: &str| -> PyResult<f64> {
+        column(name)?
+            .first()
+            .copied()
+            .ok_or_else(|| shape_error("the step log has no rows"))
+    };
+    let [w0, pitch0, torque0] = LOG_START_COLUMNS;
+    let start = EpisodeStart {
+        rotor_speed_rad_s: first(w0)?,
+        pitch_rad: first(pitch0)?,
+        torque_nm: first(torque0)?,
+    };
+    let s = core(summarise_log(&spec.inner, &inputs, start))?;
+    let d = PyDict::new(py);
+    set_summary(&d, &s, spec.inner.plant.aero.is_bem())?;
     Ok(d)
 }
 
