@@ -10,6 +10,7 @@ import numpy as np
 import polars as pl
 import pytest
 from click.testing import CliRunner
+from turbo import summary as schema
 from turbo.cli import main
 from turbo.errors import ConfigError
 from turbo.experiments.config import load_config
@@ -109,38 +110,21 @@ def test_bad_configs(tmp_path: pathlib.Path) -> None:
 
 
 def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path) -> None:
-    # One summary definition for every controller; it agrees with the native rollout's.
+    # One summary implementation (Rust's) for every controller: the evaluation's summary of its
+    # step logs equals the native rollout's summary of the same episodes, bit for bit.
     env = {"case": "A", "episode_steps": 400}
     summary = evaluate_task(env, "baseline", [7, 8], str(tmp_path / "b.parquet"))
     native, _ = rollout(make_spec(env), "baseline", [7, 8])
-    # One definition of every column: the two agree to round-off.
-    for col in [
-        "total_reward",
-        "mean_power",
-        "mean_tsr",
-        "delta_kinetic_energy",
-        "torque_travel",
-        "pitch_saturated_steps",
-        "cp_max_bound",
-        "capture_fraction",
-        "mean_wind",
-        "wind_ti",
-        "min_rotor_speed",
-        "max_rotor_speed",
-        "time_above_rated_s",
-        "time_above_1p1_rated_s",
-        "mean_abs_fx",
-        "mean_abs_fx_rate",
-        "mean_thrust",
-    ]:
-        np.testing.assert_allclose(
-            summary[col].to_numpy(), native[col].to_numpy(), rtol=1e-9, atol=1e-6, err_msg=col
-        )
-    assert summary["tripped"].to_list() == native["tripped"].to_list()
+    assert summary.columns == list(schema.EVALUATION_COLUMNS)
+    shared = [c for c in schema.COLUMNS if c not in schema.ROLLOUT_ONLY]
+    assert summary.select(shared).equals(native.select(shared))
+    assert native["seed"].to_list() == summary["eval_seed"].to_list() == [7, 8]
     # Surface aerodynamics compute no in-plane loads: NaN in both.
     assert summary["mean_abs_fy"].is_nan().all() and native["mean_abs_fy"].is_nan().all()
     logs = pl.read_parquet(tmp_path / "b.parquet")
     assert logs.height == 800 and set(logs["eval_seed"].unique()) == {7, 8}
+    # Reused step logs give the same summaries.
+    assert evaluate_task(env, "baseline", [7, 8], str(tmp_path / "b.parquet")).equals(summary)
 
 
 def test_no_control_holds_the_actuators() -> None:

@@ -10,7 +10,17 @@ import polars as pl
 import pytest
 from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
 from turbo import errors
-from turbo.plant import BatchEnv, EnvSpec, TurbineParams, WindSeries, butter_lowpass, lowpass, rollout
+from turbo.errors import ShapeError
+from turbo.plant import (
+    BatchEnv,
+    EnvSpec,
+    TurbineParams,
+    WindSeries,
+    butter_lowpass,
+    lowpass,
+    rollout,
+    summarise,
+)
 
 
 @pytest.fixture(scope="module")
@@ -81,6 +91,23 @@ def test_same_seed_same_episode(spec: EnvSpec) -> None:
         env.reset(seed=5)
         runs.append(np.array([env.step(np.full((2, 2), 0.1))[1] for _ in range(20)]))
     assert np.array_equal(runs[0], runs[1])
+
+
+@pytest.mark.parametrize("aero", ["surface", "bem"])
+def test_a_step_log_summary_is_the_rollouts_summary(aero: str) -> None:
+    # One summary implementation: the rollout's step logs, summarised, give its own summaries
+    # bit for bit, but for the energies the plant integrates over its substeps (NaN).
+    spec = EnvSpec(case="A", aero=aero, episode_steps=300)
+    summaries, logs = rollout(spec, "pi", seeds=[3, 4], log=True)
+    assert logs is not None
+    ours = pl.concat([summarise(spec, log) for log in logs])
+    assert ours.columns == EnvSpec.summary_columns()
+    shared = [c for c in EnvSpec.summary_columns() if c not in EnvSpec.rollout_only_columns()]
+    assert ours.select(shared).equals(summaries.select(shared))
+    assert all(ours[c].is_nan().all() for c in EnvSpec.rollout_only_columns())
+    assert summaries.columns == ["controller", "seed", "episode", *EnvSpec.summary_columns()]
+    with pytest.raises(ShapeError, match="no column"):
+        summarise(spec, logs[0].drop("wind"))
 
 
 def test_native_rollouts(spec: EnvSpec) -> None:

@@ -18,17 +18,67 @@ True
 >>> summaries, _ = rollout(spec, "baseline", seeds=[0, 1])
 >>> summaries.height
 2
+>>> _, logs = rollout(spec, "baseline", seeds=[0], log=True)
+>>> summarise(spec, logs[0])["mean_power"][0] == summaries["mean_power"][0]
+True
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
+import polars as pl
 
 from turbo._core import BatchEnv as _NativeBatchEnv
-from turbo._core import EnvSpec, TurbineParams, WindSeries, butter_lowpass, lowpass, rollout
+from turbo._core import (
+    EnvSpec,
+    TurbineParams,
+    WindSeries,
+    butter_lowpass,
+    lowpass,
+    rollout,
+    summarise_episode,
+)
 
-__all__ = ["BatchEnv", "EnvSpec", "TurbineParams", "WindSeries", "butter_lowpass", "lowpass", "rollout"]
+__all__ = [
+    "BatchEnv",
+    "EnvSpec",
+    "TurbineParams",
+    "WindSeries",
+    "butter_lowpass",
+    "lowpass",
+    "rollout",
+    "summarise",
+]
+
+#: The columns that name an episode in a step log, where present (`summarise`'s default keys).
+_KEYS = ("controller", "train_seed", "eval_seed")
+
+
+def summarise(spec: EnvSpec, log: pl.DataFrame, *, by: Sequence[str] | None = None) -> pl.DataFrame:
+    """One row per episode of a step log (one row per plant step, with at least
+    ``EnvSpec.summary_inputs()``: the reward, info channels and the episode's start), computed
+    by the same Rust code as `rollout`'s summaries: the same columns
+    (``EnvSpec.summary_columns()``, bit for bit), but for the energies the plant integrates
+    over its substeps (``EnvSpec.rollout_only_columns()``), NaN here.
+
+    ``by`` names the columns that key an episode (default: those of ``controller``,
+    ``train_seed``, ``eval_seed`` the log has; none: the whole log is one episode); they lead
+    the result's columns.
+    """
+    keys = [k for k in _KEYS if k in log.columns] if by is None else list(by)
+    inputs = EnvSpec.summary_inputs()
+    episodes: Any = log.group_by(keys, maintain_order=True) if keys else [((), log)]
+    rows: list[dict[str, Any]] = []
+    for key, ep in episodes:
+        columns = {
+            c: np.ascontiguousarray(ep[c].to_numpy(), dtype=np.float64) for c in inputs if c in ep.columns
+        }
+        rows.append({**dict(zip(keys, key, strict=True)), **summarise_episode(spec, columns)})
+    return pl.DataFrame(rows, schema_overrides={k: log.schema[k] for k in keys})
 
 
 class BatchEnv:

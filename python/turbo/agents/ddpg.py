@@ -1103,38 +1103,40 @@ def with_env_options(agent: DDPGAgent, env_kwargs: Mapping[str, Any] | None) -> 
 def evaluate(
     agent: DDPGAgent, *, episodes: int = 4, seed: int = 10_000, env_kwargs: Mapping[str, Any] | None = None
 ) -> pl.DataFrame:
-    """Plays ``episodes`` episodes in parallel (reset seeds ``seed .. seed + episodes - 1``, away
-    from the training seeds) with the deterministic policy.
+    """Plays ``episodes`` episodes (wind seeds ``seed .. seed + episodes - 1``, away from the
+    training seeds) with the deterministic policy, step by step as the experiments evaluate
+    (`turbo.envs.evaluation.play`, each decision held for the agent's ``action_repeat`` plant
+    steps), and summarises them with the native rollouts' summary (`turbo.plant.summarise`).
 
     Returns:
-        One row an episode: ``seed``, ``return``, ``length``, ``mean_power`` (W), ``mean_tsr``.
+        One row an episode: ``seed``, ``return`` (the summary's ``total_reward``), ``length``
+        (decisions), ``mean_power`` (W, electrical), ``mean_tsr``.
     """
+    from turbo.envs.evaluation import held_policy, play
+    from turbo.plant import EnvSpec
+
     if episodes < 1:
         raise ConfigError(f"episodes must be >= 1, got {episodes}")
-    vec = _make_envs(episodes, with_env_options(agent, env_kwargs))
-    try:
-        if vec.single_observation_space.shape != (agent.obs_dim,):
-            shape = vec.single_observation_space.shape
-            raise ConfigError(f"the env observes {shape}, the agent ({agent.obs_dim},)")
-        obs, _ = vec.reset(seed=seed)
-        live = np.ones(episodes, dtype=bool)
-        ret, power, tsr = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
-        length = np.zeros(episodes, dtype=np.int64)
-        while live.any():
-            obs, rewards, terminated, truncated, info = vec.step(agent.act(obs))
-            ret[live] += rewards[live]
-            length[live] += 1
-            power[live] += np.asarray(info["power"])[live]
-            tsr[live] += np.asarray(info["tsr"])[live]
-            live &= ~(terminated | truncated)
-        return pl.DataFrame(
-            {
-                "seed": np.arange(seed, seed + episodes),
-                "return": ret,
-                "length": length,
-                "mean_power": power / length,
-                "mean_tsr": tsr / length,
-            }
-        )
-    finally:
-        vec.close()
+    kwargs = {"case": "A", **with_env_options(agent, env_kwargs)}
+    repeat = int(kwargs.get("action_repeat", 1))
+    given = EnvSpec(**kwargs).observation_channels
+    if len(given) != agent.obs_dim:
+        raise ConfigError(f"the env observes ({len(given)},), the agent ({agent.obs_dim},)")
+    # The step logs start from the observed pitch and torque: observe them too, and give the
+    # agent the channels it was trained on.
+    extra = [c for c in ("pitch", "torque") if c not in given]
+    spec = EnvSpec(**{**kwargs, "action_repeat": 1, "channels": [*given[2:], *extra]})
+    cols = [spec.observation_channels.index(c) for c in given]
+
+    def act(obs: npt.NDArray[np.float64]) -> npt.NDArray[np.float32]:
+        # float32, as the Gymnasium env gives them.
+        return agent.act(obs[:, cols].astype(np.float32))
+
+    _, summary = play(spec, held_policy(act, repeat), range(seed, seed + episodes), label="ddpg")
+    return summary.select(
+        pl.col("eval_seed").alias("seed"),
+        pl.col("total_reward").alias("return"),
+        ((pl.col("steps") + repeat - 1) // repeat).alias("length"),
+        pl.col("mean_power"),
+        pl.col("mean_tsr"),
+    )

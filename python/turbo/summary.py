@@ -1,0 +1,35 @@
+"""The episode summary's schema, in one place.
+
+The columns are named once, in Rust (``EpisodeSummary::columns``, `crates/plant/src/summary.rs`),
+and read from there: `turbo.plant.rollout`'s summaries have ``controller``, ``seed``,
+``episode`` and `COLUMNS`; `turbo.plant.summarise` gives `COLUMNS` for step logs of any policy
+(`ROLLOUT_ONLY` NaN); the evaluations' summaries (`turbo.experiments.evaluate.summarise`) have
+`EVALUATION_COLUMNS`.
+
+>>> from turbo.summary import COLUMNS, EVALUATION_COLUMNS
+>>> "capture_fraction" in COLUMNS and "flap_del" in EVALUATION_COLUMNS
+True
+"""
+
+from __future__ import annotations
+
+from turbo._core import EnvSpec
+
+__all__ = ["COLUMNS", "EPISODE_KEYS", "EVALUATION_COLUMNS", "FLAP_DEL", "INPUTS", "ROLLOUT_ONLY"]
+
+#: Every summary's columns, in order (after a frame's key columns).
+COLUMNS: tuple[str, ...] = tuple(EnvSpec.summary_columns())
+#: The columns only a native rollout fills: the energies the plant integrates over its substeps.
+ROLLOUT_ONLY: tuple[str, ...] = tuple(EnvSpec.rollout_only_columns())
+#: The step-log columns a summary reads: the reward, info channels and the episode's start.
+INPUTS: tuple[str, ...] = tuple(EnvSpec.summary_inputs())
+#: The columns that name an episode in the evaluations' step logs and summaries.
+EPISODE_KEYS: tuple[str, ...] = ("controller", "train_seed", "eval_seed")
+#: The blade-root flapwise damage-equivalent load, N m (rainflow; added in Python).
+FLAP_DEL = "flap_del"
+#: The evaluations' summaries: the keys, `COLUMNS` but `ROLLOUT_ONLY`, and `FLAP_DEL`.
+EVALUATION_COLUMNS: tuple[str, ...] = (
+    *EPISODE_KEYS,
+    *(c for c in COLUMNS if c not in ROLLOUT_ONLY),
+    FLAP_DEL,
+)
