@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from turbo.controllers import Controller, LinearPolicy, NativePolicy, baseline, seed_pi
-from turbo.errors import ConfigError, NonFiniteError, ShapeError
+from turbo.errors import ConfigError, NonFiniteError, OutOfRangeError, ShapeError
 from turbo.plant import BatchEnv, EnvSpec, rollout
 
 STEPS = 300
@@ -79,3 +79,11 @@ def test_bad_input() -> None:
         p.act(bad)
     with pytest.raises(ConfigError, match="setpoint_scale"):
         rollout(SPEC, "linear", [0], w=[0.0] * 4, setpoint_scale=[1.0, 0.0])
+
+
+def test_native_controllers_refuse_an_env_whose_actions_are_not_rates() -> None:
+    residual = EnvSpec(channels=["pitch", "torque"], episode_steps=40, action="pi_residual")
+    with pytest.raises(ConfigError, match="action_repeat=1"):
+        NativePolicy(residual, "pi", 2)
+    with pytest.raises(OutOfRangeError, match="action_repeat = 4.*rates at every step"):
+        rollout(EnvSpec(episode_steps=40, action_repeat=4), "pi", seeds=[0])
