@@ -42,7 +42,7 @@ impl Default for BemOptions {
             tilt_rad: 0.0,
             yaw_rad: 0.0,
             shear_exp: 0.0,
-            hub_height_m: 90.0,
+            hub_height_m: crate::nrel5mw::HUB_HEIGHT_M,
             n_sectors: None,
             air_density_kg_m3: 1.225,
             dynamic_viscosity_pa_s: 1.81206e-5,

@@ -69,8 +69,9 @@ struct Derived {
 impl Baseline {
     /// DISCON values of the NREL 5-MW (generator side).
     pub fn nrel5mw() -> Self {
+        let p = crate::TurbineParams::nrel5mw();
         Self {
-            gearbox_ratio: 97.0,
+            gearbox_ratio: p.gearbox_ratio,
             corner_rad_s: std::f64::consts::FRAC_PI_2, // 0.25 Hz
             cut_in_speed_rad_s: 670.0 * RPM,
             region2_start_rad_s: 871.0 * RPM,
@@ -79,13 +80,13 @@ impl Baseline {
             region2_k: 2.332_287,
             slip_percent: 10.0,
             region3_min_pitch_rad: 1.0_f64.to_radians(),
-            max_torque_nm: 47_402.91,
+            max_torque_nm: p.max_generator_torque_nm,
             pitch_kp_s: 0.018_826_81,
             pitch_ki: 0.008_068_634,
             pitch_kk_rad: 6.302_336_f64.to_radians(),
             pitch_ref_speed_rad_s: 122.9096,
-            min_pitch_rad: 0.0,
-            max_pitch_rad: 90.0_f64.to_radians(),
+            min_pitch_rad: p.min_pitch_rad,
+            max_pitch_rad: p.max_pitch_rad,
             filtered_speed: 0.0,
             integral: 0.0,
             pitch_cmd: 0.0,
@@ -208,16 +209,18 @@ pub struct SeedPi {
 }
 
 impl SeedPi {
+    /// The seed's gains (its Table 1) with DISCON's drivetrain and torque law.
     pub fn nrel5mw() -> Self {
+        let b = Baseline::nrel5mw();
         Self {
             kp_s: 0.01882,
             ki: 0.0086,
-            gearbox_ratio: 97.0,
+            gearbox_ratio: b.gearbox_ratio,
             reference_rotor_speed_rad_s: 12.1 * RPM,
-            region2_k: 2.332_287,
-            max_torque_nm: 47_402.91,
-            min_pitch_rad: 0.0,
-            max_pitch_rad: 90.0_f64.to_radians(),
+            region2_k: b.region2_k,
+            max_torque_nm: b.max_torque_nm,
+            min_pitch_rad: b.min_pitch_rad,
+            max_pitch_rad: b.max_pitch_rad,
             integral: 0.0,
         }
     }

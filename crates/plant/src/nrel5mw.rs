@@ -17,7 +17,7 @@ use crate::TurbineParams;
 /// The seed's mean wind, m/s (region 2.5).
 pub const WIND_MEAN_M_S: f64 = 10.5;
 /// Hub height, m.
-pub const HUB_HEIGHT_M: f64 = 90.0;
+pub const HUB_HEIGHT_M: f64 = turbo_bem::nrel5mw::HUB_HEIGHT_M;
 /// Wind records are cut from syntheses this long, s (IEC's averaging period).
 pub const WIND_RECORD_S: f64 = 600.0;
 
