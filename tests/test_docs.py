@@ -26,6 +26,7 @@ MODULES = [
     "turbo.analysis.rainflow",
     "turbo.analysis.stats",
     "turbo.analysis.tables",
+    "turbo.analysis.steady_state",
     "turbo.experiments.config",
     "turbo.experiments.evaluate",
     "turbo.experiments.sweep",

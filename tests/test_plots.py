@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.image import imread
 from matplotlib.lines import Line2D
 from turbo import errors, plots
+from turbo.analysis.steady_state import steady_state
 from turbo.bem import CpSurface, Rotor
 from turbo.plant import EnvSpec, rollout
 
@@ -111,18 +112,18 @@ def test_steady_state_regions(rotor: Rotor, surface: CpSurface) -> None:
     # 10.5 m/s: the rotor's optimum (tsr 7.7) asks for more than rated rotor speed (region 2.5);
     # the surface's grid optimum (tsr 7.5) does not.
     for source, at_10_5 in ((rotor, "2.5"), (surface, "2")):
-        curve = plots.steady_state(source, u)
+        curve = steady_state(source, u)
         assert curve["region"].to_list() == ["2", at_10_5, "2.5", "3", "3"]
-        power = curve["power"].to_numpy()
+        power = curve["power_w"].to_numpy()
         assert np.all(np.diff(power[:3]) > 0.0) and power[2] < 5e6
         assert power[3:] == pytest.approx([5e6, 5e6], rel=1e-6)
         assert power[1] == pytest.approx(0.944 * 4.23e6, rel=0.02)  # eta * P_aero at the seed's point
-        pitch_deg = np.degrees(curve["pitch"].to_numpy())
+        pitch_deg = curve["pitch_deg"].to_numpy()
         assert pitch_deg[0] == 0.0 and 20.0 < pitch_deg[-1] < 26.0  # NREL 5-MW: 23.47 deg at 25 m/s
     # A surface that stops at 12 deg of pitch cannot hold rated power at 25 m/s: it says so.
     small = rotor.surface(tsr=np.arange(3.0, 12.01, 1.0), pitch_deg=np.arange(0.0, 12.01, 2.0))
-    curve = plots.steady_state(small, np.array([25.0]))
-    assert curve["region"].to_list() == ["unresolved"] and np.isnan(curve["power"][0])
+    curve = steady_state(small, np.array([25.0]))
+    assert curve["region"].to_list() == ["unresolved"] and np.isnan(curve["power_w"][0])
 
 
 def test_power_curve_png(tmp_path: pathlib.Path, rotor: Rotor, surface: CpSurface) -> None:
