@@ -60,16 +60,16 @@ STALL_OF_RATED, STALL_OF_PI = 0.7, 0.9
 def held_out_stats(ev: pl.DataFrame, pi: pl.DataFrame, rated_rad_s: float) -> dict[str, Any]:
     """A trained controller's held-out summaries ``ev`` against the PI's ``pi`` on the same winds
     (`reproduce.evaluate_task` rows), as one result row."""
-    both = ev.join(pi.select("eval_seed", pl.col("min_rotor_speed").alias("pi_min")), on="eval_seed")
-    low = both["min_rotor_speed"].to_numpy()
+    both = ev.join(pi.select("eval_seed", pl.col("min_rotor_speed_rad_s").alias("pi_min")), on="eval_seed")
+    low = both["min_rotor_speed_rad_s"].to_numpy()
     under = low < STALL_OF_RATED * rated_rad_s
     return {
         "returns": ev["total_reward"].to_list(),
         "mean_return": float(ev["total_reward"].mean()),  # type: ignore[arg-type]
         "margin": float(ev["total_reward"].mean()) - float(pi["total_reward"].mean()),  # type: ignore[arg-type]
-        "mean_power_w": float(ev["mean_power"].mean()),  # type: ignore[arg-type]
+        "mean_power_w": float(ev["mean_power_w"].mean()),  # type: ignore[arg-type]
         "min_rotor_speed_rad_s": float(low.min()),
-        "max_rotor_speed_rad_s": float(ev["max_rotor_speed"].max()),  # type: ignore[arg-type]
+        "max_rotor_speed_rad_s": float(ev["max_rotor_speed_rad_s"].max()),  # type: ignore[arg-type]
         "time_above_rated_s": float(ev["time_above_rated_s"].mean()),  # type: ignore[arg-type]
         "trips": int(ev["tripped"].sum()),
         "under_0p7_rated": int(under.sum()),

@@ -305,7 +305,7 @@ def _summaries() -> pl.DataFrame:
     """A hand-made evaluation: PI (untrained, 2 episodes), BO (3 training seeds x 2 episodes),
     DDPG (2 training seeds x 1 episode), listed with PI last to check the row order."""
     rows = [
-        # controller, train_seed, mean_power W, mean_tsr, mean_rotor_speed, fx, fy, fz (N)
+        # controller, train_seed, mean_power_w W, mean_tsr, mean_rotor_speed_rad_s, fx, fy, fz (N)
         ("bo", 0, 4.3e6, 7.50, 1.25, 100e3, 50.0, 20.0),
         ("bo", 0, 4.5e6, 7.60, 1.27, 120e3, 70.0, 40.0),
         ("bo", 1, 4.6e6, 7.55, 1.28, 110e3, 55.0, 25.0),
@@ -322,37 +322,37 @@ def _summaries() -> pl.DataFrame:
         schema={
             "controller": pl.String,
             "train_seed": pl.Int64,
-            "mean_power": pl.Float64,
+            "mean_power_w": pl.Float64,
             "mean_tsr": pl.Float64,
-            "mean_rotor_speed": pl.Float64,
-            "mean_abs_fx": pl.Float64,
-            "mean_abs_fy": pl.Float64,
-            "mean_abs_fz": pl.Float64,
+            "mean_rotor_speed_rad_s": pl.Float64,
+            "mean_abs_fx_n": pl.Float64,
+            "mean_abs_fy_n": pl.Float64,
+            "mean_abs_fz_n": pl.Float64,
         },
         orient="row",
     )
     n = df.height
     return df.with_columns(
-        cp_max_bound=pl.lit(4.5e6),
-        capture_fraction=pl.col("mean_power") / 4.5e6,
-        delta_kinetic_energy=pl.Series([1e6 * i for i in range(n)]),
+        cp_max_bound_w=pl.lit(4.5e6),
+        capture_fraction=pl.col("mean_power_w") / 4.5e6,
+        delta_kinetic_energy_j=pl.Series([1e6 * i for i in range(n)]),
         overspeed_steps=pl.Series([0, 0, 1, 3, 0, 0, 10, 20, 0, 0]),
         eval_seed=pl.Series([1000, 1001, 1000, 1001, 1000, 1001, 1000, 1000, 1000, 1001]),
         steps=pl.Series([4000, 4000, 4000, 4000, 4000, 4000, 4000, 2500, 4000, 4000]),
-        total_reward=pl.col("mean_power") / 1e4,
-        mean_wind=pl.Series([10.4, 10.7, 10.4, 10.7, 10.4, 10.7, 10.4, 10.3, 10.4, 10.7]),
+        total_reward=pl.col("mean_power_w") / 1e4,
+        mean_wind_m_s=pl.Series([10.4, 10.7, 10.4, 10.7, 10.4, 10.7, 10.4, 10.3, 10.4, 10.7]),
         wind_ti=pl.Series([0.15, 0.18, 0.15, 0.18, 0.15, 0.18, 0.15, 0.16, 0.15, 0.18]),
         time_above_rated_s=pl.Series([5.0, 7.0, 9.0, 11.0, 20.0, 22.0, 40.0, 60.0, 0.0, 2.0]),
         time_above_1p1_rated_s=pl.Series([0.0, 0.0, 0.0, 0.5, 1.0, 3.0, 10.0, 30.0, 0.0, 0.0]),
-        max_rotor_speed=pl.Series([1.30, 1.32, 1.31, 1.33, 1.40, 1.44, 1.48, 1.52, 1.28, 1.29]),
-        min_rotor_speed=pl.Series([1.10, 1.12, 1.11, 1.13, 1.10, 1.14, 1.00, 0.50, 1.08, 1.09]),
+        max_rotor_speed_rad_s=pl.Series([1.30, 1.32, 1.31, 1.33, 1.40, 1.44, 1.48, 1.52, 1.28, 1.29]),
+        min_rotor_speed_rad_s=pl.Series([1.10, 1.12, 1.11, 1.13, 1.10, 1.14, 1.00, 0.50, 1.08, 1.09]),
         tripped=pl.Series([False] * 7 + [True, False, False]),
         overpower_steps=pl.lit(0),
         pitch_saturated_steps=pl.lit(5),
         torque_saturated_steps=pl.lit(7),
         pitch_travel_deg=pl.lit(12.0),
-        torque_travel=pl.lit(2.5e4),
-        flap_del=pl.Series([8e6 + 1e5 * i for i in range(n)]),
+        torque_travel_nm=pl.lit(2.5e4),
+        flap_del_nm=pl.Series([8e6 + 1e5 * i for i in range(n)]),
     )
 
 
@@ -406,7 +406,7 @@ def test_table_b_values_units_and_signs() -> None:
     for q in ("power_mw", "fx_kn", "fy_n", "fz_n", "d_power_pct", "d_fx_pct", "d_fy_pct", "d_fz_pct"):
         assert {f"{q}_{s}" for s in ("mean", "std", "ci_low", "ci_high")} <= set(t.columns)
     # Rotor-total in-plane forces of ~0 N are shown at their precision, not rounded to "0".
-    tiny = _summaries().with_columns(pl.col("mean_abs_fy") * 1e-3, pl.col("mean_abs_fz") * 1e-3)
+    tiny = _summaries().with_columns(pl.col("mean_abs_fy_n") * 1e-3, pl.col("mean_abs_fz_n") * 1e-3)
     f = format_table(table_b(tiny))
     assert f.filter(pl.col("controller") == "pi")["⟨|F_y|⟩ [N]"][0] == "0.11"
 
@@ -430,7 +430,7 @@ def test_extras_table() -> None:
     assert bo["pitch_travel_deg_mean"] == pytest.approx(12.0)
     assert bo["flap_del_mnm_mean"] == pytest.approx(8.25)
     assert "delta_convention" not in t.columns
-    assert "flap_del_mnm_mean" not in extras_table(_summaries().drop("flap_del")).columns
+    assert "flap_del_mnm_mean" not in extras_table(_summaries().drop("flap_del_nm")).columns
 
 
 def test_table_errors() -> None:
@@ -438,8 +438,8 @@ def test_table_errors() -> None:
         table_a(_summaries().drop("train_seed"), lambda_star=LAMBDA_STAR)
     with pytest.raises(InputError, match="reference"):
         table_a(_summaries().filter(pl.col("controller") != "pi"), lambda_star=LAMBDA_STAR)
-    with pytest.raises(InputError, match="mean_abs_fx"):
-        table_b(_summaries().drop("mean_abs_fx"))
+    with pytest.raises(InputError, match="mean_abs_fx_n"):
+        table_b(_summaries().drop("mean_abs_fx_n"))
 
 
 def test_seed_tables_and_their_convention() -> None:
@@ -531,7 +531,9 @@ def test_tables_from_a_native_rollout() -> None:
         assert logs is not None
         dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt) for log in logs]
         frames.append(
-            s.with_columns(pl.Series("flap_del", dels), train_seed=pl.col("seed"), eval_seed=pl.col("seed"))
+            s.with_columns(
+                pl.Series("flap_del_nm", dels), train_seed=pl.col("seed"), eval_seed=pl.col("seed")
+            )
         )
     df = pl.concat(frames)
     for t in (table_a(df, lambda_star=spec.optimum[0]), table_b(df), extras_table(df)):
@@ -595,7 +597,7 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
             _summaries()
             .filter(pl.col("controller") == "pi")
             .with_columns(
-                controller=pl.lit("baseline"), max_rotor_speed=pl.lit(1.35), time_above_1p1_rated_s=0.5
+                controller=pl.lit("baseline"), max_rotor_speed_rad_s=pl.lit(1.35), time_above_1p1_rated_s=0.5
             ),
         ],
         how="diagonal_relaxed",
@@ -603,7 +605,9 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
     t = speed_table(s, rated_rotor_speed_rad_s=RATED)
     assert t["controller"].to_list() == ["bo", "ddpg", "pi", "baseline"]
     bo, ddpg, pi, base = (_row(t, c) for c in ("bo", "ddpg", "pi", "baseline"))
-    assert bo["max_rotor_speed"] == pytest.approx(1.44) and bo["min_rotor_speed"] == pytest.approx(1.10)
+    assert bo["max_rotor_speed_rad_s"] == pytest.approx(1.44) and bo[
+        "min_rotor_speed_rad_s"
+    ] == pytest.approx(1.10)
     assert bo["time_above_1p1_rated_s"] == pytest.approx(4.5 / 6)
     assert bo["n_train_seeds"] == 3 and pi["n_train_seeds"] == 1 and bo["n_episodes"] == 6
     # BO peaks above the baseline's 1.35; PI stays inside; DDPG tripped once and stalled once
@@ -629,7 +633,7 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
 def test_wind_table_reads_each_wind_from_its_longest_episode() -> None:
     w = wind_table(_summaries())
     assert w["eval_seed"].to_list() == [1000, 1001]
-    assert w["mean_wind"].to_list() == [10.4, 10.7] and w["wind_ti"].to_list() == [0.15, 0.18]
+    assert w["mean_wind_m_s"].to_list() == [10.4, 10.7] and w["wind_ti"].to_list() == [0.15, 0.18]
     assert w["steps"].to_list() == [4000, 4000]
 
 
@@ -650,7 +654,10 @@ def test_seed_stats_and_spread_tables() -> None:
     assert ddpg["n_seeds"] == 2 and ddpg["ci_low"] is None and ddpg["k_better"] == 2
     # A reference that beats every seed.
     strong = _summaries().with_columns(
-        pl.when(pl.col("controller") == "pi").then(9e6).otherwise(pl.col("mean_power")).alias("mean_power")
+        pl.when(pl.col("controller") == "pi")
+        .then(9e6)
+        .otherwise(pl.col("mean_power_w"))
+        .alias("mean_power_w")
     )
     assert seed_stats_table(strong)["k_better"].to_list()[1::2] == [0, 0]
     sp = spread_table(_summaries())
@@ -680,7 +687,9 @@ def test_format_side_by_side_is_readable() -> None:
 
 
 def test_missing_quantities_are_not_zero() -> None:
-    s = _summaries().with_columns(flap_del=pl.lit(float("nan")), mean_abs_my=pl.lit(None, dtype=pl.Float64))
+    s = _summaries().with_columns(
+        flap_del_nm=pl.lit(float("nan")), mean_abs_my_nm=pl.lit(None, dtype=pl.Float64)
+    )
     f = format_table(extras_table(s), missing="not computed (surface aerodynamics)")
     assert set(f["flap DEL [MN m]"].to_list()) == {"not computed (surface aerodynamics)"}
     assert set(f["⟨|M_y|⟩ [kN m]"].to_list()) == {"not computed (surface aerodynamics)"}

@@ -368,7 +368,7 @@ def test_ddpg_beats_the_pi_on_held_out_winds(tmp_path: pathlib.Path) -> None:
             checkpoint=str(out / "checkpoint.pt"),
         )
         assert not ev["tripped"].any()
-        assert ev["min_rotor_speed"].min() > 0.7 * 1.2671  # no stall
+        assert ev["min_rotor_speed_rad_s"].min() > 0.7 * 1.2671  # no stall
         wins.append(ev["total_reward"].mean() > pi["total_reward"].mean())
     assert sum(wins) >= 2, wins
 

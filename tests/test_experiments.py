@@ -120,7 +120,7 @@ def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path)
     assert summary.select(shared).equals(native.select(shared))
     assert native["seed"].to_list() == summary["eval_seed"].to_list() == [7, 8]
     # Surface aerodynamics compute no in-plane loads: NaN in both.
-    assert summary["mean_abs_fy"].is_nan().all() and native["mean_abs_fy"].is_nan().all()
+    assert summary["mean_abs_fy_n"].is_nan().all() and native["mean_abs_fy_n"].is_nan().all()
     logs = pl.read_parquet(tmp_path / "b.parquet")
     assert logs.height == 800 and set(logs["eval_seed"].unique()) == {7, 8}
     # Reused step logs give the same summaries.
@@ -131,7 +131,7 @@ def test_no_control_holds_the_actuators() -> None:
     logs, summary = evaluate_policy(
         {"case": "A", "episode_steps": 50}, lambda o, f: np.zeros((o.shape[0], 2)), [3], label="no control"
     )
-    assert summary["pitch_travel_deg"][0] == 0.0 and summary["torque_travel"][0] == 0.0
+    assert summary["pitch_travel_deg"][0] == 0.0 and summary["torque_travel_nm"][0] == 0.0
     assert logs["action_pitch"].abs().max() == 0.0
 
 
@@ -187,7 +187,7 @@ def test_reproduce_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
     summaries = pl.read_parquet(out / "tiny_B" / "summaries.parquet")
     assert set(summaries["controller"]) == {"no control", "baseline", "pi", "bo", "ddpg"}
     # Rotor totals: the in-plane forces cancel under uniform inflow.
-    assert (summaries["mean_abs_fy"] < 1e-6 * summaries["mean_abs_fx"]).all()
+    assert (summaries["mean_abs_fy_n"] < 1e-6 * summaries["mean_abs_fx_n"]).all()
     # A rerun reuses every finished task, and `turbo report` rebuilds the report alone.
     stamp = (out / "tiny_A" / "eval" / "bo_0.parquet").stat().st_mtime_ns
     assert CliRunner().invoke(main, args).exit_code == 0

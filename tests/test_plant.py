@@ -118,8 +118,8 @@ def test_native_rollouts(spec: EnvSpec) -> None:
     s = summaries.row(0, named=True)
     # Seed 0's 100 s average 11.5 m/s: gusts above rated, where no controller reaches the bound.
     assert 0.6 < s["capture_fraction"] < 1.05
-    assert s["aero_energy"] == pytest.approx(
-        s["electrical_energy"] + s["loss_energy"] + s["delta_kinetic_energy"], rel=1e-6
+    assert s["aero_energy_j"] == pytest.approx(
+        s["electrical_energy_j"] + s["loss_energy_j"] + s["delta_kinetic_energy_j"], rel=1e-6
     )
     pi, _ = rollout(full, "pi", seeds=[0])
     lin, _ = rollout(full, "linear", seeds=[0], w=(0.0, 0.0, 0.0, 0.0))
@@ -133,10 +133,10 @@ def test_load_case_with_bem() -> None:
     summaries, _ = rollout(spec_b, "pi", seeds=[0])
     s = summaries.row(0, named=True)
     # Rotor totals: thrust, and in-plane forces that cancel under uniform inflow.
-    assert s["mean_abs_fx"] > 1e5 and s["mean_abs_fy"] < 1e-6 * s["mean_abs_fx"]
-    assert s["mean_abs_fz"] < 1e-6 * s["mean_abs_fx"] and s["mean_flap_moment"] > 1e6
+    assert s["mean_abs_fx_n"] > 1e5 and s["mean_abs_fy_n"] < 1e-6 * s["mean_abs_fx_n"]
+    assert s["mean_abs_fz_n"] < 1e-6 * s["mean_abs_fx_n"] and s["mean_flap_moment_nm"] > 1e6
     # The reference blade's in-plane forces do not cancel.
-    assert s["mean_abs_blade_fy"] > 1e3
+    assert s["mean_abs_blade_fy_n"] > 1e3
 
 
 def test_case_b_resolves_the_pis_reference_loads_on_its_own_winds() -> None:
@@ -152,8 +152,8 @@ def test_case_b_resolves_the_pis_reference_loads_on_its_own_winds() -> None:
         ref["fx"], rel=0.02
     )
     summaries, _ = rollout(fast, "pi", seeds=[0])
-    assert math.isnan(summaries["mean_abs_fy"][0]) and math.isnan(
-        summaries["flap_del"][0] if "flap_del" in summaries.columns else math.nan
+    assert math.isnan(summaries["mean_abs_fy_n"][0]) and math.isnan(
+        summaries["flap_del_nm"][0] if "flap_del_nm" in summaries.columns else math.nan
     )
     # Explicit references win.
     assert EnvSpec(case="B", reference_loads={"fx": 1.0}).reference_loads["fx"] == 1.0  # type: ignore[index]
@@ -163,7 +163,7 @@ def test_every_controller_meets_the_same_speed_limit(spec: EnvSpec) -> None:
     assert spec.trip and spec.trip_rotor_speed == pytest.approx(1.2 * spec.rated_rotor_speed)
     summaries, _ = rollout(spec, "baseline", seeds=[0, 1, 2])
     assert not summaries["tripped"].any()
-    assert (summaries["max_rotor_speed"] < spec.trip_rotor_speed).all()
+    assert (summaries["max_rotor_speed_rad_s"] < spec.trip_rotor_speed).all()
     assert (summaries["time_above_rated_s"] >= summaries["time_above_1p1_rated_s"]).all()
     # A law that sheds torque in gusts runs the rotor away: it trips, and pays for every step left.
     long = EnvSpec(case="A", episode_steps=4000)
@@ -178,14 +178,14 @@ def test_every_controller_meets_the_same_speed_limit(spec: EnvSpec) -> None:
 def test_episodes_start_from_trim_and_winds_differ_in_mean_and_intensity() -> None:
     spec = EnvSpec(case="A", episode_steps=400)
     summaries, _ = rollout(spec, "baseline", seeds=list(range(8)))
-    assert summaries["mean_wind"].std() > 0.2 and summaries["wind_ti"].std() > 0.005
+    assert summaries["mean_wind_m_s"].std() > 0.2 and summaries["wind_ti"].std() > 0.005
     # A 13 m/s wind starts at rated speed, not at lambda* (1.6 rad/s, 7 MW).
     high = EnvSpec(case="A", wind_mean=13.0, episode_steps=40)
     s, _ = rollout(high, "baseline", seeds=[0])
-    assert s["max_rotor_speed"][0] < 1.1 * high.rated_rotor_speed
+    assert s["max_rotor_speed_rad_s"][0] < 1.1 * high.rated_rotor_speed
     old = EnvSpec(case="A", episode_steps=400, wind_record=None, initial="optimum")
     periodic, _ = rollout(old, "baseline", seeds=list(range(4)))
-    assert periodic["mean_wind"].std() < 0.01
+    assert periodic["mean_wind_m_s"].std() < 0.01
 
 
 def test_turbine_params_file(tmp_path: pathlib.Path) -> None:

@@ -281,8 +281,8 @@ def test_pareto_front_axes_points_and_labels(tmp_path: pathlib.Path) -> None:
                         "weight_loads": w,
                         "train_seed": seed,
                         "eval_seed": 1000 + ev,
-                        "mean_power": (4.1 - 0.3 * k + 0.05 * seed) * 1e6,
-                        "mean_abs_fx": (300.0 - 35.0 * k + 2.0 * seed) * 1e3,
+                        "mean_power_w": (4.1 - 0.3 * k + 0.05 * seed) * 1e6,
+                        "mean_abs_fx_n": (300.0 - 35.0 * k + 2.0 * seed) * 1e3,
                     }
                 )
     points = pl.DataFrame(rows)
@@ -313,4 +313,4 @@ def test_pareto_front_axes_points_and_labels(tmp_path: pathlib.Path) -> None:
     assert legend_box.x0 >= ax.get_window_extent().x1
     assert_all_finite(fig)
     with pytest.raises(errors.InputError):
-        plots.pareto_front(points.drop("mean_abs_fx"), path)
+        plots.pareto_front(points.drop("mean_abs_fx_n"), path)

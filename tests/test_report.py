@@ -66,36 +66,36 @@ def summaries(*, shift: float = 0.0, steps: int = 4000, seeds: tuple[int, ...] =
                         "eval_seed": e,
                         "steps": steps,
                         "total_reward": -400.0 + 100 * (p + d) + (10 * shift),
-                        "mean_power": power,
-                        "mean_wind": 10.3 + 0.1 * j + shift,
+                        "mean_power_w": power,
+                        "mean_wind_m_s": 10.3 + 0.1 * j + shift,
                         "wind_ti": 0.15 + 0.01 * j + shift / 10,
                         "mean_tsr": tsr + d,
-                        "mean_rotor_speed": w + d / 10,
-                        "min_rotor_speed": wmin + d / 10,
-                        "max_rotor_speed": wmax + d / 10,
+                        "mean_rotor_speed_rad_s": w + d / 10,
+                        "min_rotor_speed_rad_s": wmin + d / 10,
+                        "max_rotor_speed_rad_s": wmax + d / 10,
                         "time_above_rated_s": 3 * t11 + 1 + 10 * d,
                         "time_above_1p1_rated_s": t11 + 10 * d,
                         "tripped": False,
                         "mean_pitch_deg": pitch + d,
-                        "mean_torque": 4.0e4,
-                        "cp_max_bound": bound,
+                        "mean_torque_nm": 4.0e4,
+                        "cp_max_bound_w": bound,
                         "capture_fraction": power / bound,
-                        "delta_kinetic_energy": (-1.0 - 3 * d) * 1e6,
+                        "delta_kinetic_energy_j": (-1.0 - 3 * d) * 1e6,
                         "overspeed_steps": 0,
                         "overpower_steps": 0,
                         "pitch_saturated_steps": 0,
                         "torque_saturated_steps": 3,
                         "pitch_travel_deg": 10.0,
-                        "torque_travel": 2e4,
-                        "mean_thrust": (fx + 10 * d) * 1e3,
-                        "mean_flap_moment": math.nan,
-                        "flap_del": math.nan,
-                        "mean_abs_fx": (fx + 10 * d) * 1e3,
-                        "mean_abs_fy": 0.05 + d / 100,
-                        "mean_abs_fz": 0.03 + d / 100,
-                        "mean_abs_my": math.nan,
-                        "mean_abs_mz": math.nan,
-                        "mean_abs_fx_rate": 1e4,
+                        "torque_travel_nm": 2e4,
+                        "mean_thrust_n": (fx + 10 * d) * 1e3,
+                        "mean_flap_moment_nm": math.nan,
+                        "flap_del_nm": math.nan,
+                        "mean_abs_fx_n": (fx + 10 * d) * 1e3,
+                        "mean_abs_fy_n": 0.05 + d / 100,
+                        "mean_abs_fz_n": 0.03 + d / 100,
+                        "mean_abs_my_nm": math.nan,
+                        "mean_abs_mz_nm": math.nan,
+                        "mean_abs_fx_rate_n_s": 1e4,
                     }
                 )
     return pl.DataFrame(rows, schema_overrides={"train_seed": pl.Int64})
@@ -124,8 +124,8 @@ def pareto(*, shift: float = 0.0) -> pl.DataFrame:
         frames.append(
             base.with_columns(
                 weight_loads=pl.lit(w),
-                mean_power=pl.col("mean_power") * (1 - 0.08 * k - shift / 10),
-                mean_abs_fx=pl.col("mean_abs_fx") * (1 - 0.12 * k + 0.005 * k * k),
+                mean_power_w=pl.col("mean_power_w") * (1 - 0.08 * k - shift / 10),
+                mean_abs_fx_n=pl.col("mean_abs_fx_n") * (1 - 0.12 * k + 0.005 * k * k),
             )
         )
     return pl.concat(frames)
@@ -222,9 +222,9 @@ def test_the_text_follows_the_results() -> None:
     # BO's power above the Cp_max bound.
     above = s.with_columns(
         pl.when(pl.col("controller") == "bo")
-        .then(pl.col("cp_max_bound") * 1.05)
-        .otherwise(pl.col("mean_power"))
-        .alias("mean_power")
+        .then(pl.col("cp_max_bound_w") * 1.05)
+        .otherwise(pl.col("mean_power_w"))
+        .alias("mean_power_w")
     )
     bound = text_a({**frames, "summaries": above})["The Cp_max bound."]
     assert "BO exceeds it by" in bound and "BO exceeds" not in base["The Cp_max bound."]
@@ -236,8 +236,8 @@ def test_the_text_follows_the_results() -> None:
             (pl.col("controller") == "ddpg") & (pl.col("train_seed") == 1) & (pl.col("eval_seed") == 1002)
         )
         .then(0.5)
-        .otherwise(pl.col("min_rotor_speed"))
-        .alias("min_rotor_speed")
+        .otherwise(pl.col("min_rotor_speed_rad_s"))
+        .alias("min_rotor_speed_rad_s")
     )
     t = text_a({**frames, "summaries": stall})["Stalls and trips."]
     assert "Stalled: DDPG in 1 of 12 episodes, training seed 1" in t
@@ -282,8 +282,8 @@ def test_the_text_follows_the_results() -> None:
     fast = s.with_columns(
         pl.when(pl.col("controller") == "bo")
         .then(1.40)
-        .otherwise(pl.col("max_rotor_speed"))
-        .alias("max_rotor_speed")
+        .otherwise(pl.col("max_rotor_speed_rad_s"))
+        .alias("max_rotor_speed_rad_s")
     )
     g = text_a({**frames, "summaries": fast})["Gains over the PI"]
     like, unlike = g.split("Not like for like")
@@ -314,10 +314,13 @@ def test_case_b_says_how_each_agent_sheds_load() -> None:
         .otherwise(pl.col("mean_pitch_deg"))
         .alias("mean_pitch_deg"),
         pl.when(pl.col("controller") == "bo")
-        .then(pl.col("mean_abs_fx") * 0.3)
-        .otherwise(pl.col("mean_abs_fx"))
-        .alias("mean_abs_fx"),
-        pl.when(pl.col("controller") == "bo").then(2.2e6).otherwise(pl.col("mean_power")).alias("mean_power"),
+        .then(pl.col("mean_abs_fx_n") * 0.3)
+        .otherwise(pl.col("mean_abs_fx_n"))
+        .alias("mean_abs_fx_n"),
+        pl.when(pl.col("controller") == "bo")
+        .then(2.2e6)
+        .otherwise(pl.col("mean_power_w"))
+        .alias("mean_power_w"),
     )
     t = bullets(discussion("B", {**frames, "summaries": pitched}, k))
     assert (
@@ -327,12 +330,12 @@ def test_case_b_says_how_each_agent_sheds_load() -> None:
     slowed = s.with_columns(
         pl.when(pl.col("controller") == "bo")
         .then(1.0)
-        .otherwise(pl.col("mean_rotor_speed"))
-        .alias("mean_rotor_speed"),
+        .otherwise(pl.col("mean_rotor_speed_rad_s"))
+        .alias("mean_rotor_speed_rad_s"),
         pl.when(pl.col("controller") == "bo")
-        .then(pl.col("mean_abs_fx") * 0.5)
-        .otherwise(pl.col("mean_abs_fx"))
-        .alias("mean_abs_fx"),
+        .then(pl.col("mean_abs_fx_n") * 0.5)
+        .otherwise(pl.col("mean_abs_fx_n"))
+        .alias("mean_abs_fx_n"),
     )
     t2 = bullets(discussion("B", {**frames, "summaries": slowed}, k))
     assert (

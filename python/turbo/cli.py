@@ -237,7 +237,7 @@ def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathl
     click.echo(
         f"{agent} on case {case}, seed {seed}, {hist.height} training episodes: held-out return {ret:.1f} "
         f"against the PI's {pi_ret:.1f} (means over winds {winds[0]}..{winds[-1]}), mean power "
-        f"{float(kept['mean_power'].mean()) / 1e6:.2f} MW, {int(kept['tripped'].sum())} of {len(winds)} "  # type: ignore[arg-type]
+        f"{float(kept['mean_power_w'].mean()) / 1e6:.2f} MW, {int(kept['tripped'].sum())} of {len(winds)} "  # type: ignore[arg-type]
         f"episodes tripped; wrote {folder}"
     )
 
@@ -305,10 +305,10 @@ def evaluate(
         )
     except TurboError as e:
         _fail_on_input(e)
-    loads = ["mean_abs_fx"] if case == "B" else []
-    cols = ["eval_seed", "total_reward", "mean_power", "mean_tsr", "capture_fraction", *loads]
+    loads = ["mean_abs_fx_n"] if case == "B" else []
+    cols = ["eval_seed", "total_reward", "mean_power_w", "mean_tsr", "capture_fraction", *loads]
     with pl.Config(tbl_cols=-1, tbl_width_chars=200):
-        click.echo(summary.select(*cols, "max_rotor_speed", "time_above_rated_s", "tripped"))
+        click.echo(summary.select(*cols, "max_rotor_speed_rad_s", "time_above_rated_s", "tripped"))
     click.echo(f"wrote {path}")
 
 

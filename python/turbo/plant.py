@@ -19,7 +19,7 @@ True
 >>> summaries.height
 2
 >>> _, logs = rollout(spec, "baseline", seeds=[0], log=True)
->>> summarise(spec, logs[0])["mean_power"][0] == summaries["mean_power"][0]
+>>> summarise(spec, logs[0])["mean_power_w"][0] == summaries["mean_power_w"][0]
 True
 """
 

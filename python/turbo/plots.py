@@ -715,7 +715,7 @@ def pareto_front(
     path: _Path | None = None,
     *,
     references: Sequence[tuple[str, float, float]] = (),
-    load: str = "mean_abs_fx",
+    load: str = "mean_abs_fx_n",
     load_label: str = "mean rotor thrust $\\langle |F_x| \\rangle$ [kN]",
     load_scale: float = 1e-3,
 ) -> Figure:
@@ -729,27 +729,27 @@ def pareto_front(
 
     Args:
         points: one row per evaluation episode (or per seed) with ``weight_loads``,
-            ``train_seed``, ``mean_power`` (W) and the ``load`` column.
+            ``train_seed``, ``mean_power_w`` (W) and the ``load`` column.
         path: the PNG to write, or None.
         references: ``(label, load, power)`` triples in the units of ``points`` (N, W), e.g. the
             PI, the baseline and the seed's own points.
         load: the load column; ``load_scale`` converts it to the axis unit.
         load_label: x-axis label, with the unit.
     """
-    _require(points, ["weight_loads", "train_seed", "mean_power", load], "points")
+    _require(points, ["weight_loads", "train_seed", "mean_power_w", load], "points")
     if points.height == 0:
         raise InputError("points is empty")
     per_seed = (
         points.group_by("weight_loads", "train_seed")
-        .agg(pl.col("mean_power").cast(pl.Float64).mean(), pl.col(load).cast(pl.Float64).mean())
-        .filter(pl.col("mean_power").is_finite() & pl.col(load).is_finite())
+        .agg(pl.col("mean_power_w").cast(pl.Float64).mean(), pl.col(load).cast(pl.Float64).mean())
+        .filter(pl.col("mean_power_w").is_finite() & pl.col(load).is_finite())
         .sort("weight_loads", "train_seed")
     )
     means = (
         per_seed.group_by("weight_loads")
         .agg(
-            pl.col("mean_power").mean().alias("p"),
-            pl.col("mean_power").std(ddof=1).fill_null(0.0).alias("p_std"),
+            pl.col("mean_power_w").mean().alias("p"),
+            pl.col("mean_power_w").std(ddof=1).fill_null(0.0).alias("p_std"),
             pl.col(load).mean().alias("f"),
             pl.col(load).std(ddof=1).fill_null(0.0).alias("f_std"),
             pl.len().alias("n"),
@@ -767,7 +767,7 @@ def pareto_front(
         seeds = per_seed.filter(pl.col("weight_loads") == row["weight_loads"])
         ax.plot(
             seeds[load].to_numpy() * load_scale,
-            seeds["mean_power"].to_numpy() / 1e6,
+            seeds["mean_power_w"].to_numpy() / 1e6,
             ls="none",
             marker=".",
             ms=5,

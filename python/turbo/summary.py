@@ -7,7 +7,7 @@ and read from there: `turbo.plant.rollout`'s summaries have ``controller``, ``se
 `EVALUATION_COLUMNS`.
 
 >>> from turbo.summary import COLUMNS, EVALUATION_COLUMNS
->>> "capture_fraction" in COLUMNS and "flap_del" in EVALUATION_COLUMNS
+>>> "capture_fraction" in COLUMNS and "flap_del_nm" in EVALUATION_COLUMNS
 True
 """
 
@@ -26,7 +26,7 @@ INPUTS: tuple[str, ...] = tuple(EnvSpec.summary_inputs())
 #: The columns that name an episode in the evaluations' step logs and summaries.
 EPISODE_KEYS: tuple[str, ...] = ("controller", "train_seed", "eval_seed")
 #: The blade-root flapwise damage-equivalent load, N m (rainflow; added in Python).
-FLAP_DEL = "flap_del"
+FLAP_DEL = "flap_del_nm"
 #: The evaluations' summaries: the keys, `COLUMNS` but `ROLLOUT_ONLY`, and `FLAP_DEL`.
 EVALUATION_COLUMNS: tuple[str, ...] = (
     *EPISODE_KEYS,

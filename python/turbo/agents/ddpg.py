@@ -1137,6 +1137,6 @@ def evaluate(
         pl.col("eval_seed").alias("seed"),
         pl.col("total_reward").alias("return"),
         ((pl.col("steps") + repeat - 1) // repeat).alias("length"),
-        pl.col("mean_power"),
+        pl.col("mean_power_w").alias("mean_power"),
         pl.col("mean_tsr"),
     )

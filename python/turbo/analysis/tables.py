@@ -1,7 +1,7 @@
 """The seed's results tables, rebuilt from evaluation summaries, beside the seed's own numbers.
 
 Input: per-episode summaries as `turbo.experiments.evaluate.summarise` returns them
-(``mean_power`` W, electrical; ``mean_tsr``; ``mean_rotor_speed`` rad/s; ``mean_abs_fx`` N, ...),
+(``mean_power_w`` W, electrical; ``mean_tsr``; ``mean_rotor_speed_rad_s`` rad/s; ``mean_abs_fx_n`` N, ...),
 with a ``controller`` column and a ``train_seed`` column (null for an untrained controller). Each
 quantity is first reduced over the evaluation episodes of one training seed (a mean, or for the
 speed envelope the max); the table then gives its mean, sample std and 95 % Student-t interval
@@ -20,11 +20,11 @@ the rotor's own optimum (``EnvSpec.optimum``), never a literal.
 >>> summaries = pl.DataFrame({
 ...     "controller": ["pi", "pi", "bo", "bo", "bo"],
 ...     "train_seed": [None, None, 0, 1, 2],
-...     "mean_power": [4.0e6, 4.2e6, 4.3e6, 4.4e6, 4.5e6],
+...     "mean_power_w": [4.0e6, 4.2e6, 4.3e6, 4.4e6, 4.5e6],
 ...     "mean_tsr": [7.2, 7.4, 7.5, 7.6, 7.7],
-...     "mean_rotor_speed": [1.20, 1.22, 1.25, 1.27, 1.29],
+...     "mean_rotor_speed_rad_s": [1.20, 1.22, 1.25, 1.27, 1.29],
 ...     "time_above_rated_s": [0.0, 1.0, 3.0, 4.0, 5.0],
-...     "max_rotor_speed": [1.27, 1.28, 1.30, 1.31, 1.33],
+...     "max_rotor_speed_rad_s": [1.27, 1.28, 1.30, 1.31, 1.33],
 ... })
 >>> t = table_a(summaries, lambda_star=7.7)
 >>> cols = ["controller", "n_train_seeds", "power_mw_mean", "d_power_pct_mean"]
@@ -136,37 +136,37 @@ class _Delta:
     label: str
 
 
-_POWER = _Quantity("power_mw", "mean_power", 1e-6, "⟨P_g⟩ [MW]", 2)
+_POWER = _Quantity("power_mw", "mean_power_w", 1e-6, "⟨P_g⟩ [MW]", 2)
 _TABLE_A = (
     _POWER,
     _Quantity("tsr", "mean_tsr", 1.0, "⟨λ⟩ [-]", 2),
-    _Quantity("rotor_speed_rad_s", "mean_rotor_speed", 1.0, "⟨ω⟩ [rad/s]", 3),
+    _Quantity("rotor_speed_rad_s", "mean_rotor_speed_rad_s", 1.0, "⟨ω⟩ [rad/s]", 3),
     _Quantity("time_above_rated_s", "time_above_rated_s", 1.0, "time ω > rated [s]", 1),
-    _Quantity("max_rotor_speed_rad_s", "max_rotor_speed", 1.0, "max ω [rad/s]", 3, agg="max"),
+    _Quantity("max_rotor_speed_rad_s", "max_rotor_speed_rad_s", 1.0, "max ω [rad/s]", 3, agg="max"),
 )
 _TABLE_B = (
     _POWER,
-    _Quantity("fx_kn", "mean_abs_fx", 1e-3, "⟨|F_x|⟩ [kN]", 1),
-    _Quantity("fy_n", "mean_abs_fy", 1.0, "⟨|F_y|⟩ [N]", 0, fmt=".3g"),
-    _Quantity("fz_n", "mean_abs_fz", 1.0, "⟨|F_z|⟩ [N]", 0, fmt=".3g"),
+    _Quantity("fx_kn", "mean_abs_fx_n", 1e-3, "⟨|F_x|⟩ [kN]", 1),
+    _Quantity("fy_n", "mean_abs_fy_n", 1.0, "⟨|F_y|⟩ [N]", 0, fmt=".3g"),
+    _Quantity("fz_n", "mean_abs_fz_n", 1.0, "⟨|F_z|⟩ [N]", 0, fmt=".3g"),
 )
 _EXTRAS = (
-    _Quantity("cp_max_bound_mw", "cp_max_bound", 1e-6, "Cp_max bound [MW]", 2),
+    _Quantity("cp_max_bound_mw", "cp_max_bound_w", 1e-6, "Cp_max bound [MW]", 2),
     _Quantity("capture_fraction", "capture_fraction", 1.0, "captured [-]", 3),
-    _Quantity("delta_kinetic_energy_mj", "delta_kinetic_energy", 1e-6, "ΔE_kin [MJ]", 2),
+    _Quantity("delta_kinetic_energy_mj", "delta_kinetic_energy_j", 1e-6, "ΔE_kin [MJ]", 2),
     _Quantity("overspeed_steps", "overspeed_steps", 1.0, "overspeed [steps]", 1),
     _Quantity("overpower_steps", "overpower_steps", 1.0, "overpower [steps]", 1),
     _Quantity("pitch_saturated_steps", "pitch_saturated_steps", 1.0, "pitch sat. [steps]", 1),
     _Quantity("torque_saturated_steps", "torque_saturated_steps", 1.0, "torque sat. [steps]", 1),
     _Quantity("pitch_travel_deg", "pitch_travel_deg", 1.0, "pitch travel [deg]", 1),
-    _Quantity("torque_travel_knm", "torque_travel", 1e-3, "torque travel [kN m]", 1),
+    _Quantity("torque_travel_knm", "torque_travel_nm", 1e-3, "torque travel [kN m]", 1),
 )
 _EXTRAS_OPTIONAL = (
     _Quantity("invalid_action_steps", "invalid_action_steps", 1.0, "invalid actions [steps]", 1),
-    _Quantity("flap_del_mnm", "flap_del", 1e-6, "flap DEL [MN m]", 3),
-    _Quantity("my_knm", "mean_abs_my", 1e-3, "⟨|M_y|⟩ [kN m]", 1),
-    _Quantity("mz_knm", "mean_abs_mz", 1e-3, "⟨|M_z|⟩ [kN m]", 1),
-    _Quantity("fx_rate_kn_s", "mean_abs_fx_rate", 1e-3, "⟨|dF_x/dt|⟩ [kN/s]", 1),
+    _Quantity("flap_del_mnm", "flap_del_nm", 1e-6, "flap DEL [MN m]", 3),
+    _Quantity("my_knm", "mean_abs_my_nm", 1e-3, "⟨|M_y|⟩ [kN m]", 1),
+    _Quantity("mz_knm", "mean_abs_mz_nm", 1e-3, "⟨|M_z|⟩ [kN m]", 1),
+    _Quantity("fx_rate_kn_s", "mean_abs_fx_rate_n_s", 1e-3, "⟨|dF_x/dt|⟩ [kN/s]", 1),
 )
 _DELTA_LABELS: dict[str, tuple[str, int, str | None]] = {
     "d_power_pct": ("ΔP_g [%]", 1, None),
@@ -260,9 +260,9 @@ def table_a(
     speed, time above rated speed, max rotor speed, and deltas vs PI.
 
     Args:
-        summaries: per-episode summaries with ``controller``, ``train_seed``, ``mean_power``
-            (W), ``mean_tsr`` (-), ``mean_rotor_speed`` (rad/s), ``time_above_rated_s`` (s)
-            and ``max_rotor_speed`` (rad/s).
+        summaries: per-episode summaries with ``controller``, ``train_seed``, ``mean_power_w``
+            (W), ``mean_tsr`` (-), ``mean_rotor_speed_rad_s`` (rad/s), ``time_above_rated_s`` (s)
+            and ``max_rotor_speed_rad_s`` (rad/s).
         lambda_star: target tip-speed ratio for the tracking-error delta: the rotor's own
             optimum (``EnvSpec.optimum[0]``).
         reference: the controller the deltas are taken against (the seed's PI is ``"pi"``).
@@ -289,8 +289,8 @@ def table_b(summaries: pl.DataFrame, *, reference: str = "pi", confidence: float
     """The seed's Table B (test case B): power and rotor-total hub-frame forces, with deltas vs PI.
 
     Args:
-        summaries: per-episode summaries with ``controller``, ``train_seed``, ``mean_power``
-            (W) and ``mean_abs_fx``, ``mean_abs_fy``, ``mean_abs_fz`` (episode means of the
+        summaries: per-episode summaries with ``controller``, ``train_seed``, ``mean_power_w``
+            (W) and ``mean_abs_fx_n``, ``mean_abs_fy_n``, ``mean_abs_fz_n`` (episode means of the
             rotor-total hub-frame |F|, N; F_x is the thrust, F_y and F_z are about 0 under
             uniform inflow). NaN where the aerodynamics mode does not compute a force.
         reference: the controller the deltas are taken against.
@@ -309,11 +309,11 @@ def extras_table(summaries: pl.DataFrame, *, confidence: float = 0.95) -> pl.Dat
 
     Args:
         summaries: per-episode summaries with ``controller``, ``train_seed``,
-            ``cp_max_bound`` (W), ``capture_fraction`` (-), ``delta_kinetic_energy`` (J),
+            ``cp_max_bound_w`` (W), ``capture_fraction`` (-), ``delta_kinetic_energy_j`` (J),
             ``overspeed_steps``, ``overpower_steps``, ``pitch_saturated_steps``,
-            ``torque_saturated_steps``, ``pitch_travel_deg`` (deg), ``torque_travel`` (N m),
-            and optionally ``invalid_action_steps``, ``flap_del`` (the flapwise DEL, N m),
-            ``mean_abs_my``, ``mean_abs_mz`` (N m) and ``mean_abs_fx_rate`` (N/s); NaN or null
+            ``torque_saturated_steps``, ``pitch_travel_deg`` (deg), ``torque_travel_nm`` (N m),
+            and optionally ``invalid_action_steps``, ``flap_del_nm`` (the flapwise DEL, N m),
+            ``mean_abs_my_nm``, ``mean_abs_mz_nm`` (N m) and ``mean_abs_fx_rate_n_s`` (N/s); NaN or null
             where the aerodynamics mode does not compute them (shown as missing, never 0).
         confidence: coverage of the intervals.
 
@@ -343,13 +343,13 @@ def speed_table(
     """The speed constraint for every controller, over all its evaluation episodes.
 
     A controller is *within the envelope* when its max ω (the max over its episodes of
-    ``max_rotor_speed``) and its mean time above 1.1 x rated are no worse than ``reference``'s
+    ``max_rotor_speed_rad_s``) and its mean time above 1.1 x rated are no worse than ``reference``'s
     on the same winds; only such a controller's gain over the PI is like for like.
 
     Args:
         summaries: per-episode summaries with ``controller``, ``train_seed``,
-            ``time_above_rated_s``, ``time_above_1p1_rated_s`` (s), ``max_rotor_speed``,
-            ``min_rotor_speed`` (rad/s) and ``tripped`` (bool).
+            ``time_above_rated_s``, ``time_above_1p1_rated_s`` (s), ``max_rotor_speed_rad_s``,
+            ``min_rotor_speed_rad_s`` (rad/s) and ``tripped`` (bool).
         rated_rotor_speed_rad_s: the rated rotor speed, rad/s.
         stall_fraction: an episode stalls when its min ω is below this fraction of rated.
         reference: the controller whose envelope is the limit (the NREL baseline).
@@ -357,19 +357,25 @@ def speed_table(
     Returns:
         One row per controller (order of appearance): ``controller``, ``n_train_seeds``,
         ``n_episodes``, ``time_above_rated_s``, ``time_above_1p1_rated_s`` (means per episode),
-        ``max_rotor_speed``, ``min_rotor_speed`` (max and min over episodes, rad/s),
+        ``max_rotor_speed_rad_s``, ``min_rotor_speed_rad_s`` (max and min over episodes, rad/s),
         ``max_over_rated`` (max ω / rated), ``trips``, ``stalls`` (episodes) and
         ``within_envelope`` (bool; null for all when ``reference`` is missing).
 
     >>> import polars as pl
     >>> s = pl.DataFrame({"controller": ["baseline", "bo", "bo"], "train_seed": [None, 0, 1],
     ...     "time_above_rated_s": [2.0, 9.0, 1.0], "time_above_1p1_rated_s": [0.0, 3.0, 0.0],
-    ...     "max_rotor_speed": [1.35, 1.45, 1.30], "min_rotor_speed": [1.1, 0.5, 1.0],
+    ...     "max_rotor_speed_rad_s": [1.35, 1.45, 1.30], "min_rotor_speed_rad_s": [1.1, 0.5, 1.0],
     ...     "tripped": [False, False, False]})
     >>> speed_table(s, rated_rotor_speed_rad_s=1.267).select("controller", "stalls", "within_envelope").rows()
     [('baseline', 0, True), ('bo', 1, False)]
     """
-    cols = ["time_above_rated_s", "time_above_1p1_rated_s", "max_rotor_speed", "min_rotor_speed", "tripped"]
+    cols = [
+        "time_above_rated_s",
+        "time_above_1p1_rated_s",
+        "max_rotor_speed_rad_s",
+        "min_rotor_speed_rad_s",
+        "tripped",
+    ]
     _check(summaries, ["controller", "train_seed", *cols])
     stall = stall_fraction * rated_rotor_speed_rad_s
     out = summaries.group_by("controller", maintain_order=True).agg(
@@ -377,21 +383,24 @@ def speed_table(
         pl.len().cast(pl.Int64).alias("n_episodes"),
         pl.col("time_above_rated_s").cast(pl.Float64).mean(),
         pl.col("time_above_1p1_rated_s").cast(pl.Float64).mean(),
-        pl.col("max_rotor_speed").cast(pl.Float64).max(),
-        pl.col("min_rotor_speed").cast(pl.Float64).min(),
+        pl.col("max_rotor_speed_rad_s").cast(pl.Float64).max(),
+        pl.col("min_rotor_speed_rad_s").cast(pl.Float64).min(),
         pl.col("tripped").cast(pl.Int64).sum().alias("trips"),
-        (pl.col("min_rotor_speed") < stall).cast(pl.Int64).sum().alias("stalls"),
+        (pl.col("min_rotor_speed_rad_s") < stall).cast(pl.Int64).sum().alias("stalls"),
     )
-    out = out.with_columns((pl.col("max_rotor_speed") / rated_rotor_speed_rad_s).alias("max_over_rated"))
+    out = out.with_columns(
+        (pl.col("max_rotor_speed_rad_s") / rated_rotor_speed_rad_s).alias("max_over_rated")
+    )
     ref = out.filter(pl.col("controller") == reference)
     if ref.height == 0:
         return out.with_columns(pl.lit(None, dtype=pl.Boolean).alias("within_envelope"))
-    w_max = float(ref["max_rotor_speed"][0])
+    w_max = float(ref["max_rotor_speed_rad_s"][0])
     t_max = float(ref["time_above_1p1_rated_s"][0])
     eps = 1e-9
     return out.with_columns(
         (
-            (pl.col("max_rotor_speed") <= w_max + eps) & (pl.col("time_above_1p1_rated_s") <= t_max + eps)
+            (pl.col("max_rotor_speed_rad_s") <= w_max + eps)
+            & (pl.col("time_above_1p1_rated_s") <= t_max + eps)
         ).alias("within_envelope")
     )
 
@@ -411,9 +420,9 @@ def format_speed_table(speeds: pl.DataFrame, *, labels: Mapping[str, str] | None
                 "episodes": str(r["n_episodes"]),
                 "time ω > rated [s]": f"{r['time_above_rated_s']:.1f}",
                 "time ω > 1.1 × rated [s]": f"{r['time_above_1p1_rated_s']:.1f}",
-                "max ω [rad/s]": f"{r['max_rotor_speed']:.3f}",
+                "max ω [rad/s]": f"{r['max_rotor_speed_rad_s']:.3f}",
                 "max ω / rated [-]": f"{r['max_over_rated']:.3f}",
-                "min ω [rad/s]": f"{r['min_rotor_speed']:.3f}",
+                "min ω [rad/s]": f"{r['min_rotor_speed_rad_s']:.3f}",
                 "trips": f"{r['trips']} of {r['n_episodes']}",
                 "stalls": f"{r['stalls']} of {r['n_episodes']}",
                 "within the baseline's envelope": envelope(r["within_envelope"]),
@@ -429,18 +438,18 @@ def wind_table(summaries: pl.DataFrame) -> pl.DataFrame:
     of its record, so each wind is read from the longest episode on it.
 
     Args:
-        summaries: per-episode summaries with ``eval_seed``, ``steps``, ``mean_wind`` (m/s)
+        summaries: per-episode summaries with ``eval_seed``, ``steps``, ``mean_wind_m_s`` (m/s)
             and ``wind_ti`` (-, std / mean of the episode's true wind).
 
     Returns:
-        One row per evaluation wind, by seed: ``eval_seed``, ``steps``, ``mean_wind`` (m/s),
+        One row per evaluation wind, by seed: ``eval_seed``, ``steps``, ``mean_wind_m_s`` (m/s),
         ``wind_ti`` (-).
     """
-    _check(summaries, ["eval_seed", "steps", "mean_wind", "wind_ti"])
+    _check(summaries, ["eval_seed", "steps", "mean_wind_m_s", "wind_ti"])
     return (
         summaries.sort("steps", descending=True, maintain_order=True)
         .group_by("eval_seed", maintain_order=True)
-        .agg(pl.col("steps").first(), pl.col("mean_wind").first(), pl.col("wind_ti").first())
+        .agg(pl.col("steps").first(), pl.col("mean_wind_m_s").first(), pl.col("wind_ti").first())
         .sort("eval_seed")
     )
 
@@ -451,7 +460,7 @@ def seed_stats_table(
     reference: str = "pi",
     values: Sequence[tuple[str, float, str]] = (
         ("total_reward", 1.0, "return"),
-        ("mean_power", 1e-6, "power_mw"),
+        ("mean_power_w", 1e-6, "power_mw"),
     ),
     confidence: float = 0.95,
 ) -> pl.DataFrame:
@@ -532,7 +541,7 @@ def spread_table(
     controllers: Sequence[str] = ("pi", "baseline"),
     values: Sequence[tuple[str, float, str]] = (
         ("total_reward", 1.0, "return"),
-        ("mean_power", 1e-6, "power_mw"),
+        ("mean_power_w", 1e-6, "power_mw"),
     ),
 ) -> pl.DataFrame:
     """Wind-to-wind spread of untrained controllers: mean, std, min and max over the evaluation winds.

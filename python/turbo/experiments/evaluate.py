@@ -73,7 +73,7 @@ def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
     """One row per episode of a step log (see `evaluate_policy`), with the columns
     `turbo.summary.EVALUATION_COLUMNS`: `turbo.plant.summarise`'s (the native rollouts'
     summary, computed by the same code) but for the energies only a rollout integrates, and
-    ``flap_del``, the blade-root flapwise damage-equivalent load (rainflow, Wöhler exponent
+    ``flap_del_nm``, the blade-root flapwise damage-equivalent load (rainflow, Wöhler exponent
     10, 1 Hz equivalent; NaN with surface aerodynamics, which compute no flap moment).
 
     The columns are described in docs/plant.md (`rollout`'s summaries).
@@ -82,7 +82,7 @@ def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
 
 
 def _with_del(base: pl.DataFrame, log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
-    """``base`` (`turbo.plant.summarise` of ``log``) with ``flap_del``, in the evaluations' columns."""
+    """``base`` (`turbo.plant.summarise` of ``log``) with ``flap_del_nm``, in the evaluations' columns."""
     from turbo.analysis.rainflow import damage_equivalent_load
 
     bem, dt = spec.aero == "bem", spec.dt

@@ -17,7 +17,7 @@ checked on synthetic results.
 >>> k = CaseConstants(tsr_opt=7.7, cp_max=0.48, dt_s=0.025, episode_steps=4000, rated_rotor_speed_rad_s=1.267,
 ...                   trip_rotor_speed_rad_s=1.52, rated_power_w=5e6, generator_efficiency=0.944, aero="surface")
 >>> s = pl.DataFrame({"controller": ["pi"], "train_seed": pl.Series([None], dtype=pl.Int64), "eval_seed": [1000],
-...     "steps": [2000], "mean_power": [4.0e6], "cp_max_bound": [4.2e6], "mean_wind": [10.4], "wind_ti": [0.15]})
+...     "steps": [2000], "mean_power_w": [4.0e6], "cp_max_bound_w": [4.2e6], "mean_wind_m_s": [10.4], "wind_ti": [0.15]})
 >>> print(discussion("A", {"summaries": s}, k)[0])
 - **Episodes and winds.** Each evaluation episode runs 50 s (2000 steps of 0.025 s). The 1 held-out winds average 10.40 m/s (10.40–10.40 m/s over winds), with turbulence intensity 15.0 % (15.0–15.0 %).
 """
@@ -212,9 +212,9 @@ def _episodes_and_winds(s: pl.DataFrame, k: CaseConstants) -> str:
             f" {short.height} of {s.height} episodes ended early, the shortest after "
             f"{_duration(k, int(short['steps'].min()))}."  # type: ignore[arg-type]
         )
-    if {"mean_wind", "wind_ti"} <= set(s.columns):
+    if {"mean_wind_m_s", "wind_ti"} <= set(s.columns):
         w = tables.wind_table(s)
-        u, ti = w["mean_wind"].to_numpy(), w["wind_ti"].to_numpy() * 100
+        u, ti = w["mean_wind_m_s"].to_numpy(), w["wind_ti"].to_numpy() * 100
         text += (
             f" The {w.height} held-out winds average {u.mean():.2f} m/s ({u.min():.2f}–{u.max():.2f} m/s "
             "over "
@@ -259,15 +259,15 @@ def _training_winds(learning: pl.DataFrame) -> str | None:
 def _bound(s: pl.DataFrame, k: CaseConstants) -> str:
     parts: list[str] = []
     above: list[str] = []
-    bound_all = _mean(s, "cp_max_bound") / 1e6
+    bound_all = _mean(s, "cp_max_bound_w") / 1e6
     for c in _present(s):
         rows = _of(s, c)
-        p, b = _mean(rows, "mean_power") / 1e6, _mean(rows, "cp_max_bound") / 1e6
+        p, b = _mean(rows, "mean_power_w") / 1e6, _mean(rows, "cp_max_bound_w") / 1e6
         if math.isnan(p) or math.isnan(b):
             continue
         parts.append(f"{_name(c)} {p:.2f} MW ({p / b * 100:.1f} %)")
         if p > b:
-            ke = _mean(rows, "delta_kinetic_energy") / 1e6
+            ke = _mean(rows, "delta_kinetic_energy_j") / 1e6
             above.append(
                 f"{_name(c)} exceeds it by {p - b:.2f} MW (its mean ΔE_kin over an episode is {ke:+.1f} MJ)"
             )
@@ -293,7 +293,7 @@ def _envelope(speeds: pl.DataFrame, k: CaseConstants) -> str:
     if base.height == 0:
         return (
             "- **Speed envelope.** This run has no NREL baseline, so no gain over the PI is checked like for "
-            f"like; the highest ω of any controller is {_max(speeds, 'max_rotor_speed'):.3f} rad/s."
+            f"like; the highest ω of any controller is {_max(speeds, 'max_rotor_speed_rad_s'):.3f} rad/s."
         )
     b = base.row(0, named=True)
     inside = [
@@ -302,14 +302,14 @@ def _envelope(speeds: pl.DataFrame, k: CaseConstants) -> str:
         if r["within_envelope"] and r["controller"] != "baseline"
     ]
     outside = [
-        f"{_name(r['controller'])} (max ω {r['max_rotor_speed']:.3f} rad/s, "
+        f"{_name(r['controller'])} (max ω {r['max_rotor_speed_rad_s']:.3f} rad/s, "
         f"{r['time_above_1p1_rated_s']:.1f} s above "
         "1.1 × rated)"
         for r in speeds.iter_rows(named=True)
         if r["within_envelope"] is False
     ]
     text = (
-        f"- **Speed envelope.** The NREL baseline peaks at ω = {b['max_rotor_speed']:.3f} rad/s "
+        f"- **Speed envelope.** The NREL baseline peaks at ω = {b['max_rotor_speed_rad_s']:.3f} rad/s "
         f"({b['max_over_rated']:.2f} × rated {k.rated_rotor_speed_rad_s:.3f} rad/s) and spends "
         f"{b['time_above_1p1_rated_s']:.1f} s per episode above 1.1 × rated. "
     )
@@ -324,7 +324,7 @@ def _gains(s: pl.DataFrame, speeds: pl.DataFrame, case: str) -> str:
     if pi.height == 0:
         return "- **Gains over the PI.** This run has no PI, so no gain over it is stated."
     within = {r["controller"]: r["within_envelope"] for r in speeds.iter_rows(named=True)}
-    p_pi, r_pi = _mean(pi, "mean_power"), _mean(pi, "total_reward")
+    p_pi, r_pi = _mean(pi, "mean_power_w"), _mean(pi, "total_reward")
     stated: list[str] = []
     flagged: list[str] = []
     losses: list[str] = []
@@ -332,7 +332,7 @@ def _gains(s: pl.DataFrame, speeds: pl.DataFrame, case: str) -> str:
         if c == "pi":
             continue
         rows = _of(s, c)
-        dp = (_mean(rows, "mean_power") - p_pi) / p_pi * 100
+        dp = (_mean(rows, "mean_power_w") - p_pi) / p_pi * 100
         dr = _mean(rows, "total_reward") - r_pi
         what = f"{_name(c)} (ΔP_g {_pct(dp)}, Δreturn {dr:+.3g})"
         gain = dr > 0 if case == "B" else dp > 0
@@ -362,7 +362,7 @@ def _gains(s: pl.DataFrame, speeds: pl.DataFrame, case: str) -> str:
 def _stalls_and_trips(s: pl.DataFrame, k: CaseConstants) -> str:
     stall = STALL_FRACTION * k.rated_rotor_speed_rad_s
     parts: list[str] = []
-    for label, mask in (("stalled", pl.col("min_rotor_speed") < stall), ("tripped", pl.col("tripped"))):
+    for label, mask in (("stalled", pl.col("min_rotor_speed_rad_s") < stall), ("tripped", pl.col("tripped"))):
         hits = s.filter(mask)
         if hits.height == 0:
             continue
@@ -377,8 +377,8 @@ def _stalls_and_trips(s: pl.DataFrame, k: CaseConstants) -> str:
             )
             items.append(f"{_name(c)} in {mine.height} of {all_c.height} episodes{where}")
         parts.append(f"{label}: {_join(items)}")
-    low = s.sort("min_rotor_speed").row(0, named=True)
-    high = s.sort("max_rotor_speed", descending=True).row(0, named=True)
+    low = s.sort("min_rotor_speed_rad_s").row(0, named=True)
+    high = s.sort("max_rotor_speed_rad_s", descending=True).row(0, named=True)
     text = (
         f"- **Stalls and trips.** A stall is ω below {STALL_FRACTION:g} × rated = {stall:.3f} rad/s; the "
         "trip is at "
@@ -388,9 +388,9 @@ def _stalls_and_trips(s: pl.DataFrame, k: CaseConstants) -> str:
         ("; ".join(p[0].upper() + p[1:] for p in parts) + ".") if parts else "No episode stalled or tripped."
     )
     text += (
-        f" The lowest ω of any episode is {low['min_rotor_speed']:.3f} rad/s ({_name(low['controller'])}), "
+        f" The lowest ω of any episode is {low['min_rotor_speed_rad_s']:.3f} rad/s ({_name(low['controller'])}), "
         "the "
-        f"highest {high['max_rotor_speed']:.3f} rad/s ({_name(high['controller'])})."
+        f"highest {high['max_rotor_speed_rad_s']:.3f} rad/s ({_name(high['controller'])})."
     )
     return text
 
@@ -455,14 +455,14 @@ def _tracking(s: pl.DataFrame, k: CaseConstants) -> str:
 
 def _kinetic(s: pl.DataFrame, k: CaseConstants) -> str:
     full = float(s["steps"].max()) * k.dt_s  # type: ignore[arg-type]
-    ke = [(c, _mean(_of(s, c), "delta_kinetic_energy")) for c in _present(s)]
+    ke = [(c, _mean(_of(s, c), "delta_kinetic_energy_j")) for c in _present(s)]
     ke = [(c, v) for c, v in ke if math.isfinite(v)]
     c, worst = max(ke, key=lambda cv: abs(cv[1]))
     return (
         "- **Rotor energy.** The largest mean change of rotor kinetic energy over an episode is "
         f"{worst / 1e6:+.2f} MJ "
         f"({_name(c)}), i.e. {worst / full / 1e3:+.0f} kW over {full:.3g} s beside its mean power of "
-        f"{_mean(_of(s, c), 'mean_power') / 1e6:.2f} MW."
+        f"{_mean(_of(s, c), 'mean_power_w') / 1e6:.2f} MW."
     )
 
 
@@ -471,13 +471,14 @@ def _shedding(s: pl.DataFrame) -> list[str]:
     if pi.height == 0:
         return []
     b0, w0, p0, f0 = (
-        _mean(pi, c) for c in ("mean_pitch_deg", "mean_rotor_speed", "mean_power", "mean_abs_fx")
+        _mean(pi, c) for c in ("mean_pitch_deg", "mean_rotor_speed_rad_s", "mean_power_w", "mean_abs_fx_n")
     )
     lines = []
     for c in [c for c in _present(s) if c in AGENTS]:
         rows = _of(s, c)
         b, w, p, f = (
-            _mean(rows, col) for col in ("mean_pitch_deg", "mean_rotor_speed", "mean_power", "mean_abs_fx")
+            _mean(rows, col)
+            for col in ("mean_pitch_deg", "mean_rotor_speed_rad_s", "mean_power_w", "mean_abs_fx_n")
         )
         pitching = b - b0 > PITCH_SHED_DEG
         slowing = (w - w0) / w0 < -SPEED_SHED_FRACTION
@@ -506,7 +507,7 @@ def _shedding(s: pl.DataFrame) -> list[str]:
 
 def _in_plane(s: pl.DataFrame) -> str | None:
     pi = _of(s, "pi")
-    fx, fy, fz = (_mean(pi, c) for c in ("mean_abs_fx", "mean_abs_fy", "mean_abs_fz"))
+    fx, fy, fz = (_mean(pi, c) for c in ("mean_abs_fx_n", "mean_abs_fy_n", "mean_abs_fz_n"))
     if not math.isfinite(fx):
         return None
     if not (math.isfinite(fy) and math.isfinite(fz)):
@@ -526,18 +527,18 @@ def _in_plane(s: pl.DataFrame) -> str | None:
 def _pareto(pareto: pl.DataFrame) -> str | None:
     from turbo.plots import nondominated
 
-    need = {"weight_loads", "train_seed", "mean_power", "mean_abs_fx"}
+    need = {"weight_loads", "train_seed", "mean_power_w", "mean_abs_fx_n"}
     if not need <= set(pareto.columns) or pareto.height == 0:
         return None
     per_seed = pareto.group_by("weight_loads", "train_seed").agg(
-        pl.col("mean_power").mean(), pl.col("mean_abs_fx").mean()
+        pl.col("mean_power_w").mean(), pl.col("mean_abs_fx_n").mean()
     )
     m = (
         per_seed.group_by("weight_loads")
-        .agg(pl.col("mean_power").mean(), pl.col("mean_abs_fx").mean(), pl.len().alias("n"))
+        .agg(pl.col("mean_power_w").mean(), pl.col("mean_abs_fx_n").mean(), pl.len().alias("n"))
         .sort("weight_loads")
     )
-    p, f = m["mean_power"].to_numpy() / 1e6, m["mean_abs_fx"].to_numpy() / 1e3
+    p, f = m["mean_power_w"].to_numpy() / 1e6, m["mean_abs_fx_n"].to_numpy() / 1e3
     front = nondominated(p, f)
     on = np.flatnonzero(front)
     interior = [i for i in on if p[i] < p[on].max() and f[i] > f[on].min()]
@@ -570,13 +571,13 @@ def _seed_claims(case: str, s: pl.DataFrame, speeds: pl.DataFrame) -> str | None
     within = {r["controller"]: r["within_envelope"] for r in speeds.iter_rows(named=True)}
     seed = tables.seed_table_a() if case == "A" else tables.seed_table_b()
     by = {r["method"]: r for r in seed.iter_rows(named=True)}
-    p_pi = _mean(pi, "mean_power")
+    p_pi = _mean(pi, "mean_power_w")
     parts = []
     for c, method in (("bo", "BO"), ("ddpg", "DDPG")):
         rows = _of(s, c)
         if rows.height == 0:
             continue
-        dp = (_mean(rows, "mean_power") - p_pi) / p_pi * 100
+        dp = (_mean(rows, "mean_power_w") - p_pi) / p_pi * 100
         sp = (by[method]["power_mw"] - by["PI"]["power_mw"]) / by["PI"]["power_mw"] * 100
         if case == "A":
             if dp > 0 and within.get(c):
@@ -595,7 +596,7 @@ def _seed_claims(case: str, s: pl.DataFrame, speeds: pl.DataFrame) -> str | None
                 f"the seed's {method} gains {_pct(sp)} power over its PI; ours {_pct(dp)}: the claim {verdict}"
             )
         else:
-            f_pi, f = _mean(pi, "mean_abs_fx"), _mean(rows, "mean_abs_fx")
+            f_pi, f = _mean(pi, "mean_abs_fx_n"), _mean(rows, "mean_abs_fx_n")
             df = (f - f_pi) / f_pi * 100
             sf = (by[method]["fx_kn"] - by["PI"]["fx_kn"]) / by["PI"]["fx_kn"] * 100
             holds = dp < 0 and df < 0
@@ -609,7 +610,7 @@ def _seed_claims(case: str, s: pl.DataFrame, speeds: pl.DataFrame) -> str | None
     joined = "; ".join(parts)
     text = "- **The seed's claims.** " + joined[0].upper() + joined[1:] + "."
     if case == "A":
-        bound = _mean(s, "cp_max_bound") / 1e6
+        bound = _mean(s, "cp_max_bound_w") / 1e6
         sides = [
             f"{m} {by[m]['power_mw']:.2f} MW ({'above' if by[m]['power_mw'] > bound else 'below'})"
             for m in ("PI", "BO", "DDPG")
@@ -637,13 +638,13 @@ def discussion(case: str, frames: Mapping[str, pl.DataFrame], k: CaseConstants) 
         t = _training_winds(learning)
         if t:
             lines.append(t)
-    if {"mean_power", "cp_max_bound"} <= set(s.columns):
+    if {"mean_power_w", "cp_max_bound_w"} <= set(s.columns):
         lines.append(_bound(s, k))
     speed_cols = {
         "time_above_rated_s",
         "time_above_1p1_rated_s",
-        "max_rotor_speed",
-        "min_rotor_speed",
+        "max_rotor_speed_rad_s",
+        "min_rotor_speed_rad_s",
         "tripped",
     }
     if speed_cols <= set(s.columns):
@@ -657,16 +658,18 @@ def discussion(case: str, frames: Mapping[str, pl.DataFrame], k: CaseConstants) 
         claims = _seed_claims(case, s, speeds) if "total_reward" in s.columns else None
     else:
         claims = None
-    if {"train_seed", "total_reward", "mean_power"} <= set(s.columns):
+    if {"train_seed", "total_reward", "mean_power_w"} <= set(s.columns):
         lines += _seeds(s)
         spread = _spread(s)
         if spread:
             lines.append(spread)
     if case == "A" and "mean_tsr" in s.columns:
         lines.append(_tracking(s, k))
-    if "delta_kinetic_energy" in s.columns and "steps" in s.columns:
+    if "delta_kinetic_energy_j" in s.columns and "steps" in s.columns:
         lines.append(_kinetic(s, k))
-    if case == "B" and {"mean_pitch_deg", "mean_rotor_speed", "mean_power", "mean_abs_fx"} <= set(s.columns):
+    if case == "B" and {"mean_pitch_deg", "mean_rotor_speed_rad_s", "mean_power_w", "mean_abs_fx_n"} <= set(
+        s.columns
+    ):
         lines += _shedding(s)
         in_plane = _in_plane(s)
         if in_plane:
@@ -793,7 +796,7 @@ def _case_tables(
             winds.select(
                 pl.col("eval_seed").cast(pl.String).alias("wind seed"),
                 (pl.col("steps") * k.dt_s).round(1).cast(pl.String).alias("duration [s]"),
-                pl.col("mean_wind").round(2).cast(pl.String).alias("mean wind [m/s]"),
+                pl.col("mean_wind_m_s").round(2).cast(pl.String).alias("mean wind [m/s]"),
                 (pl.col("wind_ti") * 100).round(1).cast(pl.String).alias("TI [%]"),
             ),
             "The held-out evaluation winds (true wind, from each wind's longest episode)",
@@ -997,7 +1000,7 @@ def _case_figures(
     pareto = frames.get("pareto")
     if pareto is not None and pareto.height:
         refs3 = [
-            (_name(c), _mean(_of(s, c), "mean_abs_fx"), _mean(_of(s, c), "mean_power"))
+            (_name(c), _mean(_of(s, c), "mean_abs_fx_n"), _mean(_of(s, c), "mean_power_w"))
             for c in ("pi", "baseline")
             if _of(s, c).height
         ]
