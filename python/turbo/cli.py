@@ -8,6 +8,7 @@ from __future__ import annotations
 import pathlib
 import sys
 import time
+from typing import NoReturn
 
 import click
 import numpy as np
@@ -84,7 +85,7 @@ def surface(
     click.echo(f"  wrote {path}")
 
 
-def _fail_on_input(e: Exception) -> None:
+def _fail_on_input(e: Exception | str) -> NoReturn:
     click.echo(f"error: {e}", err=True)
     sys.exit(2)
 
@@ -393,9 +394,15 @@ def report(out_dir: pathlib.Path) -> None:
 
     try:
         cfgs, results = load_results(out_dir)
+        path = write_report(out_dir, cfgs, results)
     except (TurboError, FileNotFoundError) as e:
-        _fail_on_input(e)
-    click.echo(f"wrote {write_report(out_dir, cfgs, results)}")
+        _fail_on_input(
+            f"{e} (a folder written before the summary columns took their units: run `turbo "
+            f"reproduce --out {out_dir}` on it again, which reuses its step logs)"
+            if "summaries lack columns" in str(e)
+            else e
+        )
+    click.echo(f"wrote {path}")
 
 
 if __name__ == "__main__":
