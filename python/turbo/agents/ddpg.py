@@ -1,6 +1,8 @@
 """DDPG (Lillicrap et al. 2016) for the turbine, in torch, reading top to bottom like cleanrl's
-``ddpg_continuous_action.py``: the config, the observation scaling, the actor and the critic,
-the replay buffer, the exploration noise, the agent, and the ``train`` loop.
+``ddpg_continuous_action.py``: the config, the actor and the critic, the agent, the ``train``
+loop and ``evaluate``. Its helpers are sibling modules, whose names this one re-exports: the
+observation scaling (`turbo.agents.obs_scaling`), the replay buffer (`turbo.agents.replay`), the
+exploration noise (`turbo.agents.noise`) and the checkpoint file (`turbo.agents.checkpoint`).
 
 Networks (the design notes, "Controllers"), float32, ReLU after every hidden layer (the seed names
 no activation; ReLU is what cleanrl and SB3 use):
@@ -72,9 +74,12 @@ from gymnasium.vector import VectorEnv
 from torch import nn
 from tqdm.auto import tqdm
 
+from turbo.agents.checkpoint import FORMAT, read_checkpoint, write_checkpoint
 from turbo.agents.episode_log import EpisodeLog
-from turbo.atomic_io import write_atomic
-from turbo.errors import ConfigError, NonFiniteError, ShapeError, TurboFileError
+from turbo.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise
+from turbo.agents.obs_scaling import CHANNEL_SCALING, TSR_SCALE, ObsScaling
+from turbo.agents.replay import Batch, ReplayBuffer
+from turbo.errors import ConfigError, NonFiniteError, ShapeError
 
 __all__ = [
     "ACTION_KEYS",
@@ -101,7 +106,6 @@ __all__ = [
 ENV_ID = "turbo/NREL5MW-v0"
 CHECKPOINT_NAME = "checkpoint.pt"
 LOG_NAME = "episodes.parquet"
-_FORMAT = "turbo.ddpg/2"
 #: Env keywords that fix what an action means; a checkpoint records them (`env_options`).
 ACTION_KEYS = ("action", "action_repeat", "residual_pitch_deg", "residual_torque_nm")
 
@@ -241,62 +245,6 @@ def _config_from_dict(d: Mapping[str, Any]) -> DDPGConfig:
     return DDPGConfig(**kwargs)
 
 
-# --- observation scaling --------------------------------------------------------------------
-
-#: ``(offset, scale)`` per observation channel of turbo's env, around the seed's operating
-#: point: 10.5 m/s mean wind with a turbulence std of about 1.5 m/s, rated rotor speed
-#: 12.1 rpm = 1.267 rad/s, region-2 generator torque, pitch near 0.
-CHANNEL_SCALING: dict[str, tuple[float, float]] = {
-    "wind_filtered": (10.5, 1.5),  # m/s
-    "wind_raw": (10.5, 1.5),  # m/s
-    "rotor_speed": (1.267, 0.1),  # rad/s
-    "pitch": (0.0, 0.05),  # rad (about 3 deg)
-    "torque": (38_000.0, 4_000.0),  # N m, generator (high-speed shaft)
-}
-#: The ``tsr`` channel's scale, around the rotor's own optimum (`ObsScaling.for_channels`).
-TSR_SCALE = 0.5
-
-
-@dataclass(frozen=True)
-class ObsScaling:
-    """Fixed affine observation scaling ``s = (obs - offset) / scale``, one entry per channel."""
-
-    offset: tuple[float, ...]
-    scale: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        if len(self.offset) != len(self.scale) or not self.offset:
-            raise ConfigError(
-                f"obs_offset ({len(self.offset)}) and obs_scale ({len(self.scale)}) "
-                "need equal, non-zero lengths"
-            )
-        finite = all(math.isfinite(o) for o in self.offset)
-        if not finite or not all(math.isfinite(s) and s > 0 for s in self.scale):
-            raise ConfigError(
-                f"obs_offset must be finite, obs_scale finite and > 0; got {self.offset}, {self.scale}"
-            )
-
-    @classmethod
-    def for_channels(cls, channels: Sequence[str], *, tsr_opt: float | None = None) -> ObsScaling:
-        """`CHANNEL_SCALING` of each channel, ``(tsr_opt, TSR_SCALE)`` for ``tsr`` (the env's
-        optimum, `turbo.plant.EnvSpec.optimum`), and (0, 1) for a channel it does not know."""
-        if "tsr" in channels and tsr_opt is None:
-            raise ConfigError(
-                "the 'tsr' channel's scaling needs the rotor's optimal tip-speed ratio (tsr_opt)"
-            )
-        known = {**CHANNEL_SCALING, "tsr": (tsr_opt or 0.0, TSR_SCALE)}
-        pairs = [known.get(c, (0.0, 1.0)) for c in channels]
-        return cls(tuple(p[0] for p in pairs), tuple(p[1] for p in pairs))
-
-    @property
-    def dim(self) -> int:
-        return len(self.offset)
-
-    def __call__(self, obs: npt.NDArray[Any]) -> F32:
-        """Scaled observations ``(n, dim)`` float32 from raw ones ``(n, dim)``."""
-        return np.asarray((obs - np.asarray(self.offset)) / np.asarray(self.scale), dtype=np.float32)
-
-
 # --- networks -------------------------------------------------------------------------------
 
 
@@ -364,139 +312,6 @@ class Critic(nn.Module):
     def forward(self, s: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
         q: torch.Tensor = self.head(torch.cat([self.action_branch(a), self.state_branch(s)], dim=-1))
         return q.squeeze(-1)
-
-
-# --- replay buffer --------------------------------------------------------------------------
-
-
-class Batch(NamedTuple):
-    """A minibatch: raw ``obs`` and ``next_obs`` ``(b, obs_dim)``, ``actions`` ``(b, act_dim)``
-    in [-1, 1], ``rewards`` ``(b,)`` and bootstrap ``masks`` ``(b,)`` (0 where terminated)."""
-
-    obs: F32
-    actions: F32
-    rewards: F32
-    next_obs: F32
-    masks: F32
-
-
-_BUFFER_FIELDS = ("obs", "actions", "rewards", "next_obs", "masks")
-
-
-class ReplayBuffer:
-    """Preallocated ring buffer of transitions, numpy float32."""
-
-    def __init__(self, capacity: int, obs_dim: int, act_dim: int) -> None:
-        self.capacity = capacity
-        self.obs = np.zeros((capacity, obs_dim), dtype=np.float32)
-        self.actions = np.zeros((capacity, act_dim), dtype=np.float32)
-        self.rewards = np.zeros(capacity, dtype=np.float32)
-        self.next_obs = np.zeros((capacity, obs_dim), dtype=np.float32)
-        self.masks = np.zeros(capacity, dtype=np.float32)
-        self.pos = 0  #: next row to write
-        self.size = 0  #: rows filled
-
-    def add(
-        self,
-        obs: npt.NDArray[Any],
-        actions: npt.NDArray[Any],
-        rewards: npt.NDArray[Any],
-        next_obs: npt.NDArray[Any],
-        terminated: npt.NDArray[np.bool_],
-        truncated: npt.NDArray[np.bool_],
-        store: npt.NDArray[np.bool_] | None = None,
-    ) -> int:
-        """Stores the rows ``(n, ...)`` of one vector step; returns how many it stored.
-
-        The bootstrap mask is ``1 - terminated``. ``truncated`` (a time limit) does not stop
-        the bootstrap; it is an argument only to make that explicit. Rows whose ``store`` is
-        False are skipped: a sub-env's NEXT_STEP autoreset step (the action was ignored, the
-        reward is 0, ``next_obs`` starts a new episode), or an idle sub-env.
-        """
-        del truncated  # a time limit: the value of next_obs still counts
-        keep = np.ones(len(rewards), dtype=bool) if store is None else np.asarray(store, dtype=bool)
-        rows = np.flatnonzero(keep)
-        for r in rows:
-            i = self.pos
-            self.obs[i], self.actions[i], self.rewards[i] = obs[r], actions[r], rewards[r]
-            self.next_obs[i] = next_obs[r]
-            self.masks[i] = 0.0 if terminated[r] else 1.0
-            self.pos = (self.pos + 1) % self.capacity
-            self.size = min(self.size + 1, self.capacity)
-        return len(rows)
-
-    def sample(self, rng: np.random.Generator, batch_size: int) -> Batch:
-        """``batch_size`` transitions drawn uniformly, with replacement."""
-        idx = rng.integers(0, self.size, size=batch_size)
-        return Batch(self.obs[idx], self.actions[idx], self.rewards[idx], self.next_obs[idx], self.masks[idx])
-
-    def state_dict(self) -> dict[str, Any]:
-        """The filled rows as tensors, with ``pos`` and ``size``."""
-        n = self.size
-        rows = {k: torch.from_numpy(getattr(self, k)[:n].copy()) for k in _BUFFER_FIELDS}
-        return {"pos": self.pos, "size": n, **rows}
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        n = int(state["size"])
-        if n > self.capacity:
-            raise ConfigError(f"the checkpoint's buffer holds {n} rows, buffer_size is {self.capacity}")
-        for k in _BUFFER_FIELDS:
-            arr, mine = state[k].numpy(), getattr(self, k)
-            if arr.shape[1:] != mine.shape[1:]:
-                raise ConfigError(f"the checkpoint's {k} rows are {arr.shape[1:]}, not {mine.shape[1:]}")
-            mine[:n] = arr
-        self.pos, self.size = int(state["pos"]), n
-
-
-# --- exploration noise ----------------------------------------------------------------------
-
-
-class GaussianNoise:
-    """White Gaussian noise ``N(0, sigma^2)``, ``(n_envs, act_dim)`` per step."""
-
-    def __init__(self, sigma: float, n_envs: int, act_dim: int) -> None:
-        self.sigma, self.shape = sigma, (n_envs, act_dim)
-
-    def reset(self, envs: npt.NDArray[np.bool_] | None = None) -> None:
-        """Starts new episodes: nothing to forget for white noise."""
-
-    def sample(self, rng: np.random.Generator) -> F64:
-        return self.sigma * rng.standard_normal(self.shape)
-
-    def state_dict(self) -> dict[str, Any]:
-        return {}
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        pass
-
-
-class OrnsteinUhlenbeckNoise:
-    """Ornstein-Uhlenbeck noise ``x += -theta x + sigma N(0, 1)`` per step (dt = one step), one
-    process per sub-env and action entry, ``(n_envs, act_dim)``."""
-
-    def __init__(self, sigma: float, theta: float, n_envs: int, act_dim: int) -> None:
-        self.sigma, self.theta = sigma, theta
-        self.x = np.zeros((n_envs, act_dim))
-
-    def reset(self, envs: npt.NDArray[np.bool_] | None = None) -> None:
-        """Sets the processes of sub-envs ``envs`` (a mask; all if ``None``) to 0."""
-        if envs is None:
-            self.x[:] = 0.0
-        else:
-            self.x[envs] = 0.0
-
-    def sample(self, rng: np.random.Generator) -> F64:
-        self.x += -self.theta * self.x + self.sigma * rng.standard_normal(self.x.shape)
-        return self.x.copy()
-
-    def state_dict(self) -> dict[str, Any]:
-        return {"x": torch.from_numpy(self.x.copy())}
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        x = state["x"].numpy()
-        if x.shape != self.x.shape:
-            raise ConfigError(f"the checkpoint's OU noise has shape {x.shape}, expected {self.x.shape}")
-        self.x[:] = x
 
 
 # --- the agent ------------------------------------------------------------------------------
@@ -681,7 +496,7 @@ class DDPGAgent:
         the noise state; and the counters.
         """
         state = {
-            "format": _FORMAT,
+            "format": FORMAT,
             "config": dataclasses.asdict(self.config),
             "shape": self._shape(),
             "scaling": {"offset": self.scaling.offset, "scale": self.scaling.scale},
@@ -704,25 +519,7 @@ class DDPGAgent:
                 "elapsed_s": self.elapsed_s,
             },
         }
-        write_atomic(path, lambda f: torch.save(state, f))
-
-    @staticmethod
-    def _read(path: str | os.PathLike[str]) -> dict[str, Any]:
-        try:
-            state = torch.load(path, weights_only=True)
-        except FileNotFoundError as e:
-            raise TurboFileError(f"{path}: no such checkpoint") from e
-        except Exception as e:  # torch raises pickle, zip and runtime errors alike
-            raise ConfigError(f"{path}: not a DDPG checkpoint ({e})") from e
-        if isinstance(state, dict) and state.get("format") == "turbo.ddpg/1":
-            raise ConfigError(
-                f"{path}: a DDPG checkpoint of format 'turbo.ddpg/1', whose actions were actuator rates "
-                f"at every plant step; checkpoints of {_FORMAT!r} record the env's action form and "
-                "decision interval. Retrain: loading it would misread the policy"
-            )
-        if not isinstance(state, dict) or state.get("format") != _FORMAT:
-            raise ConfigError(f"{path}: not a DDPG checkpoint (format {_FORMAT!r} expected)")
-        return state
+        write_checkpoint(path, state)
 
     def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
         """Restores a checkpoint of the same architecture into this agent: networks, optimisers,
@@ -733,7 +530,7 @@ class DDPGAgent:
                 layer widths) differs from this agent's; the message names each difference.
             TurboFileError: there is no such file.
         """
-        state = self._read(path)
+        state = read_checkpoint(path)
         theirs = {k: tuple(v) if isinstance(v, list) else v for k, v in state["shape"].items()}
         diff = [
             f"{k} {theirs.get(k)!r} in the checkpoint, {v!r} here"
@@ -765,7 +562,7 @@ class DDPGAgent:
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str]) -> DDPGAgent:
         """The agent a checkpoint holds: built from its config and shape, with its state loaded."""
-        state = cls._read(path)
+        state = read_checkpoint(path)
         try:
             shape, scaling = state["shape"], state["scaling"]
             agent = cls(
@@ -958,7 +755,7 @@ def _tensorboard_writer(out_dir: str | os.PathLike[str] | None, wanted: bool | N
 
 def _check_resume(agent: DDPGAgent, ckpt: pathlib.Path) -> None:
     """ConfigError unless the checkpoint was made with the same settings and channels."""
-    state = DDPGAgent._read(ckpt)
+    state = read_checkpoint(ckpt)
     theirs = {k: tuple(v) if isinstance(v, list) else v for k, v in state["config"].items()}
     free = {"total_episodes", "torch_threads", *agent.config.architecture()}  # widths: load_checkpoint
     diff = [

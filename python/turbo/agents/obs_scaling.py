@@ -1,0 +1,70 @@
+"""The DDPG agent's fixed affine observation scaling, per channel of turbo's env."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from turbo.errors import ConfigError
+
+__all__ = ["CHANNEL_SCALING", "TSR_SCALE", "ObsScaling"]
+
+F32 = npt.NDArray[np.float32]
+
+#: ``(offset, scale)`` per observation channel of turbo's env, around the seed's operating
+#: point: 10.5 m/s mean wind with a turbulence std of about 1.5 m/s, rated rotor speed
+#: 12.1 rpm = 1.267 rad/s, region-2 generator torque, pitch near 0.
+CHANNEL_SCALING: dict[str, tuple[float, float]] = {
+    "wind_filtered": (10.5, 1.5),  # m/s
+    "wind_raw": (10.5, 1.5),  # m/s
+    "rotor_speed": (1.267, 0.1),  # rad/s
+    "pitch": (0.0, 0.05),  # rad (about 3 deg)
+    "torque": (38_000.0, 4_000.0),  # N m, generator (high-speed shaft)
+}
+#: The ``tsr`` channel's scale, around the rotor's own optimum (`ObsScaling.for_channels`).
+TSR_SCALE = 0.5
+
+
+@dataclass(frozen=True)
+class ObsScaling:
+    """Fixed affine observation scaling ``s = (obs - offset) / scale``, one entry per channel."""
+
+    offset: tuple[float, ...]
+    scale: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.offset) != len(self.scale) or not self.offset:
+            raise ConfigError(
+                f"obs_offset ({len(self.offset)}) and obs_scale ({len(self.scale)}) "
+                "need equal, non-zero lengths"
+            )
+        finite = all(math.isfinite(o) for o in self.offset)
+        if not finite or not all(math.isfinite(s) and s > 0 for s in self.scale):
+            raise ConfigError(
+                f"obs_offset must be finite, obs_scale finite and > 0; got {self.offset}, {self.scale}"
+            )
+
+    @classmethod
+    def for_channels(cls, channels: Sequence[str], *, tsr_opt: float | None = None) -> ObsScaling:
+        """`CHANNEL_SCALING` of each channel, ``(tsr_opt, TSR_SCALE)`` for ``tsr`` (the env's
+        optimum, `turbo.plant.EnvSpec.optimum`), and (0, 1) for a channel it does not know."""
+        if "tsr" in channels and tsr_opt is None:
+            raise ConfigError(
+                "the 'tsr' channel's scaling needs the rotor's optimal tip-speed ratio (tsr_opt)"
+            )
+        known = {**CHANNEL_SCALING, "tsr": (tsr_opt or 0.0, TSR_SCALE)}
+        pairs = [known.get(c, (0.0, 1.0)) for c in channels]
+        return cls(tuple(p[0] for p in pairs), tuple(p[1] for p in pairs))
+
+    @property
+    def dim(self) -> int:
+        return len(self.offset)
+
+    def __call__(self, obs: npt.NDArray[Any]) -> F32:
+        """Scaled observations ``(n, dim)`` float32 from raw ones ``(n, dim)``."""
+        return np.asarray((obs - np.asarray(self.offset)) / np.asarray(self.scale), dtype=np.float32)
