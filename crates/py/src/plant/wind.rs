@@ -1,0 +1,132 @@
+//! `WindSeries`: hub-height wind records, generated or read from files (`turbo_plant::wind`).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use turbo_plant::wind::{read_turbsim_bts, FieldReduction, Kaimal, WindSeries as CoreWind};
+
+use super::parse;
+use crate::boundary::{core, run};
+use crate::errors::shape_error;
+
+/// A hub-height wind record (times in s, speeds in m/s).
+#[pyclass(module = "turbo.plant", frozen)]
+#[derive(Clone)]
+pub struct WindSeries {
+    pub(super) inner: Arc<CoreWind>,
+}
+
+#[pymethods]
+impl WindSeries {
+    /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`; with
+    /// `match_sigma=True` the record's standard deviation is IEC's sigma1 exactly.
+    #[staticmethod]
+    #[pyo3(signature = (*, mean = 10.5, turbulence_class = "B", hub_height = 90.0, duration = 100.0, dt = 0.025, seed = 0, match_sigma = false))]
+    fn kaimal(
+        py: Python<'_>,
+        mean: f64,
+        turbulence_class: &str,
+        hub_height: f64,
+        duration: f64,
+        dt: f64,
+        seed: u64,
+        match_sigma: bool,
+    ) -> PyResult<Self> {
+        let k = Kaimal {
+            mean_m_s: mean,
+            class: parse(turbulence_class)?,
+            hub_height_m: hub_height,
+            duration_s: duration,
+            dt_s: dt,
+            match_sigma,
+        };
+        Ok(Self {
+            inner: Arc::new(run(py, || k.generate(seed))?),
+        })
+    }
+
+    #[staticmethod]
+    fn steady(speed: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::steady(speed))?),
+        })
+    }
+
+    /// `before` until `at`, then `after`.
+    #[staticmethod]
+    fn step(before: f64, after: f64, at: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::step(before, after, at))?),
+        })
+    }
+
+    /// `start_speed` until `start`, linear to `end_speed` at `end`.
+    #[staticmethod]
+    fn ramp(start_speed: f64, end_speed: f64, start: f64, end: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::ramp(start_speed, end_speed, start, end))?),
+        })
+    }
+
+    /// Samples `time`, `speed` (1-D arrays of one length).
+    #[new]
+    fn new(time: PyReadonlyArray1<'_, f64>, speed: PyReadonlyArray1<'_, f64>) -> PyResult<Self> {
+        let t = time
+            .as_slice()
+            .map_err(|_| shape_error("time must be a contiguous 1-D float64 array"))?
+            .to_vec();
+        let u = speed
+            .as_slice()
+            .map_err(|_| shape_error("speed must be a contiguous 1-D float64 array"))?
+            .to_vec();
+        Ok(Self {
+            inner: Arc::new(core(CoreWind::new(t, u))?),
+        })
+    }
+
+    /// CSV with `time_s, wind_speed_m_s` columns.
+    #[staticmethod]
+    fn from_csv(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(run(py, || CoreWind::read_csv(&path))?),
+        })
+    }
+
+    /// An OpenFAST/InflowWind uniform-wind file (`.hh`, `.wnd`); time and speed columns.
+    #[staticmethod]
+    fn from_uniform_wind(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: Arc::new(run(py, || CoreWind::read_uniform_wind(&path))?),
+        })
+    }
+
+    /// A TurbSim `.bts` full field reduced to the hub point, or (with `disc_radius`) the mean
+    /// over the rotor disc.
+    #[staticmethod]
+    #[pyo3(signature = (path, *, disc_radius = None))]
+    fn from_turbsim(py: Python<'_>, path: PathBuf, disc_radius: Option<f64>) -> PyResult<Self> {
+        let red = disc_radius.map_or(FieldReduction::HubPoint, |radius_m| {
+            FieldReduction::DiscAverage { radius_m }
+        });
+        Ok(Self {
+            inner: Arc::new(run(py, || read_turbsim_bts(&path, red))?),
+        })
+    }
+
+    #[getter]
+    fn time<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.times().to_vec().into_pyarray(py)
+    }
+
+    #[getter]
+    fn speed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.speeds().to_vec().into_pyarray(py)
+    }
+
+    /// Speed at time `t` (linear between samples, held outside).
+    fn at(&self, t: f64) -> f64 {
+        self.inner.at(t)
+    }
+}
