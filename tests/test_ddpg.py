@@ -432,3 +432,12 @@ def test_training_writes_tensorboard_scalars(tmp_path: pathlib.Path) -> None:
     np.testing.assert_allclose([e.value for e in returns], log["return"].to_numpy(), rtol=1e-6)
     with pytest.raises(ConfigError, match="needs an out_dir"):
         train(TINY, env_kwargs=SHORT, progress=False, tensorboard=True)
+
+
+def test_a_plant_step_policy_needs_the_agents_channels() -> None:
+    agent = DDPGAgent(
+        DDPGConfig(seed=0), obs_dim=4, channels=["wind_filtered", "rotor_speed", "pitch", "torque"]
+    )
+    with pytest.raises(ConfigError, match=r"\['torque'\]"):
+        agent.plant_step_policy(["wind_filtered", "rotor_speed", "pitch"])
+    assert agent.plant_step_options() == {"action": "rate", "action_repeat": 1}

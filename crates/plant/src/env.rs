@@ -361,6 +361,25 @@ impl EnvConfig {
         Ok(())
     }
 
+    /// Ok when every plant step takes a rate action: what native controllers command.
+    pub fn check_rate_actions(&self) -> Result<()> {
+        if self.action_repeat != 1 {
+            return Err(PlantError::OutOfRange {
+                name: "action_repeat",
+                value: self.action_repeat as f64,
+                expected: "1 for native controllers, which command rates at every step",
+            });
+        }
+        if self.action != ActionForm::Rate {
+            return Err(PlantError::Unsupported(format!(
+                "action = {:?}: native controllers command rates at every step; make the EnvSpec \
+                 with action=\"rate\" and action_repeat=1",
+                self.action.name()
+            )));
+        }
+        Ok(())
+    }
+
     pub fn reward_context(&self) -> RewardContext {
         let p = &self.plant.params;
         let r = self.plant.aero.radius_m();

@@ -27,6 +27,10 @@ pub enum PlantError {
         got: usize,
     },
 
+    /// A valid setting that the operation cannot work with.
+    #[error("{0}")]
+    Unsupported(String),
+
     /// A configuration file could not be parsed.
     #[error("{}: {message}", path.display())]
     Config { path: PathBuf, message: String },

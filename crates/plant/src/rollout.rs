@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::controller::{Controller, Measurement, SeedPi};
 use crate::env::{ActionForm, Env, EnvConfig, INFO_CHANNELS};
-use crate::error::{PlantError, Result};
+use crate::error::Result;
 use crate::reward::{LoadReference, Reward};
 pub use crate::summary::EpisodeSummary;
 use crate::summary::{EpisodeStart, StepRecord, Summariser};
@@ -39,13 +39,7 @@ pub fn rollout(
     episode: u64,
     log: bool,
 ) -> Result<(EpisodeSummary, Option<StepLog>)> {
-    if cfg.action != ActionForm::Rate || cfg.action_repeat != 1 {
-        return Err(PlantError::OutOfRange {
-            name: "action_repeat",
-            value: cfg.action_repeat as f64,
-            expected: "1, with action 'rate': native controllers command rates at every step",
-        });
-    }
+    cfg.check_rate_actions()?;
     let mut env = Env::new(Arc::clone(cfg), seed)?;
     if episode > 0 {
         env.reset_at(seed, episode)?;

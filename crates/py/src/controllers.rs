@@ -6,9 +6,9 @@ use std::sync::Arc;
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 use turbo_plant::controller::{Controller, LinearScales, Measurement, NativeController};
-use turbo_plant::env::{ActionForm, EnvConfig};
+use turbo_plant::env::EnvConfig;
 
-use crate::boundary::matrix;
+use crate::boundary::{core, matrix};
 use crate::errors::{config_error, shape_error};
 use crate::plant::EnvSpec;
 
@@ -74,14 +74,7 @@ impl NativePolicy {
         if num_envs == 0 {
             return Err(config_error("num_envs must be >= 1"));
         }
-        if cfg.action != ActionForm::Rate || cfg.action_repeat != 1 {
-            return Err(config_error(format!(
-                "native controllers command rates at every plant step: make the EnvSpec with \
-                 action=\"rate\" and action_repeat=1 (got action={:?}, action_repeat={})",
-                cfg.action.name(),
-                cfg.action_repeat
-            )));
-        }
+        core(cfg.check_rate_actions())?;
         let scales = LinearScales {
             w,
             state_offset,

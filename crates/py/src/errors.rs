@@ -56,7 +56,7 @@ fn plant_error(e: PlantError) -> PyErr {
         PlantError::NonFinite { .. } => NonFiniteError::new_err(msg),
         PlantError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
         PlantError::ShapeMismatch { .. } => ShapeError::new_err(msg),
-        PlantError::Config { .. } => ConfigError::new_err(msg),
+        PlantError::Config { .. } | PlantError::Unsupported(_) => ConfigError::new_err(msg),
         PlantError::WindFile { .. } => WindFileError::new_err(msg),
         PlantError::Io { .. } => TurboFileError::new_err(msg),
         PlantError::Bem(b) => bem_error(b),

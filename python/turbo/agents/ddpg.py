@@ -62,7 +62,7 @@ import pathlib
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
 import gymnasium
 import numpy as np
@@ -80,6 +80,9 @@ from turbo.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise
 from turbo.agents.obs_scaling import CHANNEL_SCALING, TSR_SCALE, ObsScaling
 from turbo.agents.replay import Batch, ReplayBuffer
 from turbo.errors import ConfigError, NonFiniteError, ShapeError
+
+if TYPE_CHECKING:
+    from turbo.envs.evaluation import Policy
 
 __all__ = [
     "ACTION_KEYS",
@@ -441,6 +444,35 @@ class DDPGAgent:
 
     def __call__(self, obs: npt.ArrayLike) -> F32:
         return self.act(obs)
+
+    def plant_step_options(self) -> dict[str, Any]:
+        """The env keywords to play this agent one plant step at a time: its `env_options`
+        with ``action_repeat = 1`` (`plant_step_policy` holds each decision instead)."""
+        return {**self.env_options, "action_repeat": 1}
+
+    def plant_step_policy(self, observation_channels: Sequence[str]) -> Policy:
+        """This agent as a `turbo.envs.evaluation.Policy` on an env of `plant_step_options`
+        observing ``observation_channels``: it reads its own channels from them, as float32 (as
+        the Gymnasium env gave them in training), and holds each decision for its
+        ``action_repeat`` plant steps, so that it plays the episodes it would on its training env.
+
+        Raises:
+            ConfigError: a channel the agent observes is not among ``observation_channels``.
+        """
+        from turbo.envs.evaluation import held_policy
+
+        given = list(observation_channels)
+        missing = [c for c in self.channels if c not in given]
+        if missing:
+            raise ConfigError(
+                f"the env does not observe the agent's channels {missing} (it observes {given})"
+            )
+        cols = [given.index(c) for c in self.channels]
+
+        def act(obs: npt.NDArray[np.float64]) -> F32:
+            return self.act(obs[:, cols].astype(np.float32))
+
+        return held_policy(act, int(self.env_options.get("action_repeat", 1)))
 
     def explore(self, obs: npt.ArrayLike) -> F64:
         """Actions with exploration noise, in [-1, 1] (the actor's units), ``(num_envs, act_dim)``."""
@@ -909,7 +941,7 @@ def evaluate(
         One row an episode: ``seed``, ``return`` (the summary's ``total_reward``), ``length``
         (decisions), ``mean_power`` (W, electrical), ``mean_tsr``.
     """
-    from turbo.envs.evaluation import held_policy, play
+    from turbo.envs.evaluation import play
     from turbo.plant import EnvSpec
 
     if episodes < 1:
@@ -922,14 +954,9 @@ def evaluate(
     # The step logs start from the observed pitch and torque: observe them too, and give the
     # agent the channels it was trained on.
     extra = [c for c in ("pitch", "torque") if c not in given]
-    spec = EnvSpec(**{**kwargs, "action_repeat": 1, "channels": [*given[2:], *extra]})
-    cols = [spec.observation_channels.index(c) for c in given]
-
-    def act(obs: npt.NDArray[np.float64]) -> npt.NDArray[np.float32]:
-        # float32, as the Gymnasium env gives them.
-        return agent.act(obs[:, cols].astype(np.float32))
-
-    _, summary = play(spec, held_policy(act, repeat), range(seed, seed + episodes), label="ddpg")
+    spec = EnvSpec(**{**kwargs, **agent.plant_step_options(), "channels": [*given[2:], *extra]})
+    policy = agent.plant_step_policy(spec.observation_channels)
+    _, summary = play(spec, policy, range(seed, seed + episodes), label="ddpg")
     return summary.select(
         pl.col("eval_seed").alias("seed"),
         pl.col("total_reward").alias("return"),

@@ -55,7 +55,7 @@ def evaluate_task(
 ) -> pl.DataFrame:
     """Evaluates one controller on ``seeds``; writes the step logs to ``out_path`` (parquet)
     and returns the summaries. Reuses the file when it is already there."""
-    from turbo.experiments.evaluate import held_policy, make_spec, summarise
+    from turbo.experiments.evaluate import make_spec, summarise
 
     path = pathlib.Path(out_path)
     if path.exists():
@@ -85,13 +85,10 @@ def evaluate_task(
         if checkpoint is None:
             raise ConfigError("DDPG evaluation needs a checkpoint")
         agent = DDPGAgent.from_checkpoint(checkpoint)
-        cols = [spec.observation_channels.index(c) for c in agent.channels]
         # Evaluated step by step like every controller, on the env's actions the agent trained
         # with, each decision held for its `action_repeat` plant steps as the training env did.
-        overrides = {**agent.env_options, "action_repeat": 1}
-        repeat = int(agent.env_options.get("action_repeat", 1))
-        # float32, as the Gymnasium env gave them in training.
-        policy = held_policy(lambda obs: agent.act(obs[:, cols].astype(np.float32)), repeat)
+        overrides = agent.plant_step_options()
+        policy = agent.plant_step_policy(spec.observation_channels)
 
     else:
         raise ConfigError(f"unknown controller {controller!r} (no control, baseline, pi, bo, ddpg)")
