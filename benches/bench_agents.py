@@ -266,7 +266,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = pathlib.Path(tmp)
         pi_ev = evaluate_task(env, "pi", winds, str(root / "pi.parquet"))
-        rated = make_spec(env).rated_rotor_speed
+        rated = make_spec(env).rated_rotor_speed_rad_s
         study = Study(env, dict(cfg.ddpg), cfg.bo, winds, pi_ev, rated, root)
         pi = held_out_stats(pi_ev, pi_ev, rated)
         print(

@@ -92,7 +92,7 @@ def main() -> None:
     cases.append(
         (
             "surface, 675 points",
-            lambda: rotor.surface(TSR, PITCH, wind_speed=U),
+            lambda: rotor.surface(TSR, PITCH, wind_speed_m_s=U),
             (lambda: cc.evaluate(np.full(grid_rpm.size, U), grid_rpm, grid_p.ravel(), coefficients=True))
             if cc
             else None,

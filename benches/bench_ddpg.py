@@ -108,7 +108,7 @@ def run_seed(
     ev = evaluate_task(
         env, "ddpg", winds, str(out / "eval.parquet"), train_seed=t, checkpoint=str(out / "checkpoint.pt")
     )
-    rated = make_spec(env).rated_rotor_speed
+    rated = make_spec(env).rated_rotor_speed_rad_s
     return {"train_seed": t, "train_wall_s": wall, "episodes": log.height, **held_out_stats(ev, pi, rated)}
 
 
@@ -141,7 +141,7 @@ def main() -> None:
         root = pathlib.Path(tmp)
         pi = evaluate_task(env, "pi", winds, str(root / "pi.parquet"))
         pi_return = float(pi["total_reward"].mean())  # type: ignore[arg-type]
-        pi_stats = held_out_stats(pi, pi, make_spec(env).rated_rotor_speed)
+        pi_stats = held_out_stats(pi, pi, make_spec(env).rated_rotor_speed_rad_s)
         rows = []
         print(
             f"case {args.case}: PI mean held-out return {pi_return:.1f} on winds {winds[0]}..{winds[-1]} "

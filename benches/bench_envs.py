@@ -95,7 +95,7 @@ def check_same_model() -> list[str]:
         ),
     ]:
         wind = np.array([series.at(k * DT) for k in range(episode + 1)])
-        spec = EnvSpec(case="A", wind=series, noise_sigma=0.0, episode_steps=episode, **PEER_MODEL)
+        spec = EnvSpec(case="A", wind=series, noise_sigma_m_s=0.0, episode_steps=episode, **PEER_MODEL)
         turbo_env = BatchEnv(spec, n, seed=0)
         turbo_env.reset(seed=0)
         peer = NumpyBatchEnv(n, 0, wind=wind, noise_sigma=0.0, episode_steps=episode)
@@ -136,7 +136,7 @@ def check_same_model() -> list[str]:
     peer = NumpyBatchEnv(8, 0, episode_steps=EPISODE)
     pv = peer._wind[:-1].var(axis=0)
     records = [
-        WindSeries.kaimal(mean=10.5, turbulence_class="B", duration=EPISODE * DT, dt=DT, seed=s).speed[:-1]
+        WindSeries.kaimal(mean_m_s=10.5, turbulence_class="B", duration_s=EPISODE * DT, dt_s=DT, seed=s).speed[:-1]
         for s in range(4)
     ]
     tv = np.array([u.var() for u in records])

@@ -78,7 +78,7 @@ def rosco_rate(wind: np.ndarray) -> float | None:
 
 
 def main() -> None:
-    wind = WindSeries.kaimal(mean=10.5, turbulence_class="B", duration=100.0, dt=DT, seed=0).speed
+    wind = WindSeries.kaimal(mean_m_s=10.5, turbulence_class="B", duration_s=100.0, dt_s=DT, seed=0).speed
     peer = rosco_rate(wind)
     lookup = EnvSpec(case="A", aero="surface")
     bem = EnvSpec(case="A", aero="bem")

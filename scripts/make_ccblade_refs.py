@@ -71,9 +71,9 @@ def main() -> None:
             totals.append(
                 dict(
                     case=name,
-                    wind_speed=u,
+                    wind_speed_m_s=u,
                     tsr=tsr,
-                    rotor_speed=omega,
+                    rotor_speed_rad_s=omega,
                     pitch_deg=pitch,
                     power=out["P"][0],
                     thrust=out["T"][0],
@@ -92,8 +92,8 @@ def main() -> None:
                     nodes.append(
                         dict(
                             case=name,
-                            wind_speed=u,
-                            rotor_speed=omega,
+                            wind_speed_m_s=u,
+                            rotor_speed_rad_s=omega,
                             pitch_deg=pitch,
                             azimuth_deg=az,
                             node=i,

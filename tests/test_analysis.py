@@ -529,10 +529,10 @@ def test_tables_from_a_native_rollout() -> None:
     for name in ("pi", "baseline"):
         s, logs = rollout(spec, name, [0, 1], log=True)
         assert logs is not None
-        dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt) for log in logs]
+        dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt_s) for log in logs]
         frames.append(
             s.with_columns(
-                pl.Series("flap_del_nm", dels), train_seed=pl.col("seed"), eval_seed=pl.col("seed")
+                pl.Series("flap_del_nm", dels), train_seed=pl.col("eval_seed")
             )
         )
     df = pl.concat(frames)
@@ -542,7 +542,7 @@ def test_tables_from_a_native_rollout() -> None:
         assert means.width > 0
         assert all(v is None or math.isfinite(v) for v in means.row(1))
     assert all(v > 0 for v in extras_table(df)["flap_del_mnm_mean"].to_list())
-    speeds = speed_table(df, rated_rotor_speed_rad_s=spec.rated_rotor_speed)
+    speeds = speed_table(df, rated_rotor_speed_rad_s=spec.rated_rotor_speed_rad_s)
     assert speeds["controller"].to_list() == ["pi", "baseline"] and speeds["trips"].to_list() == [0, 0]
     assert wind_table(df).height == 2
 

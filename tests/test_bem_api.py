@@ -14,12 +14,12 @@ OMEGA_OPT = 7.55 * 10.5 / 63.0
 
 
 def test_issue_api_shape(rotor: Rotor, tmp_path: pathlib.Path) -> None:
-    op = rotor.evaluate(wind_speed=10.5, rotor_speed=1.2583, pitch_deg=0.0)
-    assert op.power == pytest.approx(op.torque * 1.2583)
-    assert op.cp == pytest.approx(op.power / (0.5 * 1.225 * np.pi * 63.0**2 * 10.5**3))
+    op = rotor.evaluate(wind_speed_m_s=10.5, rotor_speed_rad_s=1.2583, pitch_deg=0.0)
+    assert op.aero_power_w == pytest.approx(op.torque_nm * 1.2583)
+    assert op.cp == pytest.approx(op.aero_power_w / (0.5 * 1.225 * np.pi * 63.0**2 * 10.5**3))
     assert op.cp == pytest.approx(op.cq * 1.2583 * 63.0 / 10.5)
     assert isinstance(op.nodes, pl.DataFrame)
-    assert op.nodes.columns[:3] == ["r", "alpha_deg", "phi_deg"]
+    assert op.nodes.columns[:3] == ["r_m", "alpha_deg", "phi_deg"]
     assert op.nodes is op.nodes  # built once
     surf = rotor.surface(tsr=np.arange(2, 14.01, 0.5), pitch_deg=np.arange(-2, 24.01, 1.0))
     assert surf.cp.shape == surf.ct.shape == surf.cq.shape == (25, 27)
@@ -37,12 +37,12 @@ def test_issue_api_shape(rotor: Rotor, tmp_path: pathlib.Path) -> None:
 def test_nodes_integrate_to_rotor_totals(rotor: Rotor) -> None:
     op = rotor.evaluate(10.5, OMEGA_OPT, 0.0)
     n = op.nodes
-    r = np.concatenate([[rotor.hub_radius], n["r"].to_numpy(), [rotor.tip_radius]])
-    np_ = np.concatenate([[0.0], n["np"].to_numpy(), [0.0]])
-    tp = np.concatenate([[0.0], n["tp"].to_numpy(), [0.0]])
-    assert 3 * np.trapezoid(np_, r) == pytest.approx(op.thrust, rel=1e-12)
-    assert 3 * np.trapezoid(tp * r, r) == pytest.approx(op.torque, rel=1e-12)
-    assert np.trapezoid(np_ * (r - rotor.hub_radius), r) == pytest.approx(op.flap_moment, rel=1e-12)
+    r = np.concatenate([[rotor.hub_radius], n["r_m"].to_numpy(), [rotor.tip_radius]])
+    np_ = np.concatenate([[0.0], n["np_n_m"].to_numpy(), [0.0]])
+    tp = np.concatenate([[0.0], n["tp_n_m"].to_numpy(), [0.0]])
+    assert 3 * np.trapezoid(np_, r) == pytest.approx(op.thrust_n, rel=1e-12)
+    assert 3 * np.trapezoid(tp * r, r) == pytest.approx(op.torque_nm, rel=1e-12)
+    assert np.trapezoid(np_ * (r - rotor.hub_radius), r) == pytest.approx(op.flap_moment_nm, rel=1e-12)
 
 
 def test_evaluate_many_equals_evaluate(rotor: Rotor) -> None:
@@ -52,11 +52,11 @@ def test_evaluate_many_equals_evaluate(rotor: Rotor) -> None:
     many = rotor.evaluate_many(u, w, p)
     for i in range(3):
         op = rotor.evaluate(u[i], w[i], p[i])
-        assert many["power"][i] == op.power and many["thrust"][i] == op.thrust and many["cq"][i] == op.cq
+        assert many["aero_power_w"][i] == op.aero_power_w and many["thrust_n"][i] == op.thrust_n and many["cq"][i] == op.cq
 
 
 def test_surface_equals_pointwise_evaluation(rotor: Rotor) -> None:
-    surf = rotor.surface(np.array([4.0, 9.0]), np.array([0.0, 5.0]), wind_speed=8.0)
+    surf = rotor.surface(np.array([4.0, 9.0]), np.array([0.0, 5.0]), wind_speed_m_s=8.0)
     for i, tsr in enumerate([4.0, 9.0]):
         for j, pitch in enumerate([0.0, 5.0]):
             op = rotor.evaluate(8.0, tsr * 8.0 / rotor.radius, pitch)
@@ -69,17 +69,17 @@ def test_blades_around_the_rotor_sum_to_the_rotor() -> None:
     blades = [rotor.blade_loads(10.5, OMEGA_OPT, 0.0, az) for az in (0.0, 120.0, 240.0)]
     # evaluate() starts each sector's root search from the previous sector; blade_loads() starts
     # cold. The roots agree to the solver tolerance (2e-12 rad), the loads to about 1e-9.
-    assert sum(b.thrust for b in blades) == pytest.approx(op.thrust, rel=1e-8)
-    assert sum(b.torque for b in blades) == pytest.approx(op.torque, rel=1e-8)
+    assert sum(b.thrust_n for b in blades) == pytest.approx(op.thrust_n, rel=1e-8)
+    assert sum(b.torque_nm for b in blades) == pytest.approx(op.torque_nm, rel=1e-8)
     # With shear the blade pointing up sees more wind and drives harder: a net in-plane force.
-    f = np.array([b.hub_force for b in blades])
+    f = np.array([b.hub_force_n for b in blades])
     assert np.linalg.norm(f[0, 1:]) > 1.2 * np.linalg.norm(f[1, 1:])
     assert abs(f[:, 1].sum()) > 0.1 * abs(f[0, 1])
 
 
 def test_in_plane_forces_cancel_in_uniform_inflow(rotor: Rotor) -> None:
     # The seed's rotor-total Fy, Fz are ~0 for this reason; one blade's swing at 1P.
-    f = np.array([rotor.blade_loads(10.5, OMEGA_OPT, 0.0, az).hub_force for az in (30.0, 150.0, 270.0)])
+    f = np.array([rotor.blade_loads(10.5, OMEGA_OPT, 0.0, az).hub_force_n for az in (30.0, 150.0, 270.0)])
     assert abs(f[:, 1:].sum(axis=0)).max() < 1e-9 * abs(f[:, 1:]).max()
     assert abs(f[:, 1:]).max() > 0.1 * f[0, 0]
 
@@ -88,13 +88,13 @@ def test_hub_frame_of_one_blade() -> None:
     rotor = Rotor.nrel5mw()
     up = rotor.blade_loads(10.5, OMEGA_OPT, 0.0, 0.0)
     side = rotor.blade_loads(10.5, OMEGA_OPT, 0.0, 90.0)
-    fx, fy, fz = up.hub_force
-    assert fx == pytest.approx(up.thrust)
+    fx, fy, fz = up.hub_force_n
+    assert fx == pytest.approx(up.thrust_n)
     # Pointing up, the blade moves along -y: its driving force is along -y.
     assert fy < 0 and abs(fz) < 1e-9 * abs(fy)
     # A quarter turn later it points along -y and moves along -z.
-    assert side.hub_force[2] == pytest.approx(fy, rel=1e-12)
-    assert np.allclose(up.nodes["np"].to_numpy(), side.nodes["np"].to_numpy())
+    assert side.hub_force_n[2] == pytest.approx(fy, rel=1e-12)
+    assert np.allclose(up.nodes["np_n_m"].to_numpy(), side.nodes["np_n_m"].to_numpy())
 
 
 def test_options_round_trip() -> None:
@@ -157,7 +157,7 @@ def test_aerodyn_blade_file_reproduces_shipped_rotor() -> None:
 def test_reads_rosco_performance_file() -> None:
     surf = CpSurface.load(DATA / "rosco_Cp_Ct_Cq.NREL5MW.txt")
     assert surf.cp.shape == (26, 36)
-    assert surf.pitch_deg[0] == -5.0 and surf.tsr[-1] == 14.5 and surf.wind_speed == 11.4
+    assert surf.pitch_deg[0] == -5.0 and surf.tsr[-1] == 14.5 and surf.wind_speed_m_s == 11.4
     lines = (DATA / "rosco_Cp_Ct_Cq.NREL5MW.txt").read_text().splitlines()
     first_cp_row = np.array(lines[lines.index("# Power coefficient") + 2].split(), dtype=float)
     assert np.array_equal(surf.cp[0], first_cp_row)

@@ -23,7 +23,7 @@ CASES = {
 def test_axisymmetric_surface_matches_ccblade(rotor: Rotor, ccblade_surface: dict[str, np.ndarray]) -> None:
     tsr = np.arange(2, 14.01, 0.5)
     pitch = np.arange(-2, 24.01, 1.0)
-    surf = rotor.surface(tsr=tsr, pitch_deg=pitch, wind_speed=10.5)
+    surf = rotor.surface(tsr=tsr, pitch_deg=pitch, wind_speed_m_s=10.5)
     ref = ccblade_surface
     assert np.allclose(ref["lambda"].reshape(25, 27)[:, 0], tsr)
     assert np.allclose(ref["beta"].reshape(25, 27)[0], pitch)
@@ -38,7 +38,7 @@ def test_axisymmetric_surface_matches_ccblade(rotor: Rotor, ccblade_surface: dic
 
 def test_grid_point_of_the_seed(rotor: Rotor) -> None:
     # refs README: CCBlade at (7.55, 0): Cp = 0.4782, Ct = 0.7793, Cq = 0.06334.
-    op = rotor.evaluate(wind_speed=10.5, rotor_speed=7.55 * 10.5 / 63.0, pitch_deg=0.0)
+    op = rotor.evaluate(wind_speed_m_s=10.5, rotor_speed_rad_s=7.55 * 10.5 / 63.0, pitch_deg=0.0)
     assert op.cp == pytest.approx(0.4782, abs=1e-4)
     assert op.ct == pytest.approx(0.7793, abs=1e-4)
     assert op.cq == pytest.approx(0.06334, abs=1e-5)
@@ -50,11 +50,12 @@ def test_rotor_totals_match_ccblade(case: str) -> None:
     rows = ref["case"] == case
     rotor = Rotor.nrel5mw(**CASES[case])  # type: ignore[arg-type]
     got = rotor.evaluate_many(ref["wind_speed"][rows], ref["rotor_speed"][rows], ref["pitch_deg"][rows])
+    ours = {"power": "aero_power_w", "thrust": "thrust_n", "torque": "torque_nm"}
     for key in ("power", "thrust", "torque", "cp", "ct", "cq"):
         want = ref[key][rows]
         scale = np.max(np.abs(want))
         big = np.abs(want) > 0.05 * scale
-        rel = np.abs(got[key] - want)[big] / np.abs(want[big])
+        rel = np.abs(got[ours.get(key, key)] - want)[big] / np.abs(want[big])
         assert np.max(rel) <= 0.01, f"{case} {key}: worst relative error {np.max(rel):.2e}"
 
 
@@ -84,9 +85,10 @@ def test_node_loads_match_ccblade(case: str) -> None:
             & (ref["azimuth_deg"] == az)
         )
         nodes = rotor.blade_loads(u, w, p, az).nodes
+        ours = {"np": "np_n_m", "tp": "tp_n_m", "w": "w_m_s"}
         for col in ("np", "tp", "w", "cl", "cd", "a", "ap"):
             want = ref[col][rows]
-            got = nodes[col].to_numpy()
+            got = nodes[ours.get(col, col)].to_numpy()
             big = np.abs(want) > 0.05 * np.max(np.abs(want))
             rel = np.abs(got - want)[big] / np.abs(want[big])
             assert np.max(rel) <= 0.01, f"{case} U={u} az={az} {col}: {np.max(rel):.2e}"
@@ -101,5 +103,5 @@ def test_flap_moment_relates_to_ccblade_mb() -> None:
     rows = ref["case"] == "no_losses"
     rotor = Rotor.nrel5mw(tip_loss=False, hub_loss=False)
     got = rotor.evaluate_many(ref["wind_speed"][rows], ref["rotor_speed"][rows], ref["pitch_deg"][rows])
-    about_centre = got["flap_moment"] + rotor.hub_radius * got["thrust"] / rotor.n_blades
+    about_centre = got["flap_moment_nm"] + rotor.hub_radius * got["thrust_n"] / rotor.n_blades
     assert np.allclose(about_centre, ref["flap_moment"][rows], rtol=1e-4)

@@ -10,6 +10,8 @@ import re
 
 import pytest
 import turbo
+from turbo.errors import ConfigError
+from turbo.plant import RENAMED_KEYWORDS, spec_from_keywords
 
 ROOT = pathlib.Path(__file__).parents[1]
 MODULES = [
@@ -118,6 +120,10 @@ def test_documented_env_keywords_exist() -> None:
     for old in ("tsr_weight", "power_weight", "load_weight", "reference_forces", "terminate_on_overspeed"):
         with pytest.raises(TypeError):
             EnvSpec(**{old: 1.0})
+    for old, new in RENAMED_KEYWORDS.items():
+        assert new in accepted and old not in accepted
+        with pytest.raises(ConfigError, match=f"{old} -> {new}"):
+            spec_from_keywords(**{old: 1.0})
 
 
 def test_documented_info_channels() -> None:

@@ -11,16 +11,16 @@ from turbo.bem import Airfoil, CpSurface, Rotor
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
-        (dict(wind_speed=0.0, rotor_speed=1.0), errors.OutOfRangeError, "wind_speed = 0 is out of range"),
-        (dict(wind_speed=-3.0, rotor_speed=1.0), errors.OutOfRangeError, "wind_speed"),
-        (dict(wind_speed=float("nan"), rotor_speed=1.0), errors.NonFiniteError, "wind_speed must be finite"),
+        (dict(wind_speed_m_s=0.0, rotor_speed_rad_s=1.0), errors.OutOfRangeError, "wind_speed_m_s = 0 is out of range"),
+        (dict(wind_speed_m_s=-3.0, rotor_speed_rad_s=1.0), errors.OutOfRangeError, "wind_speed"),
+        (dict(wind_speed_m_s=float("nan"), rotor_speed_rad_s=1.0), errors.NonFiniteError, "wind_speed_m_s must be finite"),
         (
-            dict(wind_speed=10.0, rotor_speed=float("inf")),
+            dict(wind_speed_m_s=10.0, rotor_speed_rad_s=float("inf")),
             errors.NonFiniteError,
-            "rotor_speed must be finite",
+            "rotor_speed_rad_s must be finite",
         ),
-        (dict(wind_speed=10.0, rotor_speed=-1.0), errors.OutOfRangeError, "rotor_speed"),
-        (dict(wind_speed=10.0, rotor_speed=1.0, pitch_deg=float("nan")), errors.NonFiniteError, "pitch"),
+        (dict(wind_speed_m_s=10.0, rotor_speed_rad_s=-1.0), errors.OutOfRangeError, "rotor_speed"),
+        (dict(wind_speed_m_s=10.0, rotor_speed_rad_s=1.0, pitch_deg=float("nan")), errors.NonFiniteError, "pitch"),
     ],
 )
 def test_bad_operating_points(
@@ -32,7 +32,7 @@ def test_bad_operating_points(
 
 
 def test_bad_batch(rotor: Rotor) -> None:
-    with pytest.raises(errors.ShapeError, match="rotor_speed length vs wind_speed"):
+    with pytest.raises(errors.ShapeError, match="rotor_speed_rad_s length vs wind_speed_m_s"):
         rotor.evaluate_many(np.ones(3) * 10, np.ones(2), np.zeros(3))
     with pytest.raises(errors.NonFiniteError):
         rotor.evaluate_many(np.array([10.0, np.nan]), np.ones(2), np.zeros(2))
@@ -48,7 +48,7 @@ def test_bad_surfaces(rotor: Rotor) -> None:
     with pytest.raises(errors.ShapeError, match="at least 2"):
         rotor.surface(np.array([3.0]), np.array([0.0, 1.0]))
     with pytest.raises(errors.OutOfRangeError, match="wind_speed"):
-        rotor.surface(np.array([2.0, 3.0]), np.array([0.0, 1.0]), wind_speed=0.0)
+        rotor.surface(np.array([2.0, 3.0]), np.array([0.0, 1.0]), wind_speed_m_s=0.0)
     surf = rotor.surface(np.array([2.0, 3.0]), np.array([0.0, 1.0]))
     with pytest.raises(errors.ShapeError, match="shapes must match"):
         surf.cp_at(np.ones(3), np.ones(2))
@@ -93,12 +93,12 @@ def test_bad_options() -> None:
         Rotor.nrel5mw(n_sectors=0)
     with pytest.raises(errors.ConfigError, match="n_sectors must be >= 1"):
         Rotor.nrel5mw(n_sectors=-2)
-    with pytest.raises(errors.OutOfRangeError, match="hub_height"):
-        Rotor.nrel5mw(shear_exp=0.2, hub_height=40.0)
+    with pytest.raises(errors.OutOfRangeError, match="hub_height_m"):
+        Rotor.nrel5mw(shear_exp=0.2, hub_height_m=40.0)
     with pytest.raises(errors.NonFiniteError, match="yaw"):
         Rotor.nrel5mw(yaw_deg=float("nan"))
-    with pytest.raises(errors.OutOfRangeError, match="air_density"):
-        Rotor.nrel5mw(air_density=-1.0)
+    with pytest.raises(errors.OutOfRangeError, match="air_density_kg_m3"):
+        Rotor.nrel5mw(air_density_kg_m3=-1.0)
 
 
 def test_malformed_surface_file(tmp_path: pytest.TempPathFactory) -> None:

@@ -65,8 +65,8 @@ def tiny(tmp_path: pathlib.Path, case: str) -> pathlib.Path:
 def test_shipped_configs_hold_the_seeds_settings() -> None:
     for name, case in (("case_a", "A"), ("case_b", "B"), ("case_b_fatigue", "B")):
         cfg = load_config(name)
-        assert cfg.case == case and cfg.env["episode_steps"] == 4000 and cfg.env["dt"] == 0.025
-        assert cfg.env["wind_mean"] == 10.5 and cfg.env["noise_sigma"] == 0.1
+        assert cfg.case == case and cfg.env["episode_steps"] == 4000 and cfg.env["dt_s"] == 0.025
+        assert cfg.env["wind_mean_m_s"] == 10.5 and cfg.env["noise_sigma_m_s"] == 0.1
         assert cfg.bo.episodes == 40 and cfg.ddpg["total_episodes"] == 40
         assert len(cfg.train_seeds) == 5 and not set(cfg.train_seeds) & set(cfg.eval_seeds)
     assert load_config("case_b").env["aero"] == "bem" and load_config("case_b").sweep_load_weight
@@ -77,7 +77,8 @@ def test_shipped_configs_hold_the_seeds_settings() -> None:
     [
         ("weight_overspeed = -1.0", "weight_overspeed = -1 is out of range"),
         ("weight_tsr = -0.5", "weight_tsr = -0.5 is out of range"),
-        ("trip_speed = 1.0", "trip speed .max_rotor_speed_rad_s. = 1 is out of range: above the rated"),
+        ("trip_speed_rad_s = 1.0", "trip speed .max_rotor_speed_rad_s. = 1 is out of range: above the rated"),
+        ("wind_mean = 9.0", "renamed with their units: wind_mean -> wind_mean_m_s"),
         ('loads = "tower"', "loads must be 'thrust', 'blade' or 'thrust_rate'"),
         ("tsr_weight = 1.0", "unexpected keyword argument 'tsr_weight'"),
         ("trip_penalty = nan", "trip_penalty = NaN is out of range"),
@@ -118,7 +119,7 @@ def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path)
     assert summary.columns == list(schema.EVALUATION_COLUMNS)
     shared = [c for c in schema.COLUMNS if c not in schema.ROLLOUT_ONLY]
     assert summary.select(shared).equals(native.select(shared))
-    assert native["seed"].to_list() == summary["eval_seed"].to_list() == [7, 8]
+    assert native["eval_seed"].to_list() == summary["eval_seed"].to_list() == [7, 8]
     # Surface aerodynamics compute no in-plane loads: NaN in both.
     assert summary["mean_abs_fy_n"].is_nan().all() and native["mean_abs_fy_n"].is_nan().all()
     logs = pl.read_parquet(tmp_path / "b.parquet")
@@ -129,7 +130,7 @@ def test_evaluation_summaries_agree_with_native_rollouts(tmp_path: pathlib.Path)
 
 def test_no_control_holds_the_actuators() -> None:
     logs, summary = evaluate_policy(
-        {"case": "A", "episode_steps": 50}, lambda o, f: np.zeros((o.shape[0], 2)), [3], label="no control"
+        {"case": "A", "episode_steps": 50}, lambda o, f: np.zeros((o.shape[0], 2)), [3], label="none"
     )
     assert summary["pitch_travel_deg"][0] == 0.0 and summary["torque_travel_nm"][0] == 0.0
     assert logs["action_pitch"].abs().max() == 0.0
@@ -185,7 +186,7 @@ def test_reproduce_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
     ):
         assert (out / "figures" / f"{fig}.png").stat().st_size > 5000
     summaries = pl.read_parquet(out / "tiny_B" / "summaries.parquet")
-    assert set(summaries["controller"]) == {"no control", "baseline", "pi", "bo", "ddpg"}
+    assert set(summaries["controller"]) == {"none", "baseline", "pi", "bo", "ddpg"}
     # Rotor totals: the in-plane forces cancel under uniform inflow.
     assert (summaries["mean_abs_fy_n"] < 1e-6 * summaries["mean_abs_fx_n"]).all()
     # A rerun reuses every finished task, and `turbo report` rebuilds the report alone.

@@ -43,7 +43,7 @@ def test_butterworth_equals_scipy() -> None:
         assert (
             np.max(
                 np.abs(
-                    lowpass(y, order=order, cutoff=cutoff, fs=fs)
+                    lowpass(y, order=order, cutoff_hz=cutoff, fs_hz=fs)
                     - sosfilt(butter(order, cutoff, fs=fs, output="sos"), y)
                 )
             )
@@ -57,7 +57,7 @@ def test_kaimal_record_is_reproducible_and_turbulent() -> None:
     assert np.array_equal(a.speed, b.speed) and a.speed.size == 4001
     ti = (
         np.mean(
-            [WindSeries.kaimal(seed=s, duration=3600.0, turbulence_class="C").speed.std() for s in range(4)]
+            [WindSeries.kaimal(seed=s, duration_s=3600.0, turbulence_class="C").speed.std() for s in range(4)]
         )
         / 10.5
     )
@@ -105,7 +105,7 @@ def test_a_step_log_summary_is_the_rollouts_summary(aero: str) -> None:
     shared = [c for c in EnvSpec.summary_columns() if c not in EnvSpec.rollout_only_columns()]
     assert ours.select(shared).equals(summaries.select(shared))
     assert all(ours[c].is_nan().all() for c in EnvSpec.rollout_only_columns())
-    assert summaries.columns == ["controller", "seed", "episode", *EnvSpec.summary_columns()]
+    assert summaries.columns == ["controller", "eval_seed", "episode", *EnvSpec.summary_columns()]
     with pytest.raises(ShapeError, match="no column"):
         summarise(spec, logs[0].drop("wind"))
 
@@ -160,10 +160,10 @@ def test_case_b_resolves_the_pis_reference_loads_on_its_own_winds() -> None:
 
 
 def test_every_controller_meets_the_same_speed_limit(spec: EnvSpec) -> None:
-    assert spec.trip and spec.trip_rotor_speed == pytest.approx(1.2 * spec.rated_rotor_speed)
+    assert spec.trip and spec.trip_rotor_speed_rad_s == pytest.approx(1.2 * spec.rated_rotor_speed_rad_s)
     summaries, _ = rollout(spec, "baseline", seeds=[0, 1, 2])
     assert not summaries["tripped"].any()
-    assert (summaries["max_rotor_speed_rad_s"] < spec.trip_rotor_speed).all()
+    assert (summaries["max_rotor_speed_rad_s"] < spec.trip_rotor_speed_rad_s).all()
     assert (summaries["time_above_rated_s"] >= summaries["time_above_1p1_rated_s"]).all()
     # A law that sheds torque in gusts runs the rotor away: it trips, and pays for every step left.
     long = EnvSpec(case="A", episode_steps=4000)
@@ -180,10 +180,10 @@ def test_episodes_start_from_trim_and_winds_differ_in_mean_and_intensity() -> No
     summaries, _ = rollout(spec, "baseline", seeds=list(range(8)))
     assert summaries["mean_wind_m_s"].std() > 0.2 and summaries["wind_ti"].std() > 0.005
     # A 13 m/s wind starts at rated speed, not at lambda* (1.6 rad/s, 7 MW).
-    high = EnvSpec(case="A", wind_mean=13.0, episode_steps=40)
+    high = EnvSpec(case="A", wind_mean_m_s=13.0, episode_steps=40)
     s, _ = rollout(high, "baseline", seeds=[0])
-    assert s["max_rotor_speed_rad_s"][0] < 1.1 * high.rated_rotor_speed
-    old = EnvSpec(case="A", episode_steps=400, wind_record=None, initial="optimum")
+    assert s["max_rotor_speed_rad_s"][0] < 1.1 * high.rated_rotor_speed_rad_s
+    old = EnvSpec(case="A", episode_steps=400, wind_record_s=None, initial="optimum")
     periodic, _ = rollout(old, "baseline", seeds=list(range(4)))
     assert periodic["mean_wind_m_s"].std() < 0.01
 
@@ -193,7 +193,7 @@ def test_turbine_params_file(tmp_path: pathlib.Path) -> None:
     path = tmp_path / "turbine.toml"
     path.write_text(p.to_toml())
     q = TurbineParams.load(path)
-    assert q.total_inertia == pytest.approx(38_759_227 + 97**2 * 534.116)
+    assert q.total_inertia_kg_m2 == pytest.approx(38_759_227 + 97**2 * 534.116)
     path.write_text("gearbox_ratio = 97.0\n")
     with pytest.raises(errors.ConfigError, match="missing field"):
         TurbineParams.load(path)
@@ -214,12 +214,12 @@ def test_bad_input(spec: EnvSpec, tmp_path: pathlib.Path) -> None:
     with pytest.raises(errors.OutOfRangeError, match="weight_overspeed"):
         EnvSpec(weight_overspeed=-1.0)
     with pytest.raises(errors.OutOfRangeError, match="trip speed"):
-        EnvSpec(trip_speed=1.0)
+        EnvSpec(trip_speed_rad_s=1.0)
     # A record too long to allocate is refused before anything is allocated.
     with pytest.raises(errors.OutOfRangeError, match="wind record duration / dt"):
-        EnvSpec(wind_record=1e12)
+        EnvSpec(wind_record_s=1e12)
     with pytest.raises(errors.OutOfRangeError, match="wind record duration"):
-        EnvSpec(wind_record=50.0)
+        EnvSpec(wind_record_s=50.0)
     with pytest.raises(errors.ConfigError, match="'linear' needs w"):
         rollout(spec, "linear", seeds=[0])
     bad = tmp_path / "w.csv"
@@ -230,13 +230,13 @@ def test_bad_input(spec: EnvSpec, tmp_path: pathlib.Path) -> None:
         (tmp_path / "f.bts").write_bytes(b"\x01\x00\x00")
         WindSeries.from_turbsim(tmp_path / "f.bts")
     with pytest.raises(errors.OutOfRangeError, match="filter cutoff"):
-        lowpass(np.zeros(3), cutoff=30.0)
+        lowpass(np.zeros(3), cutoff_hz=30.0)
 
 
 def test_baseline_settles_near_the_optimum_in_steady_region2_wind(spec: EnvSpec) -> None:
     tsr_opt, cp_max = spec.optimum
     assert 7.0 < tsr_opt < 8.0 and 0.47 < cp_max < 0.49
-    steady = EnvSpec(case="A", wind=WindSeries.steady(8.0), noise_sigma=0.0, episode_steps=8000)
+    steady = EnvSpec(case="A", wind=WindSeries.steady(8.0), noise_sigma_m_s=0.0, episode_steps=8000)
     summaries, logs = rollout(steady, "baseline", seeds=[0], log=True)
     assert logs is not None
     tsr_end = logs[0]["tsr"].to_numpy()[-1]

@@ -42,7 +42,7 @@ def constants(**changes: object) -> CaseConstants:
 
 # Per controller: power MW, tsr, mean omega, max omega, min omega, time above 1.1 rated, pitch deg, |Fx| kN.
 PROFILE = {
-    "no control": (3.6, 8.6, 1.38, 1.50, 1.20, 40.0, 0.0, 330.0),
+    "none": (3.6, 8.6, 1.38, 1.50, 1.20, 40.0, 0.0, 330.0),
     "baseline": (4.00, 7.40, 1.21, 1.33, 1.05, 2.0, 0.3, 300.0),
     "pi": (3.95, 7.30, 1.20, 1.32, 1.04, 1.5, 0.5, 295.0),
     "bo": (4.05, 7.60, 1.23, 1.31, 1.06, 1.0, 0.6, 290.0),
@@ -246,11 +246,11 @@ def test_the_text_follows_the_results() -> None:
 
     # A trip.
     trip = s.with_columns(
-        pl.when((pl.col("controller") == "no control") & (pl.col("eval_seed") == 1000))
+        pl.when((pl.col("controller") == "none") & (pl.col("eval_seed") == 1000))
         .then(True)
         .otherwise(pl.col("tripped"))
         .alias("tripped"),
-        pl.when((pl.col("controller") == "no control") & (pl.col("eval_seed") == 1000))
+        pl.when((pl.col("controller") == "none") & (pl.col("eval_seed") == 1000))
         .then(1200)
         .otherwise(pl.col("steps"))
         .alias("steps"),
@@ -480,8 +480,8 @@ def test_episode_mean_nodes_averages_the_bem_over_logged_steps(rotor: object) ->
     nodes = episode_mean_nodes(rotor, log, every=20)  # steps 0, 20 at 9 m/s; 40 at 11 m/s
     a, b = rotor.evaluate(9.0, 1.1, 2.0).nodes, rotor.evaluate(11.0, 1.1, 2.0).nodes
     assert nodes["samples"][0] == 3
-    assert nodes["np"].to_numpy() == pytest.approx((2 * a["np"].to_numpy() + b["np"].to_numpy()) / 3)
-    assert nodes["r"].to_list() == a["r"].to_list()
+    assert nodes["np_n_m"].to_numpy() == pytest.approx((2 * a["np_n_m"].to_numpy() + b["np_n_m"].to_numpy()) / 3)
+    assert nodes["r_m"].to_list() == a["r_m"].to_list()
 
 
 def test_load_results_round_trip_and_new_columns(tmp_path: pathlib.Path) -> None:

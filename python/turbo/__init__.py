@@ -4,7 +4,7 @@ The Rust core (`turbo._core`, private) does the physics; this package is its Pyt
 
 >>> import turbo
 >>> rotor = turbo.bem.Rotor.nrel5mw()
->>> round(rotor.evaluate(wind_speed=10.5, rotor_speed=1.2583, pitch_deg=0.0).cp, 3)
+>>> round(rotor.evaluate(wind_speed_m_s=10.5, rotor_speed_rad_s=1.2583, pitch_deg=0.0).cp, 3)
 0.478
 """
 

@@ -8,8 +8,8 @@ shear and azimuthal averaging over sectors. SI units; pitch, twist and azimuth i
 >>> import numpy as np
 >>> from turbo.bem import Rotor, CpSurface
 >>> rotor = Rotor.nrel5mw()
->>> op = rotor.evaluate(wind_speed=10.5, rotor_speed=1.2583, pitch_deg=0.0)
->>> round(op.power / 1e6, 2), round(op.ct, 3)
+>>> op = rotor.evaluate(wind_speed_m_s=10.5, rotor_speed_rad_s=1.2583, pitch_deg=0.0)
+>>> round(op.aero_power_w / 1e6, 2), round(op.ct, 3)
 (4.23, 0.779)
 >>> op.nodes.shape
 (17, 13)

@@ -63,7 +63,7 @@ def surface(
         tsr = np.arange(2.0, 14.0 + 1e-9, tsr_step)
         pitch = np.arange(-2.0, 24.0 + 1e-9, pitch_step)
         t0 = time.perf_counter()
-        surf = rotor.surface(tsr, pitch, wind_speed=wind_speed)
+        surf = rotor.surface(tsr, pitch, wind_speed_m_s=wind_speed)
         elapsed = time.perf_counter() - t0
         out_dir.mkdir(parents=True, exist_ok=True)
         path = out_dir / "Cp_Ct_Cq.NREL5MW.txt"
@@ -367,7 +367,7 @@ def wind(
             what = str(read_path)
         else:
             series = WindSeries.kaimal(
-                mean=mean_m_s, turbulence_class=turbulence_class, duration=duration, dt=dt, seed=seed
+                mean_m_s=mean_m_s, turbulence_class=turbulence_class, duration_s=duration, dt_s=dt, seed=seed
             )
             what = f"Kaimal class {turbulence_class}, {mean_m_s} m/s, {duration} s, seed {seed}"
     except TurboError as e:

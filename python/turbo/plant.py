@@ -33,6 +33,7 @@ import numpy.typing as npt
 import polars as pl
 
 from turbo._core import BatchEnv as _NativeBatchEnv
+from turbo.errors import ConfigError
 from turbo._core import (
     EnvSpec,
     TurbineParams,
@@ -50,9 +51,31 @@ __all__ = [
     "WindSeries",
     "butter_lowpass",
     "lowpass",
+    "RENAMED_KEYWORDS",
     "rollout",
+    "spec_from_keywords",
     "summarise",
 ]
+
+#: `EnvSpec` keywords (and config ``[env]`` keys) of earlier releases, and their names now.
+RENAMED_KEYWORDS = {
+    "dt": "dt_s",
+    "noise_sigma": "noise_sigma_m_s",
+    "wind_mean": "wind_mean_m_s",
+    "hub_height": "hub_height_m",
+    "wind_record": "wind_record_s",
+    "trip_speed": "trip_speed_rad_s",
+}
+
+
+def spec_from_keywords(**kwargs: Any) -> EnvSpec:
+    """`EnvSpec(**kwargs)`, where a keyword of an earlier release raises `ConfigError` with its
+    new name (what `gym.make` and the configs call)."""
+    old = sorted(k for k in kwargs if k in RENAMED_KEYWORDS)
+    if old:
+        hints = ", ".join(f"{k} -> {RENAMED_KEYWORDS[k]}" for k in old)
+        raise ConfigError(f"EnvSpec keywords were renamed with their units: {hints}")
+    return EnvSpec(**kwargs)
 
 #: The columns that name an episode in a step log, where present (`summarise`'s default keys).
 _KEYS = ("controller", "train_seed", "eval_seed")

@@ -200,7 +200,7 @@ def cp_contour(surface: CpSurface, path: _Path | None = None, *, levels: int = 1
     )
     ax.set_xlabel("tip-speed ratio $\\lambda$ [-]")
     ax.set_ylabel("pitch $\\beta$ [deg]")
-    ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed:g} m/s", fontsize=10)
+    ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed_m_s:g} m/s", fontsize=10)
     return _done(fig, path)
 
 
@@ -387,9 +387,9 @@ def loads_per_node(
     path: _Path | None = None,
     *,
     style: Literal["line", "bar"] = "line",
-    radius: str = "r",
-    normal: str = "np",
-    tangential: str = "tp",
+    radius: str = "r_m",
+    normal: str = "np_n_m",
+    tangential: str = "tp_n_m",
     title: str = "Loads per unit length at each blade node",
 ) -> Figure:
     """Normal and tangential load per unit length along the blade, one series per controller.

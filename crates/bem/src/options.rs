@@ -79,10 +79,10 @@ impl BemOptions {
             }
         }
         finite("shear_exp", self.shear_exp)?;
-        finite("hub_height", self.hub_height_m)?;
+        finite("hub_height_m", self.hub_height_m)?;
         if self.shear_exp != 0.0 && self.hub_height_m <= tip_radius_m {
             return Err(BemError::OutOfRange {
-                name: "hub_height",
+                name: "hub_height_m",
                 value: self.hub_height_m,
                 expected: "above the tip radius when shear is on (the lowest blade tip must stay above ground)",
             });
@@ -95,8 +95,8 @@ impl BemOptions {
             });
         }
         for (name, v) in [
-            ("air_density", self.air_density_kg_m3),
-            ("dynamic_viscosity", self.dynamic_viscosity_pa_s),
+            ("air_density_kg_m3", self.air_density_kg_m3),
+            ("dynamic_viscosity_pa_s", self.dynamic_viscosity_pa_s),
         ] {
             if !(finite(name, v)? > 0.0) {
                 return Err(BemError::OutOfRange {

@@ -45,16 +45,16 @@ pub struct OperatingPoint {
 
 impl OperatingPoint {
     pub fn validate(&self) -> Result<()> {
-        if !(finite("wind_speed", self.wind_speed_m_s)? > 0.0) {
+        if !(finite("wind_speed_m_s", self.wind_speed_m_s)? > 0.0) {
             return Err(BemError::OutOfRange {
-                name: "wind_speed",
+                name: "wind_speed_m_s",
                 value: self.wind_speed_m_s,
                 expected: "> 0 m/s",
             });
         }
-        if finite("rotor_speed", self.rotor_speed_rad_s)? < 0.0 {
+        if finite("rotor_speed_rad_s", self.rotor_speed_rad_s)? < 0.0 {
             return Err(BemError::OutOfRange {
-                name: "rotor_speed",
+                name: "rotor_speed_rad_s",
                 value: self.rotor_speed_rad_s,
                 expected: ">= 0 rad/s",
             });

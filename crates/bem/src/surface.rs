@@ -64,7 +64,7 @@ impl CpSurface {
     ) -> Result<Self> {
         check_axis("tsr", &tsr)?;
         check_axis("pitch", &pitch_rad)?;
-        finite("wind_speed", wind_speed_m_s)?;
+        finite("wind_speed_m_s", wind_speed_m_s)?;
         let n = tsr.len() * pitch_rad.len();
         for (what, len) in [
             ("cp table size vs tsr x pitch", cp.len()),
@@ -129,9 +129,9 @@ impl CpSurface {
     ) -> Result<Self> {
         check_axis("tsr", tsr)?;
         check_axis("pitch", pitch_rad)?;
-        if !(finite("wind_speed", wind_speed_m_s)? > 0.0) {
+        if !(finite("wind_speed_m_s", wind_speed_m_s)? > 0.0) {
             return Err(BemError::OutOfRange {
-                name: "wind_speed",
+                name: "wind_speed_m_s",
                 value: wind_speed_m_s,
                 expected: "> 0 m/s",
             });

@@ -147,6 +147,43 @@ impl TurbineParams {
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_default()
     }
+
+    /// Every field and its value, by name (SI units, radians).
+    pub fn fields(&self) -> Vec<(String, f64)> {
+        let Ok(serde_json::Value::Object(map)) = serde_json::to_value(self) else {
+            return Vec::new();
+        };
+        map.into_iter()
+            .filter_map(|(k, v)| v.as_f64().map(|x| (k, x)))
+            .collect()
+    }
+
+    /// A copy with the named fields set, then validated. An unknown name or a non-finite value
+    /// is an error that names it.
+    pub fn with_fields(&self, updates: &[(String, f64)]) -> Result<Self> {
+        let mut value = serde_json::to_value(self)
+            .map_err(|e| PlantError::Unsupported(format!("TurbineParams: {e}")))?;
+        let serde_json::Value::Object(map) = &mut value else {
+            return Err(PlantError::Unsupported("TurbineParams: not a table".into()));
+        };
+        for (name, x) in updates {
+            if !map.contains_key(name) {
+                let known: Vec<&str> = map.keys().map(String::as_str).collect();
+                return Err(PlantError::Unsupported(format!(
+                    "TurbineParams has no field {name:?}; fields: {}",
+                    known.join(", ")
+                )));
+            }
+            let number = serde_json::Number::from_f64(*x).ok_or_else(|| {
+                PlantError::Unsupported(format!("TurbineParams: {name} must be finite, got {x}"))
+            })?;
+            map.insert(name.clone(), serde_json::Value::Number(number));
+        }
+        let params: Self = serde_json::from_value(value)
+            .map_err(|e| PlantError::Unsupported(format!("TurbineParams: {e}")))?;
+        params.validate()?;
+        Ok(params)
+    }
 }
 
 impl Default for TurbineParams {

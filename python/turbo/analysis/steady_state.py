@@ -14,7 +14,6 @@ power), from BEM solves of a `turbo.bem.Rotor` or lookups in a `turbo.bem.CpSurf
 
 from __future__ import annotations
 
-import sys
 
 import numpy as np
 import numpy.typing as npt
@@ -23,20 +22,14 @@ import polars as pl
 from turbo._core import CpSurface, Rotor, TurbineParams
 from turbo.errors import InputError, ShapeError
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
 __all__ = ["steady_state", "turbine_constants"]
 
 _F64 = npt.NDArray[np.float64]
 
 
 def turbine_constants(params: TurbineParams) -> dict[str, float]:
-    """Every numeric field of ``params`` by name (SI units), from its TOML form."""
-    table = tomllib.loads(params.to_toml())
-    return {k: float(v) for k, v in table.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    """Every field of ``params`` by name (SI units, radians)."""
+    return params.as_dict()
 
 
 def steady_state(
@@ -91,7 +84,7 @@ def steady_state(
     if isinstance(source, Rotor):
         radius = source.radius
         tsr_lo, tsr_hi = 2.0, 14.0
-        rho = float(source.options.get("air_density") or consts["air_density_kg_m3"])
+        rho = float(source.options.get("air_density_kg_m3") or consts["air_density_kg_m3"])
 
         def aero(wind: _F64, omega: _F64, pitch_deg: _F64) -> _F64:
             shape = np.broadcast(wind, omega, pitch_deg).shape
@@ -99,7 +92,7 @@ def steady_state(
                 np.ascontiguousarray(a, dtype=np.float64).ravel()
                 for a in np.broadcast_arrays(wind, omega, pitch_deg)
             )
-            return source.evaluate_many(w, o, p)["power"].reshape(shape)
+            return source.evaluate_many(w, o, p)["aero_power_w"].reshape(shape)
 
     else:
         radius = radius_m if radius_m is not None else Rotor.nrel5mw().radius

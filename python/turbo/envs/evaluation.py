@@ -7,7 +7,7 @@ here.
 >>> from turbo.envs.evaluation import play, zero_policy
 >>> from turbo.plant import EnvSpec
 >>> spec = EnvSpec(case="A", episode_steps=100, channels=["pitch", "torque"])
->>> logs, summary = play(spec, zero_policy, [5], label="no control")
+>>> logs, summary = play(spec, zero_policy, [5], label="none")
 >>> logs.height, summary["steps"][0]
 (100, 100)
 """
@@ -22,7 +22,7 @@ import numpy.typing as npt
 import polars as pl
 
 from turbo.errors import ConfigError
-from turbo.plant import BatchEnv, EnvSpec, summarise
+from turbo.plant import BatchEnv, EnvSpec, spec_from_keywords, summarise
 
 __all__ = ["Policy", "held_policy", "play", "zero_policy"]
 
@@ -82,7 +82,7 @@ def play(
         `turbo.plant.summarise` rows.
     """
     if not isinstance(spec, EnvSpec):
-        spec = EnvSpec(**spec)
+        spec = spec_from_keywords(**spec)
     observed = spec.observation_channels
     if "pitch" not in observed or "torque" not in observed:
         raise ConfigError(
@@ -121,7 +121,7 @@ def play(
                 "train_seed": pl.Series([train_seed] * m, dtype=pl.Int64),
                 "eval_seed": [seed] * m,
                 "step": np.arange(m),
-                "time": np.arange(m) * spec.dt,
+                "time": np.arange(m) * spec.dt_s,
                 "reward": rewards[:m, i],
                 "action_pitch": actions[:m, i, 0],
                 "action_torque": actions[:m, i, 1],

@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from turbo.envs.spaces import action_space, observation_space
-from turbo.plant import BatchEnv, EnvSpec
+from turbo.plant import BatchEnv, EnvSpec, spec_from_keywords
 
 
 class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
@@ -27,7 +27,7 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, **kwargs: Any) -> None:
-        self.spec_plant = EnvSpec(**kwargs)
+        self.spec_plant = spec_from_keywords(**kwargs)
         self._env = BatchEnv(self.spec_plant, num_envs=1, seed=0)
         self.observation_space = observation_space(self.spec_plant)
         self.action_space = action_space()

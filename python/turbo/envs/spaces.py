@@ -19,7 +19,7 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
         "wind_raw": (-100.0, 100.0),
         "rotor_speed": (0.0, 100.0),
         "pitch": (0.0, np.pi / 2),
-        "torque": (0.0, spec.max_torque),
+        "torque": (0.0, spec.max_torque_nm),
         "tsr": (0.0, 1000.0),
     }
     low, high = zip(*(bounds[c] for c in spec.observation_channels))

@@ -11,7 +11,7 @@ from gymnasium.vector.utils import batch_space
 
 from turbo.envs.spaces import action_space, observation_space
 from turbo.errors import ShapeError
-from turbo.plant import BatchEnv, EnvSpec
+from turbo.plant import BatchEnv, EnvSpec, spec_from_keywords
 
 
 class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[Any]]):
@@ -24,7 +24,7 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
-        self.spec_plant = EnvSpec(**kwargs)
+        self.spec_plant = spec_from_keywords(**kwargs)
         self.num_envs = num_envs
         self._env = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0)
         self._native = self._env.native

@@ -149,9 +149,9 @@ def env_kwargs(env: Mapping[str, Any], **overrides: Any) -> dict[str, Any]:
 def env_spec(env: Mapping[str, Any], **overrides: Any) -> EnvSpec:
     """The `turbo.plant.EnvSpec` of an ``[env]`` table with ``overrides``: the one place a config
     becomes an env."""
-    from turbo.plant import EnvSpec
+    from turbo.plant import spec_from_keywords
 
-    return EnvSpec(**env_kwargs(env, **overrides))
+    return spec_from_keywords(**env_kwargs(env, **overrides))
 
 
 def check_env(env: Mapping[str, Any], source: str) -> None:

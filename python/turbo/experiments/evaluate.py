@@ -9,9 +9,9 @@ flapwise DEL added (`summarise`).
 
 >>> from turbo.experiments.evaluate import evaluate_policy, zero_policy
 >>> from turbo.plant import EnvSpec
->>> logs, summary = evaluate_policy({"case": "A", "episode_steps": 200}, zero_policy, [1000, 1001], label="no control")
+>>> logs, summary = evaluate_policy({"case": "A", "episode_steps": 200}, zero_policy, [1000, 1001], label="none")
 >>> summary.select("controller", "eval_seed").rows()
-[('no control', 1000), ('no control', 1001)]
+[('none', 1000), ('none', 1001)]
 >>> logs.height
 400
 """
@@ -85,7 +85,7 @@ def _with_del(base: pl.DataFrame, log: pl.DataFrame, spec: EnvSpec) -> pl.DataFr
     """``base`` (`turbo.plant.summarise` of ``log``) with ``flap_del_nm``, in the evaluations' columns."""
     from turbo.analysis.rainflow import damage_equivalent_load
 
-    bem, dt = spec.aero == "bem", spec.dt
+    bem, dt = spec.aero == "bem", spec.dt_s
     dels = [
         float(damage_equivalent_load(ep["flap_moment"].to_numpy(), duration_s=ep.height * dt))
         if bem

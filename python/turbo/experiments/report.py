@@ -48,8 +48,8 @@ __all__ = [
     "write_report",
 ]
 
-LABELS = {"no control": "no control", "baseline": "NREL baseline", "pi": "PI", "bo": "BO", "ddpg": "DDPG"}
-ORDER = ("no control", "baseline", "pi", "bo", "ddpg")
+LABELS = {"none": "no control", "baseline": "NREL baseline", "pi": "PI", "bo": "BO", "ddpg": "DDPG"}
+ORDER = ("none", "baseline", "pi", "bo", "ddpg")
 AGENTS = ("bo", "ddpg")
 
 #: An episode stalls when its minimum rotor speed is below this fraction of the rated speed: half
@@ -108,11 +108,11 @@ def case_constants(cfg: ExperimentConfig) -> CaseConstants:
     return CaseConstants(
         tsr_opt=float(tsr_opt),
         cp_max=float(cp_max),
-        dt_s=float(spec.dt),
+        dt_s=float(spec.dt_s),
         episode_steps=int(spec.episode_steps),
-        rated_rotor_speed_rad_s=float(spec.rated_rotor_speed),
-        trip_rotor_speed_rad_s=float(spec.trip_rotor_speed),
-        rated_power_w=float(spec.rated_power),
+        rated_rotor_speed_rad_s=float(spec.rated_rotor_speed_rad_s),
+        trip_rotor_speed_rad_s=float(spec.trip_rotor_speed_rad_s),
+        rated_power_w=float(spec.rated_power_w),
         generator_efficiency=float(spec.generator_efficiency),
         aero=str(spec.aero),
         pi_torque_gain=float(spec.region2_k),
@@ -878,17 +878,17 @@ def episode_mean_nodes(rotor: Any, logs: pl.DataFrame, *, every: int = 20) -> pl
     r: np.ndarray | None = None
     for u, w, b in picked.select("wind", "rotor_speed", "pitch").iter_rows():
         nodes = rotor.evaluate(
-            wind_speed=float(u), rotor_speed=float(w), pitch_deg=math.degrees(float(b))
+            wind_speed_m_s=float(u), rotor_speed_rad_s=float(w), pitch_deg=math.degrees(float(b))
         ).nodes
-        r = nodes["r"].to_numpy()
-        normal.append(nodes["np"].to_numpy())
-        tangential.append(nodes["tp"].to_numpy())
+        r = nodes["r_m"].to_numpy()
+        normal.append(nodes["np_n_m"].to_numpy())
+        tangential.append(nodes["tp_n_m"].to_numpy())
     assert r is not None
     return pl.DataFrame(
         {
-            "r": r,
-            "np": np.mean(normal, axis=0),
-            "tp": np.mean(tangential, axis=0),
+            "r_m": r,
+            "np_n_m": np.mean(normal, axis=0),
+            "tp_n_m": np.mean(tangential, axis=0),
             "samples": np.full(r.size, len(normal)),
         }
     )
@@ -932,7 +932,7 @@ def _case_figures(
         made.append((caption, str(plots.save(fig, fig_dir / f"{cfg.name}_{name}.png").relative_to(out))))
 
     one: dict[str, pl.DataFrame] = {}
-    for c in [c for c in ORDER if c != "no control"]:
+    for c in [c for c in ORDER if c != "none"]:
         paths = _eval_logs(root, c)
         if not paths:
             continue
@@ -982,7 +982,7 @@ def _case_figures(
 
         rotor = Rotor.nrel5mw()
         nodes: dict[str, pl.DataFrame] = {}
-        for c in ("no control", "pi", "bo", "ddpg"):
+        for c in ("none", "pi", "bo", "ddpg"):
             paths = _eval_logs(root, c)
             if paths:
                 nodes[_name(c)] = episode_mean_nodes(

@@ -37,7 +37,7 @@ from turbo.experiments.train import bo_gains, resolved_env, training_winds
 __all__ = ["evaluate_task", "run_experiment", "run_experiments"]
 
 #: Controllers in the order of the tables.
-CONTROLLERS = ("no control", "baseline", "pi", "bo", "ddpg")
+CONTROLLERS = ("none", "baseline", "pi", "bo", "ddpg")
 
 
 def _slug(label: str) -> str:
@@ -63,7 +63,7 @@ def evaluate_task(
     spec = make_spec(env)
     policy: Any
     overrides: dict[str, Any] = {}
-    if controller == "no control":
+    if controller == "none":
         policy = zero_policy
     elif controller in ("baseline", "pi", "bo"):
         from turbo._core import NativePolicy
@@ -91,7 +91,7 @@ def evaluate_task(
         policy = agent.plant_step_policy(spec.observation_channels)
 
     else:
-        raise ConfigError(f"unknown controller {controller!r} (no control, baseline, pi, bo, ddpg)")
+        raise ConfigError(f"unknown controller {controller!r} (none, baseline, pi, bo, ddpg)")
     logs, summaries = evaluate_policy(
         env, policy, seeds, label=controller, train_seed=train_seed, overrides=overrides
     )
@@ -229,7 +229,7 @@ def _eval_tasks(p: _Plan) -> list[Task]:
             target, {"env": env, "controller": controller, "seeds": seeds, "out_path": str(path), **kw}
         )
 
-    jobs = [job(c, ev / f"{_slug(c)}.parquet") for c in ("no control", "baseline", "pi")]
+    jobs = [job(c, ev / f"{_slug(c)}.parquet") for c in ("none", "baseline", "pi")]
     for t in cfg.train_seeds:
         jobs.append(
             job("bo", ev / f"bo_{t}.parquet", train_seed=t, gains=bo_gains(root / "bo" / f"seed_{t}"))

@@ -16,10 +16,17 @@ const OPTION_NAMES: [&str; 12] = [
     "tilt_deg",
     "yaw_deg",
     "shear_exp",
-    "hub_height",
+    "hub_height_m",
     "n_sectors",
-    "air_density",
-    "dynamic_viscosity",
+    "air_density_kg_m3",
+    "dynamic_viscosity_pa_s",
+];
+
+/// Option names of earlier releases and their current names.
+const RENAMED: [(&str, &str); 3] = [
+    ("hub_height", "hub_height_m"),
+    ("air_density", "air_density_kg_m3"),
+    ("dynamic_viscosity", "dynamic_viscosity_pa_s"),
 ];
 
 /// Applies keyword options onto `base`; unknown names raise `ConfigError`.
@@ -48,7 +55,7 @@ pub(super) fn apply_options(
             "tilt_deg" => o.tilt_rad = num(&v)?.to_radians(),
             "yaw_deg" => o.yaw_rad = num(&v)?.to_radians(),
             "shear_exp" => o.shear_exp = num(&v)?,
-            "hub_height" => o.hub_height_m = num(&v)?,
+            "hub_height_m" => o.hub_height_m = num(&v)?,
             "n_sectors" => {
                 o.n_sectors =
                     if v.is_none() {
@@ -62,9 +69,14 @@ pub(super) fn apply_options(
                         })?)
                     }
             }
-            "air_density" => o.air_density_kg_m3 = num(&v)?,
-            "dynamic_viscosity" => o.dynamic_viscosity_pa_s = num(&v)?,
+            "air_density_kg_m3" => o.air_density_kg_m3 = num(&v)?,
+            "dynamic_viscosity_pa_s" => o.dynamic_viscosity_pa_s = num(&v)?,
             other => {
+                if let Some((_, new)) = RENAMED.iter().find(|(old, _)| *old == other) {
+                    return Err(config_error(format!(
+                        "BEM option {other:?} is now called {new:?}"
+                    )));
+                }
                 return Err(config_error(format!(
                     "unknown BEM option {other:?}; known options: {}",
                     OPTION_NAMES.join(", ")
@@ -85,9 +97,9 @@ pub(super) fn options_dict<'py>(py: Python<'py>, o: &BemOptions) -> PyResult<Bou
     d.set_item("tilt_deg", o.tilt_rad.to_degrees())?;
     d.set_item("yaw_deg", o.yaw_rad.to_degrees())?;
     d.set_item("shear_exp", o.shear_exp)?;
-    d.set_item("hub_height", o.hub_height_m)?;
+    d.set_item("hub_height_m", o.hub_height_m)?;
     d.set_item("n_sectors", o.n_sectors)?;
-    d.set_item("air_density", o.air_density_kg_m3)?;
-    d.set_item("dynamic_viscosity", o.dynamic_viscosity_pa_s)?;
+    d.set_item("air_density_kg_m3", o.air_density_kg_m3)?;
+    d.set_item("dynamic_viscosity_pa_s", o.dynamic_viscosity_pa_s)?;
     Ok(d)
 }

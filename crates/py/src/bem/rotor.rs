@@ -210,16 +210,16 @@ impl Rotor {
     }
 
     /// Solves one operating point: wind speed (m/s), rotor speed (rad/s), pitch (deg).
-    #[pyo3(signature = (wind_speed, rotor_speed, pitch_deg = 0.0))]
+    #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0))]
     fn evaluate(
         &self,
-        wind_speed: f64,
-        rotor_speed: f64,
+        wind_speed_m_s: f64,
+        rotor_speed_rad_s: f64,
         pitch_deg: f64,
     ) -> PyResult<OperatingPoint> {
         let op = core_bem::OperatingPoint {
-            wind_speed_m_s: wind_speed,
-            rotor_speed_rad_s: rotor_speed,
+            wind_speed_m_s,
+            rotor_speed_rad_s,
             pitch_rad: pitch_deg.to_radians(),
         };
         let (totals, nodes) = core(self.inner.evaluate(&op))?;
@@ -232,23 +232,23 @@ impl Rotor {
     }
 
     /// Solves many operating points in parallel; returns a dict of 1-D arrays
-    /// (power, thrust, torque, cp, ct, cq, flap_moment, edge_moment).
+    /// (aero_power_w, thrust_n, torque_nm, cp, ct, cq, flap_moment_nm, edge_moment_nm).
     fn evaluate_many<'py>(
         &self,
         py: Python<'py>,
-        wind_speed: PyReadonlyArray1<'py, f64>,
-        rotor_speed: PyReadonlyArray1<'py, f64>,
+        wind_speed_m_s: PyReadonlyArray1<'py, f64>,
+        rotor_speed_rad_s: PyReadonlyArray1<'py, f64>,
         pitch_deg: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (u, w, p) = (
-            slice("wind_speed", &wind_speed)?,
-            slice("rotor_speed", &rotor_speed)?,
+            slice("wind_speed_m_s", &wind_speed_m_s)?,
+            slice("rotor_speed_rad_s", &rotor_speed_rad_s)?,
             slice("pitch_deg", &pitch_deg)?,
         );
         let n = u.len();
         for (what, len) in [
-            ("rotor_speed length vs wind_speed", w.len()),
-            ("pitch_deg length vs wind_speed", p.len()),
+            ("rotor_speed_rad_s length vs wind_speed_m_s", w.len()),
+            ("pitch_deg length vs wind_speed_m_s", p.len()),
         ] {
             if len != n {
                 return core(Err(BemError::ShapeMismatch {
@@ -271,29 +271,29 @@ impl Rotor {
         let col = |f: fn(&RotorTotals) -> f64| {
             totals.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
         };
-        d.set_item("power", col(|t| t.power_w))?;
-        d.set_item("thrust", col(|t| t.thrust_n))?;
-        d.set_item("torque", col(|t| t.torque_nm))?;
+        d.set_item("aero_power_w", col(|t| t.power_w))?;
+        d.set_item("thrust_n", col(|t| t.thrust_n))?;
+        d.set_item("torque_nm", col(|t| t.torque_nm))?;
         d.set_item("cp", col(|t| t.cp))?;
         d.set_item("ct", col(|t| t.ct))?;
         d.set_item("cq", col(|t| t.cq))?;
-        d.set_item("flap_moment", col(|t| t.flap_moment_nm))?;
-        d.set_item("edge_moment", col(|t| t.edge_moment_nm))?;
+        d.set_item("flap_moment_nm", col(|t| t.flap_moment_nm))?;
+        d.set_item("edge_moment_nm", col(|t| t.edge_moment_nm))?;
         Ok(d)
     }
 
     /// One blade at `azimuth_deg` (0 = pointing up), with its force in the hub frame.
-    #[pyo3(signature = (wind_speed, rotor_speed, pitch_deg = 0.0, azimuth_deg = 0.0))]
+    #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0, azimuth_deg = 0.0))]
     fn blade_loads(
         &self,
-        wind_speed: f64,
-        rotor_speed: f64,
+        wind_speed_m_s: f64,
+        rotor_speed_rad_s: f64,
         pitch_deg: f64,
         azimuth_deg: f64,
     ) -> PyResult<BladeLoads> {
         let op = core_bem::OperatingPoint {
-            wind_speed_m_s: wind_speed,
-            rotor_speed_rad_s: rotor_speed,
+            wind_speed_m_s,
+            rotor_speed_rad_s,
             pitch_rad: pitch_deg.to_radians(),
         };
         let inner = core(self.inner.blade_loads(&op, azimuth_deg.to_radians()))?;
@@ -303,14 +303,14 @@ impl Rotor {
         })
     }
 
-    /// Cp/Ct/Cq over a (tsr, pitch_deg) grid at `wind_speed`, computed in parallel.
-    #[pyo3(signature = (tsr, pitch_deg, *, wind_speed = 10.5))]
+    /// Cp/Ct/Cq over a (tsr, pitch_deg) grid at `wind_speed_m_s`, computed in parallel.
+    #[pyo3(signature = (tsr, pitch_deg, *, wind_speed_m_s = 10.5))]
     fn surface(
         &self,
         py: Python<'_>,
         tsr: PyReadonlyArray1<'_, f64>,
         pitch_deg: PyReadonlyArray1<'_, f64>,
-        wind_speed: f64,
+        wind_speed_m_s: f64,
     ) -> PyResult<CpSurface> {
         let tsr = slice("tsr", &tsr)?.to_vec();
         let pitch: Vec<f64> = slice("pitch_deg", &pitch_deg)?
@@ -319,7 +319,7 @@ impl Rotor {
             .collect();
         let rotor = Arc::clone(&self.inner);
         let inner = run(py, move || {
-            core_bem::CpSurface::compute(&rotor, &tsr, &pitch, wind_speed)
+            core_bem::CpSurface::compute(&rotor, &tsr, &pitch, wind_speed_m_s)
         })?;
         Ok(CpSurface { inner })
     }

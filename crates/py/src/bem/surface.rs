@@ -62,14 +62,14 @@ impl CpSurface {
 impl CpSurface {
     /// A surface from tables of shape `(len(tsr), len(pitch_deg))`.
     #[new]
-    #[pyo3(signature = (tsr, pitch_deg, cp, ct, cq, *, wind_speed = 10.5))]
+    #[pyo3(signature = (tsr, pitch_deg, cp, ct, cq, *, wind_speed_m_s = 10.5))]
     fn new(
         tsr: PyReadonlyArray1<'_, f64>,
         pitch_deg: PyReadonlyArray1<'_, f64>,
         cp: numpy::PyReadonlyArray2<'_, f64>,
         ct: numpy::PyReadonlyArray2<'_, f64>,
         cq: numpy::PyReadonlyArray2<'_, f64>,
-        wind_speed: f64,
+        wind_speed_m_s: f64,
     ) -> PyResult<Self> {
         let flat = |a: &numpy::PyReadonlyArray2<'_, f64>| -> Vec<f64> {
             a.as_array().iter().copied().collect()
@@ -94,7 +94,7 @@ impl CpSurface {
                 .iter()
                 .map(|d| d.to_radians())
                 .collect(),
-            wind_speed,
+            wind_speed_m_s,
             flat(&cp),
             flat(&ct),
             flat(&cq),
@@ -132,7 +132,7 @@ impl CpSurface {
             .into_pyarray(py)
     }
     #[getter]
-    fn wind_speed(&self) -> f64 {
+    fn wind_speed_m_s(&self) -> f64 {
         self.inner.wind_speed_m_s()
     }
     #[getter]

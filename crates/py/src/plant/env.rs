@@ -99,10 +99,10 @@ impl EnvSpec {
     /// (`reference_loads`, computed once per process on the spec's own winds when not given).
     /// Every case trips at `trip_speed` (default 1.2 x rated) and penalises speed above rated.
     #[new]
-    #[pyo3(signature = (*, case = "A", aero = "surface", integrator = "euler", dt = 0.025, episode_steps = 4000,
-        noise_sigma = 0.1, wind = None, wind_mean = 10.5, turbulence_class = "B", hub_height = 90.0,
-        wind_record = Some(600.0), channels = Vec::new(), weight_tsr = 1.0, weight_power = 1.0, weight_loads = 1.0,
-        loads = "thrust", reference_loads = None, trip = true, trip_speed = None, weight_overspeed = 1.0,
+    #[pyo3(signature = (*, case = "A", aero = "surface", integrator = "euler", dt_s = 0.025, episode_steps = 4000,
+        noise_sigma_m_s = 0.1, wind = None, wind_mean_m_s = 10.5, turbulence_class = "B", hub_height_m = 90.0,
+        wind_record_s = Some(600.0), channels = Vec::new(), weight_tsr = 1.0, weight_power = 1.0, weight_loads = 1.0,
+        loads = "thrust", reference_loads = None, trip = true, trip_speed_rad_s = None, weight_overspeed = 1.0,
         trip_penalty = 2.0, initial = "trim", action = "rate", residual_pitch_deg = 2.0,
         residual_torque_nm = 4000.0, action_repeat = 1, terminate_on_overpower = false, params = None))]
     fn new(
@@ -110,14 +110,14 @@ impl EnvSpec {
         case: &str,
         aero: &str,
         integrator: &str,
-        dt: f64,
+        dt_s: f64,
         episode_steps: usize,
-        noise_sigma: f64,
+        noise_sigma_m_s: f64,
         wind: Option<PyRef<'_, WindSeries>>,
-        wind_mean: f64,
+        wind_mean_m_s: f64,
         turbulence_class: &str,
-        hub_height: f64,
-        wind_record: Option<f64>,
+        hub_height_m: f64,
+        wind_record_s: Option<f64>,
         channels: Vec<String>,
         weight_tsr: f64,
         weight_power: f64,
@@ -125,7 +125,7 @@ impl EnvSpec {
         loads: &str,
         reference_loads: Option<HashMap<String, f64>>,
         trip: bool,
-        trip_speed: Option<f64>,
+        trip_speed_rad_s: Option<f64>,
         weight_overspeed: f64,
         trip_penalty: f64,
         initial: &str,
@@ -159,21 +159,21 @@ impl EnvSpec {
         }
         let ch = Channels::from_names(&channels).map_err(config_error)?;
         let mut params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
-        if let Some(v) = trip_speed {
+        if let Some(v) = trip_speed_rad_s {
             params.max_rotor_speed_rad_s = v;
         }
         let wind = match wind {
             Some(w) => WindSource::Series(Arc::clone(&w.inner)),
             None => EnvConfig::kaimal_wind(
-                wind_mean,
+                wind_mean_m_s,
                 parse(turbulence_class)?,
-                hub_height,
-                wind_record,
+                hub_height_m,
+                wind_record_s,
                 episode_steps,
-                dt,
+                dt_s,
             ),
         };
-        let mut plant = core(PlantConfig::new(params, aero_model, dt))?;
+        let mut plant = core(PlantConfig::new(params, aero_model, dt_s))?;
         plant.integrator = integrator_kind;
         plant.terminate_on_overpower = terminate_on_overpower;
         let mut cfg = core(EnvConfig::seed_setup(
@@ -183,7 +183,7 @@ impl EnvSpec {
             base.tsr_opt,
             base.cp_max,
         ))?;
-        cfg.noise_sigma_m_s = noise_sigma;
+        cfg.noise_sigma_m_s = noise_sigma_m_s;
         cfg.episode_steps = episode_steps;
         cfg.channels = ch;
         cfg.speed = SpeedConstraint {
@@ -276,12 +276,12 @@ impl EnvSpec {
     }
     /// Rated rotor speed, rad/s.
     #[getter]
-    fn rated_rotor_speed(&self) -> f64 {
+    fn rated_rotor_speed_rad_s(&self) -> f64 {
         self.inner.plant.params.rated_rotor_speed_rad_s
     }
     /// Over-speed trip level, rad/s.
     #[getter]
-    fn trip_rotor_speed(&self) -> f64 {
+    fn trip_rotor_speed_rad_s(&self) -> f64 {
         self.inner.plant.params.max_rotor_speed_rad_s
     }
     /// Whether an over-speed ends the episode.
@@ -291,7 +291,7 @@ impl EnvSpec {
     }
     /// Rated electrical power, W.
     #[getter]
-    fn rated_power(&self) -> f64 {
+    fn rated_power_w(&self) -> f64 {
         self.inner.plant.params.rated_power_w
     }
     /// The optimal-torque gain `K = rho pi R^5 Cp_max / (2 lambda*^3 N^3)` on the generator side,
@@ -309,7 +309,7 @@ impl EnvSpec {
         self.inner.episode_steps
     }
     #[getter]
-    fn dt(&self) -> f64 {
+    fn dt_s(&self) -> f64 {
         self.inner.plant.dt_s
     }
     #[getter]
@@ -346,17 +346,17 @@ impl EnvSpec {
     }
     /// Rotor radius, m.
     #[getter]
-    fn radius(&self) -> f64 {
+    fn radius_m(&self) -> f64 {
         self.inner.plant.aero.radius_m()
     }
     /// Air density, kg/m^3.
     #[getter]
-    fn air_density(&self) -> f64 {
+    fn air_density_kg_m3(&self) -> f64 {
         self.inner.plant.params.air_density_kg_m3
     }
     /// Drivetrain inertia on the low-speed shaft, kg m^2.
     #[getter]
-    fn total_inertia(&self) -> f64 {
+    fn total_inertia_kg_m2(&self) -> f64 {
         self.inner.plant.params.total_inertia_kg_m2()
     }
     /// Generator efficiency.
@@ -366,7 +366,7 @@ impl EnvSpec {
     }
     /// Maximum generator torque, N m (the torque channel's upper bound).
     #[getter]
-    fn max_torque(&self) -> f64 {
+    fn max_torque_nm(&self) -> f64 {
         self.inner.plant.params.max_generator_torque_nm
     }
     /// The linear law's default scales at this spec's mean wind, as keyword arguments of

@@ -11,14 +11,14 @@ use crate::errors::shape_error;
 /// function; the sections pair poles and zeros in another order):
 /// `[b0, b1, b2, 1, a1, a2]`.
 #[pyfunction]
-#[pyo3(signature = (order = 5, cutoff = 0.25, fs = 40.0))]
+#[pyo3(signature = (order = 5, cutoff_hz = 0.25, fs_hz = 40.0))]
 pub fn butter_lowpass(
     py: Python<'_>,
     order: usize,
-    cutoff: f64,
-    fs: f64,
+    cutoff_hz: f64,
+    fs_hz: f64,
 ) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    let sos = core(Sos::butter_lowpass(order, cutoff, fs))?;
+    let sos = core(Sos::butter_lowpass(order, cutoff_hz, fs_hz))?;
     let flat: Vec<f64> = sos
         .sections()
         .iter()
@@ -30,16 +30,16 @@ pub fn butter_lowpass(
 /// Filters `x` causally with the Butterworth low-pass; `steady=True` starts from the steady
 /// state of the first sample (SciPy's `sosfilt_zi * x[0]`), else from zero.
 #[pyfunction]
-#[pyo3(signature = (x, *, order = 5, cutoff = 0.25, fs = 40.0, steady = false))]
+#[pyo3(signature = (x, *, order = 5, cutoff_hz = 0.25, fs_hz = 40.0, steady = false))]
 pub fn lowpass<'py>(
     py: Python<'py>,
     x: PyReadonlyArray1<'py, f64>,
     order: usize,
-    cutoff: f64,
-    fs: f64,
+    cutoff_hz: f64,
+    fs_hz: f64,
     steady: bool,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let sos = core(Sos::butter_lowpass(order, cutoff, fs))?;
+    let sos = core(Sos::butter_lowpass(order, cutoff_hz, fs_hz))?;
     let x = x
         .as_slice()
         .map_err(|_| shape_error("x must be a contiguous 1-D float64 array"))?;

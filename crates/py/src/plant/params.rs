@@ -1,11 +1,12 @@
 //! `TurbineParams`: the turbine's parameters (`turbo_plant::params`).
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use turbo_plant::TurbineParams as CoreParams;
 
-use crate::boundary::run;
+use crate::boundary::{core, run};
 
 /// Turbine parameters (drivetrain, generator, actuators, limits), SI units.
 #[pyclass(module = "turbo.plant", frozen)]
@@ -37,24 +38,53 @@ impl TurbineParams {
         self.inner.to_toml()
     }
 
+    /// Every field by name, SI units and radians (the keys `replace` and `load` take).
+    fn as_dict(&self) -> HashMap<String, f64> {
+        self.inner.fields().into_iter().collect()
+    }
+
+    /// A copy with the given fields replaced, e.g. `replace(gearbox_ratio=97.0)`; validated.
+    #[pyo3(signature = (**fields))]
+    fn replace(&self, fields: Option<HashMap<String, f64>>) -> PyResult<Self> {
+        let updates: Vec<(String, f64)> = fields.unwrap_or_default().into_iter().collect();
+        Ok(Self {
+            inner: core(self.inner.with_fields(&updates))?,
+        })
+    }
+
     /// Inertia referred to the low-speed shaft, `J_rotor + N^2 J_gen`, kg m^2.
     #[getter]
-    fn total_inertia(&self) -> f64 {
+    fn total_inertia_kg_m2(&self) -> f64 {
         self.inner.total_inertia_kg_m2()
     }
 
+    /// Gearbox ratio N (generator speed over rotor speed).
     #[getter]
     fn gearbox_ratio(&self) -> f64 {
         self.inner.gearbox_ratio
     }
 
+    /// Generator efficiency: electrical power over mechanical power at the generator.
     #[getter]
     fn generator_efficiency(&self) -> f64 {
         self.inner.generator_efficiency
     }
 
+    /// Rated electrical power, W.
     #[getter]
-    fn rated_power(&self) -> f64 {
+    fn rated_power_w(&self) -> f64 {
         self.inner.rated_power_w
+    }
+
+    /// Rated rotor speed, rad/s.
+    #[getter]
+    fn rated_rotor_speed_rad_s(&self) -> f64 {
+        self.inner.rated_rotor_speed_rad_s
+    }
+
+    /// Over-speed trip level, rad/s.
+    #[getter]
+    fn max_rotor_speed_rad_s(&self) -> f64 {
+        self.inner.max_rotor_speed_rad_s
     }
 }

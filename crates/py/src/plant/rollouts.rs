@@ -22,7 +22,7 @@ fn summary_row<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("controller", controller)?;
-    d.set_item("seed", s.seed)?;
+    d.set_item("eval_seed", s.seed)?;
     d.set_item("episode", s.episode)?;
     set_summary(&d, s, bem)?;
     Ok(d)

@@ -23,23 +23,23 @@ impl WindSeries {
     /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`; with
     /// `match_sigma=True` the record's standard deviation is IEC's sigma1 exactly.
     #[staticmethod]
-    #[pyo3(signature = (*, mean = 10.5, turbulence_class = "B", hub_height = 90.0, duration = 100.0, dt = 0.025, seed = 0, match_sigma = false))]
+    #[pyo3(signature = (*, mean_m_s = 10.5, turbulence_class = "B", hub_height_m = 90.0, duration_s = 100.0, dt_s = 0.025, seed = 0, match_sigma = false))]
     fn kaimal(
         py: Python<'_>,
-        mean: f64,
+        mean_m_s: f64,
         turbulence_class: &str,
-        hub_height: f64,
-        duration: f64,
-        dt: f64,
+        hub_height_m: f64,
+        duration_s: f64,
+        dt_s: f64,
         seed: u64,
         match_sigma: bool,
     ) -> PyResult<Self> {
         let k = Kaimal {
-            mean_m_s: mean,
+            mean_m_s,
             class: parse(turbulence_class)?,
-            hub_height_m: hub_height,
-            duration_s: duration,
-            dt_s: dt,
+            hub_height_m,
+            duration_s,
+            dt_s,
             match_sigma,
         };
         Ok(Self {
@@ -48,25 +48,25 @@ impl WindSeries {
     }
 
     #[staticmethod]
-    fn steady(speed: f64) -> PyResult<Self> {
+    fn steady(speed_m_s: f64) -> PyResult<Self> {
         Ok(Self {
-            inner: Arc::new(core(CoreWind::steady(speed))?),
+            inner: Arc::new(core(CoreWind::steady(speed_m_s))?),
         })
     }
 
-    /// `before` until `at`, then `after`.
+    /// `before_m_s` until `at_s`, then `after_m_s`.
     #[staticmethod]
-    fn step(before: f64, after: f64, at: f64) -> PyResult<Self> {
+    fn step(before_m_s: f64, after_m_s: f64, at_s: f64) -> PyResult<Self> {
         Ok(Self {
-            inner: Arc::new(core(CoreWind::step(before, after, at))?),
+            inner: Arc::new(core(CoreWind::step(before_m_s, after_m_s, at_s))?),
         })
     }
 
-    /// `start_speed` until `start`, linear to `end_speed` at `end`.
+    /// `start_m_s` until `start_s`, linear to `end_m_s` at `end_s`.
     #[staticmethod]
-    fn ramp(start_speed: f64, end_speed: f64, start: f64, end: f64) -> PyResult<Self> {
+    fn ramp(start_m_s: f64, end_m_s: f64, start_s: f64, end_s: f64) -> PyResult<Self> {
         Ok(Self {
-            inner: Arc::new(core(CoreWind::ramp(start_speed, end_speed, start, end))?),
+            inner: Arc::new(core(CoreWind::ramp(start_m_s, end_m_s, start_s, end_s))?),
         })
     }
 
@@ -102,12 +102,12 @@ impl WindSeries {
         })
     }
 
-    /// A TurbSim `.bts` full field reduced to the hub point, or (with `disc_radius`) the mean
+    /// A TurbSim `.bts` full field reduced to the hub point, or (with `disc_radius_m`) the mean
     /// over the rotor disc.
     #[staticmethod]
-    #[pyo3(signature = (path, *, disc_radius = None))]
-    fn from_turbsim(py: Python<'_>, path: PathBuf, disc_radius: Option<f64>) -> PyResult<Self> {
-        let red = disc_radius.map_or(FieldReduction::HubPoint, |radius_m| {
+    #[pyo3(signature = (path, *, disc_radius_m = None))]
+    fn from_turbsim(py: Python<'_>, path: PathBuf, disc_radius_m: Option<f64>) -> PyResult<Self> {
+        let red = disc_radius_m.map_or(FieldReduction::HubPoint, |radius_m| {
             FieldReduction::DiscAverage { radius_m }
         });
         Ok(Self {
@@ -125,8 +125,8 @@ impl WindSeries {
         self.inner.speeds().to_vec().into_pyarray(py)
     }
 
-    /// Speed at time `t` (linear between samples, held outside).
-    fn at(&self, t: f64) -> f64 {
-        self.inner.at(t)
+    /// Speed at time `t_s` (linear between samples, held outside).
+    fn at(&self, t_s: f64) -> f64 {
+        self.inner.at(t_s)
     }
 }
