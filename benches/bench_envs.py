@@ -136,7 +136,9 @@ def check_same_model() -> list[str]:
     peer = NumpyBatchEnv(8, 0, episode_steps=EPISODE)
     pv = peer._wind[:-1].var(axis=0)
     records = [
-        WindSeries.kaimal(mean_m_s=10.5, turbulence_class="B", duration_s=EPISODE * DT, dt_s=DT, seed=s).speed[:-1]
+        WindSeries.kaimal(
+            mean_m_s=10.5, turbulence_class="B", duration_s=EPISODE * DT, dt_s=DT, seed=s
+        ).speed[:-1]
         for s in range(4)
     ]
     tv = np.array([u.var() for u in records])

@@ -530,11 +530,7 @@ def test_tables_from_a_native_rollout() -> None:
         s, logs = rollout(spec, name, [0, 1], log=True)
         assert logs is not None
         dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt_s) for log in logs]
-        frames.append(
-            s.with_columns(
-                pl.Series("flap_del_nm", dels), train_seed=pl.col("eval_seed")
-            )
-        )
+        frames.append(s.with_columns(pl.Series("flap_del_nm", dels), train_seed=pl.col("eval_seed")))
     df = pl.concat(frames)
     for t in (table_a(df, lambda_star=spec.optimum[0]), table_b(df), extras_table(df)):
         assert t["controller"].to_list()[0] == "pi" or "delta_convention" not in t.columns

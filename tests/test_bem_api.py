@@ -52,7 +52,11 @@ def test_evaluate_many_equals_evaluate(rotor: Rotor) -> None:
     many = rotor.evaluate_many(u, w, p)
     for i in range(3):
         op = rotor.evaluate(u[i], w[i], p[i])
-        assert many["aero_power_w"][i] == op.aero_power_w and many["thrust_n"][i] == op.thrust_n and many["cq"][i] == op.cq
+        assert (
+            many["aero_power_w"][i] == op.aero_power_w
+            and many["thrust_n"][i] == op.thrust_n
+            and many["cq"][i] == op.cq
+        )
 
 
 def test_surface_equals_pointwise_evaluation(rotor: Rotor) -> None:

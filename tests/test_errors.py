@@ -11,16 +11,28 @@ from turbo.bem import Airfoil, CpSurface, Rotor
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
-        (dict(wind_speed_m_s=0.0, rotor_speed_rad_s=1.0), errors.OutOfRangeError, "wind_speed_m_s = 0 is out of range"),
+        (
+            dict(wind_speed_m_s=0.0, rotor_speed_rad_s=1.0),
+            errors.OutOfRangeError,
+            "wind_speed_m_s = 0 is out of range",
+        ),
         (dict(wind_speed_m_s=-3.0, rotor_speed_rad_s=1.0), errors.OutOfRangeError, "wind_speed"),
-        (dict(wind_speed_m_s=float("nan"), rotor_speed_rad_s=1.0), errors.NonFiniteError, "wind_speed_m_s must be finite"),
+        (
+            dict(wind_speed_m_s=float("nan"), rotor_speed_rad_s=1.0),
+            errors.NonFiniteError,
+            "wind_speed_m_s must be finite",
+        ),
         (
             dict(wind_speed_m_s=10.0, rotor_speed_rad_s=float("inf")),
             errors.NonFiniteError,
             "rotor_speed_rad_s must be finite",
         ),
         (dict(wind_speed_m_s=10.0, rotor_speed_rad_s=-1.0), errors.OutOfRangeError, "rotor_speed"),
-        (dict(wind_speed_m_s=10.0, rotor_speed_rad_s=1.0, pitch_deg=float("nan")), errors.NonFiniteError, "pitch"),
+        (
+            dict(wind_speed_m_s=10.0, rotor_speed_rad_s=1.0, pitch_deg=float("nan")),
+            errors.NonFiniteError,
+            "pitch",
+        ),
     ],
 )
 def test_bad_operating_points(

@@ -25,7 +25,16 @@ pitch = st.floats(-30.0, 95.0)
 @given(name=st.sampled_from(sorted(ROTORS)), u=wind, w=rotor_speed, p=pitch)
 def test_finite_and_below_betz(name: str, u: float, w: float, p: float) -> None:
     op = ROTORS[name].evaluate(u, w, p)
-    for v in (op.aero_power_w, op.thrust_n, op.torque_nm, op.cp, op.ct, op.cq, op.flap_moment_nm, op.edge_moment_nm):
+    for v in (
+        op.aero_power_w,
+        op.thrust_n,
+        op.torque_nm,
+        op.cp,
+        op.ct,
+        op.cq,
+        op.flap_moment_nm,
+        op.edge_moment_nm,
+    ):
         assert math.isfinite(v)
     assert op.cp < BETZ
     nodes = op.nodes

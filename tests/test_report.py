@@ -480,7 +480,9 @@ def test_episode_mean_nodes_averages_the_bem_over_logged_steps(rotor: object) ->
     nodes = episode_mean_nodes(rotor, log, every=20)  # steps 0, 20 at 9 m/s; 40 at 11 m/s
     a, b = rotor.evaluate(9.0, 1.1, 2.0).nodes, rotor.evaluate(11.0, 1.1, 2.0).nodes
     assert nodes["samples"][0] == 3
-    assert nodes["np_n_m"].to_numpy() == pytest.approx((2 * a["np_n_m"].to_numpy() + b["np_n_m"].to_numpy()) / 3)
+    assert nodes["np_n_m"].to_numpy() == pytest.approx(
+        (2 * a["np_n_m"].to_numpy() + b["np_n_m"].to_numpy()) / 3
+    )
     assert nodes["r_m"].to_list() == a["r_m"].to_list()
 
 

@@ -33,7 +33,6 @@ import numpy.typing as npt
 import polars as pl
 
 from turbo._core import BatchEnv as _NativeBatchEnv
-from turbo.errors import ConfigError
 from turbo._core import (
     EnvSpec,
     TurbineParams,
@@ -43,6 +42,7 @@ from turbo._core import (
     rollout,
     summarise_episode,
 )
+from turbo.errors import ConfigError
 
 __all__ = [
     "BatchEnv",
@@ -76,6 +76,7 @@ def spec_from_keywords(**kwargs: Any) -> EnvSpec:
         hints = ", ".join(f"{k} -> {RENAMED_KEYWORDS[k]}" for k in old)
         raise ConfigError(f"EnvSpec keywords were renamed with their units: {hints}")
     return EnvSpec(**kwargs)
+
 
 #: The columns that name an episode in a step log, where present (`summarise`'s default keys).
 _KEYS = ("controller", "train_seed", "eval_seed")

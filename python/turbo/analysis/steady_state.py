@@ -14,7 +14,6 @@ power), from BEM solves of a `turbo.bem.Rotor` or lookups in a `turbo.bem.CpSurf
 
 from __future__ import annotations
 
-
 import numpy as np
 import numpy.typing as npt
 import polars as pl

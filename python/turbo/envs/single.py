@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from turbo.envs.spaces import action_space, observation_space
-from turbo.plant import BatchEnv, EnvSpec, spec_from_keywords
+from turbo.plant import BatchEnv, spec_from_keywords
 
 
 class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):

@@ -11,7 +11,7 @@ from gymnasium.vector.utils import batch_space
 
 from turbo.envs.spaces import action_space, observation_space
 from turbo.errors import ShapeError
-from turbo.plant import BatchEnv, EnvSpec, spec_from_keywords
+from turbo.plant import BatchEnv, spec_from_keywords
 
 
 class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[Any]]):

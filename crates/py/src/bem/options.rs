@@ -80,7 +80,7 @@ pub(super) fn apply_options(
                 return Err(config_error(format!(
                     "unknown BEM option {other:?}; known options: {}",
                     OPTION_NAMES.join(", ")
-                )))
+                )));
             }
         }
     }
