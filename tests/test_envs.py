@@ -68,3 +68,23 @@ def test_bad_actions() -> None:
         vec.step(np.zeros((3, 2), dtype=np.float32))
     obs, rew, *_, info = vec.step(np.array([[np.nan, 0.0], [0.0, 0.0]], dtype=np.float32))
     assert info["invalid_action"][0] == 1.0 and np.all(np.isfinite(obs))
+
+
+def test_reset_info_names_the_episode_and_its_start() -> None:
+    from turbo.plant import EnvSpec, rollout
+
+    env = gym.make(ENV_ID, episode_steps=400)
+    _, first = env.reset(seed=3)
+    obs, second = env.reset()
+    assert (first["env_seed"], first["episode"], second["env_seed"], second["episode"]) == (3, 0, 3, 1)
+    assert second["initial_rotor_speed_rad_s"] == pytest.approx(float(obs[1]), rel=1e-6)  # float32 obs
+    # The episode's wind statistics are its summary's, bit for bit.
+    summary, logs = rollout(EnvSpec(episode_steps=400), "pi", [3], episodes=[1], log=True)
+    assert logs is not None
+    assert second["wind_mean_m_s"] == summary["mean_wind_m_s"][0]
+    assert second["wind_ti"] == summary["wind_ti"][0] and 0.0 < second["wind_ti"] < 0.3
+    assert logs[0]["initial_rotor_speed"][0] == second["initial_rotor_speed_rad_s"]
+    vec = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", episode_steps=400)
+    _, infos = vec.reset(seed=2)
+    assert infos["env_seed"].tolist() == [2, 3, 4] and infos["episode"].tolist() == [0, 0, 0]
+    assert infos["wind_mean_m_s"][1] == first["wind_mean_m_s"]

@@ -130,6 +130,12 @@ class BatchEnv:
         """Observations ``(num_envs, obs_dim)``: filtered wind (m/s), rotor speed (rad/s), ..."""
         return self._env.reset(seed)
 
+    def episode_info(self) -> dict[str, npt.NDArray[Any]]:
+        """Each sub-env's current episode: ``env_seed``, ``episode``, ``wind_mean_m_s``,
+        ``wind_ti`` and its initial state (``initial_rotor_speed_rad_s``, ``initial_pitch_rad``,
+        ``initial_torque_nm``), arrays ``(num_envs,)``."""
+        return self._env.episode_info()
+
     def step(
         self, actions: npt.ArrayLike
     ) -> tuple[

@@ -23,6 +23,7 @@ use crate::env::{
 use crate::error::{PlantError, Result};
 use crate::plant::{wrap_azimuth, Integrator, PlantState, StepInfo};
 use crate::reward::{RewardContext, RewardInput};
+use crate::summary::{wind_mean_and_ti, EpisodeStart};
 
 /// Lanes per block.
 pub const LANES: usize = 64;
@@ -35,6 +36,18 @@ pub enum InfoLayout {
     EnvMajor,
     /// `INFO_CHANNELS.len() * n`: one contiguous row per channel.
     ChannelMajor,
+}
+
+/// Where a sub-env's episode comes from and how it starts (what `reset` reports).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeInfo {
+    /// The seed of the sub-env's sequence, and the episode's place in it (0: the first).
+    pub env_seed: u64,
+    pub episode: u64,
+    /// Mean and turbulence intensity of the episode's true wind, over its steps.
+    pub wind_mean_m_s: f64,
+    pub wind_ti: f64,
+    pub start: EpisodeStart,
 }
 
 /// Outputs of one batch step, preallocated by the caller.
@@ -105,6 +118,11 @@ struct Block {
     last_thrust_n: Vec<f64>,
     noise: Vec<ChaCha8Rng>,
     seeds: Vec<ChaCha8Rng>,
+    /// The seed each lane's sequence was last seeded with, and its episode in that sequence.
+    env_seed: Vec<u64>,
+    episode: Vec<u64>,
+    /// Each lane's state at its episode's start.
+    start: Vec<EpisodeStart>,
     /// Each lane's PI, for [`ActionForm::PiResidual`](crate::env::ActionForm::PiResidual).
     pi: Vec<SeedPi>,
     /// Reward summed over the plant steps of the current env step.
@@ -137,6 +155,9 @@ impl Block {
             last_thrust_n: vec![f64::NAN; len],
             noise: vec![ChaCha8Rng::seed_from_u64(0); len],
             seeds: vec![ChaCha8Rng::seed_from_u64(0); len],
+            env_seed: vec![0; len],
+            episode: vec![0; len],
+            start: vec![EpisodeStart::default(); len],
             pi: vec![SeedPi::for_config(cfg); len],
             reward_sum: z.clone(),
             step_index: vec![0; len],
@@ -152,6 +173,10 @@ impl Block {
     fn reset_lane(&mut self, cfg: &EnvConfig, i: usize, seed: Option<u64>) -> Result<()> {
         if let Some(s) = seed {
             self.seeds[i] = ChaCha8Rng::seed_from_u64(s);
+            self.env_seed[i] = s;
+            self.episode[i] = 0;
+        } else {
+            self.episode[i] += 1;
         }
         let ns = cfg.filter.sections().len();
         let start = episode_start(
@@ -167,6 +192,11 @@ impl Block {
         self.rotor_speed_rad_s[i] = start.state.rotor_speed_rad_s;
         self.pitch_rad[i] = start.state.pitch_rad;
         self.torque_nm[i] = start.state.generator_torque_nm;
+        self.start[i] = EpisodeStart {
+            rotor_speed_rad_s: start.state.rotor_speed_rad_s,
+            pitch_rad: start.state.pitch_rad,
+            torque_nm: start.state.generator_torque_nm,
+        };
         self.azimuth_rad[i] = 0.0;
         self.aero_energy_j[i] = 0.0;
         self.generator_energy_j[i] = 0.0;
@@ -433,6 +463,22 @@ impl BatchEnv {
         let b = self.blocks.get(i / LANES)?;
         let l = i % LANES;
         (l < b.len).then(|| b.wind.iter().skip(l).step_by(b.len).copied().collect())
+    }
+
+    /// Where sub-env `i`'s current episode comes from and how it starts.
+    pub fn episode_info(&self, i: usize) -> Option<EpisodeInfo> {
+        let b = self.blocks.get(i / LANES)?;
+        let l = i % LANES;
+        let wind = self.episode_wind(i)?;
+        // The wind at each step's end, as the episode's summary takes it.
+        let (wind_mean_m_s, wind_ti) = wind_mean_and_ti(wind.get(1..).unwrap_or_default());
+        Some(EpisodeInfo {
+            env_seed: b.env_seed[l],
+            episode: b.episode[l],
+            wind_mean_m_s,
+            wind_ti,
+            start: b.start[l],
+        })
     }
 
     fn reset_all(&mut self, seed: Option<u64>, obs: Option<&mut [f64]>) -> Result<()> {

@@ -197,6 +197,19 @@ impl StepRecord {
     }
 }
 
+/// Turbulence intensity `sigma / mean` from the mean wind and the mean of its square.
+fn turbulence_intensity(mean_m_s: f64, mean_sq: f64) -> f64 {
+    (mean_sq - mean_m_s.powi(2)).max(0.0).sqrt() / mean_m_s
+}
+
+/// The mean (m/s) and turbulence intensity of wind samples, as the summary computes them.
+pub fn wind_mean_and_ti(wind_m_s: &[f64]) -> (f64, f64) {
+    let n = wind_m_s.len() as f64;
+    let mean = wind_m_s.iter().sum::<f64>() / n;
+    let mean_sq = wind_m_s.iter().map(|u| u * u).sum::<f64>() / n;
+    (mean, turbulence_intensity(mean, mean_sq))
+}
+
 /// The plant's state at an episode's start, as far as the summary needs it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EpisodeStart {
@@ -342,7 +355,7 @@ impl<'a> Summariser<'a> {
         s.mean_abs_rotor_moment_nm.iter_mut().for_each(|v| *v /= n);
         s.mean_abs_blade_force_n.iter_mut().for_each(|v| *v /= n);
         s.mean_wind_m_s = sums.wind / n;
-        s.wind_ti = (sums.wind_sq / n - s.mean_wind_m_s.powi(2)).max(0.0).sqrt() / s.mean_wind_m_s;
+        s.wind_ti = turbulence_intensity(s.mean_wind_m_s, sums.wind_sq / n);
         s.std_flap_moment_nm = (sums.flap_sq / n - s.mean_flap_moment_nm.powi(2))
             .max(0.0)
             .sqrt();

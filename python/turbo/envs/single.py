@@ -22,6 +22,18 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     ``episode_steps`` (4000 of 0.025 s by default) or by termination on enabled limits.
     Reproducibility comes from ``reset(seed=...)``; without one, episodes continue the
     sequence of the last seed (0 before any).
+
+    ``reset()``'s info says where the episode comes from and how it starts: ``env_seed`` and
+    ``episode`` (its place in that seed's sequence, 0 the first), ``wind_mean_m_s`` and
+    ``wind_ti`` of its true wind, and ``initial_rotor_speed_rad_s``, ``initial_pitch_rad`` and
+    ``initial_torque_nm`` (generator torque).
+
+    >>> import gymnasium as gym
+    >>> import turbo.envs
+    >>> env = gym.make("turbo/NREL5MW-v0", episode_steps=100)
+    >>> obs, info = env.reset(seed=3)
+    >>> info["env_seed"], info["episode"], 9.0 < info["wind_mean_m_s"] < 12.0
+    (3, 0, True)
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -46,7 +58,7 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
         super().reset(seed=seed)
         obs = self._env.reset(seed)
-        return obs[0].astype(np.float32), {}
+        return obs[0].astype(np.float32), {k: v[0].item() for k, v in self._env.episode_info().items()}
 
     def step(
         self, action: npt.NDArray[Any]

@@ -18,7 +18,8 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
     """``num_envs`` turbines stepped in parallel in Rust, NEXT_STEP autoreset.
 
     It equals a ``SyncVectorEnv`` of `TurbineEnv` with the same seeds, bit for bit. ``info``
-    maps each plant channel to an array over the sub-envs.
+    maps each plant channel to an array over the sub-envs; ``reset()``'s info maps the keys of
+    `TurbineEnv`'s reset info to arrays over the sub-envs.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -45,7 +46,8 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         if isinstance(seed, list):
             raise ShapeError("TurbineVectorEnv.reset takes one seed (sub-env i gets seed + i), not a list")
         super().reset(seed=seed)
-        return self._env.reset(seed).astype(np.float32), {}
+        obs = self._env.reset(seed).astype(np.float32)
+        return obs, self._env.episode_info()
 
     def step(
         self, actions: npt.NDArray[np.float32]

@@ -7,14 +7,30 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, InfoLayout};
+use pyo3::types::PyDict;
+use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, EpisodeInfo, InfoLayout};
 use turbo_plant::env::INFO_CHANNELS;
 
 use super::EnvSpec;
 use crate::boundary::{matrix, run};
 use crate::errors::{config_error, shape_error};
 
-/// `num_envs` turbines stepped in parallel, with NEXT_STEP autoreset.
+/// `num_envs` turbines of one `EnvSpec` stepped in parallel (in Rust, without the GIL), with
+/// Gymnasium's NEXT_STEP autoreset: the step after an episode ends starts the next one.
+///
+/// Args:
+///     spec: the `EnvSpec` every sub-env runs.
+///     num_envs: how many sub-envs (>= 1).
+///     seed: sub-env `i`'s wind and noise sequence is seeded with `seed + i`.
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.plant import BatchEnv, EnvSpec
+///     >>> env = BatchEnv(EnvSpec(episode_steps=100), num_envs=2, seed=7)
+///     >>> env.reset(seed=7).shape
+///     (2, 2)
+///     >>> env.episode_info()["env_seed"].tolist()
+///     [7, 8]
 #[pyclass(module = "turbo.plant")]
 pub struct BatchEnv {
     inner: CoreBatch,
@@ -23,7 +39,6 @@ pub struct BatchEnv {
 
 #[pymethods]
 impl BatchEnv {
-    /// Sub-env `i` is seeded with `seed + i`.
     #[new]
     #[pyo3(signature = (spec, num_envs, *, seed = 0))]
     fn new(py: Python<'_>, spec: PyRef<'_, EnvSpec>, num_envs: usize, seed: u64) -> PyResult<Self> {
@@ -35,12 +50,14 @@ impl BatchEnv {
         })
     }
 
+    /// The number of sub-envs.
     #[getter]
     fn num_envs(&self) -> usize {
         self.inner.len()
     }
 
-    /// Resets every sub-env; returns observations `(num_envs, obs_dim)`.
+    /// Resets every sub-env; returns observations `(num_envs, obs_dim)`. With `seed`, sub-env
+    /// `i` restarts its sequence from `seed + i`; without, each plays its next episode.
     #[pyo3(signature = (seed = None))]
     fn reset<'py>(
         &mut self,
@@ -52,6 +69,36 @@ impl BatchEnv {
         run(py, || inner.reset(seed, &mut obs))?;
         obs.into_pyarray(py)
             .reshape([self.inner.len(), self.obs_dim])
+    }
+
+    /// Where each sub-env's current episode comes from and how it starts, as a dict of arrays
+    /// `(num_envs,)`: `env_seed` and `episode` (the episode's place in that seed's sequence, 0
+    /// the first), `wind_mean_m_s` and `wind_ti` (mean and turbulence intensity of its true
+    /// wind over its steps), `initial_rotor_speed_rad_s`, `initial_pitch_rad` and
+    /// `initial_torque_nm` (generator torque).
+    fn episode_info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let infos: Vec<EpisodeInfo> = (0..self.inner.len())
+            .filter_map(|i| self.inner.episode_info(i))
+            .collect();
+        let d = PyDict::new(py);
+        let u = |f: fn(&EpisodeInfo) -> u64| infos.iter().map(f).collect::<Vec<u64>>();
+        let x = |f: fn(&EpisodeInfo) -> f64| infos.iter().map(f).collect::<Vec<f64>>();
+        d.set_item("env_seed", u(|e| e.env_seed).into_pyarray(py))?;
+        d.set_item("episode", u(|e| e.episode).into_pyarray(py))?;
+        d.set_item("wind_mean_m_s", x(|e| e.wind_mean_m_s).into_pyarray(py))?;
+        d.set_item("wind_ti", x(|e| e.wind_ti).into_pyarray(py))?;
+        let start = [
+            (
+                "initial_rotor_speed_rad_s",
+                x(|e| e.start.rotor_speed_rad_s),
+            ),
+            ("initial_pitch_rad", x(|e| e.start.pitch_rad)),
+            ("initial_torque_nm", x(|e| e.start.torque_nm)),
+        ];
+        for (name, v) in start {
+            d.set_item(name, v.into_pyarray(py))?;
+        }
+        Ok(d)
     }
 
     /// Starts the next episode of the sub-envs where `mask` `(num_envs,)` is True (what their

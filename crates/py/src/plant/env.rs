@@ -83,6 +83,64 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
 }
 
 /// The settings of an environment: the NREL 5-MW turbine in the seed's region-2.5 setup.
+///
+/// Every argument is keyword-only; SI units, with the unit in the name where it has one.
+///
+/// Args:
+///     case (default `"A"`): `"A"`: reward r1; `"B"`: reward r2.
+///     aero (default `"surface"`): `"surface"` (Cp/Cq lookup) or `"bem"` (every blade at its
+///         azimuth).
+///     integrator (default `"euler"`): `"euler"` (as in the seed) or `"rk4"`.
+///     dt_s (default 0.025): control and integration step, s.
+///     episode_steps (default 4000): steps per episode (T = 100 s).
+///     noise_sigma_m_s (default 0.1): white noise on the measured wind, m/s.
+///     wind (default `None`): a `WindSeries` played every episode; `None`: Kaimal turbulence
+///         per episode.
+///     wind_mean_m_s (default 10.5): Kaimal mean wind, m/s.
+///     turbulence_class (default `"B"`): IEC class `"A"`, `"B"` or `"C"`.
+///     hub_height_m (default 90.0): m (sets the Kaimal length scale).
+///     wind_record_s (default 600.0): s: each episode is the first `episode_steps` of its own
+///         record of this length, scaled to sigma1 exactly; `None`: a periodic record of the
+///         episode's length, not scaled.
+///     channels (default `[]`): extra observations, in the order `pitch` (rad), `torque` (N m),
+///         `wind_raw` (m/s), `tsr`.
+///     weight_tsr (default 1.0): r1's weight on the tip-speed-ratio error.
+///     weight_power (default 1.0): r1's and r2's weight on power.
+///     weight_loads (default 1.0): r2's weight on the loads.
+///     loads (default `"thrust"`): r2's loads: `"thrust"` (rotor |Fx|), `"blade"` (reference
+///         blade |Fx|, |Fy|, |Fz|; BEM only), `"thrust_rate"` (|dFx/dt| against power over the
+///         PI's mean power).
+///     reference_loads (default `None`): r2's normalisation, a dict with keys `power`, `fx`,
+///         `blade_fx`, `blade_fy`, `blade_fz`, `fx_rate`; `None`: the PI's means on 8 reference
+///         winds of the spec (env seeds 0..7), once per process.
+///     trip (default `True`): end the episode when the rotor exceeds `trip_speed_rad_s`.
+///     trip_speed_rad_s (default `None`): rad/s; `None`: the turbine's, 1.2 x rated = 1.521
+///         rad/s.
+///     weight_overspeed (default 1.0): the over-speed penalty at the trip (it rises linearly
+///         from 0 at rated speed).
+///     trip_penalty (default 2.0): penalty per step left when a trip ends the episode.
+///     initial (default `"trim"`): `"trim"`: the NREL baseline's steady state at the first wind
+///         sample; `"optimum"`: at λ*.
+///     action (default `"rate"`): `"rate"`: pitch and torque rates as fractions of the rate
+///         limits (the seed's); `"pi_residual"`: offsets to the seed's PI, run inside the env
+///         at every plant step (0 is the PI).
+///     residual_pitch_deg (default 2.0): `"pi_residual"`: the pitch offset at an action of ±1,
+///         deg.
+///     residual_torque_nm (default 4000.0): `"pi_residual"`: the generator-torque offset at an
+///         action of ±1, N m.
+///     action_repeat (default 1): plant steps per env step, the action held and the rewards
+///         summed (a decision interval of `action_repeat * dt_s`); native rollouts need 1.
+///     terminate_on_overpower (default `False`): end the episode when electrical power exceeds
+///         1.2 x rated.
+///     params (default `None`): a `TurbineParams`; `None`: the NREL 5-MW.
+///
+/// Raises `ConfigError` or `OutOfRangeError` naming a bad value.
+///
+/// Example:
+///     >>> from turbo.plant import EnvSpec
+///     >>> spec = EnvSpec(case="B", wind_mean_m_s=9.0, channels=["pitch", "torque"])
+///     >>> spec.obs_dim, spec.dt_s
+///     (4, 0.025)
 #[pyclass(module = "turbo.plant", frozen)]
 pub struct EnvSpec {
     pub(crate) inner: Arc<EnvConfig>,
