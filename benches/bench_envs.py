@@ -42,7 +42,7 @@ from turbo.plant import BatchEnv, EnvSpec, TurbineParams, WindSeries  # noqa: E4
 
 #: turbo's env set to the peer's model: 100-s periodic wind records, episodes from lambda*, no
 #: speed constraint (the defaults cut winds from 600-s records, start from trim and trip).
-PEER_MODEL = {"wind_record": None, "initial": "optimum", "trip": False, "weight_overspeed": 0.0}
+PEER_MODEL = {"wind_record_s": None, "initial": "optimum", "trip": False, "weight_overspeed": 0.0}
 
 DT = 0.025
 EPISODE = 4000

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import doctest
 import importlib
+import inspect
 import os
 import pathlib
 import re
 
 import pytest
-import turbo
 from turbo.errors import ConfigError
 from turbo.plant import RENAMED_KEYWORDS, spec_from_keywords
 
@@ -22,6 +22,8 @@ MODULES = [
     "turbo.cli",
     "turbo.plant",
     "turbo.envs",
+    "turbo.envs.single",
+    "turbo.envs.evaluation",
     "turbo.agents.bo",
     "turbo.controllers",
     "turbo.plots",
@@ -41,10 +43,58 @@ def test_module_doctests(name: str) -> None:
     assert result.failed == 0
 
 
-def test_native_docstrings_exist() -> None:
-    for cls in (turbo.bem.Rotor, turbo.bem.CpSurface, turbo.bem.Airfoil, turbo.bem.OperatingPoint):
-        assert cls.__doc__ and len(cls.__doc__) > 20
-        assert cls.__module__ == "turbo.bem"
+def _native_names() -> list[tuple[str, object]]:
+    """Every public class, method, property and function of `turbo._core`, by dotted name."""
+    import turbo._core as core
+
+    names: list[tuple[str, object]] = []
+    for name, obj in vars(core).items():
+        if name.startswith("_") or (inspect.isclass(obj) and issubclass(obj, BaseException)):
+            continue
+        names.append((name, obj))
+        if inspect.isclass(obj):
+            names += [(f"{name}.{m}", getattr(obj, m)) for m in vars(obj) if not m.startswith("_")]
+    return names
+
+
+def test_native_docstrings_name_every_parameter() -> None:
+    """`help()` on every native name shows a docstring that names each of its parameters."""
+    assert len(_native_names()) > 100
+    for name, obj in _native_names():
+        doc = inspect.getdoc(obj) or ""
+        assert doc.strip(), f"{name} has no docstring"
+        try:
+            params = [p for p in inspect.signature(obj).parameters if p not in ("self", "cls")]  # type: ignore[arg-type]
+        except (TypeError, ValueError):  # properties and data
+            continue
+        missing = [p for p in params if not re.search(rf"\b{p}\b", doc)]
+        assert not missing, f"{name}'s docstring does not name {missing}"
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "EnvSpec",
+        "BatchEnv",
+        "WindSeries",
+        "Rotor",
+        "CpSurface",
+        "Airfoil",
+        "TurbineParams",
+        "NativePolicy",
+        "lowpass",
+    ],
+)
+def test_native_examples_run(name: str) -> None:
+    """The native classes' docstring examples run (doctest does not find them by module)."""
+    import turbo._core as core
+
+    obj = getattr(core, name)
+    assert ">>>" in (obj.__doc__ or ""), f"{name} has no example"
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    for test in doctest.DocTestFinder(recurse=False).find(obj, name, globs={}):
+        runner.run(test)
+    assert runner.summarize(verbose=False).failed == 0
 
 
 DOC_FILES = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))]

@@ -141,7 +141,7 @@ def results(case: str, **kw: float) -> dict[str, pl.DataFrame]:
 def config(name: str, *, train: tuple[int, ...] = TRAIN) -> ExperimentConfig:
     """A config of the shipped shape, built here (the shipped TOML files change on their own)."""
     case = name[-1].upper()
-    env = {"case": case, "aero": "bem" if case == "B" else "surface", "episode_steps": 4000, "dt": 0.025}
+    env = {"case": case, "aero": "bem" if case == "B" else "surface", "episode_steps": 4000, "dt_s": 0.025}
     return ExperimentConfig(
         name=name,
         title=f"Test case {case}",

@@ -24,7 +24,7 @@ from turbo.errors import ConfigError, InputError, NonFiniteError, OutOfRangeErro
 N = 4
 #: A trip speed low enough that random actions with torque pushed down trip sub-envs at
 #: different steps, so that episodes end out of step (some sub-envs reset, others go on).
-TRIPPING = {"case": "A", "episode_steps": 100, "trip_speed": 1.3}
+TRIPPING = {"case": "A", "episode_steps": 100, "trip_speed_rad_s": 1.3}
 #: No trip: every episode ends on the time limit, all sub-envs on the same step.
 IN_STEP = {"case": "A", "episode_steps": 100, "trip": False}
 

@@ -16,6 +16,28 @@ use crate::plant::EnvSpec;
 /// arrays `(n, obs_dim)` that include the pitch and torque channels. Actions come back
 /// normalised by the rate limits, as the environments take them; `act` on a native rollout's
 /// observations gives the rollout's actions bit for bit.
+///
+/// Args:
+///     spec: the `EnvSpec` the controllers run in (rate actions, one plant step per step).
+///     controller: "baseline" (NREL 5-MW), "pi" (the seed's) or "linear".
+///     num_envs: how many sub-envs (one controller each).
+///     w: the linear law's gains, a row-major 2x2 matrix (4 numbers) from the normalised state
+///         `(u - u0) / su, (omega - omega0) / somega` to the normalised setpoints; "linear" only.
+///     state_offset: `(u0 m/s, omega0 rad/s)`; default: the optimum at the spec's mean wind.
+///     state_scale: `(su m/s, somega rad/s)`; default: `EnvSpec.linear_scales()`.
+///     setpoint_offset: `(pitch0 rad, torque0 N m)`; default: `EnvSpec.linear_scales()`.
+///     setpoint_scale: `(pitch rad, torque N m)` per unit setpoint; default likewise.
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.controllers import NativePolicy
+///     >>> from turbo.plant import BatchEnv, EnvSpec
+///     >>> spec = EnvSpec(episode_steps=100, channels=["pitch", "torque"])
+///     >>> env, policy = BatchEnv(spec, num_envs=2), NativePolicy(spec, "pi", 2)
+///     >>> obs = env.reset(seed=0)
+///     >>> policy.reset(obs)
+///     >>> policy.act(obs).shape
+///     (2, 2)
 #[pyclass(module = "turbo.plant")]
 pub struct NativePolicy {
     controllers: Vec<Box<dyn Controller>>,
@@ -92,11 +114,13 @@ impl NativePolicy {
         })
     }
 
+    /// The controller's name.
     #[getter]
     fn name(&self) -> &str {
         &self.name
     }
 
+    /// The number of sub-envs.
     #[getter]
     fn num_envs(&self) -> usize {
         self.controllers.len()
@@ -123,7 +147,7 @@ impl NativePolicy {
         Ok(())
     }
 
-    /// Normalised actions `(n, 2)` for observations `(n, obs_dim)`.
+    /// Normalised actions `(n, 2)` in [-1, 1] for observations `obs` `(n, obs_dim)`.
     fn act<'py>(
         &mut self,
         py: Python<'py>,

@@ -28,7 +28,17 @@ pub(super) fn polar_fit(name: &str) -> PyResult<PolarFit> {
     }
 }
 
-/// A fitted airfoil polar (one or more tables over Reynolds number), full-circle in alpha.
+/// A fitted airfoil polar (one or more tables over Reynolds number), extended to the full
+/// circle in alpha by Viterna's method. Built with `from_file` or `from_table`.
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.bem import Airfoil
+///     >>> a = Airfoil.from_table(np.array([-10.0, 0.0, 10.0]), np.array([-0.9, 0.2, 1.2]),
+///     ...                        np.array([0.02, 0.01, 0.03]))
+///     >>> cl, cd, cm = a.evaluate(np.array([0.0]))
+///     >>> round(float(cl[0]), 2)
+///     0.2
 #[pyclass(module = "turbo.bem", frozen)]
 pub struct Airfoil {
     pub(super) inner: Arc<core_bem::Airfoil>,
@@ -36,7 +46,10 @@ pub struct Airfoil {
 
 #[pymethods]
 impl Airfoil {
-    /// Reads an AeroDyn 15, AeroDyn 13 or CSV (`alpha_deg, cl, cd[, cm]`) polar file.
+    /// Reads the polar file `path`: AeroDyn 15, AeroDyn 13 or CSV (`alpha_deg, cl, cd[, cm]`).
+    /// `polar_fit` is "smoothing" (default; CCBlade's smoothing spline), "cubic" or "linear";
+    /// `cd_max` is the drag coefficient at 90 deg of Viterna's extension (default 1.29, the
+    /// flat plate of aspect ratio 10). Errors name the file and the line.
     #[staticmethod]
     #[pyo3(signature = (path, *, polar_fit = "smoothing", cd_max = 1.29))]
     fn from_file(py: Python<'_>, path: PathBuf, polar_fit: &str, cd_max: f64) -> PyResult<Self> {
@@ -54,7 +67,9 @@ impl Airfoil {
         })
     }
 
-    /// An airfoil from one table; angles in degrees.
+    /// An airfoil from one table: `alpha_deg` (deg, increasing), `cl`, `cd` and optional `cm`
+    /// (1-D arrays of one length), at Reynolds number `reynolds` (None: any), called `name`.
+    /// `polar_fit` and `cd_max` are as in `from_file`.
     #[staticmethod]
     #[pyo3(signature = (alpha_deg, cl, cd, cm = None, *, reynolds = None, name = "airfoil", polar_fit = "smoothing", cd_max = 1.29))]
     fn from_table(
@@ -92,11 +107,13 @@ impl Airfoil {
         })
     }
 
+    /// The airfoil's name (a file's stem, or `from_table`'s `name`).
     #[getter]
     fn name(&self) -> &str {
         self.inner.name()
     }
 
+    /// The polar fit: "smoothing", "cubic" or "linear".
     #[getter]
     fn polar_fit(&self) -> &'static str {
         self.inner.fit().name()

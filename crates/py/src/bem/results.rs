@@ -50,7 +50,7 @@ pub struct OperatingPoint {
 #[pymethods]
 impl OperatingPoint {
     /// Aerodynamic (rotor) power, W: torque times rotor speed, before drivetrain losses. The
-    /// plant's `power_w` is electrical.
+    /// plant's `power` channel and `mean_power_w` are electrical.
     #[getter]
     fn aero_power_w(&self) -> f64 {
         self.totals.power_w
@@ -65,14 +65,17 @@ impl OperatingPoint {
     fn torque_nm(&self) -> f64 {
         self.totals.torque_nm
     }
+    /// Power coefficient `P / (0.5 rho A U^3)`.
     #[getter]
     fn cp(&self) -> f64 {
         self.totals.cp
     }
+    /// Thrust coefficient `T / (0.5 rho A U^2)`.
     #[getter]
     fn ct(&self) -> f64 {
         self.totals.ct
     }
+    /// Torque coefficient `Q / (0.5 rho A U^2 R)`.
     #[getter]
     fn cq(&self) -> f64 {
         self.totals.cq
@@ -116,6 +119,7 @@ pub struct BladeLoads {
 
 #[pymethods]
 impl BladeLoads {
+    /// The blade's azimuth, deg (0 = pointing up).
     #[getter]
     fn azimuth_deg(&self) -> f64 {
         self.inner.azimuth_rad.to_degrees()

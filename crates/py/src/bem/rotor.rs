@@ -20,6 +20,26 @@ use crate::boundary::{core, run};
 
 /// A wind-turbine rotor solved with Blade Element Momentum theory (Ning's guaranteed-convergence
 /// method with CCBlade's options). SI units; angles in degrees at this interface.
+///
+/// Args:
+///     r: station radii from the rotor centre, m (increasing, within the hub and tip radii).
+///     chord: chord at each station, m.
+///     twist_deg: twist at each station, deg.
+///     airfoils: the `Airfoil`s the stations use.
+///     airfoil_index: `airfoil_index[i]` picks the airfoil of station `i`.
+///     hub_radius: hub radius, m.
+///     tip_radius: tip radius, m.
+///     n_blades: number of blades (default 3).
+///     options: solver options by keyword (docs/bem.md): `tip_loss`, `hub_loss`,
+///         `wake_rotation`, `use_cd`, `precone_deg`, `tilt_deg`, `yaw_deg`, `shear_exp`,
+///         `hub_height_m`, `n_sectors`, `air_density_kg_m3`, `dynamic_viscosity_pa_s`.
+///
+/// Example:
+///     >>> from turbo.bem import Rotor
+///     >>> rotor = Rotor.nrel5mw()
+///     >>> op = rotor.evaluate(10.5, 1.2583, 0.0)  # m/s, rad/s, deg
+///     >>> round(op.cp, 3), round(op.aero_power_w / 1e6, 2)
+///     (0.478, 4.23)
 #[pyclass(module = "turbo.bem", frozen)]
 pub struct Rotor {
     inner: Arc<core_bem::Rotor>,
@@ -27,7 +47,6 @@ pub struct Rotor {
 
 #[pymethods]
 impl Rotor {
-    /// A rotor from blade stations. `airfoil_index[i]` selects the airfoil of station `i`.
     #[new]
     #[pyo3(signature = (r, chord, twist_deg, airfoils, airfoil_index, *, hub_radius, tip_radius, n_blades = 3, **options))]
     fn new(
@@ -79,7 +98,8 @@ impl Rotor {
         })
     }
 
-    /// The NREL 5-MW rotor (17 stations, 8 polars), shipped with turbo.
+    /// The NREL 5-MW rotor (17 stations, 8 polars), shipped with turbo, with `polar_fit` (as in
+    /// `Airfoil.from_file`) and solver `options` (as in `Rotor(...)`).
     #[staticmethod]
     #[pyo3(signature = (*, polar_fit = "smoothing", **options))]
     fn nrel5mw(
@@ -95,7 +115,9 @@ impl Rotor {
         })
     }
 
-    /// A rotor from an AeroDyn 15 blade file and the airfoil files its `BlAFID` column indexes.
+    /// A rotor from `blade_file`, an AeroDyn 15 blade file, and `airfoil_files`, the polar files
+    /// its `BlAFID` column indexes (1-based); `hub_radius` in m, `n_blades`, and `polar_fit`,
+    /// `cd_max` and `options` as in `Airfoil.from_file` and `Rotor(...)`.
     #[staticmethod]
     #[pyo3(signature = (blade_file, airfoil_files, *, hub_radius, n_blades = 3, polar_fit = "smoothing", cd_max = 1.29, **options))]
     fn from_aerodyn(
@@ -147,21 +169,25 @@ impl Rotor {
         self.inner.radius_m()
     }
 
+    /// Hub radius, m.
     #[getter]
     fn hub_radius(&self) -> f64 {
         self.inner.hub_radius_m()
     }
 
+    /// Tip radius along the blade, m.
     #[getter]
     fn tip_radius(&self) -> f64 {
         self.inner.tip_radius_m()
     }
 
+    /// Number of blades.
     #[getter]
     fn n_blades(&self) -> usize {
         self.inner.n_blades()
     }
 
+    /// Azimuth sectors the rotor totals average over (1 without shear, tilt or yaw).
     #[getter]
     fn n_sectors(&self) -> usize {
         self.inner.options().sectors()
@@ -178,6 +204,7 @@ impl Rotor {
             .into_pyarray(py)
     }
 
+    /// Station chords, m.
     #[getter]
     fn chord<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner
@@ -188,6 +215,7 @@ impl Rotor {
             .into_pyarray(py)
     }
 
+    /// Station twists, deg.
     #[getter]
     fn twist_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner
@@ -198,6 +226,7 @@ impl Rotor {
             .into_pyarray(py)
     }
 
+    /// The airfoils the stations index.
     #[getter]
     fn airfoils(&self) -> Vec<Airfoil> {
         self.inner
@@ -209,7 +238,8 @@ impl Rotor {
             .collect()
     }
 
-    /// Solves one operating point: wind speed (m/s), rotor speed (rad/s), pitch (deg).
+    /// Solves one operating point: `wind_speed_m_s` (hub-height wind, m/s), `rotor_speed_rad_s`
+    /// (rad/s) and `pitch_deg` (collective pitch, deg). Returns an `OperatingPoint`.
     #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0))]
     fn evaluate(
         &self,
@@ -231,7 +261,8 @@ impl Rotor {
         })
     }
 
-    /// Solves many operating points in parallel; returns a dict of 1-D arrays
+    /// Solves many operating points in parallel: 1-D arrays `wind_speed_m_s`,
+    /// `rotor_speed_rad_s` and `pitch_deg` of one length. Returns a dict of 1-D arrays
     /// (aero_power_w, thrust_n, torque_nm, cp, ct, cq, flap_moment_nm, edge_moment_nm).
     fn evaluate_many<'py>(
         &self,
@@ -282,7 +313,8 @@ impl Rotor {
         Ok(d)
     }
 
-    /// One blade at `azimuth_deg` (0 = pointing up), with its force in the hub frame.
+    /// One blade at `azimuth_deg` (0 = pointing up) at the operating point `wind_speed_m_s`,
+    /// `rotor_speed_rad_s`, `pitch_deg` (as in `evaluate`), with its force in the hub frame.
     #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0, azimuth_deg = 0.0))]
     fn blade_loads(
         &self,

@@ -15,6 +15,22 @@ use super::slice;
 use crate::boundary::{core, run};
 
 /// Cp, Ct and Cq over a (tsr, pitch) grid, with bilinear lookup and ROSCO's text format.
+///
+/// Args:
+///     tsr: tip-speed ratios, increasing (1-D).
+///     pitch_deg: pitch angles, deg, increasing (1-D).
+///     cp: power coefficients, shape `(len(tsr), len(pitch_deg))`.
+///     ct: thrust coefficients, the same shape.
+///     cq: torque coefficients, the same shape.
+///     wind_speed_m_s: the wind speed the tables were computed at, m/s (default 10.5).
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.bem import Rotor
+///     >>> surf = Rotor.nrel5mw().surface(np.linspace(4.0, 10.0, 7), np.array([0.0, 2.0]))
+///     >>> cp, tsr, pitch_deg = surf.cp_max
+///     >>> round(cp, 2), tsr, pitch_deg
+///     (0.48, 8.0, 0.0)
 #[pyclass(module = "turbo.bem", frozen)]
 pub struct CpSurface {
     pub(super) inner: core_bem::CpSurface,
@@ -103,7 +119,7 @@ impl CpSurface {
         Ok(Self { inner })
     }
 
-    /// Reads ROSCO's `Cp_Ct_Cq.*.txt` format.
+    /// Reads the file `path` in ROSCO's `Cp_Ct_Cq.*.txt` format.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(Self {
@@ -111,17 +127,20 @@ impl CpSurface {
         })
     }
 
-    /// Writes ROSCO's `Cp_Ct_Cq.*.txt` format, with the solver options in the header.
+    /// Writes `path` in ROSCO's `Cp_Ct_Cq.*.txt` format, headed by `turbine_name` and the solver
+    /// options.
     #[pyo3(signature = (path, *, turbine_name = "NREL-5MW"))]
     fn save(&self, py: Python<'_>, path: PathBuf, turbine_name: &str) -> PyResult<()> {
         let s = &self.inner;
         run(py, || s.save(&path, turbine_name))
     }
 
+    /// The tip-speed-ratio axis.
     #[getter]
     fn tsr<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner.tsr().to_vec().into_pyarray(py)
     }
+    /// The pitch axis, deg.
     #[getter]
     fn pitch_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner
@@ -131,10 +150,12 @@ impl CpSurface {
             .collect::<Vec<_>>()
             .into_pyarray(py)
     }
+    /// The wind speed the tables were computed at, m/s.
     #[getter]
     fn wind_speed_m_s(&self) -> f64 {
         self.inner.wind_speed_m_s()
     }
+    /// Power coefficients `(len(tsr), len(pitch_deg))`.
     #[getter]
     fn cp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         grid(
@@ -144,6 +165,7 @@ impl CpSurface {
             self.inner.pitch_rad().len(),
         )
     }
+    /// Thrust coefficients `(len(tsr), len(pitch_deg))`.
     #[getter]
     fn ct<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         grid(
@@ -153,6 +175,7 @@ impl CpSurface {
             self.inner.pitch_rad().len(),
         )
     }
+    /// Torque coefficients `(len(tsr), len(pitch_deg))`.
     #[getter]
     fn cq<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         grid(

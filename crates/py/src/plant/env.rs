@@ -358,18 +358,22 @@ impl EnvSpec {
     fn region2_k(&self) -> f64 {
         self.inner.region2_k
     }
+    /// Observation length: 2 plus the extra `channels`.
     #[getter]
     fn obs_dim(&self) -> usize {
         self.inner.obs_dim()
     }
+    /// Env steps per episode.
     #[getter]
     fn episode_steps(&self) -> usize {
         self.inner.episode_steps
     }
+    /// Plant step, s.
     #[getter]
     fn dt_s(&self) -> f64 {
         self.inner.plant.dt_s
     }
+    /// "A" (reward r1) or "B" (reward r2).
     #[getter]
     fn case(&self) -> &str {
         &self.case

@@ -7,9 +7,10 @@ use turbo_plant::filter::{Sos, SosState};
 use crate::boundary::core;
 use crate::errors::shape_error;
 
-/// Butterworth low-pass second-order sections in SciPy's array layout `(n, 6)` (SciPy's transfer
-/// function; the sections pair poles and zeros in another order):
-/// `[b0, b1, b2, 1, a1, a2]`.
+/// Butterworth low-pass second-order sections of filter `order` with cutoff `cutoff_hz` at
+/// sampling rate `fs_hz` (defaults: the seed's 5th order, 0.25 Hz at 40 Hz), in SciPy's array
+/// layout `(n, 6)`: `[b0, b1, b2, 1, a1, a2]` (SciPy's transfer function; the sections pair
+/// poles and zeros in another order).
 #[pyfunction]
 #[pyo3(signature = (order = 5, cutoff_hz = 0.25, fs_hz = 40.0))]
 pub fn butter_lowpass(
@@ -27,8 +28,16 @@ pub fn butter_lowpass(
     flat.into_pyarray(py).reshape([sos.sections().len(), 6])
 }
 
-/// Filters `x` causally with the Butterworth low-pass; `steady=True` starts from the steady
-/// state of the first sample (SciPy's `sosfilt_zi * x[0]`), else from zero.
+/// Filters `x` (1-D, sampled at `fs_hz`) causally with the Butterworth low-pass of `order` and
+/// `cutoff_hz` (as in `butter_lowpass`); `steady=True` starts from the steady state of the
+/// first sample (SciPy's `sosfilt_zi * x[0]`), else from zero.
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.plant import lowpass
+///     >>> y = lowpass(np.full(400, 10.0), steady=True)
+///     >>> bool(np.allclose(y, 10.0))
+///     True
 #[pyfunction]
 #[pyo3(signature = (x, *, order = 5, cutoff_hz = 0.25, fs_hz = 40.0, steady = false))]
 pub fn lowpass<'py>(

@@ -8,7 +8,14 @@ use turbo_plant::TurbineParams as CoreParams;
 
 use crate::boundary::{core, run};
 
-/// Turbine parameters (drivetrain, generator, actuators, limits), SI units.
+/// Turbine parameters (drivetrain, generator, actuators, limits), SI units and radians, under
+/// the field names of `as_dict()`.
+///
+/// Example:
+///     >>> from turbo.plant import TurbineParams
+///     >>> p = TurbineParams.nrel5mw().replace(gearbox_ratio=100.0)
+///     >>> p.gearbox_ratio, p.rated_power_w
+///     (100.0, 5000000.0)
 #[pyclass(module = "turbo.plant", frozen)]
 #[derive(Clone)]
 pub struct TurbineParams {
@@ -25,7 +32,7 @@ impl TurbineParams {
         }
     }
 
-    /// Loads a `.toml` or `.json` file with every field.
+    /// Loads `path`, a `.toml` or `.json` file with every field (those of `as_dict()`).
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(Self {

@@ -40,7 +40,7 @@ fn set_summary(d: &Bound<'_, PyDict>, s: &EpisodeSummary, bem: bool) -> PyResult
     Ok(())
 }
 
-/// The summary of one episode's step log (one row per plant step): `columns` maps at least
+/// The summary of one episode's step log (one row per plant step) in `spec`: `columns` maps at least
 /// `EnvSpec.summary_inputs()` to float arrays, flags as 1.0 or 0.0 and the start columns
 /// constant. Returns the `EnvSpec.summary_columns()` of `rollout`'s summary of the same steps,
 /// bit for bit, but for `EnvSpec.rollout_only_columns()` (NaN).
@@ -82,7 +82,8 @@ pub fn summarise_episode<'py>(
 /// Whole episodes of a native controller, one per seed, in parallel and without a Python step
 /// loop. `controller`: "baseline" (NREL 5-MW), "pi" (the seed's), or "linear" (with `w`, a
 /// row-major 2x2 gain from the normalised state to pitch and torque setpoints; the offsets and
-/// scales default to those of `Linear::around_optimum` at the spec's mean wind).
+/// scales `state_offset`, `state_scale`, `setpoint_offset`, `setpoint_scale` default to those
+/// of `EnvSpec.linear_scales()`, the optimum at the spec's mean wind).
 /// `episodes[i]` (default 0) picks the episode of `seeds[i]`'s sequence: what an env seeded with
 /// it plays after that many resets. Returns a polars DataFrame of summaries and, with
 /// `log=True`, a list of per-episode step-log DataFrames.

@@ -11,7 +11,16 @@ use super::parse;
 use crate::boundary::{core, run};
 use crate::errors::shape_error;
 
-/// A hub-height wind record (times in s, speeds in m/s).
+/// A hub-height wind record: samples `time` (s, increasing) and `speed` (m/s), 1-D arrays of
+/// one length, linear between samples. Also from IEC Kaimal turbulence (`kaimal`), simple
+/// shapes (`steady`, `step`, `ramp`) and files (`from_csv`, `from_uniform_wind`,
+/// `from_turbsim`).
+///
+/// Example:
+///     >>> from turbo.plant import WindSeries
+///     >>> w = WindSeries.kaimal(mean_m_s=10.5, turbulence_class="B", duration_s=600.0, seed=1)
+///     >>> round(float(w.speed.mean()), 1), w.at(0.0) > 0
+///     (10.5, True)
 #[pyclass(module = "turbo.plant", frozen)]
 #[derive(Clone)]
 pub struct WindSeries {
@@ -20,7 +29,9 @@ pub struct WindSeries {
 
 #[pymethods]
 impl WindSeries {
-    /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`; with
+    /// IEC 61400-1 Kaimal turbulence (normal turbulence model) about `mean_m_s` (m/s), of IEC
+    /// `turbulence_class` "A", "B" or "C", at `hub_height_m` (m; sets the length scale), lasting
+    /// `duration_s` and sampled every `dt_s` (s), reproducible from `seed`; with
     /// `match_sigma=True` the record's standard deviation is IEC's sigma1 exactly.
     #[staticmethod]
     #[pyo3(signature = (*, mean_m_s = 10.5, turbulence_class = "B", hub_height_m = 90.0, duration_s = 100.0, dt_s = 0.025, seed = 0, match_sigma = false))]
@@ -47,6 +58,7 @@ impl WindSeries {
         })
     }
 
+    /// A constant wind of `speed_m_s`, m/s.
     #[staticmethod]
     fn steady(speed_m_s: f64) -> PyResult<Self> {
         Ok(Self {
@@ -70,7 +82,6 @@ impl WindSeries {
         })
     }
 
-    /// Samples `time`, `speed` (1-D arrays of one length).
     #[new]
     fn new(time: PyReadonlyArray1<'_, f64>, speed: PyReadonlyArray1<'_, f64>) -> PyResult<Self> {
         let t = time
@@ -86,7 +97,7 @@ impl WindSeries {
         })
     }
 
-    /// CSV with `time_s, wind_speed_m_s` columns.
+    /// Reads `path`, a CSV with `time_s, wind_speed_m_s` columns.
     #[staticmethod]
     fn from_csv(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(Self {
@@ -94,7 +105,8 @@ impl WindSeries {
         })
     }
 
-    /// An OpenFAST/InflowWind uniform-wind file (`.hh`, `.wnd`); time and speed columns.
+    /// Reads `path`, an OpenFAST/InflowWind uniform-wind file (`.hh`, `.wnd`): its time and
+    /// speed columns.
     #[staticmethod]
     fn from_uniform_wind(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(Self {
@@ -102,8 +114,8 @@ impl WindSeries {
         })
     }
 
-    /// A TurbSim `.bts` full field reduced to the hub point, or (with `disc_radius_m`) the mean
-    /// over the rotor disc.
+    /// Reads `path`, a TurbSim `.bts` full field, reduced to the hub point, or (with
+    /// `disc_radius_m`, m) the mean over the grid points within that radius of the hub.
     #[staticmethod]
     #[pyo3(signature = (path, *, disc_radius_m = None))]
     fn from_turbsim(py: Python<'_>, path: PathBuf, disc_radius_m: Option<f64>) -> PyResult<Self> {
@@ -115,11 +127,13 @@ impl WindSeries {
         })
     }
 
+    /// Sample times, s.
     #[getter]
     fn time<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner.times().to_vec().into_pyarray(py)
     }
 
+    /// Sample speeds, m/s.
     #[getter]
     fn speed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner.speeds().to_vec().into_pyarray(py)
