@@ -37,6 +37,23 @@ MODULES = [
 ]
 
 
+def test_signature_defaults_are_the_cores() -> None:
+    """The defaults the native signatures write out (for `help()`) equal the core's constants."""
+    import turbo._core as core
+
+    checked = set()
+    for name, obj in _native_names():
+        try:
+            params = inspect.signature(obj).parameters  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            continue
+        for p in params.values():
+            if p.name in core.SEED_DEFAULTS and isinstance(p.default, (int, float)):
+                assert p.default == core.SEED_DEFAULTS[p.name], f"{name}({p.name}={p.default})"
+                checked.add(p.name)
+    assert checked == set(core.SEED_DEFAULTS) - {"wind_record_s"}  # Some(600.0) shows as "..."
+
+
 @pytest.mark.parametrize("name", MODULES)
 def test_module_doctests(name: str) -> None:
     result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)

@@ -8,6 +8,7 @@ import numpy.typing as npt
 import polars as pl
 
 __version__: str
+SEED_DEFAULTS: dict[str, float]
 __all__ = [
     "Airfoil",
     "BatchEnv",
@@ -17,6 +18,7 @@ __all__ = [
     "NativePolicy",
     "OperatingPoint",
     "Rotor",
+    "SEED_DEFAULTS",
     "TurbineParams",
     "WindSeries",
     "__version__",

@@ -23,6 +23,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::controller::{Baseline, Controller, Measurement, SeedPi};
 use crate::error::{finite, PlantError, Result};
 use crate::filter::Sos;
+use crate::nrel5mw;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
 use crate::reward::{Reward, RewardContext, RewardInput, SpeedConstraint};
 use crate::trim::baseline_trim;
@@ -210,11 +211,15 @@ impl EnvConfig {
             / tsr_opt.powi(3)
             / p.gearbox_ratio.powi(3);
         Ok(Self {
-            filter: Sos::butter_lowpass(5, 0.25, 1.0 / dt)?,
-            episode_steps: (100.0 / dt).round() as usize,
+            filter: Sos::butter_lowpass(
+                nrel5mw::FILTER_ORDER,
+                nrel5mw::FILTER_CUTOFF_HZ,
+                1.0 / dt,
+            )?,
+            episode_steps: (nrel5mw::EPISODE_S / dt).round() as usize,
             plant,
             wind,
-            noise_sigma_m_s: 0.1,
+            noise_sigma_m_s: nrel5mw::NOISE_SIGMA_M_S,
             reward,
             speed: SpeedConstraint::default(),
             initial: InitialState::Trim(Box::new(Baseline::nrel5mw())),

@@ -63,7 +63,8 @@ impl Sos {
 
     /// The seed's measurement filter: 5th order, 0.25 Hz, at 40 Hz.
     pub fn seed_wind_filter() -> Self {
-        Self::butter_lowpass(5, 0.25, 40.0)
+        use crate::nrel5mw::{DT_S, FILTER_CUTOFF_HZ, FILTER_ORDER};
+        Self::butter_lowpass(FILTER_ORDER, FILTER_CUTOFF_HZ, 1.0 / DT_S)
             .unwrap_or_else(|_| unreachable!("valid constant design"))
     }
 

@@ -20,6 +20,15 @@ pub const WIND_MEAN_M_S: f64 = 10.5;
 pub const HUB_HEIGHT_M: f64 = turbo_bem::nrel5mw::HUB_HEIGHT_M;
 /// Wind records are cut from syntheses this long, s (IEC's averaging period).
 pub const WIND_RECORD_S: f64 = 600.0;
+/// The seed's control and integration step, s.
+pub const DT_S: f64 = 0.025;
+/// The seed's episode length, s.
+pub const EPISODE_S: f64 = 100.0;
+/// The seed's white measurement noise on the wind, m/s.
+pub const NOISE_SIGMA_M_S: f64 = 0.1;
+/// The seed's wind filter: a Butterworth low-pass of this order and cutoff, Hz.
+pub const FILTER_ORDER: usize = 5;
+pub const FILTER_CUTOFF_HZ: f64 = 0.25;
 
 /// The rotor and what is derived from it.
 #[derive(Clone, Debug)]
@@ -76,7 +85,7 @@ impl Nrel5mw {
     /// The seed's environment around `aero`: Kaimal class-B wind at 10.5 m/s cut from
     /// 600-s records, dt 0.025 s, `episode_steps` steps, tracking reward r1.
     pub fn env_config(&self, aero: Aero, episode_steps: usize) -> Result<EnvConfig> {
-        let dt = 0.025;
+        let dt = DT_S;
         let plant = PlantConfig::new(TurbineParams::nrel5mw(), aero, dt)?;
         let wind = EnvConfig::kaimal_wind(
             WIND_MEAN_M_S,
