@@ -19,6 +19,7 @@ __all__ = [
     "ConvergenceError",
     "ConfigError",
     "WindFileError",
+    "InternalError",
 ]
 
 
@@ -68,3 +69,7 @@ class ConfigError(TurboError, ValueError):
 
 class WindFileError(TurboError, ValueError):
     """A malformed wind file; the message names the file and the line, sample or byte offset."""
+
+
+class InternalError(TurboError, RuntimeError):
+    """A bug in turbo: the native core panicked. The message carries the panic's; please report it."""

@@ -5,6 +5,13 @@ use std::f64::consts::PI;
 use crate::bspline::{BSpline, PiecewisePoly};
 use crate::error::{BemError, Result};
 
+/// The largest |cl|, |cd| or |cm| a polar may hold. Measured polars stay within about 2.5; a
+/// larger value is a unit or transcription error, and values near `f64::MAX` stall the fits.
+pub const MAX_ABS_COEFFICIENT: f64 = 10.0;
+
+/// Reynolds numbers a table may carry: `(0, MAX_REYNOLDS]`.
+pub const MAX_REYNOLDS: f64 = 1e10;
+
 /// One polar table at one Reynolds number. Angles in radians.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PolarTable {
@@ -56,6 +63,15 @@ impl PolarTable {
                         column,
                     });
                 }
+                if column != "alpha" && v.abs() > MAX_ABS_COEFFICIENT {
+                    return Err(BemError::PolarOutOfRange {
+                        source_name: source_name.to_owned(),
+                        row: i + 1,
+                        column,
+                        value: v,
+                        max: MAX_ABS_COEFFICIENT,
+                    });
+                }
             }
             if i > 0 && self.alpha_rad[i] <= self.alpha_rad[i - 1] {
                 return Err(BemError::PolarUnsorted {
@@ -67,11 +83,11 @@ impl PolarTable {
             }
         }
         if let Some(re) = self.reynolds {
-            if !(re.is_finite() && re > 0.0) {
+            if !(re.is_finite() && re > 0.0 && re <= MAX_REYNOLDS) {
                 return Err(BemError::OutOfRange {
                     name: "reynolds",
                     value: re,
-                    expected: "finite and > 0",
+                    expected: "0 < reynolds <= 1e10",
                 });
             }
         }
@@ -171,11 +187,11 @@ pub fn extrapolate_viterna(
             ),
         });
     }
-    if !(viterna.cd_max.is_finite() && viterna.cd_max > 0.0) {
+    if !(viterna.cd_max > 0.0 && viterna.cd_max <= MAX_ABS_COEFFICIENT) {
         return Err(BemError::OutOfRange {
             name: "cd_max",
             value: viterna.cd_max,
-            expected: "finite and > 0",
+            expected: "0 < cd_max <= 10",
         });
     }
     let hi = Stall::new(a_hi, table.cl[n - 1], table.cd[n - 1], viterna.cd_max);
@@ -215,6 +231,21 @@ pub fn extrapolate_viterna(
         };
         let (cl, cd) = hi.mirrored(a);
         push(a, cl, cd, 0.0);
+    }
+    // A stall angle close to +-90 deg makes Viterna's coefficients blow up.
+    if let Some(v) = out
+        .cl
+        .iter()
+        .chain(&out.cd)
+        .find(|v| !(v.abs() <= MAX_ABS_COEFFICIENT))
+    {
+        return Err(BemError::PolarFit {
+            source_name: source_name.to_owned(),
+            quantity: "Viterna extrapolation",
+            reason: format!(
+                "it gives a coefficient of {v}, beyond +-{MAX_ABS_COEFFICIENT}: end the table further from +-90 deg"
+            ),
+        });
     }
     Ok(out)
 }

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::airfoil::PolarTable;
+use crate::airfoil::{Airfoil, PolarFit, PolarTable, Viterna};
 use crate::error::{BemError, Result};
 
 /// Reads a polar file, detecting its format: AeroDyn 15 when it has a `NumTabs` entry, CSV when
@@ -16,8 +16,22 @@ pub fn read_polar_file(path: &Path) -> Result<Vec<PolarTable>> {
     parse_polar(&text, path)
 }
 
+impl Airfoil {
+    /// An airfoil from a polar file ([`read_polar_file`]), named after the file's stem. Errors
+    /// of the checks and fits that follow the parse name the file.
+    pub fn from_file(path: &Path, fit: PolarFit, viterna: Viterna) -> Result<Self> {
+        let tables = read_polar_file(path)?;
+        let name = path.file_stem().map_or_else(
+            || path.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        Self::new(&name, tables, fit, viterna).map_err(|e| e.in_file(path, 0))
+    }
+}
+
 /// Parses polar text; `path` is used for format detection and in errors only.
 pub fn parse_polar(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
+    check_last_line(text, path)?;
     let is_csv = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
@@ -40,6 +54,24 @@ fn parse_err(path: &Path, line: usize, message: impl Into<String>) -> BemError {
         line,
         message: message.into(),
     }
+}
+
+/// A numeric table whose last line has no newline may have been cut in the middle of a number
+/// (`10.24` read as `1.0`): that is an error rather than a silent misread.
+pub fn check_last_line(text: &str, path: &Path) -> Result<()> {
+    if text.is_empty() || text.ends_with('\n') {
+        return Ok(());
+    }
+    let n = text.lines().count();
+    let last = text.lines().last().unwrap_or("");
+    if numbers(last).is_some() {
+        return Err(parse_err(
+            path,
+            n,
+            "the last line has no newline and may be truncated in the middle of a number",
+        ));
+    }
+    Ok(())
 }
 
 /// The key of an AeroDyn `value  Key  ! comment` line.
@@ -86,6 +118,18 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
     if n_tabs == 0 {
         return Err(parse_err(path, i_tabs + 1, "NumTabs is 0"));
     }
+    // Each table needs at least its `Re` and `NumAlf` lines and two rows.
+    let room = lines.len().saturating_sub(i_tabs + 1) / 4;
+    if n_tabs > room {
+        return Err(parse_err(
+            path,
+            i_tabs + 1,
+            format!(
+                "NumTabs = {n_tabs} but the {} lines that follow hold at most {room} tables",
+                lines.len() - (i_tabs + 1)
+            ),
+        ));
+    }
     let mut at = i_tabs + 1;
     let mut tables = Vec::with_capacity(n_tabs);
     for t in 0..n_tabs {
@@ -105,6 +149,27 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
                 format!("table {}: NumAlf must be an integer, got `{v}`", t + 1),
             )
         })?;
+        let left = lines.len() - (i_n + 1);
+        if n_alf > left {
+            return Err(parse_err(
+                path,
+                i_n + 1,
+                format!(
+                    "table {}: NumAlf = {n_alf} but only {left} lines follow",
+                    t + 1
+                ),
+            ));
+        }
+        if !(re_millions.is_finite() && re_millions > 0.0) {
+            return Err(parse_err(
+                path,
+                i_re + 1,
+                format!(
+                    "table {}: Re = {re_millions} (millions) is out of range: finite and > 0",
+                    t + 1
+                ),
+            ));
+        }
         let mut rows = Vec::with_capacity(n_alf);
         let mut i = i_n + 1;
         while rows.len() < n_alf {
@@ -146,7 +211,11 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
             i += 1;
         }
         at = i;
-        tables.push(table_from_rows(&rows, Some(re_millions * 1e6), path)?);
+        let table = table_from_rows(&rows, Some(re_millions * 1e6), path)?;
+        table
+            .validate(&path.display().to_string())
+            .map_err(|e| e.in_file(path, i_re + 1))?;
+        tables.push(table);
     }
     Ok(tables)
 }
@@ -178,9 +247,8 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
             format!("number of tables must be a positive integer, got {n_tabs_f}"),
         ));
     }
-    let n_tabs = n_tabs_f as usize;
     let ids = numbers(lines.get(3).unwrap_or(&"")).unwrap_or_default();
-    let mut rows = Vec::new();
+    let mut rows: Vec<(usize, Vec<f64>)> = Vec::new();
     for (i, line) in lines.iter().enumerate().skip(14) {
         let t = line.trim();
         if t.is_empty() {
@@ -193,13 +261,27 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
             .ok_or_else(|| parse_err(path, i + 1, format!("expected numbers, got `{t}`")))?;
         rows.push((i + 1, nums));
     }
-    let Some((_, first)) = rows.first() else {
+    let Some((first_line, first)) = rows.first() else {
         return Err(parse_err(
             path,
             lines.len(),
             "no polar rows after the header",
         ));
     };
+    // A table takes at least two columns (cl, cd) after alpha.
+    let most = first.len().saturating_sub(1) / 2;
+    if n_tabs_f > most as f64 {
+        return Err(parse_err(
+            path,
+            3,
+            format!(
+                "{n_tabs_f} table(s) need at least {} columns, but line {first_line} has {}",
+                1.0 + 2.0 * n_tabs_f,
+                first.len()
+            ),
+        ));
+    }
+    let n_tabs = n_tabs_f as usize;
     let per = if first.len() == 1 + 3 * n_tabs {
         3
     } else if first.len() == 1 + 2 * n_tabs {
@@ -207,7 +289,7 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
     } else {
         return Err(parse_err(
             path,
-            rows[0].0,
+            *first_line,
             format!(
                 "{n_tabs} table(s) need 1 + 2 or 1 + 3 columns per table, got {}",
                 first.len()
@@ -219,16 +301,19 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
             let cols: Vec<(usize, Vec<f64>)> = rows
                 .iter()
                 .map(|(ln, r)| {
-                    if r.len() != first.len() {
-                        return Err(parse_err(
+                    let cells = r.get(1 + per * t..=per * (t + 1));
+                    match (r.first(), cells) {
+                        (Some(&alpha), Some(cells)) if r.len() == first.len() => {
+                            let mut v = vec![alpha];
+                            v.extend_from_slice(cells);
+                            Ok((*ln, v))
+                        }
+                        _ => Err(parse_err(
                             path,
                             *ln,
                             format!("expected {} columns, got {}", first.len(), r.len()),
-                        ));
+                        )),
                     }
-                    let mut v = vec![r[0]];
-                    v.extend_from_slice(&r[(1 + per * t)..=(per * (t + 1))]);
-                    Ok((*ln, v))
                 })
                 .collect::<Result<_>>()?;
             // In multi-table files the table ID is the Reynolds number in millions.
@@ -237,7 +322,11 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
             } else {
                 None
             };
-            table_from_rows(&cols, re, path)
+            let table = table_from_rows(&cols, re, path)?;
+            table
+                .validate(&path.display().to_string())
+                .map_err(|e| e.in_file(path, 4))?;
+            Ok(table)
         })
         .collect()
 }
@@ -245,6 +334,8 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
 /// Plain CSV: `alpha_deg, cl, cd[, cm]`, an optional header row, `#` comments.
 pub fn parse_csv(text: &str, path: &Path) -> Result<PolarTable> {
     let mut rows = Vec::new();
+    // Fields per row: the header's count, or the first row's.
+    let mut width: Option<usize> = None;
     for (i, line) in text.lines().enumerate() {
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
@@ -253,7 +344,21 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<PolarTable> {
         let fields: Vec<&str> = t.split(',').map(str::trim).collect();
         let parsed: Option<Vec<f64>> = fields.iter().map(|s| s.parse().ok()).collect();
         match parsed {
-            Some(v) if v.len() >= 3 => rows.push((i + 1, v)),
+            Some(v) if v.len() >= 3 && width.is_none_or(|w| w == v.len()) => {
+                width = Some(v.len());
+                rows.push((i + 1, v));
+            }
+            Some(v) if v.len() >= 3 => {
+                return Err(parse_err(
+                    path,
+                    i + 1,
+                    format!(
+                        "expected {} fields as in the rows above, got {}",
+                        width.unwrap_or(0),
+                        v.len()
+                    ),
+                ))
+            }
             Some(v) => {
                 return Err(parse_err(
                     path,
@@ -262,9 +367,13 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<PolarTable> {
                 ))
             }
             None if rows.is_empty()
+                && width.is_none()
                 && fields
                     .first()
-                    .is_some_and(|f| f.to_ascii_lowercase().starts_with("alpha")) => {}
+                    .is_some_and(|f| f.to_ascii_lowercase().starts_with("alpha")) =>
+            {
+                width = Some(fields.len());
+            }
             None => {
                 return Err(parse_err(
                     path,
@@ -274,7 +383,11 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<PolarTable> {
             }
         }
     }
-    table_from_rows(&rows, None, path)
+    let table = table_from_rows(&rows, None, path)?;
+    table
+        .validate(&path.display().to_string())
+        .map_err(|e| e.in_file(path, 0))?;
+    Ok(table)
 }
 
 fn table_from_rows(
@@ -342,6 +455,7 @@ pub fn read_aerodyn_blade(path: &Path) -> Result<Vec<AeroDynBladeNode>> {
 }
 
 pub fn parse_aerodyn_blade(text: &str, path: &Path) -> Result<Vec<AeroDynBladeNode>> {
+    check_last_line(text, path)?;
     let lines: Vec<&str> = text.lines().collect();
     let (i_n, line) = lines
         .iter()
@@ -356,6 +470,14 @@ pub fn parse_aerodyn_blade(text: &str, path: &Path) -> Result<Vec<AeroDynBladeNo
             format!("NumBlNds must be an integer, got `{v}`"),
         )
     })?;
+    let left = lines.len().saturating_sub(i_n + 3);
+    if n > left {
+        return Err(parse_err(
+            path,
+            i_n + 1,
+            format!("NumBlNds = {n} but only {left} node lines follow"),
+        ));
+    }
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let i = i_n + 3 + k;

@@ -55,6 +55,16 @@ pub enum BemError {
         column: &'static str,
     },
 
+    /// A polar coefficient outside `-max..=max` (see [`crate::airfoil::MAX_ABS_COEFFICIENT`]).
+    #[error("polar {source_name}: {column} = {value} at row {row} is out of range: -{max} to {max}")]
+    PolarOutOfRange {
+        source_name: String,
+        row: usize,
+        column: &'static str,
+        value: f64,
+        max: f64,
+    },
+
     /// The spline fit of a polar failed.
     #[error("polar {source_name}: {quantity} fit failed ({reason})")]
     PolarFit {
@@ -69,6 +79,15 @@ pub enum BemError {
         path: PathBuf,
         line: usize,
         message: String,
+    },
+
+    /// A check that runs after parsing failed on a file's data; `line` is 1-based, 0 when the
+    /// error belongs to the whole file. Python sees the class of `source`.
+    #[error("{}{}: {source}", path.display(), line_suffix(*line))]
+    InFile {
+        path: PathBuf,
+        line: usize,
+        source: Box<BemError>,
     },
 
     /// A file could not be read or written.
@@ -86,6 +105,31 @@ pub enum BemError {
         r_m: f64,
         reason: &'static str,
     },
+}
+
+impl BemError {
+    /// This error, located in `path` at `line` (1-based; 0 for the whole file). Errors that
+    /// already name a file come back unchanged.
+    #[must_use]
+    pub fn in_file(self, path: &std::path::Path, line: usize) -> Self {
+        match self {
+            Self::Parse { .. } | Self::Io { .. } | Self::InFile { .. } => self,
+            other => Self::InFile {
+                path: path.to_owned(),
+                line,
+                source: Box::new(other),
+            },
+        }
+    }
+}
+
+/// `:N` for a 1-based line, nothing for 0.
+pub(crate) fn line_suffix(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
 }
 
 /// Result alias of the crate.

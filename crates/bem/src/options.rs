@@ -4,6 +4,10 @@ use std::f64::consts::PI;
 
 use crate::error::{finite, BemError, Result};
 
+/// The most azimuthal sectors a solve may average over (CCBlade's default is 8; 360 is one per
+/// degree).
+pub const MAX_SECTORS: usize = 360;
+
 /// Solver options, named after CCBlade's (AeroDyn's in parentheses where they differ).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BemOptions {
@@ -78,8 +82,22 @@ impl BemOptions {
                 });
             }
         }
-        finite("shear_exp", self.shear_exp)?;
-        finite("hub_height", self.hub_height_m)?;
+        let shear = finite("shear_exp", self.shear_exp)?;
+        if !(-1.0..=1.0).contains(&shear) {
+            return Err(BemError::OutOfRange {
+                name: "shear_exp",
+                value: shear,
+                expected: "-1 to 1",
+            });
+        }
+        let h = finite("hub_height", self.hub_height_m)?;
+        if !(h > 0.0 && h <= 1000.0) {
+            return Err(BemError::OutOfRange {
+                name: "hub_height",
+                value: h,
+                expected: "0 < hub_height <= 1000 m",
+            });
+        }
         if self.shear_exp != 0.0 && self.hub_height_m <= tip_radius_m {
             return Err(BemError::OutOfRange {
                 name: "hub_height",
@@ -87,22 +105,29 @@ impl BemOptions {
                 expected: "above the tip radius when shear is on (the lowest blade tip must stay above ground)",
             });
         }
-        if self.n_sectors == Some(0) {
-            return Err(BemError::OutOfRange {
-                name: "n_sectors",
-                value: 0.0,
-                expected: ">= 1",
-            });
+        if let Some(n) = self.n_sectors {
+            if !(1..=MAX_SECTORS).contains(&n) {
+                return Err(BemError::OutOfRange {
+                    name: "n_sectors",
+                    value: n as f64,
+                    expected: "1 to 360",
+                });
+            }
         }
-        for (name, v) in [
-            ("air_density", self.air_density_kg_m3),
-            ("dynamic_viscosity", self.dynamic_viscosity_pa_s),
+        for (name, v, max, expected) in [
+            ("air_density", self.air_density_kg_m3, 10.0, "0 < air_density <= 10 kg/m^3"),
+            (
+                "dynamic_viscosity",
+                self.dynamic_viscosity_pa_s,
+                1.0,
+                "0 < dynamic_viscosity <= 1 Pa s",
+            ),
         ] {
-            if !(finite(name, v)? > 0.0) {
+            if !(finite(name, v)? > 0.0 && v <= max) {
                 return Err(BemError::OutOfRange {
                     name,
                     value: v,
-                    expected: "> 0",
+                    expected,
                 });
             }
         }

@@ -33,6 +33,17 @@ pub struct Section {
     pub airfoil: usize,
 }
 
+/// The wind speeds the solver takes, m/s: from [`MIN_WIND_SPEED_M_S`] (below it a rotor carries
+/// no load worth solving for) to [`MAX_WIND_SPEED_M_S`] (well above any survival wind).
+pub const MIN_WIND_SPEED_M_S: f64 = 0.01;
+pub const MAX_WIND_SPEED_M_S: f64 = 100.0;
+/// The largest rotor speed the solver takes, rad/s (about 9,500 rpm).
+pub const MAX_ROTOR_SPEED_RAD_S: f64 = 1000.0;
+/// The largest tip radius a rotor may have, m.
+pub const MAX_TIP_RADIUS_M: f64 = 500.0;
+/// The most blades a rotor may have.
+pub const MAX_BLADES: usize = 100;
+
 /// Inflow and control state of the rotor.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OperatingPoint {
@@ -45,18 +56,20 @@ pub struct OperatingPoint {
 
 impl OperatingPoint {
     pub fn validate(&self) -> Result<()> {
-        if !(finite("wind_speed", self.wind_speed_m_s)? > 0.0) {
+        let u = finite("wind_speed", self.wind_speed_m_s)?;
+        if !(MIN_WIND_SPEED_M_S..=MAX_WIND_SPEED_M_S).contains(&u) {
             return Err(BemError::OutOfRange {
                 name: "wind_speed",
-                value: self.wind_speed_m_s,
-                expected: "> 0 m/s",
+                value: u,
+                expected: "0.01 to 100 m/s",
             });
         }
-        if finite("rotor_speed", self.rotor_speed_rad_s)? < 0.0 {
+        let w = finite("rotor_speed", self.rotor_speed_rad_s)?;
+        if !(0.0..=MAX_ROTOR_SPEED_RAD_S).contains(&w) {
             return Err(BemError::OutOfRange {
                 name: "rotor_speed",
-                value: self.rotor_speed_rad_s,
-                expected: ">= 0 rad/s",
+                value: w,
+                expected: "0 to 1000 rad/s",
             });
         }
         finite("pitch", self.pitch_rad)?;
@@ -176,11 +189,18 @@ impl Rotor {
                 expected: "> hub_radius",
             });
         }
-        if n_blades == 0 {
+        if tip_radius_m > MAX_TIP_RADIUS_M {
+            return Err(BemError::OutOfRange {
+                name: "tip_radius",
+                value: tip_radius_m,
+                expected: "<= 500 m",
+            });
+        }
+        if !(1..=MAX_BLADES).contains(&n_blades) {
             return Err(BemError::OutOfRange {
                 name: "n_blades",
-                value: 0.0,
-                expected: ">= 1",
+                value: n_blades as f64,
+                expected: "1 to 100",
             });
         }
         if sections.is_empty() {

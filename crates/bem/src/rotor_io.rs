@@ -23,14 +23,7 @@ impl Rotor {
         let nodes = crate::airfoil_io::read_aerodyn_blade(blade_path)?;
         let airfoils = airfoil_paths
             .iter()
-            .map(|p| {
-                let tables = crate::airfoil_io::read_polar_file(p)?;
-                let name = p.file_stem().map_or_else(
-                    || p.display().to_string(),
-                    |s| s.to_string_lossy().into_owned(),
-                );
-                Airfoil::new(&name, tables, fit, viterna)
-            })
+            .map(|p| Airfoil::from_file(p, fit, viterna))
             .collect::<Result<Vec<_>>>()?;
         let last = nodes.last().ok_or_else(|| {
             BemError::Geometry(format!("{}: no blade nodes", blade_path.display()))
@@ -65,5 +58,6 @@ impl Rotor {
             n_blades,
             options,
         )
+        .map_err(|e| e.in_file(blade_path, 0))
     }
 }

@@ -7,7 +7,21 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use crate::error::{finite, BemError, Result};
-use crate::rotor::{NodeState, OperatingPoint, Rotor};
+use crate::rotor::{NodeState, OperatingPoint, Rotor, MAX_WIND_SPEED_M_S, MIN_WIND_SPEED_M_S};
+
+/// The wind speed of a surface, m/s: the solver's range.
+fn check_wind(wind_speed_m_s: f64) -> Result<f64> {
+    let u = finite("wind_speed", wind_speed_m_s)?;
+    if (MIN_WIND_SPEED_M_S..=MAX_WIND_SPEED_M_S).contains(&u) {
+        Ok(u)
+    } else {
+        Err(BemError::OutOfRange {
+            name: "wind_speed",
+            value: u,
+            expected: "0.01 to 100 m/s",
+        })
+    }
+}
 
 /// Rotor coefficients on a rectangular grid. Arrays are row-major, `tsr` along rows. Fields are
 /// private so that the shapes checked at construction stay consistent.
@@ -64,7 +78,7 @@ impl CpSurface {
     ) -> Result<Self> {
         check_axis("tsr", &tsr)?;
         check_axis("pitch", &pitch_rad)?;
-        finite("wind_speed", wind_speed_m_s)?;
+        check_wind(wind_speed_m_s)?;
         let n = tsr.len() * pitch_rad.len();
         for (what, len) in [
             ("cp table size vs tsr x pitch", cp.len()),
@@ -77,6 +91,11 @@ impl CpSurface {
                     expected: n,
                     got: len,
                 });
+            }
+        }
+        for (name, t) in [("cp", &cp), ("ct", &ct), ("cq", &cq)] {
+            if let Some(&v) = t.iter().find(|v| !v.is_finite()) {
+                return Err(BemError::NonFinite { name, value: v });
             }
         }
         let nodes = cp
@@ -129,13 +148,7 @@ impl CpSurface {
     ) -> Result<Self> {
         check_axis("tsr", tsr)?;
         check_axis("pitch", pitch_rad)?;
-        if !(finite("wind_speed", wind_speed_m_s)? > 0.0) {
-            return Err(BemError::OutOfRange {
-                name: "wind_speed",
-                value: wind_speed_m_s,
-                expected: "> 0 m/s",
-            });
-        }
+        check_wind(wind_speed_m_s)?;
         if tsr[0] < 0.0 {
             return Err(BemError::OutOfRange {
                 name: "tsr",
@@ -299,6 +312,7 @@ impl CpSurface {
 
     /// Parses the ROSCO text format.
     pub fn from_rosco_str(text: &str, path: &Path) -> Result<Self> {
+        crate::airfoil_io::check_last_line(text, path)?;
         let lines: Vec<&str> = text.lines().collect();
         let err = |line: usize, message: String| BemError::Parse {
             path: path.to_owned(),
@@ -313,8 +327,15 @@ impl CpSurface {
                 .find(|(_, l)| !l.trim().is_empty())
                 .ok_or_else(|| err(i + 1, "unexpected end of file".into()))?;
             let v: Option<Vec<f64>> = l.split_whitespace().map(|x| x.parse().ok()).collect();
-            v.map(|v| (k, v))
-                .ok_or_else(|| err(k + 1, format!("expected numbers, got `{}`", l.trim())))
+            let v =
+                v.ok_or_else(|| err(k + 1, format!("expected numbers, got `{}`", l.trim())))?;
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(err(
+                    k + 1,
+                    format!("values must be finite, got {x} (`{}`)", l.trim()),
+                ));
+            }
+            Ok((k, v))
         };
         let find = |key: &str| {
             lines
@@ -324,7 +345,7 @@ impl CpSurface {
         };
         let (_, pitch_deg) = row_after(find("Pitch angle")?)?;
         let (_, tsr) = row_after(find("TSR")?)?;
-        let (_, wind) = row_after(find("Wind speed")?)?;
+        let (wind_line, wind) = row_after(find("Wind speed")?)?;
         let mut tables = Vec::with_capacity(3);
         for key in ["Power", "Thrust", "Torque"] {
             let mut at = find(key)?;
@@ -358,6 +379,7 @@ impl CpSurface {
             .first()
             .copied()
             .ok_or_else(|| err(0, "empty wind speed vector".into()))?;
+        check_wind(wind).map_err(|e| e.in_file(path, wind_line + 1))?;
         Self::new(
             tsr,
             pitch_deg.iter().map(|d| d.to_radians()).collect(),
@@ -367,6 +389,7 @@ impl CpSurface {
             cq,
             notes,
         )
+        .map_err(|e| e.in_file(path, 0))
     }
 
     pub fn save(&self, path: &Path, turbine_name: &str) -> Result<()> {

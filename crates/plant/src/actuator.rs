@@ -17,14 +17,16 @@ pub struct Saturation {
 
 impl Actuator {
     /// Advances `value` by `rate * dt` after clipping the rate, then clips to the range.
-    /// A NaN rate counts as zero and as a rate saturation (never carried into the state).
+    /// A rate at or beyond the limit counts as a rate saturation (so a normalised action
+    /// clipped to +-1 counts as one); a NaN rate counts as zero and as a rate saturation
+    /// (never carried into the state).
     #[inline]
     pub fn step(&self, value: f64, rate: f64, dt_s: f64) -> (f64, f64, Saturation) {
         let mut sat = Saturation::default();
         let r = if rate.is_nan() {
             sat.rate = true;
             0.0
-        } else if rate.abs() > self.rate_max {
+        } else if rate.abs() >= self.rate_max {
             sat.rate = true;
             self.rate_max.copysign(rate)
         } else {

@@ -24,6 +24,15 @@ pub trait Controller: Send + Sync {
 
 const RPM: f64 = std::f64::consts::PI / 30.0;
 
+/// A controller's rate commands as the environments take them: normalised by the turbine's
+/// rate limits and clipped to `[-1, 1]` (the plant clips the rates there anyway).
+pub fn normalised_action(params: &crate::params::TurbineParams, rates: (f64, f64)) -> [f64; 2] {
+    [
+        (rates.0 * (1.0 / params.max_pitch_rate_rad_s)).clamp(-1.0, 1.0),
+        (rates.1 * (1.0 / params.max_generator_torque_rate_nm_s)).clamp(-1.0, 1.0),
+    ]
+}
+
 /// The NREL 5-MW baseline controller (Jonkman et al. 2009, NREL/TP-500-38060, ch. 7 and its
 /// DISCON source): generator-speed low-pass, five-region torque law, gain-scheduled pitch PI.
 #[derive(Clone, Debug, PartialEq)]
@@ -400,6 +409,32 @@ impl NativeController {
         cfg: &crate::env::EnvConfig,
         scales: &LinearScales,
     ) -> Result<Self, String> {
+        // Checked for every controller, so that a bad value is never silently ignored.
+        if let Some(w) = scales.w {
+            if !w.iter().all(|v| v.is_finite()) {
+                return Err(format!("w must be finite, got {w:?}"));
+            }
+        }
+        for (what, v) in [
+            ("state_offset", scales.state_offset),
+            ("setpoint_offset", scales.setpoint_offset),
+        ] {
+            if let Some(v) = v {
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(format!("{what} must be finite, got {v:?}"));
+                }
+            }
+        }
+        for (what, v) in [
+            ("state_scale", scales.state_scale),
+            ("setpoint_scale", scales.setpoint_scale),
+        ] {
+            if let Some(v) = v {
+                if !v.iter().all(|x| x.is_finite() && *x != 0.0) {
+                    return Err(format!("{what} must be finite and non-zero, got {v:?}"));
+                }
+            }
+        }
         Ok(match name {
             "baseline" => Self::Baseline,
             "pi" => Self::Pi(SeedPi::for_config(cfg)),
@@ -407,29 +442,16 @@ impl NativeController {
                 let w = scales
                     .w
                     .ok_or_else(|| "controller 'linear' needs w (4 gains, row-major)".to_owned())?;
-                if !w.iter().all(|v| v.is_finite()) {
-                    return Err(format!("w must be finite, got {w:?}"));
-                }
                 let mut l = Linear::for_config(cfg, w);
                 l.state_offset = scales.state_offset.unwrap_or(l.state_offset);
                 l.state_scale = scales.state_scale.unwrap_or(l.state_scale);
                 l.setpoint_offset = scales.setpoint_offset.unwrap_or(l.setpoint_offset);
                 l.setpoint_scale = scales.setpoint_scale.unwrap_or(l.setpoint_scale);
-                for (what, v) in [
-                    ("state_offset", l.state_offset),
-                    ("setpoint_offset", l.setpoint_offset),
-                ] {
-                    if !v.iter().all(|x| x.is_finite()) {
-                        return Err(format!("{what} must be finite, got {v:?}"));
-                    }
-                }
-                for (what, v) in [
-                    ("state_scale", l.state_scale),
-                    ("setpoint_scale", l.setpoint_scale),
-                ] {
-                    if !v.iter().all(|x| x.is_finite() && *x != 0.0) {
-                        return Err(format!("{what} must be finite and non-zero, got {v:?}"));
-                    }
+                if !l.state_offset.iter().all(|x| x.is_finite()) {
+                    return Err(format!(
+                        "state_offset must be finite, got {:?} (the env's mean wind)",
+                        l.state_offset
+                    ));
                 }
                 Self::Linear(l)
             }

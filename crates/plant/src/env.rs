@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::controller::{Baseline, Controller, Measurement, SeedPi};
-use crate::error::{finite, PlantError, Result};
+use crate::error::{finite, within, PlantError, Result};
 use crate::filter::Sos;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
 use crate::reward::{Reward, RewardContext, RewardInput, SpeedConstraint};
@@ -159,6 +159,25 @@ pub struct EnvConfig {
 
 /// The longest episode, in steps.
 pub const MAX_EPISODE_STEPS: usize = 50_000_000;
+
+/// The largest measurement-noise standard deviation, m/s.
+pub const MAX_NOISE_SIGMA_M_S: f64 = 10.0;
+
+/// The most controllers a `NativePolicy` holds.
+pub const MAX_NUM_ENVS: usize = 100_000;
+
+/// Checks a controller-batch size against `1..=MAX_NUM_ENVS`.
+pub fn check_num_envs(num_envs: usize) -> Result<usize> {
+    if (1..=MAX_NUM_ENVS).contains(&num_envs) {
+        Ok(num_envs)
+    } else {
+        Err(PlantError::OutOfRange {
+            name: "num_envs",
+            value: num_envs as f64,
+            expected: "1 to 100,000",
+        })
+    }
+}
 /// The most wind samples a batch may hold (8 bytes each).
 pub(crate) const MAX_BATCH_WIND_SAMPLES: usize = 1 << 28;
 
@@ -281,6 +300,7 @@ impl EnvConfig {
 
     pub fn validate(&self) -> Result<()> {
         self.plant.params.validate()?;
+        crate::plant::check_dt(self.plant.dt_s)?;
         if self.reward.needs_blade_loads() && !self.plant.aero.is_bem() {
             return Err(PlantError::OutOfRange {
                 name: "loads",
@@ -290,13 +310,13 @@ impl EnvConfig {
         }
         self.reward.validate()?;
         self.speed.validate()?;
-        if !(self.noise_sigma_m_s.is_finite() && self.noise_sigma_m_s >= 0.0) {
-            return Err(PlantError::OutOfRange {
-                name: "noise sigma",
-                value: self.noise_sigma_m_s,
-                expected: "finite and >= 0",
-            });
-        }
+        within(
+            "noise_sigma_m_s",
+            self.noise_sigma_m_s,
+            0.0,
+            MAX_NOISE_SIGMA_M_S,
+            "0 to 10 m/s",
+        )?;
         if !(1..=MAX_EPISODE_STEPS).contains(&self.episode_steps) {
             return Err(PlantError::OutOfRange {
                 name: "episode_steps",
@@ -341,6 +361,7 @@ impl EnvConfig {
         }
         if let WindSource::Kaimal(k) = &self.wind {
             // Checked before any record is allocated.
+            k.validate()?;
             let samples = k.duration_s / k.dt_s;
             if !(samples.is_finite() && samples <= MAX_EPISODE_STEPS as f64) {
                 return Err(PlantError::OutOfRange {

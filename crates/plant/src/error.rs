@@ -45,12 +45,40 @@ pub enum PlantError {
         message: String,
     },
 
+    /// A check that runs after parsing failed on a file's data; `line` is 1-based, 0 when the
+    /// error belongs to the whole file. Python sees the class of `source`.
+    #[error("{}{}: {source}", path.display(), if *line == 0 { String::new() } else { format!(":{line}") })]
+    InFile {
+        path: PathBuf,
+        line: usize,
+        source: Box<PlantError>,
+    },
+
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+}
+
+impl PlantError {
+    /// This error, located in `path` at `line` (1-based; 0 for the whole file). Errors that
+    /// already name a file come back unchanged.
+    #[must_use]
+    pub fn in_file(self, path: &std::path::Path, line: usize) -> Self {
+        match self {
+            Self::Config { .. } | Self::WindFile { .. } | Self::Io { .. } | Self::InFile { .. } => {
+                self
+            }
+            Self::Bem(b) => Self::Bem(b.in_file(path, line)),
+            other => Self::InFile {
+                path: path.to_owned(),
+                line,
+                source: Box::new(other),
+            },
+        }
+    }
 }
 
 pub type Result<T, E = PlantError> = std::result::Result<T, E>;
@@ -71,6 +99,19 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
             name,
             value,
             expected: "> 0",
+        })
+    }
+}
+
+/// Fails with [`PlantError::OutOfRange`] unless `lo <= value <= hi` (NaN fails too).
+pub(crate) fn within(name: &'static str, value: f64, lo: f64, hi: f64, expected: &'static str) -> Result<f64> {
+    if (lo..=hi).contains(&finite(name, value)?) {
+        Ok(value)
+    } else {
+        Err(PlantError::OutOfRange {
+            name,
+            value,
+            expected,
         })
     }
 }

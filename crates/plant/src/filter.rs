@@ -14,6 +14,12 @@ pub struct Sos {
     sections: Vec<[f64; 5]>,
 }
 
+/// The highest sample rate a filter is designed for, Hz.
+pub const MAX_FS_HZ: f64 = 1e6;
+/// The smallest cutoff as a fraction of the Nyquist frequency: lower ones lose the gain to
+/// rounding.
+pub const MIN_NORMALISED_CUTOFF: f64 = 1e-6;
+
 impl Sos {
     /// A Butterworth low-pass of `order` (1..=8) with cutoff `cutoff_hz` at sample rate `fs_hz`.
     pub fn butter_lowpass(order: usize, cutoff_hz: f64, fs_hz: f64) -> Result<Self> {
@@ -24,12 +30,19 @@ impl Sos {
                 expected: "1..=8",
             });
         }
-        let wn = 2.0 * cutoff_hz / fs_hz;
-        if !(wn > 0.0 && wn < 1.0) {
+        if !(fs_hz > 0.0 && fs_hz <= MAX_FS_HZ) {
             return Err(PlantError::OutOfRange {
-                name: "filter cutoff",
+                name: "filter fs_hz",
+                value: fs_hz,
+                expected: "0 < fs_hz <= 1e6 Hz",
+            });
+        }
+        let wn = 2.0 * cutoff_hz / fs_hz;
+        if !(wn >= MIN_NORMALISED_CUTOFF && wn < 1.0) {
+            return Err(PlantError::OutOfRange {
+                name: "filter cutoff_hz",
                 value: cutoff_hz,
-                expected: "between 0 and the Nyquist frequency",
+                expected: "between 1e-6 and 1 times the Nyquist frequency (fs_hz / 2)",
             });
         }
         let n = order as i32;

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{positive, PlantError, Result};
+use crate::error::{PlantError, Result};
 
 /// Drivetrain, generator, actuator and operating limits. SI units, radians.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,31 +66,45 @@ impl TurbineParams {
     }
 
     /// Checks every value once.
-    pub fn validate(&self) -> Result<()> {
-        for (name, v) in [
-            ("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2),
-            ("gearbox_ratio", self.gearbox_ratio),
-            ("generator_efficiency", self.generator_efficiency),
-            ("rated_power_w", self.rated_power_w),
-            ("rated_rotor_speed_rad_s", self.rated_rotor_speed_rad_s),
-            ("rated_generator_torque_nm", self.rated_generator_torque_nm),
-            ("max_generator_torque_nm", self.max_generator_torque_nm),
+    /// Each parameter with its valid range, closed, in its own unit ([`Self::validate`] checks
+    /// them; docs/plant.md lists them).
+    pub fn ranges(&self) -> [(&'static str, f64, f64, f64); 14] {
+        let quarter = std::f64::consts::FRAC_PI_2;
+        [
+            ("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2, 1.0, 1e11),
+            ("generator_inertia_kg_m2", self.generator_inertia_kg_m2, 0.0, 1e9),
+            ("gearbox_ratio", self.gearbox_ratio, 1.0, 1000.0),
+            ("generator_efficiency", self.generator_efficiency, 0.01, 1.0),
+            ("rated_power_w", self.rated_power_w, 1.0, 1e10),
+            ("rated_rotor_speed_rad_s", self.rated_rotor_speed_rad_s, 1e-3, 100.0),
+            ("rated_generator_torque_nm", self.rated_generator_torque_nm, 1e-3, 1e9),
+            ("max_generator_torque_nm", self.max_generator_torque_nm, 1e-3, 1e9),
             (
                 "max_generator_torque_rate_nm_s",
                 self.max_generator_torque_rate_nm_s,
+                1e-3,
+                1e9,
             ),
-            ("max_pitch_rate_rad_s", self.max_pitch_rate_rad_s),
-            ("air_density_kg_m3", self.air_density_kg_m3),
-            ("max_rotor_speed_rad_s", self.max_rotor_speed_rad_s),
-        ] {
-            positive(name, v)?;
-        }
-        if !(self.generator_inertia_kg_m2 >= 0.0) {
-            return Err(PlantError::OutOfRange {
-                name: "generator_inertia_kg_m2",
-                value: self.generator_inertia_kg_m2,
-                expected: ">= 0",
-            });
+            ("min_pitch_rad", self.min_pitch_rad, -quarter, quarter),
+            ("max_pitch_rad", self.max_pitch_rad, -quarter, quarter),
+            ("max_pitch_rate_rad_s", self.max_pitch_rate_rad_s, 1e-4, 10.0),
+            ("air_density_kg_m3", self.air_density_kg_m3, 0.1, 10.0),
+            ("max_rotor_speed_rad_s", self.max_rotor_speed_rad_s, 1e-3, 100.0),
+        ]
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for (name, v, lo, hi) in self.ranges() {
+            if !v.is_finite() {
+                return Err(PlantError::NonFinite { name, value: v });
+            }
+            if !(lo..=hi).contains(&v) {
+                return Err(PlantError::OutOfRange {
+                    name,
+                    value: v,
+                    expected: "see TurbineParams::ranges (docs/plant.md)",
+                });
+            }
         }
         if !(self.max_rotor_speed_rad_s > self.rated_rotor_speed_rad_s) {
             return Err(PlantError::OutOfRange {
@@ -99,21 +113,11 @@ impl TurbineParams {
                 expected: "above the rated rotor speed",
             });
         }
-        if self.generator_efficiency > 1.0 {
-            return Err(PlantError::OutOfRange {
-                name: "generator_efficiency",
-                value: self.generator_efficiency,
-                expected: "<= 1",
-            });
-        }
-        if !(self.min_pitch_rad.is_finite()
-            && self.max_pitch_rad.is_finite()
-            && self.min_pitch_rad < self.max_pitch_rad)
-        {
+        if !(self.min_pitch_rad < self.max_pitch_rad) {
             return Err(PlantError::OutOfRange {
                 name: "max_pitch_rad",
                 value: self.max_pitch_rad,
-                expected: "finite and > min_pitch_rad",
+                expected: "> min_pitch_rad",
             });
         }
         Ok(())
@@ -139,7 +143,27 @@ impl TurbineParams {
                 message: e.to_string(),
             })?
         };
-        params.validate()?;
+        params.validate().map_err(|e| {
+            // Locate the failing key's line, so that the error names the file and the line.
+            let line = match &e {
+                PlantError::NonFinite { name, .. } | PlantError::OutOfRange { name, .. } => {
+                    let key = name.split_whitespace().last().unwrap_or(name);
+                    let key = key.trim_matches(|c| c == '(' || c == ')');
+                    text.lines()
+                        .position(|l| {
+                            let l = l.trim_start().trim_start_matches('"');
+                            l.starts_with(key)
+                                && l[key.len()..]
+                                    .trim_start_matches('"')
+                                    .trim_start()
+                                    .starts_with(['=', ':'])
+                        })
+                        .map_or(0, |i| i + 1)
+                }
+                _ => 0,
+            };
+            e.in_file(path, line)
+        })?;
         Ok(params)
     }
 

@@ -4,7 +4,15 @@
 
 use crate::actuator::{Actuator, Saturation};
 use crate::aero::{Aero, AeroLoads, AeroScratch};
-use crate::error::{positive, Result};
+use crate::error::{within, Result};
+
+/// Plant time steps, s: 0.1 ms (stiff drivetrains) to 1 s (coarse studies).
+pub const DT_RANGE_S: (f64, f64) = (1e-4, 1.0);
+
+/// Checks a plant time step against [`DT_RANGE_S`].
+pub fn check_dt(dt_s: f64) -> Result<f64> {
+    within("dt_s", dt_s, DT_RANGE_S.0, DT_RANGE_S.1, "1e-4 to 1 s")
+}
 use crate::params::TurbineParams;
 
 /// Time integration of the drivetrain.
@@ -45,7 +53,7 @@ pub struct PlantConfig {
 impl PlantConfig {
     pub fn new(params: TurbineParams, aero: Aero, dt_s: f64) -> Result<Self> {
         params.validate()?;
-        positive("dt", dt_s)?;
+        check_dt(dt_s)?;
         Ok(Self {
             params,
             aero,

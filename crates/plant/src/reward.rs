@@ -142,26 +142,33 @@ pub struct RewardInput {
     pub blade_force_n: [f64; 3],
 }
 
+/// The largest reward weight or penalty: the terms they scale are of order 1, so a larger
+/// weight only drowns the others (and near `f64::MAX` overflows the reward).
+pub const MAX_WEIGHT: f64 = 1e6;
+
 fn non_negative(name: &'static str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
+    if (0.0..=MAX_WEIGHT).contains(&v) {
         Ok(())
     } else {
         Err(PlantError::OutOfRange {
             name,
             value: v,
-            expected: "finite and >= 0",
+            expected: "0 to 1e6",
         })
     }
 }
 
+/// The largest reference load, N or N/s (a thousand times a 20-MW rotor's thrust).
+pub const MAX_REFERENCE_LOAD: f64 = 1e12;
+
 fn reference(name: &'static str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
+    if v > 0.0 && v <= MAX_REFERENCE_LOAD {
         Ok(())
     } else {
         Err(PlantError::OutOfRange {
             name,
             value: v,
-            expected: "finite and > 0 (the PI's episode mean)",
+            expected: "0 < value <= 1e12 (the PI's episode mean)",
         })
     }
 }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::controller::{Controller, Measurement, SeedPi};
+use crate::controller::{normalised_action, Controller, Measurement, SeedPi};
 use crate::env::{ActionForm, Env, EnvConfig, INFO_CHANNELS};
 use crate::error::Result;
 use crate::reward::{LoadReference, Reward};
@@ -74,14 +74,9 @@ pub fn rollout(
     } else {
         Vec::new()
     };
-    let inv_rate = [
-        1.0 / p.max_pitch_rate_rad_s,
-        1.0 / p.max_generator_torque_rate_nm_s,
-    ];
     loop {
         let meas = measure(&env, &obs);
-        let (rate_pitch, rate_torque) = controller.act(&meas);
-        let action = [rate_pitch * inv_rate[0], rate_torque * inv_rate[1]];
+        let action = normalised_action(p, controller.act(&meas));
         let k = env.step_index();
         let o = env.step(action, &mut obs)?;
         let st = env.state();

@@ -9,7 +9,31 @@ use rand_distr::{Distribution, UnitCircle};
 use realfft::num_complex::Complex64;
 use realfft::RealFftPlanner;
 
-use crate::error::{finite, positive, PlantError, Result};
+use crate::error::{finite, positive, within, PlantError, Result};
+
+/// The largest wind-speed sample a record may hold, m/s (the BEM solver's limit). Samples must
+/// also be > 0: a hub-height record does not blow backwards.
+pub const MAX_SPEED_M_S: f64 = turbo_bem::rotor::MAX_WIND_SPEED_M_S;
+/// The mean speeds of a Kaimal record, m/s: below 1 m/s the turbulence model (sigma of at least
+/// 0.67 m/s) is meaningless, above 50 m/s no turbine operates.
+pub const KAIMAL_MEAN_RANGE_M_S: (f64, f64) = (1.0, 50.0);
+/// Hub heights of a Kaimal record, m.
+pub const HUB_HEIGHT_RANGE_M: (f64, f64) = (1.0, 1000.0);
+/// Sample intervals of a synthesised record, s.
+pub const DT_RANGE_S: (f64, f64) = (1e-4, 10.0);
+
+/// Checks one wind-speed sample against `0 < u <= MAX_SPEED_M_S`.
+pub fn check_speed(name: &'static str, u_m_s: f64) -> Result<f64> {
+    if finite(name, u_m_s)? > 0.0 && u_m_s <= MAX_SPEED_M_S {
+        Ok(u_m_s)
+    } else {
+        Err(PlantError::OutOfRange {
+            name,
+            value: u_m_s,
+            expected: "0 < u <= 100 m/s",
+        })
+    }
+}
 
 /// A wind-speed record: samples `speed_m_s[k]` at times `time_s[k]` (strictly increasing).
 #[derive(Clone, Debug, PartialEq)]
@@ -81,11 +105,15 @@ impl Kaimal {
         4.0 * self.sigma_m_s().powi(2) * lv / (1.0 + 6.0 * f_hz * lv).powf(5.0 / 3.0)
     }
 
-    fn validate(&self) -> Result<usize> {
-        positive("mean wind speed", self.mean_m_s)?;
-        positive("hub height", self.hub_height_m)?;
-        positive("duration", self.duration_s)?;
-        positive("dt", self.dt_s)?;
+    /// Checks the ranges and gives the record's sample count (`duration / dt`).
+    pub fn validate(&self) -> Result<usize> {
+        let (lo, hi) = KAIMAL_MEAN_RANGE_M_S;
+        within("mean_m_s", self.mean_m_s, lo, hi, "1 to 50 m/s")?;
+        let (lo, hi) = HUB_HEIGHT_RANGE_M;
+        within("hub_height_m", self.hub_height_m, lo, hi, "1 to 1000 m")?;
+        positive("duration_s", self.duration_s)?;
+        let (lo, hi) = DT_RANGE_S;
+        within("dt_s", self.dt_s, lo, hi, "1e-4 to 10 s")?;
         let n = (self.duration_s / self.dt_s).round() as usize;
         if !(2..=50_000_000).contains(&n) {
             return Err(PlantError::OutOfRange {
@@ -234,7 +262,7 @@ impl WindSeries {
         }
         for k in 0..time_s.len() {
             finite("wind time", time_s[k])?;
-            finite("wind speed", speed_m_s[k])?;
+            check_speed("wind speed", speed_m_s[k])?;
             if k > 0 && time_s[k] <= time_s[k - 1] {
                 return Err(PlantError::OutOfRange {
                     name: "wind time",
@@ -247,7 +275,7 @@ impl WindSeries {
     }
 
     pub fn steady(speed_m_s: f64) -> Result<Self> {
-        finite("wind speed", speed_m_s)?;
+        check_speed("wind speed", speed_m_s)?;
         Ok(Self {
             time_s: vec![0.0],
             speed_m_s: vec![speed_m_s],
@@ -314,11 +342,12 @@ impl WindSeries {
         }
     }
 
-    /// CSV with columns `time_s, wind_speed_m_s` (an optional header row, `#` comments).
+    /// CSV with columns `time_s, wind_speed_m_s` (an optional header row, `#` comments). Every
+    /// row has as many fields as the header (or the first row); further columns are ignored.
     pub fn read_csv(path: &Path) -> Result<Self> {
         let text = read_text(path)?;
-        let mut t = Vec::new();
-        let mut u = Vec::new();
+        let mut rows = Vec::new();
+        let mut width: Option<usize> = None;
         for (i, line) in text.lines().enumerate() {
             let l = line.trim();
             if l.is_empty() || l.starts_with('#') {
@@ -327,11 +356,27 @@ impl WindSeries {
             let f: Vec<&str> = l.split(',').map(str::trim).collect();
             let parsed: Option<Vec<f64>> = f.iter().take(2).map(|s| s.parse().ok()).collect();
             match parsed {
-                Some(v) if v.len() == 2 => {
-                    t.push(v[0]);
-                    u.push(v[1]);
+                Some(v) if v.len() == 2 && width.is_none_or(|w| w == f.len()) => {
+                    width = Some(f.len());
+                    rows.push((i, v[0], v[1]));
                 }
-                _ if t.is_empty() && f.first().is_some_and(|s| s.parse::<f64>().is_err()) => {}
+                Some(v) if v.len() == 2 => {
+                    return Err(line_err(
+                        path,
+                        i,
+                        format!(
+                            "expected {} fields as in the rows above, got {}",
+                            width.unwrap_or(0),
+                            f.len()
+                        ),
+                    ))
+                }
+                _ if rows.is_empty()
+                    && width.is_none()
+                    && f.first().is_some_and(|s| s.parse::<f64>().is_err()) =>
+                {
+                    width = Some(f.len());
+                }
                 _ => {
                     return Err(line_err(
                         path,
@@ -341,15 +386,17 @@ impl WindSeries {
                 }
             }
         }
-        Self::from_columns(path, t, u)
+        check_last_line(&text, path, rows.last().map(|r| r.0))?;
+        Self::from_rows(path, &rows)
     }
 
     /// InflowWind uniform wind (`.hh`, `.wnd`): `!` comments, then rows of time, speed and
-    /// further columns (direction, shears, gust) that a hub-height record does not use.
+    /// further columns (direction, shears, gust) that a hub-height record does not use. Every
+    /// row has as many columns as the first.
     pub fn read_uniform_wind(path: &Path) -> Result<Self> {
         let text = read_text(path)?;
-        let mut t = Vec::new();
-        let mut u = Vec::new();
+        let mut rows = Vec::new();
+        let mut width: Option<usize> = None;
         for (i, line) in text.lines().enumerate() {
             let l = line.trim();
             if l.is_empty() || l.starts_with('!') || l.starts_with('#') {
@@ -357,9 +404,20 @@ impl WindSeries {
             }
             let v: Option<Vec<f64>> = l.split_whitespace().map(|s| s.parse().ok()).collect();
             match v {
+                Some(v) if v.len() >= 2 && width.is_none_or(|w| w == v.len()) => {
+                    width = Some(v.len());
+                    rows.push((i, v[0], v[1]));
+                }
                 Some(v) if v.len() >= 2 => {
-                    t.push(v[0]);
-                    u.push(v[1]);
+                    return Err(line_err(
+                        path,
+                        i,
+                        format!(
+                            "expected {} columns as in the rows above, got {}",
+                            width.unwrap_or(0),
+                            v.len()
+                        ),
+                    ))
                 }
                 _ => {
                     return Err(line_err(
@@ -370,25 +428,43 @@ impl WindSeries {
                 }
             }
         }
-        Self::from_columns(path, t, u)
+        check_last_line(&text, path, rows.last().map(|r| r.0))?;
+        Self::from_rows(path, &rows)
     }
 
-    fn from_columns(path: &Path, t: Vec<f64>, u: Vec<f64>) -> Result<Self> {
-        if t.is_empty() {
+    /// A record from `(0-based line, time, speed)` rows; errors name the row's line.
+    fn from_rows(path: &Path, rows: &[(usize, f64, f64)]) -> Result<Self> {
+        if rows.is_empty() {
             return Err(line_err(path, 0, "no wind samples".to_owned()));
         }
-        for k in 1..t.len() {
-            if t[k] <= t[k - 1] {
-                return Err(PlantError::WindFile {
-                    path: path.to_owned(),
-                    unit: "sample",
-                    offset: k as u64 + 1,
-                    message: format!("time {} s does not increase", t[k]),
-                });
+        for (k, &(i, t, u)) in rows.iter().enumerate() {
+            let at = |e: PlantError| line_err(path, i, e.to_string());
+            finite("wind time", t).map_err(at)?;
+            check_speed("wind speed", u).map_err(at)?;
+            if k > 0 && t <= rows[k - 1].1 {
+                return Err(line_err(path, i, format!("time {t} s does not increase")));
             }
         }
-        Self::new(t, u)
+        Self::new(
+            rows.iter().map(|r| r.1).collect(),
+            rows.iter().map(|r| r.2).collect(),
+        )
     }
+}
+
+/// A wind table whose last data row (0-based `last_row`) ends the file without a newline may
+/// have been cut in the middle of a number (`10.24` read as `1.0`): an error, not a misread.
+fn check_last_line(text: &str, path: &Path, last_row: Option<usize>) -> Result<()> {
+    let n = text.lines().count();
+    if !text.ends_with('\n') && last_row.is_some_and(|r| r + 1 == n) {
+        return Err(line_err(
+            path,
+            n - 1,
+            "the last row has no newline and may be truncated in the middle of a number"
+                .to_owned(),
+        ));
+    }
+    Ok(())
 }
 
 fn read_text(path: &Path) -> Result<String> {
@@ -511,7 +587,7 @@ pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSe
         .map(|s| points.iter().map(|&p| u_at(s, p)).sum::<f64>() / points.len() as f64)
         .collect();
     let time: Vec<f64> = (0..nt).map(|s| s as f64 * dt).collect();
-    WindSeries::new(time, speed)
+    WindSeries::new(time, speed).map_err(|e| e.in_file(path, 0))
 }
 
 struct Reader<'a> {

@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
-use turbo_plant::controller::{Controller, LinearScales, Measurement, NativeController};
+use turbo_plant::controller::{
+    normalised_action, Controller, LinearScales, Measurement, NativeController,
+};
 use turbo_plant::env::EnvConfig;
 
 use crate::boundary::{core, matrix};
@@ -14,7 +16,7 @@ use crate::plant::EnvSpec;
 
 /// A native controller per sub-env ("baseline", "pi" or "linear"), acting on observation
 /// arrays `(n, obs_dim)` that include the pitch and torque channels. Actions come back
-/// normalised by the rate limits, as the environments take them; `act` on a native rollout's
+/// normalised by the rate limits and clipped to [-1, 1], as the environments take them; `act` on a native rollout's
 /// observations gives the rollout's actions bit for bit.
 #[pyclass(module = "turbo.plant")]
 pub struct NativePolicy {
@@ -71,9 +73,7 @@ impl NativePolicy {
                 "native controllers read pitch and torque: make the EnvSpec with channels=[\"pitch\", \"torque\"]",
             ));
         }
-        if num_envs == 0 {
-            return Err(config_error("num_envs must be >= 1"));
-        }
+        core(turbo_plant::env::check_num_envs(num_envs))?;
         core(cfg.check_rate_actions())?;
         let scales = LinearScales {
             w,
@@ -131,15 +131,9 @@ impl NativePolicy {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = self.measurements(&obs)?;
         let p = &self.cfg.plant.params;
-        let inv_rate = [
-            1.0 / p.max_pitch_rate_rad_s,
-            1.0 / p.max_generator_torque_rate_nm_s,
-        ];
         let mut out = Vec::with_capacity(2 * m.len());
         for (c, m) in self.controllers.iter_mut().zip(&m) {
-            let (rp, rt) = c.act(m);
-            out.push(rp * inv_rate[0]);
-            out.push(rt * inv_rate[1]);
+            out.extend(normalised_action(p, c.act(m)));
         }
         out.into_pyarray(py).reshape([m.len(), 2])
     }

@@ -19,6 +19,7 @@ import_exception!(turbo.errors, TurboFileError);
 import_exception!(turbo.errors, ConvergenceError);
 import_exception!(turbo.errors, ConfigError);
 import_exception!(turbo.errors, WindFileError);
+import_exception!(turbo.errors, InternalError);
 
 /// A core error on its way to Python.
 pub enum CoreError {
@@ -52,6 +53,11 @@ impl From<CoreError> for PyErr {
 
 fn plant_error(e: PlantError) -> PyErr {
     let msg = e.to_string();
+    plant_class(&e, msg)
+}
+
+/// The class of `e` with message `msg`; a located error takes its source's class.
+fn plant_class(e: &PlantError, msg: String) -> PyErr {
     match e {
         PlantError::NonFinite { .. } => NonFiniteError::new_err(msg),
         PlantError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
@@ -59,7 +65,8 @@ fn plant_error(e: PlantError) -> PyErr {
         PlantError::Config { .. } | PlantError::Unsupported(_) => ConfigError::new_err(msg),
         PlantError::WindFile { .. } => WindFileError::new_err(msg),
         PlantError::Io { .. } => TurboFileError::new_err(msg),
-        PlantError::Bem(b) => bem_error(b),
+        PlantError::InFile { source, .. } => plant_class(source, msg),
+        PlantError::Bem(b) => bem_class(b, msg),
         #[allow(unreachable_patterns)]
         _ => TurboError::new_err(msg),
     }
@@ -67,18 +74,24 @@ fn plant_error(e: PlantError) -> PyErr {
 
 fn bem_error(e: BemError) -> PyErr {
     let msg = e.to_string();
+    bem_class(&e, msg)
+}
+
+fn bem_class(e: &BemError, msg: String) -> PyErr {
     match e {
         BemError::NonFinite { .. } => NonFiniteError::new_err(msg),
         BemError::OutOfRange { .. } => OutOfRangeError::new_err(msg),
         BemError::ShapeMismatch { .. } => ShapeError::new_err(msg),
         BemError::Geometry(_) => GeometryError::new_err(msg),
         BemError::PolarTooShort { .. }
+        | BemError::PolarOutOfRange { .. }
         | BemError::PolarUnsorted { .. }
         | BemError::PolarNonFinite { .. }
         | BemError::PolarFit { .. } => PolarError::new_err(msg),
         BemError::Parse { .. } => ParseError::new_err(msg),
         BemError::Io { .. } => TurboFileError::new_err(msg),
         BemError::Convergence { .. } => ConvergenceError::new_err(msg),
+        BemError::InFile { source, .. } => bem_class(source, msg),
         // `BemError` is non-exhaustive: a variant added later still reaches Python as a TurboError.
         #[allow(unreachable_patterns)]
         _ => TurboError::new_err(msg),
@@ -98,4 +111,16 @@ pub fn shape_error(msg: impl Into<String>) -> PyErr {
 /// Inputs from Python that hold NaN or infinity where a finite value is needed.
 pub fn non_finite_error(msg: impl Into<String>) -> PyErr {
     NonFiniteError::new_err(msg.into())
+}
+
+/// A panic in the core: a bug in turbo, reported with its message.
+pub fn internal_error(payload: &(dyn std::any::Any + Send)) -> PyErr {
+    let what = payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".to_owned());
+    InternalError::new_err(format!(
+        "internal error (a bug in turbo, please report it): {what}"
+    ))
 }

@@ -42,12 +42,7 @@ impl Airfoil {
     fn from_file(py: Python<'_>, path: PathBuf, polar_fit: &str, cd_max: f64) -> PyResult<Self> {
         let fit = self::polar_fit(polar_fit)?;
         let inner = run(py, || {
-            let tables = core_bem::airfoil_io::read_polar_file(&path)?;
-            let name = path.file_stem().map_or_else(
-                || path.display().to_string(),
-                |s| s.to_string_lossy().into_owned(),
-            );
-            core_bem::Airfoil::new(&name, tables, fit, core_bem::Viterna { cd_max })
+            core_bem::Airfoil::from_file(&path, fit, core_bem::Viterna { cd_max })
         })?;
         Ok(Self {
             inner: Arc::new(inner),
