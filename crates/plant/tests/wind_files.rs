@@ -102,7 +102,7 @@ fn uniform_wind_and_csv() {
     std::fs::write(&hh, "0.0 8.0\n0.0 9.0\n").unwrap();
     let err = WindSeries::read_uniform_wind(&hh).unwrap_err().to_string();
     assert!(
-        err.contains("sample 2") && err.contains("does not increase"),
+        err.contains("line 2") && err.contains("does not increase"),
         "{err}"
     );
 }
