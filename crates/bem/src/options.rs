@@ -90,17 +90,17 @@ impl BemOptions {
                 expected: "-1 to 1",
             });
         }
-        let h = finite("hub_height", self.hub_height_m)?;
+        let h = finite("hub_height_m", self.hub_height_m)?;
         if !(h > 0.0 && h <= 1000.0) {
             return Err(BemError::OutOfRange {
-                name: "hub_height",
+                name: "hub_height_m",
                 value: h,
-                expected: "0 < hub_height <= 1000 m",
+                expected: "0 < hub_height_m <= 1000 m",
             });
         }
         if self.shear_exp != 0.0 && self.hub_height_m <= tip_radius_m {
             return Err(BemError::OutOfRange {
-                name: "hub_height",
+                name: "hub_height_m",
                 value: self.hub_height_m,
                 expected: "above the tip radius when shear is on (the lowest blade tip must stay above ground)",
             });
@@ -115,12 +115,12 @@ impl BemOptions {
             }
         }
         for (name, v, max, expected) in [
-            ("air_density", self.air_density_kg_m3, 10.0, "0 < air_density <= 10 kg/m^3"),
+            ("air_density_kg_m3", self.air_density_kg_m3, 10.0, "0 < air_density_kg_m3 <= 10 kg/m^3"),
             (
-                "dynamic_viscosity",
+                "dynamic_viscosity_pa_s",
                 self.dynamic_viscosity_pa_s,
                 1.0,
-                "0 < dynamic_viscosity <= 1 Pa s",
+                "0 < dynamic_viscosity_pa_s <= 1 Pa s",
             ),
         ] {
             if !(finite(name, v)? > 0.0 && v <= max) {

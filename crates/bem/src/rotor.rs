@@ -56,18 +56,18 @@ pub struct OperatingPoint {
 
 impl OperatingPoint {
     pub fn validate(&self) -> Result<()> {
-        let u = finite("wind_speed", self.wind_speed_m_s)?;
+        let u = finite("wind_speed_m_s", self.wind_speed_m_s)?;
         if !(MIN_WIND_SPEED_M_S..=MAX_WIND_SPEED_M_S).contains(&u) {
             return Err(BemError::OutOfRange {
-                name: "wind_speed",
+                name: "wind_speed_m_s",
                 value: u,
                 expected: "0.01 to 100 m/s",
             });
         }
-        let w = finite("rotor_speed", self.rotor_speed_rad_s)?;
+        let w = finite("rotor_speed_rad_s", self.rotor_speed_rad_s)?;
         if !(0.0..=MAX_ROTOR_SPEED_RAD_S).contains(&w) {
             return Err(BemError::OutOfRange {
-                name: "rotor_speed",
+                name: "rotor_speed_rad_s",
                 value: w,
                 expected: "0 to 1000 rad/s",
             });

@@ -11,12 +11,12 @@ use crate::rotor::{NodeState, OperatingPoint, Rotor, MAX_WIND_SPEED_M_S, MIN_WIN
 
 /// The wind speed of a surface, m/s: the solver's range.
 fn check_wind(wind_speed_m_s: f64) -> Result<f64> {
-    let u = finite("wind_speed", wind_speed_m_s)?;
+    let u = finite("wind_speed_m_s", wind_speed_m_s)?;
     if (MIN_WIND_SPEED_M_S..=MAX_WIND_SPEED_M_S).contains(&u) {
         Ok(u)
     } else {
         Err(BemError::OutOfRange {
-            name: "wind_speed",
+            name: "wind_speed_m_s",
             value: u,
             expected: "0.01 to 100 m/s",
         })
