@@ -66,11 +66,11 @@ fn post_parse_checks_name_the_file_and_line() {
     let err = parse_aerodyn15(&with_value(AD15, "Re", "0"), Path::new("re.dat")).unwrap_err();
     let msg = err.to_string();
     assert!(msg.starts_with("re.dat:") && msg.contains("Re = 0"), "{msg}");
-    // A table that stops near 90 deg: Viterna blows up; the error names the file.
+    // A short table that does not span alpha = 0: Viterna fails; the error names the file.
     let dir = std::env::temp_dir().join(format!("turbo-bem-hardening-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("case004.csv");
-    std::fs::write(&p, "alpha_deg,cl,cd\n-10,-0.5,0.01\n0,0.2,0.01\n89.99,1.0,1.0\n").unwrap();
+    std::fs::write(&p, "alpha_deg,cl,cd\n2,0.3,0.01\n8,0.9,0.01\n15,1.2,0.02\n").unwrap();
     let err = Airfoil::from_file(&p, PolarFit::Linear, Viterna::default()).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains(&p.display().to_string()) && msg.contains("Viterna"), "{msg}");
