@@ -361,7 +361,6 @@ impl EnvConfig {
         }
         if let WindSource::Kaimal(k) = &self.wind {
             // Checked before any record is allocated.
-            k.validate()?;
             let samples = k.duration_s / k.dt_s;
             if !(samples.is_finite() && samples <= MAX_EPISODE_STEPS as f64) {
                 return Err(PlantError::OutOfRange {
@@ -370,6 +369,7 @@ impl EnvConfig {
                     expected: "at most 50,000,000 samples",
                 });
             }
+            k.validate()?;
             let need = self.episode_steps as f64 * self.plant.dt_s;
             if (k.dt_s - self.plant.dt_s).abs() > 1e-12 || k.duration_s < need - 1e-9 {
                 return Err(PlantError::OutOfRange {
