@@ -56,7 +56,9 @@ pub enum BemError {
     },
 
     /// A polar coefficient outside `-max..=max` (see [`crate::airfoil::MAX_ABS_COEFFICIENT`]).
-    #[error("polar {source_name}: {column} = {value} at row {row} is out of range: -{max} to {max}")]
+    #[error(
+        "polar {source_name}: {column} = {value} at row {row} is out of range: -{max} to {max}"
+    )]
     PolarOutOfRange {
         source_name: String,
         row: usize,

@@ -115,7 +115,12 @@ impl BemOptions {
             }
         }
         for (name, v, max, expected) in [
-            ("air_density_kg_m3", self.air_density_kg_m3, 10.0, "0 < air_density_kg_m3 <= 10 kg/m^3"),
+            (
+                "air_density_kg_m3",
+                self.air_density_kg_m3,
+                10.0,
+                "0 < air_density_kg_m3 <= 10 kg/m^3",
+            ),
             (
                 "dynamic_viscosity_pa_s",
                 self.dynamic_viscosity_pa_s,

@@ -327,8 +327,7 @@ impl CpSurface {
                 .find(|(_, l)| !l.trim().is_empty())
                 .ok_or_else(|| err(i + 1, "unexpected end of file".into()))?;
             let v: Option<Vec<f64>> = l.split_whitespace().map(|x| x.parse().ok()).collect();
-            let v =
-                v.ok_or_else(|| err(k + 1, format!("expected numbers, got `{}`", l.trim())))?;
+            let v = v.ok_or_else(|| err(k + 1, format!("expected numbers, got `{}`", l.trim())))?;
             if let Some(x) = v.iter().find(|x| !x.is_finite()) {
                 return Err(err(
                     k + 1,

@@ -7,7 +7,9 @@ use std::sync::OnceLock;
 use proptest::prelude::*;
 use turbo_bem::airfoil_io::{parse_aerodyn13, parse_aerodyn15, parse_aerodyn_blade, parse_polar};
 use turbo_bem::nrel5mw::default_options;
-use turbo_bem::{Airfoil, BemError, BemOptions, CpSurface, OperatingPoint, PolarFit, PolarTable, Rotor, Viterna};
+use turbo_bem::{
+    Airfoil, BemError, BemOptions, CpSurface, OperatingPoint, PolarFit, PolarTable, Rotor, Viterna,
+};
 
 const AD15: &str = include_str!("../../../tests/data/DU25_A17.ad15.dat");
 const BLADE: &str = include_str!("../../../tests/data/NRELOffshrBsline5MW_AeroDyn_blade.dat");
@@ -46,8 +48,12 @@ fn huge_table_counts_are_parse_errors_before_allocation() {
             assert!(err.to_string().starts_with("p.dat:"), "{err}");
             assert!(err.to_string().contains(key), "{err}");
         }
-        let err = parse_aerodyn_blade(&with_value(BLADE, "NumBlNds", n), Path::new("b.dat")).unwrap_err();
-        assert!(err.to_string().starts_with("b.dat:") && err.to_string().contains("NumBlNds"), "{err}");
+        let err =
+            parse_aerodyn_blade(&with_value(BLADE, "NumBlNds", n), Path::new("b.dat")).unwrap_err();
+        assert!(
+            err.to_string().starts_with("b.dat:") && err.to_string().contains("NumBlNds"),
+            "{err}"
+        );
     }
 }
 
@@ -65,7 +71,10 @@ fn aerodyn13_with_a_huge_table_count_and_one_column() {
 fn post_parse_checks_name_the_file_and_line() {
     let err = parse_aerodyn15(&with_value(AD15, "Re", "0"), Path::new("re.dat")).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.starts_with("re.dat:") && msg.contains("Re = 0"), "{msg}");
+    assert!(
+        msg.starts_with("re.dat:") && msg.contains("Re = 0"),
+        "{msg}"
+    );
     // A short table that does not span alpha = 0: Viterna fails; the error names the file.
     let dir = std::env::temp_dir().join(format!("turbo-bem-hardening-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -73,19 +82,33 @@ fn post_parse_checks_name_the_file_and_line() {
     std::fs::write(&p, "alpha_deg,cl,cd\n2,0.3,0.01\n8,0.9,0.01\n15,1.2,0.02\n").unwrap();
     let err = Airfoil::from_file(&p, PolarFit::Linear, Viterna::default()).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains(&p.display().to_string()) && msg.contains("Viterna"), "{msg}");
+    assert!(
+        msg.contains(&p.display().to_string()) && msg.contains("Viterna"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn truncated_and_short_rows_are_errors() {
     // A final row cut in the middle of a number.
-    let err = parse_polar("alpha_deg,cl,cd\n-5,0.1,0.01\n0,0.2,0.0", Path::new("t.csv")).unwrap_err();
+    let err = parse_polar(
+        "alpha_deg,cl,cd\n-5,0.1,0.01\n0,0.2,0.0",
+        Path::new("t.csv"),
+    )
+    .unwrap_err();
     assert!(err.to_string().starts_with("t.csv:3:"), "{err}");
-    let cut = AD15.trim_end().rsplit_once(' ').map(|(a, _)| a).unwrap_or(AD15);
+    let cut = AD15
+        .trim_end()
+        .rsplit_once(' ')
+        .map(|(a, _)| a)
+        .unwrap_or(AD15);
     assert!(parse_polar(cut, Path::new("t.dat")).is_err());
     // A row with fewer fields than the header.
-    let err = parse_polar("alpha_deg,cl,cd,cm\n-5,0.1,0.01,0\n0,0.2,0.01\n5,0.5,0.01,0\n", Path::new("s.csv"))
-        .unwrap_err();
+    let err = parse_polar(
+        "alpha_deg,cl,cd,cm\n-5,0.1,0.01,0\n0,0.2,0.01\n5,0.5,0.01,0\n",
+        Path::new("s.csv"),
+    )
+    .unwrap_err();
     assert!(err.to_string().starts_with("s.csv:3:"), "{err}");
 }
 
@@ -105,7 +128,10 @@ fn rosco_tables_with_bad_values_name_the_line() {
         let k = j + ROSCO[j..].find('\n').unwrap();
         let text = format!("{}{wind}{}", &ROSCO[..j], &ROSCO[k..]);
         let err = CpSurface::from_rosco_str(&text, Path::new("r.txt")).unwrap_err();
-        assert!(err.to_string().starts_with("r.txt:") && err.to_string().contains("wind_speed"), "{err}");
+        assert!(
+            err.to_string().starts_with("r.txt:") && err.to_string().contains("wind_speed"),
+            "{err}"
+        );
     }
 }
 
@@ -114,7 +140,9 @@ fn huge_coefficients_and_sector_counts_are_refused() {
     for cl in [1e200, 1e308] {
         let t = PolarTable {
             reynolds: None,
-            alpha_rad: (0..8).map(|i| (-10.0 + 3.0 * f64::from(i)).to_radians()).collect(),
+            alpha_rad: (0..8)
+                .map(|i| (-10.0 + 3.0 * f64::from(i)).to_radians())
+                .collect(),
             cl: vec![0.1, 0.2, cl, 0.4, 0.5, 0.6, 0.7, 0.8],
             cd: vec![0.01; 8],
             cm: vec![0.0; 8],
@@ -126,17 +154,44 @@ fn huge_coefficients_and_sector_counts_are_refused() {
         n_sectors: Some(1_000_000_000_000),
         ..default_options()
     };
-    assert!(matches!(rotor().with_options(opts), Err(BemError::OutOfRange { name: "n_sectors", .. })));
+    assert!(matches!(
+        rotor().with_options(opts),
+        Err(BemError::OutOfRange {
+            name: "n_sectors",
+            ..
+        })
+    ));
     let cp = vec![f64::NAN; 4];
     let z = vec![0.0; 4];
-    assert!(CpSurface::new(vec![1.0, 2.0], vec![0.0, 1.0], 10.0, cp, z.clone(), z, vec![]).is_err());
+    assert!(CpSurface::new(
+        vec![1.0, 2.0],
+        vec![0.0, 1.0],
+        10.0,
+        cp,
+        z.clone(),
+        z,
+        vec![]
+    )
+    .is_err());
 }
 
 #[test]
 fn extreme_operating_points_are_range_errors() {
-    for (u, w, pitch_deg) in [(1e154, 1.0, 0.0), (5e-324, 0.0, 40.0), (1e308, 1.0, 0.0), (10.0, 1e300, 0.0)] {
-        let op = OperatingPoint { wind_speed_m_s: u, rotor_speed_rad_s: w, pitch_rad: f64::to_radians(pitch_deg) };
-        assert!(matches!(rotor().evaluate(&op), Err(BemError::OutOfRange { .. })), "{u} {w}");
+    for (u, w, pitch_deg) in [
+        (1e154, 1.0, 0.0),
+        (5e-324, 0.0, 40.0),
+        (1e308, 1.0, 0.0),
+        (10.0, 1e300, 0.0),
+    ] {
+        let op = OperatingPoint {
+            wind_speed_m_s: u,
+            rotor_speed_rad_s: w,
+            pitch_rad: f64::to_radians(pitch_deg),
+        };
+        assert!(
+            matches!(rotor().evaluate(&op), Err(BemError::OutOfRange { .. })),
+            "{u} {w}"
+        );
     }
     assert!(CpSurface::compute(rotor(), &[2.0, 3.0], &[0.0, 0.1], 1e308).is_err());
 }

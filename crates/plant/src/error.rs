@@ -104,7 +104,13 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
 }
 
 /// Fails with [`PlantError::OutOfRange`] unless `lo <= value <= hi` (NaN fails too).
-pub(crate) fn within(name: &'static str, value: f64, lo: f64, hi: f64, expected: &'static str) -> Result<f64> {
+pub(crate) fn within(
+    name: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    expected: &'static str,
+) -> Result<f64> {
     if (lo..=hi).contains(&finite(name, value)?) {
         Ok(value)
     } else {

@@ -72,13 +72,33 @@ impl TurbineParams {
         let quarter = std::f64::consts::FRAC_PI_2;
         [
             ("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2, 1.0, 1e11),
-            ("generator_inertia_kg_m2", self.generator_inertia_kg_m2, 0.0, 1e9),
+            (
+                "generator_inertia_kg_m2",
+                self.generator_inertia_kg_m2,
+                0.0,
+                1e9,
+            ),
             ("gearbox_ratio", self.gearbox_ratio, 1.0, 1000.0),
             ("generator_efficiency", self.generator_efficiency, 0.01, 1.0),
             ("rated_power_w", self.rated_power_w, 1.0, 1e10),
-            ("rated_rotor_speed_rad_s", self.rated_rotor_speed_rad_s, 1e-3, 100.0),
-            ("rated_generator_torque_nm", self.rated_generator_torque_nm, 1e-3, 1e9),
-            ("max_generator_torque_nm", self.max_generator_torque_nm, 1e-3, 1e9),
+            (
+                "rated_rotor_speed_rad_s",
+                self.rated_rotor_speed_rad_s,
+                1e-3,
+                100.0,
+            ),
+            (
+                "rated_generator_torque_nm",
+                self.rated_generator_torque_nm,
+                1e-3,
+                1e9,
+            ),
+            (
+                "max_generator_torque_nm",
+                self.max_generator_torque_nm,
+                1e-3,
+                1e9,
+            ),
             (
                 "max_generator_torque_rate_nm_s",
                 self.max_generator_torque_rate_nm_s,
@@ -87,9 +107,19 @@ impl TurbineParams {
             ),
             ("min_pitch_rad", self.min_pitch_rad, -quarter, quarter),
             ("max_pitch_rad", self.max_pitch_rad, -quarter, quarter),
-            ("max_pitch_rate_rad_s", self.max_pitch_rate_rad_s, 1e-4, 10.0),
+            (
+                "max_pitch_rate_rad_s",
+                self.max_pitch_rate_rad_s,
+                1e-4,
+                10.0,
+            ),
             ("air_density_kg_m3", self.air_density_kg_m3, 0.1, 10.0),
-            ("max_rotor_speed_rad_s", self.max_rotor_speed_rad_s, 1e-3, 100.0),
+            (
+                "max_rotor_speed_rad_s",
+                self.max_rotor_speed_rad_s,
+                1e-3,
+                100.0,
+            ),
         ]
     }
 

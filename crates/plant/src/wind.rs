@@ -460,8 +460,7 @@ fn check_last_line(text: &str, path: &Path, last_row: Option<usize>) -> Result<(
         return Err(line_err(
             path,
             n - 1,
-            "the last row has no newline and may be truncated in the middle of a number"
-                .to_owned(),
+            "the last row has no newline and may be truncated in the middle of a number".to_owned(),
         ));
     }
     Ok(())

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use proptest::prelude::*;
 use turbo_plant::controller::{normalised_action, LinearScales, NativeController};
-use turbo_plant::env::{check_num_envs, Env, EnvConfig, WindSource};
+use turbo_plant::env::{check_num_envs, Env, EnvConfig, InitialState, WindSource};
 use turbo_plant::filter::Sos;
 use turbo_plant::nrel5mw::Nrel5mw;
 use turbo_plant::params::TurbineParams;
@@ -42,7 +42,13 @@ fn out_of_range_inputs_are_refused() {
         assert!(WindSeries::steady(u).is_err(), "{u}");
     }
     for mean in [1e308, 1e200, 0.5, -3.0] {
-        assert!(matches!(kaimal(mean, 0.025).generate(0), Err(PlantError::OutOfRange { .. })), "{mean}");
+        assert!(
+            matches!(
+                kaimal(mean, 0.025).generate(0),
+                Err(PlantError::OutOfRange { .. })
+            ),
+            "{mean}"
+        );
     }
     let n = Nrel5mw::shared().unwrap();
     assert!(PlantConfig::new(TurbineParams::nrel5mw(), n.surface_aero(), 1e-300).is_err());
@@ -68,13 +74,26 @@ fn params_file_errors_name_the_file_and_line() {
     let text = TurbineParams::nrel5mw().to_toml();
     let bad = text
         .lines()
-        .map(|l| if l.starts_with("rotor_inertia_kg_m2") { "rotor_inertia_kg_m2 = -1.0" } else { l })
+        .map(|l| {
+            if l.starts_with("rotor_inertia_kg_m2") {
+                "rotor_inertia_kg_m2 = -1.0"
+            } else {
+                l
+            }
+        })
         .collect::<Vec<_>>()
         .join("\n");
     std::fs::write(&p, bad).unwrap();
     let msg = TurbineParams::load(&p).unwrap_err().to_string();
-    let line = text.lines().position(|l| l.starts_with("rotor_inertia_kg_m2")).unwrap() + 1;
-    assert!(msg.starts_with(&format!("{}:{line}: rotor_inertia_kg_m2", p.display())), "{msg}");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("rotor_inertia_kg_m2"))
+        .unwrap()
+        + 1;
+    assert!(
+        msg.starts_with(&format!("{}:{line}: rotor_inertia_kg_m2", p.display())),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -88,21 +107,30 @@ fn wind_files_truncated_or_out_of_range_name_the_line() {
     assert!(msg.contains("line 3"), "{msg}");
     std::fs::write(&csv, "time_s,wind_speed_m_s\n0,9\n1,nan\n").unwrap();
     let msg = WindSeries::read_csv(&csv).unwrap_err().to_string();
-    assert!(msg.contains("cut.csv") && msg.contains("line 3") && msg.contains("finite"), "{msg}");
+    assert!(
+        msg.contains("cut.csv") && msg.contains("line 3") && msg.contains("finite"),
+        "{msg}"
+    );
     let wnd = tmp("cut.wnd");
     std::fs::write(&wnd, "! t u\n0.0 10.24 0\n10.0 1").unwrap();
     let msg = WindSeries::read_uniform_wind(&wnd).unwrap_err().to_string();
     assert!(msg.contains("line 3"), "{msg}");
     std::fs::write(&wnd, "0.0 8.0\n10.0 -5.0\n").unwrap();
     let msg = WindSeries::read_uniform_wind(&wnd).unwrap_err().to_string();
-    assert!(msg.contains("line 2") && msg.contains("0 < u <= 100"), "{msg}");
+    assert!(
+        msg.contains("line 2") && msg.contains("0 < u <= 100"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn native_controllers_refuse_non_finite_w_and_clip_actions() {
     let cfg = config(10);
     for name in ["baseline", "pi", "linear"] {
-        let s = LinearScales { w: Some([f64::INFINITY, 0.0, 0.0, 0.0]), ..LinearScales::default() };
+        let s = LinearScales {
+            w: Some([f64::INFINITY, 0.0, 0.0, 0.0]),
+            ..LinearScales::default()
+        };
         assert!(NativeController::new(name, &cfg, &s).is_err(), "{name}");
     }
     let p = TurbineParams::nrel5mw();
@@ -125,15 +153,17 @@ proptest! {
     ) {
         let mut cfg = config(5);
         cfg.plant.dt_s = dt;
-        cfg.wind = WindSource::Series(WindSeries::steady(u).unwrap());
+        cfg.wind = WindSource::Series(Arc::new(WindSeries::steady(u).unwrap()));
         cfg.noise_sigma_m_s = noise;
+        // Trim has no steady state at some winds; the optimum start exists at every wind.
+        cfg.initial = InitialState::Optimum;
         if let turbo_plant::reward::Reward::Tracking(t) = &mut cfg.reward {
             t.weight_power = weight;
             t.weight_tsr = weight;
         }
         cfg.filter = Sos::butter_lowpass(5, 0.25_f64.min(0.4 / dt), 1.0 / dt).unwrap();
-        prop_assume!(cfg.validate().is_ok());
-        let Ok(mut env) = Env::new(Arc::new(cfg), 0) else { return Ok(()) };
+        cfg.validate().unwrap();
+        let mut env = Env::new(Arc::new(cfg), 0).unwrap();
         env.reset(Some(1)).unwrap();
         let mut obs = vec![0.0; env.config().obs_dim()];
         for (a, b) in actions {

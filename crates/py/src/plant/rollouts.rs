@@ -14,6 +14,9 @@ use super::EnvSpec;
 use crate::boundary::{core, run};
 use crate::errors::{config_error, shape_error};
 
+/// Episodes per native call of `rollout`, between checks for Ctrl-C.
+const ROLLOUT_CHUNK: usize = 64;
+
 fn summary_row<'py>(
     py: Python<'py>,
     controller: &str,
@@ -120,12 +123,21 @@ pub fn rollout<'py>(
         )));
     }
     let bem = cfg.plant.aero.is_bem();
-    let jobs = seeds
+    let mut jobs: Vec<_> = seeds
         .iter()
         .zip(&episodes)
         .map(|(&s, &e)| (native.make(), s, e))
         .collect();
-    let results = run(py, move || rollouts(&cfg, jobs, log))?;
+    // In chunks, with a check for Ctrl-C between them (each episode is independent, so the
+    // results do not depend on the chunking).
+    let mut results = Vec::with_capacity(jobs.len());
+    while !jobs.is_empty() {
+        let rest = jobs.split_off(jobs.len().min(ROLLOUT_CHUNK));
+        let part = std::mem::replace(&mut jobs, rest);
+        let cfg = Arc::clone(&cfg);
+        results.extend(run(py, move || rollouts(&cfg, part, log))?);
+        py.check_signals()?;
+    }
     let pl = py.import("polars")?;
     let rows = PyList::empty(py);
     for (s, _) in &results {
