@@ -5,22 +5,48 @@ Exit codes: 0 on success, 2 on bad input (options, configs, files), 1 when a run
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import pathlib
 import sys
 import time
-from typing import NoReturn
+import warnings
+from collections.abc import Callable
+from typing import Any, NoReturn
 
 import click
 import numpy as np
 import polars as pl
 
 from turbo import __version__
+from turbo.atomic_io import output_folder, write_atomic, write_path_atomic
 from turbo.bem import Rotor
-from turbo.errors import ConfigError, TurboError
+from turbo.errors import ConfigError, StaleLockWarning, TurboError
 
 # CCBlade's optimum on the same blade and polars (WISDEM 4.2.9, measured;
 # tests/data/ccblade_nrel5mw_axisym_surface.csv).
 CCBLADE_CP_MAX, CCBLADE_TSR = 0.4780, 7.5
+
+
+def _holds_out(command: Callable[..., None]) -> Callable[..., None]:
+    """Runs ``command`` holding its ``--out`` folder (`turbo.atomic_io.output_folder`): a
+    second process on the same folder exits 2, and stale temporary files are removed."""
+
+    @functools.wraps(command)
+    def run(*args: Any, out_dir: pathlib.Path, **kwargs: Any) -> None:
+        with contextlib.ExitStack() as stack:
+            try:
+                with warnings.catch_warnings(
+                    record=True, action="always", category=StaleLockWarning
+                ) as stale:
+                    stack.enter_context(output_folder(out_dir))
+            except TurboError as e:
+                _fail_on_input(e)
+            for w in stale:
+                click.echo(f"warning: {w.message}", err=True)
+            command(*args, out_dir=out_dir, **kwargs)
+
+    return run
 
 
 @click.group()
@@ -52,6 +78,7 @@ def main() -> None:
     "--tsr-step", type=float, default=0.5, show_default=True, help="Tip-speed-ratio step over 2..14."
 )
 @click.option("--pitch-step", type=float, default=1.0, show_default=True, help="Pitch step over -2..24 deg.")
+@_holds_out
 def surface(
     out_dir: pathlib.Path, polar_fit: str, wind_speed: float, tsr_step: float, pitch_step: float
 ) -> None:
@@ -65,9 +92,8 @@ def surface(
         t0 = time.perf_counter()
         surf = rotor.surface(tsr, pitch, wind_speed=wind_speed)
         elapsed = time.perf_counter() - t0
-        out_dir.mkdir(parents=True, exist_ok=True)
         path = out_dir / "Cp_Ct_Cq.NREL5MW.txt"
-        surf.save(path, turbine_name="NREL-5MW")
+        write_path_atomic(path, lambda tmp: surf.save(tmp, turbine_name="NREL-5MW"))
     except TurboError as e:
         click.echo(f"error: {e}", err=True)
         sys.exit(2)
@@ -134,6 +160,7 @@ BACKEND_OPTION = click.option(
 @click.option(
     "--ray-address", default=None, help="Ray cluster address (backend ray); a local Ray by default."
 )
+@_holds_out
 def reproduce(
     quick: bool,
     n_seeds: int | None,
@@ -188,6 +215,7 @@ def reproduce(
 @click.option("--seed", type=int, default=0, show_default=True, help="Training seed.")
 @click.option("--episodes", type=int, default=None, help="Training episodes [default: the config's, 40].")
 @OUT_OPTION
+@_holds_out
 def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathlib.Path) -> None:
     """Train one agent on one test case; results go to --out/<case>/<agent>/seed_<seed> (resumable)."""
     from turbo.experiments.config import load_config
@@ -271,6 +299,7 @@ def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathl
     help="Wind seeds to evaluate on; repeat for several.",
 )
 @OUT_OPTION
+@_holds_out
 def evaluate(
     controller: str,
     case: str,
@@ -380,14 +409,17 @@ def wind(
     click.echo(f"  min {u.min():.2f} m/s, max {u.max():.2f} m/s")
     if csv_path is not None:
         t = np.asarray(series.time)
-        np.savetxt(
-            csv_path, np.column_stack([t, u]), delimiter=",", header="time_s,wind_speed_m_s", comments=""
+        table = np.column_stack([t, u])
+        write_atomic(
+            csv_path,
+            lambda f: np.savetxt(f, table, delimiter=",", header="time_s,wind_speed_m_s", comments=""),
         )
         click.echo(f"  wrote {csv_path}")
 
 
 @main.command()
 @OUT_OPTION
+@_holds_out
 def report(out_dir: pathlib.Path) -> None:
     """Rebuild tables, figures and REPORT.md from a finished `turbo reproduce` folder."""
     from turbo.experiments.report import load_results, write_report

@@ -19,6 +19,8 @@ __all__ = [
     "ConvergenceError",
     "ConfigError",
     "WindFileError",
+    "OutputLockedError",
+    "StaleLockWarning",
 ]
 
 
@@ -68,3 +70,11 @@ class ConfigError(TurboError, ValueError):
 
 class WindFileError(TurboError, ValueError):
     """A malformed wind file; the message names the file and the line, sample or byte offset."""
+
+
+class OutputLockedError(TurboError, OSError):
+    """An output folder another live process holds; the message names the folder and its pid."""
+
+
+class StaleLockWarning(UserWarning):
+    """An output folder's lock left by a process that is gone, taken over."""

@@ -38,6 +38,7 @@ from matplotlib.ticker import MaxNLocator
 
 from turbo._core import CpSurface, Rotor, TurbineParams
 from turbo.analysis.steady_state import steady_state, turbine_constants
+from turbo.atomic_io import write_atomic
 from turbo.errors import InputError, ShapeError
 
 __all__ = [
@@ -62,10 +63,9 @@ _DPI = 120
 
 
 def save(fig: Figure, path: _Path) -> pathlib.Path:
-    """Writes ``fig`` as a PNG to ``path`` (parent folders created); returns the path."""
+    """Writes ``fig`` as a PNG to ``path`` atomically (parent folders created); returns the path."""
     out = pathlib.Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=_DPI, format="png")
+    write_atomic(out, lambda f: fig.savefig(f, dpi=_DPI, format="png"))
     return out
 
 

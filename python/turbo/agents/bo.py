@@ -200,7 +200,16 @@ class GPLCB:
     def load(cls, path: str | pathlib.Path) -> GPLCB:
         """An optimiser with the saved configuration and observations; it suggests on from there."""
         try:
-            state = json.loads(pathlib.Path(path).read_text())
+            text = pathlib.Path(path).read_bytes().decode()
+        except UnicodeDecodeError as e:
+            raise ConfigError(f"{path}: not a saved GP-LCB state (not UTF-8 text: {e})") from e
+        if not text.strip():
+            raise ConfigError(
+                f"{path}: not a saved GP-LCB state: the file is empty ({len(text)} bytes), a write "
+                "cut off by a kill; delete it to start the run afresh"
+            )
+        try:
+            state = json.loads(text)
             cfg = state["config"]
             cfg["bounds"] = tuple(tuple(b) for b in cfg["bounds"])
             if cfg.get("length_scale_bounds") is not None:
@@ -208,6 +217,11 @@ class GPLCB:
             opt = cls(BOConfig(**cfg))
             for x, y in zip(state["xs"], state["ys"], strict=True):
                 opt.observe(x, y)
+        except json.JSONDecodeError as e:
+            raise ConfigError(
+                f"{path}: not a saved GP-LCB state: invalid JSON at line {e.lineno}, column {e.colno} "
+                f"({e.msg}; a write cut off by a kill?)"
+            ) from e
         except (KeyError, TypeError, ValueError) as e:
             if isinstance(e, InputError):
                 raise

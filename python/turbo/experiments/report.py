@@ -37,6 +37,7 @@ import polars as pl
 
 from turbo.analysis import tables
 from turbo.analysis.stats import seed_spread, spread_text
+from turbo.atomic_io import write_atomic, write_text_atomic
 from turbo.experiments.config import BOSettings, ExperimentConfig, load_config
 
 __all__ = [
@@ -762,10 +763,9 @@ def _case_tables(
         ("winds", winds),
         ("spread", spread),
     ):
-        df.write_csv(table_dir / f"{cfg.name}_{name}.csv")
-    agents.with_columns(pl.col("per_seed").cast(pl.List(pl.String)).list.join(" ")).write_csv(
-        table_dir / f"{cfg.name}_agents.csv"
-    )
+        write_atomic(table_dir / f"{cfg.name}_{name}.csv", df.write_csv)
+    flat = agents.with_columns(pl.col("per_seed").cast(pl.List(pl.String)).list.join(" "))
+    write_atomic(table_dir / f"{cfg.name}_agents.csv", flat.write_csv)
     note = "† exceeds the NREL baseline's speed envelope: its gain over the PI is not like for like."
     shown = [
         (
@@ -806,7 +806,7 @@ def _case_tables(
     body: list[str] = []
     for name, df, caption in shown:
         text = _md(df)
-        (table_dir / f"{cfg.name}_{name}.md").write_text(text + "\n")
+        write_text_atomic(table_dir / f"{cfg.name}_{name}.md", text + "\n")
         body += [f"### {caption}", "", text, ""]
     return body
 
@@ -1127,5 +1127,5 @@ def write_report(
         for caption, rel in made:
             body += [f"![{caption}]({rel})", "", f"*{caption}*", ""]
     path = out / "REPORT.md"
-    path.write_text("\n".join(body))
+    write_text_atomic(path, "\n".join(body))
     return path

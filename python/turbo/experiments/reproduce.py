@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from turbo.atomic_io import write_parquet_atomic, write_text_atomic
+from turbo.atomic_io import output_folder, write_parquet_atomic, write_text_atomic
 from turbo.errors import ConfigError
 from turbo.experiments.config import ExperimentConfig
 from turbo.experiments.evaluate import evaluate_policy, zero_policy
@@ -291,7 +291,25 @@ def run_experiments(
     Returns:
         Per experiment: ``summaries`` (one row per evaluation episode), ``learning`` (every
         training episode's return) and, for experiments with a sweep, ``pareto``.
+
+    Raises:
+        OutputLockedError: another process holds ``out`` (`turbo.atomic_io.output_folder`).
     """
+    with output_folder(out):
+        return _run_experiments(
+            cfgs, out, backend=backend, max_workers=max_workers, ray_address=ray_address, progress=progress
+        )
+
+
+def _run_experiments(
+    cfgs: Sequence[ExperimentConfig],
+    out: pathlib.Path,
+    *,
+    backend: str,
+    max_workers: int | None,
+    ray_address: str | None,
+    progress: bool,
+) -> dict[str, dict[str, pl.DataFrame]]:
     plans = [_prepare(c, out) for c in cfgs]
 
     def run(tasks: list[Task], description: str) -> list[Any]:

@@ -12,9 +12,14 @@ every completed task, and a rerun redoes only what is missing.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import importlib
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -48,10 +53,71 @@ def _run(task: Task) -> Any:
     return task.resolve()(**task.kwargs)
 
 
-def _worker_init() -> None:
+_PR_SET_PDEATHSIG = 1
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """Ends this worker when the process that started it dies: the kernel sends SIGTERM
+    (Linux's ``PR_SET_PDEATHSIG``), elsewhere a thread polls the parent's pid."""
+    installed = False
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        installed = libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) == 0
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(1)
+    if not installed:
+
+        def watch() -> None:
+            while os.getppid() == parent_pid:
+                time.sleep(1.0)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True, name="turbo-parent-watch").start()
+
+
+def _worker_init(parent_pid: int) -> None:
+    _exit_with_parent(parent_pid)
     # Tasks run side by side: each keeps to one core for its Rust and torch threads.
     os.environ["RAYON_NUM_THREADS"] = "1"
     os.environ["OMP_NUM_THREADS"] = "1"
+
+
+def _terminate(pool: cf.ProcessPoolExecutor) -> None:
+    """Stops ``pool`` now: queued tasks are cancelled and running workers are killed, so that
+    none writes on after an interrupt (their atomic writes leave at most a temporary file)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    processes = getattr(pool, "_processes", None) or {}
+    for proc in list(processes.values()):
+        proc.terminate()
+    for proc in list(processes.values()):
+        proc.join(timeout=5.0)
+
+
+def _raise_on_sigterm(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _run_pool(tasks: Sequence[Task], workers: int, bar: Any) -> list[Any]:
+    ctx = multiprocessing.get_context("spawn")
+    # SIGTERM of this process unwinds like Ctrl-C, so that the pool is stopped either way.
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_on_sigterm) if main_thread else None
+    pool = cf.ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+    )
+    try:
+        futures = [pool.submit(_run, t) for t in tasks]
+        for _ in cf.as_completed(futures):
+            bar.update(1)
+        results = [f.result() for f in futures]
+    except BaseException:
+        _terminate(pool)
+        raise
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+    pool.shutdown()
+    return results
 
 
 def run_tasks(
@@ -76,6 +142,9 @@ def run_tasks(
         ConfigError: an unknown backend, or Ray not installed for ``backend="ray"``.
         Exception: the first task's exception, after every other task has finished (their
             results are on disk).
+
+    Ctrl-C or SIGTERM stops the process pool's workers, and so does the death of this process
+    (a SIGKILL included): no task writes on after its caller is gone.
     """
     if backend not in BACKENDS:
         raise ConfigError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -91,13 +160,7 @@ def run_tasks(
             return results
         if backend == "ray":
             return _run_ray(tasks, ray_address, bar)
-        workers = max_workers or os.cpu_count() or 1
-        ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as pool:
-            futures = [pool.submit(_run, t) for t in tasks]
-            for _ in cf.as_completed(futures):
-                bar.update(1)
-            return [f.result() for f in futures]
+        return _run_pool(tasks, max_workers or os.cpu_count() or 1, bar)
     finally:
         bar.close()
 
