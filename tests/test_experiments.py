@@ -79,14 +79,14 @@ def test_shipped_configs_hold_the_seeds_settings() -> None:
         ("weight_tsr = -0.5", "weight_tsr = -0.5 is out of range"),
         ("trip_speed = 1.0", "trip speed .max_rotor_speed_rad_s. = 1 is out of range: above the rated"),
         ('loads = "tower"', "loads must be 'thrust', 'blade' or 'thrust_rate'"),
-        ("tsr_weight = 1.0", "unexpected keyword argument 'tsr_weight'"),
-        ("trip_penalty = nan", "trip_penalty = NaN is out of range"),
+        ("tsr_weight = 1.0", "unknown key in \\[env\\] \\(did you mean 'weight_tsr'\\?\\)"),
+        ("trip_penalty = nan", "must be finite, got nan"),
     ],
 )
 def test_bad_env_values_name_the_file_and_the_key(tmp_path: pathlib.Path, line: str, message: str) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text(f'version = 1\n[env]\ncase = "A"\n{line}\n[seeds]\ntrain = [0]\nevaluate = [9]\n')
-    with pytest.raises(ConfigError, match=f"{bad}: \\[env\\]: .*{message}"):
+    with pytest.raises(ConfigError, match=f"{bad}(:4)?: \\[env\\]( \\w+)?: .*{message}"):
         load_config(bad)
 
 
@@ -98,12 +98,12 @@ def test_bad_configs(tmp_path: pathlib.Path) -> None:
     with pytest.raises(ConfigError, match="also training seeds"):
         load_config(bad)
     bad.write_text("version = 2\n")
-    with pytest.raises(ConfigError, match="version must be 1"):
+    with pytest.raises(ConfigError, match="version: must be 1"):
         load_config(bad)
     bad.write_text(
         'version = 1\n[env]\ncase = "A"\n[seeds]\ntrain = [0]\nevaluate = [9]\n[bo]\nepisods = 3\n'
     )
-    with pytest.raises(ConfigError, match="unknown keys in \\[bo\\]"):
+    with pytest.raises(ConfigError, match="episods: unknown key in \\[bo\\]"):
         load_config(bad)
     with pytest.raises(ConfigError, match="overlap"):
         load_config("case_a").with_seeds(1001)
