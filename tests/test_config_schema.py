@@ -171,9 +171,7 @@ def test_turbo_reproduce_exits_2_with_one_line(
     path, start = write(tmp_path, table, key, value)
     result = CliRunner().invoke(main, ["reproduce", "--config", str(path), "--out", str(tmp_path / "out")])
     assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output and result.exception is None or isinstance(
-        result.exception, SystemExit
-    )
+    assert "Traceback" not in result.output and isinstance(result.exception, SystemExit)
     (line,) = result.stderr.splitlines()
     assert re.match("error: " + start + ".*" + message, line), line
 
