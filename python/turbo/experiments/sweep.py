@@ -85,11 +85,11 @@ def _worker_init(parent_pid: int) -> None:
 def _terminate(pool: cf.ProcessPoolExecutor) -> None:
     """Stops ``pool`` now: queued tasks are cancelled and running workers are killed, so that
     none writes on after an interrupt (their atomic writes leave at most a temporary file)."""
-    pool.shutdown(wait=False, cancel_futures=True)
-    processes = getattr(pool, "_processes", None) or {}
-    for proc in list(processes.values()):
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown forgets them
+    for proc in processes:
         proc.terminate()
-    for proc in list(processes.values()):
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
         proc.join(timeout=5.0)
 
 
@@ -107,8 +107,11 @@ def _run_pool(tasks: Sequence[Task], workers: int, bar: Any) -> list[Any]:
     )
     try:
         futures = [pool.submit(_run, t) for t in tasks]
-        for _ in cf.as_completed(futures):
-            bar.update(1)
+        pending = set(futures)
+        while pending:
+            # Waits with a timeout: a signal that another thread received still gets handled.
+            done, pending = cf.wait(pending, timeout=0.5, return_when=cf.FIRST_COMPLETED)
+            bar.update(len(done))
         results = [f.result() for f in futures]
     except BaseException:
         _terminate(pool)
