@@ -269,3 +269,99 @@ def test_train_bo_killed_at_random_points(
 ) -> None:
     rng = random.Random(1000 + trial)
     kill_and_resume_bo(tmp_path, rng.choice(SIGNALS), rng, straight_bo)
+
+
+TINY = """
+version = 1
+name = "tiny"
+title = "Tiny case A"
+
+[env]
+case = "A"
+episode_steps = 120
+
+[seeds]
+train = [0, 1]
+evaluate = [500]
+
+[bo]
+episodes = 6
+n_initial = 3
+
+[ddpg]
+total_episodes = 4
+num_envs = 2
+learning_starts = 60
+batch_size = 32
+observe = ["pitch", "torque"]
+
+[quick]
+train = [0, 1]
+evaluate = [500]
+bo_episodes = 6
+ddpg_episodes = 4
+"""
+
+
+def reproduce(config: pathlib.Path, out: pathlib.Path) -> subprocess.Popen[str]:
+    args = ["reproduce", "--quick", "--config", str(config), "--out", str(out), "--workers", "2"]
+    return subprocess.Popen(
+        [sys.executable, "-m", "turbo.cli", *args],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def completed(out: pathlib.Path) -> dict[str, object]:
+    """The completed work under ``out``: BO evaluations, DDPG episodes up to the checkpoint,
+    and finished evaluation logs."""
+    from turbo.agents.checkpoint import read_checkpoint
+
+    work: dict[str, object] = {}
+    for state in out.rglob("bo.json"):
+        work[str(state.relative_to(out))] = observations(state)
+    for ckpt in out.rglob("checkpoint.pt"):
+        n = read_checkpoint(ckpt)["counters"]["episodes"]
+        log = pl.read_parquet(ckpt.parent / "episodes.parquet").head(n)
+        work[str(ckpt.relative_to(out))] = log.drop("wall_time_s", strict=False).rows()
+    for log in (out / "tiny" / "eval").glob("*.parquet"):
+        work[str(log.relative_to(out))] = pl.read_parquet(log).rows()
+    return work
+
+
+@pytest.fixture(scope="module")
+def straight_reproduce(tmp_path_factory: pytest.TempPathFactory) -> tuple[pathlib.Path, dict[str, object]]:
+    folder = tmp_path_factory.mktemp("straight_reproduce")
+    config = folder / "tiny.toml"
+    config.write_text(TINY)
+    proc = reproduce(config, folder / "out")
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    return config, completed(folder / "out")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("trial", range(3))
+def test_reproduce_killed_at_a_random_point_resumes_and_keeps_its_work(
+    tmp_path: pathlib.Path, trial: int, straight_reproduce: tuple[pathlib.Path, dict[str, object]]
+) -> None:
+    config, straight = straight_reproduce
+    rng = random.Random(2000 + trial)
+    out = tmp_path / "out"
+    proc = reproduce(config, out)
+    wait_for(lambda: any(out.rglob("bo.json")) or proc.poll() is not None, 300, "the first evaluation")
+    time.sleep(rng.uniform(0.0, 20.0))
+    proc.send_signal(SIGNALS[trial % 3])
+    proc.communicate(timeout=60)
+    before = completed(out)
+    proc = reproduce(config, out)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    after = completed(out)
+    assert set(after) == set(straight)
+    for key, work in before.items():
+        assert isinstance(work, list) and after[key][: len(work)] == work, key  # type: ignore[index]
+    assert after == straight
+    assert not list(out.rglob(".*.tmp"))
