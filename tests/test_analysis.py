@@ -529,12 +529,8 @@ def test_tables_from_a_native_rollout() -> None:
     for name in ("pi", "baseline"):
         s, logs = rollout(spec, name, [0, 1], log=True)
         assert logs is not None
-        dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt) for log in logs]
-        frames.append(
-            s.with_columns(
-                pl.Series("flap_del_nm", dels), train_seed=pl.col("seed"), eval_seed=pl.col("seed")
-            )
-        )
+        dels = [damage_equivalent_load(log["flap_moment"], duration_s=log.height * spec.dt_s) for log in logs]
+        frames.append(s.with_columns(pl.Series("flap_del_nm", dels), train_seed=pl.col("eval_seed")))
     df = pl.concat(frames)
     for t in (table_a(df, lambda_star=spec.optimum[0]), table_b(df), extras_table(df)):
         assert t["controller"].to_list()[0] == "pi" or "delta_convention" not in t.columns
@@ -542,7 +538,7 @@ def test_tables_from_a_native_rollout() -> None:
         assert means.width > 0
         assert all(v is None or math.isfinite(v) for v in means.row(1))
     assert all(v > 0 for v in extras_table(df)["flap_del_mnm_mean"].to_list())
-    speeds = speed_table(df, rated_rotor_speed_rad_s=spec.rated_rotor_speed)
+    speeds = speed_table(df, rated_rotor_speed_rad_s=spec.rated_rotor_speed_rad_s)
     assert speeds["controller"].to_list() == ["pi", "baseline"] and speeds["trips"].to_list() == [0, 0]
     assert wind_table(df).height == 2
 

@@ -20,6 +20,26 @@ use crate::boundary::{core, run};
 
 /// A wind-turbine rotor solved with Blade Element Momentum theory (Ning's guaranteed-convergence
 /// method with CCBlade's options). SI units; angles in degrees at this interface.
+///
+/// Args:
+///     r: station radii from the rotor centre, m (increasing, within the hub and tip radii).
+///     chord: chord at each station, m.
+///     twist_deg: twist at each station, deg.
+///     airfoils: the `Airfoil`s the stations use.
+///     airfoil_index: `airfoil_index[i]` picks the airfoil of station `i`.
+///     hub_radius: hub radius, m.
+///     tip_radius: tip radius, m.
+///     n_blades: number of blades (default 3).
+///     options: solver options by keyword (docs/bem.md): `tip_loss`, `hub_loss`,
+///         `wake_rotation`, `use_cd`, `precone_deg`, `tilt_deg`, `yaw_deg`, `shear_exp`,
+///         `hub_height_m`, `n_sectors`, `air_density_kg_m3`, `dynamic_viscosity_pa_s`.
+///
+/// Example:
+///     >>> from turbo.bem import Rotor
+///     >>> rotor = Rotor.nrel5mw()
+///     >>> op = rotor.evaluate(10.5, 1.2583, 0.0)  # m/s, rad/s, deg
+///     >>> round(op.cp, 3), round(op.aero_power_w / 1e6, 2)
+///     (0.478, 4.23)
 #[pyclass(module = "turbo.bem", frozen)]
 pub struct Rotor {
     inner: Arc<core_bem::Rotor>,
@@ -27,7 +47,6 @@ pub struct Rotor {
 
 #[pymethods]
 impl Rotor {
-    /// A rotor from blade stations. `airfoil_index[i]` selects the airfoil of station `i`.
     #[new]
     #[pyo3(signature = (r, chord, twist_deg, airfoils, airfoil_index, *, hub_radius, tip_radius, n_blades = 3, **options))]
     fn new(
@@ -79,7 +98,8 @@ impl Rotor {
         })
     }
 
-    /// The NREL 5-MW rotor (17 stations, 8 polars), shipped with turbo.
+    /// The NREL 5-MW rotor (17 stations, 8 polars), shipped with turbo, with `polar_fit` (as in
+    /// `Airfoil.from_file`) and solver `options` (as in `Rotor(...)`).
     #[staticmethod]
     #[pyo3(signature = (*, polar_fit = "smoothing", **options))]
     fn nrel5mw(
@@ -95,7 +115,9 @@ impl Rotor {
         })
     }
 
-    /// A rotor from an AeroDyn 15 blade file and the airfoil files its `BlAFID` column indexes.
+    /// A rotor from `blade_file`, an AeroDyn 15 blade file, and `airfoil_files`, the polar files
+    /// its `BlAFID` column indexes (1-based); `hub_radius` in m, `n_blades`, and `polar_fit`,
+    /// `cd_max` and `options` as in `Airfoil.from_file` and `Rotor(...)`.
     #[staticmethod]
     #[pyo3(signature = (blade_file, airfoil_files, *, hub_radius, n_blades = 3, polar_fit = "smoothing", cd_max = 1.29, **options))]
     fn from_aerodyn(
@@ -147,21 +169,25 @@ impl Rotor {
         self.inner.radius_m()
     }
 
+    /// Hub radius, m.
     #[getter]
     fn hub_radius(&self) -> f64 {
         self.inner.hub_radius_m()
     }
 
+    /// Tip radius along the blade, m.
     #[getter]
     fn tip_radius(&self) -> f64 {
         self.inner.tip_radius_m()
     }
 
+    /// Number of blades.
     #[getter]
     fn n_blades(&self) -> usize {
         self.inner.n_blades()
     }
 
+    /// Azimuth sectors the rotor totals average over (1 without shear, tilt or yaw).
     #[getter]
     fn n_sectors(&self) -> usize {
         self.inner.options().sectors()
@@ -178,6 +204,7 @@ impl Rotor {
             .into_pyarray(py)
     }
 
+    /// Station chords, m.
     #[getter]
     fn chord<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner
@@ -188,6 +215,7 @@ impl Rotor {
             .into_pyarray(py)
     }
 
+    /// Station twists, deg.
     #[getter]
     fn twist_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner
@@ -198,6 +226,7 @@ impl Rotor {
             .into_pyarray(py)
     }
 
+    /// The airfoils the stations index.
     #[getter]
     fn airfoils(&self) -> Vec<Airfoil> {
         self.inner
@@ -209,17 +238,18 @@ impl Rotor {
             .collect()
     }
 
-    /// Solves one operating point: wind speed (m/s), rotor speed (rad/s), pitch (deg).
-    #[pyo3(signature = (wind_speed, rotor_speed, pitch_deg = 0.0))]
+    /// Solves one operating point: `wind_speed_m_s` (hub-height wind, m/s), `rotor_speed_rad_s`
+    /// (rad/s) and `pitch_deg` (collective pitch, deg). Returns an `OperatingPoint`.
+    #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0))]
     fn evaluate(
         &self,
-        wind_speed: f64,
-        rotor_speed: f64,
+        wind_speed_m_s: f64,
+        rotor_speed_rad_s: f64,
         pitch_deg: f64,
     ) -> PyResult<OperatingPoint> {
         let op = core_bem::OperatingPoint {
-            wind_speed_m_s: wind_speed,
-            rotor_speed_rad_s: rotor_speed,
+            wind_speed_m_s,
+            rotor_speed_rad_s,
             pitch_rad: pitch_deg.to_radians(),
         };
         let (totals, nodes) = core(self.inner.evaluate(&op))?;
@@ -231,24 +261,25 @@ impl Rotor {
         })
     }
 
-    /// Solves many operating points in parallel; returns a dict of 1-D arrays
-    /// (power, thrust, torque, cp, ct, cq, flap_moment, edge_moment).
+    /// Solves many operating points in parallel: 1-D arrays `wind_speed_m_s`,
+    /// `rotor_speed_rad_s` and `pitch_deg` of one length. Returns a dict of 1-D arrays
+    /// (aero_power_w, thrust_n, torque_nm, cp, ct, cq, flap_moment_nm, edge_moment_nm).
     fn evaluate_many<'py>(
         &self,
         py: Python<'py>,
-        wind_speed: PyReadonlyArray1<'py, f64>,
-        rotor_speed: PyReadonlyArray1<'py, f64>,
+        wind_speed_m_s: PyReadonlyArray1<'py, f64>,
+        rotor_speed_rad_s: PyReadonlyArray1<'py, f64>,
         pitch_deg: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (u, w, p) = (
-            slice("wind_speed", &wind_speed)?,
-            slice("rotor_speed", &rotor_speed)?,
+            slice("wind_speed_m_s", &wind_speed_m_s)?,
+            slice("rotor_speed_rad_s", &rotor_speed_rad_s)?,
             slice("pitch_deg", &pitch_deg)?,
         );
         let n = u.len();
         for (what, len) in [
-            ("rotor_speed length vs wind_speed", w.len()),
-            ("pitch_deg length vs wind_speed", p.len()),
+            ("rotor_speed_rad_s length vs wind_speed_m_s", w.len()),
+            ("pitch_deg length vs wind_speed_m_s", p.len()),
         ] {
             if len != n {
                 return core(Err(BemError::ShapeMismatch {
@@ -271,29 +302,30 @@ impl Rotor {
         let col = |f: fn(&RotorTotals) -> f64| {
             totals.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
         };
-        d.set_item("power", col(|t| t.power_w))?;
-        d.set_item("thrust", col(|t| t.thrust_n))?;
-        d.set_item("torque", col(|t| t.torque_nm))?;
+        d.set_item("aero_power_w", col(|t| t.power_w))?;
+        d.set_item("thrust_n", col(|t| t.thrust_n))?;
+        d.set_item("torque_nm", col(|t| t.torque_nm))?;
         d.set_item("cp", col(|t| t.cp))?;
         d.set_item("ct", col(|t| t.ct))?;
         d.set_item("cq", col(|t| t.cq))?;
-        d.set_item("flap_moment", col(|t| t.flap_moment_nm))?;
-        d.set_item("edge_moment", col(|t| t.edge_moment_nm))?;
+        d.set_item("flap_moment_nm", col(|t| t.flap_moment_nm))?;
+        d.set_item("edge_moment_nm", col(|t| t.edge_moment_nm))?;
         Ok(d)
     }
 
-    /// One blade at `azimuth_deg` (0 = pointing up), with its force in the hub frame.
-    #[pyo3(signature = (wind_speed, rotor_speed, pitch_deg = 0.0, azimuth_deg = 0.0))]
+    /// One blade at `azimuth_deg` (0 = pointing up) at the operating point `wind_speed_m_s`,
+    /// `rotor_speed_rad_s`, `pitch_deg` (as in `evaluate`), with its force in the hub frame.
+    #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0, azimuth_deg = 0.0))]
     fn blade_loads(
         &self,
-        wind_speed: f64,
-        rotor_speed: f64,
+        wind_speed_m_s: f64,
+        rotor_speed_rad_s: f64,
         pitch_deg: f64,
         azimuth_deg: f64,
     ) -> PyResult<BladeLoads> {
         let op = core_bem::OperatingPoint {
-            wind_speed_m_s: wind_speed,
-            rotor_speed_rad_s: rotor_speed,
+            wind_speed_m_s,
+            rotor_speed_rad_s,
             pitch_rad: pitch_deg.to_radians(),
         };
         let inner = core(self.inner.blade_loads(&op, azimuth_deg.to_radians()))?;
@@ -303,14 +335,14 @@ impl Rotor {
         })
     }
 
-    /// Cp/Ct/Cq over a (tsr, pitch_deg) grid at `wind_speed`, computed in parallel.
-    #[pyo3(signature = (tsr, pitch_deg, *, wind_speed = 10.5))]
+    /// Cp/Ct/Cq over a (tsr, pitch_deg) grid at `wind_speed_m_s`, computed in parallel.
+    #[pyo3(signature = (tsr, pitch_deg, *, wind_speed_m_s = 10.5))]
     fn surface(
         &self,
         py: Python<'_>,
         tsr: PyReadonlyArray1<'_, f64>,
         pitch_deg: PyReadonlyArray1<'_, f64>,
-        wind_speed: f64,
+        wind_speed_m_s: f64,
     ) -> PyResult<CpSurface> {
         let tsr = slice("tsr", &tsr)?.to_vec();
         let pitch: Vec<f64> = slice("pitch_deg", &pitch_deg)?
@@ -319,7 +351,7 @@ impl Rotor {
             .collect();
         let rotor = Arc::clone(&self.inner);
         let inner = run(py, move || {
-            core_bem::CpSurface::compute(&rotor, &tsr, &pitch, wind_speed)
+            core_bem::CpSurface::compute(&rotor, &tsr, &pitch, wind_speed_m_s)
         })?;
         Ok(CpSurface { inner })
     }

@@ -83,6 +83,64 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
 }
 
 /// The settings of an environment: the NREL 5-MW turbine in the seed's region-2.5 setup.
+///
+/// Every argument is keyword-only; SI units, with the unit in the name where it has one.
+///
+/// Args:
+///     case (default `"A"`): `"A"`: reward r1; `"B"`: reward r2.
+///     aero (default `"surface"`): `"surface"` (Cp/Cq lookup) or `"bem"` (every blade at its
+///         azimuth).
+///     integrator (default `"euler"`): `"euler"` (as in the seed) or `"rk4"`.
+///     dt_s (default 0.025): control and integration step, s.
+///     episode_steps (default 4000): steps per episode (T = 100 s).
+///     noise_sigma_m_s (default 0.1): white noise on the measured wind, m/s.
+///     wind (default `None`): a `WindSeries` played every episode; `None`: Kaimal turbulence
+///         per episode.
+///     wind_mean_m_s (default 10.5): Kaimal mean wind, m/s.
+///     turbulence_class (default `"B"`): IEC class `"A"`, `"B"` or `"C"`.
+///     hub_height_m (default 90.0): m (sets the Kaimal length scale).
+///     wind_record_s (default 600.0): s: each episode is the first `episode_steps` of its own
+///         record of this length, scaled to sigma1 exactly; `None`: a periodic record of the
+///         episode's length, not scaled.
+///     channels (default `[]`): extra observations, in the order `pitch` (rad), `torque` (N m),
+///         `wind_raw` (m/s), `tsr`.
+///     weight_tsr (default 1.0): r1's weight on the tip-speed-ratio error.
+///     weight_power (default 1.0): r1's and r2's weight on power.
+///     weight_loads (default 1.0): r2's weight on the loads.
+///     loads (default `"thrust"`): r2's loads: `"thrust"` (rotor |Fx|), `"blade"` (reference
+///         blade |Fx|, |Fy|, |Fz|; BEM only), `"thrust_rate"` (|dFx/dt| against power over the
+///         PI's mean power).
+///     reference_loads (default `None`): r2's normalisation, a dict with keys `power`, `fx`,
+///         `blade_fx`, `blade_fy`, `blade_fz`, `fx_rate`; `None`: the PI's means on 8 reference
+///         winds of the spec (env seeds 0..7), once per process.
+///     trip (default `True`): end the episode when the rotor exceeds `trip_speed_rad_s`.
+///     trip_speed_rad_s (default `None`): rad/s; `None`: the turbine's, 1.2 x rated = 1.521
+///         rad/s.
+///     weight_overspeed (default 1.0): the over-speed penalty at the trip (it rises linearly
+///         from 0 at rated speed).
+///     trip_penalty (default 2.0): penalty per step left when a trip ends the episode.
+///     initial (default `"trim"`): `"trim"`: the NREL baseline's steady state at the first wind
+///         sample; `"optimum"`: at λ*.
+///     action (default `"rate"`): `"rate"`: pitch and torque rates as fractions of the rate
+///         limits (the seed's); `"pi_residual"`: offsets to the seed's PI, run inside the env
+///         at every plant step (0 is the PI).
+///     residual_pitch_deg (default 2.0): `"pi_residual"`: the pitch offset at an action of ±1,
+///         deg.
+///     residual_torque_nm (default 4000.0): `"pi_residual"`: the generator-torque offset at an
+///         action of ±1, N m.
+///     action_repeat (default 1): plant steps per env step, the action held and the rewards
+///         summed (a decision interval of `action_repeat * dt_s`); native rollouts need 1.
+///     terminate_on_overpower (default `False`): end the episode when electrical power exceeds
+///         1.2 x rated.
+///     params (default `None`): a `TurbineParams`; `None`: the NREL 5-MW.
+///
+/// Raises `ConfigError` or `OutOfRangeError` naming a bad value.
+///
+/// Example:
+///     >>> from turbo.plant import EnvSpec
+///     >>> spec = EnvSpec(case="B", wind_mean_m_s=9.0, channels=["pitch", "torque"])
+///     >>> spec.obs_dim, spec.dt_s
+///     (4, 0.025)
 #[pyclass(module = "turbo.plant", frozen)]
 pub struct EnvSpec {
     pub(crate) inner: Arc<EnvConfig>,
@@ -99,10 +157,10 @@ impl EnvSpec {
     /// (`reference_loads`, computed once per process on the spec's own winds when not given).
     /// Every case trips at `trip_speed` (default 1.2 x rated) and penalises speed above rated.
     #[new]
-    #[pyo3(signature = (*, case = "A", aero = "surface", integrator = "euler", dt = 0.025, episode_steps = 4000,
-        noise_sigma = 0.1, wind = None, wind_mean = 10.5, turbulence_class = "B", hub_height = 90.0,
-        wind_record = Some(600.0), channels = Vec::new(), weight_tsr = 1.0, weight_power = 1.0, weight_loads = 1.0,
-        loads = "thrust", reference_loads = None, trip = true, trip_speed = None, weight_overspeed = 1.0,
+    #[pyo3(signature = (*, case = "A", aero = "surface", integrator = "euler", dt_s = 0.025, episode_steps = 4000,
+        noise_sigma_m_s = 0.1, wind = None, wind_mean_m_s = 10.5, turbulence_class = "B", hub_height_m = 90.0,
+        wind_record_s = Some(600.0), channels = Vec::new(), weight_tsr = 1.0, weight_power = 1.0, weight_loads = 1.0,
+        loads = "thrust", reference_loads = None, trip = true, trip_speed_rad_s = None, weight_overspeed = 1.0,
         trip_penalty = 2.0, initial = "trim", action = "rate", residual_pitch_deg = 2.0,
         residual_torque_nm = 4000.0, action_repeat = 1, terminate_on_overpower = false, params = None))]
     fn new(
@@ -110,14 +168,14 @@ impl EnvSpec {
         case: &str,
         aero: &str,
         integrator: &str,
-        dt: f64,
+        dt_s: f64,
         episode_steps: usize,
-        noise_sigma: f64,
+        noise_sigma_m_s: f64,
         wind: Option<PyRef<'_, WindSeries>>,
-        wind_mean: f64,
+        wind_mean_m_s: f64,
         turbulence_class: &str,
-        hub_height: f64,
-        wind_record: Option<f64>,
+        hub_height_m: f64,
+        wind_record_s: Option<f64>,
         channels: Vec<String>,
         weight_tsr: f64,
         weight_power: f64,
@@ -125,7 +183,7 @@ impl EnvSpec {
         loads: &str,
         reference_loads: Option<HashMap<String, f64>>,
         trip: bool,
-        trip_speed: Option<f64>,
+        trip_speed_rad_s: Option<f64>,
         weight_overspeed: f64,
         trip_penalty: f64,
         initial: &str,
@@ -159,21 +217,21 @@ impl EnvSpec {
         }
         let ch = Channels::from_names(&channels).map_err(config_error)?;
         let mut params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
-        if let Some(v) = trip_speed {
+        if let Some(v) = trip_speed_rad_s {
             params.max_rotor_speed_rad_s = v;
         }
         let wind = match wind {
             Some(w) => WindSource::Series(Arc::clone(&w.inner)),
             None => EnvConfig::kaimal_wind(
-                wind_mean,
+                wind_mean_m_s,
                 parse(turbulence_class)?,
-                hub_height,
-                wind_record,
+                hub_height_m,
+                wind_record_s,
                 episode_steps,
-                dt,
+                dt_s,
             ),
         };
-        let mut plant = core(PlantConfig::new(params, aero_model, dt))?;
+        let mut plant = core(PlantConfig::new(params, aero_model, dt_s))?;
         plant.integrator = integrator_kind;
         plant.terminate_on_overpower = terminate_on_overpower;
         let mut cfg = core(EnvConfig::seed_setup(
@@ -183,7 +241,7 @@ impl EnvSpec {
             base.tsr_opt,
             base.cp_max,
         ))?;
-        cfg.noise_sigma_m_s = noise_sigma;
+        cfg.noise_sigma_m_s = noise_sigma_m_s;
         cfg.episode_steps = episode_steps;
         cfg.channels = ch;
         cfg.speed = SpeedConstraint {
@@ -276,12 +334,12 @@ impl EnvSpec {
     }
     /// Rated rotor speed, rad/s.
     #[getter]
-    fn rated_rotor_speed(&self) -> f64 {
+    fn rated_rotor_speed_rad_s(&self) -> f64 {
         self.inner.plant.params.rated_rotor_speed_rad_s
     }
     /// Over-speed trip level, rad/s.
     #[getter]
-    fn trip_rotor_speed(&self) -> f64 {
+    fn trip_rotor_speed_rad_s(&self) -> f64 {
         self.inner.plant.params.max_rotor_speed_rad_s
     }
     /// Whether an over-speed ends the episode.
@@ -291,7 +349,7 @@ impl EnvSpec {
     }
     /// Rated electrical power, W.
     #[getter]
-    fn rated_power(&self) -> f64 {
+    fn rated_power_w(&self) -> f64 {
         self.inner.plant.params.rated_power_w
     }
     /// The optimal-torque gain `K = rho pi R^5 Cp_max / (2 lambda*^3 N^3)` on the generator side,
@@ -300,18 +358,22 @@ impl EnvSpec {
     fn region2_k(&self) -> f64 {
         self.inner.region2_k
     }
+    /// Observation length: 2 plus the extra `channels`.
     #[getter]
     fn obs_dim(&self) -> usize {
         self.inner.obs_dim()
     }
+    /// Env steps per episode.
     #[getter]
     fn episode_steps(&self) -> usize {
         self.inner.episode_steps
     }
+    /// Plant step, s.
     #[getter]
-    fn dt(&self) -> f64 {
+    fn dt_s(&self) -> f64 {
         self.inner.plant.dt_s
     }
+    /// "A" (reward r1) or "B" (reward r2).
     #[getter]
     fn case(&self) -> &str {
         &self.case
@@ -346,17 +408,17 @@ impl EnvSpec {
     }
     /// Rotor radius, m.
     #[getter]
-    fn radius(&self) -> f64 {
+    fn radius_m(&self) -> f64 {
         self.inner.plant.aero.radius_m()
     }
     /// Air density, kg/m^3.
     #[getter]
-    fn air_density(&self) -> f64 {
+    fn air_density_kg_m3(&self) -> f64 {
         self.inner.plant.params.air_density_kg_m3
     }
     /// Drivetrain inertia on the low-speed shaft, kg m^2.
     #[getter]
-    fn total_inertia(&self) -> f64 {
+    fn total_inertia_kg_m2(&self) -> f64 {
         self.inner.plant.params.total_inertia_kg_m2()
     }
     /// Generator efficiency.
@@ -366,7 +428,7 @@ impl EnvSpec {
     }
     /// Maximum generator torque, N m (the torque channel's upper bound).
     #[getter]
-    fn max_torque(&self) -> f64 {
+    fn max_torque_nm(&self) -> f64 {
         self.inner.plant.params.max_generator_torque_nm
     }
     /// The linear law's default scales at this spec's mean wind, as keyword arguments of

@@ -7,18 +7,19 @@ use turbo_plant::filter::{Sos, SosState};
 use crate::boundary::core;
 use crate::errors::shape_error;
 
-/// Butterworth low-pass second-order sections in SciPy's array layout `(n, 6)` (SciPy's transfer
-/// function; the sections pair poles and zeros in another order):
-/// `[b0, b1, b2, 1, a1, a2]`.
+/// Butterworth low-pass second-order sections of filter `order` with cutoff `cutoff_hz` at
+/// sampling rate `fs_hz` (defaults: the seed's 5th order, 0.25 Hz at 40 Hz), in SciPy's array
+/// layout `(n, 6)`: `[b0, b1, b2, 1, a1, a2]` (SciPy's transfer function; the sections pair
+/// poles and zeros in another order).
 #[pyfunction]
-#[pyo3(signature = (order = 5, cutoff = 0.25, fs = 40.0))]
+#[pyo3(signature = (order = 5, cutoff_hz = 0.25, fs_hz = 40.0))]
 pub fn butter_lowpass(
     py: Python<'_>,
     order: usize,
-    cutoff: f64,
-    fs: f64,
+    cutoff_hz: f64,
+    fs_hz: f64,
 ) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    let sos = core(Sos::butter_lowpass(order, cutoff, fs))?;
+    let sos = core(Sos::butter_lowpass(order, cutoff_hz, fs_hz))?;
     let flat: Vec<f64> = sos
         .sections()
         .iter()
@@ -27,19 +28,27 @@ pub fn butter_lowpass(
     flat.into_pyarray(py).reshape([sos.sections().len(), 6])
 }
 
-/// Filters `x` causally with the Butterworth low-pass; `steady=True` starts from the steady
-/// state of the first sample (SciPy's `sosfilt_zi * x[0]`), else from zero.
+/// Filters `x` (1-D, sampled at `fs_hz`) causally with the Butterworth low-pass of `order` and
+/// `cutoff_hz` (as in `butter_lowpass`); `steady=True` starts from the steady state of the
+/// first sample (SciPy's `sosfilt_zi * x[0]`), else from zero.
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.plant import lowpass
+///     >>> y = lowpass(np.full(400, 10.0), steady=True)
+///     >>> bool(np.allclose(y, 10.0))
+///     True
 #[pyfunction]
-#[pyo3(signature = (x, *, order = 5, cutoff = 0.25, fs = 40.0, steady = false))]
+#[pyo3(signature = (x, *, order = 5, cutoff_hz = 0.25, fs_hz = 40.0, steady = false))]
 pub fn lowpass<'py>(
     py: Python<'py>,
     x: PyReadonlyArray1<'py, f64>,
     order: usize,
-    cutoff: f64,
-    fs: f64,
+    cutoff_hz: f64,
+    fs_hz: f64,
     steady: bool,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let sos = core(Sos::butter_lowpass(order, cutoff, fs))?;
+    let sos = core(Sos::butter_lowpass(order, cutoff_hz, fs_hz))?;
     let x = x
         .as_slice()
         .map_err(|_| shape_error("x must be a contiguous 1-D float64 array"))?;

@@ -1,13 +1,21 @@
 //! `TurbineParams`: the turbine's parameters (`turbo_plant::params`).
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use turbo_plant::TurbineParams as CoreParams;
 
-use crate::boundary::run;
+use crate::boundary::{core, run};
 
-/// Turbine parameters (drivetrain, generator, actuators, limits), SI units.
+/// Turbine parameters (drivetrain, generator, actuators, limits), SI units and radians, under
+/// the field names of `as_dict()`.
+///
+/// Example:
+///     >>> from turbo.plant import TurbineParams
+///     >>> p = TurbineParams.nrel5mw().replace(gearbox_ratio=100.0)
+///     >>> p.gearbox_ratio, p.rated_power_w
+///     (100.0, 5000000.0)
 #[pyclass(module = "turbo.plant", frozen)]
 #[derive(Clone)]
 pub struct TurbineParams {
@@ -24,7 +32,7 @@ impl TurbineParams {
         }
     }
 
-    /// Loads a `.toml` or `.json` file with every field.
+    /// Loads `path`, a `.toml` or `.json` file with every field (those of `as_dict()`).
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(Self {
@@ -37,24 +45,53 @@ impl TurbineParams {
         self.inner.to_toml()
     }
 
+    /// Every field by name, SI units and radians (the keys `replace` and `load` take).
+    fn as_dict(&self) -> HashMap<String, f64> {
+        self.inner.fields().into_iter().collect()
+    }
+
+    /// A copy with the given fields replaced, e.g. `replace(gearbox_ratio=97.0)`; validated.
+    #[pyo3(signature = (**fields))]
+    fn replace(&self, fields: Option<HashMap<String, f64>>) -> PyResult<Self> {
+        let updates: Vec<(String, f64)> = fields.unwrap_or_default().into_iter().collect();
+        Ok(Self {
+            inner: core(self.inner.with_fields(&updates))?,
+        })
+    }
+
     /// Inertia referred to the low-speed shaft, `J_rotor + N^2 J_gen`, kg m^2.
     #[getter]
-    fn total_inertia(&self) -> f64 {
+    fn total_inertia_kg_m2(&self) -> f64 {
         self.inner.total_inertia_kg_m2()
     }
 
+    /// Gearbox ratio N (generator speed over rotor speed).
     #[getter]
     fn gearbox_ratio(&self) -> f64 {
         self.inner.gearbox_ratio
     }
 
+    /// Generator efficiency: electrical power over mechanical power at the generator.
     #[getter]
     fn generator_efficiency(&self) -> f64 {
         self.inner.generator_efficiency
     }
 
+    /// Rated electrical power, W.
     #[getter]
-    fn rated_power(&self) -> f64 {
+    fn rated_power_w(&self) -> f64 {
         self.inner.rated_power_w
+    }
+
+    /// Rated rotor speed, rad/s.
+    #[getter]
+    fn rated_rotor_speed_rad_s(&self) -> f64 {
+        self.inner.rated_rotor_speed_rad_s
+    }
+
+    /// Over-speed trip level, rad/s.
+    #[getter]
+    fn max_rotor_speed_rad_s(&self) -> f64 {
+        self.inner.max_rotor_speed_rad_s
     }
 }

@@ -11,7 +11,16 @@ use super::parse;
 use crate::boundary::{core, run};
 use crate::errors::shape_error;
 
-/// A hub-height wind record (times in s, speeds in m/s).
+/// A hub-height wind record: samples `time` (s, increasing) and `speed` (m/s), 1-D arrays of
+/// one length, linear between samples. Also from IEC Kaimal turbulence (`kaimal`), simple
+/// shapes (`steady`, `step`, `ramp`) and files (`from_csv`, `from_uniform_wind`,
+/// `from_turbsim`).
+///
+/// Example:
+///     >>> from turbo.plant import WindSeries
+///     >>> w = WindSeries.kaimal(mean_m_s=10.5, turbulence_class="B", duration_s=600.0, seed=1)
+///     >>> round(float(w.speed.mean()), 1), w.at(0.0) > 0
+///     (10.5, True)
 #[pyclass(module = "turbo.plant", frozen)]
 #[derive(Clone)]
 pub struct WindSeries {
@@ -20,26 +29,28 @@ pub struct WindSeries {
 
 #[pymethods]
 impl WindSeries {
-    /// IEC 61400-1 Kaimal turbulence (normal turbulence model), reproducible from `seed`; with
+    /// IEC 61400-1 Kaimal turbulence (normal turbulence model) about `mean_m_s` (m/s), of IEC
+    /// `turbulence_class` "A", "B" or "C", at `hub_height_m` (m; sets the length scale), lasting
+    /// `duration_s` and sampled every `dt_s` (s), reproducible from `seed`; with
     /// `match_sigma=True` the record's standard deviation is IEC's sigma1 exactly.
     #[staticmethod]
-    #[pyo3(signature = (*, mean = 10.5, turbulence_class = "B", hub_height = 90.0, duration = 100.0, dt = 0.025, seed = 0, match_sigma = false))]
+    #[pyo3(signature = (*, mean_m_s = 10.5, turbulence_class = "B", hub_height_m = 90.0, duration_s = 100.0, dt_s = 0.025, seed = 0, match_sigma = false))]
     fn kaimal(
         py: Python<'_>,
-        mean: f64,
+        mean_m_s: f64,
         turbulence_class: &str,
-        hub_height: f64,
-        duration: f64,
-        dt: f64,
+        hub_height_m: f64,
+        duration_s: f64,
+        dt_s: f64,
         seed: u64,
         match_sigma: bool,
     ) -> PyResult<Self> {
         let k = Kaimal {
-            mean_m_s: mean,
+            mean_m_s,
             class: parse(turbulence_class)?,
-            hub_height_m: hub_height,
-            duration_s: duration,
-            dt_s: dt,
+            hub_height_m,
+            duration_s,
+            dt_s,
             match_sigma,
         };
         Ok(Self {
@@ -47,30 +58,30 @@ impl WindSeries {
         })
     }
 
+    /// A constant wind of `speed_m_s`, m/s.
     #[staticmethod]
-    fn steady(speed: f64) -> PyResult<Self> {
+    fn steady(speed_m_s: f64) -> PyResult<Self> {
         Ok(Self {
-            inner: Arc::new(core(CoreWind::steady(speed))?),
+            inner: Arc::new(core(CoreWind::steady(speed_m_s))?),
         })
     }
 
-    /// `before` until `at`, then `after`.
+    /// `before_m_s` until `at_s`, then `after_m_s`.
     #[staticmethod]
-    fn step(before: f64, after: f64, at: f64) -> PyResult<Self> {
+    fn step(before_m_s: f64, after_m_s: f64, at_s: f64) -> PyResult<Self> {
         Ok(Self {
-            inner: Arc::new(core(CoreWind::step(before, after, at))?),
+            inner: Arc::new(core(CoreWind::step(before_m_s, after_m_s, at_s))?),
         })
     }
 
-    /// `start_speed` until `start`, linear to `end_speed` at `end`.
+    /// `start_m_s` until `start_s`, linear to `end_m_s` at `end_s`.
     #[staticmethod]
-    fn ramp(start_speed: f64, end_speed: f64, start: f64, end: f64) -> PyResult<Self> {
+    fn ramp(start_m_s: f64, end_m_s: f64, start_s: f64, end_s: f64) -> PyResult<Self> {
         Ok(Self {
-            inner: Arc::new(core(CoreWind::ramp(start_speed, end_speed, start, end))?),
+            inner: Arc::new(core(CoreWind::ramp(start_m_s, end_m_s, start_s, end_s))?),
         })
     }
 
-    /// Samples `time`, `speed` (1-D arrays of one length).
     #[new]
     fn new(time: PyReadonlyArray1<'_, f64>, speed: PyReadonlyArray1<'_, f64>) -> PyResult<Self> {
         let t = time
@@ -86,7 +97,7 @@ impl WindSeries {
         })
     }
 
-    /// CSV with `time_s, wind_speed_m_s` columns.
+    /// Reads `path`, a CSV with `time_s, wind_speed_m_s` columns.
     #[staticmethod]
     fn from_csv(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(Self {
@@ -94,7 +105,8 @@ impl WindSeries {
         })
     }
 
-    /// An OpenFAST/InflowWind uniform-wind file (`.hh`, `.wnd`); time and speed columns.
+    /// Reads `path`, an OpenFAST/InflowWind uniform-wind file (`.hh`, `.wnd`): its time and
+    /// speed columns.
     #[staticmethod]
     fn from_uniform_wind(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(Self {
@@ -102,12 +114,12 @@ impl WindSeries {
         })
     }
 
-    /// A TurbSim `.bts` full field reduced to the hub point, or (with `disc_radius`) the mean
-    /// over the rotor disc.
+    /// Reads `path`, a TurbSim `.bts` full field, reduced to the hub point, or (with
+    /// `disc_radius_m`, m) the mean over the grid points within that radius of the hub.
     #[staticmethod]
-    #[pyo3(signature = (path, *, disc_radius = None))]
-    fn from_turbsim(py: Python<'_>, path: PathBuf, disc_radius: Option<f64>) -> PyResult<Self> {
-        let red = disc_radius.map_or(FieldReduction::HubPoint, |radius_m| {
+    #[pyo3(signature = (path, *, disc_radius_m = None))]
+    fn from_turbsim(py: Python<'_>, path: PathBuf, disc_radius_m: Option<f64>) -> PyResult<Self> {
+        let red = disc_radius_m.map_or(FieldReduction::HubPoint, |radius_m| {
             FieldReduction::DiscAverage { radius_m }
         });
         Ok(Self {
@@ -115,18 +127,20 @@ impl WindSeries {
         })
     }
 
+    /// Sample times, s.
     #[getter]
     fn time<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner.times().to_vec().into_pyarray(py)
     }
 
+    /// Sample speeds, m/s.
     #[getter]
     fn speed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner.speeds().to_vec().into_pyarray(py)
     }
 
-    /// Speed at time `t` (linear between samples, held outside).
-    fn at(&self, t: f64) -> f64 {
-        self.inner.at(t)
+    /// Speed at time `t_s` (linear between samples, held outside).
+    fn at(&self, t_s: f64) -> f64 {
+        self.inner.at(t_s)
     }
 }
