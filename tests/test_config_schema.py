@@ -21,7 +21,7 @@ title = "Tiny"
 [env]
 case = "A"
 episode_steps = 120
-dt = 0.025
+dt_s = 0.025
 trip = true
 
 [seeds]
@@ -110,9 +110,15 @@ BROKEN = [
     ("sweep", "seeds", "0", "must be >= 1"),
     ("sweep", "weights", "[1.0]", "unknown key in \\[sweep\\]"),
     ("env", "case", '"C"', "must be 'A' or 'B'"),
-    ("env", "dt", '"fast"', "must be a number"),
-    ("env", "dt", "nan", "must be finite"),
-    ("env", "dt", "true", "must be a number, got True"),
+    ("env", "dt_s", '"fast"', "must be a number"),
+    ("env", "dt_s", "nan", "must be finite"),
+    ("env", "dt_s", "true", "must be a number, got True"),
+    ("env", "dt", "0.025", "renamed with their units: dt -> dt_s$"),
+    ("env", "noise_sigma", "0.1", "renamed with their units: noise_sigma -> noise_sigma_m_s$"),
+    ("env", "wind_mean", "10.5", "renamed with their units: wind_mean -> wind_mean_m_s$"),
+    ("env", "hub_height", "90.0", "renamed with their units: hub_height -> hub_height_m$"),
+    ("env", "wind_record", "600.0", "renamed with their units: wind_record -> wind_record_s$"),
+    ("env", "trip_speed", "1.5", "renamed with their units: trip_speed -> trip_speed_rad_s$"),
     ("env", "trip", "1", "must be true or false"),
     ("env", "episode_steps", "0", "episode_steps = 0 is out of range"),
     ("env", "weight_tsr", "-1.0", "weight_tsr = -1 is out of range"),

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from turbo.errors import ConfigError
+from turbo.plant import RENAMED_KEYWORDS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -220,13 +221,13 @@ ENV_KEYS: dict[str, Any] = {
     "case": str,
     "aero": str,
     "integrator": str,
-    "dt": float,
+    "dt_s": float,
     "episode_steps": int,
-    "noise_sigma": float,
-    "wind_mean": float,
+    "noise_sigma_m_s": float,
+    "wind_mean_m_s": float,
     "turbulence_class": str,
-    "hub_height": float,
-    "wind_record": float,
+    "hub_height_m": float,
+    "wind_record_s": float,
     "channels": tuple[str, ...],
     "weight_tsr": float,
     "weight_power": float,
@@ -234,7 +235,7 @@ ENV_KEYS: dict[str, Any] = {
     "loads": str,
     "reference_loads": dict[str, float],
     "trip": bool,
-    "trip_speed": float,
+    "trip_speed_rad_s": float,
     "weight_overspeed": float,
     "trip_penalty": float,
     "initial": str,
@@ -244,8 +245,6 @@ ENV_KEYS: dict[str, Any] = {
     "action_repeat": int,
     "terminate_on_overpower": bool,
 }
-#: Old ``[env]`` keys and their new names.
-RENAMED_ENV_KEYS: dict[str, str] = {}
 _TABLES = ("env", "seeds", "bo", "ddpg", "sweep", "quick")
 _DDPG_EXTRA = {"observe": tuple[str, ...]}
 
@@ -391,9 +390,9 @@ class _Source:
     def types(self, table: str, values: Mapping[str, Any], types: Mapping[str, Any]) -> dict[str, Any]:
         """``values`` checked against ``types`` (key -> type); unknown keys are errors."""
         for key in values:
-            if key in RENAMED_ENV_KEYS and table in ("env", "ddpg"):
-                new = RENAMED_ENV_KEYS[key]
-                raise self.error(table, key, f"renamed {new!r}: write {new} = {values[key]!r}")
+            if key in RENAMED_KEYWORDS and table in ("env", "ddpg"):
+                new = RENAMED_KEYWORDS[key]
+                raise self.error(table, key, f"renamed with their units: {key} -> {new}")
         self.unknown(table, values, dict(types))
         out = {}
         for key, v in values.items():
