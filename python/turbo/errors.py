@@ -20,6 +20,8 @@ __all__ = [
     "ConfigError",
     "WindFileError",
     "InternalError",
+    "OutputLockedError",
+    "StaleLockWarning",
 ]
 
 
@@ -73,3 +75,11 @@ class WindFileError(TurboError, ValueError):
 
 class InternalError(TurboError, RuntimeError):
     """A bug in turbo: the native core panicked. The message carries the panic's; please report it."""
+
+
+class OutputLockedError(TurboError, OSError):
+    """An output folder another live process holds; the message names the folder and its pid."""
+
+
+class StaleLockWarning(UserWarning):
+    """An output folder's lock left by a process that is gone, taken over."""
