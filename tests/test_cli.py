@@ -1,30 +1,414 @@
-"""The `turbo` command line."""
+"""The `turbo` command line: each command's happy path and a bad input (exit 2, one line that
+names the option or file), the paths of a new user's first hour (a controller on their own
+`.bts` file, the plot of that episode, BO on an edited config), verbosity and the help texts."""
 
 from __future__ import annotations
 
+import json
 import pathlib
+import re
+import struct
+import warnings
 
-from click.testing import CliRunner
+import click
+import numpy as np
+import polars as pl
+import pytest
+from click.testing import CliRunner, Result
+from turbo import cli
 from turbo.bem import CpSurface
 from turbo.cli import main
+from turbo.experiments.config import CONFIG_DIR
+
+PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def test_surface_command_writes_a_rosco_file(tmp_path: pathlib.Path) -> None:
-    result = CliRunner().invoke(main, ["surface", "--out", str(tmp_path)])
+def run(*args: str) -> Result:
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def assert_input_error(result: Result, *names: str) -> None:
+    """Exit 2, no traceback, one ``error:`` line naming each of ``names``."""
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    errors = [ln for ln in result.output.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1, result.output
+    for name in names:
+        assert name in errors[0], (name, errors[0])
+
+
+def write_bts(path: pathlib.Path, speeds: np.ndarray, dt_s: float = 0.05) -> pathlib.Path:
+    """A TurbSim binary full field (format 7) on a 3 x 3 grid around a 90-m hub: every point
+    carries ``speeds`` (m/s) but the top row, 1 m/s faster; v and w are zero."""
+    nz, ny, ntwr, nt = 3, 3, 1, speeds.size
+    slope, offset = 1000.0, -10_000.0
+    head = struct.pack("<h4i", 7, nz, ny, ntwr, nt)
+    head += struct.pack("<6f", 10.0, 10.0, dt_s, float(speeds.mean()), 90.0, 80.0)
+    head += struct.pack("<6f", *([slope, offset] * 3))
+    text = b"a user's own field"
+    head += struct.pack("<i", len(text)) + text
+    grid = np.zeros((nt, nz * ny + ntwr, 3))
+    grid[:, : nz * ny, 0] = speeds[:, None]
+    grid[:, 2 * ny : nz * ny, 0] += 1.0
+    raw = np.round(grid * slope + offset).astype("<i2")
+    path.write_bytes(head + raw.tobytes())
+    return path
+
+
+@pytest.fixture(scope="module")
+def bts(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
+    t = np.arange(200) * 0.05
+    return write_bts(tmp_path_factory.mktemp("wind") / "gust.bts", 9.0 + 1.5 * np.sin(0.6 * t))
+
+
+def edited(tmp_path: pathlib.Path, shipped: str, **replace: str) -> pathlib.Path:
+    """A copy of a shipped config with lines ``key = ...`` replaced, as a user edits one."""
+    text = (CONFIG_DIR / f"{shipped}.toml").read_text()
+    for key, value in replace.items():
+        text, n = re.subn(rf"^{key} = .*$", f"{key} = {value}", text, count=1, flags=re.M)
+        assert n == 1, key
+    path = tmp_path / f"my_{shipped}.toml"
+    path.write_text(text)
+    return path
+
+
+# ----------------------------------------------------------------------------------------------
+# surface
+
+
+def test_surface_writes_a_rosco_file_and_its_plot(tmp_path: pathlib.Path) -> None:
+    result = run("surface", "--out", tmp_path, "--plot", tmp_path / "fig" / "cp_ct.svg")
     assert result.exit_code == 0, result.output
     assert "Cp_max = 0.4780 at tsr = 7.5, pitch = 0 deg" in result.output
     surf = CpSurface.load(tmp_path / "Cp_Ct_Cq.NREL5MW.txt")
     assert surf.cp.shape == (25, 27)
+    svg = (tmp_path / "fig" / "cp_ct.svg").read_text()
+    assert svg.lstrip().startswith("<?xml") and "<svg" in svg
 
 
-def test_bad_arguments_exit_nonzero(tmp_path: pathlib.Path) -> None:
-    result = CliRunner().invoke(main, ["surface", "--out", str(tmp_path), "--wind-speed", "-1"])
-    assert result.exit_code == 2
-    assert "wind_speed" in result.output
-    result = CliRunner().invoke(main, ["surface", "--polar-fit", "akima"])
-    assert result.exit_code == 2
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["--tsr-step", "nan"], ["--tsr-step", "nan"]),
+        (["--wind-speed", "-1"], ["--wind-speed"]),
+        (["--pitch-step", "0"], ["--pitch-step"]),
+        (["--polar-fit", "akima"], ["--polar-fit"]),
+    ],
+)
+def test_surface_bad_input(tmp_path: pathlib.Path, args: list[str], names: list[str]) -> None:
+    assert_input_error(run("surface", "--out", tmp_path, *args), *names)
+    assert not (tmp_path / "Cp_Ct_Cq.NREL5MW.txt").exists()
 
 
-def test_help_explains_options() -> None:
-    result = CliRunner().invoke(main, ["surface", "--help"])
-    assert result.exit_code == 0 and "--polar-fit" in result.output and "CCBlade" in result.output
+# ----------------------------------------------------------------------------------------------
+# wind
+
+
+def test_wind_synthesises_writes_csv_and_plot(tmp_path: pathlib.Path) -> None:
+    csv = tmp_path / "new" / "w.csv"
+    result = run("wind", "--seed", 3, "--duration", 20, "--csv", csv, "--plot", tmp_path / "w.png")
+    assert result.exit_code == 0, result.output
+    assert "TI" in result.output and "seed 3" in result.output
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert data.shape == (801, 2) and abs(data[:, 1].mean() - 10.5) < 0.5
+    assert (tmp_path / "w.png").read_bytes()[:8] == PNG
+    # The CSV reads back through --read.
+    again = run("wind", "--read", csv)
+    assert again.exit_code == 0 and "samples 801" in again.output
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["--seed", "-1"], ["--seed", "-1"]),
+        (["--seed", str(2**64)], ["--seed", str(2**64)]),
+        (["--mean", "1e308"], ["--mean"]),
+        (["--csv", "/proc/x/y.csv"], ["--csv", "/proc/x"]),
+        (["--duration", "-1"], ["--duration"]),
+        (["--duration", "0.01"], ["duration / dt"]),
+    ],
+)
+def test_wind_bad_input(args: list[str], names: list[str]) -> None:
+    assert_input_error(run("wind", *args), *names)
+
+
+def test_wind_bad_files_name_the_file(tmp_path: pathlib.Path) -> None:
+    broken = tmp_path / "broken.bts"
+    broken.write_bytes(b"\x07\x00\x00")
+    assert_input_error(run("wind", "--read", broken), str(broken))
+    other = tmp_path / "wind.txt"
+    other.write_text("0,10\n1,11\n")
+    assert_input_error(run("wind", "--read", other), "--read", str(other), ".bts")
+
+
+# ----------------------------------------------------------------------------------------------
+# train: BO on an edited copy of a config
+
+
+def test_train_bo_on_an_edited_config(tmp_path: pathlib.Path) -> None:
+    config = edited(
+        tmp_path, "case_a", episode_steps="200", episodes="3", n_initial="2", evaluate="[1000]"
+    )
+    result = run("train", "bo", "--config", config, "--out", tmp_path / "out", "--seed", 4)
+    assert result.exit_code == 0, result.output
+    assert "bo on case_a, seed 4, 3 training episodes" in result.output
+    folder = tmp_path / "out" / "case_a" / "bo" / "seed_4"
+    history = pl.read_parquet(folder / "history.parquet")
+    assert history.height == 3 and history["wind_seed"].to_list() == [104000, 104001, 104002]
+    assert len(json.loads((folder / "best.json").read_text())["w"]) == 4
+    # The edited episode length is the one played: 200 steps on the one held-out wind.
+    log = pl.read_parquet(folder / "eval.parquet")
+    assert log["eval_seed"].unique().to_list() == [1000] and log.height <= 200
+    # A rerun resumes: nothing is trained again.
+    stamp = (folder / "bo.json").stat().st_mtime_ns
+    assert run("train", "bo", "--config", config, "--out", tmp_path / "out", "--seed", 4).exit_code == 0
+    assert (folder / "bo.json").stat().st_mtime_ns == stamp
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["--seed", "-1"], ["--seed"]),
+        (["--seed", str(2**64)], ["--seed"]),
+        (["--episodes", "-5"], ["--episodes"]),
+        (["--episodes", "0"], ["--episodes"]),
+        (["--out", "/proc/x"], ["--out", "/proc/x"]),
+        (["--config", "no_such_case"], ["--config", "no_such_case"]),
+        (["--config", "case_a", "--case", "B"], ["--config", "--case"]),
+    ],
+)
+def test_train_bad_input(args: list[str], names: list[str]) -> None:
+    assert_input_error(run("train", "bo", *args), *names)
+
+
+def test_train_bad_config_names_the_file(tmp_path: pathlib.Path) -> None:
+    config = edited(tmp_path, "case_a", episode_steps='"many"')
+    assert_input_error(run("train", "bo", "--config", config, "--out", tmp_path), str(config))
+
+
+# ----------------------------------------------------------------------------------------------
+# evaluate: any controller on a user's own wind file, then the plot of that episode
+
+
+def test_evaluate_on_a_users_bts_file_and_plot_the_episode(tmp_path: pathlib.Path, bts: pathlib.Path) -> None:
+    log = tmp_path / "logs" / "gust.parquet"
+    result = run("evaluate", "pi", "--wind", bts, "--log", log)
+    assert result.exit_code == 0, result.output
+    assert f"pi on {bts} (398 steps), 1 episode" in result.output
+    assert "total_reward" in result.output and "capture_fraction" in result.output
+    frame = pl.read_parquet(log)
+    assert frame.height == 398 and frame["controller"].unique().to_list() == ["pi"]
+    # The hub point of the field (the middle row), not the faster top row, is the wind played;
+    # a log row holds the state after its step, at time + dt.
+    t = frame["time"].to_numpy() + 0.025
+    want = 9.0 + 1.5 * np.sin(0.6 * t)
+    assert np.max(np.abs(frame["wind"].to_numpy() - want)) < 0.01
+    # The baseline on the same file, appended by a second log, then both drawn on one figure.
+    log2 = tmp_path / "logs" / "gust_baseline.parquet"
+    assert run("evaluate", "baseline", "--wind", bts, "--log", log2).exit_code == 0
+    both = tmp_path / "both.parquet"
+    pl.concat([frame, pl.read_parquet(log2)]).write_parquet(both)
+    drawn = run("plot", "episode", both)
+    assert drawn.exit_code == 0, drawn.output
+    assert both.with_suffix(".png").read_bytes()[:8] == PNG
+    pdf = tmp_path / "pi.pdf"
+    assert run("plot", "episode", log, "--controller", "pi", "--out", pdf).exit_code == 0
+    assert pdf.read_bytes()[:5] == b"%PDF-"
+
+
+def test_evaluate_case_b_prints_its_load_columns(tmp_path: pathlib.Path) -> None:
+    config = edited(tmp_path, "case_b", episode_steps="80", evaluate="[1000]")
+    result = run("evaluate", "baseline", "--config", config, "--wind-mean", 9, "--turbulence-class", "A")
+    assert result.exit_code == 0, result.output
+    # -v prints the env as run: the wind options over the config's.
+    verbose = run("evaluate", "baseline", "--config", config, "--wind-mean", 9, "--turbulence-class", "A", "-v")
+    assert "'wind_mean': 9.0" in verbose.output and "'turbulence_class': 'A'" in verbose.output
+    header = next(ln for ln in result.output.splitlines() if "total_reward" in ln)
+    for col in ("mean_abs_fx_n", "max_thrust_n", "flap_del_nm", "tripped"):
+        assert col in header
+    assert "mean_tsr" not in header
+    assert cli.printed_columns("B", "blade", "bem")[4:7] == [
+        "mean_abs_blade_fx_n",
+        "mean_abs_blade_fy_n",
+        "mean_abs_blade_fz_n",
+    ]
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["pi", "--seed", "-1"], ["--seed"]),
+        (["pi", "--seed", str(2**64)], ["--seed"]),
+        (["pi", "--wind", "/no/such.bts"], ["--wind", "/no/such.bts"]),
+        (["pi", "--wind-mean", "nan"], ["--wind-mean"]),
+        (["pi", "--wind-mean", "1e308"], ["--wind-mean"]),
+        (["pi", "--turbulence-class", "D"], ["--turbulence-class"]),
+        (["pi", "--log", "/proc/x/log.parquet"], ["--log", "/proc/x"]),
+        (["linear"], ["--w"]),
+        (["linear", "--w", "1", "2", "nan", "4"], ["--w"]),
+        (["ddpg"], ["--checkpoint"]),
+    ],
+)
+def test_evaluate_bad_input(args: list[str], names: list[str]) -> None:
+    assert_input_error(run("evaluate", *args), *names)
+
+
+def test_evaluate_bad_wind_files(tmp_path: pathlib.Path, bts: pathlib.Path) -> None:
+    assert_input_error(run("evaluate", "pi", "--wind", bts, "--wind-mean", 9), "--wind-mean", "--wind")
+    short = tmp_path / "short.bts"
+    short.write_bytes(bts.read_bytes()[:-7])
+    assert_input_error(run("evaluate", "pi", "--wind", short), str(short), "ends early")
+
+
+# ----------------------------------------------------------------------------------------------
+# plot
+
+
+def test_plot_surface_and_wind(tmp_path: pathlib.Path) -> None:
+    svg = tmp_path / "s.svg"
+    result = run("plot", "surface", "--tsr-step", 1, "--pitch-step", 2, "--format", "svg", "--out", svg)
+    assert result.exit_code == 0, result.output
+    assert "<svg" in svg.read_text()
+    assert run("surface", "--out", tmp_path).exit_code == 0
+    png = tmp_path / "read.png"
+    assert run("plot", "surface", "--read", tmp_path / "Cp_Ct_Cq.NREL5MW.txt", "--out", png).exit_code == 0
+    assert png.read_bytes()[:8] == PNG
+    wind = tmp_path / "w"
+    assert run("plot", "wind", "--duration", 60, "--out", wind, "--format", "pdf").exit_code == 0
+    assert wind.read_bytes()[:5] == b"%PDF-"
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["surface", "--out", "x.png", "--format", "pdf"], ["--out", "x.png"]),
+        (["surface", "--format", "jpg"], ["--format", "jpg"]),
+        (["surface", "--read", "/no/such.txt"], ["--read", "/no/such.txt"]),
+        (["wind", "--seed", "-1"], ["--seed"]),
+        (["wind", "--dt", "inf"], ["--dt"]),
+        (["episode", "/no/such.parquet"], ["LOG", "/no/such.parquet"]),
+    ],
+)
+def test_plot_bad_input(args: list[str], names: list[str]) -> None:
+    assert_input_error(run("plot", *args), *names)
+
+
+def test_plot_episode_bad_logs(tmp_path: pathlib.Path, bts: pathlib.Path) -> None:
+    not_parquet = tmp_path / "log.parquet"
+    not_parquet.write_text("time,wind\n0,10\n")
+    assert_input_error(run("plot", "episode", not_parquet), "LOG", str(not_parquet))
+    log = tmp_path / "pi.parquet"
+    assert run("evaluate", "pi", "--wind", bts, "--log", log).exit_code == 0
+    assert_input_error(run("plot", "episode", log, "--controller", "mpc"), "mpc")
+    assert_input_error(run("plot", "episode", log, "--seed", 7), "7")
+
+
+# ----------------------------------------------------------------------------------------------
+# reproduce, report (their happy paths: tests/test_experiments.py, end to end)
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["--workers", "-1"], ["--workers"]),
+        (["--workers", "0"], ["--workers"]),
+        (["--seeds", "0"], ["--seeds"]),
+        (["--config", "case_z"], ["--config", "case_z"]),
+        (["--backend", "dask"], ["--backend"]),
+    ],
+)
+def test_reproduce_bad_input(tmp_path: pathlib.Path, args: list[str], names: list[str]) -> None:
+    assert_input_error(run("reproduce", "--out", tmp_path, *args), *names)
+
+
+def test_report_bad_input(tmp_path: pathlib.Path) -> None:
+    assert_input_error(run("report", "--out", tmp_path / "nothing"), "--out")
+    assert_input_error(run("report", "--out", tmp_path), "--out", str(tmp_path))
+
+
+# ----------------------------------------------------------------------------------------------
+# verbosity and warnings
+
+
+def test_quiet_hides_status_and_verbose_conflicts(tmp_path: pathlib.Path) -> None:
+    csv = tmp_path / "w.csv"
+    loud = run("wind", "--duration", 5, "--csv", csv)
+    assert "wrote" in loud.output
+    for args in (["-q", "wind"], ["wind", "-q"]):
+        quiet = run(*args, "--duration", 5, "--csv", csv)
+        assert quiet.exit_code == 0 and "wrote" not in quiet.output and "TI" in quiet.output
+    assert_input_error(run("-q", "wind", "-v"), "--quiet", "--verbose")
+
+
+def test_library_warnings_only_with_verbose(capsys: pytest.CaptureFixture[str]) -> None:
+    ours = str(cli.PACKAGE_DIR / "plant.py")
+    for verbose, shown in ((0, ["from turbo"]), (1, ["from turbo", "from a library"])):
+        with cli._warning_policy(cli.Output(verbose=verbose)):
+            warnings.warn_explicit("from turbo", UserWarning, ours, 1)
+            warnings.warn_explicit("from a library", DeprecationWarning, "/site-packages/lib.py", 1)
+        err = capsys.readouterr().err
+        assert [m for m in ("from turbo", "from a library") if m in err] == shown
+
+
+def test_very_verbose_shows_the_traceback() -> None:
+    assert "Traceback" not in run("wind", "--duration", "0.01").output
+    result = run("-vv", "wind", "--duration", "0.01")
+    assert result.exit_code == 2 and "Traceback" in result.output
+
+
+# ----------------------------------------------------------------------------------------------
+# help
+
+
+def commands(group: click.Group, path: tuple[str, ...] = ()) -> list[tuple[tuple[str, ...], click.Command]]:
+    """Every command of the tree with its path, groups included."""
+    found: list[tuple[tuple[str, ...], click.Command]] = [(path, group)]
+    for name, command in group.commands.items():
+        if isinstance(command, click.Group):
+            found += commands(command, (*path, name))
+        else:
+            found.append(((*path, name), command))
+    return found
+
+
+def test_every_command_has_help() -> None:
+    tree = commands(main)
+    assert {" ".join(p) for p, _ in tree} >= {
+        "surface",
+        "wind",
+        "train",
+        "evaluate",
+        "reproduce",
+        "report",
+        "plot",
+        "plot episode",
+        "plot surface",
+        "plot wind",
+    }
+    for path, command in tree:
+        result = run(*path, "--help")
+        assert result.exit_code == 0, path
+        assert (command.help or "").split("\n")[0][:30] in " ".join(result.output.split())
+        for param in command.params:
+            if isinstance(param, click.Option) and param.name != "help":
+                assert param.help, (path, param.opts)
+
+
+def test_no_two_options_share_a_help_string() -> None:
+    """A help string on several options is allowed only for one shared option (one decorator,
+    one meaning, e.g. --quiet); two different options never share one."""
+    by_help: dict[str, list[tuple[str, click.Option]]] = {}
+    for path, command in commands(main):
+        for param in command.params:
+            if isinstance(param, click.Option) and param.help:
+                by_help.setdefault(param.help, []).append((" ".join(path), param))
+    for text, uses in by_help.items():
+        if len(uses) == 1:
+            continue
+        where = [(p, o.opts) for p, o in uses]
+        assert all(isinstance(o, cli.SharedOption) for _, o in uses), (text, where)
+        assert len({tuple(o.opts) for _, o in uses}) == 1, (text, where)
+    # The report's --out is its own: it reads a finished folder, it creates and resumes nothing.
+    report_out = next(p for p in cli.report.params if p.name == "out_dir")
+    assert isinstance(report_out, click.Option) and report_out.help
+    assert "resume" not in report_out.help and "created" not in report_out.help

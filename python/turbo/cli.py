@@ -1,80 +1,556 @@
-"""The `turbo` command line.
+"""The `turbo` command line (reference: docs/cli.md).
 
-Exit codes: 0 on success, 2 on bad input (options, configs, files), 1 when a run fails.
+Exit codes: 0 on success; 2 on bad input (an option, a config, a file), with a one-line
+``error:`` message that names it; 1 when a run fails; 130 on Ctrl-C. ``-q`` hides progress bars
+and status lines, ``-v`` also shows the warnings of the libraries turbo uses, ``-vv`` the
+traceback of an error.
 """
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import math
+import os
 import pathlib
 import sys
+import tempfile
 import time
-from typing import NoReturn
+import traceback
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
 import click
 import numpy as np
 import polars as pl
 
 from turbo import __version__
-from turbo.bem import Rotor
 from turbo.errors import ConfigError, TurboError
+
+if TYPE_CHECKING:
+    from turbo.experiments.config import ExperimentConfig
+    from turbo.plant import WindSeries
 
 # CCBlade's optimum on the same blade and polars (WISDEM 4.2.9, measured;
 # tests/data/ccblade_nrel5mw_axisym_surface.csv).
 CCBLADE_CP_MAX, CCBLADE_TSR = 0.4780, 7.5
 
+F = TypeVar("F", bound=Callable[..., Any])
+PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
 
-@click.group()
+# ----------------------------------------------------------------------------------------------
+# parameter types
+
+
+#: Seeds: what every seed of the CLI accepts.
+SEED = click.IntRange(0, 2**32 - 1)
+#: The largest wind speed the CLI accepts, m/s (above any turbine's survival speed).
+MAX_WIND_M_S = 70.0
+
+
+class FiniteFloat(click.FloatRange):
+    """A float in a range that is neither NaN nor infinite."""
+
+    name = "finite float"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{rv} is not a finite number.", param, ctx)
+        return rv
+
+    def _describe_range(self) -> str:
+        return "finite" if self.min is None and self.max is None else super()._describe_range()
+
+
+WIND_SPEED = FiniteFloat(0.0, MAX_WIND_M_S, min_open=True)
+
+
+class OutDir(click.Path):
+    """A folder to write into; `TurboCommand` creates it (with its parents) when the command's
+    options have all parsed."""
+
+    def __init__(self) -> None:
+        super().__init__(file_okay=False, path_type=pathlib.Path)
+
+    def folder(self, value: pathlib.Path) -> pathlib.Path:
+        return value
+
+
+class OutFile(OutDir):
+    """A file to write; `TurboCommand` creates its folder."""
+
+    def __init__(self) -> None:
+        click.Path.__init__(self, dir_okay=False, path_type=pathlib.Path)
+
+    def folder(self, value: pathlib.Path) -> pathlib.Path:
+        return value.parent
+
+
+def _create(folder: pathlib.Path, param: click.Parameter, ctx: click.Context) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise click.BadParameter(
+            f"cannot create the folder {str(folder)!r}: {e.strerror or e}", ctx, param
+        ) from e
+    if not os.access(folder, os.W_OK):
+        raise click.BadParameter(f"the folder {str(folder)!r} is not writable", ctx, param)
+
+
+IN_FILE = click.Path(exists=True, dir_okay=False, path_type=pathlib.Path)
+
+
+class SharedOption(click.Option):
+    """An option that means the same in every command that takes it: its help is written once,
+    in one decorator (the help test allows a help string on several options only for these)."""
+
+
+def shared_option(*decls: str, **attrs: Any) -> Callable[[F], F]:
+    return click.option(*decls, cls=SharedOption, **attrs)
+
+
+# ----------------------------------------------------------------------------------------------
+# output, verbosity and errors
+
+
+@dataclasses.dataclass
+class Output:
+    """What a command prints: ``quiet`` hides progress and status, ``verbose`` adds detail."""
+
+    quiet: bool = False
+    verbose: int = 0
+
+    def status(self, message: str) -> None:
+        if not self.quiet:
+            click.echo(message)
+
+    def detail(self, message: str) -> None:
+        if self.verbose:
+            click.echo(message, err=True)
+
+    @property
+    def progress(self) -> bool:
+        return not self.quiet
+
+
+def output(ctx: click.Context | None = None) -> Output:
+    root = (ctx or click.get_current_context()).find_root()
+    if not isinstance(root.obj, Output):
+        root.obj = Output()
+    return root.obj
+
+
+def _set_quiet(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    out = output(ctx)
+    out.quiet |= value
+    if out.quiet and out.verbose:
+        raise click.BadParameter("--quiet and --verbose exclude each other", ctx, param)
+
+
+def _set_verbose(ctx: click.Context, param: click.Parameter, value: int) -> None:
+    out = output(ctx)
+    out.verbose += value
+    if out.quiet and out.verbose:
+        raise click.BadParameter("--quiet and --verbose exclude each other", ctx, param)
+
+
+def verbosity(f: F) -> F:
+    """``-q/--quiet`` and ``-v/--verbose``, accepted before or after the command's name."""
+    f = shared_option(
+        "-v",
+        "--verbose",
+        count=True,
+        expose_value=False,
+        callback=_set_verbose,
+        help="More detail: -v shows library warnings and the settings as run, -vv error tracebacks.",
+    )(f)
+    return shared_option(
+        "-q",
+        "--quiet",
+        is_flag=True,
+        expose_value=False,
+        callback=_set_quiet,
+        help="No progress bars or status lines: only results and errors.",
+    )(f)
+
+
+@contextlib.contextmanager
+def _warning_policy(out: Output) -> Iterator[None]:
+    """Warnings from turbo print as one ``warning:`` line; those of other libraries, which a user
+    cannot act on, only with ``-v``."""
+
+    def show(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: Any = None,
+        line: str | None = None,
+    ) -> None:
+        ours = category.__module__.startswith("turbo") or pathlib.Path(filename).resolve().is_relative_to(
+            PACKAGE_DIR
+        )
+        if ours:
+            click.echo(f"warning: {message}", err=True)
+        elif out.verbose:
+            click.echo(f"warning: {category.__name__}: {message} ({filename}:{lineno})", err=True)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = show
+        yield
+
+
+class RunFailed(click.ClickException):
+    """A run that started and failed (exit 1): not an input error."""
+
+    exit_code = 1
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+class TurboCommand(click.Command):
+    """A command that creates the folders of its output options (`OutDir`, `OutFile`) once all
+    its options have parsed, so that a bad option leaves nothing behind."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        for param in self.params:
+            value = ctx.params.get(param.name or "")
+            if isinstance(param.type, OutDir) and value is not None:
+                _create(param.type.folder(pathlib.Path(value)), param, ctx)
+        return super().invoke(ctx)
+
+
+class TurboGroup(click.Group):
+    """The ``turbo`` group: every error ends in one ``error:`` line (no traceback unless -vv),
+    exit 2 for input errors (click's usage errors and every `TurboError`), 1 for a failed run."""
+
+    command_class = TurboCommand
+    group_class = type
+
+    def main(
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        out = extra.setdefault("obj", Output())
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.UsageError as e:
+            hint = f" (see '{e.ctx.command_path} --help')" if e.ctx is not None else ""
+            _fail(e, f"{e.format_message()}{hint}", e.exit_code, out)
+        except click.ClickException as e:
+            _fail(e, e.format_message(), e.exit_code, out)
+        except TurboError as e:
+            _fail(e, str(e), 2, out)
+        except click.Abort as e:
+            _fail(e, "interrupted", 130, out)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _fail(e: BaseException, message: str, code: int, out: Any) -> NoReturn:
+    if isinstance(out, Output) and out.verbose >= 2:
+        traceback.print_exception(e)
+    click.echo(f"error: {_one_line(message)}", err=True)
+    sys.exit(code)
+
+
+@click.group(cls=TurboGroup)
 @click.version_option(__version__, prog_name="turbo")
-def main() -> None:
+@verbosity
+@click.pass_context
+def main(ctx: click.Context) -> None:
     """turbo: a wind-turbine control laboratory."""
+    ctx.with_resource(_warning_policy(output(ctx)))
 
 
-@main.command()
-@click.option(
+# ----------------------------------------------------------------------------------------------
+# options shared by several commands
+
+QUICK_OPTION = shared_option(
+    "--quick",
+    is_flag=True,
+    help="Use the config's [quick] table: fewer seeds and episodes (minutes, not half an hour).",
+)
+CONFIG_OPTION = shared_option(
+    "--config",
+    "config",
+    default=None,
+    help="Experiment config: a shipped name (case_a, case_b, case_b_fatigue) or the path of an "
+    "edited copy (TOML) [default: case_a].",
+)
+CASE_OPTION = shared_option(
+    "--case",
+    type=click.Choice(["A", "B"]),
+    default=None,
+    help="Shortcut for the shipped configs: A is --config case_a, B is --config case_b.",
+)
+RESUMABLE_OUT = shared_option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=pathlib.Path),
+    type=OutDir(),
     default="out",
     show_default=True,
-    help="Folder for the surface file (created if missing).",
+    help="Results folder (created if missing). Finished work in it is reused: a rerun resumes.",
 )
-@click.option(
+FORMAT_OPTION = shared_option(
+    "--format",
+    "fmt",
+    type=click.Choice(["png", "svg", "pdf"]),
+    default=None,
+    help="Figure format [default: the suffix of --out, else png].",
+)
+POLAR_FIT_OPTION = shared_option(
     "--polar-fit",
     type=click.Choice(["smoothing", "cubic", "linear"]),
     default="smoothing",
     show_default=True,
     help="Airfoil polar fit; 'smoothing' reproduces CCBlade.",
 )
-@click.option(
-    "--wind-speed", type=float, default=10.5, show_default=True, help="Wind speed of the surface, m/s."
+SURFACE_WIND_OPTION = shared_option(
+    "--wind-speed",
+    "wind_speed_m_s",
+    type=WIND_SPEED,
+    default=10.5,
+    show_default=True,
+    help="Wind speed of the surface, m/s.",
 )
-@click.option(
-    "--tsr-step", type=float, default=0.5, show_default=True, help="Tip-speed-ratio step over 2..14."
+TSR_STEP_OPTION = shared_option(
+    "--tsr-step",
+    type=FiniteFloat(0.05, 12.0),
+    default=0.5,
+    show_default=True,
+    help="Tip-speed-ratio step over 2..14.",
 )
-@click.option("--pitch-step", type=float, default=1.0, show_default=True, help="Pitch step over -2..24 deg.")
+PITCH_STEP_OPTION = shared_option(
+    "--pitch-step",
+    "pitch_step_deg",
+    type=FiniteFloat(0.05, 26.0),
+    default=1.0,
+    show_default=True,
+    help="Pitch step over -2..24 deg, deg.",
+)
+
+
+def surface_grid(f: F) -> F:
+    for option in (PITCH_STEP_OPTION, TSR_STEP_OPTION, SURFACE_WIND_OPTION, POLAR_FIT_OPTION):
+        f = option(f)
+    return f
+
+
+WIND_MEAN_OPTION = shared_option(
+    "--mean",
+    "--wind-mean",
+    "mean_m_s",
+    type=WIND_SPEED,
+    default=10.5,
+    show_default=True,
+    help="Mean wind speed of the synthesised record, m/s.",
+)
+CLASS_OPTION = shared_option(
+    "--class",
+    "--turbulence-class",
+    "turbulence_class",
+    type=click.Choice(["A", "B", "C"]),
+    default="B",
+    show_default=True,
+    help="IEC 61400-1 turbulence class (reference intensity 0.16, 0.14, 0.12); with --read, "
+    "that of the Kaimal spectrum drawn for comparison.",
+)
+DURATION_OPTION = shared_option(
+    "--duration",
+    "duration_s",
+    type=FiniteFloat(0.0, min_open=True),
+    default=100.0,
+    show_default=True,
+    help="Record length of the synthesised record, s.",
+)
+DT_OPTION = shared_option(
+    "--dt",
+    "dt_s",
+    type=FiniteFloat(0.0, min_open=True),
+    default=0.025,
+    show_default=True,
+    help="Time step of the synthesised record, s.",
+)
+WIND_SEED_OPTION = shared_option(
+    "--seed", type=SEED, default=0, show_default=True, help="Seed of the synthesised record."
+)
+READ_WIND_OPTION = shared_option(
+    "--read",
+    "read_path",
+    type=IN_FILE,
+    default=None,
+    help="Read this wind file (.bts hub point, .hh/.wnd, .csv) instead of synthesising a record.",
+)
+
+
+def wind_source(f: F) -> F:
+    for option in (
+        READ_WIND_OPTION,
+        WIND_SEED_OPTION,
+        DT_OPTION,
+        DURATION_OPTION,
+        CLASS_OPTION,
+        WIND_MEAN_OPTION,
+    ):
+        f = option(f)
+    return f
+
+
+# ----------------------------------------------------------------------------------------------
+# helpers
+
+
+def _config(config: str | None, case: str | None, quick: bool) -> ExperimentConfig:
+    """The experiment config of ``--config`` / ``--case`` (``--quick`` applied)."""
+    from turbo.experiments.config import load_config
+
+    if config is not None and case is not None:
+        raise click.UsageError("give --config or --case, not both")
+    name = config if config is not None else f"case_{(case or 'A').lower()}"
+    try:
+        cfg = load_config(name)
+    except TurboError as e:
+        raise click.BadParameter(str(e), param_hint="'--config'") from e
+    return cfg.quick() if quick else cfg
+
+
+#: Wind-file readers by suffix.
+WIND_SUFFIXES = (".bts", ".hh", ".wnd", ".csv")
+
+
+def read_wind(path: pathlib.Path, option: str) -> WindSeries:
+    """A wind file by its suffix (`WIND_SUFFIXES`); a bad suffix names ``option``."""
+    from turbo.plant import WindSeries
+
+    readers = {
+        ".bts": WindSeries.from_turbsim,
+        ".hh": WindSeries.from_uniform_wind,
+        ".wnd": WindSeries.from_uniform_wind,
+        ".csv": WindSeries.from_csv,
+    }
+    suffix = path.suffix.lower()
+    if suffix not in readers:
+        raise click.BadParameter(
+            f"unknown wind file type {suffix!r} of {str(path)!r} ({', '.join(WIND_SUFFIXES)})",
+            param_hint=f"'{option}'",
+        )
+    return readers[suffix](path)
+
+
+def _synthesised(
+    mean_m_s: float, turbulence_class: str, duration_s: float, dt_s: float, seed: int
+) -> WindSeries:
+    from turbo.plant import WindSeries
+
+    return WindSeries.kaimal(
+        mean=mean_m_s, turbulence_class=turbulence_class, duration=duration_s, dt=dt_s, seed=seed
+    )
+
+
+def _figure_path(
+    out: pathlib.Path | None, default: pathlib.Path, fmt: str | None
+) -> tuple[pathlib.Path, str]:
+    """Where a figure goes and in which format: ``--format``, else ``--out``'s suffix, else png."""
+    from turbo.plots import FORMATS
+
+    if out is None:
+        fmt = fmt or "png"
+        return default.with_suffix(f".{fmt}"), fmt
+    suffix = out.suffix.lower().lstrip(".")
+    if fmt is not None and suffix in FORMATS and suffix != fmt:
+        raise click.BadParameter(
+            f"--out {str(out)!r} does not end in .{fmt} (--format {fmt})", param_hint="'--out'"
+        )
+    return out, fmt or (suffix if suffix in FORMATS else "png")
+
+
+def _save(fig: Any, path: pathlib.Path, fmt: str | None = None) -> pathlib.Path:
+    from turbo.plots import save
+
+    return save(fig, path, format=fmt)  # type: ignore[arg-type]
+
+
+def _surface(polar_fit: str, wind_speed_m_s: float, tsr_step: float, pitch_step_deg: float) -> Any:
+    from turbo.bem import Rotor
+
+    rotor = Rotor.nrel5mw(polar_fit=polar_fit)
+    tsr = np.arange(2.0, 14.0 + 1e-9, tsr_step)
+    pitch = np.arange(-2.0, 24.0 + 1e-9, pitch_step_deg)
+    return rotor.surface(tsr, pitch, wind_speed=wind_speed_m_s)
+
+
+def _wind_figure(series: WindSeries, turbulence_class: str, title: str) -> Any:
+    """The record and its spectrum against Kaimal's of the same mean, class and sampling: the
+    periodogram of a native Kaimal synthesis, whose amplitudes are the spectrum exactly (only its
+    phases are random)."""
+    from turbo import plots
+
+    t, u = np.asarray(series.time), np.asarray(series.speed)
+    if t.size < 4:
+        raise click.BadParameter(f"the record has {t.size} samples; a spectrum needs at least 4")
+    dt = float(np.median(np.diff(t)))
+    mean = float(np.mean(u))
+    reference = _synthesised(mean, turbulence_class, float(t[-1] - t[0]), dt, 0)
+    f, psd = plots.wind_psd(np.asarray(reference.speed)[:-1], dt)
+    return plots.wind_record(
+        t, u, reference=(f, psd), reference_label=f"Kaimal, IEC class {turbulence_class}", title=title
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# surface
+
+
+@main.command()
+@click.option(
+    "--out",
+    "out_dir",
+    type=OutDir(),
+    default="out",
+    show_default=True,
+    help="Folder for the table Cp_Ct_Cq.NREL5MW.txt (created if missing; the table is replaced).",
+)
+@surface_grid
+@click.option(
+    "--plot",
+    "plot_path",
+    type=OutFile(),
+    default=None,
+    help="Also draw the Cp and Ct contours (as `turbo plot surface`) to this file; its suffix "
+    "(.png, .svg, .pdf) picks the format.",
+)
+@verbosity
 def surface(
-    out_dir: pathlib.Path, polar_fit: str, wind_speed: float, tsr_step: float, pitch_step: float
+    out_dir: pathlib.Path,
+    polar_fit: str,
+    wind_speed_m_s: float,
+    tsr_step: float,
+    pitch_step_deg: float,
+    plot_path: pathlib.Path | None,
 ) -> None:
     """Compute the NREL 5-MW Cp/Ct/Cq surface, print a summary and save it in ROSCO's format."""
-    try:
-        if tsr_step <= 0 or pitch_step <= 0:
-            raise click.BadParameter("steps must be > 0")
-        rotor = Rotor.nrel5mw(polar_fit=polar_fit)
-        tsr = np.arange(2.0, 14.0 + 1e-9, tsr_step)
-        pitch = np.arange(-2.0, 24.0 + 1e-9, pitch_step)
-        t0 = time.perf_counter()
-        surf = rotor.surface(tsr, pitch, wind_speed=wind_speed)
-        elapsed = time.perf_counter() - t0
-        out_dir.mkdir(parents=True, exist_ok=True)
-        path = out_dir / "Cp_Ct_Cq.NREL5MW.txt"
-        surf.save(path, turbine_name="NREL-5MW")
-    except TurboError as e:
-        click.echo(f"error: {e}", err=True)
-        sys.exit(2)
     from turbo.analysis.tables import SEED_CP_MAX, SEED_LAMBDA_STAR
 
+    out = output()
+    t0 = time.perf_counter()
+    surf = _surface(polar_fit, wind_speed_m_s, tsr_step, pitch_step_deg)
+    elapsed = time.perf_counter() - t0
+    path = out_dir / "Cp_Ct_Cq.NREL5MW.txt"
+    surf.save(path, turbine_name="NREL-5MW")
+    tsr, pitch = surf.tsr, surf.pitch_deg
     cp_max, tsr_opt, pitch_opt = surf.cp_max
-    click.echo(f"NREL 5-MW Cp/Ct/Cq surface ({polar_fit} polars, U = {wind_speed} m/s)")
+    click.echo(f"NREL 5-MW Cp/Ct/Cq surface ({polar_fit} polars, U = {wind_speed_m_s} m/s)")
     click.echo(
         f"  grid: {len(tsr)} tsr x {len(pitch)} pitch = {tsr.size * pitch.size} points in {elapsed * 1e3:.1f} ms"
     )
@@ -82,58 +558,52 @@ def surface(
     click.echo(f"  CCBlade (same blade, polars, options): {CCBLADE_CP_MAX:.4f} at tsr = {CCBLADE_TSR:g}")
     click.echo(f"  seed study (Schena et al. 2022):         {SEED_CP_MAX:.3f} at tsr = {SEED_LAMBDA_STAR:g}")
     click.echo(f"  Ct at Cp_max = {float(surf.ct_at(tsr_opt, pitch_opt)):.4f}")
-    click.echo(f"  wrote {path}")
+    out.status(f"  wrote {path}")
+    if plot_path is not None:
+        from turbo.plots import cp_ct_contours
+
+        out.status(f"  wrote {_save(cp_ct_contours(surf), plot_path)}")
 
 
-def _fail_on_input(e: Exception | str) -> NoReturn:
-    click.echo(f"error: {e}", err=True)
-    sys.exit(2)
-
-
-OUT_OPTION = click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(file_okay=False, path_type=pathlib.Path),
-    default="out",
-    show_default=True,
-    help="Output folder (created if missing). Finished work in it is reused: a rerun resumes.",
-)
-BACKEND_OPTION = click.option(
-    "--backend",
-    type=click.Choice(["process", "ray", "serial"]),
-    default="process",
-    show_default=True,
-    help="Where independent runs go: a local process pool, Ray (local, or --ray-address), or this process.",
-)
+# ----------------------------------------------------------------------------------------------
+# reproduce, train, evaluate
 
 
 @main.command()
-@click.option(
-    "--quick",
-    is_flag=True,
-    help="Fewer seeds and episodes (each config's [quick] table): minutes, not half an hour.",
-)
+@QUICK_OPTION
 @click.option(
     "--seeds",
     "n_seeds",
-    type=int,
+    type=click.IntRange(min=1),
     default=None,
-    help="Training seeds per experiment [default: the config's, 5].",
+    help="Number of training seeds per experiment, >= 1 [default: the config's, 5].",
 )
-@OUT_OPTION
+@RESUMABLE_OUT
 @click.option(
     "--config",
     "configs",
     multiple=True,
     default=("case_a", "case_b"),
     show_default=True,
-    help="Experiment config: a shipped name (case_a, case_b) or a TOML path. Repeat for several.",
+    help="The experiments to run: shipped config names or TOML paths; repeat for several.",
 )
-@BACKEND_OPTION
-@click.option("--workers", type=int, default=None, help="Process-pool size [default: the number of CPUs].")
+@click.option(
+    "--backend",
+    type=click.Choice(["process", "ray", "serial"]),
+    default="process",
+    show_default=True,
+    help="Where independent runs go: a local process pool, Ray (local, or --ray-address), or this process.",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Process-pool size, >= 1 [default: the number of CPUs].",
+)
 @click.option(
     "--ray-address", default=None, help="Ray cluster address (backend ray); a local Ray by default."
 )
+@verbosity
 def reproduce(
     quick: bool,
     n_seeds: int | None,
@@ -145,233 +615,313 @@ def reproduce(
 ) -> None:
     """Reproduce the seed study: train BO and DDPG on test cases A and B, evaluate every controller
     on held-out winds, and write tables, figures and REPORT.md into --out."""
-    from turbo.experiments.config import load_config
     from turbo.experiments.report import write_report
     from turbo.experiments.reproduce import run_experiments
 
-    try:
-        cfgs = [load_config(c) for c in configs]
-        cfgs = [c.quick() if quick else c for c in cfgs]
-        if n_seeds is not None:
+    out = output()
+    cfgs = [_config(c, None, quick) for c in configs]
+    if n_seeds is not None:
+        try:
             cfgs = [c.with_seeds(n_seeds) for c in cfgs]
-    except TurboError as e:
-        _fail_on_input(e)
+        except ConfigError as e:
+            raise click.BadParameter(str(e), param_hint="'--seeds'") from e
     t0 = time.perf_counter()
     for cfg in cfgs:
-        click.echo(
+        out.status(
             f"{cfg.title}: {len(cfg.train_seeds)} training seeds, {len(cfg.eval_seeds)} held-out winds"
         )
     try:
         results = run_experiments(
-            cfgs, out_dir, backend=backend, max_workers=workers, ray_address=ray_address
+            cfgs,
+            out_dir,
+            backend=backend,
+            max_workers=workers,
+            ray_address=ray_address,
+            progress=out.progress,
         )
-    except ConfigError as e:
-        _fail_on_input(e)
+    except ConfigError:
+        raise
     except TurboError as e:
-        click.echo(
-            f"error: a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)", err=True
-        )
-        sys.exit(1)
+        raise RunFailed(f"a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)") from e
     report = write_report(out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick)
-    click.echo(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
+    out.status(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
 
 
 @main.command()
 @click.argument("agent", type=click.Choice(["bo", "ddpg"]))
+@CONFIG_OPTION
+@CASE_OPTION
+@QUICK_OPTION
 @click.option(
-    "--case",
-    type=click.Choice(["A", "B"]),
-    default="A",
+    "--seed",
+    type=SEED,
+    default=0,
     show_default=True,
-    help="Test case (reward r1 or r2).",
+    help="Training seed: picks the stream of training winds and the agent's random draws.",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Training seed.")
-@click.option("--episodes", type=int, default=None, help="Training episodes [default: the config's, 40].")
-@OUT_OPTION
-def train(agent: str, case: str, seed: int, episodes: int | None, out_dir: pathlib.Path) -> None:
-    """Train one agent on one test case; results go to --out/<case>/<agent>/seed_<seed> (resumable)."""
-    from turbo.experiments.config import load_config
-    from turbo.experiments.train import resolved_env, train_bo, train_ddpg
+@click.option(
+    "--episodes",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Training episodes, >= 1 [default: the config's [bo] or [ddpg] budget].",
+)
+@RESUMABLE_OUT
+@verbosity
+def train(
+    agent: str,
+    config: str | None,
+    case: str | None,
+    quick: bool,
+    seed: int,
+    episodes: int | None,
+    out_dir: pathlib.Path,
+) -> None:
+    """Train one agent on one experiment config; results go to --out/<name>/<agent>/seed_<seed>
+    (resumable), then the trained policy and the PI play the config's held-out winds."""
+    from turbo.experiments.reproduce import evaluate_task
+    from turbo.experiments.train import bo_gains, resolved_env, train_bo, train_ddpg
 
-    try:
-        cfg = load_config("case_a" if case == "A" else "case_b")
-        env = resolved_env(cfg)
-        folder = out_dir / cfg.name / agent / f"seed_{seed}"
-        if agent == "bo":
-            hist = train_bo(
-                env,
-                train_seed=seed,
-                episodes=episodes or cfg.bo.episodes,
-                bound=cfg.bo.bound,
-                kappa=cfg.bo.kappa,
-                n_initial=cfg.bo.n_initial,
-                noise=cfg.bo.noise,
-                warp=cfg.bo.warp,
-                out_dir=folder,
-            )
-        else:
-            ddpg = {**cfg.ddpg, **({"total_episodes": episodes} if episodes else {})}
-            hist = train_ddpg(env, ddpg, train_seed=seed, out_dir=folder, progress=True)
-        # The final policy on the held-out winds, beside the PI on the same winds.
-        from turbo.experiments.reproduce import evaluate_task
-        from turbo.experiments.train import bo_gains
-
-        winds = list(cfg.eval_seeds)
-        kept = (
-            evaluate_task(
-                env, "bo", winds, str(folder / "eval.parquet"), train_seed=seed, gains=bo_gains(folder)
-            )
-            if agent == "bo"
-            else evaluate_task(
-                env,
-                "ddpg",
-                winds,
-                str(folder / "eval.parquet"),
-                train_seed=seed,
-                checkpoint=str(folder / "checkpoint.pt"),
-            )
+    out = output()
+    cfg = _config(config, case, quick)
+    env = resolved_env(cfg)
+    out.detail(f"config {cfg.source}: [env] {env}")
+    folder = out_dir / cfg.name / agent / f"seed_{seed}"
+    if agent == "bo":
+        n = episodes or cfg.bo.episodes
+        hist = train_bo(
+            env,
+            train_seed=seed,
+            episodes=n,
+            bound=cfg.bo.bound,
+            kappa=cfg.bo.kappa,
+            n_initial=min(cfg.bo.n_initial, n),
+            noise=cfg.bo.noise,
+            warp=cfg.bo.warp,
+            out_dir=folder,
+            progress=out.progress,
         )
-        pi = evaluate_task(env, "pi", winds, str(folder / "eval_pi.parquet"))
-    except TurboError as e:
-        _fail_on_input(e)
+    else:
+        try:
+            import torch  # noqa: F401
+        except ImportError as e:
+            raise click.UsageError("ddpg needs torch: pip install 'turbo-wind[rl]'") from e
+        ddpg = {**cfg.ddpg, **({"total_episodes": episodes} if episodes else {})}
+        hist = train_ddpg(env, ddpg, train_seed=seed, out_dir=folder, progress=out.progress)
+    winds = list(cfg.eval_seeds)
+    if agent == "bo":
+        kept = evaluate_task(
+            env, "bo", winds, str(folder / "eval.parquet"), train_seed=seed, gains=bo_gains(folder)
+        )
+    else:
+        kept = evaluate_task(
+            env,
+            "ddpg",
+            winds,
+            str(folder / "eval.parquet"),
+            train_seed=seed,
+            checkpoint=str(folder / "checkpoint.pt"),
+        )
+    pi = evaluate_task(env, "pi", winds, str(folder / "eval_pi.parquet"))
     ret, pi_ret = float(kept["total_reward"].mean()), float(pi["total_reward"].mean())  # type: ignore[arg-type]
     click.echo(
-        f"{agent} on case {case}, seed {seed}, {hist.height} training episodes: held-out return {ret:.1f} "
+        f"{agent} on {cfg.name}, seed {seed}, {hist.height} training episodes: held-out return {ret:.1f} "
         f"against the PI's {pi_ret:.1f} (means over winds {winds[0]}..{winds[-1]}), mean power "
         f"{float(kept['mean_power_w'].mean()) / 1e6:.2f} MW, {int(kept['tripped'].sum())} of {len(winds)} "  # type: ignore[arg-type]
-        f"episodes tripped; wrote {folder}"
+        f"episodes tripped"
     )
+    out.status(f"wrote {folder}")
+
+
+#: `turbo evaluate`'s controllers -> the experiments' labels.
+CONTROLLERS = {"none": "no control", "baseline": "baseline", "pi": "pi", "linear": "bo", "ddpg": "ddpg"}
+#: Summary columns that `turbo evaluate` prints, per case, between the return and the speed.
+CASE_COLUMNS = {
+    "A": ("mean_power_w", "mean_tsr", "capture_fraction"),
+    "B": ("mean_power_w", "capture_fraction"),
+}
+#: Case B's load columns, per load set of r2 (`EnvSpec(loads=...)`).
+LOAD_COLUMNS = {
+    "thrust": ("mean_abs_fx_n", "max_thrust_n"),
+    "blade": ("mean_abs_blade_fx_n", "mean_abs_blade_fy_n", "mean_abs_blade_fz_n"),
+    "thrust_rate": ("mean_abs_fx_rate_n_s", "mean_abs_fx_n"),
+}
+SPEED_COLUMNS = ("max_rotor_speed_rad_s", "time_above_rated_s", "tripped")
+
+
+def printed_columns(case: str, loads: str, aero: str) -> list[str]:
+    """The summary columns `turbo evaluate` prints for a case: its reward's terms (case B's loads
+    included), the flapwise DEL with BEM aerodynamics, and the speed constraint's."""
+    cols = ["eval_seed", "total_reward", *CASE_COLUMNS[case]]
+    if case == "B":
+        cols += LOAD_COLUMNS[loads]
+    if aero == "bem":
+        cols.append("flap_del_nm")
+    return [*cols, *SPEED_COLUMNS]
 
 
 @main.command()
-@click.argument("controller", type=click.Choice(["none", "baseline", "pi", "linear", "ddpg"]))
+@click.argument("controller", type=click.Choice(list(CONTROLLERS)))
+@CONFIG_OPTION
+@CASE_OPTION
+@QUICK_OPTION
 @click.option(
-    "--case",
-    type=click.Choice(["A", "B"]),
-    default="A",
-    show_default=True,
-    help="Test case (reward r1 or r2).",
-)
-@click.option(
-    "--w", "gains", type=float, nargs=4, default=None, help="Linear-law gains, row-major (controller linear)."
+    "--w",
+    "gains",
+    type=FiniteFloat(),
+    nargs=4,
+    default=None,
+    help="Linear-law gains, row-major (controller linear; `turbo train bo` writes them to best.json).",
 )
 @click.option(
     "--checkpoint",
-    type=click.Path(dir_okay=False, exists=True, path_type=pathlib.Path),
+    type=IN_FILE,
     default=None,
-    help="DDPG checkpoint (controller ddpg).",
+    help="DDPG checkpoint.pt (controller ddpg), as `turbo train ddpg` writes it.",
 )
 @click.option(
     "--seed",
     "seeds",
-    type=int,
+    type=SEED,
     multiple=True,
-    default=(1000, 1001, 1002, 1003),
-    show_default=True,
-    help="Wind seeds to evaluate on; repeat for several.",
+    help="Wind seed of an episode; repeat for several [default: the config's held-out winds]. "
+    "With --wind, the seed of the measurement noise [default: the first held-out wind].",
 )
-@OUT_OPTION
+@click.option(
+    "--wind",
+    "wind_path",
+    type=IN_FILE,
+    default=None,
+    help="Play this wind file (.bts hub point, .hh/.wnd, .csv) instead of turbulent winds; "
+    "the episode lasts as long as the record.",
+)
+@click.option(
+    "--wind-mean",
+    "wind_mean_m_s",
+    type=WIND_SPEED,
+    default=None,
+    help="Mean of the turbulent winds, m/s [default: the config's].",
+)
+@click.option(
+    "--turbulence-class",
+    type=click.Choice(["A", "B", "C"]),
+    default=None,
+    help="IEC 61400-1 class of the turbulent winds [default: the config's].",
+)
+@click.option(
+    "--log",
+    "log_path",
+    type=OutFile(),
+    default=None,
+    help="Write the step log of every episode to this parquet file (replaced if present); "
+    "`turbo plot episode` draws it.",
+)
+@verbosity
 def evaluate(
     controller: str,
-    case: str,
+    config: str | None,
+    case: str | None,
+    quick: bool,
     gains: tuple[float, ...] | None,
     checkpoint: pathlib.Path | None,
     seeds: tuple[int, ...],
-    out_dir: pathlib.Path,
+    wind_path: pathlib.Path | None,
+    wind_mean_m_s: float | None,
+    turbulence_class: str | None,
+    log_path: pathlib.Path | None,
 ) -> None:
-    """Evaluate one controller on given winds: step logs to parquet, a summary table on stdout."""
-    from turbo.experiments.config import load_config
+    """Play one controller on an experiment's winds, or on a wind file, and print one summary
+    row per episode: the columns of the config's case (case B's loads included)."""
+    from turbo.atomic_io import write_parquet_atomic
+    from turbo.experiments.config import env_spec
     from turbo.experiments.reproduce import evaluate_task
     from turbo.experiments.train import resolved_env
 
-    label = {"none": "no control", "baseline": "baseline", "pi": "pi", "linear": "bo", "ddpg": "ddpg"}[
-        controller
-    ]
-    try:
-        if controller == "linear" and gains is None:
-            raise click.BadParameter("controller linear needs --w (4 gains)")
-        if controller == "ddpg" and checkpoint is None:
-            raise click.BadParameter("controller ddpg needs --checkpoint")
-        cfg = load_config("case_a" if case == "A" else "case_b")
-        env = resolved_env(cfg)
-        path = out_dir / f"evaluate_{cfg.name}_{controller}.parquet"
-        path.unlink(missing_ok=True)
+    out = output()
+    if controller == "linear" and gains is None:
+        raise click.UsageError("controller linear needs --w (4 gains)")
+    if controller == "ddpg" and checkpoint is None:
+        raise click.UsageError("controller ddpg needs --checkpoint")
+    if wind_path is not None and (wind_mean_m_s is not None or turbulence_class is not None):
+        raise click.UsageError("--wind-mean and --turbulence-class shape turbulent winds, not --wind")
+    cfg = _config(config, case, quick)
+    # Case B's reference loads come from the config's own winds, so that returns stay
+    # comparable whatever wind is played.
+    env = resolved_env(cfg)
+    dt_s = env_spec(env).dt
+    if wind_mean_m_s is not None:
+        env["wind_mean"] = wind_mean_m_s
+    if turbulence_class is not None:
+        env["turbulence_class"] = turbulence_class
+    what = f"{cfg.name} winds"
+    if wind_path is not None:
+        series = read_wind(wind_path, "--wind")
+        t = np.asarray(series.time)
+        steps = int(math.floor(float(t[-1]) / dt_s + 1e-9))
+        if steps < 1:
+            raise click.BadParameter(
+                f"{str(wind_path)!r} lasts {t[-1]:g} s, less than one step", param_hint="'--wind'"
+            )
+        env.update(wind=series, episode_steps=steps)
+        what = f"{wind_path} ({steps} steps)"
+        seeds = seeds or (cfg.eval_seeds[0],)
+    seeds = seeds or cfg.eval_seeds
+    out.detail(f"config {cfg.source}: [env] {env}")
+    spec = env_spec(env)
+    with tempfile.TemporaryDirectory() as tmp:
+        raw = pathlib.Path(tmp) / "log.parquet"
         summary = evaluate_task(
             env,
-            label,
+            CONTROLLERS[controller],
             list(seeds),
-            str(path),
+            str(raw),
             gains=gains,
             checkpoint=None if checkpoint is None else str(checkpoint),
         )
-    except TurboError as e:
-        _fail_on_input(e)
-    loads = ["mean_abs_fx_n"] if case == "B" else []
-    cols = ["eval_seed", "total_reward", "mean_power_w", "mean_tsr", "capture_fraction", *loads]
-    with pl.Config(tbl_cols=-1, tbl_width_chars=200):
-        click.echo(summary.select(*cols, "max_rotor_speed_rad_s", "time_above_rated_s", "tripped"))
-    click.echo(f"wrote {path}")
+        if log_path is not None:
+            write_parquet_atomic(pl.read_parquet(raw), log_path)
+    cols = summary.columns if out.verbose else printed_columns(cfg.case, spec.loads, spec.aero)
+    out.status(f"{controller} on {what}, {len(seeds)} episode{'s' if len(seeds) != 1 else ''}:")
+    with pl.Config(tbl_cols=-1, tbl_width_chars=250, tbl_hide_dataframe_shape=True):
+        click.echo(summary.select(cols))
+    if log_path is not None:
+        out.status(f"wrote {log_path}")
+
+
+# ----------------------------------------------------------------------------------------------
+# wind, report
 
 
 @main.command()
-@click.option("--mean", "mean_m_s", type=float, default=10.5, show_default=True, help="Mean wind speed, m/s.")
-@click.option(
-    "--class",
-    "turbulence_class",
-    type=click.Choice(["A", "B", "C"]),
-    default="B",
-    show_default=True,
-    help="IEC 61400-1 turbulence class.",
-)
-@click.option("--duration", type=float, default=100.0, show_default=True, help="Record length, s.")
-@click.option("--dt", type=float, default=0.025, show_default=True, help="Time step, s.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the record.")
-@click.option(
-    "--read",
-    "read_path",
-    type=click.Path(dir_okay=False, exists=True, path_type=pathlib.Path),
-    default=None,
-    help="Summarise this wind file (.bts hub point, .hh/.wnd, .csv) instead of synthesising one.",
-)
+@wind_source
 @click.option(
     "--csv",
     "csv_path",
-    type=click.Path(dir_okay=False, path_type=pathlib.Path),
+    type=OutFile(),
     default=None,
-    help="Write the record as CSV (time_s, wind_speed_m_s).",
+    help="Write the record as CSV (time_s, wind_speed_m_s) to this file.",
 )
+@click.option(
+    "--plot",
+    "plot_path",
+    type=OutFile(),
+    default=None,
+    help="Also draw the record and its spectrum (as `turbo plot wind`) to this file; its suffix "
+    "(.png, .svg, .pdf) picks the format.",
+)
+@verbosity
 def wind(
     mean_m_s: float,
     turbulence_class: str,
-    duration: float,
-    dt: float,
+    duration_s: float,
+    dt_s: float,
     seed: int,
     read_path: pathlib.Path | None,
     csv_path: pathlib.Path | None,
+    plot_path: pathlib.Path | None,
 ) -> None:
     """Synthesise a seeded Kaimal record (or read a wind file) and print its statistics."""
-    from turbo.plant import WindSeries
-
-    try:
-        if read_path is not None:
-            suffix = read_path.suffix.lower()
-            readers = {
-                ".bts": WindSeries.from_turbsim,
-                ".hh": WindSeries.from_uniform_wind,
-                ".wnd": WindSeries.from_uniform_wind,
-                ".csv": WindSeries.from_csv,
-            }
-            if suffix not in readers:
-                raise click.BadParameter(f"unknown wind file type {suffix!r} (.bts, .hh, .wnd, .csv)")
-            series = readers[suffix](read_path)
-            what = str(read_path)
-        else:
-            series = WindSeries.kaimal(
-                mean=mean_m_s, turbulence_class=turbulence_class, duration=duration, dt=dt, seed=seed
-            )
-            what = f"Kaimal class {turbulence_class}, {mean_m_s} m/s, {duration} s, seed {seed}"
-    except TurboError as e:
-        _fail_on_input(e)
+    out = output()
+    series, what = _wind_series(mean_m_s, turbulence_class, duration_s, dt_s, seed, read_path)
     u = np.asarray(series.speed)
     click.echo(what)
     click.echo(
@@ -383,26 +933,188 @@ def wind(
         np.savetxt(
             csv_path, np.column_stack([t, u]), delimiter=",", header="time_s,wind_speed_m_s", comments=""
         )
-        click.echo(f"  wrote {csv_path}")
+        out.status(f"  wrote {csv_path}")
+    if plot_path is not None:
+        out.status(f"  wrote {_save(_wind_figure(series, turbulence_class, what), plot_path)}")
+
+
+def _wind_series(
+    mean_m_s: float,
+    turbulence_class: str,
+    duration_s: float,
+    dt_s: float,
+    seed: int,
+    read_path: pathlib.Path | None,
+) -> tuple[WindSeries, str]:
+    if read_path is not None:
+        return read_wind(read_path, "--read"), str(read_path)
+    series = _synthesised(mean_m_s, turbulence_class, duration_s, dt_s, seed)
+    return series, f"Kaimal class {turbulence_class}, {mean_m_s:g} m/s, {duration_s:g} s, seed {seed}"
 
 
 @main.command()
-@OUT_OPTION
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(exists=True, file_okay=False, path_type=pathlib.Path),
+    default="out",
+    show_default=True,
+    help="A `turbo reproduce` folder (it must exist): its tables, figures and REPORT.md are rewritten "
+    "from the results in it.",
+)
+@verbosity
 def report(out_dir: pathlib.Path) -> None:
     """Rebuild tables, figures and REPORT.md from a finished `turbo reproduce` folder."""
     from turbo.experiments.report import load_results, write_report
 
     try:
         cfgs, results = load_results(out_dir)
-        path = write_report(out_dir, cfgs, results)
-    except (TurboError, FileNotFoundError) as e:
-        _fail_on_input(
+    except FileNotFoundError as e:
+        raise click.BadParameter(f"{out_dir} holds no finished run ({e})", param_hint="'--out'") from e
+    except TurboError as e:
+        if "summaries lack columns" not in str(e):
+            raise
+        raise click.BadParameter(
             f"{e} (a folder written before the summary columns took their units: run `turbo "
-            f"reproduce --out {out_dir}` on it again, which reuses its step logs)"
-            if "summaries lack columns" in str(e)
-            else e
+            f"reproduce --out {out_dir}` on it again, which reuses its step logs)",
+            param_hint="'--out'",
+        ) from e
+    path = write_report(out_dir, cfgs, results)
+    output().status(f"wrote {path}")
+
+
+# ----------------------------------------------------------------------------------------------
+# plot
+
+
+@main.group()
+def plot() -> None:
+    """Draw the standard figures: one episode, a Cp/Ct surface, a wind record."""
+
+
+@plot.command("episode")
+@click.argument("log_path", metavar="LOG", type=IN_FILE)
+@click.option(
+    "--controller",
+    "controllers",
+    multiple=True,
+    help="Controller of the log to draw (its `controller` column); repeat for several "
+    "[default: every controller in the log].",
+)
+@click.option(
+    "--seed",
+    type=SEED,
+    default=None,
+    help="Wind seed of the episode to draw (the log's `eval_seed`) [default: the log's first].",
+)
+@click.option(
+    "--out",
+    "out_path",
+    type=OutFile(),
+    default=None,
+    help="Figure file [default: beside LOG, with its name and the format's suffix].",
+)
+@FORMAT_OPTION
+@verbosity
+def plot_episode(
+    log_path: pathlib.Path,
+    controllers: tuple[str, ...],
+    seed: int | None,
+    out_path: pathlib.Path | None,
+    fmt: str | None,
+) -> None:
+    """The controls figure of one episode from a step log (`turbo evaluate --log`): wind, rotor
+    speed, pitch, torque, electrical power and loads against time, one line per controller."""
+    from turbo.plant import EnvSpec
+    from turbo.plots import episode
+
+    path, fmt = _figure_path(out_path, log_path, fmt)
+    try:
+        log = pl.read_parquet(log_path)
+    except (pl.exceptions.PolarsError, OSError) as e:
+        raise click.BadParameter(
+            f"{str(log_path)!r} is not a parquet step log ({e})", param_hint="'LOG'"
+        ) from e
+    spec = EnvSpec()
+    try:
+        fig = episode(
+            log,
+            rated_rotor_speed_rad_s=spec.rated_rotor_speed,
+            trip_rotor_speed_rad_s=spec.trip_rotor_speed,
+            controllers=controllers,
+            eval_seed=seed,
         )
-    click.echo(f"wrote {path}")
+    except TurboError as e:
+        raise click.BadParameter(f"{log_path}: {e}", param_hint="'LOG'") from e
+    output().status(f"wrote {_save(fig, path, fmt)}")
+
+
+@plot.command("surface")
+@click.option(
+    "--read",
+    "read_path",
+    type=IN_FILE,
+    default=None,
+    help="Draw this Cp/Ct/Cq table (ROSCO's format, as `turbo surface` writes it) instead of "
+    "computing the NREL 5-MW surface.",
+)
+@surface_grid
+@click.option(
+    "--out",
+    "out_path",
+    type=OutFile(),
+    default=None,
+    help="Figure file [default: Cp_Ct.NREL5MW with the format's suffix, in this folder].",
+)
+@FORMAT_OPTION
+@verbosity
+def plot_surface(
+    read_path: pathlib.Path | None,
+    polar_fit: str,
+    wind_speed_m_s: float,
+    tsr_step: float,
+    pitch_step_deg: float,
+    out_path: pathlib.Path | None,
+    fmt: str | None,
+) -> None:
+    """Cp and Ct contours over tip-speed ratio and pitch, the Cp optimum marked."""
+    from turbo.bem import CpSurface
+    from turbo.plots import cp_ct_contours
+
+    path, fmt = _figure_path(out_path, pathlib.Path("Cp_Ct.NREL5MW"), fmt)
+    surf = (
+        CpSurface.load(read_path)
+        if read_path is not None
+        else _surface(polar_fit, wind_speed_m_s, tsr_step, pitch_step_deg)
+    )
+    output().status(f"wrote {_save(cp_ct_contours(surf), path, fmt)}")
+
+
+@plot.command("wind")
+@wind_source
+@click.option(
+    "--out",
+    "out_path",
+    type=OutFile(),
+    default=None,
+    help="Figure file [default: wind with the format's suffix, in this folder].",
+)
+@FORMAT_OPTION
+@verbosity
+def plot_wind(
+    mean_m_s: float,
+    turbulence_class: str,
+    duration_s: float,
+    dt_s: float,
+    seed: int,
+    read_path: pathlib.Path | None,
+    out_path: pathlib.Path | None,
+    fmt: str | None,
+) -> None:
+    """A wind record (synthesised, or read with --read) and its spectrum against Kaimal's."""
+    path, fmt = _figure_path(out_path, pathlib.Path("wind"), fmt)
+    series, what = _wind_series(mean_m_s, turbulence_class, duration_s, dt_s, seed, read_path)
+    output().status(f"wrote {_save(_wind_figure(series, turbulence_class, what), path, fmt)}")
 
 
 if __name__ == "__main__":

@@ -41,7 +41,11 @@ from turbo.analysis.steady_state import steady_state, turbine_constants
 from turbo.errors import InputError, ShapeError
 
 __all__ = [
+    "FORMATS",
+    "LOAD_PANELS",
     "cp_contour",
+    "cp_ct_contours",
+    "episode",
     "learning_curves",
     "loads_per_node",
     "nondominated",
@@ -50,22 +54,35 @@ __all__ = [
     "save",
     "state_plane",
     "time_series",
+    "wind_psd",
+    "wind_record",
 ]
 
 _F64 = npt.NDArray[np.float64]
 _Path = str | os.PathLike[str]
 _DPI = 120
+#: The formats `save` writes.
+FORMATS = ("png", "svg", "pdf")
+Format = Literal["png", "svg", "pdf"]
 
 
 # ----------------------------------------------------------------------------------------------
 # helpers
 
 
-def save(fig: Figure, path: _Path) -> pathlib.Path:
-    """Writes ``fig`` as a PNG to ``path`` (parent folders created); returns the path."""
+def save(fig: Figure, path: _Path, *, format: Format | None = None) -> pathlib.Path:
+    """Writes ``fig`` to ``path`` (parent folders created); returns the path.
+
+    The format is ``format`` if given, else the suffix of ``path`` when it is one of `FORMATS`,
+    else PNG.
+    """
     out = pathlib.Path(path)
+    suffix = out.suffix.lower().lstrip(".")
+    fmt = format or (suffix if suffix in FORMATS else "png")
+    if fmt not in FORMATS:
+        raise InputError(f"figure format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=_DPI, format="png")
+    fig.savefig(out, dpi=_DPI, format=fmt)
     return out
 
 
@@ -177,14 +194,68 @@ def cp_contour(surface: CpSurface, path: _Path | None = None, *, levels: int = 1
         path: the PNG to write.
         levels: about how many filled levels (rounded values) between 0 and Cp_max.
     """
+    _check_surface(surface)
+    fig = Figure(figsize=(6.4, 4.6), layout="constrained")
+    ax = fig.add_subplot()
+    _draw_cp(fig, ax, surface, levels)
+    ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed:g} m/s", fontsize=10)
+    return _done(fig, path)
+
+
+def cp_ct_contours(surface: CpSurface, path: _Path | None = None, *, levels: int = 12) -> Figure:
+    """The power and thrust coefficients side by side: filled contours of ``Cp(lambda, beta)``
+    (as `cp_contour`) and ``Ct(lambda, beta)``, beta in degrees, the Cp optimum marked on both.
+
+    Args:
+        surface: a Cp surface; ``cp`` and ``ct`` are ``(n_tsr, n_pitch)``.
+        path: the figure to write (its suffix picks the format, see `save`), or None.
+        levels: about how many filled levels (rounded values) per panel.
+    """
+    _check_surface(surface)
+    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
+    ax_cp, ax_ct = fig.subplots(1, 2, sharey=True)
+    cp_max, tsr_opt, pitch_opt = _draw_cp(fig, ax_cp, surface, levels)
+    ct = np.asarray(surface.ct, dtype=np.float64)
+    finite = ct[np.isfinite(ct)]
+    if finite.size == 0:
+        raise InputError("the surface's Ct table has no finite value")
+    lo, hi = min(0.0, float(finite.min())), float(finite.max())
+    bounds = np.asarray(MaxNLocator(max(levels, 2)).tick_values(lo, hi), dtype=np.float64)
+    filled = ax_ct.contourf(surface.tsr, surface.pitch_deg, ct.T, levels=bounds, cmap="magma", extend="both")
+    lines = ax_ct.contour(
+        surface.tsr, surface.pitch_deg, ct.T, levels=bounds[1::2], colors="k", linewidths=0.4
+    )
+    ax_ct.clabel(lines, fmt="%.2f", fontsize=7)
+    fig.colorbar(filled, ax=ax_ct, label="thrust coefficient $C_t$ [-]")
+    ct_opt = float(surface.ct_at(tsr_opt, pitch_opt))
+    ax_ct.plot([tsr_opt], [pitch_opt], marker="*", color="C0", ms=14, mec="w", ls="none")
+    ax_ct.annotate(
+        f"$C_t$ = {ct_opt:.3f} at $C_{{p,max}}$",
+        (tsr_opt, pitch_opt),
+        xytext=(10, 10),
+        textcoords="offset points",
+        fontsize=8,
+        bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8, "lw": 0},
+    )
+    ax_ct.set_xlabel("tip-speed ratio $\\lambda$ [-]")
+    ax_cp.set_title("power coefficient $C_p$", fontsize=10)
+    ax_ct.set_title("thrust coefficient $C_t$", fontsize=10)
+    fig.suptitle(f"Rotor coefficients at {surface.wind_speed:g} m/s", fontsize=11)
+    return _done(fig, path)
+
+
+def _check_surface(surface: CpSurface) -> None:
     tsr, pitch, cp = surface.tsr, surface.pitch_deg, surface.cp
     if cp.shape != (tsr.size, pitch.size) or tsr.size < 2 or pitch.size < 2:
         raise ShapeError(f"cp is {cp.shape}, axes are ({tsr.size}, {pitch.size}); need at least 2 x 2")
+
+
+def _draw_cp(fig: Figure, ax: Axes, surface: CpSurface, levels: int) -> tuple[float, float, float]:
+    """Draws the Cp contour and its optimum on ``ax``; returns ``surface.cp_max``."""
+    tsr, pitch, cp = surface.tsr, surface.pitch_deg, surface.cp
     cp_max, tsr_opt, pitch_opt = surface.cp_max
     ticks = np.asarray(MaxNLocator(max(levels, 2)).tick_values(0.0, cp_max), dtype=np.float64)
     bounds = ticks[ticks >= 0.0]
-    fig = Figure(figsize=(6.4, 4.6), layout="constrained")
-    ax = fig.add_subplot()
     filled = ax.contourf(tsr, pitch, cp.T, levels=bounds, cmap="viridis", extend="min")
     lines = ax.contour(tsr, pitch, cp.T, levels=bounds[1::2], colors="k", linewidths=0.4)
     ax.clabel(lines, fmt="%.2f", fontsize=7)
@@ -200,12 +271,21 @@ def cp_contour(surface: CpSurface, path: _Path | None = None, *, levels: int = 1
     )
     ax.set_xlabel("tip-speed ratio $\\lambda$ [-]")
     ax.set_ylabel("pitch $\\beta$ [deg]")
-    ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed:g} m/s", fontsize=10)
-    return _done(fig, path)
+    return cp_max, tsr_opt, pitch_opt
 
 
 # ----------------------------------------------------------------------------------------------
 # time series on one wind
+
+#: Load channels of a step log that `time_series` can draw: column -> (scale, axis label).
+LOAD_PANELS: dict[str, tuple[float, str]] = {
+    "thrust": (1e-3, "rotor thrust $F_x$ [kN]"),
+    "flap_moment": (1e-3, "blade-root flap moment [kN m]"),
+    "edge_moment": (1e-3, "blade-root edge moment [kN m]"),
+    "blade_fx": (1e-3, "blade $F_x$ [kN]"),
+    "blade_fy": (1e-3, "blade $F_y$ [kN]"),
+    "blade_fz": (1e-3, "blade $F_z$ [kN]"),
+}
 
 
 def time_series(
@@ -215,30 +295,36 @@ def time_series(
     rated_rotor_speed_rad_s: float,
     trip_rotor_speed_rad_s: float,
     title: str | None = None,
+    loads: Sequence[str] = ("thrust",),
 ) -> Figure:
-    """Every controller on one wind against time: wind, rotor speed, pitch, torque, power, thrust.
+    """Every controller on one wind against time: wind, rotor speed, pitch, torque, power, loads.
 
-    Six panels sharing the time axis: the true and the filtered (observed) wind of the first
+    Panels sharing the time axis: the true and the filtered (observed) wind of the first
     log (the wind is the controllers' common input); the rotor speed with the rated and the
     trip speed as horizontal lines; pitch (deg); generator torque (kN m); electrical power (MW);
-    rotor thrust (kN). A controller whose episode tripped has a shorter line. Non-finite samples
+    then one panel per entry of ``loads`` (`LOAD_PANELS`: rotor thrust in kN by default). A controller whose episode tripped has a shorter line. Non-finite samples
     are left out; a panel with no finite sample says so.
 
     Args:
         logs: controller name -> one episode's step log, with ``time`` (s), ``wind``,
             ``wind_filtered`` (m/s), ``rotor_speed`` (rad/s), ``pitch`` (rad), ``torque``
-            (N m), ``power`` (W) and ``thrust`` (N).
+            (N m), ``power`` (W) and the ``loads`` columns (N or N m).
         path: the PNG to write, or None.
         rated_rotor_speed_rad_s: drawn as a dotted line, rad/s.
         trip_rotor_speed_rad_s: the over-speed trip, drawn as a dashed line, rad/s.
         title: the figure's title.
+        loads: the load channels to draw, keys of `LOAD_PANELS` (the step log's info channels).
     """
     _nonempty(logs, "time_series")
-    cols = ["time", "wind", "wind_filtered", "rotor_speed", "pitch", "torque", "power", "thrust"]
+    unknown = [c for c in loads if c not in LOAD_PANELS]
+    if unknown:
+        raise InputError(f"unknown load channels {unknown} (known: {sorted(LOAD_PANELS)})")
+    cols = ["time", "wind", "wind_filtered", "rotor_speed", "pitch", "torque", "power", *loads]
     for name, frame in logs.items():
         _require(frame, cols, f"log {name!r}")
-    fig = Figure(figsize=(8.0, 11.0), layout="constrained")
-    axes = fig.subplots(6, 1, sharex=True)
+    n = 5 + len(loads)
+    fig = Figure(figsize=(8.0, 1.85 * n), layout="constrained")
+    axes = fig.subplots(n, 1, sharex=True)
     first = next(iter(logs.values()))
     for col, label, style in (
         ("wind", "true wind $u_\\infty$", "-"),
@@ -252,7 +338,7 @@ def time_series(
         (axes[2], "pitch", np.degrees(1.0), "pitch $\\beta$ [deg]"),
         (axes[3], "torque", 1e-3, "torque $\\tau_g$ [kN m]"),
         (axes[4], "power", 1e-6, "el. power $P_g$ [MW]"),
-        (axes[5], "thrust", 1e-3, "rotor thrust $F_x$ [kN]"),
+        *((ax, c, *LOAD_PANELS[c]) for ax, c in zip(axes[5:], loads)),
     )
     for ax, col, scale, label in panels:
         drawn = 0
@@ -274,6 +360,64 @@ def time_series(
     if title:
         fig.suptitle(title, fontsize=10)
     return _done(fig, path)
+
+
+def episode(
+    log: pl.DataFrame,
+    path: _Path | None = None,
+    *,
+    rated_rotor_speed_rad_s: float,
+    trip_rotor_speed_rad_s: float,
+    controllers: Sequence[str] = (),
+    eval_seed: int | None = None,
+    title: str | None = None,
+) -> Figure:
+    """The controls figure of one episode of a step log (`time_series` of each controller on one
+    wind), with the load panels the log computes: rotor thrust, and the blade-root flap moment
+    where it is finite (BEM aerodynamics).
+
+    Args:
+        log: a step log of `turbo.envs.evaluation.play` (``turbo evaluate --log``): columns
+            ``controller``, ``eval_seed`` and those `time_series` draws; any number of
+            controllers and winds.
+        path: the figure to write (its suffix picks the format, see `save`), or None.
+        rated_rotor_speed_rad_s, trip_rotor_speed_rad_s: as in `time_series`, rad/s.
+        controllers: the controllers to draw; every one in the log by default.
+        eval_seed: the wind to draw; the log's first by default.
+        title: the figure's title; by default it names the wind.
+
+    Raises:
+        InputError: a controller or wind not in the log, or missing columns.
+    """
+    _require(log, ["controller", "eval_seed", "time"], "step log")
+    present = log["controller"].unique(maintain_order=True).to_list()
+    unknown = [c for c in controllers if c not in present]
+    if unknown:
+        raise InputError(f"controllers {unknown} are not in the log (it has {present})")
+    seeds = log["eval_seed"].unique(maintain_order=True).to_list()
+    if not seeds:
+        raise InputError("the step log is empty")
+    if eval_seed is not None and eval_seed not in seeds:
+        raise InputError(f"wind {eval_seed} is not in the log (it has {seeds})")
+    seed = seeds[0] if eval_seed is None else eval_seed
+    one = log.filter(pl.col("eval_seed") == seed)
+    logs = {c: one.filter(pl.col("controller") == c) for c in (controllers or present)}
+    logs = {c: frame for c, frame in logs.items() if frame.height}
+    if not logs:
+        raise InputError(f"no episode of {list(controllers)} on wind {seed}")
+    loads = ["thrust"] + [
+        c
+        for c in ("flap_moment",)
+        if any(c in f.columns and bool(f[c].is_finite().any()) for f in logs.values())
+    ]
+    return time_series(
+        logs,
+        path,
+        rated_rotor_speed_rad_s=rated_rotor_speed_rad_s,
+        trip_rotor_speed_rad_s=trip_rotor_speed_rad_s,
+        title=title or f"wind seed {seed}",
+        loads=loads,
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -656,3 +800,94 @@ def _weight_colours(n: int) -> list[tuple[float, float, float, float]]:
 
     cmap = colormaps["viridis"]
     return [cmap(x) for x in np.linspace(0.05, 0.9, max(n, 1))]
+
+
+# ----------------------------------------------------------------------------------------------
+# a wind record and its spectrum
+
+
+def wind_psd(speed_m_s: npt.ArrayLike, dt_s: float, *, segment_s: float | None = None) -> tuple[_F64, _F64]:
+    """One-sided power spectral density of a uniformly sampled wind record, mean removed.
+
+    With ``segment_s`` it is Welch's estimate over Hann-windowed segments of that length (half
+    overlapping), which smooths a measured record; without, the plain periodogram, which is
+    exact for a record synthesised on the same frequency grid.
+
+    Returns:
+        Frequencies ``(m,)`` in Hz and the density ``(m,)`` in (m/s)^2/Hz, without the zero and
+        the Nyquist frequency.
+    """
+    from scipy import signal
+
+    u = np.asarray(speed_m_s, dtype=np.float64)
+    if u.ndim != 1 or u.size < 4 or not np.all(np.isfinite(u)):
+        raise InputError(f"wind record needs at least 4 finite samples, got shape {u.shape}")
+    if not (math.isfinite(dt_s) and dt_s > 0):
+        raise InputError(f"dt_s must be finite and > 0, got {dt_s}")
+    if segment_s is None:
+        f, p = signal.periodogram(u, fs=1.0 / dt_s, detrend="constant")
+    else:
+        nperseg = int(min(u.size, max(8, round(segment_s / dt_s))))
+        f, p = signal.welch(u, fs=1.0 / dt_s, nperseg=nperseg, detrend="constant")
+    keep = (f > 0) & (f < 0.5 / dt_s)
+    return np.asarray(f[keep], dtype=np.float64), np.asarray(p[keep], dtype=np.float64)
+
+
+def wind_record(
+    time_s: npt.ArrayLike,
+    speed_m_s: npt.ArrayLike,
+    path: _Path | None = None,
+    *,
+    reference: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    reference_label: str = "Kaimal (IEC 61400-1)",
+    segment_s: float = 60.0,
+    title: str | None = None,
+) -> Figure:
+    """A hub-height wind record and its spectrum against a reference spectrum.
+
+    Top: the speed against time with its mean. Bottom, log-log: the record's PSD (`wind_psd`,
+    Welch over ``segment_s`` segments, the record resampled at its median step when the steps
+    vary) and ``reference``, e.g. the Kaimal spectrum of the same mean, class and sampling.
+
+    Args:
+        time_s, speed_m_s: ``(n,)`` samples, s and m/s; times increasing.
+        path: the figure to write (its suffix picks the format, see `save`), or None.
+        reference: ``(frequency_hz, psd)`` arrays, Hz and (m/s)^2/Hz, or None.
+        reference_label: the reference's legend entry.
+        segment_s: Welch segment length, s (the whole record when it is shorter).
+        title: the figure's title.
+    """
+    t = np.asarray(time_s, dtype=np.float64)
+    u = np.asarray(speed_m_s, dtype=np.float64)
+    if t.shape != u.shape or t.ndim != 1 or t.size < 4:
+        raise ShapeError(f"time_s {t.shape} and speed_m_s {u.shape} must be equal 1-d arrays of >= 4 samples")
+    steps = np.diff(t)
+    if not (np.all(np.isfinite(t)) and np.all(steps > 0)):
+        raise InputError("time_s must be finite and strictly increasing")
+    dt = float(np.median(steps))
+    uniform = t[0] + dt * np.arange(int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
+    fig = Figure(figsize=(8.0, 6.4), layout="constrained")
+    ax_t, ax_f = fig.subplots(2, 1)
+    x, y = _finite_xy(t, u)
+    ax_t.plot(x, y, lw=0.8, color="C0", label="wind speed")
+    mean = float(np.mean(y)) if y.size else float("nan")
+    if math.isfinite(mean):
+        ax_t.axhline(mean, color="k", ls=":", lw=0.9, label=f"mean {mean:.2f} m/s")
+    ax_t.set_xlabel("time $t$ [s]")
+    ax_t.set_ylabel("wind speed $u$ [m/s]")
+    ax_t.legend(fontsize=8, loc="upper right")
+    f, p = wind_psd(np.interp(uniform, t, u), dt, segment_s=segment_s)
+    keep = p > 0
+    ax_f.loglog(f[keep], p[keep], lw=0.9, color="C0", label="record (Welch)")
+    if reference is not None:
+        fr, pr = _finite_xy(*reference)
+        pos = (fr > 0) & (pr > 0)
+        ax_f.loglog(fr[pos], pr[pos], lw=1.4, color="C3", label=reference_label)
+    ax_f.set_xlabel("frequency $f$ [Hz]")
+    ax_f.set_ylabel("PSD $S_u$ [(m/s)$^2$/Hz]")
+    ax_f.legend(fontsize=8, loc="lower left")
+    for ax in (ax_t, ax_f):
+        ax.grid(alpha=0.3, which="both")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return _done(fig, path)

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import polars as pl
+from tqdm import tqdm
 
 from turbo.agents.bo import BOConfig, minimize
 from turbo.atomic_io import write_parquet_atomic, write_text_atomic
@@ -66,11 +67,12 @@ def train_bo(
     out_dir: pathlib.Path,
     noise: float = 0.1,
     warp: float | None = None,
+    progress: bool = False,
 ) -> pl.DataFrame:
     """GP-LCB over the linear law's gains, episode ``e`` on wind ``training_wind(train_seed, e)``;
     resumes from ``out_dir``. The law kept is the evaluated one with the best GP posterior mean
     (the best single return on a noisy objective is biased by its lucky wind) among those whose
-    training episode did not trip.
+    training episode did not trip. ``progress`` shows a tqdm bar of the evaluations.
 
     Returns:
         The history: ``episode``, ``wind_seed``, ``return`` (the episode's total reward),
@@ -79,8 +81,11 @@ def train_bo(
     out_dir.mkdir(parents=True, exist_ok=True)
     spec = env_spec(env)
 
+    bar = tqdm(total=episodes, desc="BO", unit="ep", disable=not progress)
+
     def objective(w: np.ndarray, e: int) -> float:
         summaries, _ = rollout(spec, "linear", [training_wind(train_seed, e)], w=[float(v) for v in w])
+        bar.update(e + 1 - bar.n)
         return -float(summaries["total_reward"].to_numpy()[0])
 
     config = BOConfig(
@@ -91,7 +96,8 @@ def train_bo(
         warp=warp,
         seed=train_seed,
     )
-    opt = minimize(objective, config, n_evals=episodes, state_path=out_dir / "bo.json", indexed=True)
+    with bar:
+        opt = minimize(objective, config, n_evals=episodes, state_path=out_dir / "bo.json", indexed=True)
     ys = -np.asarray(opt.ys)
     xs = np.asarray(opt.xs)
     winds = list(training_winds(train_seed, len(ys)))
