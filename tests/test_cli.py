@@ -412,3 +412,36 @@ def test_no_two_options_share_a_help_string() -> None:
     report_out = next(p for p in cli.report.params if p.name == "out_dir")
     assert isinstance(report_out, click.Option) and report_out.help
     assert "resume" not in report_out.help and "created" not in report_out.help
+
+
+# ----------------------------------------------------------------------------------------------
+# docs/cli.md
+
+
+def test_every_command_of_the_cli_page_runs(tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each `turbo` line of docs/cli.md's sh blocks, in order, in a fresh folder."""
+    import shlex
+
+    page = (pathlib.Path(__file__).parents[1] / "docs" / "cli.md").read_text()
+    blocks = re.findall(r"^```sh\n(.*?)^```", page, flags=re.S | re.M)
+    lines = [ln for b in blocks for ln in b.splitlines() if ln.startswith("turbo ")]
+    assert len(lines) >= 8
+    monkeypatch.chdir(tmp_path)
+    for line in lines:
+        words = shlex.split(line)
+        target = None
+        if ">" in words:
+            words, target = words[: words.index(">")], words[words.index(">") + 1]
+        result = CliRunner().invoke(main, words[1:])
+        assert result.exit_code == 0, (line, result.output)
+        if target is not None:
+            pathlib.Path(target).write_text(result.output)
+    for made in ("my_wind.png", "pi.svg", "cp_ct.pdf", "my_wind_spectrum.png", "out/cp_ct.png"):
+        assert (tmp_path / made).stat().st_size > 1000, made
+    assert (tmp_path / "runs" / "case_a" / "bo" / "seed_0" / "best.json").is_file()
+
+
+def test_config_prints_a_shipped_config(tmp_path: pathlib.Path) -> None:
+    result = run("config", "case_b")
+    assert result.exit_code == 0 and result.output == (CONFIG_DIR / "case_b.toml").read_text()
+    assert_input_error(run("config", "case_z"), "case_z", "NAME")

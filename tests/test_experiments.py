@@ -211,8 +211,8 @@ def test_cli_exit_codes(tmp_path: pathlib.Path) -> None:
     r = runner.invoke(main, ["wind", "--seed", "3", "--csv", str(tmp_path / "w.csv")])
     assert r.exit_code == 0 and "TI" in r.output and (tmp_path / "w.csv").exists()
     assert runner.invoke(main, ["wind", "--duration", "-1"]).exit_code == 2
-    r = runner.invoke(main, ["evaluate", "pi", "--seed", "5", "--out", str(tmp_path)])
+    r = runner.invoke(main, ["evaluate", "pi", "--seed", "5", "--log", str(tmp_path / "pi.parquet")])
     assert r.exit_code == 0 and "capture_fraction" in r.output
-    assert runner.invoke(main, ["evaluate", "linear", "--out", str(tmp_path)]).exit_code == 2
-    for command in ("reproduce", "train", "evaluate", "surface", "wind", "report"):
+    assert runner.invoke(main, ["evaluate", "linear"]).exit_code == 2
+    for command in ("reproduce", "train", "evaluate", "surface", "wind", "report", "plot"):
         assert runner.invoke(main, [command, "--help"]).exit_code == 0

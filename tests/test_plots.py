@@ -315,3 +315,93 @@ def test_pareto_front_axes_points_and_labels(tmp_path: pathlib.Path) -> None:
     assert_all_finite(fig)
     with pytest.raises(errors.InputError):
         plots.pareto_front(points.drop("mean_abs_fx_n"), path)
+
+
+def test_cp_ct_contours_draw_both_coefficients(tmp_path: pathlib.Path, surface: CpSurface) -> None:
+    fig = plots.cp_ct_contours(surface, tmp_path / "cp_ct.png")
+    assert_png(tmp_path / "cp_ct.png")
+    ax_cp, ax_ct = fig.axes[:2]
+    assert "pitch" in ax_cp.get_ylabel() and all("tip-speed ratio" in a.get_xlabel() for a in (ax_cp, ax_ct))
+    colourbars = [a.get_ylabel() for a in fig.axes[2:]]
+    assert colourbars == ["power coefficient $C_p$ [-]", "thrust coefficient $C_t$ [-]"]
+    # The Cp optimum is marked on both panels, at the grid optimum.
+    cp_max, tsr_opt, pitch_opt = surface.cp_max
+    for ax in (ax_cp, ax_ct):
+        (star,) = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+        assert star.get_xydata().tolist() == [[tsr_opt, pitch_opt]]
+    # The Ct contour spans the surface's Ct: its filled levels cover the finite values.
+    levels = ax_ct.collections[0].levels  # type: ignore[attr-defined]
+    assert levels.min() <= np.nanmin(surface.ct) and levels.max() >= np.nanmax(surface.ct) - 1e-9
+    assert_all_finite(fig)
+
+
+def test_save_picks_the_format(tmp_path: pathlib.Path, surface: CpSurface) -> None:
+    fig = plots.cp_contour(surface)
+    assert plots.save(fig, tmp_path / "a.svg").read_text().count("<svg") == 1
+    assert plots.save(fig, tmp_path / "b.pdf").read_bytes()[:5] == b"%PDF-"
+    assert plots.save(fig, tmp_path / "c", format="pdf").read_bytes()[:5] == b"%PDF-"
+    assert_png(plots.save(fig, tmp_path / "d.figure"))
+    with pytest.raises(errors.InputError, match="jpg"):
+        plots.save(fig, tmp_path / "e", format="jpg")  # type: ignore[arg-type]
+
+
+def test_wind_psd_recovers_a_sinusoid_and_kaimal() -> None:
+    dt, n = 0.05, 4096
+    t = np.arange(n) * dt
+    f0 = 64 / (n * dt)  # on the frequency grid
+    f, p = plots.wind_psd(10.0 + 2.0 * np.sin(2 * np.pi * f0 * t), dt)
+    assert f[0] > 0 and f[-1] < 0.5 / dt
+    assert f[np.argmax(p)] == pytest.approx(f0)
+    # Parseval: the density integrates to the variance, 2^2 / 2.
+    assert np.sum(p) * (f[1] - f[0]) == pytest.approx(2.0, rel=1e-6)
+    with pytest.raises(errors.InputError):
+        plots.wind_psd([1.0, np.nan, 2.0, 3.0], dt)
+
+
+def test_wind_record_draws_the_series_and_both_spectra(tmp_path: pathlib.Path) -> None:
+    from turbo.plant import WindSeries
+
+    series = WindSeries.kaimal(duration=300.0, seed=4)
+    t, u = np.asarray(series.time), np.asarray(series.speed)
+    reference = plots.wind_psd(u[:-1], 0.025)
+    fig = plots.wind_record(t, u, tmp_path / "wind.png", reference=reference, title="seed 4")
+    assert_png(tmp_path / "wind.png")
+    ax_t, ax_f = fig.axes
+    assert ax_t.get_ylabel() == "wind speed $u$ [m/s]" and ax_t.get_xlabel() == "time $t$ [s]"
+    assert ax_f.get_xscale() == "log" and ax_f.get_yscale() == "log" and "Hz" in ax_f.get_xlabel()
+    assert labels(ax_f) == ["record (Welch)", "Kaimal (IEC 61400-1)"]
+    assert len(data_lines(ax_t)[0].get_xdata()) == t.size
+    # The record's Welch estimate follows the reference within a factor 3 over 0.02..2 Hz.
+    rec, ref = (np.asarray(ln.get_xydata()) for ln in data_lines(ax_f))
+    band = (rec[:, 0] > 0.02) & (rec[:, 0] < 2.0)
+    ratio = rec[band, 1] / np.interp(rec[band, 0], ref[:, 0], ref[:, 1])
+    assert 1 / 3 < np.median(ratio) < 3
+    assert_all_finite(fig)
+    # Unevenly sampled records are resampled for the spectrum; bad shapes are refused.
+    uneven = np.sort(np.random.default_rng(0).uniform(0, 60, 600))
+    assert_all_finite(plots.wind_record(uneven, 10 + np.sin(uneven)))
+    with pytest.raises(errors.ShapeError):
+        plots.wind_record(t[:10], u[:9])
+
+
+def test_episode_selects_one_wind_and_adds_the_flap_moment() -> None:
+    a = synthetic_log("pi").with_columns(eval_seed=pl.lit(7), flap_moment=pl.lit(float("nan")))
+    b = synthetic_log("bo", speed=1.3).with_columns(eval_seed=pl.lit(7), flap_moment=pl.lit(float("nan")))
+    other = synthetic_log("pi").with_columns(eval_seed=pl.lit(8), flap_moment=pl.lit(float("nan")))
+    log = pl.concat([a, b, other])
+    fig = plots.episode(log, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP)
+    # Surface aerodynamics compute no flap moment: six panels, thrust the only load.
+    assert len(fig.axes) == 6 and fig.axes[5].get_ylabel().startswith("rotor thrust")
+    assert labels(fig.axes[1])[:2] == ["pi", "bo"] and fig.texts[0].get_text() == "wind seed 7"
+    assert_all_finite(fig)
+    bem = log.with_columns(flap_moment=pl.Series(np.linspace(5e6, 6e6, log.height)))
+    fig = plots.episode(
+        bem, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP, controllers=["pi"], eval_seed=8
+    )
+    assert len(fig.axes) == 7 and "flap moment" in fig.axes[6].get_ylabel()
+    assert labels(fig.axes[1])[0] == "pi" and len(data_lines(fig.axes[1])) == 1
+    assert 5e3 < np.asarray(data_lines(fig.axes[6])[0].get_ydata()).mean() < 6e3  # kN m
+    assert_all_finite(fig)
+    for bad in ({"controllers": ["mpc"]}, {"eval_seed": 9}):
+        with pytest.raises(errors.InputError):
+            plots.episode(log, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP, **bad)  # type: ignore[arg-type]

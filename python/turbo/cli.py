@@ -27,6 +27,7 @@ import polars as pl
 
 from turbo import __version__
 from turbo.errors import ConfigError, TurboError
+from turbo.experiments.config import SHIPPED
 
 if TYPE_CHECKING:
     from turbo.experiments.config import ExperimentConfig
@@ -285,8 +286,8 @@ CONFIG_OPTION = shared_option(
     "--config",
     "config",
     default=None,
-    help="Experiment config: a shipped name (case_a, case_b, case_b_fatigue) or the path of an "
-    "edited copy (TOML) [default: case_a].",
+    help=f"Experiment config: a shipped name ({', '.join(SHIPPED)}) or the path of an edited copy "
+    "(TOML; `turbo config case_a` prints one) [default: case_a].",
 )
 CASE_OPTION = shared_option(
     "--case",
@@ -645,6 +646,17 @@ def reproduce(
         raise RunFailed(f"a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)") from e
     report = write_report(out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick)
     out.status(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
+
+
+@main.command("config")
+@click.argument("name", metavar="NAME", type=click.Choice(SHIPPED))
+@verbosity
+def config_command(name: str) -> None:
+    """Print a shipped experiment config (TOML) to copy and edit:
+    `turbo config case_a > my_case.toml`, then `turbo train bo --config my_case.toml`."""
+    from turbo.experiments.config import CONFIG_DIR
+
+    click.echo((CONFIG_DIR / f"{name}.toml").read_text(), nl=False)
 
 
 @main.command()
