@@ -146,9 +146,7 @@ def test_wind_bad_files_name_the_file(tmp_path: pathlib.Path) -> None:
 
 
 def test_train_bo_on_an_edited_config(tmp_path: pathlib.Path) -> None:
-    config = edited(
-        tmp_path, "case_a", episode_steps="200", episodes="3", n_initial="2", evaluate="[1000]"
-    )
+    config = edited(tmp_path, "case_a", episode_steps="200", episodes="3", n_initial="2", evaluate="[1000]")
     result = run("train", "bo", "--config", config, "--out", tmp_path / "out", "--seed", 4)
     assert result.exit_code == 0, result.output
     assert "bo on case_a, seed 4, 3 training episodes" in result.output
@@ -221,7 +219,9 @@ def test_evaluate_case_b_prints_its_load_columns(tmp_path: pathlib.Path) -> None
     result = run("evaluate", "baseline", "--config", config, "--wind-mean", 9, "--turbulence-class", "A")
     assert result.exit_code == 0, result.output
     # -v prints the env as run: the wind options over the config's.
-    verbose = run("evaluate", "baseline", "--config", config, "--wind-mean", 9, "--turbulence-class", "A", "-v")
+    verbose = run(
+        "evaluate", "baseline", "--config", config, "--wind-mean", 9, "--turbulence-class", "A", "-v"
+    )
     assert "'wind_mean': 9.0" in verbose.output and "'turbulence_class': 'A'" in verbose.output
     header = next(ln for ln in result.output.splitlines() if "total_reward" in ln)
     for col in ("mean_abs_fx_n", "max_thrust_n", "flap_del_nm", "tripped"):
