@@ -385,6 +385,10 @@ def test_every_command_has_help() -> None:
         "plot surface",
         "plot wind",
     }
+    # A group without a command prints its help, unmangled.
+    for group in ([], ["plot"]):
+        bare = run(*group)
+        assert bare.exit_code == 2 and "Commands:\n" in bare.output and "error:" not in bare.output
     for path, command in tree:
         result = run(*path, "--help")
         assert result.exit_code == 0, path

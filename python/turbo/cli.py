@@ -133,7 +133,8 @@ class Output:
 
     @property
     def progress(self) -> bool:
-        return not self.quiet
+        """Progress bars: on a terminal, unless quiet."""
+        return not self.quiet and sys.stderr.isatty()
 
 
 def output(ctx: click.Context | None = None) -> Output:
@@ -226,6 +227,10 @@ class TurboCommand(click.Command):
         return super().invoke(ctx)
 
 
+# click >= 8.2 raises it for a group called without a command: its message is the help.
+_NO_ARGS_IS_HELP: Any = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
+
 class TurboGroup(click.Group):
     """The ``turbo`` group: every error ends in one ``error:`` line (no traceback unless -vv),
     exit 2 for input errors (click's usage errors and every `TurboError`), 1 for a failed run."""
@@ -246,6 +251,9 @@ class TurboGroup(click.Group):
         out = extra.setdefault("obj", Output())
         try:
             rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except _NO_ARGS_IS_HELP as e:
+            click.echo(e.format_message(), err=True)
+            sys.exit(e.exit_code)
         except click.UsageError as e:
             hint = f" (see '{e.ctx.command_path} --help')" if e.ctx is not None else ""
             _fail(e, f"{e.format_message()}{hint}", e.exit_code, out)
@@ -338,7 +346,7 @@ PITCH_STEP_OPTION = shared_option(
     type=FiniteFloat(0.05, 26.0),
     default=1.0,
     show_default=True,
-    help="Pitch step over -2..24 deg, deg.",
+    help="Pitch step over -2..24 deg, in deg.",
 )
 
 
@@ -373,7 +381,7 @@ DURATION_OPTION = shared_option(
     type=FiniteFloat(0.0, min_open=True),
     default=100.0,
     show_default=True,
-    help="Record length of the synthesised record, s.",
+    help="Length of the synthesised record, s.",
 )
 DT_OPTION = shared_option(
     "--dt",

@@ -232,7 +232,7 @@ def cp_ct_contours(surface: CpSurface, path: _Path | None = None, *, levels: int
     ax_ct.annotate(
         f"$C_t$ = {ct_opt:.3f} at $C_{{p,max}}$",
         (tsr_opt, pitch_opt),
-        xytext=(10, 10),
+        xytext=(12, 24),
         textcoords="offset points",
         fontsize=8,
         bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8, "lw": 0},
