@@ -222,7 +222,7 @@ def test_evaluate_case_b_prints_its_load_columns(tmp_path: pathlib.Path) -> None
     verbose = run(
         "evaluate", "baseline", "--config", config, "--wind-mean", 9, "--turbulence-class", "A", "-v"
     )
-    assert "'wind_mean': 9.0" in verbose.output and "'turbulence_class': 'A'" in verbose.output
+    assert "'wind_mean_m_s': 9.0" in verbose.output and "'turbulence_class': 'A'" in verbose.output
     header = next(ln for ln in result.output.splitlines() if "total_reward" in ln)
     for col in ("mean_abs_fx_n", "max_thrust_n", "flap_del_nm", "tripped"):
         assert col in header

@@ -361,7 +361,7 @@ def test_wind_psd_recovers_a_sinusoid_and_kaimal() -> None:
 def test_wind_record_draws_the_series_and_both_spectra(tmp_path: pathlib.Path) -> None:
     from turbo.plant import WindSeries
 
-    series = WindSeries.kaimal(duration=300.0, seed=4)
+    series = WindSeries.kaimal(duration_s=300.0, seed=4)
     t, u = np.asarray(series.time), np.asarray(series.speed)
     reference = plots.wind_psd(u[:-1], 0.025)
     fig = plots.wind_record(t, u, tmp_path / "wind.png", reference=reference, title="seed 4")

@@ -463,7 +463,7 @@ def _synthesised(
     from turbo.plant import WindSeries
 
     return WindSeries.kaimal(
-        mean=mean_m_s, turbulence_class=turbulence_class, duration=duration_s, dt=dt_s, seed=seed
+        mean_m_s=mean_m_s, turbulence_class=turbulence_class, duration_s=duration_s, dt_s=dt_s, seed=seed
     )
 
 
@@ -496,7 +496,7 @@ def _surface(polar_fit: str, wind_speed_m_s: float, tsr_step: float, pitch_step_
     rotor = Rotor.nrel5mw(polar_fit=polar_fit)
     tsr = np.arange(2.0, 14.0 + 1e-9, tsr_step)
     pitch = np.arange(-2.0, 24.0 + 1e-9, pitch_step_deg)
-    return rotor.surface(tsr, pitch, wind_speed=wind_speed_m_s)
+    return rotor.surface(tsr, pitch, wind_speed_m_s=wind_speed_m_s)
 
 
 def _wind_figure(series: WindSeries, turbulence_class: str, title: str) -> Any:
@@ -752,8 +752,8 @@ def train(
     out.status(f"wrote {folder}")
 
 
-#: `turbo evaluate`'s controllers -> the experiments' labels.
-CONTROLLERS = {"none": "no control", "baseline": "baseline", "pi": "pi", "linear": "bo", "ddpg": "ddpg"}
+#: `turbo evaluate`'s controllers -> the experiments' labels (``linear`` is ``bo``: the linear law).
+CONTROLLERS = {"none": "none", "baseline": "baseline", "pi": "pi", "bo": "bo", "linear": "bo", "ddpg": "ddpg"}
 #: Summary columns that `turbo evaluate` prints, per case, between the return and the speed.
 CASE_COLUMNS = {
     "A": ("mean_power_w", "mean_tsr", "capture_fraction"),
@@ -790,7 +790,8 @@ def printed_columns(case: str, loads: str, aero: str) -> list[str]:
     type=FiniteFloat(),
     nargs=4,
     default=None,
-    help="Linear-law gains, row-major (controller linear; `turbo train bo` writes them to best.json).",
+    help="Gains of the linear law, row-major (controller bo or linear; `turbo train bo` writes "
+    "them to best.json).",
 )
 @click.option(
     "--checkpoint",
@@ -857,8 +858,8 @@ def evaluate(
     from turbo.experiments.train import resolved_env
 
     out = output()
-    if controller == "linear" and gains is None:
-        raise click.UsageError("controller linear needs --w (4 gains)")
+    if CONTROLLERS[controller] == "bo" and gains is None:
+        raise click.UsageError(f"controller {controller} needs --w (the linear law's 4 gains)")
     if controller == "ddpg" and checkpoint is None:
         raise click.UsageError("controller ddpg needs --checkpoint")
     if wind_path is not None and (wind_mean_m_s is not None or turbulence_class is not None):
@@ -867,9 +868,9 @@ def evaluate(
     # Case B's reference loads come from the config's own winds, so that returns stay
     # comparable whatever wind is played.
     env = resolved_env(cfg)
-    dt_s = env_spec(env).dt
+    dt_s = env_spec(env).dt_s
     if wind_mean_m_s is not None:
-        env["wind_mean"] = wind_mean_m_s
+        env["wind_mean_m_s"] = wind_mean_m_s
     if turbulence_class is not None:
         env["turbulence_class"] = turbulence_class
     what = f"{cfg.name} winds"
@@ -1059,8 +1060,8 @@ def plot_episode(
     try:
         fig = episode(
             log,
-            rated_rotor_speed_rad_s=spec.rated_rotor_speed,
-            trip_rotor_speed_rad_s=spec.trip_rotor_speed,
+            rated_rotor_speed_rad_s=spec.rated_rotor_speed_rad_s,
+            trip_rotor_speed_rad_s=spec.trip_rotor_speed_rad_s,
             controllers=controllers,
             eval_seed=seed,
         )

@@ -198,7 +198,7 @@ def cp_contour(surface: CpSurface, path: _Path | None = None, *, levels: int = 1
     fig = Figure(figsize=(6.4, 4.6), layout="constrained")
     ax = fig.add_subplot()
     _draw_cp(fig, ax, surface, levels)
-    ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed:g} m/s", fontsize=10)
+    ax.set_title(f"$C_p(\\lambda, \\beta)$ at {surface.wind_speed_m_s:g} m/s", fontsize=10)
     return _done(fig, path)
 
 
@@ -240,7 +240,7 @@ def cp_ct_contours(surface: CpSurface, path: _Path | None = None, *, levels: int
     ax_ct.set_xlabel("tip-speed ratio $\\lambda$ [-]")
     ax_cp.set_title("power coefficient $C_p$", fontsize=10)
     ax_ct.set_title("thrust coefficient $C_t$", fontsize=10)
-    fig.suptitle(f"Rotor coefficients at {surface.wind_speed:g} m/s", fontsize=11)
+    fig.suptitle(f"Rotor coefficients at {surface.wind_speed_m_s:g} m/s", fontsize=11)
     return _done(fig, path)
 
 
@@ -531,9 +531,9 @@ def loads_per_node(
     path: _Path | None = None,
     *,
     style: Literal["line", "bar"] = "line",
-    radius: str = "r",
-    normal: str = "np",
-    tangential: str = "tp",
+    radius: str = "r_m",
+    normal: str = "np_n_m",
+    tangential: str = "tp_n_m",
     title: str = "Loads per unit length at each blade node",
 ) -> Figure:
     """Normal and tangential load per unit length along the blade, one series per controller.
