@@ -201,6 +201,9 @@ def test_evaluate_on_a_users_bts_file_and_plot_the_episode(tmp_path: pathlib.Pat
     t = frame["time"].to_numpy() + 0.025
     want = 9.0 + 1.5 * np.sin(0.6 * t)
     assert np.max(np.abs(frame["wind"].to_numpy() - want)) < 0.01
+    # The linear law with given gains (as `turbo train bo` finds them) on the same file.
+    law = run("evaluate", "bo", "--wind", bts, "--w", "0", "0", "0", "0", "-q")
+    assert law.exit_code == 0 and "pi on" not in law.output and "total_reward" in law.output
     # The baseline on the same file, appended by a second log, then both drawn on one figure.
     log2 = tmp_path / "logs" / "gust_baseline.parquet"
     assert run("evaluate", "baseline", "--wind", bts, "--log", log2).exit_code == 0
@@ -398,20 +401,40 @@ def test_every_command_has_help() -> None:
                 assert param.help, (path, param.opts)
 
 
-def test_no_two_options_share_a_help_string() -> None:
-    """A help string on several options is allowed only for one shared option (one decorator,
-    one meaning, e.g. --quiet); two different options never share one."""
+def help_clashes(group: click.Group) -> list[tuple[str, list[tuple[str, list[str]]]]]:
+    """Help strings that several options share without being one shared option (one decorator,
+    one meaning, e.g. --quiet): (help, [(command, flags)])."""
     by_help: dict[str, list[tuple[str, click.Option]]] = {}
-    for path, command in commands(main):
+    for path, command in commands(group):
         for param in command.params:
             if isinstance(param, click.Option) and param.help:
                 by_help.setdefault(param.help, []).append((" ".join(path), param))
-    for text, uses in by_help.items():
-        if len(uses) == 1:
-            continue
-        where = [(p, o.opts) for p, o in uses]
-        assert all(isinstance(o, cli.SharedOption) for _, o in uses), (text, where)
-        assert len({tuple(o.opts) for _, o in uses}) == 1, (text, where)
+    return [
+        (text, [(p, o.opts) for p, o in uses])
+        for text, uses in by_help.items()
+        if len(uses) > 1
+        and not (
+            all(isinstance(o, cli.SharedOption) for _, o in uses)
+            and len({tuple(o.opts) for _, o in uses}) == 1
+        )
+    ]
+
+
+def test_no_two_options_share_a_help_string() -> None:
+    assert help_clashes(main) == []
+    # The check itself: a help string copied onto another option is caught, as is a shared
+    # option's help on a different option.
+    copied = click.Group(
+        "g",
+        commands=[
+            click.Command("a", params=[click.Option(["--out"], help="Output folder; a rerun resumes.")]),
+            click.Command("b", params=[click.Option(["--out"], help="Output folder; a rerun resumes.")]),
+            click.Command(
+                "c", params=[cli.SharedOption(["--seed"], help="Seed."), click.Option(["--x"], help="Seed.")]
+            ),
+        ],
+    )
+    assert [text for text, _ in help_clashes(copied)] == ["Output folder; a rerun resumes.", "Seed."]
     # The report's --out is its own: it reads a finished folder, it creates and resumes nothing.
     report_out = next(p for p in cli.report.params if p.name == "out_dir")
     assert isinstance(report_out, click.Option) and report_out.help
