@@ -163,6 +163,25 @@ def test_train_bo_on_an_edited_config(tmp_path: pathlib.Path) -> None:
     assert (folder / "bo.json").stat().st_mtime_ns == stamp
 
 
+def test_train_ddpg_then_evaluate_its_checkpoint(tmp_path: pathlib.Path) -> None:
+    config = edited(
+        tmp_path,
+        "case_a",
+        episode_steps="120",
+        evaluate="[1000]",
+        total_episodes="2",
+        num_envs="2",
+        learning_starts="60",
+    )
+    result = run("train", "ddpg", "--config", config, "--out", tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    assert "ddpg on case_a, seed 0, 2 training episodes" in result.output
+    checkpoint = tmp_path / "out" / "case_a" / "ddpg" / "seed_0" / "checkpoint.pt"
+    played = run("evaluate", "ddpg", "--config", config, "--checkpoint", checkpoint, "--seed", 1001)
+    assert played.exit_code == 0, played.output
+    assert "ddpg on case_a winds, 1 episode" in played.output and "1001" in played.output
+
+
 @pytest.mark.parametrize(
     ("args", "names"),
     [
