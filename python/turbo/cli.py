@@ -19,7 +19,7 @@ import time
 import traceback
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar, cast
 
 import click
 import numpy as np
@@ -487,7 +487,7 @@ def _figure_path(
 def _save(fig: Any, path: pathlib.Path, fmt: str | None = None) -> pathlib.Path:
     from turbo.plots import save
 
-    return save(fig, path, format=fmt)  # type: ignore[arg-type]
+    return save(fig, path, format=cast(Any, fmt))
 
 
 def _surface(polar_fit: str, wind_speed_m_s: float, tsr_step: float, pitch_step_deg: float) -> Any:
