@@ -343,6 +343,26 @@ def test_reproduce_bad_input(tmp_path: pathlib.Path, args: list[str], names: lis
     assert_input_error(run("reproduce", "--out", tmp_path, *args), *names)
 
 
+def test_a_failed_run_exits_1_and_ctrl_c_130(tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from turbo.errors import ConvergenceError
+    from turbo.experiments import reproduce
+
+    def fail(*args: object, **kwargs: object) -> None:
+        raise ConvergenceError("BEM found no root")
+
+    monkeypatch.setattr(reproduce, "run_experiments", fail)
+    result = run("reproduce", "--out", tmp_path, "--quick", "--config", "case_a")
+    assert result.exit_code == 1 and "Traceback" not in result.output
+    assert "error: a run failed: BEM found no root (finished runs are kept in" in result.output
+
+    def interrupt(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_synthesised", interrupt)
+    result = run("wind")
+    assert result.exit_code == 130 and result.output.strip().endswith("error: interrupted")
+
+
 def test_report_bad_input(tmp_path: pathlib.Path) -> None:
     assert_input_error(run("report", "--out", tmp_path / "nothing"), "--out")
     assert_input_error(run("report", "--out", tmp_path), "--out", str(tmp_path))
