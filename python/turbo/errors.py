@@ -19,6 +19,7 @@ __all__ = [
     "ConvergenceError",
     "ConfigError",
     "WindFileError",
+    "DeckError",
 ]
 
 
@@ -68,3 +69,19 @@ class ConfigError(TurboError, ValueError):
 
 class WindFileError(TurboError, ValueError):
     """A malformed wind file; the message names the file and the line, sample or byte offset."""
+
+
+class DeckError(TurboError, ValueError):
+    """An OpenFAST deck turbo cannot use: a missing file, an unsupported option or a bad value.
+
+    ``path`` is the file and ``key`` the entry at fault; the message starts with both.
+    """
+
+    def __init__(self, path: object, key: str, message: str) -> None:
+        self.path = str(path)
+        self.key = key
+        self.reason = message
+        super().__init__(f"{path}: {key}: {message}")
+
+    def __reduce__(self) -> tuple[type[DeckError], tuple[str, str, str]]:
+        return (type(self), (self.path, self.key, self.reason))
