@@ -75,7 +75,8 @@ def deck_path(name: str) -> pathlib.Path:
     return DECKS / shipped_deck(name).relative_to(shipped_deck("NREL-5MW").parents[1])
 
 
-def ccblade_surface(turbine: Turbine) -> dict[str, list[list[float]]]:
+def ccblade_rotor(turbine: Turbine) -> CCBlade:
+    """CCBlade on turbo's stations, polar tables and options."""
     rotor, opts = turbine.rotor, turbine.rotor.options
     deck = _read(turbine.source)
     tables = [t[i] for t, i in zip(deck.vt["AeroDyn"]["af_data"], turbine.polar_tables, strict=True)]
@@ -85,7 +86,7 @@ def ccblade_surface(turbine: Turbine) -> dict[str, list[list[float]]]:
         for t in tables
     ]
     station_foils = [foils[k] for k in turbine.station_airfoils]
-    cc = CCBlade(
+    return CCBlade(
         rotor.r, rotor.chord, rotor.twist_deg, station_foils, rotor.hub_radius, rotor.tip_radius,
         B=rotor.n_blades, rho=opts["air_density"], mu=opts["dynamic_viscosity"],
         precone=opts["precone_deg"], tilt=opts["tilt_deg"], yaw=0.0, shearExp=0.0,
@@ -93,9 +94,12 @@ def ccblade_surface(turbine: Turbine) -> dict[str, list[list[float]]]:
         tiploss=opts["tip_loss"], hubloss=opts["hub_loss"], wakerotation=opts["wake_rotation"],
         usecd=opts["use_cd"],
     )
+
+
+def ccblade_surface(cc: CCBlade, radius: float) -> dict[str, list[list[float]]]:
     tsr, pitch = np.meshgrid(TSR, PITCH_DEG, indexing="ij")
     u = np.full(tsr.size, WIND_M_S)
-    rpm = tsr.ravel() * WIND_M_S / rotor.radius * 30.0 / np.pi
+    rpm = tsr.ravel() * WIND_M_S / radius * 30.0 / np.pi
     out, _ = cc.evaluate(u, rpm, pitch.ravel(), coefficients=True)
     return {k: out[k.upper()].reshape(tsr.shape).tolist() for k in ("cp", "ct", "cq")}
 
@@ -116,15 +120,41 @@ def main() -> None:
     for name in SHIPPED:
         turbine = Turbine.from_openfast(deck_path(name), name=name)
         ours = turbine.rotor.surface(TSR, PITCH_DEG)
-        ref = ccblade_surface(turbine)
-        cp_ref = np.array(ref["cp"])
+        cc = ccblade_rotor(turbine)
+        ref = ccblade_surface(cc, turbine.rotor.radius)
+        d = np.abs(ours.cp - np.array(ref["cp"]))
         entry: dict[str, object] = {"fst": str(deck_path(name).relative_to(ROOT)), "ccblade": ref}
-        entry["turbo_minus_ccblade_max_abs_cp"] = float(np.max(np.abs(ours.cp - cp_ref)))
+        entry["turbo_minus_ccblade_max_abs_cp"] = float(np.max(d))
+        entry["several_roots"] = several_roots(cc, turbine, d)
         entry["rosco_table"] = rosco_difference(turbine, name)
         result["decks"][name] = entry  # type: ignore[index]
         print(name, f"max |dCp| turbo - CCBlade = {entry['turbo_minus_ccblade_max_abs_cp']:.2e}", entry["rosco_table"])
     OUT.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {OUT.relative_to(ROOT)}")
+
+
+def several_roots(cc: CCBlade, turbine: Turbine, d: np.ndarray) -> list[dict[str, float]]:
+    """Grid points where turbo and CCBlade differ by more than 0.0005 in Cp and some station,
+    at some sector's azimuth, has more than one root of Ning's residual in (0, pi/2): two
+    correct solvers may land on different ones there."""
+    found = []
+    phi = np.linspace(1e-6, np.pi / 2, 800)
+    for i, j in zip(*np.nonzero(d > 5e-4), strict=True):
+        omega_rpm = TSR[i] * WIND_M_S / turbine.rotor.radius * 30.0 / np.pi
+        where = []
+        for az in np.arange(cc.nSector) * 360.0 / cc.nSector:
+            vx, vy = cc._CCBlade__windComponents(WIND_M_S, omega_rpm, az)[:2]
+            cc.pitch = np.radians(PITCH_DEG[j])  # runBEM reads the pitch from the rotor
+            for k in range(len(cc.r)):
+                f = [cc._CCBlade__runBEM(p, cc.r[k], cc.chord[k], cc.theta[k], cc.af[k], vx[k], vy[k])[0] for p in phi]
+                n = int(np.sum(np.sign(f[1:]) != np.sign(f[:-1])))
+                if n > 1:
+                    where.append((float(az), float(cc.r[k]), n))
+        found.append(
+            {"tsr": float(TSR[i]), "pitch_deg": float(PITCH_DEG[j]), "abs_dcp": float(d[i, j]),
+             "stations": sorted({w[1] for w in where})}
+        )
+    return found
 
 
 def rosco_difference(turbine: Turbine, name: str) -> dict[str, object]:
@@ -133,16 +163,21 @@ def rosco_difference(turbine: Turbine, name: str) -> dict[str, object]:
     deck = _read(fst)
     table = pathlib.Path(deck.files["DISCON"]).parent / deck.vt["DISCON_in"]["PerfFileName"]
     theirs = CpSurface.load(table)
-    ours = turbine.rotor.surface(theirs.tsr, theirs.pitch_deg)
     mask = theirs.cp > 0
-    d = ours.cp - theirs.cp
-    return {
-        "file": table.name,
-        "rosco_cp_max": list(theirs.cp_max),
-        "turbo_cp_max": list(ours.cp_max),
-        "max_abs_cp_where_positive": float(np.max(np.abs(d[mask]))),
-        "rms_cp_where_positive": float(np.sqrt(np.mean(d[mask] ** 2))),
-    }
+    out: dict[str, object] = {"file": table.name, "rosco_cp_max": list(theirs.cp_max)}
+    # ROSCO's toolbox runs CCBlade with its defaults for drag (usecd) and shear (0.2).
+    for label, rotor in (
+        ("turbo", turbine.rotor),
+        ("turbo_with_rosco_options", turbine.rotor.with_options(use_cd=True, shear_exp=0.2)),
+    ):
+        ours = rotor.surface(theirs.tsr, theirs.pitch_deg)
+        d = ours.cp - theirs.cp
+        out[label] = {
+            "cp_max": list(ours.cp_max),
+            "max_abs_cp_where_positive": float(np.max(np.abs(d[mask]))),
+            "rms_cp_where_positive": float(np.sqrt(np.mean(d[mask] ** 2))),
+        }
+    return out
 
 
 if __name__ == "__main__":
