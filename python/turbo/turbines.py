@@ -218,9 +218,9 @@ def _read(fst: pathlib.Path) -> _Deck:
     if main["CompElast"] == 1:
         blade = {ed.get(f"BldFile{k}") for k in (1, 2, 3)[:n_blades]}
         if len(blade) > 1:
-            raise DeckError(files["ElastoDyn"], "BldFile2", "blades differ; turbo's rotor has identical blades")
+            raise DeckError(files["ElastoDyn"], "BldFile(2)", "blades differ; turbo's rotor has identical blades")
         files["ElastoDynBlade"] = _exists(
-            pathlib.Path(files["ElastoDyn"]).parent / str(blade.pop()), files["ElastoDyn"], "BldFile1"
+            pathlib.Path(files["ElastoDyn"]).parent / str(blade.pop()), files["ElastoDyn"], "BldFile(1)"
         )
         _run(files["ElastoDynBlade"], lambda: reader.read_ElastoDynBlade(files["ElastoDynBlade"]))
     else:
@@ -274,8 +274,8 @@ def _check_aerodyn_references(reader: Any, ad_file: str) -> None:
     base = pathlib.Path(reader.FAST_directory) / reader.fst_vt["Fst"]["AeroFile_path"]
     names = {ad.get(f"ADBlFile{k}") for k in (1, 2, 3)[: reader.fst_vt["ElastoDyn"]["NumBl"]]}
     if len(names) > 1:
-        raise DeckError(ad_file, "ADBlFile2", "blades differ; turbo's rotor has identical blades")
-    _exists(base / str(ad["ADBlFile1"]), ad_file, "ADBlFile1")
+        raise DeckError(ad_file, "ADBlFile(2)", "blades differ; turbo's rotor has identical blades")
+    _exists(base / str(ad["ADBlFile1"]), ad_file, "ADBlFile(1)")
     for i, af in enumerate(ad["AFNames"]):
         _exists(af, ad_file, f"AFNames({i + 1})")
 
@@ -366,8 +366,10 @@ def _blade_inertia(deck: _Deck) -> tuple[float, str]:
         density = _array(blade, "BMassDen", bl_file) * _positive(blade, "AdjBlMs", bl_file)
         tip_mass = [_number(ed, f"TipMass({k})", ed_file) for k in range(1, n_blades + 1)]
         source = "ElastoDyn blade"
-    if eta.size != density.size or np.any(np.diff(eta) < 0) or not np.all(density >= 0):
-        raise DeckError(bl_file, "BlFract", "stations must not decrease, with a mass density >= 0 at each")
+    if eta.size != density.size or np.any(np.diff(eta) < 0):
+        raise DeckError(bl_file, "BlFract", "stations must not decrease, with one mass density at each")
+    if not np.all(density >= 0):
+        raise DeckError(bl_file, "BMassDen", "must be >= 0")
     n_el = _integer(ed, "BldNodes", ed_file)
     node = (np.arange(n_el) + 0.5) * (length / n_el)
     mass = np.interp(node / length, eta, density) * (length / n_el)
