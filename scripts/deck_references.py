@@ -21,10 +21,9 @@ import shutil
 
 import numpy as np
 import wisdem
-from wisdem.ccblade.ccblade import CCAirfoil, CCBlade
-
 from turbo.bem import CpSurface
 from turbo.turbines import SHIPPED, Turbine, _read, shipped_deck
+from wisdem.ccblade.ccblade import CCAirfoil, CCBlade
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DECKS = ROOT / "tests" / "data" / "decks"
@@ -68,7 +67,9 @@ def copy_decks() -> None:
     shutil.copy2(str(licence.locate()), DECKS / "LICENSE")
     (DECKS / "README.md").write_text(README.format(version=importlib.metadata.version("rosco")))
     size = sum(p.stat().st_size for p in DECKS.rglob("*") if p.is_file())
-    print(f"{DECKS.relative_to(ROOT)}: {sum(1 for p in DECKS.rglob('*') if p.is_file())} files, {size / 1e6:.2f} MB")
+    print(
+        f"{DECKS.relative_to(ROOT)}: {sum(1 for p in DECKS.rglob('*') if p.is_file())} files, {size / 1e6:.2f} MB"
+    )
 
 
 def deck_path(name: str) -> pathlib.Path:
@@ -81,17 +82,35 @@ def ccblade_rotor(turbine: Turbine) -> CCBlade:
     deck = _read(turbine.source)
     tables = [t[i] for t, i in zip(deck.vt["AeroDyn"]["af_data"], turbine.polar_tables, strict=True)]
     foils = [
-        CCAirfoil(np.array(t["Alpha"]), [t["Re"]], np.array(t["Cl"])[:, None], np.array(t["Cd"])[:, None],
-                  np.array(t["Cm"])[:, None])
+        CCAirfoil(
+            np.array(t["Alpha"]),
+            [t["Re"]],
+            np.array(t["Cl"])[:, None],
+            np.array(t["Cd"])[:, None],
+            np.array(t["Cm"])[:, None],
+        )
         for t in tables
     ]
     station_foils = [foils[k] for k in turbine.station_airfoils]
     return CCBlade(
-        rotor.r, rotor.chord, rotor.twist_deg, station_foils, rotor.hub_radius, rotor.tip_radius,
-        B=rotor.n_blades, rho=opts["air_density"], mu=opts["dynamic_viscosity"],
-        precone=opts["precone_deg"], tilt=opts["tilt_deg"], yaw=0.0, shearExp=0.0,
-        hubHt=opts["hub_height"], nSector=rotor.n_sectors,
-        tiploss=opts["tip_loss"], hubloss=opts["hub_loss"], wakerotation=opts["wake_rotation"],
+        rotor.r,
+        rotor.chord,
+        rotor.twist_deg,
+        station_foils,
+        rotor.hub_radius,
+        rotor.tip_radius,
+        B=rotor.n_blades,
+        rho=opts["air_density"],
+        mu=opts["dynamic_viscosity"],
+        precone=opts["precone_deg"],
+        tilt=opts["tilt_deg"],
+        yaw=0.0,
+        shearExp=0.0,
+        hubHt=opts["hub_height"],
+        nSector=rotor.n_sectors,
+        tiploss=opts["tip_loss"],
+        hubloss=opts["hub_loss"],
+        wakerotation=opts["wake_rotation"],
         usecd=opts["use_cd"],
     )
 
@@ -128,7 +147,11 @@ def main() -> None:
         entry["several_roots"] = several_roots(cc, turbine, d)
         entry["rosco_table"] = rosco_difference(turbine, name)
         result["decks"][name] = entry  # type: ignore[index]
-        print(name, f"max |dCp| turbo - CCBlade = {entry['turbo_minus_ccblade_max_abs_cp']:.2e}", entry["rosco_table"])
+        print(
+            name,
+            f"max |dCp| turbo - CCBlade = {entry['turbo_minus_ccblade_max_abs_cp']:.2e}",
+            entry["rosco_table"],
+        )
     OUT.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {OUT.relative_to(ROOT)}")
 
@@ -146,13 +169,20 @@ def several_roots(cc: CCBlade, turbine: Turbine, d: np.ndarray) -> list[dict[str
             vx, vy = cc._CCBlade__windComponents(WIND_M_S, omega_rpm, az)[:2]
             cc.pitch = np.radians(PITCH_DEG[j])  # runBEM reads the pitch from the rotor
             for k in range(len(cc.r)):
-                f = [cc._CCBlade__runBEM(p, cc.r[k], cc.chord[k], cc.theta[k], cc.af[k], vx[k], vy[k])[0] for p in phi]
+                f = [
+                    cc._CCBlade__runBEM(p, cc.r[k], cc.chord[k], cc.theta[k], cc.af[k], vx[k], vy[k])[0]
+                    for p in phi
+                ]
                 n = int(np.sum(np.sign(f[1:]) != np.sign(f[:-1])))
                 if n > 1:
                     where.append((float(az), float(cc.r[k]), n))
         found.append(
-            {"tsr": float(TSR[i]), "pitch_deg": float(PITCH_DEG[j]), "abs_dcp": float(d[i, j]),
-             "stations": sorted({w[1] for w in where})}
+            {
+                "tsr": float(TSR[i]),
+                "pitch_deg": float(PITCH_DEG[j]),
+                "abs_dcp": float(d[i, j]),
+                "stations": sorted({w[1] for w in where}),
+            }
         )
     return found
 

@@ -74,6 +74,7 @@ def test_readme_has_examples() -> None:
         "docs/reproduce.md",
         "docs/benchmarks.md",
         "docs/file-formats.md",
+        "docs/turbines.md",
     ],
 )
 def test_reference_pages_exist(name: str) -> None:
@@ -129,8 +130,14 @@ def test_documented_info_channels() -> None:
     assert f"{len(EnvSpec.info_channels())} channels" in text
 
 
+#: Pages whose examples need an optional extra, skipped where it is not installed.
+NEEDS = {"docs/turbines.md": ("openfast_io", "rosco.toolbox.utilities")}
+
+
 @pytest.mark.parametrize(("name", "index"), readme_blocks(), ids=[f"{n}[{i}]" for n, i in readme_blocks()])
 def test_readme_python_blocks(name: str, index: int, tmp_path: pathlib.Path) -> None:
+    for module in NEEDS.get(name, ()):
+        pytest.importorskip(module, reason=f"{name} needs an optional extra")
     cwd = os.getcwd()
     os.chdir(tmp_path)
     try:

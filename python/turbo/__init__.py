@@ -10,8 +10,8 @@ The Rust core (`turbo._core`, private) does the physics; this package is its Pyt
 
 from __future__ import annotations
 
-from turbo import bem, envs, errors, plant
+from turbo import bem, envs, errors, plant, turbines
 from turbo._core import __version__
 from turbo.errors import TurboError
 
-__all__ = ["TurboError", "__version__", "bem", "envs", "errors", "plant"]
+__all__ = ["TurboError", "__version__", "bem", "envs", "errors", "plant", "turbines"]

@@ -162,7 +162,9 @@ def _reader_class() -> Any:
     try:
         from openfast_io.FAST_reader import InputReader_OpenFAST
     except ImportError as e:
-        raise DeckError("openfast_io", "import", f"reading OpenFAST decks needs openfast_io: {_INSTALL}") from e
+        raise DeckError(
+            "openfast_io", "import", f"reading OpenFAST decks needs openfast_io: {_INSTALL}"
+        ) from e
 
     class _Reader(InputReader_OpenFAST):  # type: ignore[misc]
         def read_AeroDynCoord(self) -> None:  # noqa: N802
@@ -218,7 +220,9 @@ def _read(fst: pathlib.Path) -> _Deck:
     if main["CompElast"] == 1:
         blade = {ed.get(f"BldFile{k}") for k in (1, 2, 3)[:n_blades]}
         if len(blade) > 1:
-            raise DeckError(files["ElastoDyn"], "BldFile(2)", "blades differ; turbo's rotor has identical blades")
+            raise DeckError(
+                files["ElastoDyn"], "BldFile(2)", "blades differ; turbo's rotor has identical blades"
+            )
         files["ElastoDynBlade"] = _exists(
             pathlib.Path(files["ElastoDyn"]).parent / str(blade.pop()), files["ElastoDyn"], "BldFile(1)"
         )
@@ -235,7 +239,9 @@ def _read(fst: pathlib.Path) -> _Deck:
             )
         except DeckError as e:
             if isinstance(e.__cause__, FileNotFoundError):
-                raise DeckError(files["BeamDyn"], "BldFile", f"names {e.__cause__.filename}, which does not exist") from e
+                raise DeckError(
+                    files["BeamDyn"], "BldFile", f"names {e.__cause__.filename}, which does not exist"
+                ) from e
             unread = str(e)
     for key in ("ElastoDynBlade", "BeamDyn", "BeamDynBlade"):
         if isinstance(vt[key], list):
