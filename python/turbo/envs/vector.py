@@ -11,20 +11,21 @@ from gymnasium.vector.utils import batch_space
 
 from turbo.envs.spaces import action_space, observation_space
 from turbo.errors import ShapeError
-from turbo.plant import BatchEnv, EnvSpec
+from turbo.plant import BatchEnv, spec_from_keywords
 
 
 class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[Any]]):
     """``num_envs`` turbines stepped in parallel in Rust, NEXT_STEP autoreset.
 
     It equals a ``SyncVectorEnv`` of `TurbineEnv` with the same seeds, bit for bit. ``info``
-    maps each plant channel to an array over the sub-envs.
+    maps each plant channel to an array over the sub-envs; ``reset()``'s info maps the keys of
+    `TurbineEnv`'s reset info to arrays over the sub-envs.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
-        self.spec_plant = EnvSpec(**kwargs)
+        self.spec_plant = spec_from_keywords(**kwargs)
         self.num_envs = num_envs
         self._env = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0)
         self._native = self._env.native
@@ -45,7 +46,8 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         if isinstance(seed, list):
             raise ShapeError("TurbineVectorEnv.reset takes one seed (sub-env i gets seed + i), not a list")
         super().reset(seed=seed)
-        return self._env.reset(seed).astype(np.float32), {}
+        obs = self._env.reset(seed).astype(np.float32)
+        return obs, self._env.episode_info()
 
     def step(
         self, actions: npt.NDArray[np.float32]
