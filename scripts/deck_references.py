@@ -100,13 +100,13 @@ def ccblade_rotor(turbine: Turbine) -> CCBlade:
         rotor.hub_radius,
         rotor.tip_radius,
         B=rotor.n_blades,
-        rho=opts["air_density"],
-        mu=opts["dynamic_viscosity"],
+        rho=opts["air_density_kg_m3"],
+        mu=opts["dynamic_viscosity_pa_s"],
         precone=opts["precone_deg"],
         tilt=opts["tilt_deg"],
         yaw=0.0,
         shearExp=0.0,
-        hubHt=opts["hub_height"],
+        hubHt=opts["hub_height_m"],
         nSector=rotor.n_sectors,
         tiploss=opts["tip_loss"],
         hubloss=opts["hub_loss"],
@@ -138,7 +138,7 @@ def main() -> None:
     }
     for name in SHIPPED:
         turbine = Turbine.from_openfast(deck_path(name), name=name)
-        ours = turbine.rotor.surface(TSR, PITCH_DEG)
+        ours = turbine.rotor.surface(TSR, PITCH_DEG, wind_speed_m_s=WIND_M_S)
         cc = ccblade_rotor(turbine)
         ref = ccblade_surface(cc, turbine.rotor.radius)
         d = np.abs(ours.cp - np.array(ref["cp"]))
@@ -200,7 +200,7 @@ def rosco_difference(turbine: Turbine, name: str) -> dict[str, object]:
         ("turbo", turbine.rotor),
         ("turbo_with_rosco_options", turbine.rotor.with_options(use_cd=True, shear_exp=0.2)),
     ):
-        ours = rotor.surface(theirs.tsr, theirs.pitch_deg)
+        ours = rotor.surface(theirs.tsr, theirs.pitch_deg, wind_speed_m_s=WIND_M_S)
         d = ours.cp - theirs.cp
         out[label] = {
             "cp_max": list(ours.cp_max),

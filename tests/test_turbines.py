@@ -49,12 +49,12 @@ def test_nrel5mw_deck(turbines: dict[str, Turbine]) -> None:
     assert (t.n_blades, t.tip_radius_m, t.hub_radius_m) == (3, 63.0, 1.5)
     assert math.isclose(t.precone_rad, math.radians(2.5)) and math.isclose(t.tilt_rad, math.radians(5.0))
     assert t.overhang_m == -5.0191
-    assert (p.gearbox_ratio, p.rated_power) == (97.0, 5e6)
+    assert (p.gearbox_ratio, p.rated_power_w) == (97.0, 5e6)
     assert abs(p.generator_efficiency - 0.944) < 1e-12
     assert abs(t.rated_generator_speed_rad_s / 97.0 - 12.1 * RPM) < 1e-5
     assert t.rotor.options["precone_deg"] == 2.5 and t.rotor.options["use_cd"] is False
     # The DISCON.IN's WE_Jtot (rotor + N^2 generator) is ElastoDyn's own number for this deck.
-    assert abs(p.total_inertia / 43702538.057 - 1.0) < 1e-9
+    assert abs(p.total_inertia_kg_m2 / 43702538.057 - 1.0) < 1e-9
     assert t.inertia_source == "ElastoDyn blade"
 
 
@@ -72,14 +72,14 @@ def test_other_decks(
     t = turbines[name]
     assert t.n_blades == 3 and t.tip_radius_m == tip_m
     assert abs(t.hub_height_m - hub_height_m) < 1e-3
-    assert t.params.rated_power == rated_w
-    assert t.params.rated_power > 0 and t.params.total_inertia > t.hub_inertia_kg_m2
+    assert t.params.rated_power_w == rated_w
+    assert t.params.rated_power_w > 0 and t.params.total_inertia_kg_m2 > t.hub_inertia_kg_m2
     assert len(t.station_airfoils) == t.rotor.r.size
     assert all(0 <= k < len(t.rotor.airfoils) for k in t.station_airfoils)
 
 
 def test_nrel_2p8_inertia_matches_its_discon(turbines: dict[str, Turbine]) -> None:
-    assert abs(turbines["NREL_2p8_127"].params.total_inertia / 66347470.49793 - 1.0) < 1e-6
+    assert abs(turbines["NREL_2p8_127"].params.total_inertia_kg_m2 / 66347470.49793 - 1.0) < 1e-6
 
 
 def test_bar10_flap_tables_and_beamdyn_fallback(turbines: dict[str, Turbine]) -> None:
@@ -89,7 +89,7 @@ def test_bar10_flap_tables_and_beamdyn_fallback(turbines: dict[str, Turbine]) ->
     assert set(t.polar_tables) == {0, 1}
     # openfast_io cannot read this BeamDyn blade file (no modal-damping block): WE_Jtot.
     assert t.inertia_source.startswith("DISCON.IN WE_Jtot")
-    assert abs(t.params.total_inertia / 311169343.31448 - 1.0) < 1e-9
+    assert abs(t.params.total_inertia_kg_m2 / 311169343.31448 - 1.0) < 1e-9
     assert t.gearbox_efficiency == 0.95
 
 
@@ -110,7 +110,7 @@ def test_surface_matches_ccblade(turbines: dict[str, Turbine], name: str) -> Non
     (the reference lists them): there the two solvers may settle on different ones."""
     entry = REFS["decks"][name]
     tsr, pitch = np.array(REFS["tsr"]), np.array(REFS["pitch_deg"])
-    ours = turbines[name].rotor.surface(tsr, pitch)
+    ours = turbines[name].rotor.surface(tsr, pitch, wind_speed_m_s=REFS["wind_speed_m_s"])
     several = np.zeros(ours.cp.shape, dtype=bool)
     for point in entry["several_roots"]:
         if point["stations"]:

@@ -21,10 +21,8 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import json
 import math
 import pathlib
-import tempfile
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -456,9 +454,9 @@ def _rotor(
         "use_cd": _flag(ad, "AIDrag", ad_file),
         "precone_deg": -cones.pop(),
         "tilt_deg": -_number(ed, "ShftTilt", ed_file),
-        "hub_height": _hub_height(ed, ed_file),
-        "air_density": rho,
-        "dynamic_viscosity": rho * nu,
+        "hub_height_m": _hub_height(ed, ed_file),
+        "air_density_kg_m3": rho,
+        "dynamic_viscosity_pa_s": rho * nu,
     }
     options.update(overrides)
     stations = tuple(int(k) - 1 for k in ids[inside])
@@ -522,13 +520,12 @@ def _params(deck: _Deck, rotor_inertia: float, air_density: float) -> tuple[Turb
     for key, ok, want in checks:
         if not ok:
             raise DeckError(dc_file, key, f"must be {want}")
-    with tempfile.TemporaryDirectory() as tmp:
-        path = pathlib.Path(tmp) / "params.json"
-        path.write_text(json.dumps(fields))
-        try:
-            params = TurbineParams.load(path)
-        except ValueError as e:
-            raise DeckError(dc_file, "(parameters)", str(e)) from e
+    try:
+        params = TurbineParams.nrel5mw().replace(**fields)  # every field replaced
+    except ValueError as e:
+        raise DeckError(dc_file, "(parameters)", str(e)) from e
+    if set(params.as_dict()) != set(fields):
+        raise DeckError(dc_file, "(parameters)", f"TurbineParams has fields {sorted(params.as_dict())}")
     extra = {
         "rated_generator_speed_rad_s": rated_gen,
         "min_generator_torque_nm": _number(dc, "VS_MinTq", dc_file),
@@ -544,7 +541,7 @@ def _turbine_fields(deck: _Deck, polar_fit: str, overrides: dict[str, Any]) -> d
     if hub_inertia < 0:
         raise DeckError(ed_file, "HubIner", "must be >= 0")
     blades, inertia_source = _blade_inertia(deck)
-    air_density = float(rotor.options["air_density"] or 0.0)
+    air_density = float(rotor.options["air_density_kg_m3"] or 0.0)
     params, extra = _params(deck, hub_inertia + blades, air_density)
     if extra["gearbox_efficiency"] > 1.0:
         raise DeckError(ed_file, "GBoxEff", "must be <= 100 %")
