@@ -21,7 +21,7 @@ from turbo import errors
 pytest.importorskip("openfast_io", reason="the decks extra (openfast_io) is not installed")
 pytest.importorskip("rosco.toolbox.utilities", reason="the decks extra (rosco) is not installed")
 
-from turbo.turbines import SHIPPED, Turbine, shipped_deck  # noqa: E402
+from turbo.turbines import SHIPPED, Turbine, polar_table, shipped_deck  # noqa: E402
 
 DATA = pathlib.Path(__file__).parent / "data"
 DECKS = DATA / "decks"
@@ -76,6 +76,25 @@ def test_other_decks(
     assert t.params.rated_power_w > 0 and t.params.total_inertia_kg_m2 > t.hub_inertia_kg_m2
     assert len(t.station_airfoils) == t.rotor.r.size
     assert all(0 <= k < len(t.rotor.airfoils) for k in t.station_airfoils)
+
+
+def test_polar_table_choice() -> None:
+    flaps = [{"UserProp": -10.0}, {"UserProp": 0.0}, {"UserProp": 10.0}]
+    assert polar_table(flaps, 3, file="af.dat") == 1
+    assert polar_table(flaps, 1, file="af.dat") == 0  # AeroDyn reads the first table only
+    assert polar_table(flaps[:1], 2, file="af.dat") == 0
+    with pytest.raises(errors.DeckError, match="af.dat: UserProp: "):
+        polar_table([{"UserProp": -10.0}, {"UserProp": 10.0}], 3, file="af.dat")
+    with pytest.raises(errors.DeckError, match="af.dat: AFTabMod: = 2 interpolates 3 tables"):
+        polar_table(flaps, 2, file="af.dat")
+
+
+def test_aerodyn_defaults_come_from_the_fst(turbines: dict[str, Turbine]) -> None:
+    """The IEA 15-MW's AeroDyn says "default" for AirDens and KinVisc: the .fst's 1.225, 1.464e-5."""
+    opts = turbines["IEA-15-240-RWT"].rotor.options
+    assert opts["air_density_kg_m3"] == 1.225
+    assert abs(float(opts["dynamic_viscosity_pa_s"] or 0.0) - 1.225 * 1.464e-5) < 1e-15
+    assert turbines["IEA-15-240-RWT"].params.as_dict()["air_density_kg_m3"] == 1.225
 
 
 def test_nrel_2p8_inertia_matches_its_discon(turbines: dict[str, Turbine]) -> None:
