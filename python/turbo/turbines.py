@@ -80,7 +80,7 @@ def polar_table(tables: Sequence[Mapping[str, Any]], tab_mod: int, *, file: str)
     )
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Turbine:
     """One turbine from its deck: the rotor, the plant's parameters, and what else the deck says.
 
