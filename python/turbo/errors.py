@@ -22,6 +22,7 @@ __all__ = [
     "InternalError",
     "OutputLockedError",
     "StaleLockWarning",
+    "DeckError",
 ]
 
 
@@ -83,3 +84,19 @@ class OutputLockedError(TurboError, OSError):
 
 class StaleLockWarning(UserWarning):
     """An output folder's lock left by a process that is gone, taken over."""
+
+
+class DeckError(TurboError, ValueError):
+    """An OpenFAST deck turbo cannot use: a missing file, an unsupported option or a bad value.
+
+    ``path`` is the file and ``key`` the entry at fault; the message starts with both.
+    """
+
+    def __init__(self, path: object, key: str, message: str) -> None:
+        self.path = str(path)
+        self.key = key
+        self.reason = message
+        super().__init__(f"{path}: {key}: {message}")
+
+    def __reduce__(self) -> tuple[type[DeckError], tuple[str, str, str]]:
+        return (type(self), (self.path, self.key, self.reason))
