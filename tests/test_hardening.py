@@ -74,7 +74,9 @@ def test_huge_polar_and_blade_counts_are_parse_errors(tmp_path: pathlib.Path, co
     for key in ("NumTabs", "NumAlf"):
         p = tmp_path / f"{key}.dat"
         p.write_text(with_value(AD15, key, count))
-        assert_raises_in_subprocess(f"from turbo.bem import Airfoil\nAirfoil.from_file({str(p)!r})", "ParseError")
+        assert_raises_in_subprocess(
+            f"from turbo.bem import Airfoil\nAirfoil.from_file({str(p)!r})", "ParseError"
+        )
     blade = tmp_path / "blade.dat"
     blade.write_text(with_value(BLADE, "NumBlNds", count))
     code = f"""
@@ -131,20 +133,30 @@ Airfoil.from_table(np.linspace(-10.0, 15.0, 8), lift, np.full(8, 0.01))
 """
     assert_raises_in_subprocess(code, "PolarError", timeout=30)
     csv = tmp_path / "big.csv"
-    csv.write_text("alpha_deg,cl,cd\n" + "".join(f"{a!r},{c!r},{d!r}\n" for a, c, d in zip(alpha, lift, drag)))
-    assert_raises_in_subprocess(f"from turbo.bem import Airfoil\nAirfoil.from_file({str(csv)!r})", "PolarError", 30)
+    csv.write_text(
+        "alpha_deg,cl,cd\n" + "".join(f"{a!r},{c!r},{d!r}\n" for a, c, d in zip(alpha, lift, drag))
+    )
+    assert_raises_in_subprocess(
+        f"from turbo.bem import Airfoil\nAirfoil.from_file({str(csv)!r})", "PolarError", 30
+    )
     lines = AD15.splitlines(keepends=True)
     i = next(k for k, ln in enumerate(lines) if re.search(r"\bNumAlf\b", ln))
-    row = next(k for k in range(i + 1, len(lines)) if lines[k].strip() and not lines[k].lstrip().startswith("!"))
+    row = next(
+        k for k in range(i + 1, len(lines)) if lines[k].strip() and not lines[k].lstrip().startswith("!")
+    )
     fields = lines[row].split()
     lines[row] = " ".join([fields[0], repr(cl), *fields[2:]]) + "\n"
     ad15 = tmp_path / "big.dat"
     ad15.write_text("".join(lines))
-    assert_raises_in_subprocess(f"from turbo.bem import Airfoil\nAirfoil.from_file({str(ad15)!r})", "TurboError", 30)
+    assert_raises_in_subprocess(
+        f"from turbo.bem import Airfoil\nAirfoil.from_file({str(ad15)!r})", "TurboError", 30
+    )
     ad13 = tmp_path / "big13.dat"
     rows = "".join(f"{a!r} {c!r} {d!r}\n" for a, c, d in zip(alpha, lift, drag))
     ad13.write_text("title\ntitle\n1 tables\n" + "1\n" * 11 + rows)
-    assert_raises_in_subprocess(f"from turbo.bem import Airfoil\nAirfoil.from_file({str(ad13)!r})", "TurboError", 30)
+    assert_raises_in_subprocess(
+        f"from turbo.bem import Airfoil\nAirfoil.from_file({str(ad13)!r})", "TurboError", 30
+    )
 
 
 def test_a_trillion_sectors_is_refused_quickly() -> None:
@@ -290,7 +302,9 @@ def test_short_rows_and_bad_samples_name_the_line(tmp_path: pathlib.Path) -> Non
     with pytest.raises(errors.WindFileError, match="line 3: expected 3 fields"):
         WindSeries.from_csv(p)
     p.write_text("time_s,wind_speed_m_s\n0,9\n1,nan\n")
-    with pytest.raises(errors.WindFileError, match=rf"{re.escape(str(p))}: line 3: wind speed must be finite"):
+    with pytest.raises(
+        errors.WindFileError, match=rf"{re.escape(str(p))}: line 3: wind speed must be finite"
+    ):
         WindSeries.from_csv(p)
     polar = tmp_path / "short.csv"
     polar.write_text("alpha_deg,cl,cd,cm\n-5,0.1,0.01,0\n0,0.2,0.01\n5,0.5,0.01,0\n")

@@ -170,46 +170,7 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
                 ),
             ));
         }
-        let mut rows = Vec::with_capacity(n_alf);
-        let mut i = i_n + 1;
-        while rows.len() < n_alf {
-            let Some(line) = lines.get(i) else {
-                return Err(parse_err(
-                    path,
-                    i,
-                    format!(
-                        "table {}: NumAlf = {n_alf} but only {} rows follow",
-                        t + 1,
-                        rows.len()
-                    ),
-                ));
-            };
-            let trimmed = line.trim_start();
-            if !(trimmed.is_empty() || trimmed.starts_with('!')) {
-                let nums = numbers(line).ok_or_else(|| {
-                    parse_err(
-                        path,
-                        i + 1,
-                        format!(
-                            "expected numbers (alpha, cl, cd[, cm]), got `{}`",
-                            line.trim()
-                        ),
-                    )
-                })?;
-                if nums.len() < 3 {
-                    return Err(parse_err(
-                        path,
-                        i + 1,
-                        format!(
-                            "expected at least 3 columns (alpha, cl, cd), got {}",
-                            nums.len()
-                        ),
-                    ));
-                }
-                rows.push((i + 1, nums));
-            }
-            i += 1;
-        }
+        let (rows, i) = ad15_rows(&lines, i_n + 1, n_alf, t + 1, path)?;
         at = i;
         let table = table_from_rows(&rows, Some(re_millions * 1e6), path)?;
         table
@@ -218,6 +179,60 @@ pub fn parse_aerodyn15(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
         tables.push(table);
     }
     Ok(tables)
+}
+
+/// Polar rows with their 1-based line numbers.
+type Rows = Vec<(usize, Vec<f64>)>;
+
+/// The `n_alf` polar rows of AD15 table number `table` from line index `start` (comment and
+/// blank lines skipped), with the index of the line after the last row.
+fn ad15_rows(
+    lines: &[&str],
+    start: usize,
+    n_alf: usize,
+    table: usize,
+    path: &Path,
+) -> Result<(Rows, usize)> {
+    let mut rows = Vec::with_capacity(n_alf);
+    let mut i = start;
+    while rows.len() < n_alf {
+        let Some(line) = lines.get(i) else {
+            return Err(parse_err(
+                path,
+                i,
+                format!(
+                    "table {table}: NumAlf = {n_alf} but only {} rows follow",
+                    rows.len()
+                ),
+            ));
+        };
+        let trimmed = line.trim_start();
+        if !(trimmed.is_empty() || trimmed.starts_with('!')) {
+            let nums = numbers(line).ok_or_else(|| {
+                parse_err(
+                    path,
+                    i + 1,
+                    format!(
+                        "expected numbers (alpha, cl, cd[, cm]), got `{}`",
+                        line.trim()
+                    ),
+                )
+            })?;
+            if nums.len() < 3 {
+                return Err(parse_err(
+                    path,
+                    i + 1,
+                    format!(
+                        "expected at least 3 columns (alpha, cl, cd), got {}",
+                        nums.len()
+                    ),
+                ));
+            }
+            rows.push((i + 1, nums));
+        }
+        i += 1;
+    }
+    Ok((rows, i))
 }
 
 /// AeroDyn 13: two title lines, the table count, eleven header lines (one value per table),
@@ -248,7 +263,7 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
         ));
     }
     let ids = numbers(lines.get(3).unwrap_or(&"")).unwrap_or_default();
-    let mut rows: Vec<(usize, Vec<f64>)> = Vec::new();
+    let mut rows: Rows = Vec::new();
     for (i, line) in lines.iter().enumerate().skip(14) {
         let t = line.trim();
         if t.is_empty() {
@@ -298,24 +313,7 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
     };
     (0..n_tabs)
         .map(|t| {
-            let cols: Vec<(usize, Vec<f64>)> = rows
-                .iter()
-                .map(|(ln, r)| {
-                    let cells = r.get(1 + per * t..=per * (t + 1));
-                    match (r.first(), cells) {
-                        (Some(&alpha), Some(cells)) if r.len() == first.len() => {
-                            let mut v = vec![alpha];
-                            v.extend_from_slice(cells);
-                            Ok((*ln, v))
-                        }
-                        _ => Err(parse_err(
-                            path,
-                            *ln,
-                            format!("expected {} columns, got {}", first.len(), r.len()),
-                        )),
-                    }
-                })
-                .collect::<Result<_>>()?;
+            let cols = ad13_columns(&rows, first.len(), per, t, path)?;
             // In multi-table files the table ID is the Reynolds number in millions.
             let re = if n_tabs > 1 {
                 ids.get(t).map(|m| m * 1e6)
@@ -327,6 +325,27 @@ pub fn parse_aerodyn13(text: &str, path: &Path) -> Result<Vec<PolarTable>> {
                 .validate(&path.display().to_string())
                 .map_err(|e| e.in_file(path, 4))?;
             Ok(table)
+        })
+        .collect()
+}
+
+/// Alpha and table `t`'s `per` columns from every AD13 row; each row must have `width` fields.
+fn ad13_columns(rows: &Rows, width: usize, per: usize, t: usize, path: &Path) -> Result<Rows> {
+    rows.iter()
+        .map(|(ln, r)| {
+            let cells = r.get(1 + per * t..=per * (t + 1));
+            match (r.first(), cells) {
+                (Some(&alpha), Some(cells)) if r.len() == width => {
+                    let mut v = vec![alpha];
+                    v.extend_from_slice(cells);
+                    Ok((*ln, v))
+                }
+                _ => Err(parse_err(
+                    path,
+                    *ln,
+                    format!("expected {width} columns, got {}", r.len()),
+                )),
+            }
         })
         .collect()
 }

@@ -97,11 +97,7 @@ fn truncated_and_short_rows_are_errors() {
     )
     .unwrap_err();
     assert!(err.to_string().starts_with("t.csv:3:"), "{err}");
-    let cut = AD15
-        .trim_end()
-        .rsplit_once(' ')
-        .map(|(a, _)| a)
-        .unwrap_or(AD15);
+    let cut = AD15.trim_end().rsplit_once(' ').map_or(AD15, |(a, _)| a);
     assert!(parse_polar(cut, Path::new("t.dat")).is_err());
     // A row with fewer fields than the header.
     let err = parse_polar(

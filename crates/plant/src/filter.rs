@@ -38,7 +38,7 @@ impl Sos {
             });
         }
         let wn = 2.0 * cutoff_hz / fs_hz;
-        if !(wn >= MIN_NORMALISED_CUTOFF && wn < 1.0) {
+        if !(MIN_NORMALISED_CUTOFF..1.0).contains(&wn) {
             return Err(PlantError::OutOfRange {
                 name: "filter cutoff_hz",
                 value: cutoff_hz,
