@@ -179,7 +179,8 @@ def test_turbo_reproduce_exits_2_with_one_line(
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output and isinstance(result.exception, SystemExit)
     (line,) = result.stderr.splitlines()
-    assert re.match("error: " + start + ".*" + message, line), line
+    line = re.sub(r" \(see '[^']*--help'\)$", "", line)
+    assert re.match("error: Invalid value for '--config': " + start + ".*" + message, line), line
 
 
 def test_toml_syntax_errors_name_the_file_and_the_line(tmp_path: pathlib.Path) -> None:
