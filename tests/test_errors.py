@@ -125,5 +125,7 @@ def test_malformed_surface_file(tmp_path: pytest.TempPathFactory) -> None:
 
 
 def test_every_error_is_a_turbo_error() -> None:
-    for name in errors.__all__:
-        assert issubclass(getattr(errors, name), errors.TurboError)
+    names = [n for n in errors.__all__ if not issubclass(getattr(errors, n), Warning)]
+    assert names != errors.__all__ and "StaleLockWarning" not in names
+    for name in names:
+        assert issubclass(getattr(errors, name), errors.TurboError), name

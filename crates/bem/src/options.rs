@@ -54,7 +54,69 @@ impl Default for BemOptions {
     }
 }
 
+/// The value of one option as the bindings and configs name it (angles in degrees).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OptionValue {
+    Flag(bool),
+    Number(f64),
+    /// A count, or `None` for the automatic choice.
+    Count(Option<usize>),
+}
+
+/// Option names of earlier releases and their current names.
+pub const RENAMED_OPTIONS: [(&str, &str); 3] = [
+    ("hub_height", "hub_height_m"),
+    ("air_density", "air_density_kg_m3"),
+    ("dynamic_viscosity", "dynamic_viscosity_pa_s"),
+];
+
 impl BemOptions {
+    /// Every option by its keyword name, with its value (angles in degrees): the one schema the
+    /// bindings read and write.
+    pub fn fields(&self) -> [(&'static str, OptionValue); 12] {
+        use OptionValue::{Count, Flag, Number};
+        [
+            ("tip_loss", Flag(self.tip_loss)),
+            ("hub_loss", Flag(self.hub_loss)),
+            ("wake_rotation", Flag(self.wake_rotation)),
+            ("use_cd", Flag(self.use_cd)),
+            ("precone_deg", Number(self.precone_rad.to_degrees())),
+            ("tilt_deg", Number(self.tilt_rad.to_degrees())),
+            ("yaw_deg", Number(self.yaw_rad.to_degrees())),
+            ("shear_exp", Number(self.shear_exp)),
+            ("hub_height_m", Number(self.hub_height_m)),
+            ("n_sectors", Count(self.n_sectors)),
+            ("air_density_kg_m3", Number(self.air_density_kg_m3)),
+            (
+                "dynamic_viscosity_pa_s",
+                Number(self.dynamic_viscosity_pa_s),
+            ),
+        ]
+    }
+
+    /// Sets option `name` (a name of [`fields`](Self::fields)) to `value`, which must be of the
+    /// kind `fields` gives for it. Returns `false`, changing nothing, for an unknown name or a
+    /// value of the wrong kind.
+    pub fn set_field(&mut self, name: &str, value: OptionValue) -> bool {
+        use OptionValue::{Count, Flag, Number};
+        match (name, value) {
+            ("tip_loss", Flag(v)) => self.tip_loss = v,
+            ("hub_loss", Flag(v)) => self.hub_loss = v,
+            ("wake_rotation", Flag(v)) => self.wake_rotation = v,
+            ("use_cd", Flag(v)) => self.use_cd = v,
+            ("precone_deg", Number(v)) => self.precone_rad = v.to_radians(),
+            ("tilt_deg", Number(v)) => self.tilt_rad = v.to_radians(),
+            ("yaw_deg", Number(v)) => self.yaw_rad = v.to_radians(),
+            ("shear_exp", Number(v)) => self.shear_exp = v,
+            ("hub_height_m", Number(v)) => self.hub_height_m = v,
+            ("n_sectors", Count(v)) => self.n_sectors = v,
+            ("air_density_kg_m3", Number(v)) => self.air_density_kg_m3 = v,
+            ("dynamic_viscosity_pa_s", Number(v)) => self.dynamic_viscosity_pa_s = v,
+            _ => return false,
+        }
+        true
+    }
+
     /// True when nothing varies with azimuth (no tilt, yaw or shear).
     pub fn is_axisymmetric(&self) -> bool {
         self.tilt_rad == 0.0 && self.yaw_rad == 0.0 && self.shear_exp == 0.0
@@ -137,5 +199,28 @@ impl BemOptions {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{BemOptions, OptionValue};
+
+    #[test]
+    fn every_field_sets_back_and_wrong_kinds_are_refused() {
+        let mut o = BemOptions {
+            tilt_rad: 0.1,
+            n_sectors: Some(4),
+            ..BemOptions::default()
+        };
+        let before = o;
+        for (name, value) in before.fields() {
+            assert!(o.set_field(name, value), "{name}");
+        }
+        assert_eq!(o.fields(), before.fields());
+        assert!(!o.set_field("tip_loss", OptionValue::Number(1.0)));
+        assert!(!o.set_field("no_such_option", OptionValue::Flag(true)));
+        assert!(o.set_field("tilt_deg", OptionValue::Number(5.0)));
+        assert!((o.tilt_rad - 5f64.to_radians()).abs() < 1e-15);
     }
 }

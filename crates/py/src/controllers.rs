@@ -5,9 +5,7 @@ use std::sync::Arc;
 
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
-use turbo_plant::controller::{
-    normalised_action, Controller, LinearScales, Measurement, NativeController,
-};
+use turbo_plant::controller::{normalised_action, Controller, Measurement};
 use turbo_plant::env::EnvConfig;
 
 use crate::boundary::{core, matrix};
@@ -97,14 +95,12 @@ impl NativePolicy {
         }
         core(turbo_plant::env::check_num_envs(num_envs))?;
         core(cfg.check_rate_actions())?;
-        let scales = LinearScales {
+        let native = spec.native_controller(
+            controller,
             w,
-            state_offset,
-            state_scale,
-            setpoint_offset,
-            setpoint_scale,
-        };
-        let native = NativeController::new(controller, &cfg, &scales).map_err(config_error)?;
+            (state_offset, state_scale),
+            (setpoint_offset, setpoint_scale),
+        )?;
         Ok(Self {
             controllers: (0..num_envs).map(|_| native.make()).collect(),
             // Columns: wind, rotor speed, then pitch and torque (the first extra channels).

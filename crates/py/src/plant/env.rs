@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use pyo3::prelude::*;
-use turbo_plant::controller::Linear;
+use turbo_plant::controller::{Linear, LinearScales, NativeController};
 use turbo_plant::env::{ActionForm, Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
 use turbo_plant::nrel5mw::Nrel5mw;
 use turbo_plant::plant::{Integrator, PlantConfig};
@@ -470,5 +470,27 @@ impl EnvSpec {
             .chain(&LOG_START_COLUMNS)
             .copied()
             .collect()
+    }
+}
+
+impl EnvSpec {
+    /// The native controller `name` ("baseline", "pi" or "linear") on this spec, with the
+    /// linear law's overrides (gains `w`, offsets and scales) that `rollout` and `NativePolicy`
+    /// take as keywords.
+    pub(crate) fn native_controller(
+        &self,
+        name: &str,
+        w: Option<[f64; 4]>,
+        state: (Option<[f64; 2]>, Option<[f64; 2]>),
+        setpoint: (Option<[f64; 2]>, Option<[f64; 2]>),
+    ) -> PyResult<NativeController> {
+        let scales = LinearScales {
+            w,
+            state_offset: state.0,
+            state_scale: state.1,
+            setpoint_offset: setpoint.0,
+            setpoint_scale: setpoint.1,
+        };
+        NativeController::new(name, &self.inner, &scales).map_err(config_error)
     }
 }

@@ -6,13 +6,12 @@ use std::sync::Arc;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use turbo_plant::controller::{LinearScales, NativeController};
 use turbo_plant::rollout::{log_columns, rollouts, EpisodeSummary, LOG_START_COLUMNS};
 use turbo_plant::summary::{summarise_log, EpisodeStart, SummaryValue, SUMMARY_INPUTS};
 
 use super::EnvSpec;
 use crate::boundary::{core, run};
-use crate::errors::{config_error, shape_error};
+use crate::errors::shape_error;
 
 /// Episodes per native call of `rollout`, between checks for Ctrl-C.
 const ROLLOUT_CHUNK: usize = 64;
@@ -107,14 +106,12 @@ pub fn rollout<'py>(
     log: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyList>>)> {
     let cfg = Arc::clone(&spec.inner);
-    let scales = LinearScales {
+    let native = spec.native_controller(
+        controller,
         w,
-        state_offset,
-        state_scale,
-        setpoint_offset,
-        setpoint_scale,
-    };
-    let native = NativeController::new(controller, &cfg, &scales).map_err(config_error)?;
+        (state_offset, state_scale),
+        (setpoint_offset, setpoint_scale),
+    )?;
     let episodes = episodes.unwrap_or_else(|| vec![0; seeds.len()]);
     if episodes.len() != seeds.len() {
         return Err(shape_error(format!(
