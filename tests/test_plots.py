@@ -385,9 +385,10 @@ def test_wind_record_draws_the_series_and_both_spectra(tmp_path: pathlib.Path) -
 
 
 def test_episode_selects_one_wind_and_adds_the_flap_moment() -> None:
-    a = synthetic_log("pi").with_columns(eval_seed=pl.lit(7), flap_moment=pl.lit(float("nan")))
+    # A surface-aerodynamics log's blade loads are zeros (NaN where a frame lacks them).
+    a = synthetic_log("pi").with_columns(eval_seed=pl.lit(7), flap_moment=pl.lit(0.0))
     b = synthetic_log("bo", speed=1.3).with_columns(eval_seed=pl.lit(7), flap_moment=pl.lit(float("nan")))
-    other = synthetic_log("pi").with_columns(eval_seed=pl.lit(8), flap_moment=pl.lit(float("nan")))
+    other = synthetic_log("pi").with_columns(eval_seed=pl.lit(8), flap_moment=pl.lit(0.0))
     log = pl.concat([a, b, other])
     fig = plots.episode(log, rated_rotor_speed_rad_s=RATED, trip_rotor_speed_rad_s=TRIP)
     # Surface aerodynamics compute no flap moment: six panels, thrust the only load.

@@ -408,7 +408,8 @@ def episode(
     loads = ["thrust"] + [
         c
         for c in ("flap_moment",)
-        if any(c in f.columns and bool(f[c].is_finite().any()) for f in logs.values())
+        # Surface aerodynamics log no blade loads (zeros): a BEM log has them.
+        if any(c in f.columns and bool((f[c].is_finite() & (f[c] != 0.0)).any()) for f in logs.values())
     ]
     return time_series(
         logs,
