@@ -100,6 +100,7 @@ def test_native_docstrings_name_every_parameter() -> None:
         "TurbineParams",
         "NativePolicy",
         "lowpass",
+        "kaimal_psd",
     ],
 )
 def test_native_examples_run(name: str) -> None:

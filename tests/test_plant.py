@@ -17,6 +17,7 @@ from turbo.plant import (
     TurbineParams,
     WindSeries,
     butter_lowpass,
+    kaimal_psd,
     lowpass,
     rollout,
     summarise,
@@ -62,6 +63,32 @@ def test_kaimal_record_is_reproducible_and_turbulent() -> None:
         / 10.5
     )
     assert ti == pytest.approx(0.12 * (0.75 * 10.5 + 5.6) / 10.5, rel=0.05)
+
+
+def test_kaimal_psd_is_iec_and_what_the_synthesis_draws() -> None:
+    f = np.array([0.0, 0.01, 0.1, 1.0])
+    sigma, length = 0.14 * (0.75 * 10.5 + 5.6), 8.1 * 0.7 * 60.0  # IEC 61400-1 ed. 3, class B
+    expected = 4 * sigma**2 * (length / 10.5) / (1 + 6 * f * length / 10.5) ** (5 / 3)
+    np.testing.assert_allclose(kaimal_psd(f, mean_m_s=10.5), expected, rtol=1e-14)
+    # The periodogram of long records averages to the spectrum (band 0.05..1 Hz).
+    dt, samples = 0.025, 144_000  # one hour
+    grid = np.fft.rfftfreq(samples, dt)
+    band = (grid > 0.05) & (grid < 1.0)
+    records = [WindSeries.kaimal(seed=s, duration_s=samples * dt).speed[:-1] - 10.5 for s in range(3)]
+    psd = np.mean([2 * dt / samples * np.abs(np.fft.rfft(u)) ** 2 for u in records], axis=0)
+    ratio = psd[band].mean() / kaimal_psd(grid[band], mean_m_s=10.5).mean()
+    assert ratio == pytest.approx(1.0, rel=0.1)
+    for name, bad in (
+        ("mean_m_s", {"mean_m_s": 0.0}),
+        ("mean_m_s", {"mean_m_s": math.nan}),
+        ("hub_height_m", {"mean_m_s": 10.0, "hub_height_m": -1.0}),
+    ):
+        with pytest.raises((errors.OutOfRangeError, errors.NonFiniteError), match=name):
+            kaimal_psd(f, **bad)
+    with pytest.raises(errors.OutOfRangeError, match="f_hz"):
+        kaimal_psd(np.array([-1.0]), mean_m_s=10.5)
+    with pytest.raises(errors.ConfigError, match="turbulence_class"):
+        kaimal_psd(f, mean_m_s=10.5, turbulence_class="D")
 
 
 def test_env_shapes_autoreset_and_flags(spec: EnvSpec) -> None:

@@ -23,6 +23,7 @@ __all__ = [
     "WindSeries",
     "__version__",
     "butter_lowpass",
+    "kaimal_psd",
     "lowpass",
     "rollout",
     "summarise_episode",
@@ -240,6 +241,9 @@ class WindSeries:
     def speed(self) -> _F64: ...
     def at(self, t_s: float) -> float: ...
 
+def kaimal_psd(
+    f_hz: _F64, *, mean_m_s: float, turbulence_class: str = "B", hub_height_m: float = 90.0
+) -> _F64: ...
 def butter_lowpass(order: int = 5, cutoff_hz: float = 0.25, fs_hz: float = 40.0) -> _F64: ...
 def lowpass(
     x: _F64, *, order: int = 5, cutoff_hz: float = 0.25, fs_hz: float = 40.0, steady: bool = False

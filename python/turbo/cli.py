@@ -515,18 +515,17 @@ def _surface(polar_fit: str, wind_speed_m_s: float, tsr_step: float, pitch_step_
 
 
 def _wind_figure(series: WindSeries, turbulence_class: str, title: str) -> Any:
-    """The record and its spectrum against Kaimal's of the same mean, class and sampling: the
-    periodogram of a native Kaimal synthesis, whose amplitudes are the spectrum exactly (only its
-    phases are random)."""
+    """The record and its spectrum against IEC 61400-1's Kaimal spectrum of the same mean and
+    class (at the built-in hub height)."""
     from turbo import plots
+    from turbo.plant import kaimal_psd
 
     t, u = np.asarray(series.time), np.asarray(series.speed)
     if t.size < 4:
         raise click.BadParameter(f"the record has {t.size} samples; a spectrum needs at least 4")
     dt = float(np.median(np.diff(t)))
-    mean = float(np.mean(u))
-    reference = _synthesised(mean, turbulence_class, float(t[-1] - t[0]), dt, 0)
-    f, psd = plots.wind_psd(np.asarray(reference.speed)[:-1], dt)
+    f, _ = plots.wind_psd(u, dt)
+    psd = kaimal_psd(f, mean_m_s=float(np.mean(u)), turbulence_class=turbulence_class)
     return plots.wind_record(
         t, u, reference=(f, psd), reference_label=f"Kaimal, IEC class {turbulence_class}", title=title
     )

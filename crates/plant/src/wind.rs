@@ -105,6 +105,18 @@ impl Kaimal {
         4.0 * self.sigma_m_s().powi(2) * lv / (1.0 + 6.0 * f_hz * lv).powf(5.0 / 3.0)
     }
 
+    /// [`psd`](Self::psd) at each of `f_hz` (finite, >= 0), with the mean and hub height
+    /// checked against their ranges first.
+    pub fn spectrum(&self, f_hz: &[f64]) -> Result<Vec<f64>> {
+        let (lo, hi) = KAIMAL_MEAN_RANGE_M_S;
+        within("mean_m_s", self.mean_m_s, lo, hi, "1 to 50 m/s")?;
+        let (lo, hi) = HUB_HEIGHT_RANGE_M;
+        within("hub_height_m", self.hub_height_m, lo, hi, "1 to 1000 m")?;
+        f_hz.iter()
+            .map(|&f| within("f_hz", f, 0.0, f64::MAX, "finite and >= 0 Hz").map(|f| self.psd(f)))
+            .collect()
+    }
+
     /// Checks the ranges and gives the record's sample count (`duration / dt`).
     pub fn validate(&self) -> Result<usize> {
         let (lo, hi) = KAIMAL_MEAN_RANGE_M_S;

@@ -47,8 +47,8 @@ mod _core {
     use crate::controllers::NativePolicy;
     #[pymodule_export]
     use crate::plant::{
-        butter_lowpass, lowpass, rollout, summarise_episode, BatchEnv, EnvSpec, TurbineParams,
-        WindSeries,
+        butter_lowpass, kaimal_psd, lowpass, rollout, summarise_episode, BatchEnv, EnvSpec,
+        TurbineParams, WindSeries,
     };
 
     #[pymodule_init]

@@ -19,7 +19,7 @@ pub use env::EnvSpec;
 pub use filter::{butter_lowpass, lowpass};
 pub use params::TurbineParams;
 pub use rollouts::{rollout, summarise_episode};
-pub use wind::WindSeries;
+pub use wind::{kaimal_psd, WindSeries};
 
 fn parse<T: std::str::FromStr<Err = String>>(v: &str) -> PyResult<T> {
     v.parse().map_err(config_error)

@@ -144,3 +144,38 @@ impl WindSeries {
         self.inner.at(t_s)
     }
 }
+
+/// IEC 61400-1's one-sided Kaimal spectrum of the longitudinal wind at `f_hz` (Hz, finite and
+/// >= 0), in (m/s)^2/Hz: `S(f) = 4 sigma^2 (L/V) / (1 + 6 f L/V)^(5/3)`, with the normal
+/// turbulence model's `sigma = I_ref (0.75 V + 5.6 m/s)` for `turbulence_class` ("A", "B" or
+/// "C"), `L = 8.1 * 0.7 min(hub_height_m, 60 m)` and `V = mean_m_s` (1 to 50 m/s). It is the
+/// spectrum `WindSeries.kaimal` synthesises.
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.plant import kaimal_psd
+///     >>> s = kaimal_psd(np.array([0.0, 0.1, 1.0]), mean_m_s=10.5)
+///     >>> bool(s[0] > s[1] > s[2] > 0.0)
+///     True
+#[pyfunction]
+#[pyo3(signature = (f_hz, *, mean_m_s, turbulence_class = "B", hub_height_m = 90.0))]
+pub fn kaimal_psd<'py>(
+    py: Python<'py>,
+    f_hz: PyReadonlyArray1<'py, f64>,
+    mean_m_s: f64,
+    turbulence_class: &str,
+    hub_height_m: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let k = Kaimal {
+        mean_m_s,
+        class: parse(turbulence_class)?,
+        hub_height_m,
+        duration_s: 0.0,
+        dt_s: 0.0,
+        match_sigma: false,
+    };
+    let f = f_hz
+        .as_slice()
+        .map_err(|_| shape_error("f_hz must be a contiguous 1-D float64 array"))?;
+    Ok(core(k.spectrum(f))?.into_pyarray(py))
+}
