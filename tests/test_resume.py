@@ -147,7 +147,7 @@ def test_a_second_process_on_the_same_folder_gets_a_typed_error(tmp_path: pathli
             with lock_output(out):
                 pass
         assert issubclass(OutputLockedError, TurboError) and issubclass(OutputLockedError, OSError)
-        for args in (["reproduce", "--quick"], ["train", "bo"], ["evaluate", "pi"], ["report"]):
+        for args in (["reproduce", "--quick"], ["train", "bo"], ["surface"], ["report"]):
             result = CliRunner().invoke(main, [*args, "--out", str(out)])
             assert result.exit_code == 2, (args, result.output)
             (line,) = result.stderr.splitlines()
