@@ -221,22 +221,11 @@ def cp_ct_contours(surface: CpSurface, path: _Path | None = None, *, levels: int
         raise InputError("the surface's Ct table has no finite value")
     lo, hi = min(0.0, float(finite.min())), float(finite.max())
     bounds = np.asarray(MaxNLocator(max(levels, 2)).tick_values(lo, hi), dtype=np.float64)
-    filled = ax_ct.contourf(surface.tsr, surface.pitch_deg, ct.T, levels=bounds, cmap="magma", extend="both")
-    lines = ax_ct.contour(
-        surface.tsr, surface.pitch_deg, ct.T, levels=bounds[1::2], colors="k", linewidths=0.4
+    _contour(
+        fig, ax_ct, surface, ct, bounds, cmap="magma", extend="both", label="thrust coefficient $C_t$ [-]"
     )
-    ax_ct.clabel(lines, fmt="%.2f", fontsize=7)
-    fig.colorbar(filled, ax=ax_ct, label="thrust coefficient $C_t$ [-]")
     ct_opt = float(surface.ct_at(tsr_opt, pitch_opt))
-    ax_ct.plot([tsr_opt], [pitch_opt], marker="*", color="C0", ms=14, mec="w", ls="none")
-    ax_ct.annotate(
-        f"$C_t$ = {ct_opt:.3f} at $C_{{p,max}}$",
-        (tsr_opt, pitch_opt),
-        xytext=(12, 24),
-        textcoords="offset points",
-        fontsize=8,
-        bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8, "lw": 0},
-    )
+    _mark(ax_ct, tsr_opt, pitch_opt, f"$C_t$ = {ct_opt:.3f} at $C_{{p,max}}$", color="C0", offset=(12, 24))
     ax_ct.set_xlabel("tip-speed ratio $\\lambda$ [-]")
     ax_cp.set_title("power coefficient $C_p$", fontsize=10)
     ax_ct.set_title("thrust coefficient $C_t$", fontsize=10)
@@ -250,25 +239,49 @@ def _check_surface(surface: CpSurface) -> None:
         raise ShapeError(f"cp is {cp.shape}, axes are ({tsr.size}, {pitch.size}); need at least 2 x 2")
 
 
-def _draw_cp(fig: Figure, ax: Axes, surface: CpSurface, levels: int) -> tuple[float, float, float]:
-    """Draws the Cp contour and its optimum on ``ax``; returns ``surface.cp_max``."""
-    tsr, pitch, cp = surface.tsr, surface.pitch_deg, surface.cp
-    cp_max, tsr_opt, pitch_opt = surface.cp_max
-    ticks = np.asarray(MaxNLocator(max(levels, 2)).tick_values(0.0, cp_max), dtype=np.float64)
-    bounds = ticks[ticks >= 0.0]
-    filled = ax.contourf(tsr, pitch, cp.T, levels=bounds, cmap="viridis", extend="min")
-    lines = ax.contour(tsr, pitch, cp.T, levels=bounds[1::2], colors="k", linewidths=0.4)
+def _contour(
+    fig: Figure,
+    ax: Axes,
+    surface: CpSurface,
+    values: _F64,
+    bounds: _F64,
+    *,
+    cmap: str,
+    extend: str,
+    label: str,
+) -> None:
+    """Filled contours of ``values`` (``(n_tsr, n_pitch)``) over the surface's axes, with every
+    other level drawn as a labelled line, and a colour bar."""
+    filled = ax.contourf(surface.tsr, surface.pitch_deg, values.T, levels=bounds, cmap=cmap, extend=extend)
+    lines = ax.contour(
+        surface.tsr, surface.pitch_deg, values.T, levels=bounds[1::2], colors="k", linewidths=0.4
+    )
     ax.clabel(lines, fmt="%.2f", fontsize=7)
-    fig.colorbar(filled, ax=ax, label="power coefficient $C_p$ [-]")
-    ax.plot([tsr_opt], [pitch_opt], marker="*", color="C3", ms=14, mec="w", ls="none")
+    fig.colorbar(filled, ax=ax, label=label)
+
+
+def _mark(ax: Axes, tsr: float, pitch: float, text: str, *, color: str, offset: tuple[int, int]) -> None:
+    """A star at ``(tsr, pitch)`` with a boxed note."""
+    ax.plot([tsr], [pitch], marker="*", color=color, ms=14, mec="w", ls="none")
     ax.annotate(
-        f"$C_{{p,max}}$ = {cp_max:.3f}\n$\\lambda$ = {tsr_opt:g}, $\\beta$ = {pitch_opt:g} deg",
-        (tsr_opt, pitch_opt),
-        xytext=(10, 10),
+        text,
+        (tsr, pitch),
+        xytext=offset,
         textcoords="offset points",
         fontsize=8,
         bbox={"boxstyle": "round", "fc": "w", "alpha": 0.8, "lw": 0},
     )
+
+
+def _draw_cp(fig: Figure, ax: Axes, surface: CpSurface, levels: int) -> tuple[float, float, float]:
+    """Draws the Cp contour and its optimum on ``ax``; returns ``surface.cp_max``."""
+    cp = np.asarray(surface.cp, dtype=np.float64)
+    cp_max, tsr_opt, pitch_opt = surface.cp_max
+    ticks = np.asarray(MaxNLocator(max(levels, 2)).tick_values(0.0, cp_max), dtype=np.float64)
+    bounds = ticks[ticks >= 0.0]
+    _contour(fig, ax, surface, cp, bounds, cmap="viridis", extend="min", label="power coefficient $C_p$ [-]")
+    note = f"$C_{{p,max}}$ = {cp_max:.3f}\n$\\lambda$ = {tsr_opt:g}, $\\beta$ = {pitch_opt:g} deg"
+    _mark(ax, tsr_opt, pitch_opt, note, color="C3", offset=(10, 10))
     ax.set_xlabel("tip-speed ratio $\\lambda$ [-]")
     ax.set_ylabel("pitch $\\beta$ [deg]")
     return cp_max, tsr_opt, pitch_opt
