@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from turbo.controllers import Controller, LinearPolicy, NativePolicy, baseline, seed_pi
+from turbo.controllers import (
+    Controller,
+    LinearPolicy,
+    NativePolicy,
+    Rosco,
+    baseline,
+    seed_pi,
+    setpoint_actions,
+)
 from turbo.errors import ConfigError, NonFiniteError, OutOfRangeError, ShapeError
-from turbo.plant import BatchEnv, EnvSpec, rollout
+from turbo.plant import BatchEnv, EnvSpec, WindSeries, rollout
 
 STEPS = 300
 SPEC = EnvSpec(case="A", episode_steps=STEPS, channels=["pitch", "torque"])
@@ -87,3 +95,42 @@ def test_native_controllers_refuse_an_env_whose_actions_are_not_rates() -> None:
         NativePolicy(residual, "pi", 2)
     with pytest.raises(OutOfRangeError, match="action_repeat = 4.*rates at every step"):
         rollout(EnvSpec(episode_steps=40, action_repeat=4), "pi", seeds=[0])
+
+
+def test_setpoint_actions_reach_the_setpoints() -> None:
+    spec = EnvSpec(episode_steps=50, channels=["pitch", "torque"])
+    env = BatchEnv(spec, num_envs=3, seed=0)
+    obs = env.reset(seed=0)
+    target = obs[:, 2:4] + np.array([[0.002, -100.0], [0.0, 200.0], [-1.0, 1e6]])
+    a = setpoint_actions(spec, obs, target)
+    assert np.array_equal(a[2], [-1.0, 1.0])  # beyond the rate limits: full rate toward them
+    nxt, *_ = env.step(a)
+    assert np.allclose(nxt[:2, 2:4], target[:2], rtol=0, atol=1e-9)
+    with pytest.raises(NonFiniteError, match="setpoints"):
+        setpoint_actions(spec, obs, np.full((3, 2), np.nan))
+    with pytest.raises(ShapeError, match="setpoints"):
+        setpoint_actions(spec, obs, np.zeros((2, 2)))
+    with pytest.raises(ConfigError, match="pitch and torque"):
+        setpoint_actions(EnvSpec(), obs[:, :2], target)
+
+
+def test_spec_surface_is_the_plants() -> None:
+    """`EnvSpec.surface` is the table the plant looks up: its Cq gives the step's aero torque."""
+    spec = EnvSpec(episode_steps=10, channels=["pitch", "torque"], wind=WindSeries.steady(9.0))
+    surface = spec.surface
+    assert surface is not None and EnvSpec(aero="bem").surface is None
+    env = BatchEnv(spec, num_envs=1, seed=0)
+    obs = env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros((1, 2)))
+    channel = dict(zip(env.info_channels, info[0], strict=True))
+    u, omega, pitch = 9.0, obs[0, 1], obs[0, 2]
+    cq = surface.cq_at(np.array([omega * spec.radius_m / u]), np.array([np.degrees(pitch)]))[0]
+    expected = 0.5 * spec.air_density_kg_m3 * np.pi * spec.radius_m**3 * cq * u**2
+    assert abs(channel["aero_torque"] - expected) < 1e-9 * expected
+
+
+def test_rosco_refuses_envs_it_cannot_drive() -> None:
+    with pytest.raises(ConfigError, match="pitch and torque"):
+        Rosco(EnvSpec())
+    with pytest.raises(ConfigError, match="rate actions"):
+        Rosco(EnvSpec(channels=["pitch", "torque"], action="pi_residual"))

@@ -1,5 +1,6 @@
 """Controllers that act on batches of observations: one protocol, the native NREL 5-MW baseline,
-the seed's PI and the linear law of the seed's Bayesian optimisation.
+the seed's PI and the linear law of the seed's Bayesian optimisation, and ROSCO's compiled
+controller in the loop (`Rosco`, in `turbo.controllers_rosco`, with the ``decks`` extra).
 
 A controller maps observations ``(n, obs_dim)`` to normalised actions ``(n, 2)`` (pitch rate and
 torque rate as fractions of the rate limits) and is reset at each episode start. The native
@@ -29,11 +30,12 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from turbo._core import NativePolicy
+from turbo._core import NativePolicy, setpoint_actions
+from turbo.controllers_rosco import Rosco
 from turbo.errors import ShapeError
 from turbo.plant import EnvSpec
 
-__all__ = ["Controller", "LinearPolicy", "NativePolicy", "baseline", "seed_pi"]
+__all__ = ["Controller", "LinearPolicy", "NativePolicy", "Rosco", "baseline", "seed_pi", "setpoint_actions"]
 
 
 @runtime_checkable

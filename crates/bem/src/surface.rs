@@ -267,9 +267,9 @@ impl CpSurface {
             "# ------------ Written by turbo {} ------------ ",
             env!("CARGO_PKG_VERSION")
         );
-        for n in &self.notes {
-            let _ = writeln!(s, "# {n}");
-        }
+        // ROSCO's compiled reader (ReadCpFile) takes the axes and tables at fixed lines: the
+        // pitch vector on line 5, the TSR vector on line 7, each table five lines after the one
+        // before. The notes go after the tables, where it stops reading.
         let _ = writeln!(s);
         let _ = writeln!(
             s,
@@ -290,12 +290,12 @@ impl CpSurface {
         let _ = writeln!(s, "# Wind speed vector - z axis (m/s)");
         let _ = writeln!(s, "{}", fmt_num(self.wind_speed_m_s));
         let np = self.pitch_rad.values.len();
-        for (title, table) in [
-            ("# Power coefficient", &self.cp),
-            ("#  Thrust coefficient", &self.ct),
-            ("# Torque coefficient", &self.cq),
+        for (gap, title, table) in [
+            ("", "# Power coefficient", &self.cp),
+            ("\n", "#  Thrust coefficient", &self.ct),
+            ("\n", "# Torque coefficient", &self.cq),
         ] {
-            let _ = writeln!(s, "\n{title}\n");
+            let _ = writeln!(s, "{gap}\n{title}\n");
             for row in table.chunks(np) {
                 let _ = writeln!(
                     s,
@@ -306,6 +306,12 @@ impl CpSurface {
                         .join("   ")
                 );
             }
+        }
+        if !self.notes.is_empty() {
+            let _ = writeln!(s);
+        }
+        for n in &self.notes {
+            let _ = writeln!(s, "# {n}");
         }
         s
     }

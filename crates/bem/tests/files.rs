@@ -46,6 +46,41 @@ fn rosco_round_trip_and_rosco_file() {
         assert!((a - b).abs() < 1e-8);
     }
     assert_eq!(back.notes(), s.notes());
+    assert!(!s.notes().is_empty());
+    // The layout ROSCO's compiled reader (ReadCpFile) takes: fixed lines for the axes and the
+    // tables, as in ROSCO's own file.
+    let lines: Vec<&str> = text.lines().collect();
+    let numbers = |l: &str| {
+        l.split_whitespace()
+            .map(|x| x.parse::<f64>().unwrap())
+            .collect::<Vec<_>>()
+            .len()
+    };
+    assert_eq!(numbers(lines[4]), 3, "line 5: the pitch vector");
+    assert_eq!(numbers(lines[6]), 5, "line 7: the TSR vector");
+    assert_eq!(numbers(lines[8]), 1, "line 9: the wind speed");
+    for (table, first) in [
+        ("Power", 12),
+        ("Thrust", 12 + 5 + 4),
+        ("Torque", 12 + 2 * (5 + 4)),
+    ] {
+        assert!(
+            lines[first - 2].contains(table),
+            "{table} at line {}",
+            first - 1
+        );
+        assert_eq!(
+            numbers(lines[first]),
+            3,
+            "{table}'s first row on line {}",
+            first + 1
+        );
+    }
+    let shipped = std::fs::read_to_string(data("rosco_Cp_Ct_Cq.NREL5MW.txt")).unwrap();
+    let shipped: Vec<&str> = shipped.lines().collect();
+    assert_eq!(numbers(shipped[4]), 36, "ROSCO's own file: pitch on line 5");
+    assert_eq!(numbers(shipped[6]), 26, "ROSCO's own file: TSR on line 7");
+    assert!(shipped[10].contains("Power") && numbers(shipped[12]) == 36);
     let rosco = CpSurface::load(&data("rosco_Cp_Ct_Cq.NREL5MW.txt")).unwrap();
     assert_eq!((rosco.tsr().len(), rosco.pitch_rad().len()), (26, 36));
 }

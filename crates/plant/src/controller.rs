@@ -33,6 +33,27 @@ pub fn normalised_action(params: &crate::params::TurbineParams, rates: (f64, f64
     ]
 }
 
+/// The normalised action that drives the actuators from the measured pitch and torque to
+/// setpoints in one step: the rates `(x* - x) / dt`, normalised and clipped as
+/// [`normalised_action`] does, so that the plant reaches the setpoints wherever its rate limits
+/// allow. For controllers that demand positions (ROSCO's DISCON interface) in an env of rate
+/// actions.
+pub fn setpoint_action(
+    params: &crate::params::TurbineParams,
+    m: &Measurement,
+    pitch_rad: f64,
+    generator_torque_nm: f64,
+) -> [f64; 2] {
+    let inv_dt = 1.0 / m.dt_s;
+    normalised_action(
+        params,
+        (
+            (pitch_rad - m.pitch_rad) * inv_dt,
+            (generator_torque_nm - m.generator_torque_nm) * inv_dt,
+        ),
+    )
+}
+
 /// The NREL 5-MW baseline controller (Jonkman et al. 2009, NREL/TP-500-38060, ch. 7 and its
 /// DISCON source): generator-speed low-pass, five-region torque law, gain-scheduled pitch PI.
 #[derive(Clone, Debug, PartialEq)]

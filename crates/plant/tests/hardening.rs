@@ -182,3 +182,41 @@ proptest! {
         prop_assert!(w.speeds().iter().all(|v| v.is_finite()));
     }
 }
+
+#[test]
+fn setpoint_actions_reach_setpoints_within_the_rate_limits() {
+    use turbo_plant::controller::{setpoint_action, Measurement};
+    let cfg = Arc::new(config(10));
+    let p = cfg.plant.params.clone();
+    let dt_s = cfg.plant.dt_s;
+    let mut env = Env::new(Arc::clone(&cfg), 3).unwrap();
+    let mut obs = vec![0.0; cfg.obs_dim()];
+    let measure = |env: &Env| {
+        let [rotor_speed_rad_s, pitch_rad, generator_torque_nm] = env.state().measured();
+        Measurement {
+            rotor_speed_rad_s,
+            pitch_rad,
+            generator_torque_nm,
+            wind_m_s: 10.0,
+            dt_s,
+        }
+    };
+    // Within the limits: the plant lands on the setpoints (to rounding).
+    let m = measure(&env);
+    let (pitch, torque) = (
+        m.pitch_rad + 0.5 * p.max_pitch_rate_rad_s * dt_s,
+        m.generator_torque_nm - 100.0,
+    );
+    env.step(setpoint_action(&p, &m, pitch, torque), &mut obs)
+        .unwrap();
+    let [_, got_pitch, got_torque] = env.state().measured();
+    assert!((got_pitch - pitch).abs() < 1e-12, "{got_pitch} vs {pitch}");
+    assert!(
+        (got_torque - torque).abs() < 1e-9,
+        "{got_torque} vs {torque}"
+    );
+    // Beyond them: clipped to full rate, toward the setpoint.
+    let m = measure(&env);
+    let a = setpoint_action(&p, &m, m.pitch_rad + 1.0, m.generator_torque_nm - 1e6);
+    assert_eq!(a, [1.0, -1.0]);
+}

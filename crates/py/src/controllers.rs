@@ -6,7 +6,7 @@ use std::sync::Arc;
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 use turbo_plant::controller::{
-    normalised_action, Controller, LinearScales, Measurement, NativeController,
+    normalised_action, setpoint_action, Controller, LinearScales, Measurement, NativeController,
 };
 use turbo_plant::env::EnvConfig;
 
@@ -49,29 +49,97 @@ pub struct NativePolicy {
     name: String,
 }
 
+/// One `Measurement` per row of `obs` `(n, obs_dim)`, from its wind, rotor-speed, pitch and torque
+/// columns; a non-finite value is refused.
+fn measurements(
+    cfg: &EnvConfig,
+    obs: &PyReadonlyArray2<'_, f64>,
+    n: usize,
+    [cu, cw, cp, ct]: [usize; 4],
+) -> PyResult<Vec<Measurement>> {
+    let d = cfg.obs_dim();
+    let o = matrix("obs", obs, n, d)?;
+    let dt_s = cfg.plant.dt_s;
+    o.chunks(d)
+        .map(|row| {
+            if row.iter().any(|v| !v.is_finite()) {
+                return Err(crate::errors::non_finite_error(format!(
+                    "observation has a non-finite value: {row:?}"
+                )));
+            }
+            Ok(Measurement {
+                rotor_speed_rad_s: row[cw],
+                pitch_rad: row[cp],
+                generator_torque_nm: row[ct],
+                wind_m_s: row[cu],
+                dt_s,
+            })
+        })
+        .collect()
+}
+
+/// Refuses a spec whose observations lack the pitch and torque channels.
+fn check_channels(cfg: &EnvConfig, who: &str) -> PyResult<()> {
+    if cfg.channels.pitch && cfg.channels.torque {
+        Ok(())
+    } else {
+        Err(config_error(format!(
+            "{who} read pitch and torque: make the EnvSpec with channels=[\"pitch\", \"torque\"]"
+        )))
+    }
+}
+
 impl NativePolicy {
     fn measurements(&self, obs: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Measurement>> {
-        let d = self.cfg.obs_dim();
-        let o = matrix("obs", obs, self.controllers.len(), d)?;
-        let [cu, cw, cp, ct] = self.columns;
-        let dt_s = self.cfg.plant.dt_s;
-        o.chunks(d)
-            .map(|row| {
-                if row.iter().any(|v| !v.is_finite()) {
-                    return Err(crate::errors::non_finite_error(format!(
-                        "observation has a non-finite value: {row:?}"
-                    )));
-                }
-                Ok(Measurement {
-                    rotor_speed_rad_s: row[cw],
-                    pitch_rad: row[cp],
-                    generator_torque_nm: row[ct],
-                    wind_m_s: row[cu],
-                    dt_s,
-                })
-            })
-            .collect()
+        measurements(&self.cfg, obs, self.controllers.len(), self.columns)
     }
+}
+
+/// Normalised rate actions `(n, 2)` for an env of `spec` (rate actions, with the pitch and
+/// torque channels) that drive the actuators from the pitch and torque of observations `obs`
+/// `(n, obs_dim)` to `setpoints` `(n, 2)` (pitch rad, generator torque N m) in one step,
+/// clipped to [-1, 1]: what a controller that demands positions (ROSCO's DISCON interface)
+/// gives an env of rate actions. Where the rate limits allow, the next observation's pitch and
+/// torque are the setpoints (to rounding).
+///
+/// Example:
+///     >>> import numpy as np
+///     >>> from turbo.controllers import setpoint_actions
+///     >>> from turbo.plant import BatchEnv, EnvSpec
+///     >>> spec = EnvSpec(episode_steps=100, channels=["pitch", "torque"])
+///     >>> env = BatchEnv(spec, num_envs=1)
+///     >>> obs = env.reset(seed=0)
+///     >>> target = obs[:, 2:4] + [[0.001, -50.0]]
+///     >>> obs, *_ = env.step(setpoint_actions(spec, obs, target))
+///     >>> bool(np.allclose(obs[:, 2:4], target, rtol=0, atol=1e-9))
+///     True
+#[pyfunction]
+pub fn setpoint_actions<'py>(
+    py: Python<'py>,
+    spec: PyRef<'_, EnvSpec>,
+    obs: PyReadonlyArray2<'_, f64>,
+    setpoints: PyReadonlyArray2<'_, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let cfg = &spec.inner;
+    check_channels(cfg, "setpoint_actions")?;
+    core(cfg.check_rate_actions())?;
+    let n = {
+        use numpy::PyUntypedArrayMethods;
+        obs.shape()[0]
+    };
+    let m = measurements(cfg, &obs, n, [0, 1, 2, 3])?;
+    let sp = matrix("setpoints", &setpoints, n, 2)?;
+    if let Some(v) = sp.iter().find(|v| !v.is_finite()) {
+        return Err(crate::errors::non_finite_error(format!(
+            "setpoints has a non-finite value: {v}"
+        )));
+    }
+    let p = &cfg.plant.params;
+    let mut out = Vec::with_capacity(2 * n);
+    for (m, s) in m.iter().zip(sp.chunks(2)) {
+        out.extend(setpoint_action(p, m, s[0], s[1]));
+    }
+    out.into_pyarray(py).reshape([n, 2])
 }
 
 #[pymethods]
@@ -90,11 +158,7 @@ impl NativePolicy {
         setpoint_scale: Option<[f64; 2]>,
     ) -> PyResult<Self> {
         let cfg = Arc::clone(&spec.inner);
-        if !(cfg.channels.pitch && cfg.channels.torque) {
-            return Err(config_error(
-                "native controllers read pitch and torque: make the EnvSpec with channels=[\"pitch\", \"torque\"]",
-            ));
-        }
+        check_channels(&cfg, "native controllers")?;
         core(turbo_plant::env::check_num_envs(num_envs))?;
         core(cfg.check_rate_actions())?;
         let scales = LinearScales {

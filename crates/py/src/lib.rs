@@ -44,7 +44,7 @@ mod _core {
     #[pymodule_export]
     use crate::bem::{Airfoil, BladeLoads, CpSurface, OperatingPoint, Rotor};
     #[pymodule_export]
-    use crate::controllers::NativePolicy;
+    use crate::controllers::{setpoint_actions, NativePolicy};
     #[pymodule_export]
     use crate::plant::{
         butter_lowpass, lowpass, rollout, summarise_episode, BatchEnv, EnvSpec, TurbineParams,

@@ -74,6 +74,13 @@ impl CpSurface {
     }
 }
 
+impl CpSurface {
+    /// Wraps a core surface (the plant's lookup table, for `EnvSpec.surface`).
+    pub(crate) fn from_core(inner: core_bem::CpSurface) -> Self {
+        Self { inner }
+    }
+}
+
 #[pymethods]
 impl CpSurface {
     /// A surface from tables of shape `(len(tsr), len(pitch_deg))`.

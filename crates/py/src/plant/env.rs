@@ -421,6 +421,23 @@ impl EnvSpec {
     fn total_inertia_kg_m2(&self) -> f64 {
         self.inner.plant.params.total_inertia_kg_m2()
     }
+    /// The turbine's parameters (`TurbineParams`) the plant runs on.
+    #[getter]
+    fn params(&self) -> TurbineParams {
+        TurbineParams {
+            inner: self.inner.plant.params.clone(),
+        }
+    }
+    /// The Cp/Ct/Cq surface the plant looks up (`aero="surface"`); `None` for BEM.
+    #[getter]
+    fn surface(&self) -> Option<crate::bem::CpSurface> {
+        match &self.inner.plant.aero {
+            turbo_plant::aero::Aero::Surface { surface, .. } => {
+                Some(crate::bem::CpSurface::from_core(surface.as_ref().clone()))
+            }
+            turbo_plant::aero::Aero::Bem { .. } => None,
+        }
+    }
     /// Generator efficiency.
     #[getter]
     fn generator_efficiency(&self) -> f64 {

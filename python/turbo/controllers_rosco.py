@@ -1,0 +1,435 @@
+"""ROSCO in the loop: NREL's compiled controller (``libdiscon``, from the ``rosco`` wheel) as a
+turbo controller, through its standard DISCON interface (the Bladed-style ``avrSWAP`` array).
+
+`Rosco` holds one libdiscon per sub-env. libdiscon keeps its state in module variables, one set
+per loaded library, so each sub-env loads its own copy of the library from a private folder,
+which is also where ROSCO writes its files (``rosco.RO.dbg``, ...); a new episode loads the copy
+afresh (ROSCO refuses a second start in a loaded library). ``close()`` (or the ``with`` block)
+unloads every copy and removes the folders. ROSCO's console output goes to a log in that
+folder (`Rosco.messages`), not to the user's.
+
+Each step, a sub-env's observation (rotor speed, pitch, torque and the wind: ``wind_raw`` where
+the env observes it, else the filtered wind) goes into ``avrSWAP``; ROSCO's demanded collective
+pitch and generator torque come back and are turned into the env's rate actions by
+`turbo.controllers.setpoint_actions` (the actuators reach the demands wherever the rate limits
+allow). The env needs ``channels=["pitch", "torque"]`` and rate actions.
+
+>>> from turbo.controllers import Rosco  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import pathlib
+import shutil
+import sys
+import tempfile
+import weakref
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from turbo._core import setpoint_actions
+from turbo.errors import ConfigError, DeckError
+from turbo.plant import EnvSpec
+
+__all__ = ["Rosco", "default_discon", "rosco_library"]
+
+_INSTALL = "pip install 'turbo-wind[decks]'"
+#: The swap array's length: ROSCO reads entries up to 1018 (platform signals).
+_SWAP_SIZE = 3000
+_MSG_SIZE = 1000
+#: ROSCO keeps paths in 1024-character strings.
+_MAX_PATH = 1000
+# avrSWAP entries, as 0-based indices (the DISCON interface numbers them from 1).
+_STATUS, _TIME, _DT, _PITCH1 = 0, 1, 2, 3
+_SHAFT_POWER, _ELECTRICAL_POWER = 13, 14
+_GEN_SPEED, _ROTOR_SPEED, _GEN_TORQUE, _WIND = 19, 20, 22, 26
+_PITCH_MODE, _PITCH2, _PITCH3 = 27, 32, 33
+_MSG_LEN, _INFILE_LEN, _OUTNAME_LEN, _CHAR_BUFFER = 48, 49, 50, 51
+_N_BLADES = 60
+_PITCH_DEMAND, _TORQUE_DEMAND = 44, 46
+_INPUTS = np.array(
+    [
+        _STATUS,
+        _TIME,
+        _PITCH1,
+        _PITCH2,
+        _PITCH3,
+        _SHAFT_POWER,
+        _ELECTRICAL_POWER,
+        _GEN_SPEED,
+        _ROTOR_SPEED,
+        _GEN_TORQUE,
+        _WIND,
+    ]
+)
+
+
+def rosco_library() -> pathlib.Path:
+    """The ``libdiscon`` shared library of the installed ``rosco`` wheel."""
+    try:
+        import rosco
+    except ImportError as e:
+        raise DeckError("libdiscon", "import", f"ROSCO in the loop needs rosco: {_INSTALL}") from e
+    lib_dir = pathlib.Path(rosco.__file__).parent / "lib"
+    found = sorted(lib_dir.glob("libdiscon*")) if lib_dir.is_dir() else []
+    if not found:
+        raise DeckError(lib_dir, "libdiscon", f"the installed rosco has no compiled controller; {_INSTALL}")
+    return found[0]
+
+
+def default_discon() -> pathlib.Path:
+    """The DISCON.IN of the NREL 5-MW deck that the ``rosco`` wheel ships."""
+    from turbo.turbines import shipped_deck
+
+    path = shipped_deck("NREL-5MW").with_name("DISCON.IN")
+    if not path.is_file():
+        raise DeckError(path, "DISCON.IN", "the installed rosco's NREL-5MW deck has no DISCON.IN")
+    return path
+
+
+def _check_discon(path: pathlib.Path) -> None:
+    """Refuses what would stop libdiscon's process rather than return an error: a missing
+    DISCON.IN, a missing performance file (``PerfFileName``, read where ``WE_Mode > 0``) or
+    paths longer than ROSCO's strings."""
+    if not path.is_file():
+        raise DeckError(path, "DISCON.IN", "no such file")
+    if len(str(path)) > _MAX_PATH:
+        raise DeckError(path, "DISCON.IN", f"the path is longer than ROSCO reads ({_MAX_PATH} characters)")
+    try:
+        from rosco.toolbox.utilities import read_DISCON
+    except ImportError as e:
+        raise DeckError(path, "import", f"ROSCO in the loop needs rosco: {_INSTALL}") from e
+    try:
+        with contextlib.redirect_stdout(None):
+            params = read_DISCON(str(path))
+    except Exception as e:  # the reader raises whatever its parsing meets
+        raise DeckError(path, "(layout)", f"ROSCO's read_DISCON cannot read it: {e}") from e
+    mode = params.get("WE_Mode")
+    if not isinstance(mode, int | float) or isinstance(mode, bool):
+        raise DeckError(path, "WE_Mode", f"= {mode!r}; an integer is needed")
+    if mode > 0:
+        perf = params.get("PerfFileName")
+        if not isinstance(perf, str) or not perf:
+            raise DeckError(path, "PerfFileName", "is needed where WE_Mode > 0")
+        perf_path = pathlib.Path(perf)
+        if not perf_path.is_absolute():
+            perf_path = path.parent / perf_path
+        if not perf_path.is_file():
+            raise DeckError(path, "PerfFileName", f"names {perf_path}, which does not exist")
+        if len(str(perf_path)) > _MAX_PATH:
+            raise DeckError(path, "PerfFileName", f"the path is longer than ROSCO reads ({_MAX_PATH})")
+
+
+class _Library:
+    """One loaded copy of libdiscon in its own folder, with its swap array."""
+
+    def __init__(self, source: pathlib.Path, folder: pathlib.Path, discon: pathlib.Path, dt_s: float) -> None:
+        self.folder = folder
+        self.copy = folder / source.name
+        shutil.copy2(source, self.copy)
+        self.discon = discon
+        self.infile = str(discon).encode()
+        self.outname = str(folder / "rosco").encode()
+        self.swap = np.zeros(_SWAP_SIZE, dtype=np.float32)
+        self.swap[_DT] = dt_s
+        self.swap[_N_BLADES] = 3
+        self.swap[_PITCH_MODE] = 0  # collective pitch: turbo's plant has one pitch
+        self.swap[_MSG_LEN] = _MSG_SIZE
+        self.swap[_INFILE_LEN] = len(self.infile)
+        self.swap[_OUTNAME_LEN] = len(self.outname)
+        self.swap[_CHAR_BUFFER] = _MSG_SIZE
+        self.fail = ctypes.c_int32(0)
+        self.msg = ctypes.create_string_buffer(_MSG_SIZE)
+        self._swap_ptr = self.swap.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
+        self.handle: ctypes.CDLL | None = None
+        self.started = False
+
+    def load(self) -> None:
+        """Loads the copy afresh: ROSCO's module variables start again."""
+        self.unload()
+        try:
+            lib = ctypes.CDLL(str(self.copy))
+        except OSError as e:
+            raise DeckError(self.copy, "libdiscon", f"cannot be loaded ({e}); {_INSTALL}") from e
+        try:
+            fn = lib.DISCON
+        except AttributeError as e:
+            raise DeckError(self.copy, "DISCON", "the library has no DISCON entry point") from e
+        fn.argtypes = [
+            ctypes.POINTER(ctypes.c_float),
+            ctypes.POINTER(ctypes.c_int32),
+            ctypes.c_char_p,
+            ctypes.c_char_p,
+            ctypes.c_char_p,
+        ]
+        fn.restype = None
+        self.handle, self._fn = lib, fn
+        self.started = False
+
+    def call(self, values: npt.NDArray[np.float32]) -> tuple[float, float]:
+        """One DISCON call with the inputs `_INPUTS`; ROSCO's (pitch rad, torque N m) demands."""
+        self.swap[_INPUTS] = values
+        self.fail.value = 0
+        self._fn(self._swap_ptr, ctypes.byref(self.fail), self.infile, self.outname, self.msg)
+        self.started = True
+        if self.fail.value < 0:
+            text = " ".join(self.msg.value.decode(errors="replace").split())
+            self.started = False  # a failed ROSCO takes no last call
+            raise DeckError(self.discon, "ROSCO", f"libdiscon stopped (aviFAIL = {self.fail.value}): {text}")
+        return float(self.swap[_PITCH_DEMAND]), float(self.swap[_TORQUE_DEMAND])
+
+    def finish(self, time_s: float) -> None:
+        """The last call (``iStatus = -1``): ROSCO closes its files."""
+        if self.handle is not None and self.started:
+            self.swap[_STATUS], self.swap[_TIME] = -1, time_s
+            self._fn(self._swap_ptr, ctypes.byref(self.fail), self.infile, self.outname, self.msg)
+            self.started = False
+
+    def unload(self) -> None:
+        if self.handle is not None:
+            _dlclose(self.handle)
+            self.handle = None
+
+
+def _dlclose(lib: ctypes.CDLL) -> None:
+    """Unloads a library that ctypes loaded (ctypes itself never does)."""
+    close = getattr(ctypes.CDLL(None), "dlclose", None)
+    if close is not None:
+        close.argtypes = [ctypes.c_void_p]
+        close(lib._handle)
+
+
+def _load_dependencies(source: pathlib.Path) -> None:
+    """Loads the runtime libraries a wheel's libdiscon links (auditwheel keeps them in
+    ``<package>.libs`` beside the package, found through the library's relative run path, which
+    a private copy does not have), so that the copies find them in the process. The wheel's own
+    libdiscon is not loaded: ROSCO's toolbox loads and unloads that one itself."""
+    if source in _DEPENDENCIES:
+        return
+    package = source.parent.parent
+    libs = package.parent / f"{package.name}.libs"
+    loaded = []
+    if libs.is_dir():
+        pending = sorted(p for p in libs.iterdir() if ".so" in p.name)
+        # Each loads once the ones it needs are in: retry until no progress.
+        while pending:
+            failed = []
+            for p in pending:
+                try:
+                    loaded.append(ctypes.CDLL(str(p)))
+                except OSError:
+                    failed.append(p)
+            if len(failed) == len(pending):
+                break
+            pending = failed
+    _DEPENDENCIES[source] = loaded
+
+
+_DEPENDENCIES: dict[pathlib.Path, list[ctypes.CDLL]] = {}
+
+
+def _fortran_flush(libraries: Sequence[_Library]) -> None:
+    """Flushes the Fortran runtime's standard output (unit 6), through the first loaded library
+    that links one."""
+    for lib in libraries:
+        flush = getattr(lib.handle, "_gfortran_flush_i4", None) if lib.handle is not None else None
+        if flush is not None:
+            flush(ctypes.byref(ctypes.c_int32(6)))
+            return
+
+
+@contextlib.contextmanager
+def _output_to(log_fd: int, libraries: Sequence[_Library]) -> Iterator[None]:
+    """Points the process's standard output (fd 1) at ``log_fd`` for the block, flushing
+    Python's buffer before and the Fortran runtime's after, so ROSCO's console output lands in
+    the log. (Redirection at the descriptor is what catches a compiled library's output; it is
+    process-wide while the block runs.)"""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(log_fd, 1)
+    try:
+        yield
+    finally:
+        _fortran_flush(libraries)
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _cleanup(root: pathlib.Path, libraries: list[_Library], log_fd: list[int]) -> None:
+    for lib in libraries:
+        with contextlib.suppress(Exception):
+            lib.unload()
+    if log_fd:
+        with contextlib.suppress(OSError):
+            os.close(log_fd.pop())
+    shutil.rmtree(root, ignore_errors=True)
+
+
+class Rosco:
+    """ROSCO's compiled controller, one instance per sub-env, acting on a batch of observations.
+
+    Args:
+        spec: the env's `EnvSpec`: rate actions, one plant step per step, with
+            ``channels=["pitch", "torque"]`` (and ``"wind_raw"`` to give ROSCO the raw
+            measured wind rather than the filtered one).
+        num_envs: how many sub-envs (one libdiscon each).
+        discon: the DISCON.IN; default `default_discon()`, the NREL 5-MW's. Its relative
+            ``PerfFileName`` is read beside it.
+        library: the libdiscon to copy; default `rosco_library()`, the ``rosco`` wheel's.
+
+    Raises:
+        DeckError: a missing library or DISCON.IN, a DISCON.IN that ROSCO cannot use, or
+            ROSCO's own abort (``aviFAIL < 0``) with its message, naming the DISCON.IN.
+        ConfigError: an env without the pitch and torque channels or with other actions.
+    """
+
+    name = "rosco"
+
+    def __init__(
+        self,
+        spec: EnvSpec,
+        num_envs: int = 1,
+        *,
+        discon: str | os.PathLike[str] | None = None,
+        library: str | os.PathLike[str] | None = None,
+    ) -> None:
+        channels = spec.observation_channels
+        if "pitch" not in channels or "torque" not in channels:
+            raise ConfigError(
+                'Rosco reads pitch and torque: make the EnvSpec with channels=["pitch", "torque"]'
+            )
+        if spec.action != "rate" or spec.action_repeat != 1:
+            raise ConfigError(
+                f"Rosco acts at every plant step on rate actions, not action={spec.action!r} "
+                f"with action_repeat={spec.action_repeat}"
+            )
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or not 1 <= num_envs <= 10_000:
+            raise ConfigError(f"num_envs must be an integer in 1..10000, got {num_envs!r}")
+        self.spec = spec
+        self.num_envs = num_envs
+        source = pathlib.Path(library).resolve() if library is not None else rosco_library()
+        if not source.is_file():
+            raise DeckError(source, "libdiscon", f"no such file; {_INSTALL}")
+        self.discon = pathlib.Path(discon).resolve() if discon is not None else default_discon()
+        _check_discon(self.discon)
+        _load_dependencies(source)
+        self._dt_s = spec.dt_s
+        self._wind_column = channels.index("wind_raw") if "wind_raw" in channels else 0
+        self._gearbox_ratio = spec.params.gearbox_ratio
+        self._efficiency = spec.generator_efficiency
+        self._root = pathlib.Path(tempfile.mkdtemp(prefix="turbo-rosco-"))
+        self._libraries: list[_Library] = []
+        self._log_fd: list[int] = []
+        self._finalizer = weakref.finalize(self, _cleanup, self._root, self._libraries, self._log_fd)
+        try:
+            self._log_path = self._root / "rosco.log"
+            self._log_fd.append(os.open(self._log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o600))
+            for i in range(num_envs):
+                folder = self._root / f"env_{i}"
+                folder.mkdir()
+                self._libraries.append(_Library(source, folder, self.discon, self._dt_s))
+        except BaseException:
+            self.close()
+            raise
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._started = np.zeros(num_envs, dtype=bool)
+        #: The last demands, ``(num_envs, 2)``: pitch (rad) and generator torque (N m).
+        self.demands = np.zeros((num_envs, 2))
+
+    # --- the controller protocol -----------------------------------------------------------
+
+    def reset(self, obs: npt.NDArray[np.float64], mask: Sequence[bool] | None = None) -> None:
+        """Starts episodes for the sub-envs in ``mask`` (all if None): each loads its library
+        afresh; its next `act` is ROSCO's first call (``iStatus = 0``) on that observation."""
+        self._check_open()
+        on = np.ones(self.num_envs, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        if on.shape != (self.num_envs,):
+            raise ConfigError(f"mask must have {self.num_envs} entries, got shape {on.shape}")
+        with self._quiet():
+            for i in np.flatnonzero(on):
+                lib = self._libraries[i]
+                lib.finish(float(self._steps[i]) * self._dt_s)
+                lib.load()
+                self._steps[i] = 0
+                self._started[i] = True
+
+    def act(self, obs: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """Normalised rate actions ``(n, 2)`` toward ROSCO's demands for observations
+        ``(n, obs_dim)``; sub-envs never reset start on their first call here."""
+        self._check_open()
+        o = np.ascontiguousarray(obs, dtype=np.float64)
+        if o.shape != (self.num_envs, self.spec.obs_dim):
+            raise ConfigError(f"obs must have shape ({self.num_envs}, {self.spec.obs_dim}), got {o.shape}")
+        if not np.all(np.isfinite(o)):
+            raise ConfigError("obs has a non-finite value")
+        if not self._started.all():
+            self.reset(o, mask=list(~self._started))
+        omega, pitch, torque = o[:, 1], o[:, 2], o[:, 3]
+        wind = o[:, self._wind_column]
+        gen_speed = self._gearbox_ratio * omega
+        shaft_power = torque * gen_speed
+        values = np.empty((self.num_envs, _INPUTS.size), dtype=np.float32)
+        values[:, 0] = np.where(self._steps == 0, 0.0, 1.0)
+        values[:, 1] = self._steps * self._dt_s
+        values[:, 2:5] = pitch[:, None]
+        values[:, 5] = shaft_power
+        values[:, 6] = self._efficiency * shaft_power
+        values[:, 7] = gen_speed
+        values[:, 8] = omega
+        values[:, 9] = torque
+        values[:, 10] = wind
+        with self._quiet():
+            for i, lib in enumerate(self._libraries):
+                self.demands[i] = lib.call(values[i])
+        self._steps += 1
+        return setpoint_actions(self.spec, o, self.demands)
+
+    def policy(self, obs: npt.NDArray[np.float64], first: bool) -> npt.NDArray[np.float64]:
+        """A `turbo.envs.evaluation.Policy`: `reset` at episode starts, then `act`."""
+        if first:
+            self.reset(obs)
+        return self.act(obs)
+
+    # --- lifetime ------------------------------------------------------------------------
+
+    @property
+    def workdirs(self) -> list[pathlib.Path]:
+        """Each sub-env's private folder: its library copy and the files ROSCO writes."""
+        return [lib.folder for lib in self._libraries]
+
+    def messages(self) -> str:
+        """What ROSCO has printed so far (its banner, warnings and status lines)."""
+        self._check_open()
+        return self._log_path.read_text(errors="replace")
+
+    def close(self) -> None:
+        """Ends every instance (ROSCO's last call), unloads the copies, removes the folders."""
+        if not self._finalizer.alive:
+            return
+        if self._log_fd:
+            with contextlib.suppress(Exception), self._quiet():
+                for i, lib in enumerate(self._libraries):
+                    lib.finish(float(self._steps[i]) * self._dt_s)
+        self._finalizer()
+
+    @property
+    def closed(self) -> bool:
+        return not self._finalizer.alive
+
+    def __enter__(self) -> Rosco:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _check_open(self) -> None:
+        if self.closed:
+            raise ConfigError("this Rosco is closed")
+
+    def _quiet(self) -> contextlib.AbstractContextManager[None]:
+        return _output_to(self._log_fd[0], self._libraries)

@@ -1,0 +1,237 @@
+"""Reference series of ROSCO's own simulator (`rosco.toolbox.sim.Sim`, with ROSCO's compiled
+controller) for turbo's ROSCO-in-the-loop comparison (run once; commit the JSON).
+
+    python scripts/rosco_references.py      # writes tests/data/rosco_sim_references.json
+
+Both loops run the NREL 5-MW with the DISCON.IN of its deck (tests/data/decks/NREL-5MW), on
+the same wind, from the same initial state, and share turbo's plant: ROSCO's sim gets turbo's
+own Cp/Ct/Cq surface (`EnvSpec.surface`, written with `CpSurface.save` in ROSCO's format, also
+as the DISCON.IN's `PerfFileName`, so that ROSCO's wind-speed estimator sees the same rotor) and
+turbo's total inertia, gearbox ratio, generator efficiency, radius and air density (the
+deck's, through `Turbine.shipped("NREL-5MW").params`). Two cases: steady steps across the
+operating range and a turbulent series. For each it stores ROSCO's sim every `EVERY` samples,
+the agreement of turbo's closed loop with it (RMS difference over the series' range), and the
+same with the wind the sim sees moved one sample earlier (`integration`, below).
+
+`tests/test_rosco.py` runs turbo's closed loop again and compares it with these series; it does
+not need ROSCO's sim, only libdiscon.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import io
+import json
+import pathlib
+import shutil
+import sys
+import tempfile
+from typing import Any
+
+import numpy as np
+from turbo.controllers import Rosco
+from turbo.envs.evaluation import play
+from turbo.plant import EnvSpec, WindSeries
+from turbo.turbines import Turbine, shipped_deck
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DISCON = ROOT / "tests" / "data" / "decks" / "NREL-5MW" / "DISCON.IN"
+OUT = ROOT / "tests" / "data" / "rosco_sim_references.json"
+DT_S = 0.025
+#: Stored samples: every EVERY-th control step (0.5 s), to 6 significant digits.
+EVERY = 20
+SIGNALS = ("rotor_speed_rad_s", "pitch_rad", "torque_nm", "power_w")
+CASES: dict[str, dict[str, Any]] = {
+    "steps": {"kind": "steps", "speeds_m_s": [6.0, 9.0, 11.0, 13.0, 16.0, 22.0], "hold_s": 40.0},
+    "turbulent": {
+        "kind": "kaimal",
+        "mean_m_s": 13.0,
+        "turbulence_class": "B",
+        "duration_s": 240.0,
+        "seed": 3,
+    },
+}
+
+
+def wind(case: dict[str, Any]) -> WindSeries:
+    """The case's wind, sampled at every control step."""
+    if case["kind"] == "steps":
+        speeds, hold = case["speeds_m_s"], case["hold_s"]
+        n = round(len(speeds) * hold / DT_S) + 1
+        t = np.arange(n) * DT_S
+        u = np.asarray(speeds)[np.minimum((t / hold + 1e-9).astype(int), len(speeds) - 1)]
+        return WindSeries(t, u)
+    return WindSeries.kaimal(
+        mean_m_s=case["mean_m_s"],
+        turbulence_class=case["turbulence_class"],
+        duration_s=case["duration_s"],
+        dt_s=DT_S,
+        seed=case["seed"],
+    )
+
+
+def spec(series: WindSeries) -> EnvSpec:
+    """turbo's plant for the comparison: the built-in 5-MW rotor with the deck's parameters,
+    explicit Euler, the true wind to ROSCO (no noise), no trip."""
+    return EnvSpec(
+        wind=series,
+        episode_steps=series.speed.size - 1,
+        dt_s=DT_S,
+        noise_sigma_m_s=0.0,
+        channels=["pitch", "torque", "wind_raw"],
+        params=Turbine.shipped("NREL-5MW").params,
+        trip=False,
+    )
+
+
+def comparison_deck(folder: pathlib.Path, env: EnvSpec) -> pathlib.Path:
+    """The deck's DISCON.IN in ``folder``, beside turbo's surface under its ``PerfFileName``."""
+    discon = folder / "DISCON.IN"
+    shutil.copyfile(DISCON, discon)
+    surface = env.surface
+    assert surface is not None
+    surface.save(folder / "Cp_Ct_Cq.NREL5MW.txt")
+    return discon
+
+
+def turbo_loop(env: EnvSpec, discon: pathlib.Path) -> dict[str, np.ndarray]:
+    """turbo's closed loop with ROSCO: per control step k, the rotor speed at the step's end and
+    the pitch, torque and electrical power over the step (ROSCO's demands at its start)."""
+    with Rosco(env, discon=discon) as rosco:
+        log, _ = play(env, rosco.policy, [0], label="rosco")
+    return {
+        "rotor_speed_rad_s": log["rotor_speed"].to_numpy(),
+        "pitch_rad": log["pitch"].to_numpy(),
+        "torque_nm": log["torque"].to_numpy(),
+        "power_w": log["power"].to_numpy(),
+        "wind_m_s": log["wind"].to_numpy(),
+        "initial": np.array(
+            [log["initial_rotor_speed"][0], log["initial_pitch"][0], log["initial_torque"][0]]
+        ),
+    }
+
+
+def rosco_sim(
+    env: EnvSpec, discon: pathlib.Path, wind_m_s: np.ndarray, initial: np.ndarray
+) -> dict[str, np.ndarray]:
+    """ROSCO's `Sim.sim_ws_series` on turbo's surface and drivetrain, on the wind samples
+    ``wind_m_s`` (one per control step, from t = 0), aligned with `turbo_loop`'s steps."""
+    from rosco import discon_lib_path
+    from rosco.toolbox import sim, turbine
+    from rosco.toolbox.control_interface import ControllerInterface
+
+    omega0, pitch0, torque0 = (float(v) for v in initial)
+    params = env.params
+    ratio = params.gearbox_ratio
+
+    class StartedInterface(ControllerInterface):  # type: ignore[misc]
+        """ROSCO's interface, with its first call (iStatus = 0) at the initial state rather
+        than its fixed 1 rad/s, 10 m/s and zero torque, as turbo's `Rosco` starts ROSCO."""
+
+        def call_discon(self) -> None:
+            if self.avrSWAP[0] == 0:
+                s = self.avrSWAP
+                s[1], s[3], s[32], s[33] = 0.0, pitch0, pitch0, pitch0
+                s[19], s[20], s[22], s[26] = ratio * omega0, omega0, torque0, wind_m_s[0]
+                s[13] = ratio * omega0 * torque0
+                s[14] = params.generator_efficiency * s[13]
+            super().call_discon()
+
+    deck = shipped_deck("NREL-5MW")
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
+        t = turbine.Turbine(
+            {
+                "rotor_inertia": params.total_inertia_kg_m2,
+                "rated_rotor_speed": params.rated_rotor_speed_rad_s,
+                "v_min": 3.0,
+                "v_rated": 11.4,
+                "v_max": 25.0,
+                "max_pitch_rate": 0.1745,
+                "max_torque_rate": 1.5e7,
+                "rated_power": params.rated_power_w,
+                "bld_edgewise_freq": 6.2831853,
+                "bld_flapwise_freq": 0.0,
+                "TSR_operational": 0.0,
+            }
+        )
+        surface_file = discon.with_name("Cp_Ct_Cq.NREL5MW.txt")
+        t.load_from_fast(deck.name, str(deck.parent), rot_source="txt", txt_filename=str(surface_file))
+        # turbo's drivetrain and air, so that the comparison isolates the controller.
+        t.J = params.total_inertia_kg_m2
+        t.Ng = ratio
+        t.GenEff = 100.0 * params.generator_efficiency
+        t.GBoxEff = 100.0
+        t.rho = env.air_density_kg_m3
+        t.rotor_radius = env.radius_m
+        ci = StartedInterface(
+            discon_lib_path,
+            param_filename=str(discon),
+            DT=DT_S,
+            sim_name=str(pathlib.Path(tmp) / "rosco_sim"),
+            pitch=np.degrees(pitch0),
+        )
+        times = np.arange(wind_m_s.size) * DT_S
+        s = sim.Sim(t, ci)
+        s.sim_ws_series(
+            times,
+            wind_m_s,
+            rotor_rpm_init=omega0 * 30.0 / np.pi,
+            init_pitch=np.degrees(pitch0),
+            make_plots=False,
+        )
+    # Sim's sample i: the speed at t_i, then the demands made there (held over the next step).
+    return {
+        "rotor_speed_rad_s": np.asarray(s.rot_speed[1:]),
+        "pitch_rad": np.asarray(s.bld_pitch[:-1]),
+        "torque_nm": np.asarray(s.gen_torque[:-1]),
+        "power_w": np.asarray(s.gen_power[:-1]),
+    }
+
+
+def agreement(turbo: dict[str, np.ndarray], ref: dict[str, np.ndarray]) -> dict[str, float]:
+    """RMS of turbo minus the reference over the reference's range, per signal, from the second
+    step on (ROSCO's sim holds its own initial pitch and a 1-N-m torque over the first)."""
+    out = {}
+    for k in SIGNALS:
+        a, b = turbo[k][1:], ref[k][1:]
+        out[k] = float(np.sqrt(np.mean((a - b) ** 2)) / (b.max() - b.min()))
+    return out
+
+
+def main() -> None:
+    refs: dict[str, Any] = {
+        "source": "scripts/rosco_references.py",
+        "rosco": importlib.metadata.version("rosco"),
+        "dt_s": DT_S,
+        "every": EVERY,
+        "discon": str(DISCON.relative_to(ROOT)),
+        "cases": {},
+    }
+    for name, case in CASES.items():
+        series = wind(case)
+        env = spec(series)
+        with tempfile.TemporaryDirectory() as tmp:
+            discon = comparison_deck(pathlib.Path(tmp), env)
+            mine = turbo_loop(env, discon)
+            u = series.speed
+            # ROSCO's sim integrates over (t_{i-1}, t_i) with the wind at t_i; turbo's Euler
+            # with the wind at t_{i-1}. `shifted` gives the sim the wind one sample earlier.
+            ref = rosco_sim(env, discon, u, mine["initial"])
+            shifted = rosco_sim(env, discon, np.concatenate([u[:1], u[:-1]]), mine["initial"])
+        rows = {k: [float(f"{v:.6g}") for v in ref[k][::EVERY]] for k in SIGNALS}
+        refs["cases"][name] = {
+            "wind": case,
+            "steps": int(u.size - 1),
+            "initial": mine["initial"].tolist(),
+            "sim": rows,
+            "agreement": agreement(mine, ref),
+            "agreement_wind_shifted": agreement(mine, shifted),
+        }
+        print(name, refs["cases"][name]["agreement"], refs["cases"][name]["agreement_wind_shifted"])
+    OUT.write_text(json.dumps(refs, indent=1) + "\n")
+    print(f"wrote {OUT.relative_to(ROOT)}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
