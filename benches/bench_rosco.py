@@ -59,6 +59,23 @@ def turbo_run(spec: EnvSpec, rosco: Rosco) -> Callable[[], None]:
     return run
 
 
+def discon_rate(spec: EnvSpec, rosco: Rosco, steps: int) -> float:
+    """Calls per second of one sub-env's libdiscon alone, on a fixed rated-wind input: the
+    controller's own share of a step."""
+    obs = BatchEnv(spec, num_envs=1, seed=0).reset(seed=0)
+    rosco.reset(obs)
+    rosco.act(obs)  # ROSCO's first call
+    lib = rosco._libraries[0]
+    values = np.array([1, 0, 0.1, 0.1, 0.1, 5.3e6, 5.0e6, 122.9, 1.267, 43093, 13.0], dtype=np.float32)
+
+    def run() -> None:
+        for k in range(steps):
+            values[1] = (k + 1) * spec.dt_s
+            lib.call(values)
+
+    return steps / best_time(run, 2)
+
+
 def main() -> None:
     series = refs.wind(CASE)
     spec = refs.spec(series)
@@ -88,6 +105,10 @@ def main() -> None:
             with Rosco(spec, num_envs=n, discon=discon) as rosco:
                 rate = n * steps / best_time(turbo_run(spec, rosco), 3)
             rows.append((f"turbo BatchEnv + Rosco, {n} sub-env{'s' if n > 1 else ''}", rate))
+        with Rosco(spec, discon=discon) as rosco:
+            rows.append(
+                ("libdiscon's DISCON call alone (through Rosco's swap)", discon_rate(spec, rosco, steps))
+            )
     print(f"{'case':48s} {'steps/s':>10s} {'x sim (turbo surface)':>22s} {'x sim (ROSCO table)':>20s}")
     for name, r in rows:
         print(f"{name:48s} {r:10.0f} {r / sim_turbo_surface:22.1f} {r / sim_own_table:20.1f}")

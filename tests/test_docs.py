@@ -204,7 +204,10 @@ def test_documented_info_channels() -> None:
 
 
 #: Pages whose examples need an optional extra, skipped where it is not installed.
-NEEDS = {"docs/turbines.md": ("openfast_io", "rosco.toolbox.utilities")}
+NEEDS = {
+    "docs/turbines.md": ("openfast_io", "rosco.toolbox.utilities"),
+    "docs/rosco.md": ("openfast_io", "rosco.toolbox.utilities"),
+}
 
 
 @pytest.mark.parametrize(("name", "index"), readme_blocks(), ids=[f"{n}[{i}]" for n, i in readme_blocks()])

@@ -12,9 +12,7 @@ Each step, a sub-env's observation (rotor speed, pitch, torque and the wind: ``w
 the env observes it, else the filtered wind) goes into ``avrSWAP``; ROSCO's demanded collective
 pitch and generator torque come back and are turned into the env's rate actions by
 `turbo.controllers.setpoint_actions` (the actuators reach the demands wherever the rate limits
-allow). The env needs ``channels=["pitch", "torque"]`` and rate actions.
-
->>> from turbo.controllers import Rosco  # doctest: +SKIP
+allow). The env needs ``channels=["pitch", "torque"]`` and rate actions. See docs/rosco.md.
 """
 
 from __future__ import annotations
