@@ -16,7 +16,7 @@ pytest.importorskip("rosco.toolbox.utilities", reason="ROSCO in the loop needs t
 
 from turbo.controllers import Rosco  # noqa: E402
 from turbo.envs.evaluation import play  # noqa: E402
-from turbo.errors import ConfigError, DeckError  # noqa: E402
+from turbo.errors import ConfigError, DeckError, NonFiniteError, OutOfRangeError, ShapeError  # noqa: E402
 from turbo.plant import BatchEnv, EnvSpec, WindSeries  # noqa: E402
 from turbo.turbines import Turbine  # noqa: E402
 
@@ -124,6 +124,10 @@ def test_private_folders_files_and_quiet_output(
         names = {p.name for p in folder.iterdir()}
         assert any(n.startswith("libdiscon") for n in names) and "rosco.RO.dbg" in names, names
     assert "Running ROSCO" in rosco.messages()
+    with pytest.raises(NonFiniteError):  # no NaN reaches ROSCO
+        rosco.act(np.full_like(obs, np.nan))
+    with pytest.raises(ShapeError):
+        rosco.act(obs[:1])
     rosco.close()
     assert rosco.closed and not any(f.exists() for f in folders)
     rosco.close()  # twice is fine
@@ -156,3 +160,10 @@ def test_errors_name_the_file(short: tuple[EnvSpec, pathlib.Path], tmp_path: pat
     assert e.value.path.endswith("BAD.IN") and e.value.key == "ROSCO"
     with pytest.raises(DeckError, match="libdiscon"):
         Rosco(spec, discon=discon, library=tmp_path / "libdiscon.so")
+    (tmp_path / "libdiscon.so").write_bytes(b"not a library")
+    with Rosco(spec, discon=discon, library=tmp_path / "libdiscon.so") as broken:
+        with pytest.raises(DeckError, match="cannot be loaded") as e:
+            broken.reset(env.reset(seed=0))
+    assert e.value.key == "libdiscon"
+    with pytest.raises(OutOfRangeError, match="num_envs"):
+        Rosco(spec, num_envs=0, discon=discon)

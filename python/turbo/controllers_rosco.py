@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from turbo._core import setpoint_actions
-from turbo.errors import ConfigError, DeckError
+from turbo.errors import ConfigError, DeckError, NonFiniteError, OutOfRangeError, ShapeError
 from turbo.plant import EnvSpec
 
 __all__ = ["Rosco", "default_discon", "rosco_library"]
@@ -179,6 +179,8 @@ class _Library:
             text = " ".join(self.msg.value.decode(errors="replace").split())
             self.started = False  # a failed ROSCO takes no last call
             raise DeckError(self.discon, "ROSCO", f"libdiscon stopped (aviFAIL = {self.fail.value}): {text}")
+        if self.fail.value > 0:  # a warning: ROSCO's message, into the log (fd 1 here)
+            os.write(1, b"ROSCO warning: " + self.msg.value.strip() + b"\n")
         return float(self.swap[_PITCH_DEMAND]), float(self.swap[_TORQUE_DEMAND])
 
     def finish(self, time_s: float) -> None:
@@ -247,7 +249,8 @@ def _output_to(log_fd: int, libraries: Sequence[_Library]) -> Iterator[None]:
     Python's buffer before and the Fortran runtime's after, so ROSCO's console output lands in
     the log. (Redirection at the descriptor is what catches a compiled library's output; it is
     process-wide while the block runs.)"""
-    sys.stdout.flush()
+    if sys.stdout is not None:
+        sys.stdout.flush()
     saved = os.dup(1)
     os.dup2(log_fd, 1)
     try:
@@ -306,8 +309,10 @@ class Rosco:
                 f"Rosco acts at every plant step on rate actions, not action={spec.action!r} "
                 f"with action_repeat={spec.action_repeat}"
             )
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or not 1 <= num_envs <= 10_000:
-            raise ConfigError(f"num_envs must be an integer in 1..10000, got {num_envs!r}")
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int):
+            raise ConfigError(f"num_envs must be an integer, got {num_envs!r}")
+        if not 1 <= num_envs <= 10_000:
+            raise OutOfRangeError(f"num_envs must be in 1..10000 (one libdiscon each), got {num_envs}")
         self.spec = spec
         self.num_envs = num_envs
         source = pathlib.Path(library).resolve() if library is not None else rosco_library()
@@ -347,7 +352,7 @@ class Rosco:
         self._check_open()
         on = np.ones(self.num_envs, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         if on.shape != (self.num_envs,):
-            raise ConfigError(f"mask must have {self.num_envs} entries, got shape {on.shape}")
+            raise ShapeError(f"mask must have {self.num_envs} entries, got shape {on.shape}")
         with self._quiet():
             for i in np.flatnonzero(on):
                 lib = self._libraries[i]
@@ -362,9 +367,9 @@ class Rosco:
         self._check_open()
         o = np.ascontiguousarray(obs, dtype=np.float64)
         if o.shape != (self.num_envs, self.spec.obs_dim):
-            raise ConfigError(f"obs must have shape ({self.num_envs}, {self.spec.obs_dim}), got {o.shape}")
-        if not np.all(np.isfinite(o)):
-            raise ConfigError("obs has a non-finite value")
+            raise ShapeError(f"obs must have shape ({self.num_envs}, {self.spec.obs_dim}), got {o.shape}")
+        if not np.isfinite(o).all():
+            raise NonFiniteError("obs has a non-finite value; ROSCO is not called with it")
         if not self._started.all():
             self.reset(o, mask=list(~self._started))
         omega, pitch, torque = o[:, 1], o[:, 2], o[:, 3]
