@@ -142,6 +142,7 @@ class _Library:
         self.swap[_OUTNAME_LEN] = len(self.outname)
         self.swap[_CHAR_BUFFER] = _MSG_SIZE
         self.fail = ctypes.c_int32(0)
+        self._fail_ref = ctypes.byref(self.fail)
         self.msg = ctypes.create_string_buffer(_MSG_SIZE)
         self._swap_ptr = self.swap.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
         self.handle: ctypes.CDLL | None = None
@@ -169,11 +170,11 @@ class _Library:
         self.handle, self._fn = lib, fn
         self.started = False
 
-    def call(self, values: npt.NDArray[np.float32]) -> tuple[float, float]:
+    def call(self, values: npt.NDArray[np.float64]) -> tuple[float, float]:
         """One DISCON call with the inputs `_INPUTS`; ROSCO's (pitch rad, torque N m) demands."""
         self.swap[_INPUTS] = values
         self.fail.value = 0
-        self._fn(self._swap_ptr, ctypes.byref(self.fail), self.infile, self.outname, self.msg)
+        self._fn(self._swap_ptr, self._fail_ref, self.infile, self.outname, self.msg)
         self.started = True
         if self.fail.value < 0:
             text = " ".join(self.msg.value.decode(errors="replace").split())
@@ -322,9 +323,12 @@ class Rosco:
         _check_discon(self.discon)
         _load_dependencies(source)
         self._dt_s = spec.dt_s
-        self._wind_column = channels.index("wind_raw") if "wind_raw" in channels else 0
-        self._gearbox_ratio = spec.params.gearbox_ratio
-        self._efficiency = spec.generator_efficiency
+        ratio, efficiency = spec.params.gearbox_ratio, spec.generator_efficiency
+        wind_column = channels.index("wind_raw") if "wind_raw" in channels else 0
+        # Observation columns (wind, rotor speed, pitch, torque, ...) per `_INPUTS` entry, and
+        # the factors that make them ROSCO's inputs (`act`).
+        self._gather = np.array([0, 0, 2, 2, 2, 1, 1, 1, 1, 3, wind_column])
+        self._scale = np.array([0, 0, 1, 1, 1, ratio, ratio * efficiency, ratio, 1, 1, 1], dtype=np.float64)
         self._root = pathlib.Path(tempfile.mkdtemp(prefix="turbo-rosco-"))
         self._libraries: list[_Library] = []
         self._log_fd: list[int] = []
@@ -372,20 +376,13 @@ class Rosco:
             raise NonFiniteError("obs has a non-finite value; ROSCO is not called with it")
         if not self._started.all():
             self.reset(o, mask=list(~self._started))
-        omega, pitch, torque = o[:, 1], o[:, 2], o[:, 3]
-        wind = o[:, self._wind_column]
-        gen_speed = self._gearbox_ratio * omega
-        shaft_power = torque * gen_speed
-        values = np.empty((self.num_envs, _INPUTS.size), dtype=np.float32)
-        values[:, 0] = np.where(self._steps == 0, 0.0, 1.0)
+        # The `_INPUTS` per sub-env: status, time, pitch x 3, shaft power N omega tau_g,
+        # electrical power (eta times it), generator speed N omega, omega, torque, wind.
+        values = o[:, self._gather]
+        values *= self._scale
+        values[:, 5:7] *= o[:, 3:4]
+        values[:, 0] = self._steps > 0
         values[:, 1] = self._steps * self._dt_s
-        values[:, 2:5] = pitch[:, None]
-        values[:, 5] = shaft_power
-        values[:, 6] = self._efficiency * shaft_power
-        values[:, 7] = gen_speed
-        values[:, 8] = omega
-        values[:, 9] = torque
-        values[:, 10] = wind
         with self._quiet():
             for i, lib in enumerate(self._libraries):
                 self.demands[i] = lib.call(values[i])
