@@ -329,6 +329,10 @@ class Rosco:
         # the factors that make them ROSCO's inputs (`act`).
         self._gather = np.array([0, 0, 2, 2, 2, 1, 1, 1, 1, 3, wind_column])
         self._scale = np.array([0, 0, 1, 1, 1, ratio, ratio * efficiency, ratio, 1, 1, 1], dtype=np.float64)
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._started = np.zeros(num_envs, dtype=bool)
+        #: The last demands, ``(num_envs, 2)``: pitch (rad) and generator torque (N m).
+        self.demands = np.zeros((num_envs, 2))
         self._root = pathlib.Path(tempfile.mkdtemp(prefix="turbo-rosco-"))
         self._libraries: list[_Library] = []
         self._log_fd: list[int] = []
@@ -343,10 +347,6 @@ class Rosco:
         except BaseException:
             self.close()
             raise
-        self._steps = np.zeros(num_envs, dtype=np.int64)
-        self._started = np.zeros(num_envs, dtype=bool)
-        #: The last demands, ``(num_envs, 2)``: pitch (rad) and generator torque (N m).
-        self.demands = np.zeros((num_envs, 2))
 
     # --- the controller protocol -----------------------------------------------------------
 
