@@ -75,8 +75,8 @@ def check_same_model() -> list[str]:
     report = []
     p = TurbineParams.nrel5mw()
     ref = NumpyBatchEnv(1, 0, wind=np.full(EPISODE + 1, 10.5), noise_sigma=0.0)
-    assert abs(DT / ref._dt_over_j - p.total_inertia) <= 1e-9 * p.total_inertia
-    assert (ref._ngb, ref._eta, ref._rated) == (p.gearbox_ratio, p.generator_efficiency, p.rated_power)
+    assert abs(DT / ref._dt_over_j - p.total_inertia_kg_m2) <= 1e-9 * p.total_inertia_kg_m2
+    assert (ref._ngb, ref._eta, ref._rated) == (p.gearbox_ratio, p.generator_efficiency, p.rated_power_w)
     assert (ref.tables.tsr_opt, ref.tables.cp_max) == EnvSpec(case="A").optimum
     del ref
     exact = ("rotor_speed", "power", "tsr", "thrust", "pitch", "torque", "aero_torque", "wind")

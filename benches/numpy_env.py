@@ -113,7 +113,7 @@ def turbo_tables() -> Tables:
 
     tsr: _F64 = 2.0 + 0.05 * np.arange(241, dtype=np.float64)
     pitch_deg: _F64 = -2.0 + 0.5 * np.arange(61, dtype=np.float64)
-    surf = Rotor.nrel5mw().surface(tsr=tsr, pitch_deg=pitch_deg, wind_speed=10.5)
+    surf = Rotor.nrel5mw().surface(tsr=tsr, pitch_deg=pitch_deg, wind_speed_m_s=10.5)
     tsr_opt, cp_max = EnvSpec(case="A").optimum
     # Rust's f64::to_radians and numpy's deg2rad both multiply by pi / 180.
     pitch_rad = np.deg2rad(pitch_deg).astype(np.float64)

@@ -57,6 +57,61 @@ def test_native_vector_env_equals_sync_vector_env() -> None:
     sync.close()
 
 
+@pytest.mark.parametrize("copy", [True, False])
+def test_vector_env_info_channels_and_copy(copy: bool) -> None:
+    # The same steps with every channel, a subset and none; copy=False reuses the env's arrays.
+    kwargs = dict(case="A", episode_steps=20)
+    full = TurbineVectorEnv(num_envs=3, **kwargs)
+    some = TurbineVectorEnv(num_envs=3, copy=copy, info_channels=["tsr", "power", "tsr"], **kwargs)
+    none = TurbineVectorEnv(num_envs=3, copy=copy, info_channels=[], **kwargs)
+    single = TurbineEnv(info_channels=["power"], **kwargs)
+    for env in (full, some, none):
+        env.reset(seed=5)
+    single.reset(seed=5)
+    rng = np.random.default_rng(1)
+    previous = None
+    for _ in range(45):  # two autoresets
+        a = rng.uniform(-1.0, 1.0, size=(3, 2)).astype(np.float32)
+        r_full, r_some, r_none = full.step(a), some.step(a), none.step(a)
+        s_obs, s_rew, *_, s_info = single.step(a[0])
+        for x, y, z in zip(r_full[:4], r_some[:4], r_none[:4]):
+            assert np.array_equal(x, y) and np.array_equal(x, z)
+        assert r_full[0].dtype == np.float32 and r_full[1].dtype == np.float64
+        assert list(r_some[4]) == ["tsr", "power"] and r_none[4] == {}
+        for c in ("tsr", "power"):
+            assert np.array_equal(r_some[4][c], r_full[4][c])
+        assert list(s_info) == ["power"] and s_info["power"] == r_full[4]["power"][0]
+        assert np.array_equal(s_obs, r_full[0][0]) and s_rew == r_full[1][0]
+        if previous is not None:
+            # Fresh arrays per step with copy=True; the env's own, overwritten, with copy=False.
+            assert (previous is r_some[0]) == (not copy)
+        previous = r_some[0]
+    with pytest.raises(errors.ConfigError, match="unknown channels"):
+        TurbineVectorEnv(num_envs=2, info_channels=["power_w"])
+    with pytest.raises(errors.ConfigError, match="info_channels"):
+        TurbineEnv(info_channels="power")
+
+
+def test_float32_observations_round_the_float64_ones() -> None:
+    from turbo.plant import BatchEnv, EnvSpec
+
+    spec = EnvSpec(case="A", episode_steps=30, channels=["pitch", "torque", "wind_raw", "tsr"])
+    a64, a32 = BatchEnv(spec, num_envs=70, seed=2), BatchEnv(spec, num_envs=70, seed=2)
+    n, d, m = 70, spec.obs_dim, len(EnvSpec.info_channels())
+    o64, o32 = np.zeros((n, d)), np.zeros((n, d), dtype=np.float32)
+    bufs = [(np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)) for _ in range(2)]
+    info = np.zeros((n, m))
+    rng = np.random.default_rng(3)
+    for _ in range(65):
+        a = rng.uniform(-1.0, 1.0, size=(n, 2))
+        a64.native.step_into(a, o64, *bufs[0], info)
+        a32.native.step_into(a, o32, *bufs[1], None)
+        assert np.array_equal(o32, o64.astype(np.float32))
+        assert all(np.array_equal(x, y) for x, y in zip(*bufs))
+    with pytest.raises(errors.ShapeError, match="float64 or float32"):
+        a64.native.step_into(a, o64.astype(np.int64), *bufs[0], info)
+
+
 def test_bad_actions() -> None:
     env = TurbineEnv(episode_steps=10)
     env.reset(seed=0)

@@ -346,11 +346,11 @@ class BatchEnv:
     def step_into(
         self,
         actions: _F64,
-        obs: _F64,
+        obs: _F64 | npt.NDArray[np.float32],
         rewards: _F64,
         terminated: npt.NDArray[np.bool_],
         truncated: npt.NDArray[np.bool_],
-        info: _F64,
+        info: _F64 | None,
         *,
         info_layout: str = "env",
     ) -> None: ...

@@ -11,7 +11,6 @@ use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rayon::iter::Either;
 use rayon::prelude::*;
 
 use crate::aero::{AeroLoads, AeroScratch};
@@ -36,6 +35,40 @@ pub enum InfoLayout {
     EnvMajor,
     /// `INFO_CHANNELS.len() * n`: one contiguous row per channel.
     ChannelMajor,
+    /// No info: the step does not build it, and the info buffer may be empty.
+    Skip,
+}
+
+/// An observation buffer's element: `f64`, or `f32` where Gymnasium's spaces ask for it (the
+/// cast rounds to nearest, as numpy's `astype(np.float32)` does).
+pub trait ObsValue: Copy + Send + Sync + 'static {
+    fn from_f64(v: f64) -> Self;
+}
+
+impl ObsValue for f64 {
+    #[inline]
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+}
+
+impl ObsValue for f32 {
+    #[inline]
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+}
+
+/// The largest observation: wind and rotor speed, then pitch, torque, raw wind and tsr.
+const MAX_OBS_DIM: usize = 6;
+
+/// Where one block writes its info.
+enum BlockInfo<'a> {
+    /// This block's rows, `len * INFO_CHANNELS.len()`.
+    Rows(&'a mut [f64]),
+    /// This block's part of each channel's row, `len` values each.
+    Channels(Vec<&'a mut [f64]>),
+    Skip,
 }
 
 /// Where a sub-env's episode comes from and how it starts (what `reset` reports).
@@ -51,13 +84,13 @@ pub struct EpisodeInfo {
 }
 
 /// Outputs of one batch step, preallocated by the caller.
-pub struct BatchOutputs<'a> {
+pub struct BatchOutputs<'a, O: ObsValue = f64> {
     /// `n * obs_dim`.
-    pub obs: &'a mut [f64],
+    pub obs: &'a mut [O],
     pub rewards: &'a mut [f64],
     pub terminated: &'a mut [bool],
     pub truncated: &'a mut [bool],
-    /// `n * INFO_CHANNELS.len()`.
+    /// `n * INFO_CHANNELS.len()` (any length with [`InfoLayout::Skip`]).
     pub info: &'a mut [f64],
 }
 
@@ -133,8 +166,6 @@ struct Block {
     wind_filtered: Vec<f64>,
     /// Per-step results, kept between the passes of one step.
     outcome: Vec<Outcome>,
-    /// This block's info, channel-major (`channels * len`), for [`InfoLayout::ChannelMajor`].
-    info_by_channel: Vec<f64>,
 }
 
 impl Block {
@@ -165,7 +196,6 @@ impl Block {
             wind_raw: z.clone(),
             wind_filtered: z,
             outcome: vec![Outcome::default(); len],
-            info_by_channel: vec![0.0; len * INFO_CHANNELS.len()],
         }
     }
 
@@ -210,7 +240,8 @@ impl Block {
         Ok(())
     }
 
-    fn observe(&self, cfg: &EnvConfig, i: usize, out: &mut [f64]) {
+    fn observe<O: ObsValue>(&self, cfg: &EnvConfig, i: usize, out: &mut [O]) {
+        let mut row = [0.0; MAX_OBS_DIM];
         write_obs(
             cfg,
             self.wind_filtered[i],
@@ -218,8 +249,11 @@ impl Block {
             self.pitch_rad[i],
             self.torque_nm[i],
             self.wind_raw[i],
-            out,
+            &mut row,
         );
+        for (o, &v) in out.iter_mut().zip(&row) {
+            *o = O::from_f64(v);
+        }
     }
 
     /// Lane `i`'s plant step, the operations of [`PlantConfig::step`](crate::plant::PlantConfig::step).
@@ -346,15 +380,14 @@ impl Block {
         }
     }
 
-    /// One step of every lane; `actions` is `len * 2`, the outputs are this block's rows. With
-    /// `info_rows` false, the info goes to `info_by_channel` and `out.info` is not touched.
-    fn step(
+    /// One step of every lane; `actions` is `len * 2`, the outputs are this block's rows.
+    fn step<O: ObsValue>(
         &mut self,
         cfg: &EnvConfig,
         ctx: &RewardContext,
         actions: &[f64],
-        out: BatchOutputs<'_>,
-        info_rows: bool,
+        out: BatchOutputs<'_, O>,
+        info: BlockInfo<'_>,
     ) -> Result<()> {
         let d = cfg.obs_dim();
         // Autoresets; the other lanes step `action_repeat` plant steps or to their episode's end.
@@ -380,32 +413,41 @@ impl Block {
             self.plant_pass(cfg, actions, &active)?;
             self.measure_pass(cfg, ctx, &mut active);
         }
-        let m = INFO_CHANNELS.len();
         for i in 0..self.len {
-            let o = self.outcome[i];
+            let o = &self.outcome[i];
             out.rewards[i] = self.reward_sum[i];
             out.terminated[i] = o.terminated;
             out.truncated[i] = o.truncated;
-            if info_rows {
-                o.write_info(
-                    self.rotor_speed_rad_s[i],
-                    self.pitch_rad[i],
-                    self.torque_nm[i],
-                    &mut out.info[m * i..m * (i + 1)],
-                );
-            } else {
-                let mut row = [0.0; INFO_CHANNELS.len()];
-                o.write_info(
-                    self.rotor_speed_rad_s[i],
-                    self.pitch_rad[i],
-                    self.torque_nm[i],
-                    &mut row,
-                );
-                for (k, v) in row.into_iter().enumerate() {
-                    self.info_by_channel[k * self.len + i] = v;
+        }
+        let m = INFO_CHANNELS.len();
+        let state = |i: usize| {
+            (
+                self.rotor_speed_rad_s[i],
+                self.pitch_rad[i],
+                self.torque_nm[i],
+            )
+        };
+        match info {
+            BlockInfo::Rows(rows) => {
+                for (i, row) in rows.chunks_exact_mut(m).enumerate().take(self.len) {
+                    let (w, p, t) = state(i);
+                    self.outcome[i].write_info(w, p, t, row);
                 }
             }
-            self.observe(cfg, i, &mut out.obs[d * i..d * (i + 1)]);
+            BlockInfo::Channels(mut channels) => {
+                let mut row = [0.0; INFO_CHANNELS.len()];
+                for i in 0..self.len {
+                    let (w, p, t) = state(i);
+                    self.outcome[i].write_info(w, p, t, &mut row);
+                    for (channel, &v) in channels.iter_mut().zip(&row) {
+                        channel[i] = v;
+                    }
+                }
+            }
+            BlockInfo::Skip => {}
+        }
+        for (i, obs) in out.obs.chunks_exact_mut(d).enumerate().take(self.len) {
+            self.observe(cfg, i, obs);
         }
         Ok(())
     }
@@ -544,11 +586,12 @@ impl BatchEnv {
         self.step_with(actions, out, InfoLayout::EnvMajor)
     }
 
-    /// [`step`](Self::step) with the info buffer in the given layout.
-    pub fn step_with(
+    /// [`step`](Self::step) with the info buffer in the given layout, and observations of
+    /// either float type.
+    pub fn step_with<O: ObsValue>(
         &mut self,
         actions: &[f64],
-        out: &mut BatchOutputs<'_>,
+        out: &mut BatchOutputs<'_, O>,
         layout: InfoLayout,
     ) -> Result<()> {
         let n = self.n;
@@ -559,74 +602,71 @@ impl BatchEnv {
         expect_len("reward buffer", n, out.rewards.len())?;
         expect_len("terminated buffer", n, out.terminated.len())?;
         expect_len("truncated buffer", n, out.truncated.len())?;
-        expect_len("info buffer", n * m, out.info.len())?;
+        if layout != InfoLayout::Skip {
+            expect_len("info buffer", n * m, out.info.len())?;
+        }
         let (cfg, ctx) = (&*self.cfg, &self.ctx);
-        let rows = layout == InfoLayout::EnvMajor;
-        if let [block] = self.blocks.as_mut_slice() {
+        // Each block's share of the info buffer: its rows, or its part of every channel's row.
+        let mut infos: Vec<BlockInfo<'_>> = match layout {
+            InfoLayout::EnvMajor => out
+                .info
+                .chunks_mut(m * LANES)
+                .map(BlockInfo::Rows)
+                .collect(),
+            InfoLayout::ChannelMajor => {
+                let mut per_block: Vec<Vec<&mut [f64]>> =
+                    self.blocks.iter().map(|_| Vec::with_capacity(m)).collect();
+                for channel in out.info.chunks_mut(n) {
+                    for (dst, part) in per_block.iter_mut().zip(channel.chunks_mut(LANES)) {
+                        dst.push(part);
+                    }
+                }
+                per_block.into_iter().map(BlockInfo::Channels).collect()
+            }
+            InfoLayout::Skip => self.blocks.iter().map(|_| BlockInfo::Skip).collect(),
+        };
+        if let ([block], [_]) = (self.blocks.as_mut_slice(), infos.as_slice()) {
             // One block: no work to share, and no hand-off to the thread pool.
-            block.step(
+            let info = infos.pop().unwrap_or(BlockInfo::Skip);
+            return block.step(
                 cfg,
                 ctx,
                 actions,
                 BatchOutputs {
-                    obs: out.obs,
-                    rewards: out.rewards,
-                    terminated: out.terminated,
-                    truncated: out.truncated,
-                    info: out.info,
+                    obs: &mut *out.obs,
+                    rewards: &mut *out.rewards,
+                    terminated: &mut *out.terminated,
+                    truncated: &mut *out.truncated,
+                    info: &mut [],
                 },
-                rows,
-            )?;
-        } else {
-            // In channel-major layout the blocks write their own info; a copy pass follows.
-            let n_blocks = self.blocks.len();
-            let info = if rows {
-                Either::Left(out.info.par_chunks_mut(m * LANES))
-            } else {
-                Either::Right(
-                    (0..n_blocks)
-                        .into_par_iter()
-                        .map(|_| -> &mut [f64] { &mut [] }),
-                )
-            };
-            self.blocks
-                .par_iter_mut()
-                .zip(actions.par_chunks(2 * LANES))
-                .zip(out.obs.par_chunks_mut(d * LANES))
-                .zip(out.rewards.par_chunks_mut(LANES))
-                .zip(out.terminated.par_chunks_mut(LANES))
-                .zip(out.truncated.par_chunks_mut(LANES))
-                .zip(info)
-                .try_for_each(
-                    |((((((block, act), obs), rewards), terminated), truncated), info)| {
-                        block.step(
-                            cfg,
-                            ctx,
-                            act,
-                            BatchOutputs {
-                                obs,
-                                rewards,
-                                terminated,
-                                truncated,
-                                info,
-                            },
-                            rows,
-                        )
-                    },
-                )?;
+                info,
+            );
         }
-        if !rows {
-            let blocks = &self.blocks;
-            out.info
-                .par_chunks_mut(n)
-                .enumerate()
-                .for_each(|(k, channel)| {
-                    for (b, dst) in blocks.iter().zip(channel.chunks_mut(LANES)) {
-                        dst.copy_from_slice(&b.info_by_channel[k * b.len..(k + 1) * b.len]);
-                    }
-                });
-        }
-        Ok(())
+        self.blocks
+            .par_iter_mut()
+            .zip(actions.par_chunks(2 * LANES))
+            .zip(out.obs.par_chunks_mut(d * LANES))
+            .zip(out.rewards.par_chunks_mut(LANES))
+            .zip(out.terminated.par_chunks_mut(LANES))
+            .zip(out.truncated.par_chunks_mut(LANES))
+            .zip(infos)
+            .try_for_each(
+                |((((((block, act), obs), rewards), terminated), truncated), info)| {
+                    block.step(
+                        cfg,
+                        ctx,
+                        act,
+                        BatchOutputs {
+                            obs,
+                            rewards,
+                            terminated,
+                            truncated,
+                            info: &mut [],
+                        },
+                        info,
+                    )
+                },
+            )
     }
 }
 

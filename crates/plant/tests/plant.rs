@@ -6,7 +6,7 @@ use std::sync::{Arc, OnceLock};
 use turbo_bem::nrel5mw::default_options;
 use turbo_bem::{CpSurface, OperatingPoint, PolarFit, Rotor};
 use turbo_plant::aero::{Aero, AeroScratch};
-use turbo_plant::batch::{BatchBuffers, BatchEnv, InfoLayout};
+use turbo_plant::batch::{BatchBuffers, BatchEnv, BatchOutputs, InfoLayout};
 use turbo_plant::controller::{Baseline, OptimalTorque, SeedPi};
 use turbo_plant::env::{ActionForm, Env, EnvConfig, Outcome, WindSource, INFO_CHANNELS};
 use turbo_plant::plant::{Integrator, PlantConfig};
@@ -198,8 +198,10 @@ fn bem_aero_reference_blade_matches_the_rotor() {
 /// out of range); every output must agree bit for bit. Returns the number of autoresets.
 fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> usize {
     let mut batch = BatchEnv::new(Arc::clone(cfg), n, 100).unwrap();
-    // The same batch with its info written channel-major.
+    // The same batch with its info written channel-major, and without info into float32
+    // observations.
     let mut by_channel = batch.clone();
+    let mut skipped = batch.clone();
     let mut singles: Vec<Env> = (0..n as u64)
         .map(|i| Env::new(Arc::clone(cfg), 100 + i).unwrap())
         .collect();
@@ -207,6 +209,8 @@ fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> 
     let m = INFO_CHANNELS.len();
     let mut out = BatchBuffers::for_batch(&batch);
     let mut out_c = BatchBuffers::for_batch(&by_channel);
+    let mut obs_f32 = vec![0.0_f32; n * d];
+    let (mut rew_s, mut term_s, mut trunc_s) = (vec![0.0; n], vec![false; n], vec![false; n]);
     let mut single_obs = vec![0.0; d];
     let mut single_info = vec![0.0; m];
     let mut resets = 0;
@@ -221,8 +225,26 @@ fn assert_batch_equals_singles(cfg: &Arc<EnvConfig>, n: usize, steps: usize) -> 
         by_channel
             .step_with(&actions, &mut out_c.outputs(), InfoLayout::ChannelMajor)
             .unwrap();
+        let mut out_s = BatchOutputs {
+            obs: &mut obs_f32,
+            rewards: &mut rew_s,
+            terminated: &mut term_s,
+            truncated: &mut trunc_s,
+            info: &mut [],
+        };
+        skipped
+            .step_with(&actions, &mut out_s, InfoLayout::Skip)
+            .unwrap();
         let (obs, info) = (&out.obs, &out.info);
         assert_eq!(out_c.obs, out.obs);
+        for (a, b) in obs_f32.iter().zip(obs) {
+            assert_eq!(a.to_bits(), (*b as f32).to_bits());
+        }
+        assert!(rew_s
+            .iter()
+            .zip(&out.rewards)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_eq!((&term_s, &trunc_s), (&out.terminated, &out.truncated));
         let info_c = &out_c.info;
         for i in 0..n {
             for k in 0..m {

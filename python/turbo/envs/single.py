@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
-from turbo.envs.spaces import action_space, observation_space
+from turbo.envs.spaces import action_space, info_selection, observation_space
 from turbo.plant import BatchEnv, spec_from_keywords
 
 
@@ -21,7 +22,8 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     pitch, torque, thrust, loads, saturation flags). Episodes end by truncation after
     ``episode_steps`` (4000 of 0.025 s by default) or by termination on enabled limits.
     Reproducibility comes from ``reset(seed=...)``; without one, episodes continue the
-    sequence of the last seed (0 before any).
+    sequence of the last seed (0 before any). ``info_channels`` picks the step info's channels
+    (None: all; ``[]``: an empty dict, and the step builds no info).
 
     ``reset()``'s info says where the episode comes from and how it starts: ``env_seed`` and
     ``episode`` (its place in that seed's sequence, 0 the first), ``wind_mean_m_s`` and
@@ -38,20 +40,20 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
 
     metadata: dict[str, Any] = {"render_modes": []}
 
-    def __init__(self, **kwargs: Any) -> None:
+    def __init__(self, *, info_channels: Sequence[str] | None = None, **kwargs: Any) -> None:
         self.spec_plant = spec_from_keywords(**kwargs)
         self._env = BatchEnv(self.spec_plant, num_envs=1, seed=0)
         self.observation_space = observation_space(self.spec_plant)
         self.action_space = action_space()
         self._native = self._env.native
-        self._channels = tuple(self._env.info_channels)
-        n_info = len(self._channels)
-        self._obs = np.zeros((1, self.spec_plant.obs_dim))
+        self._channels, self._rows = info_selection(info_channels)
+        self._every_channel = len(self._rows) == len(self._env.info_channels)
         self._rew = np.zeros(1)
         self._term = np.zeros(1, dtype=bool)
         self._trunc = np.zeros(1, dtype=bool)
-        self._info = np.zeros((1, n_info))
+        self._info = np.zeros((1, len(self._env.info_channels))) if self._rows else None
         self._action = np.zeros((1, 2))
+        self._obs_shape = (1, self.spec_plant.obs_dim)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -67,12 +69,14 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         if a.shape != (2,):
             raise gym.error.InvalidAction(f"action must have shape (2,), got {a.shape}")
         self._action[0] = a
-        self._native.step_into(self._action, self._obs, self._rew, self._term, self._trunc, self._info)
-        info = dict(zip(self._channels, self._info[0].tolist()))
-        return (
-            self._obs[0].astype(np.float32),
-            float(self._rew[0]),
-            bool(self._term[0]),
-            bool(self._trunc[0]),
-            info,
-        )
+        # Rust writes the float32 observation into a fresh array: no cast or copy here.
+        obs = np.empty(self._obs_shape, dtype=np.float32)
+        self._native.step_into(self._action, obs, self._rew, self._term, self._trunc, self._info)
+        if self._info is None:
+            info: dict[str, Any] = {}
+        elif self._every_channel:
+            info = dict(zip(self._channels, self._info[0].tolist()))
+        else:
+            values = self._info[0].tolist()
+            info = {c: values[k] for c, k in zip(self._channels, self._rows)}
+        return obs[0], float(self._rew[0]), bool(self._term[0]), bool(self._trunc[0]), info

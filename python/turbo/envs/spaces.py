@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from gymnasium import spaces
 
+from turbo.errors import ConfigError
 from turbo.plant import EnvSpec
 
 
@@ -31,3 +34,19 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
 def action_space() -> spaces.Box:
     """float32 Box [-1, 1]^2: pitch rate and generator-torque rate as fractions of the limits."""
     return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float32)
+
+
+def info_selection(info_channels: Sequence[str] | None) -> tuple[tuple[str, ...], tuple[int, ...]]:
+    """The info channels a step reports and their rows in the plant's info: every channel
+    (``EnvSpec.info_channels()``) with None, none (an empty info dict, which Gymnasium allows,
+    and the step builds no info) with ``[]``."""
+    every = EnvSpec.info_channels()
+    if info_channels is None:
+        return tuple(every), tuple(range(len(every)))
+    if isinstance(info_channels, str):
+        raise ConfigError(f"info_channels must be a list of channel names, got the string {info_channels!r}")
+    unknown = [c for c in info_channels if c not in every]
+    if unknown:
+        raise ConfigError(f"info_channels: unknown channels {unknown}; the channels are {every}")
+    names = tuple(dict.fromkeys(info_channels))
+    return names, tuple(every.index(c) for c in names)

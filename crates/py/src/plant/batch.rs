@@ -138,20 +138,21 @@ impl BatchEnv {
     }
 
     /// Steps with normalised actions `(num_envs, 2)` into the given output arrays:
-    /// obs `(n, obs_dim)`, rewards `(n,)`, terminated and truncated `(n,)` bool, info
-    /// `(n, len(EnvSpec.info_channels()))`, or `(channels, n)` with `info_layout="channel"`.
-    /// Releases the GIL.
+    /// obs `(n, obs_dim)`, float64 or float32 (the cast rounds to nearest, as `astype`),
+    /// rewards `(n,)`, terminated and truncated `(n,)` bool, info
+    /// `(n, len(EnvSpec.info_channels()))`, or `(channels, n)` with `info_layout="channel"`,
+    /// or `None` (the step builds no info). Releases the GIL.
     #[pyo3(signature = (actions, obs, rewards, terminated, truncated, info, *, info_layout = "env"))]
     #[allow(clippy::too_many_arguments)]
     fn step_into(
         &mut self,
         py: Python<'_>,
         actions: PyReadonlyArray2<'_, f64>,
-        obs: &Bound<'_, PyArray2<f64>>,
+        obs: &Bound<'_, PyAny>,
         rewards: &Bound<'_, PyArray1<f64>>,
         terminated: &Bound<'_, PyArray1<bool>>,
         truncated: &Bound<'_, PyArray1<bool>>,
-        info: &Bound<'_, PyArray2<f64>>,
+        info: Option<&Bound<'_, PyArray2<f64>>>,
         info_layout: &str,
     ) -> PyResult<()> {
         let n = self.inner.len();
@@ -165,48 +166,84 @@ impl BatchEnv {
                 )))
             }
         };
-        if info.shape() != info_shape {
-            return Err(shape_error(format!(
-                "info must have shape {info_shape:?} for info_layout={info_layout:?}, got {:?}",
-                info.shape()
-            )));
-        }
-        if obs.shape() != [n, self.obs_dim] {
-            return Err(shape_error(format!(
-                "obs must have shape ({n}, {}), got {:?}",
-                self.obs_dim,
-                obs.shape()
-            )));
+        let layout = if info.is_some() {
+            layout
+        } else {
+            InfoLayout::Skip
+        };
+        if let Some(info) = info {
+            if info.shape() != info_shape {
+                return Err(shape_error(format!(
+                    "info must have shape {info_shape:?} for info_layout={info_layout:?}, got {:?}",
+                    info.shape()
+                )));
+            }
         }
         let a = matrix("actions", &actions, n, 2)?;
-        let mut obs = obs
-            .try_readwrite()
-            .map_err(|_| shape_error("obs is not writeable"))?;
-        let mut rewards = rewards
-            .try_readwrite()
-            .map_err(|_| shape_error("rewards is not writeable"))?;
+        let writable = |what: &str| shape_error(format!("{what} is not writeable"));
+        let contiguous = |what: &str| shape_error(format!("{what} must be a C-contiguous array"));
+        let mut rewards = rewards.try_readwrite().map_err(|_| writable("rewards"))?;
         let mut terminated = terminated
             .try_readwrite()
-            .map_err(|_| shape_error("terminated is not writeable"))?;
+            .map_err(|_| writable("terminated"))?;
         let mut truncated = truncated
             .try_readwrite()
-            .map_err(|_| shape_error("truncated is not writeable"))?;
+            .map_err(|_| writable("truncated"))?;
         let mut info = info
-            .try_readwrite()
-            .map_err(|_| shape_error("info is not writeable"))?;
-        let contiguous = |what: &str| shape_error(format!("{what} must be a C-contiguous array"));
+            .map(|i| i.try_readwrite().map_err(|_| writable("info")))
+            .transpose()?;
+        let rewards = rewards.as_slice_mut().map_err(|_| contiguous("rewards"))?;
+        let terminated = terminated
+            .as_slice_mut()
+            .map_err(|_| contiguous("terminated"))?;
+        let truncated = truncated
+            .as_slice_mut()
+            .map_err(|_| contiguous("truncated"))?;
+        let info: &mut [f64] = match info.as_mut() {
+            Some(i) => i.as_slice_mut().map_err(|_| contiguous("info"))?,
+            None => &mut [],
+        };
+        let shape = [n, self.obs_dim];
+        let inner = &mut self.inner;
+        if let Ok(obs) = obs.cast::<PyArray2<f32>>() {
+            let mut obs = obs_rows(obs, shape)?;
+            let mut out = BatchOutputs {
+                obs: obs.as_slice_mut().map_err(|_| contiguous("obs"))?,
+                rewards,
+                terminated,
+                truncated,
+                info,
+            };
+            return run(py, || inner.step_with(a, &mut out, layout));
+        }
+        let obs = obs.cast::<PyArray2<f64>>().map_err(|_| {
+            shape_error("obs must be a float64 or float32 array of shape (num_envs, obs_dim)")
+        })?;
+        let mut obs = obs_rows(obs, shape)?;
         let mut out = BatchOutputs {
             obs: obs.as_slice_mut().map_err(|_| contiguous("obs"))?,
-            rewards: rewards.as_slice_mut().map_err(|_| contiguous("rewards"))?,
-            terminated: terminated
-                .as_slice_mut()
-                .map_err(|_| contiguous("terminated"))?,
-            truncated: truncated
-                .as_slice_mut()
-                .map_err(|_| contiguous("truncated"))?,
-            info: info.as_slice_mut().map_err(|_| contiguous("info"))?,
+            rewards,
+            terminated,
+            truncated,
+            info,
         };
-        let inner = &mut self.inner;
         run(py, || inner.step_with(a, &mut out, layout))
     }
+}
+
+/// `obs` checked as `shape` (`(num_envs, obs_dim)`) and borrowed for writing.
+fn obs_rows<'py, T: numpy::Element>(
+    obs: &Bound<'py, PyArray2<T>>,
+    shape: [usize; 2],
+) -> PyResult<numpy::PyReadwriteArray2<'py, T>> {
+    if obs.shape() != shape {
+        return Err(shape_error(format!(
+            "obs must have shape ({}, {}), got {:?}",
+            shape[0],
+            shape[1],
+            obs.shape()
+        )));
+    }
+    obs.try_readwrite()
+        .map_err(|_| shape_error("obs is not writeable"))
 }
