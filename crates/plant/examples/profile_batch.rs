@@ -1,8 +1,9 @@
 //! Steps a lookup-aerodynamics batch for profilers:
-//! `cargo run --release -p turbo-plant --example profile_batch`.
+//! `cargo run --release -p turbo-plant --example profile_batch` (`N` envs, `STEPS` steps, the
+//! info `INFO=env|channel|skip`).
 use std::sync::Arc;
 
-use turbo_plant::batch::{BatchBuffers, BatchEnv};
+use turbo_plant::batch::{BatchBuffers, BatchEnv, InfoLayout};
 use turbo_plant::nrel5mw::Nrel5mw;
 
 fn main() {
@@ -20,8 +21,13 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(400);
+    let layout = match std::env::var("INFO").as_deref() {
+        Ok("channel") => InfoLayout::ChannelMajor,
+        Ok("skip") => InfoLayout::Skip,
+        _ => InfoLayout::EnvMajor,
+    };
     for _ in 0..steps {
-        env.step(&actions, &mut out.outputs()).unwrap();
+        env.step_with(&actions, &mut out.outputs(), layout).unwrap();
     }
     let s = t0.elapsed().as_secs_f64();
     println!(

@@ -166,6 +166,8 @@ struct Block {
     wind_filtered: Vec<f64>,
     /// Per-step results, kept between the passes of one step.
     outcome: Vec<Outcome>,
+    /// This block's info rows (`len * INFO_CHANNELS.len()`), for [`InfoLayout::ChannelMajor`].
+    info_rows: Vec<f64>,
 }
 
 impl Block {
@@ -196,6 +198,7 @@ impl Block {
             wind_raw: z.clone(),
             wind_filtered: z,
             outcome: vec![Outcome::default(); len],
+            info_rows: vec![0.0; len * INFO_CHANNELS.len()],
         }
     }
 
@@ -435,12 +438,15 @@ impl Block {
                 }
             }
             BlockInfo::Channels(mut channels) => {
-                let mut row = [0.0; INFO_CHANNELS.len()];
-                for i in 0..self.len {
+                // Rows into the block's scratch, then one contiguous pass per channel.
+                let rows = &mut self.info_rows;
+                for (i, row) in rows.chunks_exact_mut(m).enumerate().take(self.len) {
                     let (w, p, t) = state(i);
-                    self.outcome[i].write_info(w, p, t, &mut row);
-                    for (channel, &v) in channels.iter_mut().zip(&row) {
-                        channel[i] = v;
+                    self.outcome[i].write_info(w, p, t, row);
+                }
+                for (k, channel) in channels.iter_mut().enumerate() {
+                    for (dst, row) in channel.iter_mut().zip(rows.chunks_exact(m)) {
+                        *dst = row[k];
                     }
                 }
             }
