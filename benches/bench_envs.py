@@ -15,13 +15,14 @@ records carry the same variance as turbo's.
 Prints steps per second (env steps: step calls times envs) and the ratio against the peer at the
 same env count for: the peer at 1, 1024 and 8192 envs; turbo's `gymnasium.make` single env (step
 and its info dict, reset at episode end); turbo's `gymnasium.make_vec` at 1024 and 8192 envs
-(autoreset and info included); turbo's raw `BatchEnv.step_into` (preallocated outputs) at 1024
-and 8192 envs. Every timed window is whole episodes, so each includes its resets (the new wind
+(autoreset and info included), and in its fastest form (`copy=False, info_channels=[]`: the
+env's own arrays, no info); turbo's raw `BatchEnv.step_into` (preallocated float64 outputs,
+env-major info) at 1024 and 8192 envs. Every timed window is whole episodes, so each includes its resets (the new wind
 records); the best of 3 windows counts (bench_plant.py's `rate`), and the contenders at one env
 count take turns, so that a load that comes and goes (a compile beside the bench) hits them alike.
 A "cores" column gives the CPU seconds per wall second of each best run: the peer is one thread,
 turbo's batch runs on rayon's pool. Then the goals: >= 30 M steps/s for make_vec at 1024 envs,
->= 200 k steps/s for the single env.
+>= 5x the peer for make_vec at 1024 and 8192 envs, >= 200 k steps/s for the single env.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ EPISODE = 4000
 CORES = os.cpu_count() or 1
 GOAL_VEC_1024 = 30e6
 GOAL_SINGLE = 200e3
+GOAL_RATIO = 5.0  # make_vec against the numpy peer at 1024 and 8192 envs
 
 
 def race(cases: list[tuple[Callable[[], object], int]], repeats: int = 3) -> list[tuple[float, float]]:
@@ -185,10 +187,10 @@ def single_case(episodes: int) -> tuple[Callable[[], object], int]:
     return loop, episodes * EPISODE
 
 
-def vec_case(n: int) -> tuple[Callable[[], object], int]:
+def vec_case(n: int, **options: object) -> tuple[Callable[[], object], int]:
     import gymnasium as gym
 
-    env = gym.make_vec("turbo/NREL5MW-v0", num_envs=n, case="A", **PEER_MODEL)
+    env = gym.make_vec("turbo/NREL5MW-v0", num_envs=n, case="A", **options, **PEER_MODEL)
     env.reset(seed=0)
     zeros = np.zeros((n, 2), dtype=np.float32)
     calls = EPISODE + 1
@@ -236,6 +238,7 @@ def main() -> None:
         return [
             (f"numpy peer, {n} envs", peer_case(n)),
             (f"gymnasium.make_vec, {n} envs (autoreset, info)", vec_case(n)),
+            (f"make_vec copy=False, info_channels=[], {n}", vec_case(n, copy=False, info_channels=[])),
             (f"turbo BatchEnv.step_into, {n} envs", raw_case(n)),
         ]
 
@@ -250,6 +253,8 @@ def main() -> None:
     got = {name: r for name, _, r, _, _ in rows}
     single = got["gymnasium.make, one env (step + info dict)"]
     vec1024 = got["gymnasium.make_vec, 1024 envs (autoreset, info)"]
+    fast1024 = got["make_vec copy=False, info_channels=[], 1024"]
+    peer = {n: r for name, n, r, _, _ in rows if name.startswith("numpy peer")}
 
     print(
         f"\ncores: {CORES}; load average at start: {load:.2f}; episodes of {EPISODE} steps of {DT} s, "
@@ -262,11 +267,18 @@ def main() -> None:
     print("\ngoals:")
     for what, value, goal in [
         ("gymnasium.make_vec at 1024 envs", vec1024, GOAL_VEC_1024),
+        ("make_vec copy=False, no info, 1024", fast1024, GOAL_VEC_1024),
         ("gymnasium.make single env", single, GOAL_SINGLE),
     ]:
         verdict = "met" if value >= goal else "NOT met"
         share = f"{value / goal:.2f} of goal"
         print(f"  {what:34s} {value:14,.0f} steps/s  goal >= {goal:,.0f}: {verdict} ({share})")
+    for name, n, _, _, ratio in rows:
+        if n > 1 and name.startswith(("gymnasium.make_vec", "make_vec")):
+            verdict = "met" if ratio >= GOAL_RATIO else "NOT met"
+            print(
+                f"  {name:50s} {ratio:5.2f}x the peer ({peer[n]:,.0f} steps/s)  goal >= {GOAL_RATIO:g}x: {verdict}"
+            )
     print(f"\nwall time {time.perf_counter() - t_start:.0f} s")
 
 

@@ -5,7 +5,11 @@
 
 Prints steps per second for: ROSCO's `rosco.toolbox.sim.Sim` (NREL 5-MW, compiled ROSCO
 controller, dt = 0.025 s), turbo's native rollouts (NREL 5-MW baseline controller, lookup and
-BEM-coupled aerodynamics, one episode per core), and turbo's BatchEnv driven from Python.
+BEM-coupled aerodynamics, one episode per core), and turbo's BatchEnv driven from Python; every
+row as a ratio against ROSCO, and the BEM-coupled rows also against CCBlade's evaluations per
+second of one operating point (17 nodes, one sector; `pip install wisdem`), the peer of a
+BEM-coupled step, both measured in this run. Then the goals: >= 10 M steps/s for the one-core
+lookup rollout, >= 200 k for the one-core BEM-coupled one.
 """
 
 from __future__ import annotations
@@ -14,14 +18,30 @@ import contextlib
 import io
 import os
 import pathlib
+import sys
 import tempfile
 import time
 
 import numpy as np
 from turbo.plant import BatchEnv, EnvSpec, WindSeries, rollout
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from bench_bem import OMEGA, U, ccblade_rotor  # noqa: E402
+
 DT = 0.025
 CORES = os.cpu_count() or 1
+GOAL_LOOKUP_1CORE = 10e6
+GOAL_BEM_1CORE = 200e3
+
+
+def ccblade_rate() -> float | None:
+    """CCBlade's evaluations per second of one operating point (17 nodes, one sector)."""
+    cc = ccblade_rotor()
+    if cc is None:
+        return None
+    rpm = OMEGA * 30 / np.pi
+    calls = 200
+    return rate(lambda: [cc.evaluate([U], [rpm], [0.0]) for _ in range(calls)], calls)  # type: ignore[attr-defined]
 
 
 def rate(f, steps: int, repeats: int = 3) -> float:
@@ -80,6 +100,7 @@ def rosco_rate(wind: np.ndarray) -> float | None:
 def main() -> None:
     wind = WindSeries.kaimal(mean_m_s=10.5, turbulence_class="B", duration_s=100.0, dt_s=DT, seed=0).speed
     peer = rosco_rate(wind)
+    ccblade = ccblade_rate()
     lookup = EnvSpec(case="A", aero="surface")
     bem = EnvSpec(case="A", aero="bem")
     seeds = list(range(4 * CORES))
@@ -141,11 +162,27 @@ def main() -> None:
             rate(lambda: [vec.step(zeros) for _ in range(200)], 200 * 1024),
         )
     )
-    print(f"cores: {CORES}; ROSCO sim: {f'{peer:.0f} steps/s' if peer else 'not installed'}")
-    print(f"{'case':52s} {'steps/s':>14s} {'x ROSCO':>9s}")
+    print(
+        f"cores: {CORES}; load average {os.getloadavg()[0]:.2f}; best of 3; ROSCO sim: "
+        f"{f'{peer:,.0f} steps/s' if peer else 'not installed'}; CCBlade: "
+        f"{f'{ccblade:,.0f} evaluations/s' if ccblade else 'not installed'}"
+    )
+    print(f"{'case':52s} {'steps/s':>14s} {'x ROSCO':>9s} {'x CCBlade':>10s}")
     for name, r in rows:
         ratio = f"{r / peer:8.0f}x" if peer else "      n/a"
-        print(f"{name:52s} {r:14,.0f} {ratio}")
+        cc = f"{r / ccblade:9.0f}x" if ccblade and "BEM" in name else ""
+        print(f"{name:52s} {r:14,.0f} {ratio} {cc}")
+    got = dict(rows)
+    print("\ngoals:")
+    for what, goal in [
+        ("turbo native rollout, lookup aero, one core", GOAL_LOOKUP_1CORE),
+        ("turbo native rollout, BEM-coupled, one core", GOAL_BEM_1CORE),
+    ]:
+        value = got[what]
+        verdict = "met" if value >= goal else "NOT met"
+        print(
+            f"  {what:50s} {value:12,.0f} steps/s  goal >= {goal:,.0f}: {verdict} ({value / goal:.2f} of goal)"
+        )
 
 
 if __name__ == "__main__":
