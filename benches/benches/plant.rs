@@ -5,7 +5,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use turbo_plant::batch::{BatchBuffers, BatchEnv};
+use turbo_plant::batch::{BatchBuffers, BatchEnv, BatchOutputs, InfoLayout};
 use turbo_plant::controller::Baseline;
 use turbo_plant::nrel5mw::Nrel5mw;
 use turbo_plant::rollout::rollout;
@@ -24,17 +24,38 @@ fn bench(c: &mut Criterion) {
         b.iter(|| rollout(black_box(&bem), &mut Baseline::nrel5mw(), 7, 0, false).unwrap());
     });
     g.finish();
+    // The step's output forms side by side: float64 observations with env-major info (the
+    // reference), and float32 observations with channel-major info (what `make_vec` asks for)
+    // or none (`info_channels=[]`).
     let mut g = c.benchmark_group("BatchEnv step, lookup aerodynamics, all cores");
     for n in [1024, 8192] {
         let mut env = BatchEnv::new(Arc::clone(&lookup), n, 0).unwrap();
         let actions = vec![0.0; 2 * n];
         let mut out = BatchBuffers::for_batch(&env);
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_function(format!("{n} envs"), |b| {
+        g.bench_function(format!("{n} envs, f64 obs, env-major info"), |b| {
             b.iter(|| {
                 env.step(black_box(&actions), &mut out.outputs()).unwrap();
             });
         });
+        let mut obs = vec![0.0_f32; out.obs.len()];
+        for (name, layout) in [
+            ("channel-major info", InfoLayout::ChannelMajor),
+            ("no info", InfoLayout::Skip),
+        ] {
+            g.bench_function(format!("{n} envs, f32 obs, {name}"), |b| {
+                b.iter(|| {
+                    let mut o = BatchOutputs {
+                        obs: &mut obs,
+                        rewards: &mut out.rewards,
+                        terminated: &mut out.terminated,
+                        truncated: &mut out.truncated,
+                        info: &mut out.info,
+                    };
+                    env.step_with(black_box(&actions), &mut o, layout).unwrap();
+                });
+            });
+        }
     }
     g.finish();
 }
