@@ -52,6 +52,7 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._term = np.zeros(1, dtype=bool)
         self._trunc = np.zeros(1, dtype=bool)
         self._info = np.zeros((1, len(self._env.info_channels))) if self._rows else None
+        self._info_row = None if self._info is None else self._info[0]
         self._action = np.zeros((1, 2))
         self._obs_shape = (1, self.spec_plant.obs_dim)
 
@@ -72,11 +73,12 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         # Rust writes the float32 observation into a fresh array: no cast or copy here.
         obs = np.empty(self._obs_shape, dtype=np.float32)
         self._native.step_into(self._action, obs, self._rew, self._term, self._trunc, self._info)
-        if self._info is None:
+        if self._info_row is None:
             info: dict[str, Any] = {}
         elif self._every_channel:
-            info = dict(zip(self._channels, self._info[0].tolist()))
+            info = dict(zip(self._channels, self._info_row.tolist()))
         else:
-            values = self._info[0].tolist()
+            values = self._info_row.tolist()
             info = {c: values[k] for c, k in zip(self._channels, self._rows)}
-        return obs[0], float(self._rew[0]), bool(self._term[0]), bool(self._trunc[0]), info
+        # item() gives the Python float and bools of the one-element arrays.
+        return obs[0], self._rew.item(), self._term.item(), self._trunc.item(), info
