@@ -1,7 +1,7 @@
 # Hand-written stub of the native module; `python -m mypy.stubtest turbo._core` checks it.
 from collections.abc import Mapping, Sequence
 from os import PathLike
-from typing import Any, final
+from typing import Any, Protocol, final
 
 import numpy as np
 import numpy.typing as npt
@@ -245,6 +245,14 @@ def lowpass(
     x: _F64, *, order: int = 5, cutoff_hz: float = 0.25, fs_hz: float = 40.0, steady: bool = False
 ) -> _F64: ...
 
+class _TurbineLike(Protocol):
+    """What `EnvSpec(turbine=...)` reads: a `turbo.turbines.Turbine` or any object like it."""
+
+    @property
+    def rotor(self) -> Rotor: ...
+    @property
+    def params(self) -> TurbineParams: ...
+
 @final
 class EnvSpec:
     def __new__(
@@ -259,7 +267,7 @@ class EnvSpec:
         wind: WindSeries | None = None,
         wind_mean_m_s: float = 10.5,
         turbulence_class: str = "B",
-        hub_height_m: float = 90.0,
+        hub_height_m: float | None = None,
         wind_record_s: float | None = ...,
         channels: list[str] = ...,
         weight_tsr: float = 1.0,
@@ -278,7 +286,19 @@ class EnvSpec:
         action_repeat: int = 1,
         terminate_on_overpower: bool = False,
         params: TurbineParams | None = None,
+        turbine: _TurbineLike | None = None,
+        wind_mean_distribution: str = "fixed",
+        wind_mean_range_m_s: tuple[float, float] | None = None,
+        weibull_shape: float = 2.0,
+        wind_mean_bins_m_s: Sequence[float] | None = None,
     ) -> EnvSpec: ...
+    @property
+    def wind_mean_distribution(self) -> str: ...
+    @property
+    def operating_range_m_s(self) -> tuple[float, float]: ...
+    @property
+    def turbine_hub_height_m(self) -> float: ...
+    def baseline_gains(self) -> list[tuple[str, float]]: ...
     @property
     def aero(self) -> str: ...
     @property

@@ -108,6 +108,18 @@ class Turbine:
     polar_tables: tuple[int, ...]
     #: Per BEM station (``rotor.r``): the index of its airfoil in ``rotor.airfoils``.
     station_airfoils: tuple[int, ...]
+    #: The torque schedule's lowest generator speed (DISCON.IN's ``VS_MinOMSpd``), rad/s; None
+    #: where the deck gives none (the plant then takes the NREL 5-MW's proportion of rated).
+    min_generator_speed_rad_s: float | None = None
+    #: Cut-in and cut-out wind speeds, m/s. An OpenFAST deck does not state them: None means
+    #: the plant's defaults, 3 and 25 m/s (docs/plant.md); `from_openfast` takes them as keywords.
+    cut_in_wind_m_s: float | None = None
+    cut_out_wind_m_s: float | None = None
+    #: The baseline's pitch loop, as `EnvSpec(turbine=...)` tunes it: natural frequency, rad/s,
+    #: and damping ratio; None: Jonkman's 0.6 rad/s and 0.7 (docs/plant.md). A deck does not
+    #: state them; ROSCO's tuning files do (``omega_pc``, ``zeta_pc``).
+    pitch_natural_frequency_rad_s: float | None = None
+    pitch_damping_ratio: float | None = None
 
     @property
     def n_blades(self) -> int:
@@ -133,16 +145,26 @@ class Turbine:
         *,
         name: str | None = None,
         polar_fit: str = "smoothing",
+        cut_in_wind_m_s: float | None = None,
+        cut_out_wind_m_s: float | None = None,
         **rotor_options: float | bool | int | None,
     ) -> Turbine:
         """Reads an OpenFAST deck from its ``.fst``.
 
         ``rotor_options`` override the BEM options taken from the deck (`turbo.bem.Rotor`'s:
-        ``precone_deg``, ``tilt_deg``, ``tip_loss``, ``n_sectors``, ...).
+        ``precone_deg``, ``tilt_deg``, ``tip_loss``, ``n_sectors``, ...). ``cut_in_wind_m_s``
+        and ``cut_out_wind_m_s`` set the operating range, which no OpenFAST file states (None:
+        the plant's 3 and 25 m/s).
         """
         deck = _read(pathlib.Path(fst))
         fields = _turbine_fields(deck, polar_fit, dict(rotor_options))
-        return cls(name=name or pathlib.Path(fst).stem, source=pathlib.Path(fst), **fields)
+        return cls(
+            name=name or pathlib.Path(fst).stem,
+            source=pathlib.Path(fst),
+            cut_in_wind_m_s=cut_in_wind_m_s,
+            cut_out_wind_m_s=cut_out_wind_m_s,
+            **fields,
+        )
 
 
 # --- reading ------------------------------------------------------------------------------
@@ -558,5 +580,17 @@ def _turbine_fields(deck: _Deck, polar_fit: str, overrides: dict[str, Any]) -> d
         "max_prebend_m": prebend,
         "polar_tables": chosen,
         "station_airfoils": stations,
+        "min_generator_speed_rad_s": _min_generator_speed(deck),
         **extra,
     }
+
+
+def _min_generator_speed(deck: _Deck) -> float | None:
+    """DISCON.IN's ``VS_MinOMSpd`` (rad/s of generator speed), None where it is absent or 0."""
+    dc, dc_file = deck.vt["DISCON_in"], deck.files["DISCON"]
+    if dc.get("VS_MinOMSpd") is None:
+        return None
+    speed = _number(dc, "VS_MinOMSpd", dc_file)
+    if speed < 0:
+        raise DeckError(dc_file, "VS_MinOMSpd", "must be >= 0")
+    return speed or None

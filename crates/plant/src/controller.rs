@@ -33,6 +33,19 @@ pub fn normalised_action(params: &crate::params::TurbineParams, rates: (f64, f64
     ]
 }
 
+/// The optimal-torque gain `K = rho pi R^5 Cp_max / (2 tsr_opt^3 N^3)` on the generator side,
+/// N m / (rad/s)^2: the torque `K (N omega)^2` that holds the rotor at `tsr_opt`.
+pub fn optimal_torque_gain(
+    params: &crate::params::TurbineParams,
+    radius_m: f64,
+    tsr_opt: f64,
+    cp_max: f64,
+) -> f64 {
+    0.5 * params.air_density_kg_m3 * std::f64::consts::PI * radius_m.powi(5) * cp_max
+        / tsr_opt.powi(3)
+        / params.gearbox_ratio.powi(3)
+}
+
 /// The NREL 5-MW baseline controller (Jonkman et al. 2009, NREL/TP-500-38060, ch. 7 and its
 /// DISCON source): generator-speed low-pass, five-region torque law, gain-scheduled pitch PI.
 #[derive(Clone, Debug, PartialEq)]
@@ -236,7 +249,8 @@ impl SeedPi {
 }
 
 impl SeedPi {
-    /// The seed's gains on `cfg`'s turbine, with the torque law on the rotor's own optimum
+    /// The seed's gains on `cfg`'s turbine (`cfg.pi_gains`: the seed's Table 1 on the NREL 5-MW,
+    /// the tuned baseline's gains at pitch 0 on another turbine), with the torque law on the rotor's own optimum
     /// (`cfg.region2_k`, from `tsr_opt` and `cp_max`) rather than DISCON's gain (tuned for
     /// lambda = 7.55 and Cp = 0.482).
     pub fn for_config(cfg: &crate::env::EnvConfig) -> Self {
@@ -248,7 +262,9 @@ impl SeedPi {
             max_torque_nm: p.max_generator_torque_nm,
             min_pitch_rad: p.min_pitch_rad,
             max_pitch_rad: p.max_pitch_rad,
-            ..Self::nrel5mw()
+            kp_s: cfg.pi_gains.0,
+            ki: cfg.pi_gains.1,
+            integral: 0.0,
         }
     }
 }
@@ -393,8 +409,9 @@ pub struct LinearScales {
 /// name and gains checked once; [`make`](Self::make) gives fresh controllers from it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NativeController {
-    /// The NREL 5-MW baseline ([`Baseline::nrel5mw`]).
-    Baseline,
+    /// The environment's baseline (`cfg.baseline`: [`Baseline::nrel5mw`] on the NREL 5-MW, the
+    /// tuned one on another turbine).
+    Baseline(Box<Baseline>),
     /// The seed's PI on the environment's turbine ([`SeedPi::for_config`]).
     Pi(SeedPi),
     /// The linear law around the environment's optimum, with any overrides applied.
@@ -436,7 +453,7 @@ impl NativeController {
             }
         }
         Ok(match name {
-            "baseline" => Self::Baseline,
+            "baseline" => Self::Baseline(Box::new(cfg.baseline.clone())),
             "pi" => Self::Pi(SeedPi::for_config(cfg)),
             "linear" => {
                 let w = scales
@@ -466,7 +483,7 @@ impl NativeController {
     /// A fresh controller, at the start of its first episode.
     pub fn make(&self) -> Box<dyn Controller> {
         match self {
-            Self::Baseline => Box::new(Baseline::nrel5mw()),
+            Self::Baseline(b) => Box::new((**b).clone()),
             Self::Pi(pi) => Box::new(pi.clone()),
             Self::Linear(l) => Box::new(*l),
         }
@@ -580,7 +597,7 @@ mod tests {
         let none = LinearScales::default();
         assert_eq!(
             NativeController::new("baseline", &cfg, &none),
-            Ok(NativeController::Baseline)
+            Ok(NativeController::Baseline(Box::new(Baseline::nrel5mw())))
         );
         assert_eq!(
             NativeController::new("pi", &cfg, &none),

@@ -20,14 +20,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::controller::{Baseline, Controller, Measurement, SeedPi};
+use crate::controller::{optimal_torque_gain, Baseline, Controller, Measurement, SeedPi};
 use crate::error::{finite, within, PlantError, Result};
 use crate::filter::Sos;
 use crate::nrel5mw;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
 use crate::reward::{Reward, RewardContext, RewardInput, SpeedConstraint};
 use crate::trim::baseline_trim;
-use crate::wind::{Kaimal, TurbulenceClass, WindSeries};
+use crate::wind::{Kaimal, MeanWind, TurbulenceClass, WindSeries};
 
 /// Where each episode's wind comes from.
 #[derive(Clone, Debug)]
@@ -156,6 +156,12 @@ pub struct EnvConfig {
     pub action: ActionForm,
     /// Plant steps per env step, >= 1.
     pub action_repeat: usize,
+    /// The NREL baseline on this turbine: the native "baseline" controller.
+    pub baseline: Baseline,
+    /// The seed's PI's gains `(Kp s, Ki)` on generator speed ([`SeedPi::for_config`]).
+    pub pi_gains: (f64, f64),
+    /// How each episode's Kaimal mean is chosen (Kaimal wind only).
+    pub mean_wind: MeanWind,
 }
 
 /// The longest episode, in steps.
@@ -224,11 +230,8 @@ impl EnvConfig {
         cp_max: f64,
     ) -> Result<Self> {
         let dt = plant.dt_s;
-        let p = &plant.params;
-        let r = plant.aero.radius_m();
-        let region2_k = 0.5 * p.air_density_kg_m3 * std::f64::consts::PI * r.powi(5) * cp_max
-            / tsr_opt.powi(3)
-            / p.gearbox_ratio.powi(3);
+        let region2_k = optimal_torque_gain(&plant.params, plant.aero.radius_m(), tsr_opt, cp_max);
+        let pi = SeedPi::nrel5mw();
         Ok(Self {
             filter: Sos::butter_lowpass(
                 nrel5mw::FILTER_ORDER,
@@ -249,6 +252,9 @@ impl EnvConfig {
             region2_k,
             action: ActionForm::Rate,
             action_repeat: 1,
+            baseline: Baseline::nrel5mw(),
+            pi_gains: (pi.kp_s, pi.ki),
+            mean_wind: MeanWind::Fixed,
         })
     }
 
@@ -363,6 +369,14 @@ impl EnvConfig {
                     expected: "finite and > 0",
                 });
             }
+        }
+        self.mean_wind.validate()?;
+        if self.mean_wind != MeanWind::Fixed && !matches!(self.wind, WindSource::Kaimal(_)) {
+            return Err(PlantError::Unsupported(format!(
+                "wind_mean_distribution = {:?} draws the mean of synthesised Kaimal wind; a \
+                 recorded wind (wind=...) has its own",
+                self.mean_wind.name()
+            )));
         }
         if let WindSource::Kaimal(k) = &self.wind {
             // Checked before any record is allocated.
@@ -509,7 +523,10 @@ pub(crate) fn episode_start(
         });
     }
     match &cfg.wind {
-        WindSource::Kaimal(k) => k.generate_into(episode_seed, wind)?,
+        WindSource::Kaimal(k) => match cfg.mean_wind.draw(episode_seed) {
+            Some(mean_m_s) => Kaimal { mean_m_s, ..*k }.generate_into(episode_seed, wind)?,
+            None => k.generate_into(episode_seed, wind)?,
+        },
         WindSource::Series(s) => s.resample_into(0.0, cfg.plant.dt_s, wind),
     }
     let mut noise = ChaCha8Rng::seed_from_u64(episode_seed);

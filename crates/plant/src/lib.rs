@@ -16,6 +16,7 @@ pub mod reward;
 pub mod rollout;
 pub mod summary;
 pub mod trim;
+pub mod turbine;
 pub mod wind;
 
 pub use error::{PlantError, Result};

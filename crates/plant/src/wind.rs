@@ -22,6 +22,172 @@ pub const HUB_HEIGHT_RANGE_M: (f64, f64) = (1.0, 1000.0);
 /// Sample intervals of a synthesised record, s.
 pub const DT_RANGE_S: (f64, f64) = (1e-4, 10.0);
 
+/// How each episode's mean wind is chosen when the env synthesises Kaimal turbulence. The draw
+/// is made from the episode's own seed, so it is the same wherever the episode is replayed
+/// (`reset_at`, a batch lane, a rollout).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum MeanWind {
+    /// The Kaimal record's own mean, every episode.
+    #[default]
+    Fixed,
+    /// Uniform over `[lo, hi]`, m/s.
+    Uniform { lo_m_s: f64, hi_m_s: f64 },
+    /// Weibull of mean `mean_m_s` and shape `shape` (Rayleigh: 2), truncated to `[lo, hi]` and
+    /// drawn by inverting its distribution function there. IEC 61400-1 (ed. 4, 6.3.2.1) takes the
+    /// hub-height mean wind of the normal-turbulence load cases (DLC 1.1) as Rayleigh,
+    /// `P(V) = 1 - exp(-pi (V / (2 V_ave))^2)`, between cut-in and cut-out.
+    Weibull {
+        mean_m_s: f64,
+        shape: f64,
+        lo_m_s: f64,
+        hi_m_s: f64,
+    },
+    /// One of these speeds, each with equal chance, m/s.
+    Bins(Vec<f64>),
+}
+
+impl MeanWind {
+    /// By name: `"fixed"`, `"uniform"` (over `range`), `"rayleigh"` (of mean `mean_m_s`, over
+    /// `range`), `"weibull"` (of mean `mean_m_s` and `shape`, over `range`) or `"bins"`
+    /// (`bins`, which the others do not take).
+    pub fn from_name(
+        name: &str,
+        mean_m_s: f64,
+        range_m_s: (f64, f64),
+        shape: f64,
+        bins: Option<Vec<f64>>,
+    ) -> std::result::Result<Self, String> {
+        let (lo_m_s, hi_m_s) = range_m_s;
+        if bins.is_some() && name != "bins" {
+            return Err(format!(
+                "wind_mean_bins_m_s is for wind_mean_distribution=\"bins\", not {name:?}"
+            ));
+        }
+        Ok(match name {
+            "fixed" => Self::Fixed,
+            "uniform" => Self::Uniform { lo_m_s, hi_m_s },
+            "rayleigh" => Self::Weibull {
+                mean_m_s,
+                shape: 2.0,
+                lo_m_s,
+                hi_m_s,
+            },
+            "weibull" => Self::Weibull {
+                mean_m_s,
+                shape,
+                lo_m_s,
+                hi_m_s,
+            },
+            "bins" => Self::Bins(bins.ok_or_else(|| {
+                "wind_mean_distribution=\"bins\" needs wind_mean_bins_m_s".to_owned()
+            })?),
+            other => {
+                return Err(format!(
+                    "wind_mean_distribution must be 'fixed', 'uniform', 'rayleigh', 'weibull' or \
+                     'bins', got {other:?}"
+                ))
+            }
+        })
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::Uniform { .. } => "uniform",
+            Self::Weibull { shape, .. } if *shape == 2.0 => "rayleigh",
+            Self::Weibull { .. } => "weibull",
+            Self::Bins(_) => "bins",
+        }
+    }
+
+    /// The speeds an episode's mean may take, by the argument they come from: the range's
+    /// bounds or every bin (none for [`Self::Fixed`]).
+    pub fn support(&self) -> Vec<(&'static str, f64)> {
+        match self {
+            Self::Fixed => Vec::new(),
+            Self::Uniform { lo_m_s, hi_m_s } | Self::Weibull { lo_m_s, hi_m_s, .. } => vec![
+                ("wind_mean_range_m_s", *lo_m_s),
+                ("wind_mean_range_m_s", *hi_m_s),
+            ],
+            Self::Bins(b) => b.iter().map(|u| ("wind_mean_bins_m_s", *u)).collect(),
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let (lo, hi) = KAIMAL_MEAN_RANGE_M_S;
+        for (name, u) in self.support() {
+            within(name, u, lo, hi, "1 to 50 m/s")?;
+        }
+        match self {
+            Self::Uniform { lo_m_s, hi_m_s } | Self::Weibull { lo_m_s, hi_m_s, .. }
+                if !(lo_m_s < hi_m_s) =>
+            {
+                return Err(PlantError::OutOfRange {
+                    name: "wind_mean_range_m_s",
+                    value: *hi_m_s,
+                    expected: "(lo, hi) with lo < hi",
+                })
+            }
+            Self::Weibull {
+                mean_m_s, shape, ..
+            } => {
+                within("weibull_shape", *shape, 0.5, 20.0, "0.5 to 20")?;
+                within("wind_mean_m_s", *mean_m_s, lo, hi, "1 to 50 m/s")?;
+            }
+            Self::Bins(b) if b.is_empty() => {
+                return Err(PlantError::OutOfRange {
+                    name: "wind_mean_bins_m_s",
+                    value: 0.0,
+                    expected: "at least one speed",
+                })
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The mean of episode `episode_seed`'s record; `None` for [`Self::Fixed`].
+    pub fn draw(&self, episode_seed: u64) -> Option<f64> {
+        if *self == Self::Fixed {
+            return None;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(episode_seed);
+        rng.set_stream(2);
+        let p: f64 = rand_distr::StandardUniform.sample(&mut rng);
+        Some(match self {
+            Self::Fixed => return None,
+            Self::Uniform { lo_m_s, hi_m_s } => lo_m_s + p * (hi_m_s - lo_m_s),
+            Self::Weibull {
+                mean_m_s,
+                shape,
+                lo_m_s,
+                hi_m_s,
+            } => {
+                let scale = mean_m_s / libm::tgamma(1.0 + 1.0 / shape);
+                let cdf = |u: f64| 1.0 - (-(u / scale).powf(*shape)).exp();
+                let q = cdf(*lo_m_s) + p * (cdf(*hi_m_s) - cdf(*lo_m_s));
+                (scale * (-(1.0 - q).ln()).powf(1.0 / shape)).clamp(*lo_m_s, *hi_m_s)
+            }
+            Self::Bins(b) => {
+                let i = ((p * b.len() as f64) as usize).min(b.len() - 1);
+                b[i]
+            }
+        })
+    }
+
+    /// The record's Kaimal mean that stands for the distribution (the linear law's operating
+    /// point, `EnvConfig::mean_wind_m_s`): the range's middle, the bins' mean, the Weibull's
+    /// mean; `fixed` for [`Self::Fixed`].
+    pub fn nominal_m_s(&self, fixed: f64) -> f64 {
+        match self {
+            Self::Fixed => fixed,
+            Self::Uniform { lo_m_s, hi_m_s } => 0.5 * (lo_m_s + hi_m_s),
+            Self::Weibull { mean_m_s, .. } => *mean_m_s,
+            Self::Bins(b) => b.iter().sum::<f64>() / b.len().max(1) as f64,
+        }
+    }
+}
+
 /// Checks one wind-speed sample against `0 < u <= MAX_SPEED_M_S`.
 pub fn check_speed(name: &'static str, u_m_s: f64) -> Result<f64> {
     if finite(name, u_m_s)? > 0.0 && u_m_s <= MAX_SPEED_M_S {

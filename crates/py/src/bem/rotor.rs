@@ -42,7 +42,7 @@ use crate::boundary::{core, run};
 ///     (0.478, 4.23)
 #[pyclass(module = "turbo.bem", frozen)]
 pub struct Rotor {
-    inner: Arc<core_bem::Rotor>,
+    pub(crate) inner: Arc<core_bem::Rotor>,
 }
 
 #[pymethods]

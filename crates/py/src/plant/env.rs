@@ -7,16 +7,18 @@ use std::sync::{Arc, Mutex, OnceLock};
 use pyo3::prelude::*;
 use turbo_plant::controller::Linear;
 use turbo_plant::env::{ActionForm, Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
-use turbo_plant::nrel5mw::Nrel5mw;
 use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{
     LoadMitigation, LoadReference, LoadSet, Reward, SpeedConstraint, Tracking,
 };
 use turbo_plant::rollout::{pi_reference, LOG_START_COLUMNS};
 use turbo_plant::summary::{summary_columns, ROLLOUT_ONLY_COLUMNS, SUMMARY_INPUTS};
+use turbo_plant::turbine::{Tuning, Turbine, TurbineFacts, CUT_IN_WIND_M_S, CUT_OUT_WIND_M_S};
+use turbo_plant::wind::MeanWind;
 use turbo_plant::{PlantError, TurbineParams as CoreParams};
 
 use super::{parse, TurbineParams, WindSeries};
+use crate::bem::Rotor;
 use crate::boundary::{core, run};
 use crate::errors::config_error;
 
@@ -42,7 +44,14 @@ fn cached_reference(cfg: &EnvConfig, key: &str) -> Result<LoadReference, PlantEr
         }
     };
     let key = format!(
-        "{key}|{wind}|{:?}|{}|{}|{}|{:?}|{}",
+        "{key}|{wind}|{:?}|{:?}|{:?}|{}|{}|{}|{:?}|{}",
+        (
+            cfg.tsr_opt,
+            cfg.cp_max,
+            cfg.plant.aero.radius_m(),
+            cfg.pi_gains
+        ),
+        cfg.baseline,
         cfg.plant.params,
         cfg.plant.dt_s,
         cfg.episode_steps,
@@ -82,7 +91,57 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
     })
 }
 
-/// The settings of an environment: the NREL 5-MW turbine in the seed's region-2.5 setup.
+/// What `EnvSpec(turbine=...)` reads from a turbine: `rotor` (a `Rotor`) and `params` (a
+/// `TurbineParams`), and where present `hub_height_m`, `min_generator_speed_rad_s`,
+/// `cut_in_wind_m_s`, `cut_out_wind_m_s`, `pitch_natural_frequency_rad_s` and
+/// `pitch_damping_ratio` (None or absent: the core's defaults).
+fn turbine_parts(
+    t: &Bound<'_, PyAny>,
+) -> PyResult<(Arc<turbo_bem::Rotor>, CoreParams, TurbineFacts, Tuning)> {
+    let need = |name: &str| {
+        t.getattr(name).map_err(|_| {
+            config_error(format!(
+                "turbine must have `rotor` and `params` (a turbo.turbines.Turbine); it has no {name:?}"
+            ))
+        })
+    };
+    let rotor = need("rotor")?
+        .extract::<PyRef<'_, Rotor>>()
+        .map_err(|_| config_error("turbine.rotor must be a turbo.bem.Rotor"))?
+        .inner
+        .clone();
+    let params = need("params")?
+        .extract::<PyRef<'_, TurbineParams>>()
+        .map_err(|_| config_error("turbine.params must be a turbo.plant.TurbineParams"))?
+        .inner
+        .clone();
+    let optional = |name: &str| -> PyResult<Option<f64>> {
+        match t.getattr(name) {
+            Ok(v) if !v.is_none() => v
+                .extract::<f64>()
+                .map(Some)
+                .map_err(|_| config_error(format!("turbine.{name} must be a number or None"))),
+            _ => Ok(None),
+        }
+    };
+    let facts = TurbineFacts {
+        hub_height_m: optional("hub_height_m")?.unwrap_or(turbo_plant::nrel5mw::HUB_HEIGHT_M),
+        min_generator_speed_rad_s: optional("min_generator_speed_rad_s")?,
+        cut_in_wind_m_s: optional("cut_in_wind_m_s")?.unwrap_or(CUT_IN_WIND_M_S),
+        cut_out_wind_m_s: optional("cut_out_wind_m_s")?.unwrap_or(CUT_OUT_WIND_M_S),
+    };
+    let d = Tuning::default();
+    let tuning = Tuning {
+        pitch_natural_frequency_rad_s: optional("pitch_natural_frequency_rad_s")?
+            .unwrap_or(d.pitch_natural_frequency_rad_s),
+        pitch_damping_ratio: optional("pitch_damping_ratio")?.unwrap_or(d.pitch_damping_ratio),
+        ..d
+    };
+    Ok((rotor, params, facts, tuning))
+}
+
+/// The settings of an environment: a turbine (the NREL 5-MW unless `turbine` is given) in the
+/// seed's region-2.5 setup.
 ///
 /// Every argument is keyword-only; SI units, with the unit in the name where it has one.
 ///
@@ -96,9 +155,11 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
 ///     noise_sigma_m_s (default 0.1): white noise on the measured wind, m/s.
 ///     wind (default `None`): a `WindSeries` played every episode; `None`: Kaimal turbulence
 ///         per episode.
-///     wind_mean_m_s (default 10.5): Kaimal mean wind, m/s.
+///     wind_mean_m_s (default 10.5): Kaimal mean wind, m/s (within the turbine's
+///         cut-in..cut-out); the mean of `"rayleigh"` and `"weibull"`.
 ///     turbulence_class (default `"B"`): IEC class `"A"`, `"B"` or `"C"`.
-///     hub_height_m (default 90.0): m (sets the Kaimal length scale).
+///     hub_height_m (default `None`): m (sets the Kaimal length scale); `None`: the turbine's
+///         (90.0 for the NREL 5-MW).
 ///     wind_record_s (default 600.0): s: each episode is the first `episode_steps` of its own
 ///         record of this length, scaled to sigma1 exactly; `None`: a periodic record of the
 ///         episode's length, not scaled.
@@ -132,7 +193,21 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
 ///         summed (a decision interval of `action_repeat * dt_s`); native rollouts need 1.
 ///     terminate_on_overpower (default `False`): end the episode when electrical power exceeds
 ///         1.2 x rated.
-///     params (default `None`): a `TurbineParams`; `None`: the NREL 5-MW.
+///     params (default `None`): a `TurbineParams` on the NREL 5-MW's rotor; `None`: the
+///         turbine's.
+///     turbine (default `None`): a `turbo.turbines.Turbine` (or any object with `rotor` and
+///         `params`): the plant, the native controllers and the trim on that turbine, its
+///         surface, optimum and baseline computed from it (docs/plant.md, "Any turbine");
+///         `None`: the built-in NREL 5-MW.
+///     wind_mean_distribution (default `"fixed"`): each episode's Kaimal mean: `"fixed"`
+///         (`wind_mean_m_s`), `"uniform"` (over `wind_mean_range_m_s`), `"rayleigh"` (of mean
+///         `wind_mean_m_s`, IEC 61400-1's DLC 1.1), `"weibull"` (mean `wind_mean_m_s`, shape
+///         `weibull_shape`) or `"bins"`, drawn from the episode's seed.
+///     wind_mean_range_m_s (default `None`): `(lo, hi)` m/s of `"uniform"`, `"rayleigh"` and
+///         `"weibull"` (truncated there); `None`: the turbine's cut-in..cut-out.
+///     weibull_shape (default 2.0): `"weibull"`'s shape k (2 is Rayleigh).
+///     wind_mean_bins_m_s (default `None`): `"bins"`: the speeds, m/s, one drawn per episode
+///         with equal chance.
 ///
 /// Raises `ConfigError` or `OutOfRangeError` naming a bad value.
 ///
@@ -144,6 +219,7 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
 #[pyclass(module = "turbo.plant", frozen)]
 pub struct EnvSpec {
     pub(crate) inner: Arc<EnvConfig>,
+    turbine: Arc<Turbine>,
     case: String,
     aero: String,
     loads: String,
@@ -158,11 +234,13 @@ impl EnvSpec {
     /// Every case trips at `trip_speed` (default 1.2 x rated) and penalises speed above rated.
     #[new]
     #[pyo3(signature = (*, case = "A", aero = "surface", integrator = "euler", dt_s = 0.025, episode_steps = 4000,
-        noise_sigma_m_s = 0.1, wind = None, wind_mean_m_s = 10.5, turbulence_class = "B", hub_height_m = 90.0,
+        noise_sigma_m_s = 0.1, wind = None, wind_mean_m_s = 10.5, turbulence_class = "B", hub_height_m = None,
         wind_record_s = Some(600.0), channels = Vec::new(), weight_tsr = 1.0, weight_power = 1.0, weight_loads = 1.0,
         loads = "thrust", reference_loads = None, trip = true, trip_speed_rad_s = None, weight_overspeed = 1.0,
         trip_penalty = 2.0, initial = "trim", action = "rate", residual_pitch_deg = 2.0,
-        residual_torque_nm = 4000.0, action_repeat = 1, terminate_on_overpower = false, params = None))]
+        residual_torque_nm = 4000.0, action_repeat = 1, terminate_on_overpower = false, params = None,
+        turbine = None, wind_mean_distribution = "fixed", wind_mean_range_m_s = None, weibull_shape = 2.0,
+        wind_mean_bins_m_s = None))]
     fn new(
         py: Python<'_>,
         case: &str,
@@ -174,7 +252,7 @@ impl EnvSpec {
         wind: Option<PyRef<'_, WindSeries>>,
         wind_mean_m_s: f64,
         turbulence_class: &str,
-        hub_height_m: f64,
+        hub_height_m: Option<f64>,
         wind_record_s: Option<f64>,
         channels: Vec<String>,
         weight_tsr: f64,
@@ -193,17 +271,27 @@ impl EnvSpec {
         action_repeat: usize,
         terminate_on_overpower: bool,
         params: Option<PyRef<'_, TurbineParams>>,
+        turbine: Option<Bound<'_, PyAny>>,
+        wind_mean_distribution: &str,
+        wind_mean_range_m_s: Option<(f64, f64)>,
+        weibull_shape: f64,
+        wind_mean_bins_m_s: Option<Vec<f64>>,
     ) -> PyResult<Self> {
-        let base = run(py, Nrel5mw::shared)?;
-        let aero_model = match aero {
-            "surface" => base.surface_aero(),
-            "bem" => base.bem_aero(),
-            other => {
-                return Err(config_error(format!(
-                    "aero must be 'surface' or 'bem', got {other:?}"
-                )))
+        let base = match &turbine {
+            None => run(py, Turbine::nrel5mw)?,
+            Some(t) => {
+                if params.is_some() {
+                    return Err(config_error(
+                        "give turbine= or params=, not both (a turbine carries its params)",
+                    ));
+                }
+                let (rotor, core_params, facts, tuning) = turbine_parts(t)?;
+                run(py, move || {
+                    Turbine::shared(&rotor, &core_params, &facts, &tuning)
+                })?
             }
         };
+        let aero_model = base.aero(aero).map_err(config_error)?;
         let integrator_kind: Integrator = parse(integrator)?;
         let load_set: LoadSet = parse(loads)?;
         let tracking = Reward::Tracking(Tracking {
@@ -216,16 +304,24 @@ impl EnvSpec {
             )));
         }
         let ch = Channels::from_names(&channels).map_err(config_error)?;
-        let mut params = params.map_or_else(CoreParams::nrel5mw, |p| p.inner.clone());
+        let mut params = params.map_or_else(|| base.params.clone(), |p| p.inner.clone());
         if let Some(v) = trip_speed_rad_s {
             params.max_rotor_speed_rad_s = v;
         }
+        let mean_wind = MeanWind::from_name(
+            wind_mean_distribution,
+            wind_mean_m_s,
+            wind_mean_range_m_s.unwrap_or_else(|| base.operating_range_m_s()),
+            weibull_shape,
+            wind_mean_bins_m_s,
+        )
+        .map_err(config_error)?;
         let wind = match wind {
             Some(w) => WindSource::Series(Arc::clone(&w.inner)),
             None => EnvConfig::kaimal_wind(
-                wind_mean_m_s,
+                mean_wind.nominal_m_s(wind_mean_m_s),
                 parse(turbulence_class)?,
-                hub_height_m,
+                hub_height_m.unwrap_or(base.facts.hub_height_m),
                 wind_record_s,
                 episode_steps,
                 dt_s,
@@ -234,13 +330,9 @@ impl EnvSpec {
         let mut plant = core(PlantConfig::new(params, aero_model, dt_s))?;
         plant.integrator = integrator_kind;
         plant.terminate_on_overpower = terminate_on_overpower;
-        let mut cfg = core(EnvConfig::seed_setup(
-            plant,
-            wind,
-            tracking,
-            base.tsr_opt,
-            base.cp_max,
-        ))?;
+        let kaimal = matches!(wind, WindSource::Kaimal(_));
+        let mut cfg = core(base.env_config(plant, wind, tracking))?;
+        cfg.mean_wind = mean_wind;
         cfg.noise_sigma_m_s = noise_sigma_m_s;
         cfg.episode_steps = episode_steps;
         cfg.channels = ch;
@@ -249,8 +341,11 @@ impl EnvSpec {
             weight_overspeed,
             trip_penalty,
         };
-        cfg.initial = parse(initial)?;
+        cfg.initial = base.initial_state(initial).map_err(config_error)?;
         core(cfg.validate())?;
+        if kaimal {
+            core(base.check_mean_wind(wind_mean_m_s, &cfg.mean_wind))?;
+        }
         if case == "B" {
             let reference = if let Some(d) = reference_loads {
                 reference_from_dict(&d)?
@@ -275,12 +370,48 @@ impl EnvSpec {
         core(cfg.validate())?;
         Ok(Self {
             inner: Arc::new(cfg),
+            turbine: base,
             case: case.to_owned(),
             aero: aero.to_owned(),
             loads: loads.to_owned(),
         })
     }
 
+    /// The turbine's cut-in and cut-out wind speeds `(m/s, m/s)`: the range a mean wind must
+    /// lie in.
+    #[getter]
+    fn operating_range_m_s(&self) -> (f64, f64) {
+        let f = &self.turbine.facts;
+        (f.cut_in_wind_m_s, f.cut_out_wind_m_s)
+    }
+    /// How each episode's mean wind is chosen: "fixed", "uniform", "rayleigh", "weibull" or
+    /// "bins".
+    #[getter]
+    fn wind_mean_distribution(&self) -> &'static str {
+        self.inner.mean_wind.name()
+    }
+    /// The turbine's hub height, m (the default of `hub_height_m`).
+    #[getter]
+    fn turbine_hub_height_m(&self) -> f64 {
+        self.turbine.facts.hub_height_m
+    }
+    /// The NREL baseline on this turbine, by field (generator side, SI units, radians):
+    /// DISCON's on the built-in NREL 5-MW, tuned from the turbine otherwise (docs/plant.md).
+    fn baseline_gains(&self) -> Vec<(&'static str, f64)> {
+        let b = &self.inner.baseline;
+        vec![
+            ("region2_k", b.region2_k),
+            ("cut_in_speed_rad_s", b.cut_in_speed_rad_s),
+            ("region2_start_rad_s", b.region2_start_rad_s),
+            ("rated_speed_rad_s", b.rated_speed_rad_s),
+            ("rated_power_w", b.rated_power_w),
+            ("region3_min_pitch_rad", b.region3_min_pitch_rad),
+            ("pitch_kp_s", b.pitch_kp_s),
+            ("pitch_ki", b.pitch_ki),
+            ("pitch_kk_rad", b.pitch_kk_rad),
+            ("pitch_ref_speed_rad_s", b.pitch_ref_speed_rad_s),
+        ]
+    }
     /// "surface" or "bem".
     #[getter]
     fn aero(&self) -> &str {
