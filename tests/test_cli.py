@@ -511,3 +511,40 @@ def test_config_prints_a_shipped_config(tmp_path: pathlib.Path) -> None:
     result = run("config", "case_b")
     assert result.exit_code == 0 and result.output == (CONFIG_DIR / "case_b.toml").read_text()
     assert_input_error(run("config", "case_z"), "case_z", "NAME")
+
+
+# powercurve
+
+
+def test_powercurve_writes_its_table_and_figure(tmp_path: pathlib.Path) -> None:
+    out = tmp_path / "curve"
+    result = run(
+        "powercurve", "--wind-min", "8", "--wind-max", "16", "--wind-step", "4", "--duration", "20",
+        "--average", "5", "--turbulence-class", "C", "--seed", "1", "--out", out, "--format", "svg",
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    table = pl.read_parquet(out / "powercurve.parquet")
+    csv = pl.read_csv(out / "powercurve.csv")
+    assert csv.columns == table.columns and np.allclose(csv["power_w"], table["power_w"], rtol=1e-12)
+    assert table.height == 6 and set(table["turbulence"]) == {"steady", "C"}
+    steady = table.filter(pl.col("turbulence") == "steady")
+    assert steady["wind_m_s"].to_list() == [8.0, 12.0, 16.0]
+    assert abs(steady["power_w"][2] / 5e6 - 1.0) < 0.01 and not table["tripped"].any()
+    assert (out / "powercurve.svg").stat().st_size > 10_000
+    assert "power_mw" in result.output
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (("--wind-min", "10", "--wind-max", "5"), ("--wind-min",)),
+        (("--turbine", "no_such_deck"), ("--turbine", "no_such_deck")),
+        (("--average", "50", "--duration", "20"), ("--average",)),
+        (("--wind-min", "2", "--wind-max", "2", "--turbulence-class", "B"), ("wind_mean_m_s",)),
+        (("--wind-step", "0"), ("--wind-step",)),
+    ],
+)
+def test_powercurve_bad_input(tmp_path: pathlib.Path, args: tuple[str, ...], names: tuple[str, ...]) -> None:
+    assert_input_error(
+        run("powercurve", "--duration", "20", "--average", "5", *args, "--out", tmp_path), *names
+    )

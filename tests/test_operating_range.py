@@ -229,3 +229,29 @@ def test_bad_mean_wind_names_the_argument(kwargs: dict[str, object], match: str)
 def test_backwards_range_is_out_of_range() -> None:
     with pytest.raises(errors.OutOfRangeError, match="wind_mean_range_m_s"):
         EnvSpec(wind_mean_distribution="uniform", wind_mean_range_m_s=(20.0, 5.0))
+
+
+def test_operating_curve_figure() -> None:
+    """The figure draws every panel from the table, with no NaN in what it draws."""
+    from turbo.experiments.power_curve import COLUMNS, power_curve
+    from turbo.plots import OPERATING_PANELS, operating_curve
+
+    curve = power_curve(winds_m_s=[6.0, 10.0, 14.0], duration_s=10.0, average_s=5.0)
+    assert tuple(curve.columns) == COLUMNS and curve.height == 3
+    fig = operating_curve(curve)
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_ylabel() for ax in visible] == [label for _, _, label in OPERATING_PANELS]
+    for ax, (column, scale, _) in zip(visible, OPERATING_PANELS):
+        (line,) = ax.get_lines()
+        y = np.asarray(line.get_ydata(), dtype=float)
+        assert np.isfinite(y).all() and np.allclose(y, curve[column].to_numpy() * scale)
+    with pytest.raises(errors.InputError, match="no rows"):
+        operating_curve(curve.clear())
+
+
+def test_power_curve_doctest() -> None:
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module("turbo.experiments.power_curve"))
+    assert result.attempted > 0 and result.failed == 0

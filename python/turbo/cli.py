@@ -927,6 +927,186 @@ def evaluate(
 
 
 # ----------------------------------------------------------------------------------------------
+# powercurve
+
+
+def _turbine(value: str | None) -> Any:
+    """``--turbine``: None (the built-in NREL 5-MW), a deck's ``.fst`` or a built-in deck's name."""
+    if value is None:
+        return None
+    from turbo.errors import DeckError
+    from turbo.turbines import SHIPPED as DECKS
+    from turbo.turbines import Turbine
+
+    try:
+        if pathlib.Path(value).is_file():
+            return Turbine.from_openfast(value)
+        if value in DECKS:
+            return Turbine.shipped(value)
+    except (DeckError, ImportError) as e:
+        raise click.BadParameter(str(e), param_hint="'--turbine'") from e
+    raise click.BadParameter(
+        f"{value!r} is neither a file nor a built-in deck ({', '.join(DECKS)})", param_hint="'--turbine'"
+    )
+
+
+@main.command()
+@click.option(
+    "--turbine",
+    "turbine_name",
+    default=None,
+    metavar="DECK_OR_NAME",
+    help="An OpenFAST deck's .fst, or a built-in deck's name (NREL-5MW, IEA-15-240-RWT, BAR_10, "
+    "NREL_2p8_127; the decks extra) [default: the built-in NREL 5-MW].",
+)
+@click.option(
+    "--wind-min",
+    "wind_min_m_s",
+    type=WIND_SPEED,
+    default=3.0,
+    show_default=True,
+    help="First wind speed, m/s.",
+)
+@click.option(
+    "--wind-max",
+    "wind_max_m_s",
+    type=WIND_SPEED,
+    default=25.0,
+    show_default=True,
+    help="Last wind speed, m/s.",
+)
+@click.option(
+    "--wind-step",
+    "wind_step_m_s",
+    type=FiniteFloat(0.01, 20.0),
+    default=0.5,
+    show_default=True,
+    help="Wind speed step, m/s.",
+)
+@click.option(
+    "--turbulence-class",
+    "turbulence_classes",
+    type=click.Choice(["A", "B", "C"]),
+    multiple=True,
+    help="Also play Kaimal turbulence of this IEC class at each wind (repeat for several); its "
+    "mean winds must lie within the turbine's cut-in..cut-out.",
+)
+@click.option(
+    "--seed",
+    "seeds",
+    type=SEED,
+    multiple=True,
+    default=(0,),
+    show_default=True,
+    help="Seeds of the turbulent episodes (repeat for several).",
+)
+@click.option(
+    "--duration",
+    "duration_s",
+    type=FiniteFloat(1.0, 3600.0),
+    default=120.0,
+    show_default=True,
+    help="Length of each episode, s.",
+)
+@click.option(
+    "--average",
+    "average_s",
+    type=FiniteFloat(0.0, 3600.0, min_open=True),
+    default=30.0,
+    show_default=True,
+    help="The averaged tail of each episode, s.",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=OutDir(),
+    default="out",
+    show_default=True,
+    help="Folder for powercurve.parquet, powercurve.csv and the figure (created if missing).",
+)
+@FORMAT_OPTION
+@_holds_out
+@verbosity
+def powercurve(
+    turbine_name: str | None,
+    wind_min_m_s: float,
+    wind_max_m_s: float,
+    wind_step_m_s: float,
+    turbulence_classes: tuple[str, ...],
+    seeds: tuple[int, ...],
+    duration_s: float,
+    average_s: float,
+    out_dir: pathlib.Path,
+    fmt: str | None,
+) -> None:
+    """The baseline's power curve in steady wind (and turbulent classes) across the operating
+    range: a table (parquet, CSV) and a figure of power, rotor speed, pitch, torque, thrust, Cp
+    and Ct against wind speed."""
+    from turbo.analysis.steady_state import steady_state
+    from turbo.atomic_io import write_parquet_atomic
+    from turbo.experiments.power_curve import power_curve, wind_grid
+    from turbo.plots import operating_curve
+
+    out = output()
+    if wind_min_m_s > wind_max_m_s:
+        raise click.BadParameter(
+            f"{wind_min_m_s:g} m/s is above --wind-max {wind_max_m_s:g} m/s", param_hint="'--wind-min'"
+        )
+    if average_s > duration_s:
+        raise click.BadParameter(
+            f"{average_s:g} s is longer than --duration {duration_s:g} s", param_hint="'--average'"
+        )
+    turbine = _turbine(turbine_name)
+    name = "NREL 5-MW (built in)" if turbine is None else turbine.name
+    winds = wind_grid(wind_min_m_s, wind_max_m_s, wind_step_m_s)
+    total = len(winds) * (1 + len(turbulence_classes) * len(seeds))
+    out.status(
+        f"{name}: {len(winds)} winds {winds[0]:g}..{winds[-1]:g} m/s, {total} episodes of {duration_s:g} s"
+    )
+    with contextlib.ExitStack() as stack:
+        advance = None
+        if out.progress:
+            bar = stack.enter_context(click.progressbar(length=total, label="powercurve", file=sys.stderr))
+            advance = lambda _done: bar.update(1)  # noqa: E731
+        curve = power_curve(
+            turbine,
+            winds_m_s=winds,
+            turbulence_classes=turbulence_classes,
+            seeds=seeds,
+            duration_s=duration_s,
+            average_s=average_s,
+            progress=advance,
+        )
+    parquet, csv = out_dir / "powercurve.parquet", out_dir / "powercurve.csv"
+    write_parquet_atomic(curve, parquet)
+    write_atomic(csv, lambda f: curve.write_csv(f))
+    if turbine is None:
+        from turbo.bem import Rotor
+
+        ideal = steady_state(Rotor.nrel5mw(), np.array(winds))
+    else:
+        ideal = steady_state(turbine.rotor, np.array(winds), params=turbine.params)
+    figure, fmt = _figure_path(None, out_dir / "powercurve", fmt)
+    _save(
+        operating_curve(curve, title=f"{name}: power curve under the NREL baseline", ideal=ideal), figure, fmt
+    )
+    steady = curve.filter(pl.col("turbulence") == "steady")
+    shown = steady.select(
+        pl.col("wind_m_s"),
+        (pl.col("power_w") / 1e6).round(3).alias("power_mw"),
+        (pl.col("rotor_speed_rad_s") * 30 / math.pi).round(2).alias("rotor_rpm"),
+        pl.col("pitch_deg").round(2),
+        pl.col("cp").round(3),
+        pl.col("ct").round(3),
+        pl.col("tripped"),
+    )
+    with pl.Config(tbl_rows=-1, tbl_cols=-1, tbl_hide_dataframe_shape=True):
+        click.echo(shown)
+    for path in (parquet, csv, figure):
+        out.status(f"wrote {path}")
+
+
+# ----------------------------------------------------------------------------------------------
 # wind, report
 
 

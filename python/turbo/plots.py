@@ -50,6 +50,7 @@ __all__ = [
     "learning_curves",
     "loads_per_node",
     "nondominated",
+    "operating_curve",
     "pareto_front",
     "power_curve",
     "save",
@@ -177,6 +178,68 @@ def power_curve(
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, loc="center right", fontsize=8)
+    return _done(fig, path)
+
+
+#: The panels of `operating_curve`: (column, scale, axis label).
+OPERATING_PANELS = (
+    ("power_w", 1e-6, "electrical power [MW]"),
+    ("rotor_speed_rad_s", 30.0 / math.pi, "rotor speed [rpm]"),
+    ("pitch_deg", 1.0, "pitch [deg]"),
+    ("torque_nm", 1e-3, "generator torque [kN m]"),
+    ("thrust_n", 1e-3, "rotor thrust [kN]"),
+    ("cp", 1.0, "power coefficient $C_p$"),
+    ("ct", 1.0, "thrust coefficient $C_t$"),
+)
+
+
+def operating_curve(
+    curve: pl.DataFrame,
+    path: _Path | None = None,
+    *,
+    title: str | None = None,
+    ideal: pl.DataFrame | None = None,
+) -> Figure:
+    """The baseline's operating curve against wind speed: power, rotor speed, pitch, generator
+    torque, thrust, Cp and Ct, one panel each.
+
+    Args:
+        curve: `turbo.experiments.power_curve.power_curve`'s table; the steady rows are drawn as
+            lines, each turbulence class as the mean over its seeds with markers.
+        path: the figure to write, or None.
+        title: the figure's title.
+        ideal: `turbo.analysis.steady_state.steady_state`'s ideal curve, drawn dashed on the
+            power panel, or None.
+    """
+    _require(curve, ["turbulence", "wind_m_s", *(c for c, _, _ in OPERATING_PANELS)], "curve")
+    if curve.height == 0:
+        raise InputError("curve has no rows")
+    fig = Figure(figsize=(10.0, 9.0), layout="constrained")
+    axes = fig.subplots(4, 2, sharex=True).ravel()
+    groups = curve.group_by(["turbulence", "wind_m_s"], maintain_order=True).agg(
+        [pl.col(c).mean() for c, _, _ in OPERATING_PANELS]
+    )
+    labels = list(dict.fromkeys(groups["turbulence"].to_list()))
+    for ax, (column, scale, label) in zip(axes, OPERATING_PANELS):
+        for i, kind in enumerate(labels):
+            part = groups.filter(pl.col("turbulence") == kind).sort("wind_m_s")
+            x, y = _finite_xy(part["wind_m_s"], part[column].to_numpy() * scale)
+            if kind == "steady":
+                ax.plot(x, y, color="C0", label="steady wind")
+            else:
+                ax.plot(x, y, "o-", ms=3, lw=0.8, color=f"C{i + 1}", label=f"IEC class {kind}")
+        if column == "power_w" and ideal is not None:
+            x, y = _finite_xy(ideal["wind_speed_m_s"], ideal["power_w"].to_numpy() * scale)
+            ax.plot(x, y, color="0.4", ls="--", lw=0.9, label="ideal (steady_state)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    for ax in axes[-2:]:
+        ax.set_xlabel("wind speed [m/s]")
+    axes[-1].set_visible(False)
+    axes[-3].xaxis.set_tick_params(labelbottom=True)
+    axes[-3].set_xlabel("wind speed [m/s]")
+    fig.suptitle(title or "Power curve under the NREL baseline", fontsize=11)
     return _done(fig, path)
 
 
