@@ -112,10 +112,11 @@ def _check_physics(spec: EnvSpec, curve: pl.DataFrame, region2: list[float], reg
     r2 = curve.filter(pl.col("wind_m_s").is_in(region2))
     assert ((r2["cp"] / cp_max - 1.0).abs() < 0.02).all(), r2
     assert ((r2["tsr"] / tsr_opt - 1.0).abs() < 0.03).all(), r2
-    # Power rises through regions 1.5, 2 and 2.5 and never exceeds rated by more than 1 %.
+    # Power rises through regions 1.5, 2 and 2.5 (flat where 2.5 holds rated power) and never
+    # exceeds rated by more than 1 %.
     assert (curve["power_w"] < 1.01 * rated).all()
     below = curve.filter(pl.col("wind_m_s") < min(region3))
-    assert (np.diff(below["power_w"].to_numpy()) > 0).all(), below
+    assert (np.diff(below["power_w"].to_numpy()) > -1e-4 * rated).all(), below
 
 
 def _regions(spec: EnvSpec, curve: pl.DataFrame) -> set[str]:
@@ -148,13 +149,31 @@ def test_iea15_steady_power_curve(iea: object) -> None:
     curve = _steady_curve({"turbine": iea}, winds)
     spec = EnvSpec(turbine=iea)
     _check_physics(spec, curve, region2=[7.0, 8.0], region3=[12.0, 14.0, 18.0, 24.0])
-    # No region 2.5 on the IEA 15-MW: at lambda* the optimal torque reaches rated power (15.9 of
-    # 15.7 MW shaft power at 99 % of rated speed) before the rotor reaches rated speed, so region
-    # 2's parabola meets region 3 directly.
-    assert _regions(spec, curve) == {"1.5", "2", "3"}
+    # On the IEA 15-MW region 2's parabola reaches rated power (15.9 of 15.7 MW shaft power at
+    # 99 % of rated speed) about where the rotor reaches rated speed: region 2.5 is a sliver.
+    assert {"1.5", "2", "3"} <= _regions(spec, curve)
     g = dict(spec.baseline_gains())
     w = g["rated_speed_rad_s"]
     assert g["region2_k"] * w**3 > g["rated_power_w"]
+
+
+def test_nrel_2p8_steady_power_curve() -> None:
+    """The NREL 2.8-127 (PC_FinePit 0 above a -10 deg pitch limit): its optimal torque reaches
+    2.8 MW below rated speed, where the torque law's cap holds rated power (without it the
+    steady power at 9.5 m/s was 2.95 MW); the rotor then runs up to rated speed and pitches."""
+    pytest.importorskip("openfast_io", reason="the decks extra (openfast_io) is not installed")
+    pytest.importorskip("rosco.toolbox.utilities", reason="the decks extra (rosco) is not installed")
+    from turbo.turbines import Turbine
+
+    deck = Turbine.from_openfast(DECKS / "NREL_2p8_127" / "NREL-2p8-127.fst")
+    assert deck.fine_pitch_rad == 0.0 and deck.params.as_dict()["min_pitch_rad"] < 0.0
+    spec = EnvSpec(turbine=deck)
+    winds = [3.0, 5.0, 7.0, 8.0, 9.0, 9.5, 9.75, 12.0, 16.0, 24.0]
+    curve = _steady_curve({"turbine": deck}, winds)
+    _check_physics(spec, curve, region2=[7.0, 8.0], region3=[12.0, 16.0, 24.0])
+    assert {"1.5", "2", "3"} <= _regions(spec, curve)
+    assert (curve.filter(pl.col("wind_m_s") == 9.5)["power_w"] / 2.8e6 - 1.0).abs().max() < 0.01
+    assert (curve["pitch_rad"] >= 0.0).all()
 
 
 def test_pitch_loop_tuning_from_the_turbine(iea: object) -> None:

@@ -111,6 +111,8 @@ class Turbine:
     #: The torque schedule's lowest generator speed (DISCON.IN's ``VS_MinOMSpd``), rad/s; None
     #: where the deck gives none (the plant then takes the NREL 5-MW's proportion of rated).
     min_generator_speed_rad_s: float | None = None
+    #: The pitch below rated (DISCON.IN's ``PC_FinePit``), rad; None: the minimum pitch.
+    fine_pitch_rad: float | None = None
     #: Cut-in and cut-out wind speeds, m/s. An OpenFAST deck does not state them: None means
     #: the plant's defaults, 3 and 25 m/s (docs/plant.md); `from_openfast` takes them as keywords.
     cut_in_wind_m_s: float | None = None
@@ -581,8 +583,17 @@ def _turbine_fields(deck: _Deck, polar_fit: str, overrides: dict[str, Any]) -> d
         "polar_tables": chosen,
         "station_airfoils": stations,
         "min_generator_speed_rad_s": _min_generator_speed(deck),
+        "fine_pitch_rad": _fine_pitch(deck),
         **extra,
     }
+
+
+def _fine_pitch(deck: _Deck) -> float | None:
+    """DISCON.IN's ``PC_FinePit`` (rad), None where it is absent."""
+    dc, dc_file = deck.vt["DISCON_in"], deck.files["DISCON"]
+    if dc.get("PC_FinePit") is None:
+        return None
+    return _number(dc, "PC_FinePit", dc_file)
 
 
 def _min_generator_speed(deck: _Deck) -> float | None:

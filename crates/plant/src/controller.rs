@@ -47,7 +47,8 @@ pub fn optimal_torque_gain(
 }
 
 /// The NREL 5-MW baseline controller (Jonkman et al. 2009, NREL/TP-500-38060, ch. 7 and its
-/// DISCON source): generator-speed low-pass, five-region torque law, gain-scheduled pitch PI.
+/// DISCON source): generator-speed low-pass, five-region torque law (capped at rated power),
+/// gain-scheduled pitch PI.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Baseline {
     pub gearbox_ratio: f64,
@@ -164,7 +165,11 @@ impl Baseline {
         } else {
             slope25 * (w - sync)
         };
-        t.clamp(0.0, self.max_torque_nm)
+        // Never more than rated power: on a rotor whose optimal-torque parabola reaches rated
+        // power below rated speed (the IEA 15-MW, the NREL 2.8-127) the torque holds rated power
+        // there. On the NREL 5-MW the cap never binds (`K w^3` reaches it at 131 rad/s, above
+        // rated), so DISCON's law is unchanged.
+        t.min(self.rated_power_w / w).clamp(0.0, self.max_torque_nm)
     }
 }
 

@@ -55,6 +55,8 @@ pub struct TurbineFacts {
     pub min_generator_speed_rad_s: Option<f64>,
     pub cut_in_wind_m_s: f64,
     pub cut_out_wind_m_s: f64,
+    /// The pitch below rated, rad (DISCON's `PC_FinePit`); `None`: the minimum pitch.
+    pub fine_pitch_rad: Option<f64>,
 }
 
 impl TurbineFacts {
@@ -65,7 +67,13 @@ impl TurbineFacts {
             min_generator_speed_rad_s: Some(871.0 * RPM),
             cut_in_wind_m_s: CUT_IN_WIND_M_S,
             cut_out_wind_m_s: CUT_OUT_WIND_M_S,
+            fine_pitch_rad: None,
         }
+    }
+
+    /// The pitch below rated, rad: [`Self::fine_pitch_rad`] or the minimum pitch.
+    pub fn fine_pitch(&self, params: &TurbineParams) -> f64 {
+        self.fine_pitch_rad.unwrap_or(params.min_pitch_rad)
     }
 
     fn validate(&self, params: &TurbineParams) -> Result<()> {
@@ -91,6 +99,15 @@ impl TurbineFacts {
                 self.cut_out_wind_m_s,
                 "above cut-in and at most 50 m/s",
             );
+        }
+        if let Some(f) = self.fine_pitch_rad {
+            if !(f.is_finite() && f >= params.min_pitch_rad && f < params.max_pitch_rad) {
+                return bad(
+                    "fine_pitch_rad",
+                    f,
+                    "within the pitch limits (min_pitch_rad <= fine < max_pitch_rad)",
+                );
+            }
         }
         if let Some(w) = self.min_generator_speed_rad_s {
             let rated = params.gearbox_ratio * params.rated_rotor_speed_rad_s;
@@ -306,13 +323,14 @@ pub fn tune_baseline(
     b.rated_power_w = params.rated_power_w / params.generator_efficiency;
     b.region2_k = optimal_torque_gain(params, radius_m, tsr_opt, cp_max);
     b.slip_percent = 10.0;
-    b.region3_min_pitch_rad = params.min_pitch_rad + 1.0_f64.to_radians();
+    let fine = facts.fine_pitch(params);
+    b.region3_min_pitch_rad = fine + 1.0_f64.to_radians();
     b.max_torque_nm = params.max_generator_torque_nm;
     b.pitch_kp_s = 2.0 * inertia * params.rated_rotor_speed_rad_s * zeta * wn / denom;
     b.pitch_ki = inertia * params.rated_rotor_speed_rad_s * wn * wn / denom;
     b.pitch_kk_rad = sensitivity.theta_k_rad;
     b.pitch_ref_speed_rad_s = rated_gen;
-    b.min_pitch_rad = params.min_pitch_rad;
+    b.min_pitch_rad = fine;
     b.max_pitch_rad = params.max_pitch_rad;
     b
 }
@@ -354,7 +372,7 @@ impl Turbine {
         let radius = rotor.radius_m();
         let (tsr, pitch) = surface_grid(radius, &params, &facts);
         let surface = Arc::new(CpSurface::compute(&rotor, &tsr, &pitch, SURFACE_WIND_M_S)?);
-        let fine = params.min_pitch_rad;
+        let fine = facts.fine_pitch(&params);
         let best = tsr
             .iter()
             .copied()

@@ -129,6 +129,7 @@ fn turbine_parts(
         min_generator_speed_rad_s: optional("min_generator_speed_rad_s")?,
         cut_in_wind_m_s: optional("cut_in_wind_m_s")?.unwrap_or(CUT_IN_WIND_M_S),
         cut_out_wind_m_s: optional("cut_out_wind_m_s")?.unwrap_or(CUT_OUT_WIND_M_S),
+        fine_pitch_rad: optional("fine_pitch_rad")?,
     };
     let d = Tuning::default();
     let tuning = Tuning {
