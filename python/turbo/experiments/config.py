@@ -215,8 +215,8 @@ class _Sweep(_Table):
     seeds: int = _key(3, low=1)
 
 
-#: The types of the ``[env]`` keys (`turbo.plant.EnvSpec`'s keywords; ``wind`` and ``params``
-#: take objects, so a config cannot set them). `turbo.plant.EnvSpec` checks their ranges.
+#: The types of the ``[env]`` keys (`turbo.plant.EnvSpec`'s keywords; ``wind``, ``params`` and
+#: ``turbine`` take objects, so a config cannot set them). `turbo.plant.EnvSpec` checks their ranges.
 ENV_KEYS: dict[str, Any] = {
     "case": str,
     "aero": str,
@@ -244,6 +244,10 @@ ENV_KEYS: dict[str, Any] = {
     "residual_torque_nm": float,
     "action_repeat": int,
     "terminate_on_overpower": bool,
+    "wind_mean_distribution": str,
+    "wind_mean_range_m_s": tuple[float, ...],
+    "weibull_shape": float,
+    "wind_mean_bins_m_s": tuple[float, ...],
 }
 _TABLES = ("env", "seeds", "bo", "ddpg", "sweep", "quick")
 _DDPG_EXTRA = {"observe": tuple[str, ...]}
