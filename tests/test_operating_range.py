@@ -274,3 +274,30 @@ def test_power_curve_doctest() -> None:
 
     result = doctest.testmod(importlib.import_module("turbo.experiments.power_curve"))
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_iea15_gym_env_by_name_passes_check_env(iea: object) -> None:
+    """`turbo/Turbine-v0` takes a shipped deck's name or a .fst path (picklable keywords), and
+    its single and vector envs are the plant on that deck."""
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from turbo.envs import ANY_TURBINE_ENV_ID
+    from turbo.turbines import resolve_turbine
+
+    env = gym.make(ANY_TURBINE_ENV_ID, turbine=str(IEA_FST), wind_mean_m_s=12.0, episode_steps=200)
+    check_env(env.unwrapped)
+    spec = env.unwrapped.spec_plant  # type: ignore[attr-defined]
+    assert spec.rated_power_w == pytest.approx(15e6) and spec.turbine_hub_height_m == pytest.approx(150.0)
+    assert resolve_turbine(str(IEA_FST)) is resolve_turbine(IEA_FST)  # read once per process
+    envs = gym.make_vec(
+        ANY_TURBINE_ENV_ID, num_envs=3, turbine=str(IEA_FST), wind_mean_m_s=12.0, episode_steps=50
+    )
+    obs, info = envs.reset(seed=4)
+    assert obs.shape == (3, 2) and np.all(np.isfinite(obs)) and np.all(info["wind_mean_m_s"] > 0)
+    for _ in range(50):
+        obs, *_ = envs.step(np.zeros((3, 2), dtype=np.float32))
+    assert np.all(np.isfinite(obs))
+    with pytest.raises(errors.ConfigError, match="turbine must be"):
+        gym.make(ANY_TURBINE_ENV_ID, turbine=15)
+    with pytest.raises(errors.DeckError, match="no_such.fst"):
+        gym.make(ANY_TURBINE_ENV_ID, turbine="no_such.fst")

@@ -20,8 +20,10 @@ Each problem raises `turbo.errors.DeckError`, naming the file and the key.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import io
 import math
+import os
 import pathlib
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -30,9 +32,10 @@ import numpy as np
 import numpy.typing as npt
 
 from turbo._core import Airfoil, Rotor, TurbineParams
-from turbo.errors import DeckError
+from turbo.errors import ConfigError, DeckError
+from turbo.plant import EnvSpec, spec_from_keywords
 
-__all__ = ["SHIPPED", "Turbine", "polar_table", "shipped_deck"]
+__all__ = ["SHIPPED", "Turbine", "polar_table", "resolve_turbine", "shipped_deck", "spec_with_turbine"]
 
 #: Built-in names: the decks the ``rosco`` wheel ships under ``Examples/Test_Cases/``.
 SHIPPED: dict[str, str] = {
@@ -167,6 +170,38 @@ class Turbine:
             cut_out_wind_m_s=cut_out_wind_m_s,
             **fields,
         )
+
+
+@functools.lru_cache(maxsize=8)
+def _read_once(deck: str) -> Turbine:
+    return Turbine.shipped(deck) if deck in SHIPPED else Turbine.from_openfast(deck)
+
+
+def resolve_turbine(turbine: str | os.PathLike[str] | Turbine) -> Turbine:
+    """``turbine`` itself, or the deck it names: a shipped name (`SHIPPED`) or a ``.fst`` path,
+    each read once per process.
+
+    Raises:
+        ConfigError: ``turbine`` is of another type.
+        DeckError: the deck cannot be read; the message names the file and the key.
+    """
+    if isinstance(turbine, Turbine):
+        return turbine
+    if isinstance(turbine, str | os.PathLike):
+        return _read_once(os.fspath(turbine))
+    raise ConfigError(
+        f"turbine must be a shipped deck's name ({', '.join(SHIPPED)}), a .fst path or a Turbine, "
+        f"got {type(turbine).__name__}"
+    )
+
+
+def spec_with_turbine(**kwargs: Any) -> EnvSpec:
+    """`turbo.plant.spec_from_keywords`, with ``turbine`` also accepted as a deck's name or path
+    (`resolve_turbine`): what the Gymnasium envs and the configs call, so that
+    ``gym.make("turbo/Turbine-v0", turbine="IEA-15-240-RWT")`` keeps picklable keywords."""
+    if kwargs.get("turbine") is not None:
+        kwargs["turbine"] = resolve_turbine(kwargs["turbine"])
+    return spec_from_keywords(**kwargs)
 
 
 # --- reading ------------------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""Gymnasium environments of turbo, registered as ``turbo/NREL5MW-v0``.
+"""Gymnasium environments of turbo, registered as ``turbo/NREL5MW-v0`` and, for any turbine
+(``turbine=`` a shipped deck's name or a ``.fst`` path), ``turbo/Turbine-v0``.
 
 >>> import gymnasium as gym
 >>> import turbo  # registers the environments
@@ -28,16 +29,20 @@ if TYPE_CHECKING:
     from turbo.envs.sb3 import make_sb3_vec_env as make_sb3_vec_env
 
 # The SB3 names stay out of __all__, so that `from turbo.envs import *` needs no stable-baselines3.
-__all__ = ["ENV_ID", "TurbineEnv", "TurbineVectorEnv"]
+__all__ = ["ANY_TURBINE_ENV_ID", "ENV_ID", "TurbineEnv", "TurbineVectorEnv"]
 
 ENV_ID = "turbo/NREL5MW-v0"
+#: The same environments on any turbine: ``turbine=`` a shipped deck's name, a ``.fst`` path or
+#: a `turbo.turbines.Turbine` (default: the built-in NREL 5-MW).
+ANY_TURBINE_ENV_ID = "turbo/Turbine-v0"
 
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point="turbo.envs.single:TurbineEnv",
-        vector_entry_point="turbo.envs.vector:TurbineVectorEnv",
-    )
+for _id in (ENV_ID, ANY_TURBINE_ENV_ID):
+    if _id not in gymnasium.registry:
+        gymnasium.register(
+            id=_id,
+            entry_point="turbo.envs.single:TurbineEnv",
+            vector_entry_point="turbo.envs.vector:TurbineVectorEnv",
+        )
 
 _SB3 = ("TurbineSB3VecEnv", "make_sb3_vec_env")
 

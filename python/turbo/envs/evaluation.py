@@ -22,7 +22,8 @@ import numpy.typing as npt
 import polars as pl
 
 from turbo.errors import ConfigError
-from turbo.plant import BatchEnv, EnvSpec, spec_from_keywords, summarise
+from turbo.plant import BatchEnv, EnvSpec, summarise
+from turbo.turbines import spec_with_turbine
 
 __all__ = ["Policy", "held_policy", "play", "zero_policy"]
 
@@ -82,7 +83,7 @@ def play(
         `turbo.plant.summarise` rows.
     """
     if not isinstance(spec, EnvSpec):
-        spec = spec_from_keywords(**spec)
+        spec = spec_with_turbine(**spec)
     observed = spec.observation_channels
     if "pitch" not in observed or "torque" not in observed:
         raise ConfigError(

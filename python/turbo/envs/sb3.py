@@ -30,7 +30,8 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvO
 
 from turbo.envs.spaces import action_space, observation_space
 from turbo.errors import ConfigError, InputError, NonFiniteError, OutOfRangeError, ShapeError, TurboError
-from turbo.plant import BatchEnv, EnvSpec, spec_from_keywords
+from turbo.plant import BatchEnv, EnvSpec
+from turbo.turbines import spec_with_turbine
 
 __all__ = ["SubEnv", "TurbineSB3VecEnv", "make_sb3_vec_env"]
 
@@ -85,7 +86,7 @@ class TurbineSB3VecEnv(VecEnv):
         num_envs = operator.index(num_envs)
         if num_envs < 1:
             raise OutOfRangeError(f"num_envs must be >= 1, got {num_envs}")
-        self.spec_plant = spec_from_keywords(**kwargs)
+        self.spec_plant = spec_with_turbine(**kwargs)
         obs_space, act_space = observation_space(self.spec_plant), action_space()
         self._lanes = [SubEnv(i, self.spec_plant, obs_space, act_space) for i in range(num_envs)]
         super().__init__(num_envs, obs_space, act_space)

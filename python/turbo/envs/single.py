@@ -10,7 +10,8 @@ import numpy as np
 import numpy.typing as npt
 
 from turbo.envs.spaces import action_space, info_selection, observation_space
-from turbo.plant import BatchEnv, spec_from_keywords
+from turbo.plant import BatchEnv
+from turbo.turbines import spec_with_turbine
 
 
 class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
@@ -41,7 +42,7 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, *, info_channels: Sequence[str] | None = None, **kwargs: Any) -> None:
-        self.spec_plant = spec_from_keywords(**kwargs)
+        self.spec_plant = spec_with_turbine(**kwargs)
         self._env = BatchEnv(self.spec_plant, num_envs=1, seed=0)
         self.observation_space = observation_space(self.spec_plant)
         self.action_space = action_space()

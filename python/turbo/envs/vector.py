@@ -12,7 +12,8 @@ from gymnasium.vector.utils import batch_space
 
 from turbo.envs.spaces import action_space, info_selection, observation_space
 from turbo.errors import ShapeError
-from turbo.plant import BatchEnv, spec_from_keywords
+from turbo.plant import BatchEnv
+from turbo.turbines import spec_with_turbine
 
 
 class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[Any]]):
@@ -41,7 +42,7 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         info_channels: Sequence[str] | None = None,
         **kwargs: Any,
     ) -> None:
-        self.spec_plant = spec_from_keywords(**kwargs)
+        self.spec_plant = spec_with_turbine(**kwargs)
         self.num_envs = num_envs
         self.copy = copy
         self._env = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0)

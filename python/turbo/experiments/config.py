@@ -334,9 +334,9 @@ def env_kwargs(env: Mapping[str, Any], **overrides: Any) -> dict[str, Any]:
 def env_spec(env: Mapping[str, Any], **overrides: Any) -> EnvSpec:
     """The `turbo.plant.EnvSpec` of an ``[env]`` table with ``overrides``: the one place a config
     becomes an env."""
-    from turbo.plant import spec_from_keywords
+    from turbo.turbines import spec_with_turbine
 
-    return spec_from_keywords(**env_kwargs(env, **overrides))
+    return spec_with_turbine(**env_kwargs(env, **overrides))
 
 
 def _key_line(text: str, table: str, key: str) -> int | None:
