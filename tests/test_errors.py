@@ -48,10 +48,14 @@ def test_bad_batch(rotor: Rotor) -> None:
         rotor.evaluate_many(np.ones(3) * 10, np.ones(2), np.zeros(3))
     with pytest.raises(errors.NonFiniteError):
         rotor.evaluate_many(np.array([10.0, np.nan]), np.ones(2), np.zeros(2))
-    with pytest.raises(errors.ShapeError, match="contiguous"):
-        rotor.evaluate_many(np.ones(6)[::2], np.ones(3), np.zeros(3))
-    with pytest.raises(TypeError):
-        rotor.evaluate_many(np.ones(3, dtype=np.float32), np.ones(3), np.zeros(3))  # type: ignore[arg-type]
+    # Views and other real dtypes are copied to contiguous float64 (issue 13); complex is refused.
+    want = rotor.evaluate_many(np.full(3, 10.0), np.ones(3), np.zeros(3))
+    for u in (np.full(6, 10.0)[::2], np.full(3, 10, dtype=np.int32), np.full(3, 10.0, dtype=np.float32)):
+        got = rotor.evaluate_many(u, np.ones(3), np.zeros(3))  # type: ignore[arg-type]
+        np.testing.assert_array_equal(got["cp"], want["cp"])
+    with pytest.raises(errors.ArgumentError, match="^wind_speed_m_s: .*complex") as caught:
+        rotor.evaluate_many(np.ones(3, dtype=complex), np.ones(3), np.zeros(3))  # type: ignore[arg-type]
+    assert isinstance(caught.value, TypeError)
 
 
 def test_bad_surfaces(rotor: Rotor) -> None:

@@ -13,6 +13,7 @@ import re
 import subprocess
 import sys
 import textwrap
+import warnings
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ from hypothesis import strategies as st
 from turbo import errors
 from turbo._core import NativePolicy, lowpass
 from turbo.bem import Airfoil, CpSurface, Rotor
-from turbo.plant import BatchEnv, EnvSpec, TurbineParams, WindSeries
+from turbo.plant import BatchEnv, EnvSpec, TurbineParams, WindSeries, rollout
 
 DATA = pathlib.Path(__file__).parent / "data"
 AD15 = (DATA / "DU25_A17.ad15.dat").read_text()
@@ -441,3 +442,167 @@ def test_property_rotor_evaluate_long(rotor: Rotor, u: float, w: float, pitch: f
 @given(mean=wide, dt=wide, weight=wide, noise=wide)
 def test_property_env_spec_long(mean: float, dt: float, weight: float, noise: float) -> None:
     _env_property(wind_mean_m_s=mean, dt_s=dt, weight_power=weight, noise_sigma_m_s=noise)
+
+
+# Item 11, conversions: pyo3's TypeError / OverflowError / ValueError become turbo errors whose
+# message starts with the argument's name (`turbo.errors.InputError.add_note`).
+
+_SPEC = EnvSpec(channels=["pitch", "torque"], episode_steps=10, wind_record_s=None)
+
+
+def _stepped(actions: object) -> None:
+    env = BatchEnv(_SPEC, 1)
+    env.reset(seed=0)
+    env.step(actions)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "head"),
+    [
+        (lambda: BatchEnv(_SPEC, -1), errors.OutOfRangeError, "num_envs: -1 is out of range"),
+        (lambda: BatchEnv(_SPEC, 1, seed=2**64), errors.OutOfRangeError, "seed: 18446744073709551616"),
+        (lambda: BatchEnv(_SPEC, 1).reset(seed=-3), errors.OutOfRangeError, "seed: -3"),
+        (lambda: BatchEnv(_SPEC, 1.5), errors.ArgumentError, "num_envs: expected a non-negative"),  # type: ignore[arg-type]
+        (lambda: WindSeries.kaimal(seed=-1), errors.OutOfRangeError, "seed: -1"),
+        (lambda: NativePolicy(_SPEC, "pi", -1), errors.OutOfRangeError, "num_envs: -1"),
+        (
+            lambda: NativePolicy(_SPEC, "linear", 1, w=[1.0, 2.0, 3.0]),
+            errors.ShapeError,
+            "w: expected 4 numbers, got 3",
+        ),
+        (
+            lambda: NativePolicy(_SPEC, "pi", 1, state_scale="ab"),
+            errors.ArgumentError,
+            "state_scale: expected",
+        ),  # type: ignore[arg-type]
+        (lambda: rollout(_SPEC, "pi", [0, -1]), errors.OutOfRangeError, "seeds: entry 1: -1"),
+        (lambda: rollout(_SPEC, "pi", [0], episodes=[2**64]), errors.OutOfRangeError, "episodes: entry 0"),
+        (lambda: EnvSpec(episode_steps=-1), errors.OutOfRangeError, "episode_steps: -1"),
+        (lambda: lowpass(np.ones(4), order=-1), errors.OutOfRangeError, "order: -1"),
+        (
+            lambda: lowpass(np.zeros(3, dtype=complex)),
+            errors.ArgumentError,
+            "x: expected an array of real numbers",
+        ),
+        (lambda: lowpass(np.ones((2, 2))), errors.ShapeError, "x: expected a 1-D array"),
+        (
+            lambda: Airfoil.from_table(np.zeros((2, 3)), np.zeros(3), np.zeros(3)),
+            errors.ShapeError,
+            "alpha_deg: expected a 1-D array",
+        ),
+        (
+            lambda: Airfoil.from_table(np.zeros(3), np.array(["a", "b", "c"]), np.zeros(3)),
+            errors.ArgumentError,
+            "cl:",
+        ),  # type: ignore[arg-type]
+        (lambda: _stepped(np.zeros(2)), errors.ShapeError, "actions: expected a 2-D array"),
+        (lambda: _stepped(np.zeros((3, 2))), errors.ShapeError, "actions must have shape (1, 2)"),
+        (lambda: _stepped([["a", "b"]]), errors.ArgumentError, "actions: expected an array of real numbers"),
+    ],
+)
+def test_conversion_errors_are_typed_and_name_the_argument(
+    call: object, error: type[Exception], head: str
+) -> None:
+    with pytest.raises(error) as caught:
+        call()  # type: ignore[operator]
+    assert str(caught.value).startswith(head), str(caught.value)
+
+
+def test_other_real_dtypes_and_sequences_are_cast() -> None:
+    alpha, cl, cd = np.linspace(-10.0, 15.0, 11), np.linspace(-0.8, 1.4, 11), np.full(11, 0.01)
+    want = Airfoil.from_table(alpha, cl, cd).evaluate([0.0, 5.0])
+    for a in (alpha.astype(np.float32).astype(np.float64), alpha):
+        got = Airfoil.from_table(a, cl.tolist(), cd.astype(np.float32))  # type: ignore[arg-type]
+        np.testing.assert_allclose(got.evaluate([0.0, 5.0])[0], want[0], rtol=1e-5)
+    np.testing.assert_array_equal(lowpass(list(range(8))), lowpass(np.arange(8.0)))  # type: ignore[arg-type]
+    np.testing.assert_array_equal(lowpass(np.arange(16.0)[::2]), lowpass(np.arange(0.0, 16.0, 2.0)))
+    envs = [BatchEnv(_SPEC, 1), BatchEnv(_SPEC, 1)]
+    for env in envs:
+        env.reset(seed=0)
+    a = np.array([[0.25, -0.5]])
+    np.testing.assert_array_equal(envs[0].step(a)[0], envs[1].step(a.astype(np.float32))[0])
+
+
+_dtypes = st.sampled_from(["float64", "float32", "int64", "uint8", "bool", "complex128", "object", "U3"])
+
+
+@st.composite
+def _any_array(draw: st.DrawFn) -> object:
+    """An array of any dtype and 0 to 3 dimensions, or a list, or a scalar."""
+    shape = draw(st.lists(st.integers(0, 4), max_size=3))
+    values = draw(st.lists(wide, min_size=int(np.prod(shape)), max_size=int(np.prod(shape))))
+    dtype = draw(_dtypes)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        try:
+            a = np.array(values, dtype=dtype).reshape(shape)
+        except (OverflowError, ValueError):
+            a = np.array(values).reshape(shape)
+    return draw(st.sampled_from([a, a.tolist(), a.T, a.reshape(-1)[::-1]]))
+
+
+def _finite_input(x: object) -> bool:
+    try:
+        return bool(np.isfinite(np.asarray(x, dtype=float)).all())
+    except (TypeError, ValueError):
+        return False
+
+
+def _typed_or_finite(call: object, *inputs: object) -> None:
+    """`call` raises a turbo error, or returns arrays that are finite where ``inputs`` are."""
+    try:
+        out = call()  # type: ignore[operator]
+    except errors.TurboError:
+        return
+    if all(_finite_input(x) for x in inputs):
+        for v in out if isinstance(out, tuple) else (out,):
+            assert np.isfinite(np.asarray(v, dtype=float)).all()
+
+
+@PROPERTY
+@given(x=_any_array(), order=st.one_of(st.integers(-3, 12), st.sampled_from([2**64, -(2**63)])))
+def test_property_lowpass_arguments(x: object, order: int) -> None:
+    _typed_or_finite(lambda: lowpass(x, order=order), x)  # type: ignore[arg-type]
+
+
+@PROPERTY
+@given(alpha=_any_array(), cl=_any_array(), cd=_any_array())
+def test_property_airfoil_table_arguments(alpha: object, cl: object, cd: object) -> None:
+    _typed_or_finite(lambda: Airfoil.from_table(alpha, cl, cd).evaluate([0.0, 90.0]))  # type: ignore[arg-type]
+
+
+@PROPERTY
+@given(
+    num_envs=st.one_of(st.integers(-2, 3), st.sampled_from([2**63, 2**64, 10**11])),
+    seed=st.one_of(st.integers(-2, 3), st.sampled_from([2**63, 2**64, -(2**70)])),
+    actions=_any_array(),
+)
+def test_property_batch_arguments(num_envs: int, seed: int, actions: object) -> None:
+    def call() -> object:
+        env = BatchEnv(_SPEC, num_envs, seed=seed)
+        env.reset(seed=seed)
+        obs, reward, _, _, info = env.step(actions)  # type: ignore[arg-type]
+        return obs, reward, info
+
+    _typed_or_finite(call)
+
+
+@PROPERTY
+@given(
+    name=st.sampled_from(["pi", "baseline", "linear", "none", "x"]),
+    num_envs=st.one_of(st.integers(-2, 3), st.sampled_from([2**64, 10**11])),
+    w=st.one_of(st.none(), st.lists(wide, max_size=5), st.text(max_size=4)),
+    scale=st.one_of(st.none(), st.lists(wide, max_size=3)),
+    obs=_any_array(),
+)
+def test_property_native_policy_arguments(
+    name: str, num_envs: int, w: object, scale: object, obs: object
+) -> None:
+    def call() -> object:
+        policy = NativePolicy(_SPEC, name, num_envs, w=w, state_scale=scale)  # type: ignore[arg-type]
+        policy.reset(obs)  # type: ignore[arg-type]
+        a = policy.act(obs)  # type: ignore[arg-type]
+        assert (np.abs(a) <= 1.0).all()
+        return a
+
+    _typed_or_finite(call)

@@ -345,7 +345,7 @@ class BatchEnv:
     def episode_info(self) -> dict[str, npt.NDArray[Any]]: ...
     def step_into(
         self,
-        actions: _F64,
+        actions: _ArrayLike,
         obs: _F64,
         rewards: _F64,
         terminated: npt.NDArray[np.bool_],

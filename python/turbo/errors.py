@@ -9,6 +9,7 @@ from __future__ import annotations
 __all__ = [
     "TurboError",
     "InputError",
+    "ArgumentError",
     "NonFiniteError",
     "OutOfRangeError",
     "ShapeError",
@@ -31,7 +32,24 @@ class TurboError(Exception):
 
 
 class InputError(TurboError, ValueError):
-    """An argument has a value turbo cannot use."""
+    """An argument has a value turbo cannot use.
+
+    A native call that cannot convert an argument notes the argument's name on the error
+    ("while processing 'num_envs'"); `add_note` puts that name at the head of the message.
+    """
+
+    def add_note(self, note: str, /) -> None:
+        head, quote = "while processing '", "'"
+        if note.startswith(head) and note.endswith(quote) and self.args and isinstance(self.args[0], str):
+            name = note[len(head) : -len(quote)]
+            if not self.args[0].startswith(f"{name}"):
+                self.args = (f"{name}: {self.args[0]}", *self.args[1:])
+        super().add_note(note)
+
+
+class ArgumentError(InputError, TypeError):
+    """An argument of the wrong type, dtype or kind (a string for a number, a complex array);
+    the message names the argument."""
 
 
 class NonFiniteError(InputError):

@@ -164,6 +164,6 @@ class BatchEnv:
         truncated: npt.NDArray[np.bool_],
         info: npt.NDArray[np.float64],
     ) -> None:
-        """Steps into preallocated arrays (no allocation; the GIL is released)."""
-        a = np.ascontiguousarray(actions, dtype=np.float64)
-        self._env.step_into(a, obs, rewards, terminated, truncated, info)
+        """Steps into preallocated arrays (no allocation; the GIL is released). ``actions`` of
+        another real dtype, or a nested sequence, is cast to float64 by the native call."""
+        self._env.step_into(actions, obs, rewards, terminated, truncated, info)

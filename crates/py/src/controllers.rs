@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use turbo_plant::controller::{normalised_action, Controller, Measurement};
 use turbo_plant::env::EnvConfig;
 
+use crate::args::{Count, Fixed, Matrix};
 use crate::boundary::{core, matrix};
 use crate::errors::{config_error, shape_error};
 use crate::plant::EnvSpec;
@@ -80,13 +81,21 @@ impl NativePolicy {
     fn new(
         spec: PyRef<'_, EnvSpec>,
         controller: &str,
-        num_envs: usize,
-        w: Option<[f64; 4]>,
-        state_offset: Option<[f64; 2]>,
-        state_scale: Option<[f64; 2]>,
-        setpoint_offset: Option<[f64; 2]>,
-        setpoint_scale: Option<[f64; 2]>,
+        num_envs: Count<usize>,
+        w: Option<Fixed<4>>,
+        state_offset: Option<Fixed<2>>,
+        state_scale: Option<Fixed<2>>,
+        setpoint_offset: Option<Fixed<2>>,
+        setpoint_scale: Option<Fixed<2>>,
     ) -> PyResult<Self> {
+        let num_envs = num_envs.0;
+        let (w, state_offset, state_scale, setpoint_offset, setpoint_scale) = (
+            w.map(|f| f.0),
+            state_offset.map(|f| f.0),
+            state_scale.map(|f| f.0),
+            setpoint_offset.map(|f| f.0),
+            setpoint_scale.map(|f| f.0),
+        );
         let cfg = Arc::clone(&spec.inner);
         if !(cfg.channels.pitch && cfg.channels.torque) {
             return Err(config_error(
@@ -125,7 +134,7 @@ impl NativePolicy {
     /// Starts an episode for the sub-envs where `mask` is true (all when `mask` is None), from
     /// their first observations `obs`.
     #[pyo3(signature = (obs, mask = None))]
-    fn reset(&mut self, obs: PyReadonlyArray2<'_, f64>, mask: Option<Vec<bool>>) -> PyResult<()> {
+    fn reset(&mut self, obs: Matrix<'_>, mask: Option<Vec<bool>>) -> PyResult<()> {
         let m = self.measurements(&obs)?;
         let n = self.controllers.len();
         let mask = mask.unwrap_or_else(|| vec![true; n]);
@@ -147,7 +156,7 @@ impl NativePolicy {
     fn act<'py>(
         &mut self,
         py: Python<'py>,
-        obs: PyReadonlyArray2<'_, f64>,
+        obs: Matrix<'_>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = self.measurements(&obs)?;
         let p = &self.cfg.plant.params;

@@ -20,6 +20,7 @@ import_exception!(turbo.errors, ConvergenceError);
 import_exception!(turbo.errors, ConfigError);
 import_exception!(turbo.errors, WindFileError);
 import_exception!(turbo.errors, InternalError);
+import_exception!(turbo.errors, ArgumentError);
 
 /// A core error on its way to Python.
 pub enum CoreError {
@@ -123,4 +124,14 @@ pub fn internal_error(payload: &(dyn std::any::Any + Send)) -> PyErr {
     InternalError::new_err(format!(
         "internal error (a bug in turbo, please report it): {what}"
     ))
+}
+
+/// An argument of the wrong type or dtype (`turbo.errors.ArgumentError`).
+pub fn argument_error(msg: impl Into<String>) -> PyErr {
+    ArgumentError::new_err(msg.into())
+}
+
+/// An argument outside its range, found while it is converted (a negative count, ...).
+pub fn out_of_range_error(msg: impl Into<String>) -> PyErr {
+    OutOfRangeError::new_err(msg.into())
 }

@@ -5,6 +5,7 @@
 // The doc comments here are Python docstrings, with Python examples in them.
 #![allow(clippy::doc_link_with_quotes)]
 
+mod args;
 mod bem;
 mod boundary;
 mod controllers;

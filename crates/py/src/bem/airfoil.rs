@@ -4,8 +4,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyReadonlyArray1,
-    PyUntypedArrayMethods,
+    AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -13,6 +12,7 @@ use turbo_bem as core_bem;
 use turbo_bem::{BemError, PolarFit};
 
 use super::slice;
+use crate::args::Vector;
 use crate::boundary::run;
 use crate::errors::{config_error, CoreError};
 
@@ -69,10 +69,10 @@ impl Airfoil {
     #[pyo3(signature = (alpha_deg, cl, cd, cm = None, *, reynolds = None, name = "airfoil", polar_fit = "smoothing", cd_max = 1.29))]
     fn from_table(
         py: Python<'_>,
-        alpha_deg: PyReadonlyArray1<'_, f64>,
-        cl: PyReadonlyArray1<'_, f64>,
-        cd: PyReadonlyArray1<'_, f64>,
-        cm: Option<PyReadonlyArray1<'_, f64>>,
+        alpha_deg: Vector<'_>,
+        cl: Vector<'_>,
+        cd: Vector<'_>,
+        cm: Option<Vector<'_>>,
         reynolds: Option<f64>,
         name: &str,
         polar_fit: &str,

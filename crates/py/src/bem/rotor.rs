@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
@@ -16,6 +16,7 @@ use super::options::{apply_options, options_dict};
 use super::results::{BladeLoads, OperatingPoint};
 use super::slice;
 use super::surface::CpSurface;
+use crate::args::{count_usize, Counts, Vector};
 use crate::boundary::{core, run};
 
 /// A wind-turbine rotor solved with Blade Element Momentum theory (Ning's guaranteed-convergence
@@ -51,16 +52,17 @@ impl Rotor {
     #[pyo3(signature = (r, chord, twist_deg, airfoils, airfoil_index, *, hub_radius, tip_radius, n_blades = 3, **options))]
     fn new(
         py: Python<'_>,
-        r: PyReadonlyArray1<'_, f64>,
-        chord: PyReadonlyArray1<'_, f64>,
-        twist_deg: PyReadonlyArray1<'_, f64>,
+        r: Vector<'_>,
+        chord: Vector<'_>,
+        twist_deg: Vector<'_>,
         airfoils: Vec<PyRef<'_, Airfoil>>,
-        airfoil_index: Vec<usize>,
+        airfoil_index: Counts<usize>,
         hub_radius: f64,
         tip_radius: f64,
-        n_blades: usize,
+        #[pyo3(from_py_with = count_usize)] n_blades: usize,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let airfoil_index = airfoil_index.0;
         let opts = apply_options(core_bem::nrel5mw::default_options(), options)?;
         let (r, chord, twist) = (
             slice("r", &r)?,
@@ -125,7 +127,7 @@ impl Rotor {
         blade_file: PathBuf,
         airfoil_files: Vec<PathBuf>,
         hub_radius: f64,
-        n_blades: usize,
+        #[pyo3(from_py_with = count_usize)] n_blades: usize,
         polar_fit: &str,
         cd_max: f64,
         options: Option<&Bound<'_, PyDict>>,
@@ -267,9 +269,9 @@ impl Rotor {
     fn evaluate_many<'py>(
         &self,
         py: Python<'py>,
-        wind_speed_m_s: PyReadonlyArray1<'py, f64>,
-        rotor_speed_rad_s: PyReadonlyArray1<'py, f64>,
-        pitch_deg: PyReadonlyArray1<'py, f64>,
+        wind_speed_m_s: Vector<'py>,
+        rotor_speed_rad_s: Vector<'py>,
+        pitch_deg: Vector<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (u, w, p) = (
             slice("wind_speed_m_s", &wind_speed_m_s)?,
@@ -340,8 +342,8 @@ impl Rotor {
     fn surface(
         &self,
         py: Python<'_>,
-        tsr: PyReadonlyArray1<'_, f64>,
-        pitch_deg: PyReadonlyArray1<'_, f64>,
+        tsr: Vector<'_>,
+        pitch_deg: Vector<'_>,
         wind_speed_m_s: f64,
     ) -> PyResult<CpSurface> {
         let tsr = slice("tsr", &tsr)?.to_vec();

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-    PyReadonlyArray1, PyUntypedArrayMethods,
+    PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -12,6 +12,7 @@ use turbo_bem as core_bem;
 use turbo_bem::BemError;
 
 use super::slice;
+use crate::args::{Matrix, Vector};
 use crate::boundary::{core, run};
 
 /// Cp, Ct and Cq over a (tsr, pitch) grid, with bilinear lookup and ROSCO's text format.
@@ -80,11 +81,11 @@ impl CpSurface {
     #[new]
     #[pyo3(signature = (tsr, pitch_deg, cp, ct, cq, *, wind_speed_m_s = 10.5))]
     fn new(
-        tsr: PyReadonlyArray1<'_, f64>,
-        pitch_deg: PyReadonlyArray1<'_, f64>,
-        cp: numpy::PyReadonlyArray2<'_, f64>,
-        ct: numpy::PyReadonlyArray2<'_, f64>,
-        cq: numpy::PyReadonlyArray2<'_, f64>,
+        tsr: Vector<'_>,
+        pitch_deg: Vector<'_>,
+        cp: Matrix<'_>,
+        ct: Matrix<'_>,
+        cq: Matrix<'_>,
         wind_speed_m_s: f64,
     ) -> PyResult<Self> {
         let flat = |a: &numpy::PyReadonlyArray2<'_, f64>| -> Vec<f64> {

@@ -3,8 +3,7 @@
 use std::sync::Arc;
 
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -12,6 +11,7 @@ use turbo_plant::batch::{BatchEnv as CoreBatch, BatchOutputs, EpisodeInfo, InfoL
 use turbo_plant::env::INFO_CHANNELS;
 
 use super::EnvSpec;
+use crate::args::{count_u64, Count, Matrix};
 use crate::boundary::{matrix, run};
 use crate::errors::{config_error, shape_error};
 
@@ -41,7 +41,13 @@ pub struct BatchEnv {
 impl BatchEnv {
     #[new]
     #[pyo3(signature = (spec, num_envs, *, seed = 0))]
-    fn new(py: Python<'_>, spec: PyRef<'_, EnvSpec>, num_envs: usize, seed: u64) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        spec: PyRef<'_, EnvSpec>,
+        num_envs: Count<usize>,
+        #[pyo3(from_py_with = count_u64)] seed: u64,
+    ) -> PyResult<Self> {
+        let num_envs = num_envs.0;
         let cfg = Arc::clone(&spec.inner);
         let obs_dim = cfg.obs_dim();
         Ok(Self {
@@ -62,8 +68,9 @@ impl BatchEnv {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        seed: Option<Count<u64>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let seed = seed.map(|s| s.0);
         let mut obs = vec![0.0; self.inner.len() * self.obs_dim];
         let inner = &mut self.inner;
         run(py, || inner.reset(seed, &mut obs))?;
@@ -146,7 +153,7 @@ impl BatchEnv {
     fn step_into(
         &mut self,
         py: Python<'_>,
-        actions: PyReadonlyArray2<'_, f64>,
+        actions: Matrix<'_>,
         obs: &Bound<'_, PyArray2<f64>>,
         rewards: &Bound<'_, PyArray1<f64>>,
         terminated: &Bound<'_, PyArray1<bool>>,

@@ -17,6 +17,7 @@ use turbo_plant::summary::{summary_columns, ROLLOUT_ONLY_COLUMNS, SUMMARY_INPUTS
 use turbo_plant::{PlantError, TurbineParams as CoreParams};
 
 use super::{parse, TurbineParams, WindSeries};
+use crate::args::count_usize;
 use crate::boundary::{core, run};
 use crate::errors::config_error;
 
@@ -169,7 +170,7 @@ impl EnvSpec {
         aero: &str,
         integrator: &str,
         dt_s: f64,
-        episode_steps: usize,
+        #[pyo3(from_py_with = count_usize)] episode_steps: usize,
         noise_sigma_m_s: f64,
         wind: Option<PyRef<'_, WindSeries>>,
         wind_mean_m_s: f64,
@@ -190,7 +191,7 @@ impl EnvSpec {
         action: &str,
         residual_pitch_deg: f64,
         residual_torque_nm: f64,
-        action_repeat: usize,
+        #[pyo3(from_py_with = count_usize)] action_repeat: usize,
         terminate_on_overpower: bool,
         params: Option<PyRef<'_, TurbineParams>>,
     ) -> PyResult<Self> {

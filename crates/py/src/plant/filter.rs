@@ -1,9 +1,10 @@
 //! The Butterworth low-pass filter (`turbo_plant::filter`): its sections and a causal filter.
 
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use turbo_plant::filter::{Sos, SosState};
 
+use crate::args::{count_usize, Vector};
 use crate::boundary::core;
 use crate::errors::shape_error;
 
@@ -15,7 +16,7 @@ use crate::errors::shape_error;
 #[pyo3(signature = (order = 5, cutoff_hz = 0.25, fs_hz = 40.0))]
 pub fn butter_lowpass(
     py: Python<'_>,
-    order: usize,
+    #[pyo3(from_py_with = count_usize)] order: usize,
     cutoff_hz: f64,
     fs_hz: f64,
 ) -> PyResult<Bound<'_, PyArray2<f64>>> {
@@ -42,8 +43,8 @@ pub fn butter_lowpass(
 #[pyo3(signature = (x, *, order = 5, cutoff_hz = 0.25, fs_hz = 40.0, steady = false))]
 pub fn lowpass<'py>(
     py: Python<'py>,
-    x: PyReadonlyArray1<'py, f64>,
-    order: usize,
+    x: Vector<'py>,
+    #[pyo3(from_py_with = count_usize)] order: usize,
     cutoff_hz: f64,
     fs_hz: f64,
     steady: bool,

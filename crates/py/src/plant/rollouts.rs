@@ -10,6 +10,7 @@ use turbo_plant::rollout::{log_columns, rollouts, EpisodeSummary, LOG_START_COLU
 use turbo_plant::summary::{summarise_log, EpisodeStart, SummaryValue, SUMMARY_INPUTS};
 
 use super::EnvSpec;
+use crate::args::{Counts, Fixed};
 use crate::boundary::{core, run};
 use crate::errors::shape_error;
 
@@ -96,15 +97,23 @@ pub fn rollout<'py>(
     py: Python<'py>,
     spec: PyRef<'_, EnvSpec>,
     controller: &str,
-    seeds: Vec<u64>,
-    episodes: Option<Vec<u64>>,
-    w: Option<[f64; 4]>,
-    state_offset: Option<[f64; 2]>,
-    state_scale: Option<[f64; 2]>,
-    setpoint_offset: Option<[f64; 2]>,
-    setpoint_scale: Option<[f64; 2]>,
+    seeds: Counts<u64>,
+    episodes: Option<Counts<u64>>,
+    w: Option<Fixed<4>>,
+    state_offset: Option<Fixed<2>>,
+    state_scale: Option<Fixed<2>>,
+    setpoint_offset: Option<Fixed<2>>,
+    setpoint_scale: Option<Fixed<2>>,
     log: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyList>>)> {
+    let (seeds, episodes) = (seeds.0, episodes.map(|e| e.0));
+    let (w, state_offset, state_scale, setpoint_offset, setpoint_scale) = (
+        w.map(|f| f.0),
+        state_offset.map(|f| f.0),
+        state_scale.map(|f| f.0),
+        setpoint_offset.map(|f| f.0),
+        setpoint_scale.map(|f| f.0),
+    );
     let cfg = Arc::clone(&spec.inner);
     let native = spec.native_controller(
         controller,

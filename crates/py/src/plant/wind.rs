@@ -3,11 +3,12 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use turbo_plant::wind::{read_turbsim_bts, FieldReduction, Kaimal, WindSeries as CoreWind};
 
 use super::parse;
+use crate::args::{count_u64, Vector};
 use crate::boundary::{core, run};
 use crate::errors::shape_error;
 
@@ -42,7 +43,7 @@ impl WindSeries {
         hub_height_m: f64,
         duration_s: f64,
         dt_s: f64,
-        seed: u64,
+        #[pyo3(from_py_with = count_u64)] seed: u64,
         match_sigma: bool,
     ) -> PyResult<Self> {
         let k = Kaimal {
@@ -83,7 +84,7 @@ impl WindSeries {
     }
 
     #[new]
-    fn new(time: PyReadonlyArray1<'_, f64>, speed: PyReadonlyArray1<'_, f64>) -> PyResult<Self> {
+    fn new(time: Vector<'_>, speed: Vector<'_>) -> PyResult<Self> {
         let t = time
             .as_slice()
             .map_err(|_| shape_error("time must be a contiguous 1-D float64 array"))?

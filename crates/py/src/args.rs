@@ -1,0 +1,223 @@
+//! Arguments read from Python with the errors of `turbo.errors`, not pyo3's own `TypeError`,
+//! `OverflowError` or `ValueError`: [`Vector`] and [`Matrix`] (float64 arrays; other real
+//! dtypes and sequences are cast), [`Count`] (a non-negative integer), [`Counts`] (a sequence of
+//! them) and [`Fixed`] (`N` numbers).
+//!
+//! The name of the argument: pyo3 notes it on the error of a failed extraction ("while
+//! processing 'x'"), and `turbo.errors.InputError.add_note` puts it at the head of the message.
+
+use std::ops::Deref;
+
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyOverflowError;
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use crate::errors::{argument_error, out_of_range_error, shape_error};
+
+/// `ob` as a C-contiguous float64 array of `ndim` dimensions: an ndarray or a sequence of
+/// real numbers (integers, bools or floats of any width), cast; anything else is an error.
+fn float_array<'py>(ob: &Bound<'py, PyAny>, ndim: usize) -> PyResult<Bound<'py, PyAny>> {
+    let np = ob.py().import("numpy")?;
+    let a = np
+        .call_method1("asarray", (ob,))
+        .map_err(|e| argument_error(format!("expected an array of numbers: {e}")))?;
+    let dtype = a.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u" | "b") {
+        return Err(argument_error(format!(
+            "expected an array of real numbers, got dtype {}",
+            dtype.str()?
+        )));
+    }
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if shape.len() != ndim {
+        return Err(shape_error(format!(
+            "expected a {ndim}-D array, got shape {}",
+            a.getattr("shape")?.str()?
+        )));
+    }
+    np.call_method1("ascontiguousarray", (a, "float64"))
+}
+
+/// A 1-D float64 array, C-contiguous (read with `as_slice`).
+pub struct Vector<'py>(PyReadonlyArray1<'py, f64>);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Vector<'py> {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if let Ok(a) = ob.cast::<PyArray1<f64>>() {
+            if a.is_c_contiguous() {
+                return Ok(Self(a.readonly()));
+            }
+        }
+        let a = float_array(&ob, 1)?;
+        Ok(Self(a.cast_into::<PyArray1<f64>>()?.readonly()))
+    }
+}
+
+impl<'py> Deref for Vector<'py> {
+    type Target = PyReadonlyArray1<'py, f64>;
+
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+/// A 2-D float64 array, C-contiguous (read with `as_slice`).
+pub struct Matrix<'py>(PyReadonlyArray2<'py, f64>);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Matrix<'py> {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if let Ok(a) = ob.cast::<PyArray2<f64>>() {
+            if a.is_c_contiguous() {
+                return Ok(Self(a.readonly()));
+            }
+        }
+        let a = float_array(&ob, 2)?;
+        Ok(Self(a.cast_into::<PyArray2<f64>>()?.readonly()))
+    }
+}
+
+impl<'py> Deref for Matrix<'py> {
+    type Target = PyReadonlyArray2<'py, f64>;
+
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+/// An unsigned integer type with its largest value, for the range in an error.
+pub trait Unsigned {
+    const MAX: u64;
+}
+
+impl Unsigned for usize {
+    const MAX: u64 = usize::MAX as u64;
+}
+
+impl Unsigned for u64 {
+    const MAX: u64 = u64::MAX;
+}
+
+/// A non-negative integer (a count, an index or a seed): a negative or too large one is an
+/// `OutOfRangeError`, a non-integer an `ArgumentError`.
+pub struct Count<T>(pub T);
+
+fn count<'py, T>(ob: &Bound<'py, PyAny>) -> PyResult<T>
+where
+    T: Unsigned + for<'a> FromPyObject<'a, 'py>,
+{
+    match ob.extract::<T>().map_err(Into::<PyErr>::into) {
+        Ok(v) => Ok(v),
+        Err(e) if e.is_instance_of::<PyOverflowError>(ob.py()) => Err(out_of_range_error(format!(
+            "{} is out of range: 0 to {}",
+            ob.str()?,
+            T::MAX
+        ))),
+        Err(e) => Err(argument_error(format!(
+            "expected a non-negative integer, got {}: {e}",
+            ob.get_type().name()?
+        ))),
+    }
+}
+
+impl<'py, T> FromPyObject<'_, 'py> for Count<T>
+where
+    T: Unsigned + for<'a> FromPyObject<'a, 'py>,
+{
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
+        count(&ob).map(Self)
+    }
+}
+
+/// A non-negative `usize` (for `#[pyo3(from_py_with = ...)]`, where an argument has a default).
+pub fn count_usize(ob: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(ob)
+}
+
+/// A non-negative `u64` (a seed; for `#[pyo3(from_py_with = ...)]`).
+pub fn count_u64(ob: &Bound<'_, PyAny>) -> PyResult<u64> {
+    count(ob)
+}
+
+/// A sequence of non-negative integers (seeds, indices).
+pub struct Counts<T>(pub Vec<T>);
+
+impl<'py, T> FromPyObject<'_, 'py> for Counts<T>
+where
+    T: Unsigned + for<'a> FromPyObject<'a, 'py>,
+{
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
+        let items = sequence(&ob, "non-negative integers")?;
+        let mut out = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            out.push(count::<T>(item).map_err(|e| prefixed(ob.py(), &e, &format!("entry {i}")))?);
+        }
+        Ok(Self(out))
+    }
+}
+
+/// Exactly `N` finite-or-not numbers (the core checks finiteness and ranges).
+pub struct Fixed<const N: usize>(pub [f64; N]);
+
+impl<'py, const N: usize> FromPyObject<'_, 'py> for Fixed<N> {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
+        let items = sequence(&ob, "numbers")?;
+        if items.len() != N {
+            return Err(shape_error(format!(
+                "expected {N} numbers, got {}",
+                items.len()
+            )));
+        }
+        let mut out = [0.0; N];
+        for (slot, item) in out.iter_mut().zip(&items) {
+            *slot = item.extract::<f64>().map_err(|e| {
+                argument_error(format!(
+                    "expected {N} numbers, got a {}: {e}",
+                    item.get_type()
+                        .name()
+                        .map_or_else(|_| "?".into(), |n| n.to_string())
+                ))
+            })?;
+        }
+        Ok(Self(out))
+    }
+}
+
+/// The items of a list, tuple or 1-D array (not a string).
+fn sequence<'py>(ob: &Bound<'py, PyAny>, what: &str) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    if ob.is_instance_of::<pyo3::types::PyString>() {
+        return Err(argument_error(format!(
+            "expected a sequence of {what}, got a string"
+        )));
+    }
+    let tuple = ob
+        .py()
+        .import("builtins")?
+        .getattr("tuple")?
+        .call1((ob,))
+        .map_err(|e| argument_error(format!("expected a sequence of {what}: {e}")))?;
+    Ok(tuple.cast_into::<PyTuple>()?.iter().collect())
+}
+
+/// `e` (a turbo error) with `head: ` before its message.
+fn prefixed(py: Python<'_>, e: &PyErr, head: &str) -> PyErr {
+    let ty = e.get_type(py);
+    let msg = e
+        .value(py)
+        .str()
+        .map_or_else(|_| String::new(), |s| s.to_string());
+    PyErr::from_type(ty, format!("{head}: {msg}"))
+}
