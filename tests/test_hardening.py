@@ -606,3 +606,56 @@ def test_property_native_policy_arguments(
         return a
 
     _typed_or_finite(call)
+
+
+# Found by the second fuzz pass (scripts/fuzz/fuzz_pass.py).
+
+
+@pytest.mark.parametrize("controller", ["baseline", "pi", "linear"])
+def test_native_policy_refuses_observations_the_plant_cannot_make(controller: str) -> None:
+    # baseline's gain schedule with an observed pitch of -1.2e16 rad panicked in `clamp`.
+    w = [0.1, 0.0, 0.0, 0.1] if controller == "linear" else None
+    policy = NativePolicy(_SPEC, controller, 1, w=w)
+    obs = np.full((1, 4), -1.22649809e16)
+    with pytest.raises(errors.OutOfRangeError, match="observed"):
+        policy.reset(obs)
+    with pytest.raises(errors.OutOfRangeError, match="observed"):
+        policy.act(obs)
+    good = BatchEnv(_SPEC, 1).reset(seed=0)
+    policy.reset(good)
+    assert (np.abs(policy.act(good)) <= 1.0).all()
+
+
+@PROPERTY
+@given(obs=st.lists(wide, min_size=4, max_size=4), controller=st.sampled_from(["baseline", "pi", "linear"]))
+def test_property_native_policy_observations(obs: list[float], controller: str) -> None:
+    def call() -> object:
+        w = [0.1, 0.0, 0.0, 0.1] if controller == "linear" else None
+        policy = NativePolicy(_SPEC, controller, 1, w=w)
+        policy.reset(np.array([obs]))
+        a = policy.act(np.array([obs]))
+        assert (np.abs(a) <= 1.0).all()
+        return a
+
+    _typed_or_finite(call)
+
+
+def test_blade_with_an_absurd_chord_names_the_file(tmp_path: pathlib.Path) -> None:
+    # The fuzz pass: a chord of 9223372036854775807 m loaded and the BEM found no bracket.
+    lines = BLADE.splitlines(keepends=True)
+    i = next(k for k, ln in enumerate(lines) if ln.lstrip().startswith("1.0250000E+01"))
+    lines[i] = lines[i].replace("4.5570000E+00", "9223372036854775807")
+    p = tmp_path / "blade.dat"
+    p.write_text("".join(lines))
+    with pytest.raises(errors.GeometryError, match=rf"^{re.escape(str(p))}.*chord"):
+        Rotor.from_aerodyn(p, [DATA / "DU25_A17.ad15.dat"] * 8, hub_radius=1.5)
+
+
+def test_unknown_env_keywords_are_config_errors() -> None:
+    import gymnasium as gym
+    import turbo  # noqa: F401  (registers the envs)
+
+    with pytest.raises(errors.ConfigError, match="unknown EnvSpec keyword.*bogus"):
+        gym.make("turbo/NREL5MW-v0", bogus=1.0)
+    with pytest.raises(errors.ConfigError, match="unknown EnvSpec keyword.*bogus"):
+        gym.make_vec("turbo/NREL5MW-v0", num_envs=2, vectorization_mode="vector_entry_point", bogus=1.0)

@@ -25,6 +25,7 @@ True
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 from typing import Any
 
@@ -75,6 +76,10 @@ def spec_from_keywords(**kwargs: Any) -> EnvSpec:
     if old:
         hints = ", ".join(f"{k} -> {RENAMED_KEYWORDS[k]}" for k in old)
         raise ConfigError(f"EnvSpec keywords were renamed with their units: {hints}")
+    known = inspect.signature(EnvSpec).parameters
+    unknown = sorted(k for k in kwargs if k not in known)
+    if unknown:
+        raise ConfigError(f"unknown EnvSpec keyword(s) {', '.join(unknown)}; known: {', '.join(known)}")
     return EnvSpec(**kwargs)
 
 

@@ -330,7 +330,7 @@ def targets() -> dict[str, Callable[[int], None]]:
                     s = ROTOR.surface(extra[2], extra[3], wind_speed_m_s=u)
                     return [s.cp, s.ct, s.cq, s.cp_max]
 
-            outcome("rotor", call, kind=kind, u=u, w=w, pitch=p, extra=extra)
+            outcome("rotor", call, op=kind, u=u, w=w, pitch=p, extra=extra)
 
         run(
             n,
@@ -525,7 +525,7 @@ def targets() -> dict[str, Callable[[int], None]]:
                     w = WindSeries.ramp(a, b, c, d)
                     return [w.at(0.0), w.at(5.0), w.speed]
 
-            outcome("wind", call, kind=kind, a=a, b=b, c=c, d=d, arr1=arr1, arr2=arr2, kw=kw)
+            outcome("wind", call, op=kind, a=a, b=b, c=c, d=d, arr1=arr1, arr2=arr2, kw=kw)
 
         kaimal = st.fixed_dictionaries(
             {},
@@ -657,7 +657,11 @@ def targets() -> dict[str, Callable[[int], None]]:
 
             def call() -> Any:
                 s, logs = rollout(SPEC4, name, seeds, episodes=episodes, log=log, **kw)
-                return [s.select(pl_numeric(s)).to_numpy()]
+                # the reference blade's and the in-plane loads are NaN by design under surface
+                # aerodynamics (docs/plant.md): left out
+                bem_only = ("flap", "_fy_", "_fz_", "_my_", "_mz_", "blade")
+                cols = [c for c in pl_numeric(s) if not any(k in c for k in bem_only)]
+                return [s.select(cols).to_numpy()]
 
             outcome("rollout", call, name=name, seeds=seeds, episodes=episodes, kw=kw, log=log)
 
@@ -790,7 +794,7 @@ def targets() -> dict[str, Callable[[int], None]]:
                     )
                 if r.exit_code == 2 and ("Traceback" in r.output):
                     raise AssertionError("traceback on exit 2")
-                if "nan" in r.output.lower().split():
+                if r.exit_code == 0 and "nan" in r.output.lower().split():
                     raise AssertionError(f"nan in output: {r.output[-200:]}")
                 return r.exit_code
 

@@ -224,10 +224,18 @@ impl Rotor {
                     s.r_m
                 )));
             }
-            if !(s.chord_m > 0.0) {
+            // A chord longer than the rotor's radius or a twist past a half turn is no blade (a
+            // chord of 1e18 m left the BEM without a bracket).
+            if !(s.chord_m > 0.0 && s.chord_m <= tip_radius_m) {
                 return Err(BemError::Geometry(format!(
-                    "station {i} has chord {} m; chords must be > 0",
+                    "station {i} has chord {} m; chords must be > 0 and at most the tip radius ({tip_radius_m} m)",
                     s.chord_m
+                )));
+            }
+            if s.twist_rad.abs() > std::f64::consts::PI {
+                return Err(BemError::Geometry(format!(
+                    "station {i} has twist {} deg; twists must lie in -180..180 deg",
+                    s.twist_rad.to_degrees()
                 )));
             }
             if s.airfoil >= airfoils.len() {

@@ -227,3 +227,32 @@ proptest! {
         let _ = parse_aerodyn_blade(&with_value(BLADE, "NumBlNds", &n.to_string()), Path::new("b.dat"));
     }
 }
+
+#[test]
+fn absurd_chords_and_twists_are_geometry_errors() {
+    // The fuzz pass of issue 13: a blade file whose chord read 9223372036854775807 m loaded, and
+    // its BEM found no bracket.
+    let r = rotor();
+    let build = |edit: &dyn Fn(&mut turbo_bem::Section)| {
+        let mut sections = r.sections().to_vec();
+        edit(&mut sections[3]);
+        Rotor::new(
+            sections,
+            r.airfoils().to_vec(),
+            r.hub_radius_m(),
+            r.tip_radius_m(),
+            3,
+            default_options(),
+        )
+    };
+    assert!(build(&|_| {}).is_ok());
+    let edits: [fn(&mut turbo_bem::Section); 4] = [
+        |s| s.chord_m = 9.223_372_036_854_776e18,
+        |s| s.chord_m = 63.5,
+        |s| s.twist_rad = 4.0,
+        |s| s.twist_rad = -1e18,
+    ];
+    for edit in edits {
+        assert!(matches!(build(&edit), Err(BemError::Geometry(_))));
+    }
+}

@@ -14,6 +14,59 @@ pub struct Measurement {
     pub dt_s: f64,
 }
 
+impl Measurement {
+    /// Ok when the plant could have produced this measurement: every value finite, pitch within
+    /// the pitch range, generator torque within 0..max, rotor speed within 0..1000 rad/s and
+    /// the wind within +-1000 m/s. A native controller's laws assume as much (the baseline's gain
+    /// schedule divides by a pitch offset), so measurements from outside the plant
+    /// (`NativePolicy`) are checked here first.
+    pub fn validate(&self, params: &crate::TurbineParams) -> crate::Result<()> {
+        let tol = 1e-9;
+        for (name, v, lo, hi, expected) in [
+            (
+                "observed rotor speed",
+                self.rotor_speed_rad_s,
+                0.0,
+                1000.0,
+                "0 to 1000 rad/s",
+            ),
+            (
+                "observed pitch",
+                self.pitch_rad,
+                params.min_pitch_rad - tol,
+                params.max_pitch_rad + tol,
+                "within the turbine's pitch range",
+            ),
+            (
+                "observed generator torque",
+                self.generator_torque_nm,
+                -tol,
+                params.max_generator_torque_nm * (1.0 + tol),
+                "0 to the turbine's maximum torque",
+            ),
+            (
+                "observed wind",
+                self.wind_m_s,
+                -1000.0,
+                1000.0,
+                "-1000 to 1000 m/s",
+            ),
+        ] {
+            if !v.is_finite() {
+                return Err(crate::PlantError::NonFinite { name, value: v });
+            }
+            if !(lo..=hi).contains(&v) {
+                return Err(crate::PlantError::OutOfRange {
+                    name,
+                    value: v,
+                    expected,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The control-law side of a rollout.
 pub trait Controller: Send + Sync {
     /// Called at every episode start with the first measurement.
@@ -185,10 +238,12 @@ impl Controller for Baseline {
         self.integral += err * dt;
         // The integral's anti-windup bounds: the pitch limits over GK K_i.
         let inv_gk_ki = kk_theta * d.inv_kk_ki;
-        self.integral = self.integral.clamp(
+        // Ordered, so that a negative schedule (a pitch range below -theta_K) cannot panic.
+        let (lo, hi) = (
             self.min_pitch_rad * inv_gk_ki,
             self.max_pitch_rad * inv_gk_ki,
         );
+        self.integral = self.integral.clamp(lo.min(hi), lo.max(hi));
         let cmd = (gk * (self.pitch_kp_s * err + self.pitch_ki * self.integral))
             .clamp(self.min_pitch_rad, self.max_pitch_rad);
         self.pitch_cmd = cmd;

@@ -182,3 +182,42 @@ proptest! {
         prop_assert!(w.speeds().iter().all(|v| v.is_finite()));
     }
 }
+
+#[test]
+fn measurements_the_plant_cannot_make_are_refused() {
+    // The fuzz pass of issue 13: an observed pitch of -1.2e16 rad made the baseline's gain
+    // schedule negative and its anti-windup `clamp` panic.
+    let p = turbo_plant::TurbineParams::nrel5mw();
+    let good = turbo_plant::controller::Measurement {
+        rotor_speed_rad_s: 1.2,
+        pitch_rad: 0.0,
+        generator_torque_nm: 40_000.0,
+        wind_m_s: 10.0,
+        dt_s: 0.025,
+    };
+    assert!(good.validate(&p).is_ok());
+    for bad in [
+        turbo_plant::controller::Measurement {
+            pitch_rad: -1.2e16,
+            ..good
+        },
+        turbo_plant::controller::Measurement {
+            pitch_rad: 2.0,
+            ..good
+        },
+        turbo_plant::controller::Measurement {
+            rotor_speed_rad_s: -1.0,
+            ..good
+        },
+        turbo_plant::controller::Measurement {
+            generator_torque_nm: 1e9,
+            ..good
+        },
+        turbo_plant::controller::Measurement {
+            wind_m_s: f64::NAN,
+            ..good
+        },
+    ] {
+        assert!(bad.validate(&p).is_err(), "{bad:?}");
+    }
+}

@@ -9,7 +9,7 @@ use turbo_plant::controller::{normalised_action, Controller, Measurement};
 use turbo_plant::env::EnvConfig;
 
 use crate::args::{Count, Fixed, Matrix};
-use crate::boundary::{core, matrix};
+use crate::boundary::{core, guard, matrix};
 use crate::errors::{config_error, shape_error};
 use crate::plant::EnvSpec;
 
@@ -61,13 +61,15 @@ impl NativePolicy {
                         "observation has a non-finite value: {row:?}"
                     )));
                 }
-                Ok(Measurement {
+                let m = Measurement {
                     rotor_speed_rad_s: row[cw],
                     pitch_rad: row[cp],
                     generator_torque_nm: row[ct],
                     wind_m_s: row[cu],
                     dt_s,
-                })
+                };
+                core(m.validate(&self.cfg.plant.params))?;
+                Ok(m)
             })
             .collect()
     }
@@ -144,12 +146,14 @@ impl NativePolicy {
                 mask.len()
             )));
         }
-        for ((c, m), on) in self.controllers.iter_mut().zip(&m).zip(mask) {
-            if on {
-                c.reset(m);
+        let controllers = &mut self.controllers;
+        guard(|| {
+            for ((c, m), on) in controllers.iter_mut().zip(&m).zip(mask) {
+                if on {
+                    c.reset(m);
+                }
             }
-        }
-        Ok(())
+        })
     }
 
     /// Normalised actions `(n, 2)` in [-1, 1] for observations `obs` `(n, obs_dim)`.
@@ -161,9 +165,12 @@ impl NativePolicy {
         let m = self.measurements(&obs)?;
         let p = &self.cfg.plant.params;
         let mut out = Vec::with_capacity(2 * m.len());
-        for (c, m) in self.controllers.iter_mut().zip(&m) {
-            out.extend(normalised_action(p, c.act(m)));
-        }
+        let controllers = &mut self.controllers;
+        guard(|| {
+            for (c, m) in controllers.iter_mut().zip(&m) {
+                out.extend(normalised_action(p, c.act(m)));
+            }
+        })?;
         out.into_pyarray(py).reshape([m.len(), 2])
     }
 }
