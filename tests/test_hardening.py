@@ -659,3 +659,21 @@ def test_unknown_env_keywords_are_config_errors() -> None:
         gym.make("turbo/NREL5MW-v0", bogus=1.0)
     with pytest.raises(errors.ConfigError, match="unknown EnvSpec keyword.*bogus"):
         gym.make_vec("turbo/NREL5MW-v0", num_envs=2, vectorization_mode="vector_entry_point", bogus=1.0)
+
+
+def test_a_vanishing_air_density_is_refused(rotor: Rotor) -> None:
+    # The fuzz pass: air_density_kg_m3 = 5e-324 passed "> 0" and gave Cp = 0 / 0 = NaN.
+    for rho in (5e-324, 0.05):
+        with pytest.raises(errors.OutOfRangeError, match="air_density_kg_m3"):
+            rotor.with_options(air_density_kg_m3=rho).evaluate(10.0, 1.2)
+    op = rotor.with_options(air_density_kg_m3=0.1).evaluate(10.0, 1.2)
+    assert math.isfinite(op.cp) and op.cp > 0.0
+
+
+def test_reproduce_with_too_many_workers_is_a_usage_error(tmp_path: pathlib.Path) -> None:
+    from click.testing import CliRunner
+    from turbo.cli import main
+
+    r = CliRunner().invoke(main, ["reproduce", "--workers", str(2**64), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2, r.output
+    assert "--workers" in r.output and "Traceback" not in r.output

@@ -48,6 +48,9 @@ PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
 
 #: Seeds: what every seed of the CLI accepts.
 SEED = click.IntRange(0, 2**32 - 1)
+#: The most pool workers `reproduce` starts (a larger --workers is a usage error, not an
+#: OverflowError from the pool).
+MAX_WORKERS = 1024
 #: The largest wind speed the CLI accepts, m/s (above any turbine's survival speed).
 MAX_WIND_M_S = 70.0
 
@@ -621,9 +624,9 @@ def surface(
 )
 @click.option(
     "--workers",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_WORKERS),
     default=None,
-    help="Process-pool size, >= 1 [default: the number of CPUs].",
+    help=f"Process-pool size, 1 to {MAX_WORKERS} [default: the number of CPUs].",
 )
 @click.option(
     "--ray-address", default=None, help="Ray cluster address (backend ray); a local Ray by default."

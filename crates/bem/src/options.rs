@@ -176,21 +176,25 @@ impl BemOptions {
                 });
             }
         }
-        for (name, v, max, expected) in [
+        // The density's floor is the plant's (`TurbineParams::ranges`): a density of 5e-324
+        // left every load 0 and Cp = 0 / 0.
+        for (name, v, min, max, expected) in [
             (
                 "air_density_kg_m3",
                 self.air_density_kg_m3,
+                0.1,
                 10.0,
-                "0 < air_density_kg_m3 <= 10 kg/m^3",
+                "0.1 <= air_density_kg_m3 <= 10 kg/m^3",
             ),
             (
                 "dynamic_viscosity_pa_s",
                 self.dynamic_viscosity_pa_s,
+                f64::MIN_POSITIVE,
                 1.0,
                 "0 < dynamic_viscosity_pa_s <= 1 Pa s",
             ),
         ] {
-            if !(finite(name, v)? > 0.0 && v <= max) {
+            if !(finite(name, v)? >= min && v <= max) {
                 return Err(BemError::OutOfRange {
                     name,
                     value: v,

@@ -256,3 +256,18 @@ fn absurd_chords_and_twists_are_geometry_errors() {
         assert!(matches!(build(&edit), Err(BemError::Geometry(_))));
     }
 }
+
+#[test]
+fn a_vanishing_air_density_is_a_range_error() {
+    // The fuzz pass of issue 13: 5e-324 kg/m^3 passed "> 0" and made Cp = 0 / 0.
+    for rho in [5e-324, 0.05] {
+        let o = BemOptions {
+            air_density_kg_m3: rho,
+            ..default_options()
+        };
+        assert!(matches!(
+            Rotor::nrel5mw(o, PolarFit::Linear),
+            Err(BemError::OutOfRange { .. })
+        ));
+    }
+}
