@@ -416,8 +416,13 @@ def _env_property(**kwargs: float) -> None:
         spec = EnvSpec(episode_steps=4, wind_record_s=None, **kwargs)  # type: ignore[arg-type]
     except errors.TurboError:
         return
-    env = BatchEnv(spec, 1)
-    obs = env.reset(seed=0)
+    try:
+        env = BatchEnv(spec, 1)
+        obs = env.reset(seed=0)
+    except errors.OutOfRangeError as e:
+        # A high mean's first gust can lie past the baseline's steady states (the trim): typed.
+        assert "trim wind speed" in str(e)
+        return
     assert np.isfinite(obs).all()
     for a in (1.0, -1.0, 0.3, 0.0):
         obs, reward, _, _, info = env.step(np.full((1, 2), a))
@@ -677,3 +682,23 @@ def test_reproduce_with_too_many_workers_is_a_usage_error(tmp_path: pathlib.Path
     r = CliRunner().invoke(main, ["reproduce", "--workers", str(2**64), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2, r.output
     assert "--workers" in r.output and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize(
+    ("call", "head"),
+    [
+        (lambda r: r.evaluate("x", 1.0), "wind_speed_m_s: expected a number, got a string"),
+        (lambda r: r.evaluate(10.0, None), "rotor_speed_rad_s: expected a number"),
+        (lambda r: r.blade_loads(10.0, 1.0, 0.0, None), "azimuth_deg: expected a number"),
+        (
+            lambda r: TurbineParams.nrel5mw().replace(max_rotor_speed_rad_s=""),
+            "max_rotor_speed_rad_s: expected a number",
+        ),
+    ],
+)
+def test_numbers_of_the_wrong_type_name_the_argument(rotor: Rotor, call: object, head: str) -> None:
+    # The fuzz pass: pyo3's "must be real number, not str" TypeError, which named nothing.
+    with pytest.raises(errors.ArgumentError) as caught:
+        call(rotor)  # type: ignore[operator]
+    assert str(caught.value).startswith(head), str(caught.value)
+    assert isinstance(caught.value, TypeError)

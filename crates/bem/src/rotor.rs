@@ -72,7 +72,15 @@ impl OperatingPoint {
                 expected: "0 to 1000 rad/s",
             });
         }
-        finite("pitch", self.pitch_rad)?;
+        // A pitch past a half turn is no blade angle (9.8e129 deg gave NaN loads).
+        let p = finite("pitch", self.pitch_rad)?;
+        if p.abs() > std::f64::consts::PI {
+            return Err(BemError::OutOfRange {
+                name: "pitch_deg",
+                value: p.to_degrees(),
+                expected: "-180 to 180 deg",
+            });
+        }
         Ok(())
     }
 }

@@ -271,3 +271,16 @@ fn a_vanishing_air_density_is_a_range_error() {
         ));
     }
 }
+
+#[test]
+fn pitch_past_a_half_turn_is_a_range_error() {
+    // The fuzz pass of issue 13: evaluate(1, 0, pitch = 9.8e129 deg) gave NaN loads.
+    for pitch_deg in [9.798_023_334_781_382e129, 181.0, -181.0] {
+        let op = OperatingPoint {
+            wind_speed_m_s: 1.0,
+            rotor_speed_rad_s: 0.0,
+            pitch_rad: f64::to_radians(pitch_deg),
+        };
+        assert!(matches!(op.validate(), Err(BemError::OutOfRange { .. })));
+    }
+}

@@ -196,6 +196,21 @@ impl<'py, const N: usize> FromPyObject<'_, 'py> for Fixed<N> {
     }
 }
 
+/// A real number (a float, an int, a numpy scalar); anything else is an `ArgumentError`.
+pub fn real(ob: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if ob.is_instance_of::<pyo3::types::PyString>() {
+        return Err(argument_error("expected a number, got a string"));
+    }
+    ob.extract::<f64>().map_err(|e| {
+        argument_error(format!(
+            "expected a number, got {}: {e}",
+            ob.get_type()
+                .name()
+                .map_or_else(|_| "?".into(), |n| n.to_string())
+        ))
+    })
+}
+
 /// The items of a list, tuple or 1-D array (not a string).
 fn sequence<'py>(ob: &Bound<'py, PyAny>, what: &str) -> PyResult<Vec<Bound<'py, PyAny>>> {
     if ob.is_instance_of::<pyo3::types::PyString>() {
@@ -213,7 +228,7 @@ fn sequence<'py>(ob: &Bound<'py, PyAny>, what: &str) -> PyResult<Vec<Bound<'py, 
 }
 
 /// `e` (a turbo error) with `head: ` before its message.
-fn prefixed(py: Python<'_>, e: &PyErr, head: &str) -> PyErr {
+pub fn prefixed(py: Python<'_>, e: &PyErr, head: &str) -> PyErr {
     let ty = e.get_type(py);
     let msg = e
         .value(py)

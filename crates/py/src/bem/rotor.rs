@@ -16,7 +16,7 @@ use super::options::{apply_options, options_dict};
 use super::results::{BladeLoads, OperatingPoint};
 use super::slice;
 use super::surface::CpSurface;
-use crate::args::{count_usize, Counts, Vector};
+use crate::args::{count_usize, real, Counts, Vector};
 use crate::boundary::{core, run};
 
 /// A wind-turbine rotor solved with Blade Element Momentum theory (Ning's guaranteed-convergence
@@ -245,9 +245,9 @@ impl Rotor {
     #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0))]
     fn evaluate(
         &self,
-        wind_speed_m_s: f64,
-        rotor_speed_rad_s: f64,
-        pitch_deg: f64,
+        #[pyo3(from_py_with = real)] wind_speed_m_s: f64,
+        #[pyo3(from_py_with = real)] rotor_speed_rad_s: f64,
+        #[pyo3(from_py_with = real)] pitch_deg: f64,
     ) -> PyResult<OperatingPoint> {
         let op = core_bem::OperatingPoint {
             wind_speed_m_s,
@@ -320,10 +320,10 @@ impl Rotor {
     #[pyo3(signature = (wind_speed_m_s, rotor_speed_rad_s, pitch_deg = 0.0, azimuth_deg = 0.0))]
     fn blade_loads(
         &self,
-        wind_speed_m_s: f64,
-        rotor_speed_rad_s: f64,
-        pitch_deg: f64,
-        azimuth_deg: f64,
+        #[pyo3(from_py_with = real)] wind_speed_m_s: f64,
+        #[pyo3(from_py_with = real)] rotor_speed_rad_s: f64,
+        #[pyo3(from_py_with = real)] pitch_deg: f64,
+        #[pyo3(from_py_with = real)] azimuth_deg: f64,
     ) -> PyResult<BladeLoads> {
         let op = core_bem::OperatingPoint {
             wind_speed_m_s,

@@ -4,8 +4,10 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use turbo_plant::TurbineParams as CoreParams;
 
+use crate::args::{prefixed, real};
 use crate::boundary::{core, run};
 
 /// Turbine parameters (drivetrain, generator, actuators, limits), SI units and radians, under
@@ -52,8 +54,13 @@ impl TurbineParams {
 
     /// A copy with the given fields replaced, e.g. `replace(gearbox_ratio=97.0)`; validated.
     #[pyo3(signature = (**fields))]
-    fn replace(&self, fields: Option<HashMap<String, f64>>) -> PyResult<Self> {
-        let updates: Vec<(String, f64)> = fields.unwrap_or_default().into_iter().collect();
+    fn replace(&self, fields: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut updates: Vec<(String, f64)> = Vec::new();
+        for (k, v) in fields.into_iter().flat_map(PyDictMethods::iter) {
+            let key: String = k.extract()?;
+            let value = real(&v).map_err(|e| prefixed(v.py(), &e, &key))?;
+            updates.push((key, value));
+        }
         Ok(Self {
             inner: core(self.inner.with_fields(&updates))?,
         })
