@@ -25,6 +25,7 @@ True
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 from typing import Any
 
@@ -77,6 +78,10 @@ def spec_from_keywords(**kwargs: Any) -> EnvSpec:
     if old:
         hints = ", ".join(f"{k} -> {RENAMED_KEYWORDS[k]}" for k in old)
         raise ConfigError(f"EnvSpec keywords were renamed with their units: {hints}")
+    known = inspect.signature(EnvSpec).parameters
+    unknown = sorted(k for k in kwargs if k not in known)
+    if unknown:
+        raise ConfigError(f"unknown EnvSpec keyword(s) {', '.join(unknown)}; known: {', '.join(known)}")
     return EnvSpec(**kwargs)
 
 
@@ -166,6 +171,6 @@ class BatchEnv:
         truncated: npt.NDArray[np.bool_],
         info: npt.NDArray[np.float64],
     ) -> None:
-        """Steps into preallocated arrays (no allocation; the GIL is released)."""
-        a = np.ascontiguousarray(actions, dtype=np.float64)
-        self._env.step_into(a, obs, rewards, terminated, truncated, info)
+        """Steps into preallocated arrays (no allocation; the GIL is released). ``actions`` of
+        another real dtype, or a nested sequence, is cast to float64 by the native call."""
+        self._env.step_into(actions, obs, rewards, terminated, truncated, info)

@@ -227,3 +227,60 @@ proptest! {
         let _ = parse_aerodyn_blade(&with_value(BLADE, "NumBlNds", &n.to_string()), Path::new("b.dat"));
     }
 }
+
+#[test]
+fn absurd_chords_and_twists_are_geometry_errors() {
+    // The fuzz pass of issue 13: a blade file whose chord read 9223372036854775807 m loaded, and
+    // its BEM found no bracket.
+    let r = rotor();
+    let build = |edit: &dyn Fn(&mut turbo_bem::Section)| {
+        let mut sections = r.sections().to_vec();
+        edit(&mut sections[3]);
+        Rotor::new(
+            sections,
+            r.airfoils().to_vec(),
+            r.hub_radius_m(),
+            r.tip_radius_m(),
+            3,
+            default_options(),
+        )
+    };
+    assert!(build(&|_| {}).is_ok());
+    let edits: [fn(&mut turbo_bem::Section); 4] = [
+        |s| s.chord_m = 9.223_372_036_854_776e18,
+        |s| s.chord_m = 63.5,
+        |s| s.twist_rad = 4.0,
+        |s| s.twist_rad = -1e18,
+    ];
+    for edit in edits {
+        assert!(matches!(build(&edit), Err(BemError::Geometry(_))));
+    }
+}
+
+#[test]
+fn a_vanishing_air_density_is_a_range_error() {
+    // The fuzz pass of issue 13: 5e-324 kg/m^3 passed "> 0" and made Cp = 0 / 0.
+    for rho in [5e-324, 0.05] {
+        let o = BemOptions {
+            air_density_kg_m3: rho,
+            ..default_options()
+        };
+        assert!(matches!(
+            Rotor::nrel5mw(o, PolarFit::Linear),
+            Err(BemError::OutOfRange { .. })
+        ));
+    }
+}
+
+#[test]
+fn pitch_past_a_half_turn_is_a_range_error() {
+    // The fuzz pass of issue 13: evaluate(1, 0, pitch = 9.8e129 deg) gave NaN loads.
+    for pitch_deg in [9.798_023_334_781_382e129, 181.0, -181.0] {
+        let op = OperatingPoint {
+            wind_speed_m_s: 1.0,
+            rotor_speed_rad_s: 0.0,
+            pitch_rad: f64::to_radians(pitch_deg),
+        };
+        assert!(matches!(op.validate(), Err(BemError::OutOfRange { .. })));
+    }
+}

@@ -8,7 +8,8 @@ use pyo3::prelude::*;
 use turbo_plant::controller::{normalised_action, setpoint_action, Controller, Measurement};
 use turbo_plant::env::EnvConfig;
 
-use crate::boundary::{core, matrix};
+use crate::args::{Count, Fixed, Matrix};
+use crate::boundary::{core, guard, matrix};
 use crate::errors::{config_error, shape_error};
 use crate::plant::EnvSpec;
 
@@ -65,13 +66,15 @@ fn measurements(
                     "observation has a non-finite value: {row:?}"
                 )));
             }
-            Ok(Measurement {
+            let m = Measurement {
                 rotor_speed_rad_s: row[cw],
                 pitch_rad: row[cp],
                 generator_torque_nm: row[ct],
                 wind_m_s: row[cu],
                 dt_s,
-            })
+            };
+            core(m.validate(&cfg.plant.params))?;
+            Ok(m)
         })
         .collect()
 }
@@ -148,13 +151,21 @@ impl NativePolicy {
     fn new(
         spec: PyRef<'_, EnvSpec>,
         controller: &str,
-        num_envs: usize,
-        w: Option<[f64; 4]>,
-        state_offset: Option<[f64; 2]>,
-        state_scale: Option<[f64; 2]>,
-        setpoint_offset: Option<[f64; 2]>,
-        setpoint_scale: Option<[f64; 2]>,
+        num_envs: Count<usize>,
+        w: Option<Fixed<4>>,
+        state_offset: Option<Fixed<2>>,
+        state_scale: Option<Fixed<2>>,
+        setpoint_offset: Option<Fixed<2>>,
+        setpoint_scale: Option<Fixed<2>>,
     ) -> PyResult<Self> {
+        let num_envs = num_envs.0;
+        let (w, state_offset, state_scale, setpoint_offset, setpoint_scale) = (
+            w.map(|f| f.0),
+            state_offset.map(|f| f.0),
+            state_scale.map(|f| f.0),
+            setpoint_offset.map(|f| f.0),
+            setpoint_scale.map(|f| f.0),
+        );
         let cfg = Arc::clone(&spec.inner);
         check_channels(&cfg, "native controllers")?;
         core(turbo_plant::env::check_num_envs(num_envs))?;
@@ -189,7 +200,7 @@ impl NativePolicy {
     /// Starts an episode for the sub-envs where `mask` is true (all when `mask` is None), from
     /// their first observations `obs`.
     #[pyo3(signature = (obs, mask = None))]
-    fn reset(&mut self, obs: PyReadonlyArray2<'_, f64>, mask: Option<Vec<bool>>) -> PyResult<()> {
+    fn reset(&mut self, obs: Matrix<'_>, mask: Option<Vec<bool>>) -> PyResult<()> {
         let m = self.measurements(&obs)?;
         let n = self.controllers.len();
         let mask = mask.unwrap_or_else(|| vec![true; n]);
@@ -199,26 +210,31 @@ impl NativePolicy {
                 mask.len()
             )));
         }
-        for ((c, m), on) in self.controllers.iter_mut().zip(&m).zip(mask) {
-            if on {
-                c.reset(m);
+        let controllers = &mut self.controllers;
+        guard(|| {
+            for ((c, m), on) in controllers.iter_mut().zip(&m).zip(mask) {
+                if on {
+                    c.reset(m);
+                }
             }
-        }
-        Ok(())
+        })
     }
 
     /// Normalised actions `(n, 2)` in [-1, 1] for observations `obs` `(n, obs_dim)`.
     fn act<'py>(
         &mut self,
         py: Python<'py>,
-        obs: PyReadonlyArray2<'_, f64>,
+        obs: Matrix<'_>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = self.measurements(&obs)?;
         let p = &self.cfg.plant.params;
         let mut out = Vec::with_capacity(2 * m.len());
-        for (c, m) in self.controllers.iter_mut().zip(&m) {
-            out.extend(normalised_action(p, c.act(m)));
-        }
+        let controllers = &mut self.controllers;
+        guard(|| {
+            for (c, m) in controllers.iter_mut().zip(&m) {
+                out.extend(normalised_action(p, c.act(m)));
+            }
+        })?;
         out.into_pyarray(py).reshape([m.len(), 2])
     }
 }
