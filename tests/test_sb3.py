@@ -165,8 +165,8 @@ def test_bad_input_raises_typed_errors() -> None:
         venv.reset()
     with pytest.raises(OutOfRangeError):
         TurbineSB3VecEnv(0)
-    with pytest.raises(TypeError):
-        TurbineSB3VecEnv(N, not_a_keyword=1.0)  # EnvSpec's own error for an unknown keyword
+    with pytest.raises(ConfigError, match="not_a_keyword"):
+        TurbineSB3VecEnv(N, not_a_keyword=1.0)
     venv.close()
     with pytest.raises(TurboError, match="closed"):
         venv.reset()
