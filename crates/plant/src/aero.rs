@@ -59,6 +59,34 @@ impl AeroScratch {
 }
 
 impl Aero {
+    /// Lookup in `surface`, computed for `rotor`.
+    pub fn lookup(surface: &Arc<CpSurface>, rotor: &Rotor) -> Self {
+        Self::Surface {
+            surface: Arc::clone(surface),
+            radius_m: rotor.radius_m(),
+        }
+    }
+
+    /// Full BEM of `rotor`.
+    pub fn bem(rotor: &Arc<Rotor>) -> Self {
+        Self::Bem {
+            rotor: Arc::clone(rotor),
+        }
+    }
+
+    /// By name: `"surface"` ([`lookup`](Self::lookup)) or `"bem"` ([`bem`](Self::bem)).
+    pub fn by_name(
+        name: &str,
+        rotor: &Arc<Rotor>,
+        surface: &Arc<CpSurface>,
+    ) -> std::result::Result<Self, String> {
+        match name {
+            "surface" => Ok(Self::lookup(surface, rotor)),
+            "bem" => Ok(Self::bem(rotor)),
+            other => Err(format!("aero must be 'surface' or 'bem', got {other:?}")),
+        }
+    }
+
     pub fn radius_m(&self) -> f64 {
         match self {
             Self::Surface { radius_m, .. } => *radius_m,

@@ -69,17 +69,12 @@ impl Nrel5mw {
 
     /// Surface lookup aerodynamics.
     pub fn surface_aero(&self) -> Aero {
-        Aero::Surface {
-            surface: Arc::clone(&self.surface),
-            radius_m: self.rotor.radius_m(),
-        }
+        Aero::lookup(&self.surface, &self.rotor)
     }
 
     /// Full BEM aerodynamics.
     pub fn bem_aero(&self) -> Aero {
-        Aero::Bem {
-            rotor: Arc::clone(&self.rotor),
-        }
+        Aero::bem(&self.rotor)
     }
 
     /// The seed's environment around `aero`: Kaimal class-B wind at 10.5 m/s cut from

@@ -454,16 +454,7 @@ impl Turbine {
 
     /// Aerodynamics by name: `"surface"` (lookup) or `"bem"` (every blade at its azimuth).
     pub fn aero(&self, name: &str) -> std::result::Result<Aero, String> {
-        match name {
-            "surface" => Ok(Aero::Surface {
-                surface: Arc::clone(&self.surface),
-                radius_m: self.rotor.radius_m(),
-            }),
-            "bem" => Ok(Aero::Bem {
-                rotor: Arc::clone(&self.rotor),
-            }),
-            other => Err(format!("aero must be 'surface' or 'bem', got {other:?}")),
-        }
+        Aero::by_name(name, &self.rotor, &self.surface)
     }
 
     /// The initial state by name, on this turbine's baseline.
