@@ -938,13 +938,11 @@ def _turbine(value: str | None) -> Any:
         return None
     from turbo.errors import DeckError
     from turbo.turbines import SHIPPED as DECKS
-    from turbo.turbines import Turbine
+    from turbo.turbines import resolve_turbine
 
     try:
-        if pathlib.Path(value).is_file():
-            return Turbine.from_openfast(value)
-        if value in DECKS:
-            return Turbine.shipped(value)
+        if pathlib.Path(value).is_file() or value in DECKS:
+            return resolve_turbine(value)
     except (DeckError, ImportError) as e:
         raise click.BadParameter(str(e), param_hint="'--turbine'") from e
     raise click.BadParameter(
