@@ -33,10 +33,10 @@ import numpy.typing as npt
 from turbo._core import setpoint_actions
 from turbo.errors import ConfigError, DeckError, NonFiniteError, OutOfRangeError, ShapeError
 from turbo.plant import EnvSpec
+from turbo.turbines import INSTALL_HINT, shipped_deck
 
 __all__ = ["Rosco", "default_discon", "rosco_library"]
 
-_INSTALL = "pip install 'turbo-wind[decks]'"
 #: The swap array's length: ROSCO reads entries up to 1018 (platform signals).
 _SWAP_SIZE = 3000
 _MSG_SIZE = 1000
@@ -72,18 +72,18 @@ def rosco_library() -> pathlib.Path:
     try:
         import rosco
     except ImportError as e:
-        raise DeckError("libdiscon", "import", f"ROSCO in the loop needs rosco: {_INSTALL}") from e
+        raise DeckError("libdiscon", "import", f"ROSCO in the loop needs rosco: {INSTALL_HINT}") from e
     lib_dir = pathlib.Path(rosco.__file__).parent / "lib"
     found = sorted(lib_dir.glob("libdiscon*")) if lib_dir.is_dir() else []
     if not found:
-        raise DeckError(lib_dir, "libdiscon", f"the installed rosco has no compiled controller; {_INSTALL}")
+        raise DeckError(
+            lib_dir, "libdiscon", f"the installed rosco has no compiled controller; {INSTALL_HINT}"
+        )
     return found[0]
 
 
 def default_discon() -> pathlib.Path:
     """The DISCON.IN of the NREL 5-MW deck that the ``rosco`` wheel ships."""
-    from turbo.turbines import shipped_deck
-
     path = shipped_deck("NREL-5MW").with_name("DISCON.IN")
     if not path.is_file():
         raise DeckError(path, "DISCON.IN", "the installed rosco's NREL-5MW deck has no DISCON.IN")
@@ -101,7 +101,7 @@ def _check_discon(path: pathlib.Path) -> None:
     try:
         from rosco.toolbox.utilities import read_DISCON
     except ImportError as e:
-        raise DeckError(path, "import", f"ROSCO in the loop needs rosco: {_INSTALL}") from e
+        raise DeckError(path, "import", f"ROSCO in the loop needs rosco: {INSTALL_HINT}") from e
     try:
         with contextlib.redirect_stdout(None):
             params = read_DISCON(str(path))
@@ -154,7 +154,7 @@ class _Library:
         try:
             lib = ctypes.CDLL(str(self.copy))
         except OSError as e:
-            raise DeckError(self.copy, "libdiscon", f"cannot be loaded ({e}); {_INSTALL}") from e
+            raise DeckError(self.copy, "libdiscon", f"cannot be loaded ({e}); {INSTALL_HINT}") from e
         try:
             fn = lib.DISCON
         except AttributeError as e:
@@ -318,7 +318,7 @@ class Rosco:
         self.num_envs = num_envs
         source = pathlib.Path(library).resolve() if library is not None else rosco_library()
         if not source.is_file():
-            raise DeckError(source, "libdiscon", f"no such file; {_INSTALL}")
+            raise DeckError(source, "libdiscon", f"no such file; {INSTALL_HINT}")
         self.discon = pathlib.Path(discon).resolve() if discon is not None else default_discon()
         _check_discon(self.discon)
         _load_dependencies(source)

@@ -45,7 +45,8 @@ SHIPPED: dict[str, str] = {
     "NREL_2p8_127": "NREL_2p8_127/NREL-2p8-127.fst",
 }
 
-_INSTALL = "pip install 'turbo-wind[decks]'"
+#: How to install what reading decks and running ROSCO need.
+INSTALL_HINT = "pip install 'turbo-wind[decks]'"
 _RPM = math.pi / 30.0
 
 
@@ -56,7 +57,7 @@ def shipped_deck(name: str) -> pathlib.Path:
     try:
         import rosco
     except ImportError as e:
-        raise DeckError(name, "name", f"built-in decks come with rosco: {_INSTALL}") from e
+        raise DeckError(name, "name", f"built-in decks come with rosco: {INSTALL_HINT}") from e
     path = pathlib.Path(rosco.__file__).parents[1] / "Examples" / "Test_Cases" / SHIPPED[name]
     if not path.is_file():
         raise DeckError(path, "name", f"the installed rosco has no deck {name!r}")
@@ -220,7 +221,7 @@ def _reader_class() -> Any:
         from openfast_io.FAST_reader import InputReader_OpenFAST
     except ImportError as e:
         raise DeckError(
-            "openfast_io", "import", f"reading OpenFAST decks needs openfast_io: {_INSTALL}"
+            "openfast_io", "import", f"reading OpenFAST decks needs openfast_io: {INSTALL_HINT}"
         ) from e
 
     class _Reader(InputReader_OpenFAST):  # type: ignore[misc]
@@ -319,7 +320,7 @@ def _read(fst: pathlib.Path) -> _Deck:
     try:
         from rosco.toolbox.utilities import read_DISCON
     except ImportError as e:
-        raise DeckError(files["DISCON"], "import", f"reading DISCON.IN needs rosco: {_INSTALL}") from e
+        raise DeckError(files["DISCON"], "import", f"reading DISCON.IN needs rosco: {INSTALL_HINT}") from e
     _run(files["DISCON"], lambda: vt.__setitem__("DISCON_in", read_DISCON(files["DISCON"])))
     return _Deck(fst=fst, vt=vt, files=files, unread_blade=unread)
 
