@@ -13,8 +13,10 @@ The model follows ``crates/plant`` step for step:
   only); the state update is numpy, vectorised over envs.
 - Actuators: action ``[pitch rate, torque rate]`` in [-1, 1] times the rate limits, rate clipped
   (NaN counts as 0), then the pitch clipped to 0..90 deg and the torque to 0..47,402.91 N m.
-- Aerodynamics: bilinear lookup of Cq and Ct in turbo's own Cp/Ct/Cq surface (tsr 2..14 step
-  0.05, pitch -2..28 deg step 0.5, clamped at the edges), at the true wind at the start of the step.
+- Aerodynamics: bilinear lookup of Cq and Ct in turbo's own Cp/Ct/Cq surface (tsr 0.5..30 step
+  0.05, pitch -2..28 deg step 0.5, clamped at the edges, except that above the top ratio the
+  loads are those at the top ratio in the wind omega R / 30), at the true wind at the start of the
+  step.
 - Drivetrain: explicit Euler on ``J domega/dt = tau_aero - N tau_gen``, ``J = J_rotor + N^2 J_gen``,
   speed floored at 0; electrical power ``eta N tau_gen`` times the step's mean speed.
 - Reward r1 with ``P* = min(eta rho A Cp_max u^3 / 2, P_rated)`` on the filtered wind (>= 1 W), the
@@ -105,13 +107,13 @@ class Tables:
 
 @functools.cache
 def turbo_tables() -> Tables:
-    """turbo's own surface, computed by turbo's BEM on the grid its ``EnvSpec`` uses (tsr 2..14 step
+    """turbo's own surface, computed by turbo's BEM on the grid its ``EnvSpec`` uses (tsr 0.5..30 step
     0.05, pitch -2..28 deg step 0.5, 10.5 m/s), and the optimum ``EnvSpec`` reports, so that both
     environments look up identical tables. Needs turbo only here, at construction."""
     from turbo.bem import Rotor
     from turbo.plant import EnvSpec
 
-    tsr: _F64 = 2.0 + 0.05 * np.arange(241, dtype=np.float64)
+    tsr: _F64 = 2.0 + 0.05 * np.arange(-30, 561, dtype=np.float64)
     pitch_deg: _F64 = -2.0 + 0.5 * np.arange(61, dtype=np.float64)
     surf = Rotor.nrel5mw().surface(tsr=tsr, pitch_deg=pitch_deg, wind_speed_m_s=10.5)
     tsr_opt, cp_max = EnvSpec(case="A").optimum
@@ -215,6 +217,7 @@ class NumpyBatchEnv:
         # Lookup: per-cell corner tables a, b - a, c, d - c (flat index i * n_pitch + j), as turbo's
         # CpSurface::lookup computes lo = a + fy (b - a), hi = c + fy (d - c), lo + fx (hi - lo).
         self._ax_tsr = _Axis(np.asarray(t.tsr, dtype=np.float64))
+        self._tsr_top = float(t.tsr[-1])
         self._ax_pitch = _Axis(np.asarray(t.pitch_rad, dtype=np.float64))
         npitch = self._ax_pitch.n
         self._npitch = npitch
@@ -452,6 +455,10 @@ class NumpyBatchEnv:
         # Aerodynamics at (u0, omega, pitch): brackets on the uniform axes, bilinear Cq and Ct.
         np.divide(self._r, u0, out=s0)
         s0 *= omega  # tsr
+        # Above the top ratio the loads are those at the top ratio in the wind omega R / top.
+        above = s0 > self._tsr_top
+        u_at = np.where(above, omega * (self._r / self._tsr_top), u0)
+        np.minimum(s0, self._tsr_top, out=s0)
         it, ip = self._i_tsr, self._i_pitch
         self._ax_tsr.bracket(s0, s0, it)  # s0: fx
         self._ax_pitch.bracket(pitch, s1, ip)  # s1: fy
@@ -459,8 +466,8 @@ class NumpyBatchEnv:
         it += ip  # cell
         self._lookup(self._cq_tab, it, s0, s1, s2, s3)  # cq
         self._lookup(self._ct_tab, it, s0, s1, s3, s4)  # ct
-        np.multiply(u0, self._qa_const, out=s4)
-        s4 *= u0  # q_a
+        np.multiply(u_at, self._qa_const, out=s4)
+        s4 *= u_at  # q_a
         np.multiply(s4, s3, out=thrust)
         s4 *= self._r
         np.multiply(s4, s2, out=aero_torque)

@@ -128,10 +128,13 @@ impl Rotor {
     }
 }
 
-/// The grid of the plants' lookup surface: tsr 2..14 in steps of 0.05 and pitch -2..28 deg in
-/// steps of 0.5 deg (as radians). Both axes are uniform, so lookups need no search.
+/// The grid of the plants' lookup surface: tsr 0.5..30 in steps of 0.05 (the points of the
+/// earlier 2..14 grid among them) and pitch -2..28 deg in steps of 0.5 deg (as radians). The
+/// tsr axis reaches twice the ratio at cut-in wind and cut-in speed (15.2), so a rotor in
+/// region 1, or a gust that halves the wind there, stays on the surface rather than on its
+/// clamped edge. Both axes are uniform, so lookups need no search.
 pub fn lookup_grid() -> (Vec<f64>, Vec<f64>) {
-    let tsr = (0..=240).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
+    let tsr = (-30..=560).map(|i| 2.0 + 0.05 * f64::from(i)).collect();
     let pitch_rad = (0..=60)
         .map(|i| (-2.0 + 0.5 * f64::from(i)).to_radians())
         .collect();

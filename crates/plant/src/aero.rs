@@ -11,7 +11,8 @@ use crate::error::Result;
 /// Where the rotor's aerodynamics come from.
 #[derive(Clone, Debug)]
 pub enum Aero {
-    /// Bilinear lookup of Cq and Ct in a surface computed for a rotor of radius `radius_m`.
+    /// Bilinear lookup of Cq and Ct in a surface computed for a rotor of radius `radius_m`;
+    /// above the surface's top tip-speed ratio the loads scale as the rotor speed squared.
     Surface {
         surface: Arc<CpSurface>,
         radius_m: f64,
@@ -116,14 +117,28 @@ impl Aero {
             Self::Surface { surface, radius_m } => {
                 let r = *radius_m;
                 let tsr = omega_rad_s * (r / u_m_s);
-                let [_, ct, cq] = surface.lookup(tsr, pitch_rad);
-                let q_a = 0.5 * rho * PI * r * r * u_m_s * u_m_s;
-                let thrust_n = q_a * ct;
+                // Above the surface's top ratio the blades see mostly their own speed, so the
+                // loads scale as omega^2: those at the top ratio in the wind omega R / top.
+                let top = surface.tsr().last().copied().unwrap_or(f64::INFINITY);
+                let (tsr_at, u_at) = if tsr > top {
+                    (top, omega_rad_s * (r / top))
+                } else {
+                    (tsr, u_m_s)
+                };
+                let [_, ct_at, cq_at] = surface.lookup(tsr_at, pitch_rad);
+                let q_a = 0.5 * rho * PI * r * r * u_at * u_at;
+                let thrust_n = q_a * ct_at;
+                let scale = if tsr > top {
+                    (u_at / u_m_s) * (u_at / u_m_s)
+                } else {
+                    1.0
+                };
+                let cq = cq_at * scale;
                 Ok(AeroLoads {
-                    torque_nm: q_a * r * cq,
+                    torque_nm: q_a * r * cq_at,
                     thrust_n,
                     cp: cq * tsr,
-                    ct,
+                    ct: ct_at * scale,
                     rotor_force_n: [thrust_n, 0.0, 0.0],
                     ..AeroLoads::default()
                 })

@@ -180,9 +180,11 @@ pub struct Turbine {
 /// surface does not depend on it).
 pub const SURFACE_WIND_M_S: f64 = nrel5mw::WIND_MEAN_M_S;
 
-/// The grid a turbine's surface is computed on: tip-speed ratio in steps of 0.05 from below the
-/// region-3 ratio at cut-out (rated speed) to above the ratio at cut-in wind and the schedule's
-/// lowest speed (at least 2 to 14, the 5-MW's), and pitch in 0.5-deg steps from 2 deg below the
+/// The grid a turbine's surface is computed on: tip-speed ratio in steps of 0.05 from 0.5 (a
+/// rotor slowed far below its schedule, as with no control) to twice the ratio at cut-in wind and
+/// the schedule's lowest speed, at least 30 and at most 40 (past Cp = 0 at fine pitch, so that a
+/// rotor in region 1 or a gust that halves the wind there stays on the surface, and above its
+/// top the loads' omega^2 scaling holds), and pitch in 0.5-deg steps from 2 deg below the
 /// minimum pitch to the maximum pitch or 40 deg, whichever is lower.
 pub fn surface_grid(
     radius_m: f64,
@@ -190,9 +192,8 @@ pub fn surface_grid(
     facts: &TurbineFacts,
 ) -> (Vec<f64>, Vec<f64>) {
     let lowest = lowest_generator_speed(params, facts) / params.gearbox_ratio;
-    let tsr_lo =
-        (params.rated_rotor_speed_rad_s * radius_m / facts.cut_out_wind_m_s * 0.8).clamp(0.5, 2.0);
-    let tsr_hi = (lowest * radius_m / facts.cut_in_wind_m_s + 1.0).clamp(14.0, 30.0);
+    let tsr_lo = 0.5;
+    let tsr_hi = (2.0 * lowest * radius_m / facts.cut_in_wind_m_s).clamp(30.0, 40.0);
     let n_tsr = ((tsr_hi - tsr_lo) / 0.05).ceil() as usize;
     let tsr = (0..=n_tsr).map(|i| tsr_lo + 0.05 * i as f64).collect();
     let lo_deg = params.min_pitch_rad.to_degrees() - 2.0;
