@@ -151,6 +151,21 @@ def test_evaluate_rosco_on_the_5mw_and_on_a_deck(tmp_path: pathlib.Path) -> None
     assert not (tmp_path / "o" / "tiny_A").exists()
 
 
+def test_train_on_a_deck(tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    path = tiny(tmp_path, "A")
+    args = ["train", "bo", "--config", str(path), "--episodes", "2", "--turbine", "IEA-15-240-RWT"]
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 0, r.output
+    # Where `turbo reproduce --turbine` puts it, so that the reproduction resumes from it.
+    folder = tmp_path / "out" / "IEA-15-240-RWT" / "tiny_A" / "bo" / "seed_0"
+    assert (folder / "eval.parquet").is_file() and not (tmp_path / "out" / "tiny_A").exists()
+    power_mw = float(re.findall(r"mean power ([\d.]+) MW", r.output)[0])
+    assert power_mw > 5.0  # a 15-MW turbine near rated, not a 5-MW one
+    r = CliRunner().invoke(main, [*args[:-1], "nope"])
+    assert r.exit_code == 2 and "'nope' is neither a file nor a built-in deck" in r.output
+
+
 def test_rosco_evaluates_on_rates_whatever_the_env_table_says(tmp_path: pathlib.Path) -> None:
     from turbo.experiments.reproduce import evaluate_task, rosco_discon
 

@@ -744,6 +744,15 @@ def config_command(name: str) -> None:
     help=f"Training episodes, 1 to {MAX_EPISODES} [default: the config's [bo] or [ddpg] budget].",
 )
 @RESUMABLE_OUT
+@click.option(
+    "--turbine",
+    "turbine_name",
+    default=None,
+    metavar="DECK_OR_NAME",
+    help="Train on this turbine (a deck's .fst or a built-in deck's name; the rosco extra), at the "
+    "wind of its region 2.5, as `turbo reproduce --turbine` does; results go to "
+    "--out/<turbine>/<name>/... unless --out is given [default: the config's turbine].",
+)
 @_holds_out
 @verbosity
 def train(
@@ -754,6 +763,7 @@ def train(
     seed: int,
     episodes: int | None,
     out_dir: pathlib.Path,
+    turbine_name: str | None,
 ) -> None:
     """Train one agent on one experiment config; results go to --out/<name>/<agent>/seed_<seed>
     (resumable), then the trained policy and the PI play the config's held-out winds."""
@@ -762,6 +772,10 @@ def train(
 
     out = output()
     cfg = _config(config, case, quick)
+    if turbine_name is not None:
+        cfg = cfg.with_turbine(_turbine_key(turbine_name))
+        if click.get_current_context().get_parameter_source("out_dir") is click.core.ParameterSource.DEFAULT:
+            out_dir = out_dir / _turbine_label(cfg.turbine or turbine_name)  # as reproduce lays it out
     env = resolved_env(cfg)
     out.detail(f"config {cfg.source}: [env] {env}")
     folder = out_dir / cfg.name / agent / f"seed_{seed}"
