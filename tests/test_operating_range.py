@@ -1,7 +1,7 @@
 """The plant on any turbine across its operating range: `EnvSpec(turbine=...)` on the built-in
 NREL 5-MW and on the IEA 15-MW deck, with the baseline tuned from the turbine, checked on the
 physics of its steady power curve (rated power above rated, Cp near Cp_max in region 2, every
-region visited, no over-speed trip).
+region visited, no over-speed trip) and of region 1 in turbulent wind near cut-in.
 """
 
 from __future__ import annotations
@@ -142,6 +142,39 @@ def test_5mw_steady_power_curve() -> None:
     curve = _steady_curve({}, winds)
     _check_physics(EnvSpec(), curve, region2=[8.0, 9.0], region3=[12.0, 14.0, 18.0, 24.0])
     assert _regions(EnvSpec(), curve) == {"1.5", "2", "2.5", "3"}
+
+
+def test_5mw_region1_near_cut_in() -> None:
+    """Region 1: in turbulent wind at cut-in, lulls slow the rotor below the baseline's cut-in
+    speed, where it holds no generator torque and the wind alone drives (or, past Cp = 0 at the
+    lull's high tip-speed ratio, brakes) the rotor; in steady wind the rotor stays in region 1.5."""
+    from turbo.experiments.power_curve import cut_in_rad_s, power_curve
+
+    spec = EnvSpec(wind_mean_m_s=3.0, turbulence_class="A", episode_steps=24_000)
+    cut_in = cut_in_rad_s(spec)
+    assert cut_in == pytest.approx(670.0 * math.pi / 30.0 / 97.0)
+    summary, logs = rollout(spec, "baseline", [0], log=True)
+    log = logs[0]
+    w = log["rotor_speed"].to_numpy()
+    w0 = np.concatenate([[log["initial_rotor_speed"][0]], w[:-1]])  # at each step's start
+    torque, aero = log["torque"].to_numpy(), log["aero_torque"].to_numpy()
+    region1 = w0 < cut_in
+    assert 0.05 < region1.mean() < 0.9 and not summary["tripped"][0]
+    assert np.isfinite(w).all() and (w > 0).all()
+    # No generator torque there beyond what the rate limit is still taking off, no power.
+    assert (torque[region1] < 0.01 * spec.max_torque_nm).all()
+    assert (log["power"].to_numpy()[region1] < 1e-3 * spec.rated_power_w).all()
+    # The drivetrain: J dw/dt = Q_aero - N Q_gen, so in region 1 the wind's torque alone.
+    n = spec.params.gearbox_ratio
+    balance = spec.total_inertia_kg_m2 * (w - w0) / spec.dt_s - (aero - n * torque)
+    assert np.abs(balance).max() < 1e-9 * np.abs(aero).max()
+    # Past Cp = 0 (tip-speed ratio about 18 at fine pitch) the wind brakes the rotor.
+    braking = region1 & (aero < 0)
+    assert braking.sum() > 100 and (log["tsr"].to_numpy()[braking] > 17.0).mean() > 0.9
+    curve = power_curve(winds_m_s=[3.0], turbulence_classes=["A"], duration_s=600.0, average_s=600.0)
+    steady, turbulent = curve.row(0, named=True), curve.row(1, named=True)
+    assert steady["region1_fraction"] == 0.0 and steady["power_w"] > 0
+    assert turbulent["region1_fraction"] == pytest.approx(region1.mean(), abs=1e-3)
 
 
 def test_iea15_steady_power_curve(iea: object) -> None:

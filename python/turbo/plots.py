@@ -190,6 +190,7 @@ OPERATING_PANELS = (
     ("thrust_n", 1e-3, "rotor thrust [kN]"),
     ("cp", 1.0, "power coefficient $C_p$"),
     ("ct", 1.0, "thrust coefficient $C_t$"),
+    ("region1_fraction", 100.0, "time in region 1 [%]"),
 )
 
 
@@ -201,7 +202,7 @@ def operating_curve(
     ideal: pl.DataFrame | None = None,
 ) -> Figure:
     """The baseline's operating curve against wind speed: power, rotor speed, pitch, generator
-    torque, thrust, Cp and Ct, one panel each.
+    torque, thrust, Cp, Ct and the time in region 1, one panel each.
 
     Args:
         curve: `turbo.experiments.power_curve.power_curve`'s table; the steady rows are drawn as
@@ -236,9 +237,6 @@ def operating_curve(
     axes[0].legend(fontsize=8)
     for ax in axes[-2:]:
         ax.set_xlabel("wind speed [m/s]")
-    axes[-1].set_visible(False)
-    axes[-3].xaxis.set_tick_params(labelbottom=True)
-    axes[-3].set_xlabel("wind speed [m/s]")
     fig.suptitle(title or "Power curve under the NREL baseline", fontsize=11)
     return _done(fig, path)
 

@@ -24,10 +24,11 @@ import polars as pl
 from turbo.errors import ConfigError
 from turbo.plant import EnvSpec, WindSeries, rollout
 
-__all__ = ["COLUMNS", "power_curve", "wind_grid"]
+__all__ = ["COLUMNS", "cut_in_rad_s", "power_curve", "wind_grid"]
 
 #: The table's columns: where the point was taken, then its means (SI units; pitch in deg at the
-#: edge), and its worst rotor speed and whether it tripped.
+#: edge), its worst rotor speed, the share of its averaged steps in region 1 (the rotor below the
+#: baseline's cut-in speed, no generator torque) and whether it tripped.
 COLUMNS = (
     "turbulence",
     "wind_m_s",
@@ -42,6 +43,7 @@ COLUMNS = (
     "cp",
     "ct",
     "max_rotor_speed_rad_s",
+    "region1_fraction",
     "tripped",
 )
 
@@ -54,6 +56,11 @@ def wind_grid(start_m_s: float = 3.0, stop_m_s: float = 25.0, step_m_s: float = 
         raise ConfigError(f"the wind range must satisfy 0 < start <= stop, got {start_m_s}..{stop_m_s}")
     n = int(math.floor((stop_m_s - start_m_s) / step_m_s + 1e-9))
     return [round(start_m_s + k * step_m_s, 10) for k in range(n + 1)]
+
+
+def cut_in_rad_s(spec: EnvSpec) -> float:
+    """The rotor speed below which the baseline holds no generator torque (region 1), rad/s."""
+    return float(dict(spec.baseline_gains())["cut_in_speed_rad_s"]) / spec.params.gearbox_ratio
 
 
 def _point(spec: EnvSpec, seed: int, wind_m_s: float, average_steps: int, label: str) -> dict[str, Any]:
@@ -81,6 +88,7 @@ def _point(spec: EnvSpec, seed: int, wind_m_s: float, average_steps: int, label:
         "cp": aero / (q * float(np.mean(u**3))),
         "ct": thrust / (q * float(np.mean(u**2))),
         "max_rotor_speed_rad_s": float(log["rotor_speed"].max()),  # type: ignore[arg-type]
+        "region1_fraction": float(np.mean(tail["rotor_speed"].to_numpy() < cut_in_rad_s(spec))),
         "tripped": bool(summary["tripped"][0]),
     }
 
