@@ -6,8 +6,8 @@
 Both run ROSCO's compiled controller (the rosco wheel's libdiscon) on the NREL 5-MW deck's
 DISCON.IN, on one 100-s class-B Kaimal record at 13 m/s, dt = 0.025 s, set up as
 scripts/rosco_references.py sets up its comparison (turbo's surface and drivetrain in ROSCO's
-sim). The peer is `rosco.toolbox.sim.Sim.sim_ws_series`, twice: on turbo's 241 x 61 surface (the
-comparison's) and on the 26 x 36 Cp table ROSCO ships with the deck (its usual set-up; the sim
+sim). The peer is `rosco.toolbox.sim.Sim.sim_ws_series`, twice: on turbo's surface on the 2..14.5
+tip-speed ratios of ROSCO's tables (the comparison's, 251 x 61) and on the 26 x 36 Cp table ROSCO ships with the deck (its usual set-up; the sim
 fits a spline to the table at every step, so a finer table costs it more). turbo's side is
 `Rosco` on `BatchEnv`: one sub-env, and 16 sub-envs (one libdiscon each). Prints steps per
 second (control steps, summed over sub-envs) and the ratios.
@@ -28,6 +28,7 @@ import rosco_references as refs  # noqa: E402
 from turbo.controllers import Rosco  # noqa: E402
 from turbo.plant import BatchEnv, EnvSpec  # noqa: E402
 
+DECK = "NREL-5MW"
 CASE = {"kind": "kaimal", "mean_m_s": 13.0, "turbulence_class": "B", "duration_s": 100.0, "seed": 3}
 
 
@@ -78,13 +79,13 @@ def discon_rate(spec: EnvSpec, rosco: Rosco, steps: int) -> float:
 
 def main() -> None:
     series = refs.wind(CASE)
-    spec = refs.spec(series)
+    spec = refs.spec(DECK, series)
     steps = spec.episode_steps
     u = series.speed
     rows: list[tuple[str, float]] = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = pathlib.Path(tmp)
-        discon = refs.comparison_deck(folder, spec)
+        discon = refs.comparison_deck(folder, DECK, spec)
         initial = refs.turbo_loop(spec, discon)["initial"]
         rosco_own = folder / "own"
         rosco_own.mkdir()
@@ -95,11 +96,11 @@ def main() -> None:
         )
 
         def peer(d: pathlib.Path) -> Callable[[], None]:
-            return lambda: refs.rosco_sim(spec, d, u, initial)
+            return lambda: refs.rosco_sim(DECK, spec, d, u, initial)
 
         sim_turbo_surface = steps / best_time(peer(discon), 1)
         sim_own_table = steps / best_time(peer(own_discon), 2)
-        rows.append(("ROSCO sim, turbo's 241 x 61 surface", sim_turbo_surface))
+        rows.append(("ROSCO sim, turbo's 251 x 61 surface", sim_turbo_surface))
         rows.append(("ROSCO sim, ROSCO's 26 x 36 table", sim_own_table))
         for n in (1, 16):
             with Rosco(spec, num_envs=n, discon=discon) as rosco:

@@ -6,9 +6,10 @@ controller) for turbo's ROSCO-in-the-loop comparison (run once; commit the JSON)
 
 writes tests/data/rosco_sim_references.json. Per deck, both loops run the turbine with the
 DISCON.IN of its deck (tests/data/decks), on the same wind, from the same initial state, and share
-turbo's plant: ROSCO's sim gets turbo's own Cp/Ct/Cq surface (`EnvSpec.surface`, written with
-`CpSurface.save` in ROSCO's format, also as the DISCON.IN's `PerfFileName`, so that ROSCO's
-wind-speed estimator sees the same rotor) and turbo's total inertia, gearbox ratio, generator
+turbo's plant: ROSCO's sim gets turbo's own Cp/Ct/Cq surface (`EnvSpec.surface` on the
+tip-speed ratios of ROSCO's own tables, `ROSCO_TSR_SPAN`, written with `CpSurface.save` in
+ROSCO's format, also as the DISCON.IN's `PerfFileName`, so that ROSCO's wind-speed estimator
+sees the same rotor) and turbo's total inertia, gearbox ratio, generator
 efficiency, radius and air density. Two cases each: steady steps across the operating range and
 a turbulent series. For each it stores ROSCO's sim every `EVERY` samples, the agreement of
 turbo's closed loop with it (RMS difference over the series' range), and the same with the wind
@@ -34,6 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from turbo.bem import CpSurface
 from turbo.controllers import Rosco
 from turbo.envs.evaluation import play
 from turbo.plant import EnvSpec, TurbineParams, WindSeries
@@ -88,7 +90,7 @@ DECKS: dict[str, Deck] = {
     "IEA-15-240-RWT": Deck(
         "IEA-15-240-RWT/IEA-15-240-RWT-Monopile/IEA-15-240-RWT-Monopile_DISCON.IN",
         "turbine",
-        # Shorter than the 5-MW's: ROSCO's sim fits its spline to turbo's 306 x 85 surface at
+        # Shorter than the 5-MW's: ROSCO's sim fits its spline to turbo's 251 x 85 table at
         # every step (about 30 steps/s).
         {"steps": _steps([6.0, 9.0, 11.0, 13.0, 16.0, 22.0], 20.0), "turbulent": _turbulent(150.0, 120.0)},
     ),
@@ -136,8 +138,17 @@ def spec(deck: str, series: WindSeries) -> EnvSpec:
 _PERF_FILE = re.compile(r'^"[^"]*"(\s+! PerfFileName)', flags=re.M)
 
 
+#: The tip-speed ratios of the performance table ROSCO gets: the span of the tables its toolbox
+#: writes for the shipped decks (`Cp_Ct_Cq.*.txt`: 2 to 14.5). ROSCO's wind-speed estimator does
+#: not behave the same on a table that reaches past Cp = 0 (turbo's surfaces go to 30): with the
+#: 5-MW's whole 0.5..30 surface, turbo's loop moved by 5.6 % (steps) and 17 % (turbulent) RMS of
+#: the rotor speed's range against the same loop on the 2..14 rows.
+ROSCO_TSR_SPAN = (2.0, 14.5)
+
+
 def comparison_deck(folder: pathlib.Path, deck: str, env: EnvSpec) -> pathlib.Path:
-    """The deck's DISCON.IN in ``folder``, its ``PerfFileName`` turbo's surface beside it."""
+    """The deck's DISCON.IN in ``folder``, its ``PerfFileName`` turbo's surface beside it, on the
+    rows of `ROSCO_TSR_SPAN`."""
     text = DECKS[deck].discon_path.read_text()
     text, found = _PERF_FILE.subn(r'"Cp_Ct_Cq.turbo.txt"\1', text)
     assert found == 1, f"{deck}: no PerfFileName line"
@@ -145,7 +156,17 @@ def comparison_deck(folder: pathlib.Path, deck: str, env: EnvSpec) -> pathlib.Pa
     discon.write_text(text)
     surface = env.surface
     assert surface is not None
-    surface.save(folder / "Cp_Ct_Cq.turbo.txt")
+    tsr = np.asarray(surface.tsr)
+    rows = (tsr >= ROSCO_TSR_SPAN[0] - 1e-9) & (tsr <= ROSCO_TSR_SPAN[1] + 1e-9)
+    table = CpSurface(
+        tsr[rows],
+        np.asarray(surface.pitch_deg),
+        np.asarray(surface.cp)[rows],
+        np.asarray(surface.ct)[rows],
+        np.asarray(surface.cq)[rows],
+        wind_speed_m_s=surface.wind_speed_m_s,
+    )
+    table.save(folder / "Cp_Ct_Cq.turbo.txt")
     return discon
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import pathlib
+import re
 import shutil
 import sys
 from typing import Any
@@ -197,3 +198,55 @@ def test_errors_name_the_file(short: tuple[EnvSpec, pathlib.Path], tmp_path: pat
     assert e.value.key == "libdiscon"
     with pytest.raises(OutOfRangeError, match="num_envs"):
         Rosco(spec, num_envs=0, discon=discon)
+
+
+def test_plant_overrides_run_every_shipped_deck(tmp_path: pathlib.Path) -> None:
+    """The BAR 10 (flaps) and the NREL 2.8-127 (individual pitch) run with those modes switched
+    off in a private copy of their DISCON.IN; as shipped they are refused, naming the key."""
+    from turbo.controllers_rosco import plant_overrides, turbine_discon
+    from turbo.turbines import SHIPPED, spec_with_turbine
+
+    expected = {
+        "NREL-5MW": {},
+        "IEA-15-240-RWT": {},
+        "BAR_10": {"Flp_Mode": 0},
+        "NREL_2p8_127": {"IPC_ControlMode": 0},
+    }
+    assert set(expected) == set(SHIPPED)
+    for name, overrides in expected.items():
+        spec = spec_with_turbine(turbine=name, channels=["pitch", "torque"], episode_steps=400)
+        discon = turbine_discon(spec.turbine)
+        assert plant_overrides(discon) == overrides
+        before = discon.read_text()
+        for key in overrides:
+            with pytest.raises(DeckError, match=rf"{key}: = .*discon_overrides=\{{'{key}': 0\}}") as e:
+                Rosco(spec)
+            assert e.value.key == key and pathlib.Path(e.value.path) == discon.resolve()
+        with Rosco(spec, discon_overrides=overrides) as rosco:
+            log, _ = play(spec, rosco.policy, [0], label="rosco")
+            assert rosco.discon == discon.resolve()  # errors name the caller's file, not the copy
+            if overrides:
+                copy = (rosco._root / "DISCON.IN").read_text()
+                for key in overrides:
+                    assert re.search(rf"^0\s+! {key}\b", copy, flags=re.M)
+                perf = re.search(r'^"([^"]*)"\s+! PerfFileName', copy, flags=re.M)
+                assert (
+                    perf is not None
+                    and pathlib.Path(perf[1]).is_absolute()
+                    and pathlib.Path(perf[1]).is_file()
+                )
+        assert discon.read_text() == before
+        # Turbulent wind about its region 2.5 for 10 s: a working turbine, near but not over rated.
+        assert 0.3 < log["power"].mean() / spec.rated_power_w < 1.15, name
+        assert np.isfinite(log["rotor_speed"].to_numpy()).all()
+    spec = spec_with_turbine(turbine="BAR_10", channels=["pitch", "torque"], episode_steps=40)
+    for bad, match in (
+        ({"No_Such_Key": 0}, "has no line for 'No_Such_Key'"),
+        ({"Flp_Mode": True}, "Flp_Mode must be a finite number"),
+        ({"Flp_Mode": float("nan")}, "Flp_Mode must be a finite number"),
+        ({"Flp Mode": 0}, "keys are DISCON.IN names"),
+    ):
+        with pytest.raises(ConfigError, match=rf"^discon_overrides: .*{re.escape(match)}"):
+            Rosco(spec, discon_overrides=bad)  # type: ignore[dict-item]
+    with pytest.raises(ConfigError, match="discon_overrides must be a mapping"):
+        Rosco(spec, discon_overrides=[("Flp_Mode", 0)])  # type: ignore[arg-type]

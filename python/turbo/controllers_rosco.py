@@ -19,13 +19,15 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import math
 import os
 import pathlib
+import re
 import shutil
 import sys
 import tempfile
 import weakref
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -35,7 +37,7 @@ from turbo.errors import ConfigError, DeckError, NonFiniteError, OutOfRangeError
 from turbo.plant import EnvSpec
 from turbo.turbines import INSTALL_HINT, shipped_deck
 
-__all__ = ["Rosco", "default_discon", "rosco_library", "turbine_discon"]
+__all__ = ["PLANT_LIMITS", "Rosco", "default_discon", "plant_overrides", "rosco_library", "turbine_discon"]
 
 #: The swap array's length: ROSCO reads entries up to 1018 (platform signals).
 _SWAP_SIZE = 3000
@@ -112,53 +114,117 @@ def turbine_discon(turbine: object | None) -> pathlib.Path:
     return pathlib.Path(path)
 
 
-def _check_discon(path: pathlib.Path) -> None:
-    """Refuses what would stop libdiscon's process rather than return an error: a missing
-    DISCON.IN, a missing performance file (``PerfFileName``, read where ``WE_Mode > 0``), paths
-    longer than ROSCO's strings, or flap control (``Flp_Mode > 0``: libdiscon reads the flaps'
-    signals, which turbo's plant has none of, and crashed the process with the BAR 10's
-    DISCON.IN, ``Flp_Mode = 2``)."""
-    if not path.is_file():
-        raise DeckError(path, "DISCON.IN", "no such file")
-    if len(str(path)) > _MAX_PATH:
-        raise DeckError(path, "DISCON.IN", f"the path is longer than ROSCO reads ({_MAX_PATH} characters)")
+#: DISCON.IN modes that need what turbo's plant does not have, and what each would need.
+PLANT_LIMITS = {
+    "Flp_Mode": "flap control needs flaps, which turbo's plant has none of",
+    "IPC_ControlMode": "individual pitch control needs three pitch actuators; turbo's plant has one",
+}
+
+
+def _read_discon(path: pathlib.Path, shown: pathlib.Path) -> dict[str, object]:
     try:
         from rosco.toolbox.utilities import read_DISCON
     except ImportError as e:
-        raise DeckError(path, "import", f"ROSCO in the loop needs rosco: {INSTALL_HINT}") from e
+        raise DeckError(shown, "import", f"ROSCO in the loop needs rosco: {INSTALL_HINT}") from e
     try:
         with contextlib.redirect_stdout(None):
-            params = read_DISCON(str(path))
+            params: dict[str, object] = read_DISCON(str(path))
     except Exception as e:  # the reader raises whatever its parsing meets
-        raise DeckError(path, "(layout)", f"ROSCO's read_DISCON cannot read it: {e}") from e
-    flaps = params.get("Flp_Mode", 0)
-    if not isinstance(flaps, int | float) or isinstance(flaps, bool) or flaps != 0:
-        raise DeckError(path, "Flp_Mode", f"= {flaps!r}: turbo's plant has no flaps; set Flp_Mode to 0")
+        raise DeckError(shown, "(layout)", f"ROSCO's read_DISCON cannot read it: {e}") from e
+    return params
+
+
+def plant_overrides(discon: str | os.PathLike[str]) -> dict[str, int]:
+    """The ``discon_overrides`` that switch off, in a DISCON.IN, the modes of `PLANT_LIMITS`
+    that it turns on: ``{}`` for the NREL-5MW and IEA-15-240-RWT decks, ``{"Flp_Mode": 0}`` for
+    the BAR_10's, ``{"IPC_ControlMode": 0}`` for the NREL_2p8_127's. `turbo reproduce` and
+    `turbo evaluate rosco` run ROSCO with them (and the report says so)."""
+    path = pathlib.Path(discon)
+    if not path.is_file():
+        raise DeckError(path, "DISCON.IN", "no such file")
+    params = _read_discon(path, path)
+    return {key: 0 for key in PLANT_LIMITS if params.get(key, 0) not in (0, 0.0)}
+
+
+def _check_discon(path: pathlib.Path, shown: pathlib.Path) -> None:
+    """Refuses what would stop libdiscon's process rather than return an error, naming
+    ``shown`` (the DISCON.IN the caller gave): a missing DISCON.IN, a missing performance file
+    (``PerfFileName``, read where ``WE_Mode > 0``), paths longer than ROSCO's strings, or a mode
+    of `PLANT_LIMITS` (flap control crashed the process with the BAR 10's DISCON.IN,
+    ``Flp_Mode = 2``; ROSCO stops with individual pitch control on a collective plant)."""
+    if not path.is_file():
+        raise DeckError(shown, "DISCON.IN", "no such file")
+    if len(str(path)) > _MAX_PATH:
+        raise DeckError(shown, "DISCON.IN", f"the path is longer than ROSCO reads ({_MAX_PATH} characters)")
+    params = _read_discon(path, shown)
+    for key, why in PLANT_LIMITS.items():
+        value = params.get(key, 0)
+        if not isinstance(value, int | float) or isinstance(value, bool) or value != 0:
+            raise DeckError(
+                shown,
+                key,
+                f"= {value!r}: {why}; set {key} to 0, or pass Rosco(..., discon_overrides={{{key!r}: 0}})",
+            )
     mode = params.get("WE_Mode")
     if not isinstance(mode, int | float) or isinstance(mode, bool):
-        raise DeckError(path, "WE_Mode", f"= {mode!r}; an integer is needed")
+        raise DeckError(shown, "WE_Mode", f"= {mode!r}; an integer is needed")
     if mode > 0:
         perf = params.get("PerfFileName")
         if not isinstance(perf, str) or not perf:
-            raise DeckError(path, "PerfFileName", "is needed where WE_Mode > 0")
+            raise DeckError(shown, "PerfFileName", "is needed where WE_Mode > 0")
         perf_path = pathlib.Path(perf)
         if not perf_path.is_absolute():
             perf_path = path.parent / perf_path
         if not perf_path.is_file():
-            raise DeckError(path, "PerfFileName", f"names {perf_path}, which does not exist")
+            raise DeckError(shown, "PerfFileName", f"names {perf_path}, which does not exist")
         if len(str(perf_path)) > _MAX_PATH:
-            raise DeckError(path, "PerfFileName", f"the path is longer than ROSCO reads ({_MAX_PATH})")
+            raise DeckError(shown, "PerfFileName", f"the path is longer than ROSCO reads ({_MAX_PATH})")
+
+
+def _with_overrides(source: pathlib.Path, target: pathlib.Path, overrides: Mapping[str, object]) -> None:
+    """Writes ``source`` to ``target`` with each key of ``overrides`` given its value, and every
+    quoted file name that resolves beside ``source`` made absolute (the copy lives elsewhere)."""
+    try:
+        text = source.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise DeckError(source, "DISCON.IN", f"cannot be read: {e}") from e
+    for key, value in overrides.items():
+        if not isinstance(key, str) or not re.fullmatch(r"\w+", key):
+            raise ConfigError(f"discon_overrides: keys are DISCON.IN names, got {key!r}")
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise ConfigError(f"discon_overrides: {key} must be a finite number, got {value!r}")
+        line = re.compile(rf"^[^!\n]*?(\s+!\s*{key}(?:\s.*)?)$", flags=re.M)
+        text, found = line.subn(lambda m, v=value: f"{v!r:<19}{m.group(1)}", text)
+        if found != 1:
+            raise ConfigError(f"discon_overrides: {source} has no line for {key!r}")
+
+    def absolute(m: re.Match[str]) -> str:
+        name = m.group(1)
+        beside = source.parent / name
+        if name and not pathlib.Path(name).is_absolute() and beside.is_file():
+            return f'"{beside.resolve()}"'
+        return m.group(0)
+
+    text = re.sub(r'^"([^"\n]*)"(?=\s+!)', absolute, text, flags=re.M)
+    target.write_text(text)
 
 
 class _Library:
     """One loaded copy of libdiscon in its own folder, with its swap array."""
 
-    def __init__(self, source: pathlib.Path, folder: pathlib.Path, discon: pathlib.Path, dt_s: float) -> None:
+    def __init__(
+        self,
+        source: pathlib.Path,
+        folder: pathlib.Path,
+        infile: pathlib.Path,
+        dt_s: float,
+        shown: pathlib.Path,
+    ) -> None:
         self.folder = folder
         self.copy = folder / source.name
         shutil.copy2(source, self.copy)
-        self.discon = discon
-        self.infile = str(discon).encode()
+        self.discon = shown  # what errors name: the DISCON.IN the caller gave
+        self.infile = str(infile).encode()
         self.outname = str(folder / "rosco").encode()
         self.swap = np.zeros(_SWAP_SIZE, dtype=np.float32)
         self.swap[_DT] = dt_s
@@ -311,6 +377,9 @@ class Rosco:
             turbine read from an OpenFAST deck, the NREL 5-MW deck's for the built-in 5-MW.
             Its relative ``PerfFileName`` is read beside it.
         library: the libdiscon to copy; default `rosco_library()`, the ``rosco`` wheel's.
+        discon_overrides: DISCON.IN keys and the values ROSCO reads instead, in a private copy
+            (its relative file names made absolute), e.g. ``{"Flp_Mode": 0}`` to run the BAR 10's
+            DISCON.IN without its flap control (`plant_overrides` gives what a DISCON.IN needs).
 
     Raises:
         DeckError: a missing library or DISCON.IN, a DISCON.IN that ROSCO cannot use, or
@@ -328,6 +397,7 @@ class Rosco:
         *,
         discon: str | os.PathLike[str] | None = None,
         library: str | os.PathLike[str] | None = None,
+        discon_overrides: Mapping[str, float] | None = None,
     ) -> None:
         channels = spec.observation_channels
         if "pitch" not in channels or "torque" not in channels:
@@ -349,7 +419,12 @@ class Rosco:
         if not source.is_file():
             raise DeckError(source, "libdiscon", f"no such file; {INSTALL_HINT}")
         self.discon = (pathlib.Path(discon) if discon is not None else turbine_discon(spec.turbine)).resolve()
-        _check_discon(self.discon)
+        if discon_overrides is not None and not isinstance(discon_overrides, Mapping):
+            raise ConfigError(f"discon_overrides must be a mapping, got {type(discon_overrides).__name__}")
+        #: The DISCON.IN keys given other values in the copy that ROSCO reads.
+        self.discon_overrides = dict(discon_overrides or {})
+        if not self.discon_overrides:
+            _check_discon(self.discon, self.discon)
         _load_dependencies(source)
         self._dt_s = spec.dt_s
         ratio, efficiency = spec.params.gearbox_ratio, spec.generator_efficiency
@@ -367,12 +442,19 @@ class Rosco:
         self._log_fd: list[int] = []
         self._finalizer = weakref.finalize(self, _cleanup, self._root, self._libraries, self._log_fd)
         try:
+            infile = self.discon
+            if self.discon_overrides:
+                if not self.discon.is_file():
+                    raise DeckError(self.discon, "DISCON.IN", "no such file")
+                infile = self._root / "DISCON.IN"
+                _with_overrides(self.discon, infile, self.discon_overrides)
+                _check_discon(infile, self.discon)
             self._log_path = self._root / "rosco.log"
             self._log_fd.append(os.open(self._log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o600))
             for i in range(num_envs):
                 folder = self._root / f"env_{i}"
                 folder.mkdir()
-                self._libraries.append(_Library(source, folder, self.discon, self._dt_s))
+                self._libraries.append(_Library(source, folder, infile, self._dt_s, self.discon))
         except BaseException:
             self.close()
             raise

@@ -103,6 +103,7 @@ class CaseConstants:
             not stated.
         reference_loads: case B's normalisation (the PI's means: ``power`` W, ``fx`` N, ...).
         rosco_installed: whether ROSCO ran beside the PI (None: not stated).
+        rosco_overrides: the DISCON.IN modes ROSCO ran with switched off (its flaps, its IPC).
     """
 
     tsr_opt: float
@@ -123,6 +124,7 @@ class CaseConstants:
     residual_scales: tuple[float, float] | None = None
     reference_loads: Mapping[str, float] | None = None
     rosco_installed: bool | None = None
+    rosco_overrides: Mapping[str, int] | None = None
 
 
 def _turbine_name(turbine: str | None) -> str:
@@ -133,7 +135,12 @@ def _turbine_name(turbine: str | None) -> str:
     return turbine if turbine in DECKS else pathlib.Path(turbine).stem
 
 
-def case_constants(cfg: ExperimentConfig, *, rosco_installed: bool | None = None) -> CaseConstants:
+def case_constants(
+    cfg: ExperimentConfig,
+    *,
+    rosco_installed: bool | None = None,
+    rosco_overrides: Mapping[str, int] | None = None,
+) -> CaseConstants:
     """`CaseConstants` of a config, read from its `EnvSpec` (needs the native module)."""
     from turbo.agents.ddpg_config import ACTION_KEYS
     from turbo.experiments.config import env_kwargs, env_spec
@@ -163,6 +170,7 @@ def case_constants(cfg: ExperimentConfig, *, rosco_installed: bool | None = None
         residual_scales=None if ddpg_spec is None else ddpg_spec.residual_scales,
         reference_loads=spec.reference_loads,
         rosco_installed=rosco_installed,
+        rosco_overrides=rosco_overrides,
     )
 
 
@@ -800,6 +808,14 @@ def _setup(cfg: ExperimentConfig, k: CaseConstants) -> list[str]:
         "- Deltas are ours, (X − PI)/PI: a positive ΔP_g is a power gain."
         + (f" {tables.SEED_DELTA_NOTE}" if k.seed_turbine else "")
     )
+    if k.rosco_overrides:
+        from turbo.controllers_rosco import PLANT_LIMITS
+
+        off = "; ".join(
+            f"`{key} = {v}` ({PLANT_LIMITS.get(key, 'set by the run')})"
+            for key, v in k.rosco_overrides.items()
+        )
+        lines.append(f"- ROSCO runs its deck's DISCON.IN with {off}.")
     if k.rosco_installed is False:
         from turbo.experiments.reproduce import rosco_installed
 
@@ -1211,6 +1227,15 @@ def _rosco_ran(root: pathlib.Path) -> bool | None:
     return None if value is None else bool(value)
 
 
+def _rosco_overrides(root: pathlib.Path) -> dict[str, int]:
+    """The DISCON.IN modes ROSCO ran with switched off in ``root`` (its ``config.json``)."""
+    path = root / "config.json"
+    if not path.is_file():
+        return {}
+    value = json.loads(path.read_text()).get("rosco_overrides") or {}
+    return {str(k): int(v) for k, v in value.items()}
+
+
 def write_report(
     out: pathlib.Path,
     cfgs: Sequence[ExperimentConfig],
@@ -1242,7 +1267,12 @@ def write_report(
         consts = dict(constants)
     else:
         ran = {c.name: _rosco_ran(out / c.name) for c in cfgs}
-        consts = {c.name: case_constants(c, rosco_installed=ran[c.name]) for c in cfgs}
+        consts = {
+            c.name: case_constants(
+                c, rosco_installed=ran[c.name], rosco_overrides=_rosco_overrides(out / c.name)
+            )
+            for c in cfgs
+        }
     names = sorted({consts[c.name].turbine for c in cfgs})
     on = f" on the {_join(names)}" if names and names != ["NREL 5-MW"] else ""
     body: list[str] = [f"# turbo: reproduction of Schena et al. (ECCOMAS 2022){on}", ""]

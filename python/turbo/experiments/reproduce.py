@@ -62,6 +62,13 @@ def rosco_discon(env: Mapping[str, Any]) -> pathlib.Path:
     return turbine_discon(None if turbine is None else resolve_turbine(turbine))
 
 
+def _rosco_overrides(env: Mapping[str, Any]) -> dict[str, int]:
+    """What ROSCO runs with switched off on an ``[env]`` table's turbine (`plant_overrides`)."""
+    from turbo.controllers_rosco import plant_overrides
+
+    return plant_overrides(rosco_discon(env))
+
+
 def _slug(label: str) -> str:
     return label.lower().replace(" ", "_")
 
@@ -118,11 +125,13 @@ def evaluate_task(
 def _evaluate_rosco(env: Mapping[str, Any], seeds: Sequence[int], path: pathlib.Path) -> pl.DataFrame:
     """ROSCO's libdiscon (`turbo.controllers.Rosco`) on the turbine's DISCON.IN, one instance
     per sub-env, on rate actions at every plant step (the evaluation env's own, whatever an
-    ``[env]`` table says of its actions)."""
-    from turbo.controllers_rosco import Rosco
+    ``[env]`` table says of its actions), with the modes turbo's plant cannot run switched off
+    (`turbo.controllers_rosco.plant_overrides`: the BAR 10's flaps, the NREL 2.8-127's IPC)."""
+    from turbo.controllers_rosco import Rosco, plant_overrides
     from turbo.experiments.evaluate import make_spec
 
     discon = rosco_discon(env)
+    switched_off = plant_overrides(discon)
     rates = {"action": "rate", "action_repeat": 1}
     spec = make_spec(env, **rates)
     made: dict[int, Rosco] = {}
@@ -130,7 +139,7 @@ def _evaluate_rosco(env: Mapping[str, Any], seeds: Sequence[int], path: pathlib.
     def policy(obs: np.ndarray, first: bool) -> np.ndarray:
         k = obs.shape[0]
         if k not in made:
-            made[k] = Rosco(spec, k, discon=discon)
+            made[k] = Rosco(spec, k, discon=discon, discon_overrides=switched_off)
         return made[k].policy(obs, first)
 
     try:
@@ -181,6 +190,7 @@ def _prepare(cfg: ExperimentConfig, out: pathlib.Path, *, rosco: bool) -> _Plan:
         if clash:
             raise ConfigError(f"evaluation seeds {sorted(clash)} are training winds of seed {t}")
     env = resolved_env(cfg)
+    overrides = _rosco_overrides(env) if rosco else {}
     write_text_atomic(
         root / "config.json",
         json.dumps(
@@ -195,6 +205,7 @@ def _prepare(cfg: ExperimentConfig, out: pathlib.Path, *, rosco: bool) -> _Plan:
                 "sweep_load_weight": cfg.sweep_load_weight,
                 "sweep_seeds": cfg.sweep_seeds,
                 "rosco": rosco,
+                **({"rosco_overrides": overrides} if overrides else {}),
             },
             indent=2,
         ),
