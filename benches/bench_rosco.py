@@ -91,7 +91,8 @@ def main() -> None:
         rosco_own.mkdir()
         own_discon = rosco_own / "DISCON.IN"
         own_discon.write_bytes(discon.read_bytes())
-        (rosco_own / "Cp_Ct_Cq.NREL5MW.txt").write_bytes(
+        # ROSCO's own table under the name both the sim's plant and the DISCON.IN read.
+        (rosco_own / "Cp_Ct_Cq.turbo.txt").write_bytes(
             (refs.ROOT / "tests" / "data" / "rosco_Cp_Ct_Cq.NREL5MW.txt").read_bytes()
         )
 
