@@ -194,7 +194,7 @@ def _with_overrides(source: pathlib.Path, target: pathlib.Path, overrides: Mappi
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
             raise ConfigError(f"discon_overrides: {key} must be a finite number, got {value!r}")
         line = re.compile(rf"^[^!\n]*?(\s+!\s*{key}(?:\s.*)?)$", flags=re.M)
-        text, found = line.subn(lambda m, v=value: f"{v!r:<19}{m.group(1)}", text)
+        text, found = line.subn(rf"{value!r:<19}\g<1>", text)
         if found != 1:
             raise ConfigError(f"discon_overrides: {source} has no line for {key!r}")
 
