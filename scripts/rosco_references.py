@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from turbo.bem import CpSurface
 from turbo.controllers import Rosco
+from turbo.controllers_rosco import discon_with_overrides, plant_overrides
 from turbo.envs.evaluation import play
 from turbo.plant import EnvSpec, TurbineParams, WindSeries
 from turbo.turbines import Turbine, resolve_turbine, shipped_deck
@@ -94,6 +95,18 @@ DECKS: dict[str, Deck] = {
         # every step (about 30 steps/s).
         {"steps": _steps([6.0, 9.0, 11.0, 13.0, 16.0, 22.0], 20.0), "turbulent": _turbulent(150.0, 120.0)},
     ),
+    # These two run with a mode turbo's plant has no signals for switched off
+    # (`plant_overrides`: the BAR 10's flaps, the NREL 2.8-127's individual pitch), in both loops.
+    "BAR_10": Deck(
+        "BAR_10/BAR_10_DISCON.IN",
+        "turbine",
+        {"steps": _steps([5.0, 7.0, 9.0, 11.0, 14.0, 20.0], 20.0), "turbulent": _turbulent(140.0, 120.0)},
+    ),
+    "NREL_2p8_127": Deck(
+        "NREL_2p8_127/NREL-2p8-127_DISCON.IN",
+        "turbine",
+        {"steps": _steps([5.0, 7.0, 9.0, 11.0, 14.0, 20.0], 20.0), "turbulent": _turbulent(90.0, 120.0)},
+    ),
 }
 
 
@@ -148,12 +161,16 @@ ROSCO_TSR_SPAN = (2.0, 14.5)
 
 def comparison_deck(folder: pathlib.Path, deck: str, env: EnvSpec) -> pathlib.Path:
     """The deck's DISCON.IN in ``folder``, its ``PerfFileName`` turbo's surface beside it, on the
-    rows of `ROSCO_TSR_SPAN`."""
+    rows of `ROSCO_TSR_SPAN`, and the modes turbo's plant cannot run switched off
+    (`plant_overrides`)."""
     text = DECKS[deck].discon_path.read_text()
     text, found = _PERF_FILE.subn(r'"Cp_Ct_Cq.turbo.txt"\1', text)
     assert found == 1, f"{deck}: no PerfFileName line"
     discon = folder / "DISCON.IN"
     discon.write_text(text)
+    overrides = plant_overrides(discon)
+    if overrides:
+        discon_with_overrides(discon, discon, overrides)
     surface = env.surface
     assert surface is not None
     tsr = np.asarray(surface.tsr)

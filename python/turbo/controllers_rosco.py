@@ -37,7 +37,15 @@ from turbo.errors import ConfigError, DeckError, NonFiniteError, OutOfRangeError
 from turbo.plant import EnvSpec
 from turbo.turbines import INSTALL_HINT, shipped_deck
 
-__all__ = ["PLANT_LIMITS", "Rosco", "default_discon", "plant_overrides", "rosco_library", "turbine_discon"]
+__all__ = [
+    "PLANT_LIMITS",
+    "Rosco",
+    "default_discon",
+    "discon_with_overrides",
+    "plant_overrides",
+    "rosco_library",
+    "turbine_discon",
+]
 
 #: The swap array's length: ROSCO reads entries up to 1018 (platform signals).
 _SWAP_SIZE = 3000
@@ -181,9 +189,19 @@ def _check_discon(path: pathlib.Path, shown: pathlib.Path) -> None:
             raise DeckError(shown, "PerfFileName", f"the path is longer than ROSCO reads ({_MAX_PATH})")
 
 
-def _with_overrides(source: pathlib.Path, target: pathlib.Path, overrides: Mapping[str, object]) -> None:
-    """Writes ``source`` to ``target`` with each key of ``overrides`` given its value, and every
-    quoted file name that resolves beside ``source`` made absolute (the copy lives elsewhere)."""
+def discon_with_overrides(
+    source: str | os.PathLike[str], target: str | os.PathLike[str], overrides: Mapping[str, object]
+) -> None:
+    """Writes the DISCON.IN ``source`` to ``target`` (which may be ``source``) with each key of
+    ``overrides`` given its value, and every quoted file name that resolves beside ``source``
+    made absolute (the copy may live elsewhere).
+
+    Raises:
+        ConfigError: a key that is not a name or has no line, a value that is not a finite
+            number (the message starts ``discon_overrides:``).
+        DeckError: ``source`` cannot be read.
+    """
+    source, target = pathlib.Path(source), pathlib.Path(target)
     try:
         text = source.read_text()
     except (OSError, UnicodeDecodeError) as e:
@@ -447,7 +465,7 @@ class Rosco:
                 if not self.discon.is_file():
                     raise DeckError(self.discon, "DISCON.IN", "no such file")
                 infile = self._root / "DISCON.IN"
-                _with_overrides(self.discon, infile, self.discon_overrides)
+                discon_with_overrides(self.discon, infile, self.discon_overrides)
                 _check_discon(infile, self.discon)
             self._log_path = self._root / "rosco.log"
             self._log_fd.append(os.open(self._log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o600))
