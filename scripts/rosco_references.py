@@ -218,6 +218,9 @@ def _toolbox_params(params: TurbineParams) -> dict[str, float]:
         "bld_edgewise_freq": 6.2831853,
         "bld_flapwise_freq": 0.0,
         "TSR_operational": 0.0,
+        # Which polar table the toolbox's CCBlade rotor takes on a multi-table airfoil (0: the
+        # middle one); its sim reads the Cp table set below, not that rotor.
+        "reynolds_ref": 0.0,
     }
 
 
@@ -292,13 +295,21 @@ def rosco_sim(
 
 
 def agreement(turbo: dict[str, np.ndarray], ref: dict[str, np.ndarray]) -> dict[str, float]:
-    """RMS of turbo minus the reference over the reference's range, per signal, from the second
-    step on (ROSCO's sim holds its own initial pitch and a 1-N-m torque over the first)."""
+    """RMS of turbo minus the reference over the reference's range (over its mean magnitude where
+    it is constant: the NREL 2.8-127 holds rated torque through its turbulent case), per signal,
+    from the second step on (ROSCO's sim holds its own initial pitch and a 1-N-m torque over the
+    first)."""
     out = {}
     for k in SIGNALS:
         a, b = turbo[k][1:], ref[k][1:]
-        out[k] = float(np.sqrt(np.mean((a - b) ** 2)) / (b.max() - b.min()))
+        out[k] = float(np.sqrt(np.mean((a - b) ** 2)) / scale_of(b))
     return out
+
+
+def scale_of(series: np.ndarray) -> float:
+    """What `agreement` divides by: the series' range, or its mean magnitude where it has none."""
+    span = float(np.ptp(series))
+    return span if span > 0 else float(np.abs(series).mean())
 
 
 def references(deck: str) -> dict[str, Any]:

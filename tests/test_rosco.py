@@ -65,7 +65,8 @@ def test_references_cover_every_deck_of_the_setup() -> None:
 
 @pytest.mark.parametrize(("deck", "name"), CASES, ids=[f"{d}-{c}" for d, c in CASES])
 def test_closed_loop_matches_roscos_sim(deck: str, name: str, tmp_path: pathlib.Path) -> None:
-    """Rotor speed, pitch, torque and power within 1 % RMS of their ranges of ROSCO's sim."""
+    """Rotor speed, pitch, torque and power within 1 % RMS of their ranges of ROSCO's sim (of the
+    mean magnitude for a constant series)."""
     ref = REFERENCES["decks"][deck]["cases"][name]
     assert ref["wind"] == SETUP.DECKS[deck].cases[name]
     spec = SETUP.spec(deck, SETUP.wind(ref["wind"]))
@@ -77,7 +78,7 @@ def test_closed_loop_matches_roscos_sim(deck: str, name: str, tmp_path: pathlib.
         ours = mine[key][::every][1:]
         theirs = np.asarray(ref["sim"][key])[1:]
         assert ours.shape == theirs.shape
-        rms = np.sqrt(np.mean((ours - theirs) ** 2)) / np.ptp(theirs)
+        rms = np.sqrt(np.mean((ours - theirs) ** 2)) / SETUP.scale_of(theirs)
         assert rms < 0.01, f"{deck} {name}: {key} differs by {rms:.2%} RMS of its range"
 
 
