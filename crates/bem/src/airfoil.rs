@@ -427,6 +427,17 @@ impl Airfoil {
         }
     }
 
+    /// As [`reynolds_weights`](Self::reynolds_weights), computing the Reynolds number only
+    /// where there is more than one table to choose from.
+    #[inline]
+    pub(crate) fn reynolds_weights_of(&self, re: impl FnOnce() -> f64) -> (usize, usize, f64) {
+        if self.tables.len() == 1 {
+            (0, 0, 0.0)
+        } else {
+            self.reynolds_weights(re())
+        }
+    }
+
     /// `[cl, cd, cm]` at `alpha_rad` (any angle; wrapped to -pi..pi) and Reynolds number `re`.
     #[inline]
     pub fn coefficients(&self, alpha_rad: f64, re: f64) -> [f64; 3] {

@@ -23,7 +23,7 @@ impl Rotor {
         let o = self.options();
         let rho_c_mu = o.air_density_kg_m3 * sec.chord_m / o.dynamic_viscosity_pa_s;
         // CCBlade (iterRe = 1) evaluates the polar at the Reynolds number of the undisturbed inflow.
-        let weights = airfoil.reynolds_weights(rho_c_mu * vx.hypot(vy));
+        let weights = airfoil.reynolds_weights_of(|| rho_c_mu * vx.hypot(vy));
         let b = self.n_blades() as f64;
         let s = Strip {
             sigma_p: b / 2.0 / PI * sec.chord_m / sec.r_m,
@@ -68,17 +68,18 @@ impl Rotor {
         };
 
         let (phi_last, ind_last, cl_last, cd_last) = last.get();
-        let (a, ap, loss, cl0, cd0) = if op.rotor_speed_rad_s == 0.0 {
+        // The last evaluation's sine and cosine are phi's: the same bits as computing them again.
+        let (a, ap, loss, cl0, cd0, (sphi, cphi)) = if op.rotor_speed_rad_s == 0.0 {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
-            (0.0, 0.0, 1.0, cl, cd)
+            (0.0, 0.0, 1.0, cl, cd, phi.sin_cos())
         } else if phi_last == phi {
-            (ind_last.a, ind_last.ap, ind_last.loss, cl_last, cd_last)
+            let i = ind_last;
+            (i.a, i.ap, i.loss, cl_last, cd_last, (i.sphi, i.cphi))
         } else {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
-            let ind = s.induction(phi, (cl, cd));
-            (ind.a, ind.ap, ind.loss, cl, cd)
+            let i = s.induction(phi, (cl, cd));
+            (i.a, i.ap, i.loss, cl, cd, (i.sphi, i.cphi))
         };
-        let (sphi, cphi) = phi.sin_cos();
         let w = if a.abs() > 10.0 {
             vy * (1.0 + ap) / cphi
         } else if ap.abs() > 10.0 {
@@ -217,6 +218,9 @@ struct Induction {
     a: f64,
     ap: f64,
     loss: f64,
+    /// `sin(phi)` and `cos(phi)`.
+    sphi: f64,
+    cphi: f64,
 }
 
 impl Strip {
@@ -281,6 +285,8 @@ impl Strip {
             a,
             ap,
             loss: f,
+            sphi,
+            cphi,
         }
     }
 }
