@@ -18,6 +18,7 @@ use nalgebra::{Rotation3, Vector3};
 
 use crate::airfoil::Airfoil;
 use crate::error::{finite, BemError, Num, Result};
+use crate::solve::Start;
 // Re-exported: `turbo_bem::rotor::BemOptions` was its path before the options had a file.
 pub use crate::options::BemOptions;
 
@@ -105,6 +106,9 @@ pub struct NodeState {
     pub tp_n_m: f64,
     /// Combined Prandtl tip and hub loss factor.
     pub loss_factor: f64,
+    /// Slope of Ning's residual in phi at the root, 1/rad, from the search's last two
+    /// evaluations (a warm start's first step; 0 where the search had none).
+    pub residual_slope_per_rad: f64,
     /// Brent converged to tolerance (false only if it ran out of iterations).
     pub converged: bool,
 }
@@ -313,27 +317,32 @@ impl Rotor {
         azimuth_rad: f64,
         nodes: &mut [NodeState],
     ) -> Result<()> {
-        self.solve_blade_from(op, azimuth_rad, nodes, false)
+        self.solve_blade_from(op, azimuth_rad, nodes, |_| Start::Cold)
     }
 
     /// As [`solve_blade`](Self::solve_blade), starting each node's root search from the inflow
-    /// angle already in `nodes` (a neighbouring azimuth, or the previous time step). The root
-    /// is the same to the solver tolerance (2e-12 rad); the search needs fewer evaluations.
+    /// angle already in `nodes`: the same blade's solution a time step before (a plant's warm
+    /// start), from which secant steps find a small bracket for Brent. The root is the same to
+    /// the solver tolerance (2e-12 rad); the search needs fewer evaluations. Any start works
+    /// (an angle outside Ning's first bracket starts cold; far from the root, the steps grow
+    /// fourfold, and Ning's brackets remain the fallback), but a near one is what it is for.
     pub fn solve_blade_warm(
         &self,
         op: &OperatingPoint,
         azimuth_rad: f64,
         nodes: &mut [NodeState],
     ) -> Result<()> {
-        self.solve_blade_from(op, azimuth_rad, nodes, true)
+        self.solve_blade_from(op, azimuth_rad, nodes, |n| Start::Previous(*n))
     }
 
+    /// Solves one blade, each node's search starting from `start(node)`, `node` what its slot
+    /// of `nodes` holds.
     fn solve_blade_from(
         &self,
         op: &OperatingPoint,
         azimuth_rad: f64,
         nodes: &mut [NodeState],
-        warm: bool,
+        start: fn(&NodeState) -> Start,
     ) -> Result<()> {
         if nodes.len() != self.sections.len() {
             return Err(BemError::ShapeMismatch {
@@ -359,8 +368,7 @@ impl Rotor {
             };
             let vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);
             let vy = v * (cy * st * sa - sy * ca) + op.rotor_speed_rad_s * z_az;
-            let start = if warm { Some(node.phi_rad) } else { None };
-            *node = self.solve_node(i, sec, vx, vy, op, start)?;
+            *node = self.solve_node(i, sec, vx, vy, op, start(node))?;
         }
         Ok(())
     }
@@ -406,7 +414,12 @@ impl Rotor {
         for j in 0..n_sec {
             let azimuth = 2.0 * PI * j as f64 / n_sec as f64;
             // Each sector starts from the one before: the inflow changes little between them.
-            self.solve_blade_from(op, azimuth, scratch, j > 0)?;
+            let start: fn(&NodeState) -> Start = if j > 0 {
+                |n| Start::Neighbour(n.phi_rad)
+            } else {
+                |_| Start::Cold
+            };
+            self.solve_blade_from(op, azimuth, scratch, start)?;
             let b = self.integrate(scratch);
             acc.axial_n += b.axial_n;
             acc.torque_nm += b.torque_nm;

@@ -17,7 +17,7 @@ impl Rotor {
         vx: f64,
         vy: f64,
         op: &OperatingPoint,
-        start: Option<f64>,
+        start: Start,
     ) -> Result<NodeState> {
         let airfoil = &self.airfoils()[sec.airfoil];
         let o = self.options();
@@ -38,25 +38,32 @@ impl Rotor {
                 None
             },
             theta: sec.twist_rad + op.pitch_rad,
-            lambda_r: vy / vx,
             inv_lambda_r: vx / vy,
             use_cd: o.use_cd,
             wake_rotation: o.wake_rotation,
         };
-        // The last evaluation is kept, so that the converged state needs no extra solve.
-        let last = Cell::new((f64::NAN, Induction::default(), 0.0, 0.0));
+        // The last two evaluations are kept, so that the converged state needs no extra solve
+        // (Brent's root is one of them) and their secant gives the residual's slope there.
+        // Two slots, written in turn; `next` is the one the next evaluation overwrites.
+        let none = (f64::NAN, Induction::default(), 0.0, 0.0);
+        let evals = [Cell::new(none), Cell::new(none)];
+        let next = Cell::new(0_usize);
         let residual = |phi: f64| {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
             let ind = s.induction(phi, (cl, cd));
-            last.set((phi, ind, cl, cd));
+            let k = next.get();
+            evals[k].set((phi, ind, cl, cd));
+            next.set(k ^ 1);
             ind.fzero
         };
+        let last = || evals[next.get() ^ 1].get();
 
         let mut converged = true;
         let phi = if op.rotor_speed_rad_s == 0.0 {
             PI / 2.0
         } else {
-            let root = Self::bracket_and_solve(&residual, s.lambda_r, start).ok_or(
+            let slope = || s.slope_estimate(&last().1);
+            let root = Self::bracket_and_solve(&residual, &slope, (vx, vy), start).ok_or(
                 BemError::Convergence {
                     node: i,
                     r_m: sec.r_m,
@@ -67,14 +74,21 @@ impl Rotor {
             root.x
         };
 
-        let (phi_last, ind_last, cl_last, cd_last) = last.get();
-        // The last evaluation's sine and cosine are phi's: the same bits as computing them again.
+        let (last, prev) = (last(), evals[next.get()].get());
+        // The slope of the residual at the root, from the last two evaluations' secant (they
+        // bracket it or lie within a step of it); 0 where there is none.
+        let residual_slope = (last.1.fzero - prev.1.fzero) / (last.0 - prev.0);
+        let residual_slope = if residual_slope.is_finite() {
+            residual_slope
+        } else {
+            0.0
+        };
+        // An evaluation's sine and cosine are phi's: the same bits as computing them again.
         let (a, ap, loss, cl0, cd0, (sphi, cphi)) = if op.rotor_speed_rad_s == 0.0 {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
             (0.0, 0.0, 1.0, cl, cd, phi.sin_cos())
-        } else if phi_last == phi {
-            let i = ind_last;
-            (i.a, i.ap, i.loss, cl_last, cd_last, (i.sphi, i.cphi))
+        } else if let Some((_, i, cl, cd)) = [last, prev].into_iter().find(|e| e.0 == phi) {
+            (i.a, i.ap, i.loss, cl, cd, (i.sphi, i.cphi))
         } else {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
             let i = s.induction(phi, (cl, cd));
@@ -108,30 +122,57 @@ impl Rotor {
             np_n_m: (cl * cphi + cd * sphi) * q_c,
             tp_n_m: (cl * sphi - cd * cphi) * q_c,
             loss_factor: loss,
+            residual_slope_per_rad: residual_slope,
             converged,
         })
     }
 
-    /// Finds the inflow angle. The search starts at `start` (a previous solution) or else at
-    /// the momentum guess `tan(phi) = (2/3) / lambda_r` (a = 1/3, no swirl), and walks towards
-    /// the sign change inside Ning's first bracket `(eps, pi/2]` with growing steps; Brent then
-    /// works on the small bracket found. Where that fails, CCBlade's full sequence of brackets is
-    /// tried.
+    /// Finds the inflow angle. The search starts at the start's angle, or else (cold, or a start
+    /// outside `(eps, pi/2)`) at the momentum guess `tan(phi) = (2/3) / lambda_r` (a = 1/3, no
+    /// swirl), inside Ning's first bracket `(eps, pi/2]`: from a neighbouring sector's root or
+    /// the guess it walks towards the sign change with growing steps ([`walk_to_root`]); from
+    /// the same node's root a time step before it takes secant steps ([`track_root`]). Brent
+    /// then works on the small bracket found. Where that fails, CCBlade's full sequence of
+    /// brackets is tried. `slope` reads the residual's slope estimate at the last evaluation.
     fn bracket_and_solve(
         residual: &impl Fn(f64) -> f64,
-        lambda_r: f64,
-        start: Option<f64>,
+        slope: &impl Fn() -> f64,
+        (vx, vy): (f64, f64),
+        start: Start,
     ) -> Option<Root> {
+        let lambda_r = vy / vx;
         let half = PI / 2.0;
-        let from = match start {
-            Some(phi) if phi > EPS && phi < half => Some((phi, (0.1 * phi).max(1e-4))),
+        let found = match start {
+            Start::Previous(then) if then.phi_rad > EPS && then.phi_rad < half => {
+                // The previous root satisfies tan(phi) = vx (1 - a) / (vy (1 + a')) at the
+                // previous inflow; at the new inflow with the same induction, this moves it.
+                let moved = (vx * (1.0 - then.a)).atan2(vy * (1.0 + then.ap));
+                let phi = if moved > EPS && moved < half {
+                    moved
+                } else {
+                    then.phi_rad
+                };
+                let f0 = residual(phi);
+                // The slope at the previous step's root, where it has one; else the estimate
+                // at this evaluation.
+                let slope_then = then.residual_slope_per_rad;
+                let slope = if slope_then > 0.0 {
+                    slope_then
+                } else {
+                    slope()
+                };
+                track_root(residual, phi, f0, slope)
+            }
+            Start::Neighbour(phi) if phi > EPS && phi < half => {
+                walk_to_root(residual, phi, (0.1 * phi).max(1e-4))
+            }
             _ if lambda_r > 0.0 => {
                 let guess = (2.0_f64 / 3.0).atan2(lambda_r).clamp(0.01, half - 0.01);
-                Some((guess, 0.3 * guess))
+                walk_to_root(residual, guess, 0.3 * guess)
             }
             _ => None,
         };
-        if let Some(root) = from.and_then(|(x, h)| walk_to_root(residual, x, h)) {
+        if let Some(root) = found {
             return Some(root);
         }
         // Ning (2014): the residual has a root in one of three brackets; CCBlade takes the
@@ -152,6 +193,17 @@ impl Rotor {
         }
         None
     }
+}
+
+/// Where a node's root search starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Start {
+    /// No previous solution: the momentum guess.
+    Cold,
+    /// The root at a neighbouring azimuth sector, rad.
+    Neighbour(f64),
+    /// The same node's state a time step before.
+    Previous(NodeState),
 }
 
 const EPS: f64 = 1e-6;
@@ -200,13 +252,83 @@ fn walk_to_root(residual: &impl Fn(f64) -> f64, x: f64, step: f64) -> Option<Roo
     }
 }
 
+/// The most steps [`track_root`] takes before giving up on a sign change. Its steps grow at
+/// least fourfold once the secant stops helping, so they reach the edge of `(eps, pi/2]` well
+/// before this.
+const MAX_TRACK_STEPS: u32 = 60;
+
+/// From `x0` (the same node's root a time step before, inside Ning's first bracket, where the
+/// residual rises through the root) with `f0 = residual(x0)` and `slope` an estimate of the
+/// residual's derivative there: a first step of `|f0| / slope` towards the sign change (at
+/// most `0.1 x0`, the walk's first step), then secant steps through the last two points, each
+/// at most four times the step before (four times it where the secant points the wrong way),
+/// and never shorter than `XTOL`, so that the search ends on a bracket, which Brent closes.
+/// Between time steps the root moves little, so the first steps land close to it and Brent's
+/// bracket is small. `None` when the steps reach the edge of `(eps, pi/2]` without a sign
+/// change (the caller then tries Ning's brackets).
+fn track_root(residual: &impl Fn(f64) -> f64, x0: f64, f0: f64, slope: f64) -> Option<Root> {
+    let half = PI / 2.0;
+    if f0 == 0.0 {
+        return Some(Root {
+            x: x0,
+            converged: true,
+            evaluations: 1,
+        });
+    }
+    if f0.is_nan() {
+        return None;
+    }
+    let up = f0 < 0.0;
+    let first = (0.1 * x0).max(1e-4);
+    let mut h = if slope > 0.0 && slope.is_finite() {
+        (f0.abs() / slope).clamp(XTOL, first)
+    } else {
+        first
+    };
+    let (mut xa, mut fa) = (x0, f0);
+    for _ in 0..MAX_TRACK_STEPS {
+        let xb = if up {
+            (xa + h).min(half)
+        } else {
+            (xa - h).max(EPS)
+        };
+        let fb = residual(xb);
+        if fb == 0.0 {
+            return Some(Root {
+                x: xb,
+                converged: true,
+                evaluations: 1,
+            });
+        }
+        if up && fb > 0.0 {
+            return brentq(residual, xa, xb, fa, fb, XTOL, RTOL, MAX_ITER);
+        }
+        if !up && fb < 0.0 {
+            return brentq(residual, xb, xa, fb, fa, XTOL, RTOL, MAX_ITER);
+        }
+        if xb == half || xb == EPS || fb.is_nan() {
+            return None;
+        }
+        // Still short of the sign change: the secant through the last two points, if it points
+        // on, else a fourfold step.
+        let secant = (fb * (xb - xa) / (fa - fb)).abs();
+        let on = if up { fb > fa } else { fb < fa };
+        h = if on && secant.is_finite() {
+            secant.clamp(XTOL, 4.0 * h)
+        } else {
+            4.0 * h
+        };
+        (xa, fa) = (xb, fb);
+    }
+    None
+}
+
 /// Per-node constants of the BEM residual.
 struct Strip {
     sigma_p: f64,
     tip_factor: Option<f64>,
     hub_factor: Option<f64>,
     theta: f64,
-    lambda_r: f64,
     inv_lambda_r: f64,
     use_cd: bool,
     wake_rotation: bool,
@@ -288,5 +410,12 @@ impl Strip {
             sphi,
             cphi,
         }
+    }
+
+    /// An estimate of the residual's derivative in phi at an evaluation in Ning's first
+    /// bracket, with `a` and `kp` held (`1 - kp = 1 / (1 + a')`): a first step's size where
+    /// no slope from a previous solution is at hand.
+    fn slope_estimate(&self, i: &Induction) -> f64 {
+        i.cphi / (1.0 - i.a) + i.sphi * self.inv_lambda_r / (1.0 + i.ap)
     }
 }

@@ -100,4 +100,61 @@ proptest! {
             prop_assert!((c.phi_rad - w.phi_rad).abs() < 1e-10, "{} vs {}", c.phi_rad, w.phi_rad);
         }
     }
+
+    /// A plant's warm start: the previous time step's solution at a nearby operating point.
+    #[test]
+    fn warm_start_from_the_previous_step_finds_the_cold_root(which in 0usize..2, u in 3.0f64..25.0, tsr in 1.0f64..14.0, pitch_deg in -2.0f64..30.0, az in 0.0f64..6.3, du in -0.2f64..0.2, dw in -0.01f64..0.01, dpitch_deg in -0.2f64..0.2, daz in 0.0f64..0.05) {
+        let rotor = &rotors()[which];
+        let before = OperatingPoint { wind_speed_m_s: u, rotor_speed_rad_s: tsr * u / 63.0, pitch_rad: pitch_deg.to_radians() };
+        let op = OperatingPoint {
+            wind_speed_m_s: u + du,
+            rotor_speed_rad_s: (before.rotor_speed_rad_s + dw).max(0.0),
+            pitch_rad: (pitch_deg + dpitch_deg).to_radians(),
+        };
+        let n = rotor.sections().len();
+        let mut cold = vec![NodeState::default(); n];
+        rotor.solve_blade(&op, az + daz, &mut cold).unwrap();
+        let mut warm = vec![NodeState::default(); n];
+        rotor.solve_blade(&before, az, &mut warm).unwrap();
+        rotor.solve_blade_warm(&op, az + daz, &mut warm).unwrap();
+        for (c, w) in cold.iter().zip(&warm) {
+            prop_assert!(w.converged);
+            prop_assert!((c.phi_rad - w.phi_rad).abs() < 1e-10, "{} vs {}", c.phi_rad, w.phi_rad);
+            prop_assert!((c.np_n_m - w.np_n_m).abs() <= 1e-8 * (1.0 + c.np_n_m.abs()), "{} vs {}", c.np_n_m, w.np_n_m);
+            prop_assert!((c.tp_n_m - w.tp_n_m).abs() <= 1e-8 * (1.0 + c.tp_n_m.abs()), "{} vs {}", c.tp_n_m, w.tp_n_m);
+        }
+    }
+}
+
+/// Warm starts step after step, as a plant makes them (0.025-s steps through a gust, a
+/// speed-up and a pitch ramp, the blade turning): every step's roots are the cold solve's to
+/// the solver's tolerance, on the axisymmetric and the tilted, yawed, sheared rotor.
+#[test]
+fn warm_starts_over_an_episode_track_the_cold_roots() {
+    for rotor in rotors() {
+        let n = rotor.sections().len();
+        let mut warm = vec![NodeState::default(); n];
+        let mut cold = vec![NodeState::default(); n];
+        let mut worst = 0.0_f64;
+        for k in 0..2000_u32 {
+            let t = f64::from(k) * 0.025;
+            let op = OperatingPoint {
+                wind_speed_m_s: 10.5 + 3.0 * (0.7 * t).sin() + 0.4 * (5.3 * t).sin(),
+                rotor_speed_rad_s: 1.0 + 0.3 * (0.2 * t).sin(),
+                pitch_rad: (4.0 + 4.0 * (0.35 * t).sin()).to_radians(),
+            };
+            let azimuth = 1.2 * t;
+            if k == 0 {
+                rotor.solve_blade(&op, azimuth, &mut warm).unwrap();
+            } else {
+                rotor.solve_blade_warm(&op, azimuth, &mut warm).unwrap();
+            }
+            rotor.solve_blade(&op, azimuth, &mut cold).unwrap();
+            for (c, w) in cold.iter().zip(&warm) {
+                assert!(w.converged, "step {k}");
+                worst = worst.max((c.phi_rad - w.phi_rad).abs());
+            }
+        }
+        assert!(worst < 1e-10, "worst |phi_warm - phi_cold| = {worst:e} rad");
+    }
 }
