@@ -45,12 +45,23 @@ impl Rotor {
         // The last two evaluations are kept, so that the converged state needs no extra solve
         // (Brent's root is one of them) and their secant gives the residual's slope there.
         // Two slots, written in turn; `next` is the one the next evaluation overwrites.
-        let none = (f64::NAN, Induction::default(), 0.0, 0.0);
+        let none: Eval = (f64::NAN, Induction::default(), 0.0, 0.0);
         let evals = [Cell::new(none), Cell::new(none)];
         let next = Cell::new(0_usize);
+        // From a previous step's root the search moves by small steps, so each evaluation's
+        // sine and cosine come from the last one's by the angle-addition formulas (a few ulps
+        // from libm's, far inside the solver's tolerance); elsewhere from libm.
+        let near = matches!(start, Start::Previous(_));
+        let last_angle = Cell::new((f64::NAN, 0.0, 0.0));
         let residual = |phi: f64| {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
-            let ind = s.induction(phi, (cl, cd));
+            let sin_cos = if near {
+                sin_cos_near(phi, last_angle.get())
+            } else {
+                phi.sin_cos()
+            };
+            let ind = s.induction(phi, sin_cos, (cl, cd));
+            last_angle.set((phi, ind.sphi, ind.cphi));
             let k = next.get();
             evals[k].set((phi, ind, cl, cd));
             next.set(k ^ 1);
@@ -75,14 +86,7 @@ impl Rotor {
         };
 
         let (last, prev) = (last(), evals[next.get()].get());
-        // The slope of the residual at the root, from the last two evaluations' secant (they
-        // bracket it or lie within a step of it); 0 where there is none.
-        let residual_slope = (last.1.fzero - prev.1.fzero) / (last.0 - prev.0);
-        let residual_slope = if residual_slope.is_finite() {
-            residual_slope
-        } else {
-            0.0
-        };
+        let residual_slope = secant_slope(last, prev);
         // An evaluation's sine and cosine are phi's: the same bits as computing them again.
         let (a, ap, loss, cl0, cd0, (sphi, cphi)) = if op.rotor_speed_rad_s == 0.0 {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
@@ -91,7 +95,7 @@ impl Rotor {
             (i.a, i.ap, i.loss, cl, cd, (i.sphi, i.cphi))
         } else {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
-            let i = s.induction(phi, (cl, cd));
+            let i = s.induction(phi, phi.sin_cos(), (cl, cd));
             (i.a, i.ap, i.loss, cl, cd, (i.sphi, i.cphi))
         };
         let w = if a.abs() > 10.0 {
@@ -323,6 +327,36 @@ fn track_root(residual: &impl Fn(f64) -> f64, x0: f64, f0: f64, slope: f64) -> O
     None
 }
 
+/// The residual's slope at a root from the search's last two evaluations (they bracket it or
+/// lie within a step of it), 1/rad; 0 where there is none.
+fn secant_slope((x1, e1, ..): Eval, (x0, e0, ..): Eval) -> f64 {
+    let slope = (e1.fzero - e0.fzero) / (x1 - x0);
+    if slope.is_finite() {
+        slope
+    } else {
+        0.0
+    }
+}
+
+/// One residual evaluation: phi, its induction, cl and cd.
+type Eval = (f64, Induction, f64, f64);
+
+/// `sin(phi)` and `cos(phi)` from `(x, sin x, cos x)` with `|phi - x| < 0.01`: `sin(x + h)` and
+/// `cos(x + h)` by the angle-addition formulas, with `sin h` and `cos h - 1` by their Taylor
+/// series to `h^9` and `h^8` (the next terms are below 1e-22 relative); libm's `sin_cos`
+/// further away, or without a previous angle (NaN).
+#[inline]
+fn sin_cos_near(phi: f64, (x, s, c): (f64, f64, f64)) -> (f64, f64) {
+    let h = phi - x;
+    if !(h.abs() < 0.01) {
+        return phi.sin_cos();
+    }
+    let h2 = h * h;
+    let sh = h * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0 * (1.0 - h2 / 72.0))));
+    let cm1 = -0.5 * h2 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0 * (1.0 - h2 / 56.0)));
+    (s + (s * cm1 + c * sh), c + (c * cm1 - s * sh))
+}
+
 /// Per-node constants of the BEM residual.
 struct Strip {
     sigma_p: f64,
@@ -349,8 +383,7 @@ impl Strip {
     /// Ning's residual and induction factors at inflow angle `phi` (CCBlade's `inductionFactors`,
     /// with Buhl's high-induction correction).
     #[inline]
-    fn induction(&self, phi: f64, (cl, cd): (f64, f64)) -> Induction {
-        let (sphi, cphi) = phi.sin_cos();
+    fn induction(&self, phi: f64, (sphi, cphi): (f64, f64), (cl, cd): (f64, f64)) -> Induction {
         let (inv_s, inv_c) = (1.0 / sphi, 1.0 / cphi);
         let (cn, ct) = if self.use_cd {
             (cl * cphi + cd * sphi, cl * sphi - cd * cphi)
