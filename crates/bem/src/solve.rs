@@ -341,6 +341,11 @@ fn secant_slope((x1, e1, ..): Eval, (x0, e0, ..): Eval) -> f64 {
 /// One residual evaluation: phi, its induction, cl and cd.
 type Eval = (f64, Induction, f64, f64);
 
+/// Taylor coefficients of `sin h / h - 1` and `cos h - 1` in powers of `h^2`: `(-1)^n / (2n+1)!`
+/// and `(-1)^n / (2n)!`.
+const SIN_H: [f64; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0];
+const COS_H: [f64; 4] = [-1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0];
+
 /// `sin(phi)` and `cos(phi)` from `(x, sin x, cos x)` with `|phi - x| < 0.01`: `sin(x + h)` and
 /// `cos(x + h)` by the angle-addition formulas, with `sin h` and `cos h - 1` by their Taylor
 /// series to `h^9` and `h^8` (the next terms are below 1e-22 relative); libm's `sin_cos`
@@ -351,9 +356,10 @@ fn sin_cos_near(phi: f64, (x, s, c): (f64, f64, f64)) -> (f64, f64) {
     if !(h.abs() < 0.01) {
         return phi.sin_cos();
     }
+    // Horner in h^2, with the coefficients folded at compile time (no divisions at run time).
     let h2 = h * h;
-    let sh = h * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0 * (1.0 - h2 / 72.0))));
-    let cm1 = -0.5 * h2 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0 * (1.0 - h2 / 56.0)));
+    let sh = h + h * h2 * (SIN_H[0] + h2 * (SIN_H[1] + h2 * (SIN_H[2] + h2 * SIN_H[3])));
+    let cm1 = h2 * (COS_H[0] + h2 * (COS_H[1] + h2 * (COS_H[2] + h2 * COS_H[3])));
     (s + (s * cm1 + c * sh), c + (c * cm1 - s * sh))
 }
 
