@@ -17,13 +17,13 @@ impl Rotor {
         vx: f64,
         vy: f64,
         op: &OperatingPoint,
-        start: Option<f64>,
+        start: Start,
     ) -> Result<NodeState> {
         let airfoil = &self.airfoils()[sec.airfoil];
         let o = self.options();
         let rho_c_mu = o.air_density_kg_m3 * sec.chord_m / o.dynamic_viscosity_pa_s;
         // CCBlade (iterRe = 1) evaluates the polar at the Reynolds number of the undisturbed inflow.
-        let weights = airfoil.reynolds_weights(rho_c_mu * vx.hypot(vy));
+        let weights = airfoil.reynolds_weights_of(|| rho_c_mu * vx.hypot(vy));
         let b = self.n_blades() as f64;
         let s = Strip {
             sigma_p: b / 2.0 / PI * sec.chord_m / sec.r_m,
@@ -38,25 +38,43 @@ impl Rotor {
                 None
             },
             theta: sec.twist_rad + op.pitch_rad,
-            lambda_r: vy / vx,
             inv_lambda_r: vx / vy,
             use_cd: o.use_cd,
             wake_rotation: o.wake_rotation,
         };
-        // The last evaluation is kept, so that the converged state needs no extra solve.
-        let last = Cell::new((f64::NAN, Induction::default(), 0.0, 0.0));
+        // The last two evaluations are kept, so that the converged state needs no extra solve
+        // (Brent's root is one of them) and their secant gives the residual's slope there.
+        // Two slots, written in turn; `next` is the one the next evaluation overwrites.
+        let none: Eval = (f64::NAN, Induction::default(), 0.0, 0.0);
+        let evals = [Cell::new(none), Cell::new(none)];
+        let next = Cell::new(0_usize);
+        // From a previous step's root the search moves by small steps, so each evaluation's
+        // sine and cosine come from the last one's by the angle-addition formulas (a few ulps
+        // from libm's, far inside the solver's tolerance); elsewhere from libm.
+        let near = matches!(start, Start::Previous(_));
+        let last_angle = Cell::new((f64::NAN, 0.0, 0.0));
         let residual = |phi: f64| {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
-            let ind = s.induction(phi, (cl, cd));
-            last.set((phi, ind, cl, cd));
+            let sin_cos = if near {
+                sin_cos_near(phi, last_angle.get())
+            } else {
+                phi.sin_cos()
+            };
+            let ind = s.induction(phi, sin_cos, (cl, cd));
+            last_angle.set((phi, ind.sphi, ind.cphi));
+            let k = next.get();
+            evals[k].set((phi, ind, cl, cd));
+            next.set(k ^ 1);
             ind.fzero
         };
+        let last = || evals[next.get() ^ 1].get();
 
         let mut converged = true;
         let phi = if op.rotor_speed_rad_s == 0.0 {
             PI / 2.0
         } else {
-            let root = Self::bracket_and_solve(&residual, s.lambda_r, start).ok_or(
+            let slope = || s.slope_estimate(&last().1);
+            let root = Self::bracket_and_solve(&residual, &slope, (vx, vy), start).ok_or(
                 BemError::Convergence {
                     node: i,
                     r_m: sec.r_m,
@@ -67,18 +85,19 @@ impl Rotor {
             root.x
         };
 
-        let (phi_last, ind_last, cl_last, cd_last) = last.get();
-        let (a, ap, loss, cl0, cd0) = if op.rotor_speed_rad_s == 0.0 {
+        let (last, prev) = (last(), evals[next.get()].get());
+        let residual_slope = secant_slope(last, prev);
+        // An evaluation's sine and cosine are phi's: the same bits as computing them again.
+        let (a, ap, loss, cl0, cd0, (sphi, cphi)) = if op.rotor_speed_rad_s == 0.0 {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
-            (0.0, 0.0, 1.0, cl, cd)
-        } else if phi_last == phi {
-            (ind_last.a, ind_last.ap, ind_last.loss, cl_last, cd_last)
+            (0.0, 0.0, 1.0, cl, cd, phi.sin_cos())
+        } else if let Some((_, i, cl, cd)) = [last, prev].into_iter().find(|e| e.0 == phi) {
+            (i.a, i.ap, i.loss, cl, cd, (i.sphi, i.cphi))
         } else {
             let (cl, cd) = airfoil.cl_cd(phi - s.theta, weights);
-            let ind = s.induction(phi, (cl, cd));
-            (ind.a, ind.ap, ind.loss, cl, cd)
+            let i = s.induction(phi, phi.sin_cos(), (cl, cd));
+            (i.a, i.ap, i.loss, cl, cd, (i.sphi, i.cphi))
         };
-        let (sphi, cphi) = phi.sin_cos();
         let w = if a.abs() > 10.0 {
             vy * (1.0 + ap) / cphi
         } else if ap.abs() > 10.0 {
@@ -107,30 +126,57 @@ impl Rotor {
             np_n_m: (cl * cphi + cd * sphi) * q_c,
             tp_n_m: (cl * sphi - cd * cphi) * q_c,
             loss_factor: loss,
+            residual_slope_per_rad: residual_slope,
             converged,
         })
     }
 
-    /// Finds the inflow angle. The search starts at `start` (a previous solution) or else at
-    /// the momentum guess `tan(phi) = (2/3) / lambda_r` (a = 1/3, no swirl), and walks towards
-    /// the sign change inside Ning's first bracket `(eps, pi/2]` with growing steps; Brent then
-    /// works on the small bracket found. Where that fails, CCBlade's full sequence of brackets is
-    /// tried.
+    /// Finds the inflow angle. The search starts at the start's angle, or else (cold, or a start
+    /// outside `(eps, pi/2)`) at the momentum guess `tan(phi) = (2/3) / lambda_r` (a = 1/3, no
+    /// swirl), inside Ning's first bracket `(eps, pi/2]`: from a neighbouring sector's root or
+    /// the guess it walks towards the sign change with growing steps ([`walk_to_root`]); from
+    /// the same node's root a time step before it takes secant steps ([`track_root`]). Brent
+    /// then works on the small bracket found. Where that fails, CCBlade's full sequence of
+    /// brackets is tried. `slope` reads the residual's slope estimate at the last evaluation.
     fn bracket_and_solve(
         residual: &impl Fn(f64) -> f64,
-        lambda_r: f64,
-        start: Option<f64>,
+        slope: &impl Fn() -> f64,
+        (vx, vy): (f64, f64),
+        start: Start,
     ) -> Option<Root> {
+        let lambda_r = vy / vx;
         let half = PI / 2.0;
-        let from = match start {
-            Some(phi) if phi > EPS && phi < half => Some((phi, (0.1 * phi).max(1e-4))),
+        let found = match start {
+            Start::Previous(then) if then.phi_rad > EPS && then.phi_rad < half => {
+                // The previous root satisfies tan(phi) = vx (1 - a) / (vy (1 + a')) at the
+                // previous inflow; at the new inflow with the same induction, this moves it.
+                let moved = (vx * (1.0 - then.a)).atan2(vy * (1.0 + then.ap));
+                let phi = if moved > EPS && moved < half {
+                    moved
+                } else {
+                    then.phi_rad
+                };
+                let f0 = residual(phi);
+                // The slope at the previous step's root, where it has one; else the estimate
+                // at this evaluation.
+                let slope_then = then.residual_slope_per_rad;
+                let slope = if slope_then > 0.0 {
+                    slope_then
+                } else {
+                    slope()
+                };
+                track_root(residual, phi, f0, slope)
+            }
+            Start::Neighbour(phi) if phi > EPS && phi < half => {
+                walk_to_root(residual, phi, (0.1 * phi).max(1e-4))
+            }
             _ if lambda_r > 0.0 => {
                 let guess = (2.0_f64 / 3.0).atan2(lambda_r).clamp(0.01, half - 0.01);
-                Some((guess, 0.3 * guess))
+                walk_to_root(residual, guess, 0.3 * guess)
             }
             _ => None,
         };
-        if let Some(root) = from.and_then(|(x, h)| walk_to_root(residual, x, h)) {
+        if let Some(root) = found {
             return Some(root);
         }
         // Ning (2014): the residual has a root in one of three brackets; CCBlade takes the
@@ -151,6 +197,17 @@ impl Rotor {
         }
         None
     }
+}
+
+/// Where a node's root search starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Start {
+    /// No previous solution: the momentum guess.
+    Cold,
+    /// The root at a neighbouring azimuth sector, rad.
+    Neighbour(f64),
+    /// The same node's state a time step before.
+    Previous(NodeState),
 }
 
 const EPS: f64 = 1e-6;
@@ -199,13 +256,119 @@ fn walk_to_root(residual: &impl Fn(f64) -> f64, x: f64, step: f64) -> Option<Roo
     }
 }
 
+/// The most steps [`track_root`] takes before giving up on a sign change. Its steps grow at
+/// least fourfold once the secant stops helping, so they reach the edge of `(eps, pi/2]` well
+/// before this.
+const MAX_TRACK_STEPS: u32 = 60;
+
+/// From `x0` (the same node's root a time step before, inside Ning's first bracket, where the
+/// residual rises through the root) with `f0 = residual(x0)` and `slope` an estimate of the
+/// residual's derivative there: a first step of `|f0| / slope` towards the sign change (at
+/// most `0.1 x0`, the walk's first step), then secant steps through the last two points, each
+/// at most four times the step before (four times it where the secant points the wrong way),
+/// and never shorter than `XTOL`, so that the search ends on a bracket, which Brent closes.
+/// Between time steps the root moves little, so the first steps land close to it and Brent's
+/// bracket is small. `None` when the steps reach the edge of `(eps, pi/2]` without a sign
+/// change (the caller then tries Ning's brackets).
+fn track_root(residual: &impl Fn(f64) -> f64, x0: f64, f0: f64, slope: f64) -> Option<Root> {
+    let half = PI / 2.0;
+    if f0 == 0.0 {
+        return Some(Root {
+            x: x0,
+            converged: true,
+            evaluations: 1,
+        });
+    }
+    if f0.is_nan() {
+        return None;
+    }
+    let up = f0 < 0.0;
+    let first = (0.1 * x0).max(1e-4);
+    let mut h = if slope > 0.0 && slope.is_finite() {
+        (f0.abs() / slope).clamp(XTOL, first)
+    } else {
+        first
+    };
+    let (mut xa, mut fa) = (x0, f0);
+    for _ in 0..MAX_TRACK_STEPS {
+        let xb = if up {
+            (xa + h).min(half)
+        } else {
+            (xa - h).max(EPS)
+        };
+        let fb = residual(xb);
+        if fb == 0.0 {
+            return Some(Root {
+                x: xb,
+                converged: true,
+                evaluations: 1,
+            });
+        }
+        if up && fb > 0.0 {
+            return brentq(residual, xa, xb, fa, fb, XTOL, RTOL, MAX_ITER);
+        }
+        if !up && fb < 0.0 {
+            return brentq(residual, xb, xa, fb, fa, XTOL, RTOL, MAX_ITER);
+        }
+        if xb == half || xb == EPS || fb.is_nan() {
+            return None;
+        }
+        // Still short of the sign change: the secant through the last two points, if it points
+        // on, else a fourfold step.
+        let secant = (fb * (xb - xa) / (fa - fb)).abs();
+        let on = if up { fb > fa } else { fb < fa };
+        h = if on && secant.is_finite() {
+            secant.clamp(XTOL, 4.0 * h)
+        } else {
+            4.0 * h
+        };
+        (xa, fa) = (xb, fb);
+    }
+    None
+}
+
+/// The residual's slope at a root from the search's last two evaluations (they bracket it or
+/// lie within a step of it), 1/rad; 0 where there is none.
+fn secant_slope((x1, e1, ..): Eval, (x0, e0, ..): Eval) -> f64 {
+    let slope = (e1.fzero - e0.fzero) / (x1 - x0);
+    if slope.is_finite() {
+        slope
+    } else {
+        0.0
+    }
+}
+
+/// One residual evaluation: phi, its induction, cl and cd.
+type Eval = (f64, Induction, f64, f64);
+
+/// Taylor coefficients of `sin h / h - 1` and `cos h - 1` in powers of `h^2`: `(-1)^n / (2n+1)!`
+/// and `(-1)^n / (2n)!`.
+const SIN_H: [f64; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0];
+const COS_H: [f64; 4] = [-1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0];
+
+/// `sin(phi)` and `cos(phi)` from `(x, sin x, cos x)` with `|phi - x| < 0.01`: `sin(x + h)` and
+/// `cos(x + h)` by the angle-addition formulas, with `sin h` and `cos h - 1` by their Taylor
+/// series to `h^9` and `h^8` (the next terms are below 1e-22 relative); libm's `sin_cos`
+/// further away, or without a previous angle (NaN).
+#[inline]
+fn sin_cos_near(phi: f64, (x, s, c): (f64, f64, f64)) -> (f64, f64) {
+    let h = phi - x;
+    if !(h.abs() < 0.01) {
+        return phi.sin_cos();
+    }
+    // Horner in h^2, with the coefficients folded at compile time (no divisions at run time).
+    let h2 = h * h;
+    let sh = h + h * h2 * (SIN_H[0] + h2 * (SIN_H[1] + h2 * (SIN_H[2] + h2 * SIN_H[3])));
+    let cm1 = h2 * (COS_H[0] + h2 * (COS_H[1] + h2 * (COS_H[2] + h2 * COS_H[3])));
+    (s + (s * cm1 + c * sh), c + (c * cm1 - s * sh))
+}
+
 /// Per-node constants of the BEM residual.
 struct Strip {
     sigma_p: f64,
     tip_factor: Option<f64>,
     hub_factor: Option<f64>,
     theta: f64,
-    lambda_r: f64,
     inv_lambda_r: f64,
     use_cd: bool,
     wake_rotation: bool,
@@ -217,14 +380,16 @@ struct Induction {
     a: f64,
     ap: f64,
     loss: f64,
+    /// `sin(phi)` and `cos(phi)`.
+    sphi: f64,
+    cphi: f64,
 }
 
 impl Strip {
     /// Ning's residual and induction factors at inflow angle `phi` (CCBlade's `inductionFactors`,
     /// with Buhl's high-induction correction).
     #[inline]
-    fn induction(&self, phi: f64, (cl, cd): (f64, f64)) -> Induction {
-        let (sphi, cphi) = phi.sin_cos();
+    fn induction(&self, phi: f64, (sphi, cphi): (f64, f64), (cl, cd): (f64, f64)) -> Induction {
         let (inv_s, inv_c) = (1.0 / sphi, 1.0 / cphi);
         let (cn, ct) = if self.use_cd {
             (cl * cphi + cd * sphi, cl * sphi - cd * cphi)
@@ -281,6 +446,15 @@ impl Strip {
             a,
             ap,
             loss: f,
+            sphi,
+            cphi,
         }
+    }
+
+    /// An estimate of the residual's derivative in phi at an evaluation in Ning's first
+    /// bracket, with `a` and `kp` held (`1 - kp = 1 / (1 + a')`): a first step's size where
+    /// no slope from a previous solution is at hand.
+    fn slope_estimate(&self, i: &Induction) -> f64 {
+        i.cphi / (1.0 - i.a) + i.sphi * self.inv_lambda_r / (1.0 + i.ap)
     }
 }
