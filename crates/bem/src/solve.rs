@@ -219,7 +219,6 @@ const MAX_ITER: u32 = 100;
 /// change, quadrupling the step each time, and hands the bracket to Brent. `None` when the
 /// walk reaches the edge of `(eps, pi/2]` without a sign change.
 fn walk_to_root(residual: &impl Fn(f64) -> f64, x: f64, step: f64) -> Option<Root> {
-    let half = PI / 2.0;
     let (mut x0, mut f0, mut h) = (x, residual(x), step);
     if f0 == 0.0 {
         return Some(Root {
@@ -230,30 +229,50 @@ fn walk_to_root(residual: &impl Fn(f64) -> f64, x: f64, step: f64) -> Option<Roo
     }
     let up = f0 < 0.0;
     loop {
-        let x1 = if up {
-            (x0 + h).min(half)
-        } else {
-            (x0 - h).max(EPS)
+        let (x1, f1) = match step_towards_root(residual, x0, f0, h, up) {
+            Step::Done(root) => return root,
+            Step::Short(x1, f1) => (x1, f1),
         };
-        let f1 = residual(x1);
-        if f1 == 0.0 {
-            return Some(Root {
-                x: x1,
-                converged: true,
-                evaluations: 1,
-            });
-        }
-        if up && f1 > 0.0 {
-            return brentq(residual, x0, x1, f0, f1, XTOL, RTOL, MAX_ITER);
-        }
-        if !up && f1 < 0.0 {
-            return brentq(residual, x1, x0, f1, f0, XTOL, RTOL, MAX_ITER);
-        }
-        if x1 == half || x1 == EPS || f1.is_nan() {
-            return None;
-        }
         (x0, f0, h) = (x1, f1, 4.0 * h);
     }
+}
+
+/// What one step of a walk towards the sign change found.
+enum Step {
+    /// The search is over: Brent's root on the bracket found, an exact zero, or `None` at the
+    /// edge of `(eps, pi/2]` (or a NaN) without a sign change.
+    Done(Option<Root>),
+    /// Still short of the sign change, at `(x, residual(x))`.
+    Short(f64, f64),
+}
+
+/// One step of `h` from `(xa, fa)` towards the sign change (up where the residual is negative),
+/// clipped to `(eps, pi/2]`: Brent on the bracket where the sign changes.
+fn step_towards_root(residual: &impl Fn(f64) -> f64, xa: f64, fa: f64, h: f64, up: bool) -> Step {
+    let half = PI / 2.0;
+    let xb = if up {
+        (xa + h).min(half)
+    } else {
+        (xa - h).max(EPS)
+    };
+    let fb = residual(xb);
+    if fb == 0.0 {
+        return Step::Done(Some(Root {
+            x: xb,
+            converged: true,
+            evaluations: 1,
+        }));
+    }
+    if up && fb > 0.0 {
+        return Step::Done(brentq(residual, xa, xb, fa, fb, XTOL, RTOL, MAX_ITER));
+    }
+    if !up && fb < 0.0 {
+        return Step::Done(brentq(residual, xb, xa, fb, fa, XTOL, RTOL, MAX_ITER));
+    }
+    if xb == half || xb == EPS || fb.is_nan() {
+        return Step::Done(None);
+    }
+    Step::Short(xb, fb)
 }
 
 /// The most steps [`track_root`] takes before giving up on a sign change. Its steps grow at
@@ -271,7 +290,6 @@ const MAX_TRACK_STEPS: u32 = 60;
 /// bracket is small. `None` when the steps reach the edge of `(eps, pi/2]` without a sign
 /// change (the caller then tries Ning's brackets).
 fn track_root(residual: &impl Fn(f64) -> f64, x0: f64, f0: f64, slope: f64) -> Option<Root> {
-    let half = PI / 2.0;
     if f0 == 0.0 {
         return Some(Root {
             x: x0,
@@ -291,28 +309,10 @@ fn track_root(residual: &impl Fn(f64) -> f64, x0: f64, f0: f64, slope: f64) -> O
     };
     let (mut xa, mut fa) = (x0, f0);
     for _ in 0..MAX_TRACK_STEPS {
-        let xb = if up {
-            (xa + h).min(half)
-        } else {
-            (xa - h).max(EPS)
+        let (xb, fb) = match step_towards_root(residual, xa, fa, h, up) {
+            Step::Done(root) => return root,
+            Step::Short(xb, fb) => (xb, fb),
         };
-        let fb = residual(xb);
-        if fb == 0.0 {
-            return Some(Root {
-                x: xb,
-                converged: true,
-                evaluations: 1,
-            });
-        }
-        if up && fb > 0.0 {
-            return brentq(residual, xa, xb, fa, fb, XTOL, RTOL, MAX_ITER);
-        }
-        if !up && fb < 0.0 {
-            return brentq(residual, xb, xa, fb, fa, XTOL, RTOL, MAX_ITER);
-        }
-        if xb == half || xb == EPS || fb.is_nan() {
-            return None;
-        }
         // Still short of the sign change: the secant through the last two points, if it points
         // on, else a fourfold step.
         let secant = (fb * (xb - xa) / (fa - fb)).abs();
