@@ -88,6 +88,9 @@ def check_same_model() -> list[str]:
     for label, series, steps, episode, mode in [
         ("steady 10.5 m/s", WindSeries.steady(10.5), 400, EPISODE, "zero"),
         ("step 9 -> 12 m/s at 2 s", WindSeries.step(9.0, 12.0, 2.0), 400, EPISODE, "zero"),
+        # A lull to 1.5 m/s: tip-speed ratios past the surface's top (30), where the loads scale
+        # as the rotor speed squared.
+        ("lull 10 -> 1.5 m/s at 1 s", WindSeries.step(10.0, 1.5, 1.0), 400, EPISODE, "zero"),
         (
             "ramp 8 -> 13 m/s over 1..6 s, 300-step episodes",
             WindSeries.ramp(8.0, 13.0, 1.0, 6.0),

@@ -272,6 +272,8 @@ class NumpyBatchEnv:
         self._s = [np.empty(n) for _ in range(8)]
         self._i_tsr = np.empty(n, dtype=np.intp)
         self._i_pitch = np.empty(n, dtype=np.intp)
+        self._above = np.empty(n, dtype=bool)
+        self._u_at = np.empty(n)
         self._k = 0
         self._needs_reset = False
         self._seed(seed)
@@ -456,9 +458,12 @@ class NumpyBatchEnv:
         np.divide(self._r, u0, out=s0)
         s0 *= omega  # tsr
         # Above the top ratio the loads are those at the top ratio in the wind omega R / top.
-        above = s0 > self._tsr_top
-        u_at = np.where(above, omega * (self._r / self._tsr_top), u0)
-        np.minimum(s0, self._tsr_top, out=s0)
+        above, u_at = self._above, self._u_at
+        np.greater(s0, self._tsr_top, out=above)
+        np.copyto(u_at, u0)
+        if above.any():
+            np.multiply(omega, self._r / self._tsr_top, out=u_at, where=above)
+            np.minimum(s0, self._tsr_top, out=s0)
         it, ip = self._i_tsr, self._i_pitch
         self._ax_tsr.bracket(s0, s0, it)  # s0: fx
         self._ax_pitch.bracket(pitch, s1, ip)  # s1: fy
