@@ -14,6 +14,7 @@ import subprocess
 import sys
 import textwrap
 import warnings
+from typing import Any
 
 import numpy as np
 import pytest
@@ -731,6 +732,21 @@ def test_numbers_of_the_wrong_type_name_the_argument(rotor: Rotor, call: object,
 _AIRFOIL = str(pathlib.Path(__file__).parent / "data" / "DU25_A17.ad15.dat")
 _TABLE = (np.linspace(-10.0, 15.0, 6), np.linspace(-0.5, 1.2, 6), np.full(6, 0.01))
 
+
+def _two_node_rotor(airfoils: Any = None, hub_radius: Any = 1.0, tip_radius: Any = 4.0) -> Any:
+    """A rotor of two nodes at r = 2 and 3 m, with the arguments under test."""
+    foils = [Airfoil.from_table(*_TABLE)] if airfoils is None else airfoils
+    return Rotor(
+        np.array([2.0, 3.0]),
+        np.ones(2),
+        np.zeros(2),
+        foils,
+        [0, 0],
+        hub_radius=hub_radius,
+        tip_radius=tip_radius,
+    )
+
+
 # Every float argument of the native module, as (the call with that argument replaced, its name,
 # whether None is its default): pyo3's own "must be real number, not str" named none of them.
 _OPTIONAL = {"hub_height_m", "wind_record_s", "trip_speed_rad_s", "residual_torque_nm"}
@@ -787,32 +803,8 @@ _FLOAT_ARGUMENTS: list[tuple[object, str, bool]] = [
         "wind_speed_m_s",
         False,
     ),
-    (
-        lambda v: Rotor(
-            np.array([2.0, 3.0]),
-            np.ones(2),
-            np.zeros(2),
-            [Airfoil.from_table(*_TABLE)],
-            [0, 0],
-            hub_radius=v,
-            tip_radius=4.0,
-        ),
-        "hub_radius",
-        False,
-    ),
-    (
-        lambda v: Rotor(
-            np.array([2.0, 3.0]),
-            np.ones(2),
-            np.zeros(2),
-            [Airfoil.from_table(*_TABLE)],
-            [0, 0],
-            hub_radius=1.0,
-            tip_radius=v,
-        ),
-        "tip_radius",
-        False,
-    ),
+    (lambda v: _two_node_rotor(hub_radius=v), "hub_radius", False),
+    (lambda v: _two_node_rotor(tip_radius=v), "tip_radius", False),
     (
         lambda v: Rotor.from_aerodyn(
             pathlib.Path(__file__).parent / "data" / "NRELOffshrBsline5MW_AeroDyn_blade.dat",
@@ -902,13 +894,7 @@ _TYPED_ARGUMENTS: list[tuple[object, str, list[object]]] = [
     (lambda v: Airfoil.from_table(*_TABLE, name=v), "name", [3]),
     (lambda v: Airfoil.from_table(*_TABLE, polar_fit=v), "polar_fit", [3]),
     (lambda v: Rotor.nrel5mw(polar_fit=v), "polar_fit", [3]),
-    (
-        lambda v: Rotor(
-            np.array([2.0, 3.0]), np.ones(2), np.zeros(2), v, [0, 0], hub_radius=1.0, tip_radius=4.0
-        ),
-        "airfoils",
-        [3, "x", [3]],
-    ),
+    (lambda v: _two_node_rotor(airfoils=v), "airfoils", [3, "x", [3]]),
     (
         lambda v: Rotor.from_aerodyn(v, [_AIRFOIL] * 8, hub_radius=1.5),
         "blade_file",

@@ -559,15 +559,15 @@ def test_a_peak_just_above_the_baselines_prints_above_it() -> None:
 def test_setup_names_the_rosco_modes_switched_off(tmp_path: pathlib.Path) -> None:
     """A run whose DISCON.IN needed modes switched off (the BAR 10's flaps) says so, from its
     ``config.json``; a run without says nothing of it."""
-    from turbo.experiments.report import _rosco_overrides, _setup, case_constants
+    from turbo.experiments.report import _rosco_run, _setup, case_constants
 
     cfg = load_config("case_a")
     (tmp_path / "config.json").write_text(json.dumps({"rosco": True, "rosco_overrides": {"Flp_Mode": 0}}))
-    overrides = _rosco_overrides(tmp_path)
-    assert overrides == {"Flp_Mode": 0}
+    ran, overrides = _rosco_run(tmp_path)
+    assert ran is True and overrides == {"Flp_Mode": 0}
     lines = _setup(cfg, case_constants(cfg, rosco_installed=True, rosco_overrides=overrides))
     assert any("`Flp_Mode = 0` (flap control needs flaps" in line for line in lines), lines
     plain = _setup(
-        cfg, case_constants(cfg, rosco_installed=True, rosco_overrides=_rosco_overrides(tmp_path / "x"))
+        cfg, case_constants(cfg, rosco_installed=True, rosco_overrides=_rosco_run(tmp_path / "x")[1])
     )
     assert not any("Flp_Mode" in line for line in plain)

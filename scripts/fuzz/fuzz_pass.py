@@ -275,39 +275,45 @@ def targets() -> dict[str, Callable[[int], None]]:
     PARAMS = TurbineParams.nrel5mw().to_toml()
     PARAMS_JSON = json.dumps(TurbineParams.nrel5mw().as_dict(), indent=1)
 
-    def file_target(name: str, text: str, suffix: str, load: Callable[[str], Any]) -> Callable[[int], None]:
+    def mutated_file_target(
+        name: str,
+        suffix: str,
+        load: Callable[[str], Any],
+        mutate_once: Callable[[Any, random.Random], tuple[Any, str]],
+        write: Callable[[pathlib.Path, Any], Any],
+        data: Any,
+    ) -> Callable[[int], None]:
+        """Loads ``data`` mutated once (twice one time in five) from a file, per example."""
+
         def go(n: int) -> None:
             def body(seed: int) -> None:
                 rng = random.Random(seed)
-                bad, how = mutate(text, rng)
+                bad, how = mutate_once(data, rng)
                 if rng.random() < 0.2:
-                    bad, how2 = mutate(bad, rng)
+                    bad, how2 = mutate_once(bad, rng)
                     how += "; " + how2
                 p = tmp / f"case{suffix}"
-                p.write_text(bad)
+                write(p, bad)
                 outcome(name, lambda: load(str(p)), path=str(p), mutation=how, seed=seed)
 
             run(n, st.integers(0, 2**32), body)
 
         return go
+
+    def file_target(name: str, text: str, suffix: str, load: Callable[[str], Any]) -> Callable[[int], None]:
+        return mutated_file_target(name, suffix, load, mutate, pathlib.Path.write_text, text)
 
     def binary_target(
         name: str, data: bytes, suffix: str, load: Callable[[str], Any]
     ) -> Callable[[int], None]:
-        def go(n: int) -> None:
-            def body(seed: int) -> None:
-                rng = random.Random(seed)
-                bad, how = mutate_bytes(data, rng, BTS_FIELDS)
-                if rng.random() < 0.2:
-                    bad, how2 = mutate_bytes(bad, rng, BTS_FIELDS)
-                    how += "; " + how2
-                p = tmp / f"case{suffix}"
-                p.write_bytes(bad)
-                outcome(name, lambda: load(str(p)), path=str(p), mutation=how, seed=seed)
-
-            run(n, st.integers(0, 2**32), body)
-
-        return go
+        return mutated_file_target(
+            name,
+            suffix,
+            load,
+            lambda b, rng: mutate_bytes(b, rng, BTS_FIELDS),
+            pathlib.Path.write_bytes,
+            data,
+        )
 
     def bo_state(path: str) -> Any:
         opt = GPLCB.load(path)

@@ -120,19 +120,15 @@ impl Aero {
                 // Above the surface's top ratio the blades see mostly their own speed, so the
                 // loads scale as omega^2: those at the top ratio in the wind omega R / top.
                 let top = surface.tsr().last().copied().unwrap_or(f64::INFINITY);
-                let (tsr_at, u_at) = if tsr > top {
-                    (top, omega_rad_s * (r / top))
+                let (tsr_at, u_at, scale) = if tsr > top {
+                    let u_at = omega_rad_s * (r / top);
+                    (top, u_at, (u_at / u_m_s) * (u_at / u_m_s))
                 } else {
-                    (tsr, u_m_s)
+                    (tsr, u_m_s, 1.0)
                 };
                 let [_, ct_at, cq_at] = surface.lookup(tsr_at, pitch_rad);
                 let q_a = 0.5 * rho * PI * r * r * u_at * u_at;
                 let thrust_n = q_a * ct_at;
-                let scale = if tsr > top {
-                    (u_at / u_m_s) * (u_at / u_m_s)
-                } else {
-                    1.0
-                };
                 let cq = cq_at * scale;
                 Ok(AeroLoads {
                     torque_nm: q_a * r * cq_at,

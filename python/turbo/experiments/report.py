@@ -1218,22 +1218,16 @@ def ablation_table(out: pathlib.Path) -> pl.DataFrame | None:
     return pl.DataFrame(rows) if rows else None
 
 
-def _rosco_ran(root: pathlib.Path) -> bool | None:
-    """Whether ROSCO joined the run in ``root`` (its ``config.json``); None where it says not."""
+def _rosco_run(root: pathlib.Path) -> tuple[bool | None, dict[str, int]]:
+    """From the run in ``root`` (its ``config.json``): whether ROSCO joined it (None where it
+    says not), and the DISCON.IN modes ROSCO ran with switched off."""
     path = root / "config.json"
     if not path.is_file():
-        return None
-    value = json.loads(path.read_text()).get("rosco")
-    return None if value is None else bool(value)
-
-
-def _rosco_overrides(root: pathlib.Path) -> dict[str, int]:
-    """The DISCON.IN modes ROSCO ran with switched off in ``root`` (its ``config.json``)."""
-    path = root / "config.json"
-    if not path.is_file():
-        return {}
-    value = json.loads(path.read_text()).get("rosco_overrides") or {}
-    return {str(k): int(v) for k, v in value.items()}
+        return None, {}
+    meta = json.loads(path.read_text())
+    ran = meta.get("rosco")
+    overrides = meta.get("rosco_overrides") or {}
+    return (None if ran is None else bool(ran)), {str(k): int(v) for k, v in overrides.items()}
 
 
 def write_report(
@@ -1266,11 +1260,9 @@ def write_report(
     if constants is not None:
         consts = dict(constants)
     else:
-        ran = {c.name: _rosco_ran(out / c.name) for c in cfgs}
+        rosco = {c.name: _rosco_run(out / c.name) for c in cfgs}
         consts = {
-            c.name: case_constants(
-                c, rosco_installed=ran[c.name], rosco_overrides=_rosco_overrides(out / c.name)
-            )
+            c.name: case_constants(c, rosco_installed=rosco[c.name][0], rosco_overrides=rosco[c.name][1])
             for c in cfgs
         }
     names = sorted({consts[c.name].turbine for c in cfgs})
