@@ -21,6 +21,7 @@ use crate::env::{
 };
 use crate::error::{PlantError, Result};
 use crate::plant::{wrap_azimuth, Integrator, PlantState, StepInfo};
+use crate::structure::StructuralState;
 use crate::reward::{RewardContext, RewardInput};
 use crate::summary::{wind_mean_and_ti, EpisodeStart};
 
@@ -140,6 +141,8 @@ struct Block {
     aero_energy_j: Vec<f64>,
     generator_energy_j: Vec<f64>,
     scratch: Vec<AeroScratch>,
+    /// Each lane's structural state (structural plants only).
+    structure: Vec<StructuralState>,
     /// Filter delays, `sections` pairs per lane.
     filter: Vec<[f64; 2]>,
     /// The episodes' true wind, time-major: sample `k` of lane `i` at `k * len + i`, so that a
@@ -183,6 +186,7 @@ impl Block {
             aero_energy_j: z.clone(),
             generator_energy_j: z.clone(),
             scratch: vec![AeroScratch::default(); len],
+            structure: vec![StructuralState::default(); len],
             filter: vec![[0.0; 2]; len * cfg.filter.sections().len()],
             wind: vec![0.0; len * (cfg.episode_steps + 1)],
             records: vec![WindRecord::new(cfg); if cfg.episodes_per_record > 1 { len } else { 1 }],
@@ -238,6 +242,7 @@ impl Block {
         self.aero_energy_j[i] = 0.0;
         self.generator_energy_j[i] = 0.0;
         self.scratch[i].reset();
+        self.structure[i] = start.state.structure;
         self.last_thrust_n[i] = f64::NAN;
         self.wind_raw[i] = start.wind_raw;
         self.wind_filtered[i] = start.wind_raw;
@@ -270,7 +275,7 @@ impl Block {
         let p = &plant.params;
         let (k, len) = (self.step_index[i], self.len);
         let (u_now, u_next) = (self.wind[k * len + i], self.wind[(k + 1) * len + i]);
-        if plant.integrator == Integrator::Rk4 {
+        if plant.integrator == Integrator::Rk4 || plant.structure.is_some() {
             // The general path: the lane's state through the scalar step.
             let mut st = PlantState {
                 rotor_speed_rad_s: self.rotor_speed_rad_s[i],
@@ -280,6 +285,7 @@ impl Block {
                 aero_energy_j: self.aero_energy_j[i],
                 generator_energy_j: self.generator_energy_j[i],
                 scratch: std::mem::take(&mut self.scratch[i]),
+                structure: self.structure[i],
             };
             let info = plant.step(&mut st, u_now, u_next, rates[0], rates[1]);
             self.rotor_speed_rad_s[i] = st.rotor_speed_rad_s;
@@ -289,6 +295,7 @@ impl Block {
             self.aero_energy_j[i] = st.aero_energy_j;
             self.generator_energy_j[i] = st.generator_energy_j;
             self.scratch[i] = st.scratch;
+            self.structure[i] = st.structure;
             return info;
         }
         let act = plant.actuate(self.pitch_rad[i], self.torque_nm[i], rates[0], rates[1]);

@@ -234,7 +234,7 @@ pub fn check_num_envs(num_envs: usize) -> Result<usize> {
 pub(crate) const MAX_BATCH_WIND_SAMPLES: usize = 1 << 28;
 
 /// Per-step info channels, in the order of [`INFO_CHANNELS`].
-pub const INFO_CHANNELS: [&str; 25] = [
+pub const INFO_CHANNELS: [&str; 34] = [
     "power",
     "aero_power",
     "tsr",
@@ -260,6 +260,16 @@ pub const INFO_CHANNELS: [&str; 25] = [
     "overspeed",
     "overpower",
     "invalid_action",
+    // The structural plant's channels, OpenFAST's names and signs in SI units (0 when rigid).
+    "TwrBsMyt",
+    "TwrBsMxt",
+    "LSShftTq",
+    "TTDspFA",
+    "TTDspSS",
+    "YawBrTAxp",
+    "YawBrTAyp",
+    "Q_DrTr",
+    "generator_speed_lss",
 ];
 
 impl EnvConfig {
@@ -669,14 +679,14 @@ pub(crate) fn episode_start(
 /// The plant's state at an episode's start in wind `u0`.
 fn initial_state(cfg: &EnvConfig, u0: f64) -> Result<PlantState> {
     let p = &cfg.plant.params;
-    match &cfg.initial {
+    let mut state = match &cfg.initial {
         InitialState::Trim(baseline) => {
             let t = baseline_trim(&cfg.plant, baseline, u0)?;
-            Ok(PlantState::new(
+            PlantState::new(
                 t.rotor_speed_rad_s,
                 t.pitch_rad.clamp(p.min_pitch_rad, p.max_pitch_rad),
                 t.generator_torque_nm.clamp(0.0, p.max_generator_torque_nm),
-            ))
+            )
         }
         InitialState::Optimum => {
             let r = cfg.plant.aero.radius_m();
@@ -686,9 +696,11 @@ fn initial_state(cfg: &EnvConfig, u0: f64) -> Result<PlantState> {
             let pitch0 = cfg
                 .initial_pitch_rad
                 .clamp(p.min_pitch_rad, p.max_pitch_rad);
-            Ok(PlantState::new(omega0, pitch0, tau0))
+            PlantState::new(omega0, pitch0, tau0)
         }
-    }
+    };
+    cfg.plant.settle_structure(&mut state, u0)?;
+    Ok(state)
 }
 
 /// Thrust rate over one step from the last step's thrust (NaN at an episode's start: 0).
@@ -973,6 +985,7 @@ impl Outcome {
         out: &mut [f64],
     ) {
         let l = &self.info.loads;
+        let st = &self.info.structure;
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         let i = &self.info;
         let vals = [
@@ -1001,6 +1014,15 @@ impl Outcome {
             flag(i.overspeed),
             flag(i.overpower),
             flag(self.invalid_action),
+            st.tower_base_my_nm,
+            st.tower_base_mx_nm,
+            st.shaft_torque_nm,
+            st.tower_top_fa_m,
+            st.tower_top_ss_m,
+            st.tower_top_fa_acc_m_s2,
+            st.tower_top_ss_acc_m_s2,
+            st.twist_rad,
+            st.generator_speed_lss_rad_s,
         ];
         out[..vals.len()].copy_from_slice(&vals);
     }

@@ -14,6 +14,7 @@ pub mod params;
 pub mod plant;
 pub mod reward;
 pub mod rollout;
+pub mod structure;
 pub mod summary;
 pub mod trim;
 pub mod turbine;

@@ -5,6 +5,8 @@
 use crate::actuator::{Actuator, Saturation};
 use crate::aero::{Aero, AeroLoads, AeroScratch};
 use crate::error::{within, Result};
+use crate::structure::{Dofs, StructuralLoads, StructuralProperties, StructuralState, Structure, N_INPUT};
+use std::sync::Arc;
 
 /// Plant time steps, s: 0.1 ms (stiff drivetrains) to 1 s (coarse studies).
 pub const DT_RANGE_S: (f64, f64) = (1e-4, 1.0);
@@ -48,6 +50,8 @@ pub struct PlantConfig {
     /// Terminate when electrical power exceeds `overpower_factor * params.rated_power_w`.
     pub terminate_on_overpower: bool,
     pub overpower_factor: f64,
+    /// The structural plant (tower and drivetrain DOFs); `None`: the rigid 1-DOF drivetrain.
+    pub structure: Option<Arc<Structure>>,
 }
 
 impl PlantConfig {
@@ -61,7 +65,29 @@ impl PlantConfig {
             integrator: Integrator::Euler,
             terminate_on_overpower: false,
             overpower_factor: 1.2,
+            structure: None,
         })
+    }
+
+    /// This plant on the structure of `props` (tower FA1 and SS1, drivetrain torsion, the
+    /// generator free), with `substeps` structural sub-steps per plant step (1 to 64).
+    pub fn with_structure(mut self, props: &StructuralProperties, substeps: usize) -> Result<Self> {
+        within("structural_substeps", substeps as f64, 1.0, 64.0, "1 to 64")?;
+        let h = self.dt_s / substeps as f64;
+        self.structure = Some(Arc::new(Structure::new(
+            props,
+            &self.params,
+            Dofs::default(),
+            h,
+        )?));
+        Ok(self)
+    }
+
+    /// Sub-steps of the structural plant per plant step (aerodynamics evaluated at each).
+    pub fn structural_substeps(&self) -> usize {
+        self.structure
+            .as_ref()
+            .map_or(1, |s| (self.dt_s / s.substep_s()).round().max(1.0) as usize)
     }
 
     pub fn pitch_actuator(&self) -> Actuator {
@@ -96,6 +122,8 @@ pub struct PlantState {
     /// Mechanical energy taken by the generator since reset, J (electrical = eta times this).
     pub generator_energy_j: f64,
     pub scratch: AeroScratch,
+    /// The structural plant's coordinates and rates (unused on the rigid plant).
+    pub structure: StructuralState,
 }
 
 impl PlantState {
@@ -137,6 +165,8 @@ pub struct StepInfo {
     pub overpower: bool,
     /// Aerodynamics at the start of the step (after the actuators moved).
     pub loads: AeroLoads,
+    /// Structural loads and motion at the end of the step (zero on the rigid plant).
+    pub structure: StructuralLoads,
 }
 
 /// Actuator positions after one step's move, and what the move did.
@@ -171,6 +201,9 @@ impl PlantConfig {
         pitch_rate: f64,
         torque_rate: f64,
     ) -> Result<StepInfo> {
+        if let Some(structure) = &self.structure {
+            return self.step_structural(structure, state, u_now, u_next, pitch_rate, torque_rate);
+        }
         let dt = self.dt_s;
         let p = &self.params;
         let act = self.actuate(
@@ -224,6 +257,100 @@ impl PlantConfig {
         state.aero_energy_j += inc.aero_energy_j;
         state.generator_energy_j += inc.generator_energy_j;
         Ok(self.step_info(&act, loads, &inc))
+    }
+
+    /// [`step`](Self::step) on the structural plant: the actuators move, then each sub-step
+    /// evaluates the aerodynamics at the wind relative to the moving rotor apex and the rotor's
+    /// spin, and advances the structure with those loads and the generator torque held.
+    fn step_structural(
+        &self,
+        structure: &Structure,
+        state: &mut PlantState,
+        u_now: f64,
+        u_next: f64,
+        pitch_rate: f64,
+        torque_rate: f64,
+    ) -> Result<StepInfo> {
+        let p = &self.params;
+        let act = self.actuate(
+            state.pitch_rad,
+            state.generator_torque_nm,
+            pitch_rate,
+            torque_rate,
+        );
+        state.pitch_rad = act.pitch_rad;
+        state.generator_torque_nm = act.torque_nm;
+        let n = self.structural_substeps();
+        let h = self.dt_s / n as f64;
+        let tau_gen_lss = p.gearbox_ratio * act.torque_nm;
+        let mut first = None;
+        let mut inputs = [0.0; N_INPUT];
+        let mut inc = Increment::default();
+        for k in 0..n {
+            let u = u_now + (u_next - u_now) * (k as f64 / n as f64);
+            let s = &mut state.structure;
+            let u_rel = u - structure.apex_velocity_m_s(s);
+            let w_aero = structure.aero_rotor_speed_rad_s(s);
+            let loads = self.aero.evaluate(
+                u_rel,
+                w_aero.max(0.0),
+                act.pitch_rad,
+                state.azimuth_rad,
+                p.air_density_kg_m3,
+                &mut state.scratch,
+            )?;
+            let f = loads.rotor_force_n;
+            let m = loads.rotor_moment_nm;
+            inputs = [f[0], f[1], f[2], loads.torque_nm, m[0], m[1], tau_gen_lss, 1.0];
+            let (w_mean, wg_mean) = structure.advance(s, &inputs);
+            inc.d_azimuth_rad = h * w_mean;
+            inc.aero_energy_j += h * loads.torque_nm * w_mean;
+            inc.generator_energy_j += h * tau_gen_lss * wg_mean;
+            state.azimuth_rad = (state.azimuth_rad + h * w_mean).rem_euclid(std::f64::consts::TAU);
+            first.get_or_insert(loads);
+        }
+        let loads = first.unwrap_or_default();
+        state.rotor_speed_rad_s = state.structure.rotor_speed_rad_s();
+        state.aero_energy_j += inc.aero_energy_j;
+        state.generator_energy_j += inc.generator_energy_j;
+        inc.rotor_speed_rad_s = state.rotor_speed_rad_s;
+        let mut info = self.step_info(&act, loads, &inc);
+        info.structure = structure.loads(&state.structure, &inputs);
+        Ok(info)
+    }
+
+    /// Puts the structure of `state` in static equilibrium with the aerodynamics at wind `u_m_s`
+    /// and its rotor speed, pitch and generator torque (tower deflected, shaft twisted); does
+    /// nothing on the rigid plant.
+    pub fn settle_structure(&self, state: &mut PlantState, u_m_s: f64) -> Result<()> {
+        let Some(structure) = &self.structure else {
+            return Ok(());
+        };
+        let p = &self.params;
+        let w = state.rotor_speed_rad_s;
+        let loads = self.aero.evaluate(
+            u_m_s,
+            w.max(0.0),
+            state.pitch_rad,
+            state.azimuth_rad,
+            p.air_density_kg_m3,
+            &mut state.scratch,
+        )?;
+        let f = loads.rotor_force_n;
+        let m = loads.rotor_moment_nm;
+        let inputs = [
+            f[0],
+            f[1],
+            f[2],
+            loads.torque_nm,
+            m[0],
+            m[1],
+            p.gearbox_ratio * state.generator_torque_nm,
+            1.0,
+        ];
+        state.structure = structure.static_state(&inputs, w);
+        state.scratch.reset();
+        Ok(())
     }
 
     /// Moves both actuators by their commanded rates.
@@ -284,6 +411,11 @@ impl PlantConfig {
             overspeed: inc.rotor_speed_rad_s > p.max_rotor_speed_rad_s,
             overpower: electrical_power_w > self.overpower_factor * p.rated_power_w,
             loads,
+            // The rigid drivetrain's generator turns with the rotor.
+            structure: StructuralLoads {
+                generator_speed_lss_rad_s: inc.rotor_speed_rad_s,
+                ..StructuralLoads::default()
+            },
         }
     }
 }

@@ -174,6 +174,9 @@ pub struct Turbine {
     pub pi_gains: (f64, f64),
     /// The fit the pitch gains come from (`None` for the built-in 5-MW, whose gains are DISCON's).
     pub sensitivity: Option<PitchSensitivity>,
+    /// Tower, nacelle, hub, blade masses and drivetrain stiffness for the structural plant
+    /// (`None`: only the rigid plant).
+    pub structure: Option<crate::structure::StructuralProperties>,
 }
 
 /// The wind at which the surfaces are computed, m/s (the seed's; with single-Reynolds polars the
@@ -356,6 +359,7 @@ impl Turbine {
             baseline: Baseline::nrel5mw(),
             pi_gains: (pi.kp_s, pi.ki),
             sensitivity: None,
+            structure: Some(nrel5mw::structural_properties()),
         });
         Ok(Arc::clone(CELL.get_or_init(|| built)))
     }
@@ -400,6 +404,7 @@ impl Turbine {
             cp_max,
             baseline,
             sensitivity: Some(sensitivity),
+            structure: None,
         })
     }
 
@@ -456,6 +461,17 @@ impl Turbine {
     /// Aerodynamics by name: `"surface"` (lookup) or `"bem"` (every blade at its azimuth).
     pub fn aero(&self, name: &str) -> std::result::Result<Aero, String> {
         Aero::by_name(name, &self.rotor, &self.surface)
+    }
+
+    /// The structural plant's properties, or why this turbine has none.
+    pub fn structural_properties(
+        &self,
+    ) -> std::result::Result<crate::structure::StructuralProperties, String> {
+        self.structure.clone().ok_or_else(|| {
+            "plant='structural' needs the turbine's tower, nacelle and drivetrain properties; \
+             this release has them for the built-in NREL 5-MW only"
+                .to_owned()
+        })
     }
 
     /// The initial state by name, on this turbine's baseline.

@@ -237,6 +237,11 @@ fn base_turbine(
 ///     rotor_effective_wind (default `False`): Kaimal wind averaged over the rotor disc (IEC
 ///         61400-1's coherence; docs/plant.md, "Rotor-effective wind") instead of the hub
 ///         point's; `False` keeps the seed's hub-point wind.
+///     plant (default `"rigid"`): `"rigid"`: the 1-DOF drivetrain (the seed's); `"structural"`:
+///         drivetrain torsion and the tower's first fore-aft and side-side modes, with their
+///         loads in the info channels (docs/structure.md; the built-in NREL 5-MW only).
+///     structural_substeps (default 1): `"structural"`: aerodynamic evaluations per plant step,
+///         the structure integrated exactly between them.
 ///     wind_episodes_per_record (default 1): consecutive episodes cut from one Kaimal record,
 ///         each the next `episode_steps` of it (with its own measurement noise), the record
 ///         seeded and its mean drawn by the first one's seed; 1: each episode the start of its
@@ -276,7 +281,8 @@ impl EnvSpec {
         trip_penalty = 2.0, initial = "trim", action = "rate", residual_pitch_deg = 2.0,
         residual_torque_nm = None, action_repeat = 1, terminate_on_overpower = false, params = None,
         turbine = None, wind_mean_distribution = "fixed", wind_mean_range_m_s = None, weibull_shape = 2.0,
-        wind_mean_bins_m_s = None, rotor_effective_wind = false, wind_episodes_per_record = 1))]
+        wind_mean_bins_m_s = None, rotor_effective_wind = false, wind_episodes_per_record = 1, plant = "rigid",
+        structural_substeps = 1))]
     fn new(
         py: Python<'_>,
         #[pyo3(from_py_with = text)] case: &str,
@@ -316,7 +322,10 @@ impl EnvSpec {
         wind_mean_bins_m_s: Option<Vector<'_>>,
         #[pyo3(from_py_with = flag)] rotor_effective_wind: bool,
         #[pyo3(from_py_with = count_usize)] wind_episodes_per_record: usize,
+        #[pyo3(from_py_with = text)] plant: &str,
+        #[pyo3(from_py_with = count_usize)] structural_substeps: usize,
     ) -> PyResult<Self> {
+        let plant_kind = plant;
         let base = base_turbine(py, turbine.as_ref(), params.is_some())?;
         let aero_model = base.aero(aero).map_err(config_error)?;
         let integrator_kind: Integrator = parse(integrator)?;
@@ -366,6 +375,18 @@ impl EnvSpec {
         let wind = core(wind.rotor_effective(rotor_effective_wind.then(|| base.rotor.radius_m())))?;
         let mut plant = core(PlantConfig::new(params, aero_model, dt_s))?;
         plant.integrator = integrator_kind;
+        match plant_kind {
+            "rigid" => {}
+            "structural" => {
+                let props = base.structural_properties().map_err(config_error)?;
+                plant = core(plant.with_structure(&props, structural_substeps))?;
+            }
+            other => {
+                return Err(config_error(format!(
+                    "plant must be 'rigid' or 'structural', got {other:?}"
+                )))
+            }
+        }
         plant.terminate_on_overpower = terminate_on_overpower;
         let mut cfg = core(base.env_config(plant, wind, tracking))?;
         cfg.mean_wind = mean_wind;
@@ -384,7 +405,7 @@ impl EnvSpec {
             let reference = if let Some(d) = reference_loads {
                 reference_from_dict(&d)?
             } else {
-                let key = format!("{aero}|{integrator}");
+                let key = format!("{aero}|{integrator}|{plant_kind}|{structural_substeps}");
                 let probe = cfg.clone();
                 run(py, move || cached_reference(&probe, &key))?
             };
