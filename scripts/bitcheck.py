@@ -35,8 +35,17 @@ def digest(*arrays: Any) -> str:
     return h.hexdigest()[:32]
 
 
+# The structural plant's channels (0 on the rigid plant; absent before they existed): left out,
+# so that the rigid plant's hashes compare across the release that added them.
+STRUCTURAL_CHANNELS = {
+    "TwrBsMyt", "TwrBsMxt", "LSShftTq", "TTDspFA", "TTDspSS", "YawBrTAxp", "YawBrTAyp", "Q_DrTr",
+    "generator_speed_lss",
+}
+
+
 def frame_digest(df: pl.DataFrame) -> str:
-    return digest(*[df[c].to_numpy() for c in df.columns if df[c].dtype.is_numeric()])
+    cols = [c for c in df.columns if df[c].dtype.is_numeric() and c not in STRUCTURAL_CHANNELS]
+    return digest(*[df[c].to_numpy() for c in cols])
 
 
 def batch_digest(spec: EnvSpec, steps: int = 300, n: int = 70) -> str:
@@ -50,12 +59,13 @@ def batch_digest(spec: EnvSpec, steps: int = 300, n: int = 70) -> str:
     info = np.zeros((n, len(env.info_channels)))
     rng = np.random.default_rng(5)
     h = hashlib.sha256(obs0.tobytes())
+    rigid = [k for k, c in enumerate(env.info_channels) if c not in STRUCTURAL_CHANNELS]
     for k in range(steps):
         actions = rng.uniform(-1.2, 1.2, size=(n, 2))
         if k % 17 == 0:
             actions[k % n, k % 2] = np.nan
         env.step_into(actions, obs, rew, term, trunc, info)
-        for a in (obs, rew, term, trunc, info):
+        for a in (obs, rew, term, trunc, np.ascontiguousarray(info[:, rigid])):
             h.update(a.tobytes())
     return h.hexdigest()[:32]
 

@@ -72,6 +72,19 @@ pub enum InitialState {
     /// The rotor at `tsr_opt` in the first wind sample, pitch `initial_pitch_rad`, torque
     /// `region2_k (N omega)^2` (the behaviour before trim starts; it may start above rated).
     Optimum,
+    /// A given state, as an OpenFAST deck's initial conditions give it: the structure at these
+    /// tower-top deflections with no shaft twist, at rest but for the rotor.
+    Given(GivenState),
+}
+
+/// The initial conditions of [`InitialState::Given`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GivenState {
+    pub rotor_speed_rad_s: f64,
+    pub pitch_rad: f64,
+    pub generator_torque_nm: f64,
+    pub tower_top_fa_m: f64,
+    pub tower_top_ss_m: f64,
 }
 
 /// The residual action's generator-torque scale on the NREL 5-MW, N m (the seed-sized default
@@ -161,8 +174,9 @@ impl std::str::FromStr for InitialState {
         match s {
             "trim" => Ok(Self::Trim(Box::new(Baseline::nrel5mw()))),
             "optimum" => Ok(Self::Optimum),
+            "given" => Ok(Self::Given(GivenState::default())),
             other => Err(format!(
-                "initial must be 'trim' or 'optimum', got {other:?}"
+                "initial must be 'trim', 'optimum' or 'given', got {other:?}"
             )),
         }
     }
@@ -697,6 +711,17 @@ fn initial_state(cfg: &EnvConfig, u0: f64) -> Result<PlantState> {
                 .initial_pitch_rad
                 .clamp(p.min_pitch_rad, p.max_pitch_rad);
             PlantState::new(omega0, pitch0, tau0)
+        }
+        InitialState::Given(g) => {
+            let mut s = PlantState::new(
+                g.rotor_speed_rad_s,
+                g.pitch_rad.clamp(p.min_pitch_rad, p.max_pitch_rad),
+                g.generator_torque_nm.clamp(0.0, p.max_generator_torque_nm),
+            );
+            s.structure = crate::structure::StructuralState::spinning(g.rotor_speed_rad_s);
+            s.structure.x[crate::structure::FA] = g.tower_top_fa_m;
+            s.structure.x[crate::structure::SS] = g.tower_top_ss_m;
+            return Ok(s);
         }
     };
     cfg.plant.settle_structure(&mut state, u0)?;

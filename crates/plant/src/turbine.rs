@@ -478,7 +478,7 @@ impl Turbine {
     pub fn initial_state(&self, name: &str) -> std::result::Result<InitialState, String> {
         Ok(match name.parse::<InitialState>()? {
             InitialState::Trim(_) => InitialState::Trim(Box::new(self.baseline.clone())),
-            InitialState::Optimum => InitialState::Optimum,
+            other => other,
         })
     }
 

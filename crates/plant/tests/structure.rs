@@ -1,7 +1,6 @@
 //! The structural plant against OpenFAST v5.0's rigid-blade NREL 5-MW (`shared/refs/openfast`,
 //! whose README gives every setting): the free decays' frequencies and damping
-//! (`decay_frequencies.csv`, pinned below) and, where the shared folder is present, their time
-//! series.
+//! (`decay_frequencies.csv`, pinned below) and their time series (`tests/data/openfast`).
 
 use std::path::PathBuf;
 
@@ -103,12 +102,10 @@ fn static_state_is_at_rest() {
 
 fn reference(name: &str) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/refs/openfast")
+        .join("../../tests/data/openfast")
         .join(name);
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("skipped: {} is absent", path.display());
-        return None;
-    };
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut lines = text.lines();
     let header: Vec<String> = lines.next()?.split(',').map(str::to_owned).collect();
     let rows = lines

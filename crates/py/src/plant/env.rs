@@ -6,7 +6,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use pyo3::prelude::*;
 use turbo_plant::controller::{Linear, LinearScales, NativeController};
-use turbo_plant::env::{ActionForm, Channels, EnvConfig, InitialState, WindSource, INFO_CHANNELS};
+use turbo_plant::env::{
+    ActionForm, Channels, EnvConfig, GivenState, InitialState, WindSource, INFO_CHANNELS,
+};
 use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{
     LoadMitigation, LoadReference, LoadSet, Reward, SpeedConstraint, Tracking,
@@ -165,6 +167,42 @@ fn base_turbine(
     })
 }
 
+/// `initial_conditions`' dict as a [`GivenState`] (pitch in degrees at the edge).
+fn given_state(d: &HashMap<String, f64>) -> PyResult<GivenState> {
+    let mut g = GivenState::default();
+    for (k, &v) in d {
+        let slot = match k.as_str() {
+            "rotor_speed_rad_s" => &mut g.rotor_speed_rad_s,
+            "pitch_deg" => {
+                g.pitch_rad = v.to_radians();
+                continue;
+            }
+            "generator_torque_nm" => &mut g.generator_torque_nm,
+            "tower_top_fa_m" => &mut g.tower_top_fa_m,
+            "tower_top_ss_m" => &mut g.tower_top_ss_m,
+            other => {
+                return Err(config_error(format!(
+                    "initial_conditions: unknown key {other:?}; the keys are rotor_speed_rad_s, \
+                     pitch_deg, generator_torque_nm, tower_top_fa_m, tower_top_ss_m"
+                )))
+            }
+        };
+        *slot = v;
+    }
+    for (name, v) in [
+        ("initial_conditions.rotor_speed_rad_s", g.rotor_speed_rad_s),
+        ("initial_conditions.pitch_deg", g.pitch_rad),
+        ("initial_conditions.generator_torque_nm", g.generator_torque_nm),
+        ("initial_conditions.tower_top_fa_m", g.tower_top_fa_m),
+        ("initial_conditions.tower_top_ss_m", g.tower_top_ss_m),
+    ] {
+        if !v.is_finite() {
+            return Err(config_error(format!("{name} must be finite, got {v}")));
+        }
+    }
+    Ok(g)
+}
+
 /// The settings of an environment: a turbine (the NREL 5-MW unless `turbine` is given) in the
 /// seed's region-2.5 setup.
 ///
@@ -206,7 +244,11 @@ fn base_turbine(
 ///         from 0 at rated speed).
 ///     trip_penalty (default 2.0): penalty per step left when a trip ends the episode.
 ///     initial (default `"trim"`): `"trim"`: the NREL baseline's steady state at the first wind
-///         sample; `"optimum"`: at λ*.
+///         sample (on the structural plant, the tower and shaft in static equilibrium there);
+///         `"optimum"`: at λ*; `"given"`: `initial_conditions`.
+///     initial_conditions (default `None`): `initial="given"`: a dict of `rotor_speed_rad_s`,
+///         `pitch_deg`, `generator_torque_nm`, `tower_top_fa_m`, `tower_top_ss_m` (missing
+///         keys 0), the structure at rest there with no shaft twist (OpenFAST's initial state).
 ///     action (default `"rate"`): `"rate"`: pitch and torque rates as fractions of the rate
 ///         limits (the seed's); `"pi_residual"`: offsets to the seed's PI, run inside the env
 ///         at every plant step (0 is the PI).
@@ -282,7 +324,7 @@ impl EnvSpec {
         residual_torque_nm = None, action_repeat = 1, terminate_on_overpower = false, params = None,
         turbine = None, wind_mean_distribution = "fixed", wind_mean_range_m_s = None, weibull_shape = 2.0,
         wind_mean_bins_m_s = None, rotor_effective_wind = false, wind_episodes_per_record = 1, plant = "rigid",
-        structural_substeps = 1))]
+        structural_substeps = 1, initial_conditions = None))]
     fn new(
         py: Python<'_>,
         #[pyo3(from_py_with = text)] case: &str,
@@ -324,6 +366,7 @@ impl EnvSpec {
         #[pyo3(from_py_with = count_usize)] wind_episodes_per_record: usize,
         #[pyo3(from_py_with = text)] plant: &str,
         #[pyo3(from_py_with = count_usize)] structural_substeps: usize,
+        #[pyo3(from_py_with = real_map_opt)] initial_conditions: Option<HashMap<String, f64>>,
     ) -> PyResult<Self> {
         let plant_kind = plant;
         let base = base_turbine(py, turbine.as_ref(), params.is_some())?;
@@ -400,6 +443,21 @@ impl EnvSpec {
             trip_penalty,
         };
         cfg.initial = base.initial_state(initial).map_err(config_error)?;
+        match (&mut cfg.initial, initial_conditions) {
+            (InitialState::Given(g), Some(d)) => *g = given_state(&d)?,
+            (InitialState::Given(_), None) => {
+                return Err(config_error(
+                    "initial='given' needs initial_conditions (a dict of rotor_speed_rad_s, \
+                     pitch_deg, generator_torque_nm, tower_top_fa_m, tower_top_ss_m)",
+                ))
+            }
+            (_, Some(_)) => {
+                return Err(config_error(
+                    "initial_conditions is read only with initial='given'",
+                ))
+            }
+            _ => {}
+        }
         core(cfg.validate())?;
         if case == "B" {
             let reference = if let Some(d) = reference_loads {
