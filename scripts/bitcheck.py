@@ -38,7 +38,14 @@ def digest(*arrays: Any) -> str:
 # The structural plant's channels (0 on the rigid plant; absent before they existed): left out,
 # so that the rigid plant's hashes compare across the release that added them.
 STRUCTURAL_CHANNELS = {
-    "TwrBsMyt", "TwrBsMxt", "LSShftTq", "TTDspFA", "TTDspSS", "YawBrTAxp", "YawBrTAyp", "Q_DrTr",
+    "TwrBsMyt",
+    "TwrBsMxt",
+    "LSShftTq",
+    "TTDspFA",
+    "TTDspSS",
+    "YawBrTAxp",
+    "YawBrTAyp",
+    "Q_DrTr",
     "generator_speed_lss",
 }
 

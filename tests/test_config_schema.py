@@ -206,8 +206,9 @@ def test_env_keys_are_the_env_specs_keywords() -> None:
 
     signature = inspect.signature(EnvSpec)
     # Every settable keyword of EnvSpec has a type; wind and params take objects, and turbine is
-    # a shipped deck's name or a .fst path in a config.
-    assert set(ENV_KEYS) == set(signature.parameters) - {"wind", "params"}
+    # a shipped deck's name or a .fst path in a config; initial_conditions (a dict of a deck's
+    # initial state) is not yet a config key.
+    assert set(ENV_KEYS) == set(signature.parameters) - {"wind", "params", "initial_conditions"}
     assert ENV_KEYS["turbine"] is str
 
 

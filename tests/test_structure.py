@@ -10,9 +10,8 @@ import gymnasium as gym
 import numpy as np
 import polars as pl
 import pytest
-from gymnasium.utils.env_checker import check_env
-
 import turbo.envs  # noqa: F401  (registers the envs)
+from gymnasium.utils.env_checker import check_env
 from turbo.analysis.rainflow import damage_equivalent_load
 from turbo.errors import ConfigError
 from turbo.plant import BatchEnv, EnvSpec, WindSeries, rollout

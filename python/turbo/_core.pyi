@@ -304,6 +304,9 @@ class EnvSpec:
         wind_mean_bins_m_s: Sequence[float] | None = None,
         rotor_effective_wind: bool = False,
         wind_episodes_per_record: int = 1,
+        plant: str = "rigid",
+        structural_substeps: int = 1,
+        initial_conditions: Mapping[str, float] | None = None,
     ) -> EnvSpec: ...
     @property
     def turbine(self) -> _TurbineLike | None: ...

@@ -21,8 +21,8 @@ use crate::env::{
 };
 use crate::error::{PlantError, Result};
 use crate::plant::{wrap_azimuth, Integrator, PlantState, StepInfo};
-use crate::structure::StructuralState;
 use crate::reward::{RewardContext, RewardInput};
+use crate::structure::StructuralState;
 use crate::summary::{wind_mean_and_ti, EpisodeStart};
 
 /// Lanes per block.

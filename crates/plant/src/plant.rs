@@ -5,7 +5,9 @@
 use crate::actuator::{Actuator, Saturation};
 use crate::aero::{Aero, AeroLoads, AeroScratch};
 use crate::error::{within, Result};
-use crate::structure::{Dofs, StructuralLoads, StructuralProperties, StructuralState, Structure, N_INPUT};
+use crate::structure::{
+    Dofs, StructuralLoads, StructuralProperties, StructuralState, Structure, N_INPUT,
+};
 use std::sync::Arc;
 
 /// Plant time steps, s: 0.1 ms (stiff drivetrains) to 1 s (coarse studies).
@@ -301,7 +303,16 @@ impl PlantConfig {
             )?;
             let f = loads.rotor_force_n;
             let m = loads.rotor_moment_nm;
-            inputs = [f[0], f[1], f[2], loads.torque_nm, m[0], m[1], tau_gen_lss, 1.0];
+            inputs = [
+                f[0],
+                f[1],
+                f[2],
+                loads.torque_nm,
+                m[0],
+                m[1],
+                tau_gen_lss,
+                1.0,
+            ];
             let (w_mean, wg_mean) = structure.advance(s, &inputs);
             inc.d_azimuth_rad = h * w_mean;
             inc.aero_energy_j += h * loads.torque_nm * w_mean;

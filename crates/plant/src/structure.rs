@@ -135,8 +135,13 @@ impl Default for Dofs {
 }
 
 impl Dofs {
-    fn free(&self) -> [bool; N_DOF] {
-        [self.tower_fa, self.tower_ss, self.generator, self.drivetrain]
+    fn free(self) -> [bool; N_DOF] {
+        [
+            self.tower_fa,
+            self.tower_ss,
+            self.generator,
+            self.drivetrain,
+        ]
     }
 }
 
@@ -335,7 +340,11 @@ impl StructuralProperties {
         check_table(
             "tower stations",
             &t.station_fraction,
-            &[&t.mass_density_kg_m, &t.fa_stiffness_n_m2, &t.ss_stiffness_n_m2],
+            &[
+                &t.mass_density_kg_m,
+                &t.fa_stiffness_n_m2,
+                &t.ss_stiffness_n_m2,
+            ],
         )?;
         for c in t.fa_mode_shape.iter().chain(&t.ss_mode_shape) {
             finite("tower mode shape coefficient", *c)?;
@@ -349,8 +358,20 @@ impl StructuralProperties {
                 )));
             }
         }
-        crate::error::within("tower.fa_damping_ratio", t.fa_damping_ratio, 0.0, 1.0, "0 to 1")?;
-        crate::error::within("tower.ss_damping_ratio", t.ss_damping_ratio, 0.0, 1.0, "0 to 1")?;
+        crate::error::within(
+            "tower.fa_damping_ratio",
+            t.fa_damping_ratio,
+            0.0,
+            1.0,
+            "0 to 1",
+        )?;
+        crate::error::within(
+            "tower.ss_damping_ratio",
+            t.ss_damping_ratio,
+            0.0,
+            1.0,
+            "0 to 1",
+        )?;
         let n = &self.nacelle_rotor;
         for (name, v) in [
             ("tower_top_to_shaft_m", n.tower_top_to_shaft_m),
@@ -362,7 +383,13 @@ impl StructuralProperties {
         ] {
             finite(name, v)?;
         }
-        crate::error::within("shaft_tilt_rad", n.shaft_tilt_rad, -0.5, 0.5, "-0.5 to 0.5 rad")?;
+        crate::error::within(
+            "shaft_tilt_rad",
+            n.shaft_tilt_rad,
+            -0.5,
+            0.5,
+            "-0.5 to 0.5 rad",
+        )?;
         crate::error::within("precone_rad", n.precone_rad, -0.5, 0.5, "-0.5 to 0.5 rad")?;
         positive("hub_radius_m", n.hub_radius_m)?;
         for (name, v) in [
@@ -390,8 +417,15 @@ impl StructuralProperties {
             &n.blade_station_m,
             &[&n.blade_mass_density_kg_m],
         )?;
-        positive("drivetrain_stiffness_nm_rad", self.drivetrain_stiffness_nm_rad)?;
-        if !(finite("drivetrain_damping_nm_s_rad", self.drivetrain_damping_nm_s_rad)? >= 0.0) {
+        positive(
+            "drivetrain_stiffness_nm_rad",
+            self.drivetrain_stiffness_nm_rad,
+        )?;
+        if !(finite(
+            "drivetrain_damping_nm_s_rad",
+            self.drivetrain_damping_nm_s_rad,
+        )? >= 0.0)
+        {
             return Err(PlantError::OutOfRange {
                 name: "drivetrain_damping_nm_s_rad",
                 value: self.drivetrain_damping_nm_s_rad,
@@ -406,6 +440,7 @@ impl StructuralProperties {
 impl Structure {
     /// Assembles the structure of `props` on the drivetrain of `params`, for plant steps of
     /// `substep_s` seconds.
+    #[allow(clippy::too_many_lines)] // one assembly, read top to bottom
     pub fn new(
         props: &StructuralProperties,
         params: &TurbineParams,
@@ -491,10 +526,14 @@ impl Structure {
             first += *m * c;
             height_moment += m * c.z;
             let mut block = Mat6::zeros();
-            block.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * *m));
+            block
+                .fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(Matrix3::identity() * *m));
             block.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-*m * sk));
             block.fixed_view_mut::<3, 3>(3, 0).copy_from(&(*m * sk));
-            block.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-*m * sk * sk));
+            block
+                .fixed_view_mut::<3, 3>(3, 3)
+                .copy_from(&(-*m * sk * sk));
             rna_mass += block;
         }
 
@@ -654,7 +693,12 @@ impl Structure {
         let e = aug.exp();
         self.phi = e.fixed_view::<N_STATE, N_STATE>(0, 0).into_owned();
         self.gamma = e.fixed_view::<N_STATE, N_INPUT>(0, N_STATE).into_owned();
-        if self.phi.iter().chain(self.gamma.iter()).any(|v| !v.is_finite()) {
+        if self
+            .phi
+            .iter()
+            .chain(self.gamma.iter())
+            .any(|v| !v.is_finite())
+        {
             return Err(PlantError::Unsupported(
                 "structural transition is not finite".to_owned(),
             ));
@@ -730,7 +774,9 @@ impl Structure {
 
     /// The rotor apex's velocity along x, m/s: the wind the rotor sees is `u` less this.
     pub fn apex_velocity_m_s(&self, s: &StructuralState) -> f64 {
-        (0..N_DOF).map(|i| self.apex_velocity_x[i] * s.x[N_DOF + i]).sum()
+        (0..N_DOF)
+            .map(|i| self.apex_velocity_x[i] * s.x[N_DOF + i])
+            .sum()
     }
 
     /// The static state under `inputs` at rotor speed `rotor_speed_rad_s` (tower deflection
@@ -794,8 +840,8 @@ impl Structure {
         let h_dot = self.spin_extra_kg_m2 * spin_rate_dot
             + self.rotor_inertia_kg_m2 * (acc[GEN] + acc[TWIST])
             + self.gearbox_ratio * self.props_generator_inertia() * acc[GEN];
-        let force = f_aero + self.rna_mass_kg * g_vec
-            - Vector3::new(inertial[0], inertial[1], inertial[2]);
+        let force =
+            f_aero + self.rna_mass_kg * g_vec - Vector3::new(inertial[0], inertial[1], inertial[2]);
         let moment = self.apex_m.cross(&f_aero) + m_aero + first.cross(&g_vec)
             - Vector3::new(inertial[3], inertial[4], inertial[5])
             - h_dot * self.shaft_axis;
@@ -830,7 +876,11 @@ impl Structure {
 }
 
 /// The polar inertia about the shaft through `apex` of point masses, kg m^2.
-fn blade_polar_inertia(points: &[(f64, Vector3<f64>)], apex: Vector3<f64>, axis: Vector3<f64>) -> f64 {
+fn blade_polar_inertia(
+    points: &[(f64, Vector3<f64>)],
+    apex: Vector3<f64>,
+    axis: Vector3<f64>,
+) -> f64 {
     points
         .iter()
         .map(|(m, c)| {

@@ -1,6 +1,7 @@
 //! The structural plant against OpenFAST v5.0's rigid-blade NREL 5-MW (`shared/refs/openfast`,
 //! whose README gives every setting): the free decays' frequencies and damping
 //! (`decay_frequencies.csv`, pinned below) and their time series (`tests/data/openfast`).
+#![allow(clippy::unreadable_literal)] // OpenFAST's numbers, as its CSV writes them
 
 use std::path::PathBuf;
 
@@ -13,7 +14,13 @@ use turbo_plant::TurbineParams;
 const DT_S: f64 = 0.0125;
 
 fn structure(dofs: Dofs) -> Structure {
-    Structure::new(&structural_properties(), &TurbineParams::nrel5mw(), dofs, DT_S).unwrap()
+    Structure::new(
+        &structural_properties(),
+        &TurbineParams::nrel5mw(),
+        dofs,
+        DT_S,
+    )
+    .unwrap()
 }
 
 fn assert_close(what: &str, got: f64, want: f64, rel: f64) {
@@ -38,13 +45,33 @@ fn modes_match_openfast_decays() {
     assert_close("SS1 damping", locked[0].damping_ratio, 0.0035399, 0.10);
     assert_close("FA1 frequency", locked[1].frequency_hz, 0.32705, 0.03);
     assert_close("FA1 damping", locked[1].damping_ratio, 0.003573, 0.10);
-    assert_close("drivetrain (locked) frequency", locked[2].frequency_hz, 0.77142, 0.03);
-    assert_close("drivetrain (locked) damping", locked[2].damping_ratio, 0.017166, 0.10);
+    assert_close(
+        "drivetrain (locked) frequency",
+        locked[2].frequency_hz,
+        0.77142,
+        0.03,
+    );
+    assert_close(
+        "drivetrain (locked) damping",
+        locked[2].damping_ratio,
+        0.017166,
+        0.10,
+    );
     // decay_drivetrain_free: GenDOF = True.
     let free = structure(Dofs::default()).modes();
     assert_eq!(free.len(), 3, "{free:?}");
-    assert_close("drivetrain (free) frequency", free[2].frequency_hz, 2.2281, 0.03);
-    assert_close("drivetrain (free) damping", free[2].damping_ratio, 0.050144, 0.10);
+    assert_close(
+        "drivetrain (free) frequency",
+        free[2].frequency_hz,
+        2.2281,
+        0.03,
+    );
+    assert_close(
+        "drivetrain (free) damping",
+        free[2].damping_ratio,
+        0.050144,
+        0.10,
+    );
 }
 
 /// The exact step's transition agrees with the state matrix: one step of `phi` equals many
@@ -73,7 +100,15 @@ fn exact_step_matches_fine_rk4() {
         x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     }
     fine.x.copy_from_slice(x.as_slice());
-    for i in [FA, SS, TWIST, N_DOF + FA, N_DOF + SS, N_DOF + GEN, N_DOF + TWIST] {
+    for i in [
+        FA,
+        SS,
+        TWIST,
+        N_DOF + FA,
+        N_DOF + SS,
+        N_DOF + GEN,
+        N_DOF + TWIST,
+    ] {
         let scale = fine.x[i].abs().max(1e-3);
         assert!(
             (exact.x[i] - fine.x[i]).abs() / scale < 1e-8,
@@ -104,8 +139,7 @@ fn reference(name: &str) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../tests/data/openfast")
         .join(name);
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut lines = text.lines();
     let header: Vec<String> = lines.next()?.split(',').map(str::to_owned).collect();
     let rows = lines
@@ -169,7 +203,12 @@ fn tower_decay_matches_openfast() {
         my.push(l.tower_base_my_nm / 1e3);
         mx.push(l.tower_base_mx_nm / 1e3);
     });
-    for (name, ours) in [("TTDspFA", &fa), ("TTDspSS", &ss), ("TwrBsMyt", &my), ("TwrBsMxt", &mx)] {
+    for (name, ours) in [
+        ("TTDspFA", &fa),
+        ("TTDspSS", &ss),
+        ("TwrBsMyt", &my),
+        ("TwrBsMxt", &mx),
+    ] {
         let theirs = column(&h, &rows, name);
         let e = rms_over_std(ours, &theirs);
         println!("{name}: RMS difference {e:.4} of OpenFAST's standard deviation");
@@ -194,7 +233,11 @@ fn drivetrain_decay_matches_openfast() {
         speed.push(x.rotor_speed_rad_s() / rpm);
         shaft.push(l.shaft_torque_nm / 1e3);
     });
-    for (name, ours) in [("Q_DrTr", &twist), ("RotSpeed", &speed), ("LSShftTq", &shaft)] {
+    for (name, ours) in [
+        ("Q_DrTr", &twist),
+        ("RotSpeed", &speed),
+        ("LSShftTq", &shaft),
+    ] {
         let theirs = column(&h, &rows, name);
         let e = rms_over_std(ours, &theirs);
         println!("{name}: RMS difference {e:.4} of OpenFAST's standard deviation");

@@ -255,6 +255,8 @@ ENV_KEYS: dict[str, Any] = {
     "weibull_shape": float,
     "wind_mean_bins_m_s": tuple[float, ...],
     "wind_episodes_per_record": int,
+    "plant": str,
+    "structural_substeps": int,
 }
 _TABLES = ("env", "seeds", "bo", "ddpg", "sweep", "quick")
 _DDPG_EXTRA = {"observe": tuple[str, ...]}

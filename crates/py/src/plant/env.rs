@@ -167,6 +167,48 @@ fn base_turbine(
     })
 }
 
+/// `plant` on the plant kind `kind` ("rigid" or "structural").
+fn with_plant_kind(
+    plant: PlantConfig,
+    base: &Turbine,
+    kind: &str,
+    substeps: usize,
+) -> PyResult<PlantConfig> {
+    match kind {
+        "rigid" => Ok(plant),
+        "structural" => {
+            let props = base.structural_properties().map_err(config_error)?;
+            core(plant.with_structure(&props, substeps))
+        }
+        other => Err(config_error(format!(
+            "plant must be 'rigid' or 'structural', got {other:?}"
+        ))),
+    }
+}
+
+/// Fills `initial`'s given state from `initial_conditions` (which only `"given"` reads).
+fn set_initial_conditions(
+    initial: &mut InitialState,
+    conditions: Option<HashMap<String, f64>>,
+) -> PyResult<()> {
+    match (initial, conditions) {
+        (InitialState::Given(g), Some(d)) => *g = given_state(&d)?,
+        (InitialState::Given(_), None) => {
+            return Err(config_error(
+                "initial='given' needs initial_conditions (a dict of rotor_speed_rad_s, \
+                 pitch_deg, generator_torque_nm, tower_top_fa_m, tower_top_ss_m)",
+            ))
+        }
+        (_, Some(_)) => {
+            return Err(config_error(
+                "initial_conditions is read only with initial='given'",
+            ))
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 /// `initial_conditions`' dict as a [`GivenState`] (pitch in degrees at the edge).
 fn given_state(d: &HashMap<String, f64>) -> PyResult<GivenState> {
     let mut g = GivenState::default();
@@ -192,7 +234,10 @@ fn given_state(d: &HashMap<String, f64>) -> PyResult<GivenState> {
     for (name, v) in [
         ("initial_conditions.rotor_speed_rad_s", g.rotor_speed_rad_s),
         ("initial_conditions.pitch_deg", g.pitch_rad),
-        ("initial_conditions.generator_torque_nm", g.generator_torque_nm),
+        (
+            "initial_conditions.generator_torque_nm",
+            g.generator_torque_nm,
+        ),
         ("initial_conditions.tower_top_fa_m", g.tower_top_fa_m),
         ("initial_conditions.tower_top_ss_m", g.tower_top_ss_m),
     ] {
@@ -418,18 +463,7 @@ impl EnvSpec {
         let wind = core(wind.rotor_effective(rotor_effective_wind.then(|| base.rotor.radius_m())))?;
         let mut plant = core(PlantConfig::new(params, aero_model, dt_s))?;
         plant.integrator = integrator_kind;
-        match plant_kind {
-            "rigid" => {}
-            "structural" => {
-                let props = base.structural_properties().map_err(config_error)?;
-                plant = core(plant.with_structure(&props, structural_substeps))?;
-            }
-            other => {
-                return Err(config_error(format!(
-                    "plant must be 'rigid' or 'structural', got {other:?}"
-                )))
-            }
-        }
+        plant = with_plant_kind(plant, &base, plant_kind, structural_substeps)?;
         plant.terminate_on_overpower = terminate_on_overpower;
         let mut cfg = core(base.env_config(plant, wind, tracking))?;
         cfg.mean_wind = mean_wind;
@@ -443,21 +477,7 @@ impl EnvSpec {
             trip_penalty,
         };
         cfg.initial = base.initial_state(initial).map_err(config_error)?;
-        match (&mut cfg.initial, initial_conditions) {
-            (InitialState::Given(g), Some(d)) => *g = given_state(&d)?,
-            (InitialState::Given(_), None) => {
-                return Err(config_error(
-                    "initial='given' needs initial_conditions (a dict of rotor_speed_rad_s, \
-                     pitch_deg, generator_torque_nm, tower_top_fa_m, tower_top_ss_m)",
-                ))
-            }
-            (_, Some(_)) => {
-                return Err(config_error(
-                    "initial_conditions is read only with initial='given'",
-                ))
-            }
-            _ => {}
-        }
+        set_initial_conditions(&mut cfg.initial, initial_conditions)?;
         core(cfg.validate())?;
         if case == "B" {
             let reference = if let Some(d) = reference_loads {
