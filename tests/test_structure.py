@@ -166,6 +166,7 @@ def test_structural_vector_env_matches_single() -> None:
         ({"initial_conditions": {"rotor_speed_rad_s": 1.0}}, "only with initial='given'"),
         ({"initial": "given", "initial_conditions": {"rotor_speed": 1.0}}, 'unknown key "rotor_speed"'),
         ({"initial": "given", "initial_conditions": {"tower_top_fa_m": float("nan")}}, "tower_top_fa_m"),
+        ({"initial": "given", "initial_conditions": {"tower_top_fa_m": 0.5}}, "need plant='structural'"),
     ],
 )
 def test_structural_settings_are_checked(kwargs: dict[str, object], message: str) -> None:

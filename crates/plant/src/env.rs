@@ -392,6 +392,17 @@ impl EnvConfig {
         }
         self.reward.validate()?;
         self.speed.validate()?;
+        if let InitialState::Given(g) = &self.initial {
+            if self.plant.structure.is_none()
+                && (g.tower_top_fa_m != 0.0 || g.tower_top_ss_m != 0.0)
+            {
+                return Err(PlantError::Unsupported(
+                    "initial_conditions: tower-top deflections need plant='structural' (the rigid \
+                     plant has no tower)"
+                        .to_owned(),
+                ));
+            }
+        }
         within(
             "noise_sigma_m_s",
             self.noise_sigma_m_s,

@@ -122,6 +122,19 @@ pub fn structural_properties() -> StructuralProperties {
         66.264, 59.34, 55.914, 52.484, 49.114, 45.818, 41.669, 11.453, 10.319,
     ];
     const ADJ_BL_MS: f64 = 1.04536;
+    const TOWER_STIFFNESS_N_M2: [f64; 11] = [
+        6.143430e+11,
+        5.348210e+11,
+        4.632670e+11,
+        3.991310e+11,
+        3.418830e+11,
+        2.910110e+11,
+        2.460270e+11,
+        2.064570e+11,
+        1.718510e+11,
+        1.417760e+11,
+        1.158200e+11,
+    ];
     const BLADE_LENGTH_M: f64 = 63.0 - 1.5;
     StructuralProperties {
         tower: TowerProperties {
@@ -131,32 +144,9 @@ pub fn structural_properties() -> StructuralProperties {
                 5590.87, 5232.43, 4885.76, 4550.87, 4227.75, 3916.41, 3616.83, 3329.03, 3053.01,
                 2788.75, 2536.27,
             ],
-            fa_stiffness_n_m2: vec![
-                6.143430e+11,
-                5.348210e+11,
-                4.632670e+11,
-                3.991310e+11,
-                3.418830e+11,
-                2.910110e+11,
-                2.460270e+11,
-                2.064570e+11,
-                1.718510e+11,
-                1.417760e+11,
-                1.158200e+11,
-            ],
-            ss_stiffness_n_m2: vec![
-                6.143430e+11,
-                5.348210e+11,
-                4.632670e+11,
-                3.991310e+11,
-                3.418830e+11,
-                2.910110e+11,
-                2.460270e+11,
-                2.064570e+11,
-                1.718510e+11,
-                1.417760e+11,
-                1.158200e+11,
-            ],
+            // The deck's fore-aft and side-side stiffness are the same table.
+            fa_stiffness_n_m2: TOWER_STIFFNESS_N_M2.to_vec(),
+            ss_stiffness_n_m2: TOWER_STIFFNESS_N_M2.to_vec(),
             fa_mode_shape: [0.7004, 2.1963, -5.6202, 6.2275, -2.504],
             ss_mode_shape: [1.385, -1.7684, 3.0871, -2.2395, 0.5357],
             fa_damping_ratio: 0.01,

@@ -301,20 +301,8 @@ impl PlantConfig {
                 p.air_density_kg_m3,
                 &mut state.scratch,
             )?;
-            let f = loads.rotor_force_n;
-            let m = loads.rotor_moment_nm;
-            inputs = [
-                f[0],
-                f[1],
-                f[2],
-                loads.torque_nm,
-                m[0],
-                m[1],
-                tau_gen_lss,
-                1.0,
-            ];
+            inputs = structural_inputs(&loads, tau_gen_lss);
             let (w_mean, wg_mean) = structure.advance(s, &inputs);
-            inc.d_azimuth_rad = h * w_mean;
             inc.aero_energy_j += h * loads.torque_nm * w_mean;
             inc.generator_energy_j += h * tau_gen_lss * wg_mean;
             state.azimuth_rad = (state.azimuth_rad + h * w_mean).rem_euclid(std::f64::consts::TAU);
@@ -347,18 +335,7 @@ impl PlantConfig {
             p.air_density_kg_m3,
             &mut state.scratch,
         )?;
-        let f = loads.rotor_force_n;
-        let m = loads.rotor_moment_nm;
-        let inputs = [
-            f[0],
-            f[1],
-            f[2],
-            loads.torque_nm,
-            m[0],
-            m[1],
-            p.gearbox_ratio * state.generator_torque_nm,
-            1.0,
-        ];
+        let inputs = structural_inputs(&loads, p.gearbox_ratio * state.generator_torque_nm);
         state.structure = structure.static_state(&inputs, w);
         state.scratch.reset();
         Ok(())
@@ -429,6 +406,24 @@ impl PlantConfig {
             },
         }
     }
+}
+
+/// The structure's inputs (see [`N_INPUT`]): the aerodynamic forces and moments at the apex,
+/// the generator torque referred to the low-speed shaft, and 1 for gravity.
+#[inline]
+fn structural_inputs(loads: &AeroLoads, tau_gen_lss: f64) -> [f64; N_INPUT] {
+    let f = loads.rotor_force_n;
+    let m = loads.rotor_moment_nm;
+    [
+        f[0],
+        f[1],
+        f[2],
+        loads.torque_nm,
+        m[0],
+        m[1],
+        tau_gen_lss,
+        1.0,
+    ]
 }
 
 /// `psi` modulo 2 pi for `psi >= 0`. One revolution or less per step (always, at any physical

@@ -240,7 +240,7 @@ pub struct Structure {
     /// Spin about the shaft per `q'` of the tower coordinates: `x_a . omega_top`.
     spin_per_rate: [f64; N_DOF],
     rotor_inertia_kg_m2: f64,
-    generator_inertia_lss_kg_m2: f64,
+    generator_inertia_kg_m2: f64,
     gearbox_ratio: f64,
     spin_extra_kg_m2: f64,
     /// `int m phi dh`, `int m h phi dh` per tower mode.
@@ -506,6 +506,8 @@ impl Structure {
         ];
         let (cone_s, cone_c) = nr.precone_rad.sin_cos();
         let nb = nr.n_blades;
+        // The blades' spin inertia about the shaft, from the same point masses.
+        let mut blade_polar = 0.0;
         for b in 0..nb {
             let az = std::f64::consts::TAU * b as f64 / nb as f64;
             // Radial direction at azimuth az (0 = up): rotating z_hub about x_a.
@@ -513,7 +515,9 @@ impl Structure {
             let dir = cone_c * radial + cone_s * shaft_axis;
             integrate_over(&nr.blade_station_m, |s, w| {
                 let m = interp(&nr.blade_station_m, &nr.blade_mass_density_kg_m, s);
-                points.push((w * m, apex + (nr.hub_radius_m + s) * dir));
+                let r = nr.hub_radius_m + s;
+                points.push((w * m, apex + r * dir));
+                blade_polar += w * m * (r * cone_c).powi(2);
             });
         }
         let mut rna_mass = Mat6::zeros();
@@ -556,7 +560,7 @@ impl Structure {
         let n = params.gearbox_ratio;
         let j_g = params.generator_inertia_kg_m2;
         // Spin inertia not carried by the point masses: the hub's and the generator's.
-        let spin_extra = (j_r - blade_polar_inertia(&points[3..], apex, shaft_axis)).max(0.0) + j_g;
+        let spin_extra = (j_r - blade_polar).max(0.0) + j_g;
         let mut mass = Mat4::zeros();
         let tower_block = top.transpose() * rna_mass * top;
         mass += tower_block;
@@ -651,7 +655,7 @@ impl Structure {
             apex_velocity_x,
             spin_per_rate,
             rotor_inertia_kg_m2: j_r,
-            generator_inertia_lss_kg_m2: n * n * j_g,
+            generator_inertia_kg_m2: j_g,
             gearbox_ratio: n,
             spin_extra_kg_m2: spin_extra,
             tower_mass_moment,
@@ -839,7 +843,7 @@ impl Structure {
         let spin_rate_dot: f64 = (0..2).map(|i| self.spin_per_rate[i] * acc[i]).sum();
         let h_dot = self.spin_extra_kg_m2 * spin_rate_dot
             + self.rotor_inertia_kg_m2 * (acc[GEN] + acc[TWIST])
-            + self.gearbox_ratio * self.props_generator_inertia() * acc[GEN];
+            + self.gearbox_ratio * self.generator_inertia_kg_m2 * acc[GEN];
         let force =
             f_aero + self.rna_mass_kg * g_vec - Vector3::new(inertial[0], inertial[1], inertial[2]);
         let moment = self.apex_m.cross(&f_aero) + m_aero + first.cross(&g_vec)
@@ -869,24 +873,4 @@ impl Structure {
             twist_rate_rad_s: s.x[N_DOF + TWIST],
         }
     }
-
-    fn props_generator_inertia(&self) -> f64 {
-        self.generator_inertia_lss_kg_m2 / (self.gearbox_ratio * self.gearbox_ratio)
-    }
-}
-
-/// The polar inertia about the shaft through `apex` of point masses, kg m^2.
-fn blade_polar_inertia(
-    points: &[(f64, Vector3<f64>)],
-    apex: Vector3<f64>,
-    axis: Vector3<f64>,
-) -> f64 {
-    points
-        .iter()
-        .map(|(m, c)| {
-            let r = c - apex;
-            let along = r.dot(&axis);
-            m * (r.norm_squared() - along * along)
-        })
-        .sum()
 }
