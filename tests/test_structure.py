@@ -88,13 +88,13 @@ def test_fixed_vs_8ms_against_openfast(openfast: pl.DataFrame, aero: str) -> Non
     # Tower-base fore-aft moment and tower-top deflection: means of the last 30 s within 3 %.
     for name, scale in [("TwrBsMyt", 1e3), ("TTDspFA", 1.0), ("LSShftTq", 1e3)]:
         assert at(name, scale)[last].mean() == pytest.approx(openfast[name].to_numpy()[last].mean(), rel=0.03)
-    # The whole record, start transient included: turbo's fore-aft transient decays more
-    # slowly than OpenFAST's (docs/validation.md), so its RMS difference is 19 % of OpenFAST's
-    # standard deviation, not the 10 % asked for. Pinned here so that it cannot grow unseen.
+    # The whole record, start transient included, under 10 % of OpenFAST's standard deviation:
+    # the transient's decay is aerodynamic damping, from the apex's translation and the
+    # nacelle's pitching alike (docs/structure.md).
     for name, scale in [("TwrBsMyt", 1e3), ("TTDspFA", 1.0)]:
         theirs = openfast[name].to_numpy()
         e = np.sqrt(np.mean((at(name, scale) - theirs) ** 2)) / theirs.std()
-        assert e < 0.20, (name, e)
+        assert e < 0.10, (name, e)
 
 
 def test_tower_del_converges_in_substeps() -> None:

@@ -27,6 +27,6 @@ pub use airfoil::{Airfoil, PolarFit, PolarTable, Viterna};
 pub use error::{BemError, Result};
 pub use options::BemOptions;
 pub use rotor::{
-    BladeIntegrals, BladeLoads, NodeState, OperatingPoint, Rotor, RotorTotals, Section,
+    BladeIntegrals, BladeLoads, HubMotion, NodeState, OperatingPoint, Rotor, RotorTotals, Section,
 };
 pub use surface::CpSurface;

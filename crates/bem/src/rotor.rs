@@ -156,6 +156,21 @@ pub struct RotorTotals {
     pub edge_moment_nm: f64,
 }
 
+/// Rigid motion of the hub frame (a moving nacelle), in the hub frame: the apex's velocity and
+/// the frame's angular velocity, its spin about the shaft left out (that is the rotor speed's).
+/// Each node sees the wind less its own velocity `v + omega x r`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HubMotion {
+    pub velocity_m_s: [f64; 3],
+    pub angular_velocity_rad_s: [f64; 3],
+}
+
+impl HubMotion {
+    pub fn is_still(&self) -> bool {
+        self.velocity_m_s == [0.0; 3] && self.angular_velocity_rad_s == [0.0; 3]
+    }
+}
+
 /// One blade's loads at an azimuth, with its force resolved in the hub frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BladeLoads {
@@ -335,12 +350,41 @@ impl Rotor {
         self.solve_blade_from(op, azimuth_rad, nodes, |n| Start::Previous(*n))
     }
 
+    /// As [`solve_blade`](Self::solve_blade) (or, with `warm`, [`solve_blade_warm`]
+    /// (Self::solve_blade_warm)) on a hub moving with `motion`.
+    pub fn solve_blade_moving(
+        &self,
+        op: &OperatingPoint,
+        azimuth_rad: f64,
+        motion: &HubMotion,
+        nodes: &mut [NodeState],
+        warm: bool,
+    ) -> Result<()> {
+        let start: fn(&NodeState) -> Start = if warm {
+            |n| Start::Previous(*n)
+        } else {
+            |_| Start::Cold
+        };
+        self.solve_blade_in(op, azimuth_rad, motion, nodes, start)
+    }
+
     /// Solves one blade, each node's search starting from `start(node)`, `node` what its slot
     /// of `nodes` holds.
     fn solve_blade_from(
         &self,
         op: &OperatingPoint,
         azimuth_rad: f64,
+        nodes: &mut [NodeState],
+        start: fn(&NodeState) -> Start,
+    ) -> Result<()> {
+        self.solve_blade_in(op, azimuth_rad, &HubMotion::default(), nodes, start)
+    }
+
+    fn solve_blade_in(
+        &self,
+        op: &OperatingPoint,
+        azimuth_rad: f64,
+        motion: &HubMotion,
         nodes: &mut [NodeState],
         start: fn(&NodeState) -> Start,
     ) -> Result<()> {
@@ -356,6 +400,15 @@ impl Rotor {
         let (st, ct) = o.tilt_rad.sin_cos();
         let (sa, ca) = azimuth_rad.sin_cos();
         let (sc, cc) = o.precone_rad.sin_cos();
+        // The motion in the azimuth frame (the hub frame turned by the azimuth about x): the
+        // node at r (-sin cone, 0, cos cone) moves at v + omega x r; its inflow loses the part
+        // along the blade normal (cos cone, 0, sin cone) and gains it against its motion (-y).
+        let moving = !motion.is_still();
+        let to_az = |a: [f64; 3]| [a[0], ca * a[1] + sa * a[2], -sa * a[1] + ca * a[2]];
+        let (v_az, w_az) = (
+            to_az(motion.velocity_m_s),
+            to_az(motion.angular_velocity_rad_s),
+        );
         for (i, (sec, node)) in self.sections.iter().zip(nodes.iter_mut()).enumerate() {
             // CCBlade's windComponents, without precurve or presweep.
             let x_az = -sec.r_m * sc;
@@ -366,8 +419,18 @@ impl Rotor {
             } else {
                 op.wind_speed_m_s * (1.0 + height / o.hub_height_m).powf(o.shear_exp)
             };
-            let vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);
-            let vy = v * (cy * st * sa - sy * ca) + op.rotor_speed_rad_s * z_az;
+            let mut vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);
+            let mut vy = v * (cy * st * sa - sy * ca) + op.rotor_speed_rad_s * z_az;
+            if moving {
+                // omega x (x_az, 0, z_az)
+                let node_v = [
+                    v_az[0] + w_az[1] * z_az,
+                    v_az[1] + w_az[2] * x_az - w_az[0] * z_az,
+                    v_az[2] - w_az[1] * x_az,
+                ];
+                vx -= node_v[0] * cc + node_v[2] * sc;
+                vy -= node_v[1];
+            }
             *node = self.solve_node(i, sec, vx, vy, op, start(node))?;
         }
         Ok(())

@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-use turbo_bem::{CpSurface, NodeState, OperatingPoint, Rotor};
+use turbo_bem::{CpSurface, HubMotion, NodeState, OperatingPoint, Rotor};
 
 use crate::error::Result;
 
@@ -13,9 +13,17 @@ use crate::error::Result;
 pub enum Aero {
     /// Bilinear lookup of Cq and Ct in a surface computed for a rotor of radius `radius_m`;
     /// above the surface's top tip-speed ratio the loads scale as the rotor speed squared.
+    ///
+    /// On a moving hub the rotor sees the wind less the apex's velocity along the shaft, and a
+    /// nacelle turning at `omega` about an in-plane axis meets the moment
+    /// `-moment_arm_sq_m2 * dT/du * omega` (the blades on one side meet less wind, on the other
+    /// more; `dT/du` from the surface).
     Surface {
         surface: Arc<CpSurface>,
         radius_m: f64,
+        /// `(1/2) <(r cos cone)^2>` weighted by the normal load's sensitivity to the wind along
+        /// the span, m^2 (see [`moment_arm_sq_m2`]); 0 leaves the moment out.
+        moment_arm_sq_m2: f64,
     },
     /// Full BEM at every evaluation.
     Bem { rotor: Arc<Rotor> },
@@ -65,6 +73,7 @@ impl Aero {
         Self::Surface {
             surface: Arc::clone(surface),
             radius_m: rotor.radius_m(),
+            moment_arm_sq_m2: moment_arm_sq_m2(rotor, surface).unwrap_or(0.0),
         }
     }
 
@@ -110,11 +119,55 @@ impl Aero {
         rho: f64,
         scratch: &mut AeroScratch,
     ) -> Result<AeroLoads> {
+        self.evaluate_moving(
+            u_m_s,
+            omega_rad_s,
+            pitch_rad,
+            azimuth_rad,
+            rho,
+            &HubMotion::default(),
+            scratch,
+        )
+    }
+
+    /// [`evaluate`](Self::evaluate) on a hub moving with `motion` (the structural plant's
+    /// nacelle); `u_m_s` is the free wind.
+    #[allow(clippy::too_many_arguments)] // the operating point, spelled out as in `evaluate`
+    pub fn evaluate_moving(
+        &self,
+        u_m_s: f64,
+        omega_rad_s: f64,
+        pitch_rad: f64,
+        azimuth_rad: f64,
+        rho: f64,
+        motion: &HubMotion,
+        scratch: &mut AeroScratch,
+    ) -> Result<AeroLoads> {
+        match self {
+            Self::Surface {
+                moment_arm_sq_m2, ..
+            } if !motion.is_still() => {
+                let u_rel = u_m_s - motion.velocity_m_s[0];
+                let mut loads =
+                    self.evaluate(u_rel, omega_rad_s, pitch_rad, azimuth_rad, rho, scratch)?;
+                let [_, wy, wz] = motion.angular_velocity_rad_s;
+                if *moment_arm_sq_m2 > 0.0 && (wy != 0.0 || wz != 0.0) && u_rel > 0.01 {
+                    let du = 1e-3 * u_rel;
+                    let up = self.evaluate(u_rel + du, omega_rad_s, pitch_rad, 0.0, rho, scratch)?;
+                    let arm = moment_arm_sq_m2 * (up.thrust_n - loads.thrust_n) / du;
+                    loads.rotor_moment_nm = [-arm * wy, -arm * wz];
+                }
+                return Ok(loads);
+            }
+            _ => {}
+        }
         if !(u_m_s > 0.01) {
             return Ok(AeroLoads::default());
         }
         match self {
-            Self::Surface { surface, radius_m } => {
+            Self::Surface {
+                surface, radius_m, ..
+            } => {
                 let r = *radius_m;
                 let tsr = omega_rad_s * (r / u_m_s);
                 // Above the surface's top ratio the blades see mostly their own speed, so the
@@ -143,7 +196,7 @@ impl Aero {
                 let n = rotor.sections().len();
                 let b = rotor.n_blades();
                 // Axisymmetric inflow: every blade sees the same, so one solve serves all.
-                let solves = if rotor.options().is_axisymmetric() {
+                let solves = if rotor.options().is_axisymmetric() && motion.is_still() {
                     1
                 } else {
                     b
@@ -164,10 +217,14 @@ impl Aero {
                     // With one solve, every blade carries the reference blade's loads.
                     let i = if k < solves {
                         let nodes = &mut scratch.nodes[k * n..(k + 1) * n];
-                        if scratch.warm {
-                            rotor.solve_blade_warm(&op, az, nodes)?;
+                        if motion.is_still() {
+                            if scratch.warm {
+                                rotor.solve_blade_warm(&op, az, nodes)?;
+                            } else {
+                                rotor.solve_blade(&op, az, nodes)?;
+                            }
                         } else {
-                            rotor.solve_blade(&op, az, nodes)?;
+                            rotor.solve_blade_moving(&op, az, motion, nodes, scratch.warm)?;
                         }
                         let i = rotor.integrate(nodes);
                         torque += i.torque_nm;
@@ -207,4 +264,34 @@ impl Aero {
             }
         }
     }
+}
+
+/// The surface path's moment arm (see [`Aero::Surface`]): `(1/2) sum dN_i (r_i cos cone)^2 /
+/// sum dN_i`, `dN_i` the change of node i's normal load (times its span weight) as the wind
+/// rises 1 % at the surface's Cp optimum in 8 m/s. The `1/2` is the blades' mean of
+/// `cos^2 azimuth` (three or more blades). `None` where the BEM fails there.
+pub fn moment_arm_sq_m2(rotor: &Rotor, surface: &CpSurface) -> Option<f64> {
+    let (_, tsr, pitch_rad) = surface.cp_max();
+    let u = 8.0;
+    let op = |u_m_s: f64| OperatingPoint {
+        wind_speed_m_s: u_m_s,
+        rotor_speed_rad_s: tsr * 8.0 / rotor.radius_m(),
+        pitch_rad,
+    };
+    let n = rotor.sections().len();
+    let (mut lo, mut hi) = (vec![NodeState::default(); n], vec![NodeState::default(); n]);
+    rotor.solve_blade(&op(u), 0.0, &mut lo).ok()?;
+    rotor.solve_blade(&op(1.01 * u), 0.0, &mut hi).ok()?;
+    let cc = rotor.options().precone_rad.cos();
+    let (mut num, mut den) = (0.0, 0.0);
+    let r: Vec<f64> = rotor.sections().iter().map(|s| s.r_m).collect();
+    for i in 0..n {
+        // Span weight of node i: half the distance to each neighbour (trapezoid).
+        let left = if i == 0 { rotor.hub_radius_m() } else { r[i - 1] };
+        let right = if i + 1 == n { rotor.tip_radius_m() } else { r[i + 1] };
+        let dn = (hi[i].np_n_m - lo[i].np_n_m) * 0.5 * (right - left);
+        num += dn * (r[i] * cc).powi(2);
+        den += dn;
+    }
+    (den > 0.0 && num.is_finite()).then(|| 0.5 * num / den)
 }

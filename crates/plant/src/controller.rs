@@ -636,6 +636,7 @@ mod tests {
         let aero = crate::aero::Aero::Surface {
             surface: Arc::new(surface),
             radius_m: 63.0,
+            moment_arm_sq_m2: 0.0,
         };
         let plant =
             crate::plant::PlantConfig::new(crate::TurbineParams::nrel5mw(), aero, 0.025).unwrap();

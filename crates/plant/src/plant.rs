@@ -262,8 +262,8 @@ impl PlantConfig {
     }
 
     /// [`step`](Self::step) on the structural plant: the actuators move, then each sub-step
-    /// evaluates the aerodynamics at the wind relative to the moving rotor apex and the rotor's
-    /// spin, and advances the structure with those loads and the generator torque held.
+    /// evaluates the aerodynamics on the moving hub (each blade node meets the wind less its
+    /// own velocity) at the rotor's spin, and advances the structure with those loads and the generator torque held.
     fn step_structural(
         &self,
         structure: &Structure,
@@ -291,14 +291,14 @@ impl PlantConfig {
         for k in 0..n {
             let u = u_now + (u_next - u_now) * (k as f64 / n as f64);
             let s = &mut state.structure;
-            let u_rel = u - structure.apex_velocity_m_s(s);
             let w_aero = structure.aero_rotor_speed_rad_s(s);
-            let loads = self.aero.evaluate(
-                u_rel,
+            let loads = self.aero.evaluate_moving(
+                u,
                 w_aero.max(0.0),
                 act.pitch_rad,
                 state.azimuth_rad,
                 p.air_density_kg_m3,
+                &structure.hub_motion(s),
                 &mut state.scratch,
             )?;
             inputs = structural_inputs(&loads, tau_gen_lss);

@@ -27,6 +27,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
+use turbo_bem::HubMotion;
 
 use crate::error::{finite, positive, PlantError, Result};
 use crate::params::TurbineParams;
@@ -235,8 +236,6 @@ pub struct Structure {
     shaft_axis: Vector3<f64>,
     /// Hub frame to tower-top frame.
     hub_to_top: Matrix3<f64>,
-    /// Apex velocity along x per `q'`.
-    apex_velocity_x: [f64; N_DOF],
     /// Spin about the shaft per `q'` of the tower coordinates: `x_a . omega_top`.
     spin_per_rate: [f64; N_DOF],
     rotor_inertia_kg_m2: f64,
@@ -548,12 +547,9 @@ impl Structure {
         top[(1, SS)] = 1.0;
         top[(3, SS)] = -slope[1];
         let mut spin_per_rate = [0.0; N_DOF];
-        let mut apex_velocity_x = [0.0; N_DOF];
         for i in [FA, SS] {
-            let v = Vector3::new(top[(0, i)], top[(1, i)], top[(2, i)]);
             let w = Vector3::new(top[(3, i)], top[(4, i)], top[(5, i)]);
             spin_per_rate[i] = w.dot(&shaft_axis);
-            apex_velocity_x[i] = (v + w.cross(&apex)).x;
         }
 
         let j_r = params.rotor_inertia_kg_m2;
@@ -652,7 +648,6 @@ impl Structure {
             apex_m: apex,
             shaft_axis,
             hub_to_top,
-            apex_velocity_x,
             spin_per_rate,
             rotor_inertia_kg_m2: j_r,
             generator_inertia_kg_m2: j_g,
@@ -776,11 +771,21 @@ impl Structure {
         w
     }
 
-    /// The rotor apex's velocity along x, m/s: the wind the rotor sees is `u` less this.
-    pub fn apex_velocity_m_s(&self, s: &StructuralState) -> f64 {
-        (0..N_DOF)
-            .map(|i| self.apex_velocity_x[i] * s.x[N_DOF + i])
-            .sum()
+    /// The hub frame's motion at state `s`, in the hub frame: the apex's velocity and the
+    /// nacelle's angular velocity less its spin about the shaft (see
+    /// [`aero_rotor_speed_rad_s`](Self::aero_rotor_speed_rad_s)).
+    pub fn hub_motion(&self, s: &StructuralState) -> HubMotion {
+        let qd = SVector::<f64, N_DOF>::from_column_slice(&s.x[N_DOF..]);
+        let top = self.top_partials * qd;
+        let v = Vector3::new(top[0], top[1], top[2]);
+        let w = Vector3::new(top[3], top[4], top[5]);
+        let to_hub = self.hub_to_top.transpose();
+        let v_hub = to_hub * (v + w.cross(&self.apex_m));
+        let w_hub = to_hub * w;
+        HubMotion {
+            velocity_m_s: [v_hub.x, v_hub.y, v_hub.z],
+            angular_velocity_rad_s: [0.0, w_hub.y, w_hub.z],
+        }
     }
 
     /// The static state under `inputs` at rotor speed `rotor_speed_rad_s` (tower deflection

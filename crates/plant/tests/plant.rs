@@ -60,6 +60,7 @@ fn surface_aero() -> Aero {
     Aero::Surface {
         surface: Arc::clone(&fixture().surface),
         radius_m: 63.0,
+        moment_arm_sq_m2: 0.0,
     }
 }
 

@@ -244,3 +244,59 @@ fn drivetrain_decay_matches_openfast() {
         assert!(e < 0.10, "{name}: {e}");
     }
 }
+
+/// A nacelle pitching at 0.01 rad/s at the Cp optimum in 8 m/s: the BEM path, each node at its
+/// own relative velocity, meets a tilt moment against the motion, and the surface path's
+/// `-a dT/du omega` gives the same to 5 % (its `a` comes from that BEM there).
+#[test]
+fn pitching_nacelle_meets_the_same_moment_on_both_paths() {
+    use turbo_bem::HubMotion;
+    use turbo_plant::aero::{Aero, AeroScratch};
+    let f = turbo_plant::nrel5mw::Nrel5mw::shared().unwrap();
+    let surface = f.surface_aero();
+    let Aero::Surface {
+        moment_arm_sq_m2, ..
+    } = &surface
+    else {
+        unreachable!()
+    };
+    println!("moment_arm_sq_m2 = {moment_arm_sq_m2:.1}");
+    let r = f.rotor.radius_m();
+    assert!(
+        (0.15 * r * r..0.35 * r * r).contains(moment_arm_sq_m2),
+        "{moment_arm_sq_m2}"
+    );
+    let (_, tsr, pitch) = f.surface.cp_max();
+    let (u, w) = (8.0, tsr * 8.0 / r);
+    let pitching = HubMotion {
+        angular_velocity_rad_s: [0.0, 0.01, 0.0],
+        ..HubMotion::default()
+    };
+    let axisymmetric = f
+        .rotor
+        .with_options(turbo_bem::BemOptions {
+            tilt_rad: 0.0,
+            shear_exp: 0.0,
+            ..f.rotor.options().clone()
+        })
+        .unwrap();
+    let bem = Aero::bem(&std::sync::Arc::new(axisymmetric));
+    let moment = |aero: &Aero, motion: &HubMotion| {
+        // Averaged over a third of a turn: the BEM's moment ripples with the azimuth.
+        (0..12)
+            .map(|k| {
+                let az = f64::from(k) * std::f64::consts::TAU / 36.0;
+                aero.evaluate_moving(u, w, pitch, az, 1.225, motion, &mut AeroScratch::default())
+                    .unwrap()
+                    .rotor_moment_nm
+            })
+            .fold([0.0; 2], |a, m| [a[0] + m[0] / 12.0, a[1] + m[1] / 12.0])
+    };
+    let still = moment(&bem, &HubMotion::default());
+    let [my_bem, mz_bem] = moment(&bem, &pitching);
+    let [my_surface, mz_surface] = moment(&surface, &pitching);
+    println!("My: BEM {:.0} N m, surface {my_surface:.0} N m", my_bem - still[0]);
+    assert!(my_bem - still[0] < 0.0 && my_surface < 0.0);
+    assert_close("pitching moment", my_surface, my_bem - still[0], 0.05);
+    assert!(mz_bem.abs() < 0.05 * my_surface.abs() && mz_surface == 0.0);
+}
