@@ -211,14 +211,19 @@ def test_evaluate_on_a_users_bts_file_and_plot_the_episode(tmp_path: pathlib.Pat
     log = tmp_path / "logs" / "gust.parquet"
     result = run("evaluate", "pi", "--wind", bts, "--log", log)
     assert result.exit_code == 0, result.output
-    assert f"pi on {bts} (398 steps), 1 episode" in result.output
+    # InflowWind's timing: the rotor starts at the middle of the 20-m-wide grid, which moves at
+    # its mean hub speed, so the record is that much shorter than the file's 9.95 s.
+    lead = 10.0 / float(np.float32((9.0 + 1.5 * np.sin(0.6 * np.arange(200) * 0.05)).mean()))
+    steps = int(np.floor((9.95 - lead) / 0.025 + 1e-9))
+    assert f"pi on {bts} ({steps} steps), 1 episode" in result.output
     assert "total_reward" in result.output and "capture_fraction" in result.output
     frame = pl.read_parquet(log)
-    assert frame.height == 398 and frame["controller"].unique().to_list() == ["pi"]
-    # The hub point of the field (the middle row), not the faster top row, is the wind played;
-    # a log row holds the state after its step, at time + dt.
+    assert frame.height == steps and frame["controller"].unique().to_list() == ["pi"]
+    # The rotor-effective wind: the mean over the grid points within the rotor disc (all nine
+    # here, the top row 1 m/s faster), met `lead` seconds early; a log row holds the state after
+    # its step, at time + dt.
     t = frame["time"].to_numpy() + 0.025
-    want = 9.0 + 1.5 * np.sin(0.6 * t)
+    want = 9.0 + 1.0 / 3.0 + 1.5 * np.sin(0.6 * (t + lead))
     assert np.max(np.abs(frame["wind"].to_numpy() - want)) < 0.01
     # The linear law with given gains (as `turbo train bo` finds them) on the same file.
     law = run("evaluate", "bo", "--wind", bts, "--w", "0", "0", "0", "0", "-q")
@@ -234,6 +239,19 @@ def test_evaluate_on_a_users_bts_file_and_plot_the_episode(tmp_path: pathlib.Pat
     pdf = tmp_path / "pi.pdf"
     assert run("plot", "episode", log, "--controller", "pi", "--out", pdf).exit_code == 0
     assert pdf.read_bytes()[:5] == b"%PDF-"
+
+
+def test_evaluate_on_the_structural_plant_prints_its_dels(tmp_path: pathlib.Path, bts: pathlib.Path) -> None:
+    log = tmp_path / "structural.parquet"
+    result = run("evaluate", "baseline", "--plant", "structural", "--wind", bts, "--log", log)
+    assert result.exit_code == 0, result.output
+    for column in ("tower_base_my_del_nm", "tower_base_mx_del_nm", "shaft_torque_del_nm"):
+        assert column in result.output
+    frame = pl.read_parquet(log)
+    assert frame["TwrBsMyt"].min() > 1e6  # the tower carries the thrust; the rigid plant logs 0
+    rigid = run("evaluate", "baseline", "--wind", bts)
+    assert rigid.exit_code == 0 and "tower_base_my_del_nm" not in rigid.output
+    assert run("evaluate", "baseline", "--plant", "flexible").exit_code != 0
 
 
 def test_evaluate_case_b_prints_its_load_columns(tmp_path: pathlib.Path) -> None:

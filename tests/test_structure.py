@@ -144,6 +144,63 @@ def test_structural_gym_env_passes_check_env() -> None:
     assert info["TwrBsMyt"] > 1e6
 
 
+MOTION = [
+    "generator_speed_lss",
+    "azimuth",
+    "TTDspFA",
+    "TTDspSS",
+    "YawBrTVxp",
+    "YawBrTVyp",
+    "YawBrTAxp",
+    "YawBrTAyp",
+    "NcIMURAys",
+]
+
+
+def test_motion_observations_are_the_plants() -> None:
+    """The motion channels observe what the info reports: the same deflections, accelerations
+    and generator speed; the velocities integrate to the deflections; the nacelle's pitch
+    acceleration is the fore-aft one times the mode's slope at the top; the azimuth turns at the
+    rotor's speed."""
+    spec = EnvSpec(plant="structural", episode_steps=400, channels=MOTION)
+    assert spec.observation_channels == ["wind_filtered", "rotor_speed", *MOTION]
+    env = BatchEnv(spec, num_envs=1, seed=3)
+    obs = env.reset(seed=3)
+    channels = EnvSpec.info_channels()
+    col = {c: i for i, c in enumerate(spec.observation_channels)}
+    assert obs[0, col["TTDspFA"]] > 0.1  # the trim's static deflection, before any step
+    rows, infos = [], []
+    for _ in range(400):
+        obs, _, _, _, info = env.step(np.zeros((1, 2)))
+        rows.append(obs[0])
+        infos.append(info[0])
+    o, i = np.array(rows), np.array(infos)
+    for name in ["generator_speed_lss", "TTDspFA", "TTDspSS", "YawBrTAxp", "YawBrTAyp"]:
+        np.testing.assert_array_equal(o[:, col[name]], i[:, channels.index(name)], err_msg=name)
+    dt = spec.dt_s
+    fa_from_velocity = o[0, col["TTDspFA"]] + np.cumsum(o[1:, col["YawBrTVxp"]]) * dt
+    assert np.abs(fa_from_velocity - o[1:, col["TTDspFA"]]).max() < 0.02 * np.ptp(o[:, col["TTDspFA"]])
+    slope = o[:, col["NcIMURAys"]] / o[:, col["YawBrTAxp"]]
+    assert np.allclose(slope, 0.0185, rtol=0.01)  # TwFAM1Sh's slope at the top, per m
+    turned = np.unwrap(o[:, col["azimuth"]])
+    assert np.diff(turned) == pytest.approx(o[1:, col["rotor_speed"]] * dt, rel=0.02)
+
+
+def test_motion_observations_on_the_rigid_plant() -> None:
+    spec = EnvSpec(episode_steps=50, channels=["generator_speed_lss", "azimuth"])
+    env = BatchEnv(spec, num_envs=2, seed=0)
+    env.reset(seed=0)
+    obs, *_ = env.step(np.zeros((2, 2)))
+    np.testing.assert_array_equal(obs[:, 2], obs[:, 1])
+
+
+def test_structural_gym_env_observes_the_tower() -> None:
+    env = gym.make("turbo/NREL5MW-v0", plant="structural", episode_steps=100, channels=MOTION)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (11,)
+
+
 def test_structural_vector_env_matches_single() -> None:
     spec = EnvSpec(plant="structural", episode_steps=50, aero="bem")
     batch = BatchEnv(spec, num_envs=3, seed=4)
@@ -167,6 +224,8 @@ def test_structural_vector_env_matches_single() -> None:
         ({"initial": "given", "initial_conditions": {"rotor_speed": 1.0}}, 'unknown key "rotor_speed"'),
         ({"initial": "given", "initial_conditions": {"tower_top_fa_m": float("nan")}}, "tower_top_fa_m"),
         ({"initial": "given", "initial_conditions": {"tower_top_fa_m": 0.5}}, "need plant='structural'"),
+        ({"channels": ["YawBrTAxp"]}, "needs plant='structural'"),
+        ({"channels": ["TTDspFA_m"]}, "unknown observation channel"),
     ],
 )
 def test_structural_settings_are_checked(kwargs: dict[str, object], message: str) -> None:

@@ -321,6 +321,14 @@ CASE_OPTION = shared_option(
     default=None,
     help="Shortcut for the shipped configs: A is --config case_a, B is --config case_b.",
 )
+PLANT_OPTION = shared_option(
+    "--plant",
+    type=click.Choice(["rigid", "structural"]),
+    default=None,
+    help="The plant: rigid (the 1-DOF drivetrain, the seed's) or structural (tower fore-aft and "
+    "side-side modes and drivetrain torsion, with their loads; docs/structure.md) [default: the "
+    "config's, rigid].",
+)
 RESUMABLE_OUT = shared_option(
     "--out",
     "out_dir",
@@ -417,7 +425,8 @@ READ_WIND_OPTION = shared_option(
     "read_path",
     type=IN_FILE,
     default=None,
-    help="Read this wind file (.bts hub point, .hh/.wnd, .csv) instead of synthesising a record.",
+    help="Read this wind file (.bts: its hub point, timed as OpenFAST's InflowWind plays it; .hh/.wnd, "
+    ".csv) instead of synthesising a record.",
 )
 
 
@@ -456,12 +465,15 @@ def _config(config: str | None, case: str | None, quick: bool) -> ExperimentConf
 WIND_SUFFIXES = (".bts", ".hh", ".wnd", ".csv")
 
 
-def read_wind(path: pathlib.Path, option: str) -> WindSeries:
-    """A wind file by its suffix (`WIND_SUFFIXES`); a bad suffix names ``option``."""
+def read_wind(path: pathlib.Path, option: str, *, rotor_radius_m: float | None = None) -> WindSeries:
+    """A wind file by its suffix (`WIND_SUFFIXES`); a bad suffix names ``option``. A ``.bts``
+    full field is timed as InflowWind plays it and, with ``rotor_radius_m``, reduced to the
+    rotor-effective wind (the mean over its grid points within the rotor disc), else to the
+    hub point."""
     from turbo.plant import WindSeries
 
     readers = {
-        ".bts": WindSeries.from_turbsim,
+        ".bts": lambda p: WindSeries.from_turbsim(p, disc_radius_m=rotor_radius_m),
         ".hh": WindSeries.from_uniform_wind,
         ".wnd": WindSeries.from_uniform_wind,
         ".csv": WindSeries.from_csv,
@@ -640,6 +652,7 @@ def surface(
     "2.5; results go to --out/<turbine> unless --out is given [default: each config's turbine, "
     "the built-in NREL 5-MW].",
 )
+@PLANT_OPTION
 @verbosity
 def reproduce(
     quick: bool,
@@ -650,6 +663,7 @@ def reproduce(
     workers: int | None,
     ray_address: str | None,
     turbine_name: str | None,
+    plant: str | None,
 ) -> None:
     """Reproduce the seed study: train BO and DDPG on test cases A and B, evaluate every controller
     (ROSCO beside the PI where the rosco extra is installed) on held-out winds, and write tables,
@@ -667,10 +681,14 @@ def reproduce(
             cfgs = [c.with_seeds(n_seeds) for c in cfgs]
         except ConfigError as e:
             raise click.BadParameter(str(e), param_hint="'--seeds'") from e
+    if plant is not None:
+        cfgs = [c.with_plant(plant) for c in cfgs]
     source = click.get_current_context().get_parameter_source("out_dir")
     turbines = sorted({_turbine_label(c.turbine) for c in cfgs if c.turbine is not None})
     if turbines and source is click.core.ParameterSource.DEFAULT:
         out_dir = out_dir / "+".join(turbines)  # never mixed with the 5-MW study in out/
+    if plant == "structural" and source is click.core.ParameterSource.DEFAULT:
+        out_dir = out_dir / "structural"  # nor with the rigid plant's
     with output_folder(out_dir):
         t0 = time.perf_counter()
         for cfg in cfgs:
@@ -753,6 +771,7 @@ def config_command(name: str) -> None:
     "wind of its region 2.5, as `turbo reproduce --turbine` does; results go to "
     "--out/<turbine>/<name>/... unless --out is given [default: the config's turbine].",
 )
+@PLANT_OPTION
 @_holds_out
 @verbosity
 def train(
@@ -764,6 +783,7 @@ def train(
     episodes: int | None,
     out_dir: pathlib.Path,
     turbine_name: str | None,
+    plant: str | None,
 ) -> None:
     """Train one agent on one experiment config; results go to --out/<name>/<agent>/seed_<seed>
     (resumable), then the trained policy and the PI play the config's held-out winds."""
@@ -776,6 +796,12 @@ def train(
         cfg = cfg.with_turbine(_turbine_key(turbine_name))
         if click.get_current_context().get_parameter_source("out_dir") is click.core.ParameterSource.DEFAULT:
             out_dir = out_dir / _turbine_label(cfg.turbine or turbine_name)  # as reproduce lays it out
+    if plant is not None:
+        cfg = cfg.with_plant(plant)
+        if plant == "structural" and click.get_current_context().get_parameter_source("out_dir") is (
+            click.core.ParameterSource.DEFAULT
+        ):
+            out_dir = out_dir / "structural"
     env = resolved_env(cfg)
     out.detail(f"config {cfg.source}: [env] {env}")
     folder = out_dir / cfg.name / agent / f"seed_{seed}"
@@ -849,14 +875,19 @@ LOAD_COLUMNS = {
 SPEED_COLUMNS = ("max_rotor_speed_rad_s", "time_above_rated_s", "tripped")
 
 
-def printed_columns(case: str, loads: str, aero: str) -> list[str]:
+def printed_columns(case: str, loads: str, aero: str, plant: str = "rigid") -> list[str]:
     """The summary columns `turbo evaluate` prints for a case: its reward's terms (case B's loads
-    included), the flapwise DEL with BEM aerodynamics, and the speed constraint's."""
+    included), the flapwise DEL with BEM aerodynamics, the tower-base and shaft DELs on the
+    structural plant, and the speed constraint's."""
+    from turbo.summary import STRUCTURAL_DELS
+
     cols = ["eval_seed", "total_reward", *CASE_COLUMNS[case]]
     if case == "B":
         cols += LOAD_COLUMNS[loads]
     if aero == "bem":
         cols.append("flap_del_nm")
+    if plant == "structural":
+        cols += STRUCTURAL_DELS
     return [*cols, *SPEED_COLUMNS]
 
 
@@ -893,7 +924,8 @@ def printed_columns(case: str, loads: str, aero: str) -> list[str]:
     "wind_path",
     type=IN_FILE,
     default=None,
-    help="Play this wind file (.bts hub point, .hh/.wnd, .csv) instead of turbulent winds; "
+    help="Play this wind file (.bts: the rotor-effective wind, the full field's mean over the "
+    "rotor disc, timed as OpenFAST's InflowWind plays it; .hh/.wnd, .csv) instead of turbulent winds; "
     "the episode lasts as long as the record.",
 )
 @click.option(
@@ -925,6 +957,7 @@ def printed_columns(case: str, loads: str, aero: str) -> list[str]:
     help="Play on this turbine (a deck's .fst or a built-in deck's name; the rosco extra), at the "
     "wind of its region 2.5 unless --wind-mean is given [default: the config's].",
 )
+@PLANT_OPTION
 @verbosity
 def evaluate(
     controller: str,
@@ -939,6 +972,7 @@ def evaluate(
     turbulence_class: str | None,
     log_path: pathlib.Path | None,
     turbine_name: str | None,
+    plant: str | None,
 ) -> None:
     """Play one controller on an experiment's winds, or on a wind file, and print one summary
     row per episode: the columns of the config's case (case B's loads included). ``rosco`` is
@@ -959,6 +993,8 @@ def evaluate(
     cfg = _config(config, case, quick)
     if turbine_name is not None:
         cfg = cfg.with_turbine(_turbine_key(turbine_name))
+    if plant is not None:
+        cfg = cfg.with_plant(plant)
     # Case B's reference loads come from the config's own winds, so that returns stay
     # comparable whatever wind is played.
     env = resolved_env(cfg)
@@ -969,7 +1005,7 @@ def evaluate(
         env["turbulence_class"] = turbulence_class
     what = f"{cfg.name} winds"
     if wind_path is not None:
-        series = read_wind(wind_path, "--wind")
+        series = read_wind(wind_path, "--wind", rotor_radius_m=env_spec(env).radius_m)
         t = np.asarray(series.time)
         steps = int(math.floor(float(t[-1]) / dt_s + 1e-9))
         if steps < 1:
@@ -994,7 +1030,7 @@ def evaluate(
         )
         if log_path is not None:
             write_parquet_atomic(pl.read_parquet(raw), log_path)
-    cols = summary.columns if out.verbose else printed_columns(cfg.case, spec.loads, spec.aero)
+    cols = summary.columns if out.verbose else printed_columns(cfg.case, spec.loads, spec.aero, spec.plant)
     out.status(f"{controller} on {what}, {len(seeds)} episode{'s' if len(seeds) != 1 else ''}:")
     with pl.Config(tbl_cols=-1, tbl_width_chars=250, tbl_hide_dataframe_shape=True):
         click.echo(summary.select(cols))

@@ -9,7 +9,9 @@ unloads every copy and removes the folders. ROSCO's console output goes to a log
 folder (`Rosco.messages`), not to the user's.
 
 Each step, a sub-env's observation (rotor speed, pitch, torque and the wind: ``wind_raw`` where
-the env observes it, else the filtered wind) goes into ``avrSWAP``; ROSCO's demanded collective
+the env observes it, else the filtered wind; the generator's speed, the tower-top accelerations,
+the azimuth and the nacelle's pitch acceleration where it observes them, `MOTION_INPUTS`) goes
+into ``avrSWAP``; ROSCO's demanded collective
 pitch and generator torque come back and are turned into the env's rate actions by
 `turbo.controllers.setpoint_actions` (the actuators reach the demands wherever the rate limits
 allow). The env needs ``channels=["pitch", "torque"]`` and rate actions. See docs/rosco.md.
@@ -38,6 +40,7 @@ from turbo.plant import EnvSpec
 from turbo.turbines import INSTALL_HINT, shipped_deck
 
 __all__ = [
+    "MOTION_INPUTS",
     "PLANT_LIMITS",
     "Rosco",
     "default_discon",
@@ -60,6 +63,16 @@ _PITCH_MODE, _PITCH2, _PITCH3 = 27, 32, 33
 _MSG_LEN, _INFILE_LEN, _OUTNAME_LEN, _CHAR_BUFFER = 48, 49, 50, 51
 _N_BLADES = 60
 _PITCH_DEMAND, _TORQUE_DEMAND = 44, 46
+_TOWER_ACC_FA, _TOWER_ACC_SS, _AZIMUTH, _NACELLE_PITCH_ACC = 52, 53, 59, 82
+#: The motion channels of an observation (`turbo.plant.EnvSpec`'s ``channels``) that ROSCO
+#: reads where the env observes them, with their avrSWAP entries (records 53, 54, 60 and 83:
+#: tower-top fore-aft and side-side accelerations, rotor azimuth, nacelle pitch acceleration).
+MOTION_INPUTS: dict[str, int] = {
+    "YawBrTAxp": _TOWER_ACC_FA,
+    "YawBrTAyp": _TOWER_ACC_SS,
+    "azimuth": _AZIMUTH,
+    "NcIMURAys": _NACELLE_PITCH_ACC,
+}
 _INPUTS = np.array(
     [
         _STATUS,
@@ -237,8 +250,10 @@ class _Library:
         infile: pathlib.Path,
         dt_s: float,
         shown: pathlib.Path,
+        inputs: npt.NDArray[np.int64],
     ) -> None:
         self.folder = folder
+        self.inputs = inputs
         self.copy = folder / source.name
         shutil.copy2(source, self.copy)
         self.discon = shown  # what errors name: the DISCON.IN the caller gave
@@ -282,8 +297,9 @@ class _Library:
         self.started = False
 
     def call(self, values: npt.NDArray[np.float64]) -> tuple[float, float]:
-        """One DISCON call with the inputs `_INPUTS`; ROSCO's (pitch rad, torque N m) demands."""
-        self.swap[_INPUTS] = values
+        """One DISCON call with ``values`` in the entries ``inputs`` (`_INPUTS`, then the
+        motion's); ROSCO's (pitch rad, torque N m) demands."""
+        self.swap[self.inputs] = values
         self.fail.value = 0
         self._fn(self._swap_ptr, self._fail_ref, self.infile, self.outname, self.msg)
         self.started = True
@@ -447,10 +463,21 @@ class Rosco:
         self._dt_s = spec.dt_s
         ratio, efficiency = spec.params.gearbox_ratio, spec.generator_efficiency
         wind_column = channels.index("wind_raw") if "wind_raw" in channels else 0
-        # Observation columns (wind, rotor speed, pitch, torque, ...) per `_INPUTS` entry, and
-        # the factors that make them ROSCO's inputs (`act`).
-        self._gather = np.array([0, 0, 2, 2, 2, 1, 1, 1, 1, 3, wind_column])
-        self._scale = np.array([0, 0, 1, 1, 1, ratio, ratio * efficiency, ratio, 1, 1, 1], dtype=np.float64)
+        # The generator's speed where the env observes it (the structural plant's drivetrain
+        # twists), else the rotor's.
+        generator = channels.index("generator_speed_lss") if "generator_speed_lss" in channels else 1
+        motion = [(MOTION_INPUTS[c], channels.index(c)) for c in channels if c in MOTION_INPUTS]
+        # The avrSWAP entries ROSCO reads, the observation columns (wind, rotor speed, pitch,
+        # torque, ...) that fill them, and the factors that make them ROSCO's inputs (`act`).
+        self._inputs = np.concatenate([_INPUTS, np.array([m[0] for m in motion], dtype=np.int64)])
+        self._gather = np.array(
+            [0, 0, 2, 2, 2, generator, generator, generator, 1, 3, wind_column, *(m[1] for m in motion)]
+        )
+        self._scale = np.array(
+            [0, 0, 1, 1, 1, ratio, ratio * efficiency, ratio, 1, 1, 1, *(1 for _ in motion)], dtype=np.float64
+        )
+        #: The avrSWAP records (1-based) that this env fills beyond the drivetrain's and the wind.
+        self.motion_records = tuple(int(m[0]) + 1 for m in motion)
         self._steps = np.zeros(num_envs, dtype=np.int64)
         self._started = np.zeros(num_envs, dtype=bool)
         #: The last demands, ``(num_envs, 2)``: pitch (rad) and generator torque (N m).
@@ -472,7 +499,9 @@ class Rosco:
             for i in range(num_envs):
                 folder = self._root / f"env_{i}"
                 folder.mkdir()
-                self._libraries.append(_Library(source, folder, infile, self._dt_s, self.discon))
+                self._libraries.append(
+                    _Library(source, folder, infile, self._dt_s, self.discon, self._inputs)
+                )
         except BaseException:
             self.close()
             raise
@@ -505,8 +534,9 @@ class Rosco:
             raise NonFiniteError("obs has a non-finite value; ROSCO is not called with it")
         if not self._started.all():
             self.reset(o, mask=list(~self._started))
-        # The `_INPUTS` per sub-env: status, time, pitch x 3, shaft power N omega tau_g,
-        # electrical power (eta times it), generator speed N omega, omega, torque, wind.
+        # The `_INPUTS` per sub-env: status, time, pitch x 3, shaft power N omega_g tau_g,
+        # electrical power (eta times it), generator speed N omega_g, omega, torque, wind; then
+        # the motion channels the env observes.
         values = o[:, self._gather]
         values *= self._scale
         values[:, 5:7] *= o[:, 3:4]

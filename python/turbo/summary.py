@@ -15,7 +15,15 @@ from __future__ import annotations
 
 from turbo._core import EnvSpec
 
-__all__ = ["COLUMNS", "EPISODE_KEYS", "EVALUATION_COLUMNS", "FLAP_DEL", "INPUTS", "ROLLOUT_ONLY"]
+__all__ = [
+    "COLUMNS",
+    "EPISODE_KEYS",
+    "EVALUATION_COLUMNS",
+    "FLAP_DEL",
+    "INPUTS",
+    "ROLLOUT_ONLY",
+    "STRUCTURAL_DELS",
+]
 
 #: Every summary's columns, in order (after a frame's key columns).
 COLUMNS: tuple[str, ...] = tuple(EnvSpec.summary_columns())
@@ -27,9 +35,18 @@ INPUTS: tuple[str, ...] = tuple(EnvSpec.summary_inputs())
 EPISODE_KEYS: tuple[str, ...] = ("controller", "train_seed", "eval_seed")
 #: The blade-root flapwise damage-equivalent load, N m (rainflow; added in Python).
 FLAP_DEL = "flap_del_nm"
-#: The evaluations' summaries: the keys, `COLUMNS` but `ROLLOUT_ONLY`, and `FLAP_DEL`.
+#: The structural plant's damage-equivalent loads, N m, by the step-log channel each counts
+#: (rainflow, Wöhler m = 4, 1-Hz equivalent; added in Python, NaN on the rigid plant).
+STRUCTURAL_DELS: dict[str, str] = {
+    "tower_base_my_del_nm": "TwrBsMyt",
+    "tower_base_mx_del_nm": "TwrBsMxt",
+    "shaft_torque_del_nm": "LSShftTq",
+}
+#: The evaluations' summaries: the keys, `COLUMNS` but `ROLLOUT_ONLY`, `FLAP_DEL` and
+#: `STRUCTURAL_DELS`.
 EVALUATION_COLUMNS: tuple[str, ...] = (
     *EPISODE_KEYS,
     *(c for c in COLUMNS if c not in ROLLOUT_ONLY),
     FLAP_DEL,
+    *STRUCTURAL_DELS,
 )

@@ -133,6 +133,7 @@ impl Aero {
     /// [`evaluate`](Self::evaluate) on a hub moving with `motion` (the structural plant's
     /// nacelle); `u_m_s` is the free wind.
     #[allow(clippy::too_many_arguments)] // the operating point, spelled out as in `evaluate`
+    #[allow(clippy::too_many_lines)] // the two paths, read top to bottom
     pub fn evaluate_moving(
         &self,
         u_m_s: f64,
@@ -143,23 +144,14 @@ impl Aero {
         motion: &HubMotion,
         scratch: &mut AeroScratch,
     ) -> Result<AeroLoads> {
-        match self {
-            Self::Surface {
-                moment_arm_sq_m2, ..
-            } if !motion.is_still() => {
-                let u_rel = u_m_s - motion.velocity_m_s[0];
-                let mut loads =
-                    self.evaluate(u_rel, omega_rad_s, pitch_rad, azimuth_rad, rho, scratch)?;
-                let [_, wy, wz] = motion.angular_velocity_rad_s;
-                if *moment_arm_sq_m2 > 0.0 && (wy != 0.0 || wz != 0.0) && u_rel > 0.01 {
-                    let du = 1e-3 * u_rel;
-                    let up = self.evaluate(u_rel + du, omega_rad_s, pitch_rad, 0.0, rho, scratch)?;
-                    let arm = moment_arm_sq_m2 * (up.thrust_n - loads.thrust_n) / du;
-                    loads.rotor_moment_nm = [-arm * wy, -arm * wz];
-                }
-                return Ok(loads);
+        if let Self::Surface {
+            moment_arm_sq_m2, ..
+        } = self
+        {
+            if !motion.is_still() {
+                let op = (u_m_s, omega_rad_s, pitch_rad, azimuth_rad, rho);
+                return self.surface_moving(op, *moment_arm_sq_m2, motion, scratch);
             }
-            _ => {}
         }
         if !(u_m_s > 0.01) {
             return Ok(AeroLoads::default());
@@ -266,6 +258,29 @@ impl Aero {
     }
 }
 
+impl Aero {
+    /// The surface path on a moving hub: the loads at the wind less the apex's velocity along
+    /// the shaft, and the pitching's moment `-a dT/du omega` (see [`Aero::Surface`]).
+    fn surface_moving(
+        &self,
+        (u_m_s, omega_rad_s, pitch_rad, azimuth_rad, rho): (f64, f64, f64, f64, f64),
+        moment_arm_sq_m2: f64,
+        motion: &HubMotion,
+        scratch: &mut AeroScratch,
+    ) -> Result<AeroLoads> {
+        let u_rel = u_m_s - motion.velocity_m_s[0];
+        let mut loads = self.evaluate(u_rel, omega_rad_s, pitch_rad, azimuth_rad, rho, scratch)?;
+        let [_, wy, wz] = motion.angular_velocity_rad_s;
+        if moment_arm_sq_m2 > 0.0 && (wy != 0.0 || wz != 0.0) && u_rel > 0.01 {
+            let du = 1e-3 * u_rel;
+            let up = self.evaluate(u_rel + du, omega_rad_s, pitch_rad, 0.0, rho, scratch)?;
+            let arm = moment_arm_sq_m2 * (up.thrust_n - loads.thrust_n) / du;
+            loads.rotor_moment_nm = [-arm * wy, -arm * wz];
+        }
+        Ok(loads)
+    }
+}
+
 /// The surface path's moment arm (see [`Aero::Surface`]): `(1/2) sum dN_i (r_i cos cone)^2 /
 /// sum dN_i`, `dN_i` the change of node i's normal load (times its span weight) as the wind
 /// rises 1 % at the surface's Cp optimum in 8 m/s. The `1/2` is the blades' mean of
@@ -287,8 +302,16 @@ pub fn moment_arm_sq_m2(rotor: &Rotor, surface: &CpSurface) -> Option<f64> {
     let r: Vec<f64> = rotor.sections().iter().map(|s| s.r_m).collect();
     for i in 0..n {
         // Span weight of node i: half the distance to each neighbour (trapezoid).
-        let left = if i == 0 { rotor.hub_radius_m() } else { r[i - 1] };
-        let right = if i + 1 == n { rotor.tip_radius_m() } else { r[i + 1] };
+        let left = if i == 0 {
+            rotor.hub_radius_m()
+        } else {
+            r[i - 1]
+        };
+        let right = if i + 1 == n {
+            rotor.tip_radius_m()
+        } else {
+            r[i + 1]
+        };
         let dn = (hi[i].np_n_m - lo[i].np_n_m) * 0.5 * (right - left);
         num += dn * (r[i] * cc).powi(2);
         den += dn;

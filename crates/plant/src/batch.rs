@@ -60,8 +60,9 @@ impl ObsValue for f32 {
     }
 }
 
-/// The largest observation: wind and rotor speed, then pitch, torque, raw wind and tsr.
-const MAX_OBS_DIM: usize = 6;
+/// The largest observation: wind and rotor speed, then pitch, torque, raw wind and tsr, and
+/// the motion channels.
+const MAX_OBS_DIM: usize = 6 + crate::env::MOTION_CHANNELS.len();
 
 /// Where one block writes its info.
 enum BlockInfo<'a> {
@@ -254,12 +255,18 @@ impl Block {
 
     fn observe<O: ObsValue>(&self, cfg: &EnvConfig, i: usize, out: &mut [O]) {
         let mut row = [0.0; MAX_OBS_DIM];
+        let state = PlantState {
+            rotor_speed_rad_s: self.rotor_speed_rad_s[i],
+            pitch_rad: self.pitch_rad[i],
+            generator_torque_nm: self.torque_nm[i],
+            azimuth_rad: self.azimuth_rad[i],
+            structure: self.structure[i],
+            ..PlantState::default()
+        };
         write_obs(
             cfg,
             self.wind_filtered[i],
-            self.rotor_speed_rad_s[i],
-            self.pitch_rad[i],
-            self.torque_nm[i],
+            &state,
             self.wind_raw[i],
             &mut row,
         );

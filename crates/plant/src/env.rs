@@ -26,6 +26,7 @@ use crate::filter::Sos;
 use crate::nrel5mw;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
 use crate::reward::{Reward, RewardContext, RewardInput, SpeedConstraint};
+use crate::structure::{FA, GEN, N_DOF, SS};
 use crate::trim::baseline_trim;
 use crate::wind::{Kaimal, MeanWind, TurbulenceClass, WindSeries};
 
@@ -138,6 +139,25 @@ impl ActionForm {
     }
 }
 
+/// The motion channels an observation may add (after the other optional ones, in this order),
+/// with their units: the generator speed referred to the low-speed shaft, the rotor azimuth
+/// (0 = blade 1 up), and the structural plant's tower-top deflections, velocities and
+/// accelerations and nacelle pitch acceleration (OpenFAST's names and signs; the accelerations
+/// are the last step's, 0 before the first).
+pub const MOTION_CHANNELS: [(&str, &str); 9] = [
+    ("generator_speed_lss", "rad/s"),
+    ("azimuth", "rad"),
+    ("TTDspFA", "m"),
+    ("TTDspSS", "m"),
+    ("YawBrTVxp", "m/s"),
+    ("YawBrTVyp", "m/s"),
+    ("YawBrTAxp", "m/s^2"),
+    ("YawBrTAyp", "m/s^2"),
+    ("NcIMURAys", "rad/s^2"),
+];
+/// The motion channels that only the structural plant moves (all but the first two).
+pub const STRUCTURAL_MOTION: usize = 2;
+
 /// Optional observation channels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Channels {
@@ -145,10 +165,12 @@ pub struct Channels {
     pub torque: bool,
     pub wind_raw: bool,
     pub tsr: bool,
+    /// One per [`MOTION_CHANNELS`] entry.
+    pub motion: [bool; MOTION_CHANNELS.len()],
 }
 
 impl Channels {
-    /// Channels by name: `pitch`, `torque`, `wind_raw`, `tsr`.
+    /// Channels by name: `pitch`, `torque`, `wind_raw`, `tsr` and [`MOTION_CHANNELS`].
     pub fn from_names<S: AsRef<str>>(names: &[S]) -> std::result::Result<Self, String> {
         let mut c = Self::default();
         for name in names {
@@ -158,13 +180,40 @@ impl Channels {
                 "wind_raw" => c.wind_raw = true,
                 "tsr" => c.tsr = true,
                 other => {
-                    return Err(format!(
-                        "unknown observation channel {other:?}; known: pitch, torque, wind_raw, tsr"
-                    ))
+                    let Some(k) = MOTION_CHANNELS.iter().position(|(n, _)| *n == other) else {
+                        let motion: Vec<&str> = MOTION_CHANNELS.iter().map(|(n, _)| *n).collect();
+                        return Err(format!(
+                            "unknown observation channel {other:?}; known: pitch, torque, \
+                             wind_raw, tsr, {}",
+                            motion.join(", ")
+                        ));
+                    };
+                    c.motion[k] = true;
                 }
             }
         }
         Ok(c)
+    }
+
+    /// The observation's column names, in order (the wind and rotor speed first).
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = vec!["wind_filtered", "rotor_speed"];
+        for (on, name) in [
+            (self.pitch, "pitch"),
+            (self.torque, "torque"),
+            (self.wind_raw, "wind_raw"),
+            (self.tsr, "tsr"),
+        ] {
+            if on {
+                v.push(name);
+            }
+        }
+        for (on, (name, _)) in self.motion.iter().zip(MOTION_CHANNELS) {
+            if *on {
+                v.push(name);
+            }
+        }
+        v
     }
 }
 
@@ -378,6 +427,7 @@ impl EnvConfig {
             + usize::from(c.torque)
             + usize::from(c.wind_raw)
             + usize::from(c.tsr)
+            + c.motion.iter().filter(|on| **on).count()
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -392,6 +442,18 @@ impl EnvConfig {
         }
         self.reward.validate()?;
         self.speed.validate()?;
+        if self.plant.structure.is_none() {
+            let moving = self.channels.motion[STRUCTURAL_MOTION..].iter();
+            if let Some((_, (name, _))) = moving
+                .zip(&MOTION_CHANNELS[STRUCTURAL_MOTION..])
+                .find(|(on, _)| **on)
+            {
+                return Err(PlantError::Unsupported(format!(
+                    "observation channel {name:?} needs plant='structural' (the rigid plant's \
+                     tower does not move)"
+                )));
+            }
+        }
         if let InitialState::Given(g) = &self.initial {
             if self.plant.structure.is_none()
                 && (g.tower_top_fa_m != 0.0 || g.tower_top_ss_m != 0.0)
@@ -799,32 +861,60 @@ pub(crate) fn action_rates(
 pub(crate) fn write_obs(
     cfg: &EnvConfig,
     wind_filtered: f64,
-    rotor_speed_rad_s: f64,
-    pitch_rad: f64,
-    torque_nm: f64,
+    state: &PlantState,
     wind_raw: f64,
     out: &mut [f64],
 ) {
     let c = &cfg.channels;
     out[0] = wind_filtered;
-    out[1] = rotor_speed_rad_s;
+    out[1] = state.rotor_speed_rad_s;
     let mut i = 2;
     let mut push = |v: f64| {
         out[i] = v;
         i += 1;
     };
     if c.pitch {
-        push(pitch_rad);
+        push(state.pitch_rad);
     }
     if c.torque {
-        push(torque_nm);
+        push(state.generator_torque_nm);
     }
     if c.wind_raw {
         push(wind_raw);
     }
     if c.tsr {
-        push(rotor_speed_rad_s * cfg.plant.aero.radius_m() / wind_filtered.max(0.1));
+        push(state.rotor_speed_rad_s * cfg.plant.aero.radius_m() / wind_filtered.max(0.1));
     }
+    if c.motion.iter().any(|on| *on) {
+        let values = motion_values(cfg, state);
+        for (on, v) in c.motion.iter().zip(values) {
+            if *on {
+                push(v);
+            }
+        }
+    }
+}
+
+/// The [`MOTION_CHANNELS`] of `state`.
+fn motion_values(cfg: &EnvConfig, state: &PlantState) -> [f64; MOTION_CHANNELS.len()] {
+    let Some(structure) = &cfg.plant.structure else {
+        let mut v = [0.0; MOTION_CHANNELS.len()];
+        v[0] = state.rotor_speed_rad_s;
+        v[1] = state.azimuth_rad;
+        return v;
+    };
+    let s = &state.structure;
+    [
+        s.x[N_DOF + GEN],
+        state.azimuth_rad,
+        s.x[FA],
+        s.x[SS],
+        s.x[N_DOF + FA],
+        s.x[N_DOF + SS],
+        s.qdd[FA],
+        s.qdd[SS],
+        structure.nacelle_pitch_acc_rad_s2(s),
+    ]
 }
 
 impl Env {
@@ -912,13 +1002,10 @@ impl Env {
 
     /// Writes the current observation into `out` (length [`EnvConfig::obs_dim`]).
     pub fn observe(&self, out: &mut [f64]) {
-        let s = &self.state;
         write_obs(
             &self.cfg,
             self.wind_filtered,
-            s.rotor_speed_rad_s,
-            s.pitch_rad,
-            s.generator_torque_nm,
+            &self.state,
             self.wind_raw,
             out,
         );

@@ -315,6 +315,7 @@ impl PlantConfig {
         inc.rotor_speed_rad_s = state.rotor_speed_rad_s;
         let mut info = self.step_info(&act, loads, &inc);
         info.structure = structure.loads(&state.structure, &inputs);
+        state.structure.qdd = structure.accelerations(&state.structure, &inputs);
         Ok(info)
     }
 

@@ -184,10 +184,12 @@ pub struct StructuralLoads {
     pub twist_rate_rad_s: f64,
 }
 
-/// The structure's state: `[q; q']`.
+/// The structure's state: `[q; q']`, and the accelerations `q''` at the end of the last plant
+/// step (what an accelerometer reads; 0 before the first).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StructuralState {
     pub x: [f64; N_STATE],
+    pub qdd: [f64; N_DOF],
 }
 
 impl StructuralState {
@@ -196,7 +198,10 @@ impl StructuralState {
     pub fn spinning(rotor_speed_rad_s: f64) -> Self {
         let mut x = [0.0; N_STATE];
         x[N_DOF + GEN] = rotor_speed_rad_s;
-        Self { x }
+        Self {
+            x,
+            ..Self::default()
+        }
     }
 
     /// Rotor speed relative to the nacelle, rad/s.
@@ -801,7 +806,10 @@ impl Structure {
             }
         }
         x[N_DOF + GEN] = rotor_speed_rad_s;
-        StructuralState { x }
+        StructuralState {
+            x,
+            ..StructuralState::default()
+        }
     }
 
     /// Advances `s` by one sub-step with `inputs` held; returns the mean rotor and generator
@@ -819,6 +827,11 @@ impl Structure {
         }
         let w1 = (s.rotor_speed_rad_s(), s.x[N_DOF + GEN]);
         (0.5 * (w0.0 + w1.0), 0.5 * (w0.1 + w1.1))
+    }
+
+    /// The nacelle's pitch acceleration at the end of the last step (`NcIMURAys`), rad/s^2.
+    pub fn nacelle_pitch_acc_rad_s2(&self, s: &StructuralState) -> f64 {
+        self.slope[0] * s.qdd[FA]
     }
 
     /// Coordinate accelerations at state `s` under `inputs`.

@@ -841,7 +841,17 @@ pub enum FieldReduction {
 
 /// Reads the longitudinal velocity of a TurbSim binary full field (`.bts`) and reduces it to
 /// one hub-height record.
-pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSeries> {
+///
+/// With `inflowwind_time`, the record is timed as OpenFAST's InflowWind plays the file: the
+/// rotor starts at the middle of the grid, which moves at the file's mean hub speed `U`, so it
+/// meets slice `k` at `k dt - W / (2 U)`, `W` the grid's width (the earlier slices have passed;
+/// the record starts at t = 0, interpolated). Without it, slice `k` is at `k dt`.
+#[allow(clippy::too_many_lines)] // one file format, read top to bottom
+pub fn read_turbsim_bts(
+    path: &Path,
+    reduction: FieldReduction,
+    inflowwind_time: bool,
+) -> Result<WindSeries> {
     let bytes = std::fs::read(path).map_err(|source| PlantError::Io {
         path: path.to_owned(),
         source,
@@ -867,7 +877,7 @@ pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSe
     let dz = f64::from(r.f32()?);
     let dy = f64::from(r.f32()?);
     let dt = f64::from(r.f32()?);
-    let _uhub = r.f32()?;
+    let uhub = f64::from(r.f32()?);
     let zhub = f64::from(r.f32()?);
     let z0 = f64::from(r.f32()?);
     let mut slope = [0.0; 3];
@@ -934,11 +944,57 @@ pub fn read_turbsim_bts(path: &Path, reduction: FieldReduction) -> Result<WindSe
         let raw = i16::from_le_bytes([data[k], data[k + 1]]);
         (f64::from(raw) - offset[0]) / slope[0]
     };
-    let speed: Vec<f64> = (0..nt)
+    let mut speed: Vec<f64> = (0..nt)
         .map(|s| points.iter().map(|&p| u_at(s, p)).sum::<f64>() / points.len() as f64)
         .collect();
-    let time: Vec<f64> = (0..nt).map(|s| s as f64 * dt).collect();
+    let mut time: Vec<f64> = (0..nt).map(|s| s as f64 * dt).collect();
+    if inflowwind_time {
+        if !(uhub > 0.0) {
+            return Err(r.err(
+                0,
+                format!(
+                    "mean hub speed {} m/s: InflowWind's timing needs a positive one",
+                    Num(uhub)
+                ),
+            ));
+        }
+        // The rotor starts at the grid's middle: the slices before it have passed.
+        let lead = 0.5 * (ny as f64 - 1.0) * dy / uhub;
+        if time.partition_point(|t| *t < lead) >= nt {
+            return Err(r.err(
+                0,
+                format!(
+                    "the field lasts {} s, no longer than InflowWind's lead of {} s",
+                    Num(nt as f64 * dt),
+                    Num(lead)
+                ),
+            ));
+        }
+        (time, speed) = led_by(&time, &speed, lead);
+    }
     WindSeries::new(time, speed).map_err(|e| e.in_file(path, 0))
+}
+
+/// The record `(time, speed)` met `lead` seconds early, from t = 0 (interpolated there); `lead`
+/// is less than the last time.
+fn led_by(time: &[f64], speed: &[f64], lead: f64) -> (Vec<f64>, Vec<f64>) {
+    let first = time.partition_point(|t| *t < lead);
+    let at_lead = if first == 0 {
+        speed[0]
+    } else {
+        let (t0, t1) = (time[first - 1], time[first]);
+        let w = (lead - t0) / (t1 - t0);
+        speed[first - 1] + w * (speed[first] - speed[first - 1])
+    };
+    let mut t = vec![0.0];
+    let mut u = vec![at_lead];
+    for (&tk, &uk) in time[first..].iter().zip(&speed[first..]) {
+        if tk - lead > 0.0 {
+            t.push(tk - lead);
+            u.push(uk);
+        }
+    }
+    (t, u)
 }
 
 struct Reader<'a> {

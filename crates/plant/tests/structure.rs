@@ -277,7 +277,7 @@ fn pitching_nacelle_meets_the_same_moment_on_both_paths() {
         .with_options(turbo_bem::BemOptions {
             tilt_rad: 0.0,
             shear_exp: 0.0,
-            ..f.rotor.options().clone()
+            ..*f.rotor.options()
         })
         .unwrap();
     let bem = Aero::bem(&std::sync::Arc::new(axisymmetric));
@@ -295,7 +295,10 @@ fn pitching_nacelle_meets_the_same_moment_on_both_paths() {
     let still = moment(&bem, &HubMotion::default());
     let [my_bem, mz_bem] = moment(&bem, &pitching);
     let [my_surface, mz_surface] = moment(&surface, &pitching);
-    println!("My: BEM {:.0} N m, surface {my_surface:.0} N m", my_bem - still[0]);
+    println!(
+        "My: BEM {:.0} N m, surface {my_surface:.0} N m",
+        my_bem - still[0]
+    );
     assert!(my_bem - still[0] < 0.0 && my_surface < 0.0);
     assert_close("pitching moment", my_surface, my_bem - still[0], 0.05);
     assert!(mz_bem.abs() < 0.05 * my_surface.abs() && mz_surface == 0.0);

@@ -53,7 +53,7 @@ fn write_bts(path: &PathBuf, nt: usize, truncate: usize) {
 fn turbsim_hub_point_and_disc_average() {
     let path = tmp("field.bts");
     write_bts(&path, 20, 0);
-    let hub = read_turbsim_bts(&path, FieldReduction::HubPoint).unwrap();
+    let hub = read_turbsim_bts(&path, FieldReduction::HubPoint, false).unwrap();
     assert_eq!(hub.speeds().len(), 20);
     assert!((hub.times()[1] - 0.05).abs() < 1e-7);
     // The hub (z = 90 m) is the middle row, z index 1.
@@ -62,23 +62,39 @@ fn turbsim_hub_point_and_disc_average() {
         "{}",
         hub.speeds()[3]
     );
-    let disc = read_turbsim_bts(&path, FieldReduction::DiscAverage { radius_m: 10.5 }).unwrap();
+    let disc =
+        read_turbsim_bts(&path, FieldReduction::DiscAverage { radius_m: 10.5 }, false).unwrap();
     // Within 10.5 m: the centre and its four neighbours; rows 0 and 2 average to row 1.
     assert!((disc.speeds()[3] - hub.speeds()[3]).abs() < 2e-3);
+}
+
+/// InflowWind's timing: the rotor starts at the middle of a 20-m-wide grid moving at 10 m/s,
+/// so it meets each slice 1 s before the file's time of it.
+#[test]
+fn turbsim_inflowwind_timing() {
+    let path = tmp("timed.bts");
+    write_bts(&path, 40, 0);
+    let file = read_turbsim_bts(&path, FieldReduction::HubPoint, false).unwrap();
+    let timed = read_turbsim_bts(&path, FieldReduction::HubPoint, true).unwrap();
+    assert_eq!(timed.times()[0], 0.0);
+    assert!((timed.times().last().unwrap() - (file.times().last().unwrap() - 1.0)).abs() < 1e-6);
+    for t in [0.0, 0.3, 0.925] {
+        assert!((timed.at(t) - file.at(t + 1.0)).abs() < 1e-6, "{t}");
+    }
 }
 
 #[test]
 fn turbsim_errors_name_the_byte_offset() {
     let path = tmp("short.bts");
     write_bts(&path, 20, 7);
-    let err = read_turbsim_bts(&path, FieldReduction::HubPoint).unwrap_err();
+    let err = read_turbsim_bts(&path, FieldReduction::HubPoint, false).unwrap_err();
     assert!(
         matches!(err, PlantError::WindFile { unit: "byte", .. }),
         "{err}"
     );
     assert!(err.to_string().contains("file ends early"), "{err}");
     std::fs::write(&path, [1u8, 0, 3]).unwrap();
-    let err = read_turbsim_bts(&path, FieldReduction::HubPoint)
+    let err = read_turbsim_bts(&path, FieldReduction::HubPoint, false)
         .unwrap_err()
         .to_string();
     assert!(

@@ -26,6 +26,18 @@ CHANNEL_SCALING: dict[str, tuple[float, float]] = {
     "rotor_speed": (1.267, 0.1),  # rad/s
     "pitch": (0.0, 0.05),  # rad (about 3 deg)
     "torque": (38_000.0, 4_000.0),  # N m, generator (high-speed shaft)
+    "generator_speed_lss": (1.267, 0.1),  # rad/s, as the rotor's
+    "azimuth": (np.pi, np.pi),  # rad
+    # The structural plant's, rounded from two 600-s baseline episodes in the seed's wind
+    # (means 0.30 and -0.04 m, stds 0.10, 0.02 m, 0.29 and 0.07 m/s^2); velocities and the
+    # nacelle's pitch acceleration follow from them at the tower's 0.33 Hz and slope.
+    "TTDspFA": (0.3, 0.1),  # m
+    "TTDspSS": (-0.04, 0.02),  # m
+    "YawBrTVxp": (0.0, 0.14),  # m/s
+    "YawBrTVyp": (0.0, 0.035),  # m/s
+    "YawBrTAxp": (0.0, 0.3),  # m/s^2
+    "YawBrTAyp": (0.0, 0.07),  # m/s^2
+    "NcIMURAys": (0.0, 0.005),  # rad/s^2
 }
 #: The ``tsr`` channel's scale, around the rotor's own optimum (`ObsScaling.for_channels`).
 TSR_SCALE = 0.5
@@ -72,7 +84,13 @@ class ObsScaling:
         exactly 1 (the built-in 5-MW) it is `for_channels` bit for bit."""
         base = cls.for_channels(channels, tsr_opt=tsr_opt)
         wind, speed, torque = ratios
-        by = {"wind_filtered": wind, "wind_raw": wind, "rotor_speed": speed, "torque": torque}
+        by = {
+            "wind_filtered": wind,
+            "wind_raw": wind,
+            "rotor_speed": speed,
+            "generator_speed_lss": speed,
+            "torque": torque,
+        }
         factors = [by.get(c, 1.0) for c in channels]
         return cls(
             tuple(o * f for o, f in zip(base.offset, factors, strict=True)),

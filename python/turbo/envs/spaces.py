@@ -15,7 +15,9 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
     """float32 Box of the observation, channel by channel (``spec.observation_channels``).
 
     The bounds are physical envelopes, wide enough for any wind a user supplies: wind +-100 m/s,
-    rotor speed 0..100 rad/s, pitch 0..90 deg, torque 0..max, tsr 0..1000.
+    rotor speed 0..100 rad/s, pitch 0..90 deg, torque 0..max, tsr 0..1000; the motion channels:
+    generator speed +-100 rad/s, azimuth 0..2 pi, tower-top deflections +-50 m, velocities
+    +-50 m/s, accelerations +-1000 m/s^2 and the nacelle's +-1000 rad/s^2.
     """
     bounds = {
         "wind_filtered": (-100.0, 100.0),
@@ -24,6 +26,15 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
         "pitch": (0.0, np.pi / 2),
         "torque": (0.0, spec.max_torque_nm),
         "tsr": (0.0, 1000.0),
+        "generator_speed_lss": (-100.0, 100.0),
+        "azimuth": (0.0, 2 * np.pi),
+        "TTDspFA": (-50.0, 50.0),
+        "TTDspSS": (-50.0, 50.0),
+        "YawBrTVxp": (-50.0, 50.0),
+        "YawBrTVyp": (-50.0, 50.0),
+        "YawBrTAxp": (-1000.0, 1000.0),
+        "YawBrTAyp": (-1000.0, 1000.0),
+        "NcIMURAys": (-1000.0, 1000.0),
     }
     low, high = zip(*(bounds[c] for c in spec.observation_channels))
     return spaces.Box(

@@ -336,6 +336,13 @@ class ExperimentConfig:
         env = {**self.env, "turbine": turbine, "wind_mean_m_s": operating_point_m_s(turbine)}
         return dataclasses.replace(self, env=env)
 
+    def with_plant(self, plant: str) -> ExperimentConfig:
+        """The experiment on another plant kind (``"rigid"`` or ``"structural"``, `EnvSpec`'s
+        ``plant``): its ``[env]`` table with ``plant``."""
+        if plant not in ("rigid", "structural"):
+            raise ConfigError(f"plant must be 'rigid' or 'structural', got {plant!r}")
+        return dataclasses.replace(self, env={**self.env, "plant": plant})
+
     def with_seeds(self, n: int) -> ExperimentConfig:
         """The first ``n`` training seeds (``n`` may exceed the file's list: it is extended)."""
         if n < 1:

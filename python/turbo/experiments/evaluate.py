@@ -44,8 +44,9 @@ OBS_CHANNELS = ["pitch", "torque"]
 
 
 def make_spec(env: Mapping[str, Any], **overrides: Any) -> EnvSpec:
-    """An `EnvSpec` from a config's ``[env]`` table, observing `OBS_CHANNELS` too."""
-    return env_spec(env, **overrides, channels=OBS_CHANNELS)
+    """An `EnvSpec` from a config's ``[env]`` table, observing `OBS_CHANNELS` too (or the
+    ``channels`` of ``overrides``)."""
+    return env_spec(env, **{"channels": OBS_CHANNELS, **overrides})
 
 
 def evaluate_policy(
@@ -74,7 +75,9 @@ def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
     `turbo.summary.EVALUATION_COLUMNS`: `turbo.plant.summarise`'s (the native rollouts'
     summary, computed by the same code) but for the energies only a rollout integrates, and
     ``flap_del_nm``, the blade-root flapwise damage-equivalent load (rainflow, Wöhler exponent
-    10, 1 Hz equivalent; NaN with surface aerodynamics, which compute no flap moment).
+    10, 1 Hz equivalent; NaN with surface aerodynamics, which compute no flap moment), and the
+    structural plant's tower-base and shaft DELs (`turbo.summary.STRUCTURAL_DELS`: m = 4, the
+    same count; NaN on the rigid plant).
 
     The columns are described in docs/plant.md (`rollout`'s summaries).
     """
@@ -82,16 +85,25 @@ def summarise(log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
 
 
 def _with_del(base: pl.DataFrame, log: pl.DataFrame, spec: EnvSpec) -> pl.DataFrame:
-    """``base`` (`turbo.plant.summarise` of ``log``) with ``flap_del_nm``, in the evaluations' columns."""
-    from turbo.analysis.rainflow import damage_equivalent_load
+    """``base`` (`turbo.plant.summarise` of ``log``) with ``flap_del_nm`` and the structural
+    plant's DELs (`turbo.summary.STRUCTURAL_DELS`), in the evaluations' columns."""
+    from turbo.analysis.rainflow import BLADE_WOHLER_M, CHANNEL_WOHLER_M, damage_equivalent_load
 
-    bem, dt = spec.aero == "bem", spec.dt_s
-    dels = [
-        float(damage_equivalent_load(ep["flap_moment"].to_numpy(), duration_s=ep.height * dt))
-        if bem
-        else float("nan")
-        for _, ep in log.group_by(list(schema.EPISODE_KEYS), maintain_order=True)
-    ]
-    return base.with_columns(pl.Series(schema.FLAP_DEL, dels, dtype=pl.Float64)).select(
-        schema.EVALUATION_COLUMNS
-    )
+    bem, structural, dt = spec.aero == "bem", spec.plant == "structural", spec.dt_s
+    episodes = [ep for _, ep in log.group_by(list(schema.EPISODE_KEYS), maintain_order=True)]
+
+    def dels(channel: str, wohler_m: float, on: bool) -> pl.Series:
+        values = [
+            float(
+                damage_equivalent_load(ep[channel].to_numpy(), wohler_m=wohler_m, duration_s=ep.height * dt)
+            )
+            if on
+            else float("nan")
+            for ep in episodes
+        ]
+        return pl.Series(values, dtype=pl.Float64)
+
+    columns = {schema.FLAP_DEL: dels("flap_moment", BLADE_WOHLER_M, bem)}
+    for column, channel in schema.STRUCTURAL_DELS.items():
+        columns[column] = dels(channel, CHANNEL_WOHLER_M[channel], structural)
+    return base.with_columns(**columns).select(schema.EVALUATION_COLUMNS)

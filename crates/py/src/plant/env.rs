@@ -272,7 +272,10 @@ fn given_state(d: &HashMap<String, f64>) -> PyResult<GivenState> {
 ///         record of this length, scaled to sigma1 exactly; `None`: a periodic record of the
 ///         episode's length, not scaled.
 ///     channels (default `[]`): extra observations, in the order `pitch` (rad), `torque` (N m),
-///         `wind_raw` (m/s), `tsr`.
+///         `wind_raw` (m/s), `tsr`, then the motion channels `generator_speed_lss` (rad/s),
+///         `azimuth` (rad, 0 = blade 1 up) and, on the structural plant, `TTDspFA`, `TTDspSS`
+///         (m), `YawBrTVxp`, `YawBrTVyp` (m/s), `YawBrTAxp`, `YawBrTAyp` (m/s^2, the last
+///         step's) and `NcIMURAys` (nacelle pitch acceleration, rad/s^2).
 ///     weight_tsr (default 1.0): r1's weight on the tip-speed-ratio error.
 ///     weight_power (default 1.0): r1's and r2's weight on power.
 ///     weight_loads (default 1.0): r2's weight on the loads.
@@ -579,6 +582,20 @@ impl EnvSpec {
     fn aero(&self) -> &str {
         &self.aero
     }
+    /// "rigid" or "structural".
+    #[getter]
+    fn plant(&self) -> &'static str {
+        if self.inner.plant.structure.is_some() {
+            "structural"
+        } else {
+            "rigid"
+        }
+    }
+    /// Structural sub-steps per plant step (1 on the rigid plant).
+    #[getter]
+    fn structural_substeps(&self) -> usize {
+        self.inner.plant.structural_substeps()
+    }
     /// r2's load set (case B; also reported for case A).
     #[getter]
     fn loads(&self) -> &str {
@@ -685,19 +702,7 @@ impl EnvSpec {
     /// Names of the observation columns, in order.
     #[getter]
     fn observation_channels(&self) -> Vec<&'static str> {
-        let c = &self.inner.channels;
-        let mut v = vec!["wind_filtered", "rotor_speed"];
-        for (on, name) in [
-            (c.pitch, "pitch"),
-            (c.torque, "torque"),
-            (c.wind_raw, "wind_raw"),
-            (c.tsr, "tsr"),
-        ] {
-            if on {
-                v.push(name);
-            }
-        }
-        v
+        self.inner.channels.names()
     }
     /// Rotor radius, m.
     #[getter]

@@ -132,19 +132,24 @@ impl WindSeries {
     }
 
     /// Reads `path`, a TurbSim `.bts` full field, reduced to the hub point, or (with
-    /// `disc_radius_m`, m) the mean over the grid points within that radius of the hub.
+    /// `disc_radius_m`, m) the mean over the grid points within that radius of the hub (a
+    /// rotor-effective wind). With `inflowwind_time` (default), timed as OpenFAST's InflowWind
+    /// plays the file: the rotor starts at the grid's middle, so slice `k` reaches it at
+    /// `k dt - W / (2 U)`, W the grid's width and U its mean hub speed (6.9 s for a 145-m grid
+    /// at 10.5 m/s); else at `k dt`.
     #[staticmethod]
-    #[pyo3(signature = (path, *, disc_radius_m = None))]
+    #[pyo3(signature = (path, *, disc_radius_m = None, inflowwind_time = true))]
     fn from_turbsim(
         py: Python<'_>,
         #[pyo3(from_py_with = path)] path: PathBuf,
         #[pyo3(from_py_with = real_opt)] disc_radius_m: Option<f64>,
+        inflowwind_time: bool,
     ) -> PyResult<Self> {
         let red = disc_radius_m.map_or(FieldReduction::HubPoint, |radius_m| {
             FieldReduction::DiscAverage { radius_m }
         });
         Ok(Self {
-            inner: Arc::new(run(py, || read_turbsim_bts(&path, red))?),
+            inner: Arc::new(run(py, || read_turbsim_bts(&path, red, inflowwind_time))?),
         })
     }
 
