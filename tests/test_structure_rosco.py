@@ -88,3 +88,36 @@ def test_rosco_cases_against_openfast(case: str, aero: str) -> None:
         theirs = openfast[name].to_numpy()
         e = np.sqrt(np.mean((at(name, scale) - theirs) ** 2)) / theirs.std()
         assert e < MISSES.get((case, aero), 0.10), (name, e)
+
+
+REFS = Path(__file__).parents[2] / "shared" / "refs" / "openfast"
+
+
+@pytest.mark.skipif(
+    not (REFS / "deck" / "Wind" / "turb_10p5ms_seed1.bts").is_file(),
+    reason="needs the shared OpenFAST references",
+)
+def test_turbulent_case_against_openfast() -> None:
+    """turb_10p5ms_seed1 over 30-600 s (scripts/validate_turbulent.py): on the BEM path with the
+    full field at every blade node, power within 1 % and the side-side and shaft DELs within
+    10 %; the fore-aft DEL misses (-11 %, pinned at 15 %). The surface path's rotor-effective
+    wind matches the shaft DEL; its fore-aft DEL is a fifth low (pinned at 25 %)."""
+    sys_path = str(Path(__file__).parents[1] / "scripts")
+    import sys
+
+    sys.path.insert(0, sys_path)
+    try:
+        import validate_turbulent as vt
+    finally:
+        sys.path.remove(sys_path)
+    openfast = pl.read_csv(REFS / "turb_10p5ms_seed1.csv", infer_schema_length=None)
+    theirs = vt.channel_dels(openfast.select("Time", *vt.CHANNELS), 570.0, start_s=30.0)
+    power_of = float(openfast.filter(pl.col("Time") >= 30.0)["GenPwr"].mean())  # type: ignore[arg-type]
+    power, dels, _ = vt.run(REFS, "bem", 63.0)
+    assert power == pytest.approx(power_of, rel=0.01)
+    assert dels["TwrBsMxt"] == pytest.approx(theirs["TwrBsMxt"], rel=0.10)
+    assert dels["LSShftTq"] == pytest.approx(theirs["LSShftTq"], rel=0.10)
+    assert dels["TwrBsMyt"] == pytest.approx(theirs["TwrBsMyt"], rel=0.15)
+    _, dels, _ = vt.run(REFS, "surface", 63.0)
+    assert dels["LSShftTq"] == pytest.approx(theirs["LSShftTq"], rel=0.10)
+    assert dels["TwrBsMyt"] == pytest.approx(theirs["TwrBsMyt"], rel=0.25)

@@ -351,12 +351,15 @@ impl Rotor {
     }
 
     /// As [`solve_blade`](Self::solve_blade) (or, with `warm`, [`solve_blade_warm`]
-    /// (Self::solve_blade_warm)) on a hub moving with `motion`.
+    /// (Self::solve_blade_warm)) on a hub moving with `motion`, and with `winds`, each node's
+    /// free wind (m/s, horizontal, at [`node_positions`](Self::node_positions); it replaces the
+    /// operating point's wind and the shear).
     pub fn solve_blade_moving(
         &self,
         op: &OperatingPoint,
         azimuth_rad: f64,
         motion: &HubMotion,
+        winds: Option<&[f64]>,
         nodes: &mut [NodeState],
         warm: bool,
     ) -> Result<()> {
@@ -365,7 +368,7 @@ impl Rotor {
         } else {
             |_| Start::Cold
         };
-        self.solve_blade_in(op, azimuth_rad, motion, nodes, start)
+        self.solve_blade_in(op, azimuth_rad, motion, winds, nodes, start)
     }
 
     /// Solves one blade, each node's search starting from `start(node)`, `node` what its slot
@@ -377,7 +380,28 @@ impl Rotor {
         nodes: &mut [NodeState],
         start: fn(&NodeState) -> Start,
     ) -> Result<()> {
-        self.solve_blade_in(op, azimuth_rad, &HubMotion::default(), nodes, start)
+        self.solve_blade_in(op, azimuth_rad, &HubMotion::default(), None, nodes, start)
+    }
+
+    /// Where each node of a blade at `azimuth_rad` is, relative to the hub: `(y, height)`, m,
+    /// `y` to the left looking downwind, the height along the vertical (tilt and precone
+    /// included, yaw left out), the positions the shear is taken at.
+    pub fn node_positions(&self, azimuth_rad: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let (sa, ca) = azimuth_rad.sin_cos();
+        self.sections.iter().map(move |sec| {
+            (
+                -sa * sec.r_m * self.options.precone_rad.cos(),
+                self.node_height(sec, ca),
+            )
+        })
+    }
+
+    /// A node's height above the hub at an azimuth of cosine `ca`, m (CCBlade's windComponents).
+    #[inline]
+    fn node_height(&self, sec: &Section, ca: f64) -> f64 {
+        let (st, ct) = self.options.tilt_rad.sin_cos();
+        let (sc, cc) = self.options.precone_rad.sin_cos();
+        sec.r_m * cc * ca * ct + sec.r_m * sc * st
     }
 
     fn solve_blade_in(
@@ -385,6 +409,7 @@ impl Rotor {
         op: &OperatingPoint,
         azimuth_rad: f64,
         motion: &HubMotion,
+        winds: Option<&[f64]>,
         nodes: &mut [NodeState],
         start: fn(&NodeState) -> Start,
     ) -> Result<()> {
@@ -394,6 +419,25 @@ impl Rotor {
                 expected: self.sections.len(),
                 got: nodes.len(),
             });
+        }
+        if let Some(w) = winds {
+            if w.len() != nodes.len() {
+                return Err(BemError::ShapeMismatch {
+                    what: "node winds",
+                    expected: nodes.len(),
+                    got: w.len(),
+                });
+            }
+            for &u in w {
+                let u = finite("node wind_speed_m_s", u)?;
+                if !(0.0..=MAX_WIND_SPEED_M_S).contains(&u) {
+                    return Err(BemError::OutOfRange {
+                        name: "node wind_speed_m_s",
+                        value: u,
+                        expected: "0 to 100 m/s",
+                    });
+                }
+            }
         }
         let o = &self.options;
         let (sy, cy) = o.yaw_rad.sin_cos();
@@ -413,10 +457,12 @@ impl Rotor {
             // CCBlade's windComponents, without precurve or presweep.
             let x_az = -sec.r_m * sc;
             let z_az = sec.r_m * cc;
-            let height = z_az * ca * ct - x_az * st;
-            let v = if o.shear_exp == 0.0 {
+            let v = if let Some(w) = winds {
+                w[i]
+            } else if o.shear_exp == 0.0 {
                 op.wind_speed_m_s
             } else {
+                let height = self.node_height(sec, ca);
                 op.wind_speed_m_s * (1.0 + height / o.hub_height_m).powf(o.shear_exp)
             };
             let mut vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);

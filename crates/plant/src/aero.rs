@@ -7,6 +7,14 @@ use std::sync::Arc;
 use turbo_bem::{CpSurface, HubMotion, NodeState, OperatingPoint, Rotor};
 
 use crate::error::Result;
+use crate::wind::FullField;
+
+/// A full field at one time of its record: what each BEM node meets.
+#[derive(Clone, Copy, Debug)]
+pub struct FieldAt<'a> {
+    pub field: &'a FullField,
+    pub time_s: f64,
+}
 
 /// Where the rotor's aerodynamics come from.
 #[derive(Clone, Debug)]
@@ -53,6 +61,8 @@ pub struct AeroLoads {
 #[derive(Clone, Debug, Default)]
 pub struct AeroScratch {
     nodes: Vec<NodeState>,
+    /// One blade's node winds from a full field.
+    winds: Vec<f64>,
     warm: bool,
 }
 
@@ -126,12 +136,14 @@ impl Aero {
             azimuth_rad,
             rho,
             &HubMotion::default(),
+            None,
             scratch,
         )
     }
 
     /// [`evaluate`](Self::evaluate) on a hub moving with `motion` (the structural plant's
-    /// nacelle); `u_m_s` is the free wind.
+    /// nacelle); `u_m_s` is the free wind. With `field`, the BEM path's nodes meet the full
+    /// field's wind where they are (the surface path and the coefficients use `u_m_s`).
     #[allow(clippy::too_many_arguments)] // the operating point, spelled out as in `evaluate`
     #[allow(clippy::too_many_lines)] // the two paths, read top to bottom
     pub fn evaluate_moving(
@@ -142,6 +154,7 @@ impl Aero {
         azimuth_rad: f64,
         rho: f64,
         motion: &HubMotion,
+        field: Option<FieldAt<'_>>,
         scratch: &mut AeroScratch,
     ) -> Result<AeroLoads> {
         if let Self::Surface {
@@ -188,11 +201,12 @@ impl Aero {
                 let n = rotor.sections().len();
                 let b = rotor.n_blades();
                 // Axisymmetric inflow: every blade sees the same, so one solve serves all.
-                let solves = if rotor.options().is_axisymmetric() && motion.is_still() {
-                    1
-                } else {
-                    b
-                };
+                let solves =
+                    if rotor.options().is_axisymmetric() && motion.is_still() && field.is_none() {
+                        1
+                    } else {
+                        b
+                    };
                 scratch.nodes.resize(solves * n, NodeState::default());
                 let op = OperatingPoint {
                     wind_speed_m_s: u_m_s,
@@ -209,14 +223,30 @@ impl Aero {
                     // With one solve, every blade carries the reference blade's loads.
                     let i = if k < solves {
                         let nodes = &mut scratch.nodes[k * n..(k + 1) * n];
-                        if motion.is_still() {
+                        if let Some(f) = field {
+                            scratch.winds.clear();
+                            scratch.winds.extend(
+                                rotor
+                                    .node_positions(az)
+                                    .map(|(y, h)| f.field.sample(f.time_s, y, h).max(0.0)),
+                            );
+                            let winds = Some(scratch.winds.as_slice());
+                            rotor.solve_blade_moving(
+                                &op,
+                                az,
+                                motion,
+                                winds,
+                                nodes,
+                                scratch.warm,
+                            )?;
+                        } else if motion.is_still() {
                             if scratch.warm {
                                 rotor.solve_blade_warm(&op, az, nodes)?;
                             } else {
                                 rotor.solve_blade(&op, az, nodes)?;
                             }
                         } else {
-                            rotor.solve_blade_moving(&op, az, motion, nodes, scratch.warm)?;
+                            rotor.solve_blade_moving(&op, az, motion, None, nodes, scratch.warm)?;
                         }
                         let i = rotor.integrate(nodes);
                         torque += i.torque_nm;

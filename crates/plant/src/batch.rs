@@ -293,6 +293,7 @@ impl Block {
                 generator_energy_j: self.generator_energy_j[i],
                 scratch: std::mem::take(&mut self.scratch[i]),
                 structure: self.structure[i],
+                time_s: k as f64 * plant.dt_s,
             };
             let info = plant.step(&mut st, u_now, u_next, rates[0], rates[1]);
             self.rotor_speed_rad_s[i] = st.rotor_speed_rad_s;

@@ -349,6 +349,10 @@ impl EnvConfig {
     ) -> Result<Self> {
         let dt = plant.dt_s;
         let region2_k = optimal_torque_gain(&plant.params, plant.aero.radius_m(), tsr_opt, cp_max);
+        let mut plant = plant;
+        if let WindSource::Series(s) = &wind {
+            plant.wind_field = s.field().cloned();
+        }
         let pi = SeedPi::nrel5mw();
         Ok(Self {
             filter: Sos::butter_lowpass(
@@ -1052,6 +1056,7 @@ impl Env {
         let [rate_pitch, rate_torque] = action_rates(cfg, &mut self.pi, a, &m);
         let k = self.offset + self.step_index;
         let (u_now, u) = (self.record.samples[k], self.record.samples[k + 1]);
+        self.state.time_s = k as f64 * cfg.plant.dt_s;
         let info = cfg
             .plant
             .step(&mut self.state, u_now, u, rate_pitch, rate_torque)?;

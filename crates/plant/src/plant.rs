@@ -3,11 +3,12 @@
 //! generator-torque actuators. Electrical power `P_g = eta tau_gen N omega`.
 
 use crate::actuator::{Actuator, Saturation};
-use crate::aero::{Aero, AeroLoads, AeroScratch};
+use crate::aero::{Aero, AeroLoads, AeroScratch, FieldAt};
 use crate::error::{within, Result};
 use crate::structure::{
     Dofs, StructuralLoads, StructuralProperties, StructuralState, Structure, N_INPUT,
 };
+use crate::wind::FullField;
 use std::sync::Arc;
 
 /// Plant time steps, s: 0.1 ms (stiff drivetrains) to 1 s (coarse studies).
@@ -54,6 +55,9 @@ pub struct PlantConfig {
     pub overpower_factor: f64,
     /// The structural plant (tower and drivetrain DOFs); `None`: the rigid 1-DOF drivetrain.
     pub structure: Option<Arc<Structure>>,
+    /// A full field the structural plant's BEM nodes meet, on the wind record's clock (the
+    /// record's own `.bts`); `None`: every node meets the record's wind (and the shear).
+    pub wind_field: Option<Arc<FullField>>,
 }
 
 impl PlantConfig {
@@ -68,6 +72,7 @@ impl PlantConfig {
             terminate_on_overpower: false,
             overpower_factor: 1.2,
             structure: None,
+            wind_field: None,
         })
     }
 
@@ -126,6 +131,9 @@ pub struct PlantState {
     pub scratch: AeroScratch,
     /// The structural plant's coordinates and rates (unused on the rigid plant).
     pub structure: StructuralState,
+    /// Time into the wind record at the start of the next step, s (the env sets it; the
+    /// structural step advances it): where a full field is sampled.
+    pub time_s: f64,
 }
 
 impl PlantState {
@@ -292,6 +300,10 @@ impl PlantConfig {
             let u = u_now + (u_next - u_now) * (k as f64 / n as f64);
             let s = &mut state.structure;
             let w_aero = structure.aero_rotor_speed_rad_s(s);
+            let field = self.wind_field.as_deref().map(|field| FieldAt {
+                field,
+                time_s: state.time_s + k as f64 * h,
+            });
             let loads = self.aero.evaluate_moving(
                 u,
                 w_aero.max(0.0),
@@ -299,6 +311,7 @@ impl PlantConfig {
                 state.azimuth_rad,
                 p.air_density_kg_m3,
                 &structure.hub_motion(s),
+                field,
                 &mut state.scratch,
             )?;
             inputs = structural_inputs(&loads, tau_gen_lss);
@@ -309,6 +322,7 @@ impl PlantConfig {
             first.get_or_insert(loads);
         }
         let loads = first.unwrap_or_default();
+        state.time_s += self.dt_s;
         state.rotor_speed_rad_s = state.structure.rotor_speed_rad_s();
         state.aero_energy_j += inc.aero_energy_j;
         state.generator_energy_j += inc.generator_energy_j;

@@ -2,6 +2,7 @@
 //! wind files users already have (TurbSim `.bts`, InflowWind uniform `.hh`/`.wnd`, CSV).
 
 use std::path::Path;
+use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -315,11 +316,74 @@ pub fn check_speed(name: &'static str, u_m_s: f64) -> Result<f64> {
     }
 }
 
-/// A wind-speed record: samples `speed_m_s[k]` at times `time_s[k]` (strictly increasing).
+/// A wind-speed record: samples `speed_m_s[k]` at times `time_s[k]` (strictly increasing);
+/// read from a TurbSim full field, it also carries the field ([`WindSeries::field`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WindSeries {
     time_s: Vec<f64>,
     speed_m_s: Vec<f64>,
+    field: Option<Arc<FullField>>,
+}
+
+/// A TurbSim full field's longitudinal velocity on its grid, on the record's clock: the rotor
+/// meets the file's time `t + lead_s` at time `t` ([`read_turbsim_bts`]).
+#[derive(Debug, PartialEq)]
+pub struct FullField {
+    ny: usize,
+    nz: usize,
+    nt: usize,
+    dy_m: f64,
+    dz_m: f64,
+    dt_s: f64,
+    /// Height of the grid's lowest row above the ground, m.
+    z0_m: f64,
+    hub_height_m: f64,
+    lead_s: f64,
+    /// `u = (raw - offset) / slope`, TurbSim's packing; `raw[(step * nz + iz) * ny + iy]`.
+    raw: Vec<i16>,
+    slope: f64,
+    offset: f64,
+}
+
+impl FullField {
+    /// The longitudinal wind at time `t_s` of the record, `y_m` to the left of the hub
+    /// (looking downwind) and `height_m` above the hub, m/s: bilinear in the grid, linear in
+    /// time, held at the grid's edges and ends.
+    #[inline]
+    pub fn sample(&self, t_s: f64, y_m: f64, height_m: f64) -> f64 {
+        let cell = |x: f64, n: usize| -> (usize, f64) {
+            let x = x.clamp(0.0, (n - 1) as f64);
+            let i = (x.floor() as usize).min(n.saturating_sub(2));
+            (i, if n > 1 { x - i as f64 } else { 0.0 })
+        };
+        let (it, ft) = cell((t_s + self.lead_s) / self.dt_s, self.nt);
+        let (iy, fy) = cell(y_m / self.dy_m + 0.5 * (self.ny as f64 - 1.0), self.ny);
+        let (iz, fz) = cell(
+            (self.hub_height_m + height_m - self.z0_m) / self.dz_m,
+            self.nz,
+        );
+        let (ny, nz) = (self.ny, self.nz);
+        let at = |step: usize, z: usize, y: usize| {
+            let step = step.min(self.nt - 1);
+            let (z, y) = (z.min(nz - 1), y.min(ny - 1));
+            f64::from(self.raw[(step * nz + z) * ny + y])
+        };
+        let plane = |step: usize| {
+            let lo = at(step, iz, iy) + fy * (at(step, iz, iy + 1) - at(step, iz, iy));
+            let hi = at(step, iz + 1, iy) + fy * (at(step, iz + 1, iy + 1) - at(step, iz + 1, iy));
+            lo + fz * (hi - lo)
+        };
+        let raw = plane(it) + ft * (plane(it + 1) - plane(it));
+        (raw - self.offset) / self.slope
+    }
+
+    /// The grid's width and height, m.
+    pub fn extent_m(&self) -> (f64, f64) {
+        (
+            (self.ny as f64 - 1.0) * self.dy_m,
+            (self.nz as f64 - 1.0) * self.dz_m,
+        )
+    }
 }
 
 /// IEC 61400-1 (ed. 3) turbulence categories: the reference intensity `I_ref`.
@@ -470,7 +534,11 @@ impl Kaimal {
         let mut speed_m_s = vec![0.0; self.validate()? + 1];
         self.generate_into(seed, &mut speed_m_s)?;
         let time_s = (0..speed_m_s.len()).map(|k| k as f64 * self.dt_s).collect();
-        Ok(WindSeries { time_s, speed_m_s })
+        Ok(WindSeries {
+            time_s,
+            speed_m_s,
+            field: None,
+        })
     }
 
     /// [`generate`](Self::generate) into `out` (`duration / dt + 1` samples), with no
@@ -615,7 +683,16 @@ impl WindSeries {
                 });
             }
         }
-        Ok(Self { time_s, speed_m_s })
+        Ok(Self {
+            time_s,
+            speed_m_s,
+            field: None,
+        })
+    }
+
+    /// The full field this record was read from (`.bts`), on its clock; `None` otherwise.
+    pub fn field(&self) -> Option<&Arc<FullField>> {
+        self.field.as_ref()
     }
 
     pub fn steady(speed_m_s: f64) -> Result<Self> {
@@ -623,6 +700,7 @@ impl WindSeries {
         Ok(Self {
             time_s: vec![0.0],
             speed_m_s: vec![speed_m_s],
+            field: None,
         })
     }
 
@@ -886,13 +964,15 @@ pub fn read_turbsim_bts(
         slope[k] = f64::from(r.f32()?);
         offset[k] = f64::from(r.f32()?);
     }
-    if !(dt > 0.0) || slope[0] == 0.0 {
+    if !(dt > 0.0) || slope[0] == 0.0 || !(dy > 0.0) || !(dz > 0.0) {
         return Err(r.err(
             r.pos as u64,
             format!(
-                "invalid header (dt = {}, u scale = {})",
+                "invalid header (dt = {}, u scale = {}, dy = {}, dz = {})",
                 Num(dt),
-                Num(slope[0])
+                Num(slope[0]),
+                Num(dy),
+                Num(dz)
             ),
         ));
     }
@@ -972,7 +1052,33 @@ pub fn read_turbsim_bts(
         }
         (time, speed) = led_by(&time, &speed, lead);
     }
-    WindSeries::new(time, speed).map_err(|e| e.in_file(path, 0))
+    let mut series = WindSeries::new(time, speed).map_err(|e| e.in_file(path, 0))?;
+    let raw = (0..nt)
+        .flat_map(|step| (0..nz * ny).map(move |p| (step, p)))
+        .map(|(step, p)| {
+            let k = 2 * (step * per_step + p * 3);
+            i16::from_le_bytes([data[k], data[k + 1]])
+        })
+        .collect();
+    series.field = Some(Arc::new(FullField {
+        ny,
+        nz,
+        nt,
+        dy_m: dy,
+        dz_m: dz,
+        dt_s: dt,
+        z0_m: z0,
+        hub_height_m: zhub,
+        lead_s: if inflowwind_time {
+            0.5 * (ny as f64 - 1.0) * dy / uhub
+        } else {
+            0.0
+        },
+        raw,
+        slope: slope[0],
+        offset: offset[0],
+    }));
+    Ok(series)
 }
 
 /// The record `(time, speed)` met `lead` seconds early, from t = 0 (interpolated there); `lead`

@@ -286,9 +286,18 @@ fn pitching_nacelle_meets_the_same_moment_on_both_paths() {
         (0..12)
             .map(|k| {
                 let az = f64::from(k) * std::f64::consts::TAU / 36.0;
-                aero.evaluate_moving(u, w, pitch, az, 1.225, motion, &mut AeroScratch::default())
-                    .unwrap()
-                    .rotor_moment_nm
+                aero.evaluate_moving(
+                    u,
+                    w,
+                    pitch,
+                    az,
+                    1.225,
+                    motion,
+                    None,
+                    &mut AeroScratch::default(),
+                )
+                .unwrap()
+                .rotor_moment_nm
             })
             .fold([0.0; 2], |a, m| [a[0] + m[0] / 12.0, a[1] + m[1] / 12.0])
     };

@@ -83,6 +83,31 @@ fn turbsim_inflowwind_timing() {
     }
 }
 
+/// The full field a `.bts` record carries: at the grid points it is the file's value, between
+/// them linear, on the record's clock (InflowWind's lead included), held past its edges.
+#[test]
+fn turbsim_full_field_samples_the_grid() {
+    let path = tmp("sampled.bts");
+    write_bts(&path, 40, 0);
+    let timed = read_turbsim_bts(&path, FieldReduction::HubPoint, true).unwrap();
+    let field = timed.field().unwrap();
+    assert_eq!(field.extent_m(), (20.0, 20.0));
+    // u = 10 + 0.1 step + 0.01 row; rows at 80, 90, 100 m, the hub at 90 m; the lead is 1 s.
+    let u = |t: f64, row: f64| 10.0 + 0.1 * (t + 1.0) / 0.05 + 0.01 * row;
+    let close = |a: f64, b: f64| (a - b).abs() < 2e-3;
+    assert!(close(field.sample(0.0, 0.0, 0.0), u(0.0, 1.0)));
+    assert!(close(field.sample(0.5, 10.0, 10.0), u(0.5, 2.0)));
+    assert!(close(field.sample(0.5, -10.0, -5.0), u(0.5, 0.5)));
+    assert!(close(field.sample(0.525, 3.0, -10.0), u(0.525, 0.0)));
+    // Past the grid's top and the record's end: held.
+    assert!(close(field.sample(0.5, 0.0, 50.0), u(0.5, 2.0)));
+    assert!(close(field.sample(100.0, 0.0, 0.0), u(0.95, 1.0)));
+    // The hub point series and the field agree.
+    for t in [0.0, 0.4, 0.9] {
+        assert!(close(timed.at(t), field.sample(t, 0.0, 0.0)), "{t}");
+    }
+}
+
 #[test]
 fn turbsim_errors_name_the_byte_offset() {
     let path = tmp("short.bts");

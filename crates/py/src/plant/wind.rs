@@ -136,7 +136,8 @@ impl WindSeries {
     /// rotor-effective wind). With `inflowwind_time` (default), timed as OpenFAST's InflowWind
     /// plays the file: the rotor starts at the grid's middle, so slice `k` reaches it at
     /// `k dt - W / (2 U)`, W the grid's width and U its mean hub speed (6.9 s for a 145-m grid
-    /// at 10.5 m/s); else at `k dt`.
+    /// at 10.5 m/s); else at `k dt`. The record carries the field, which the structural
+    /// plant's BEM nodes meet where they are.
     #[staticmethod]
     #[pyo3(signature = (path, *, disc_radius_m = None, inflowwind_time = true))]
     fn from_turbsim(
