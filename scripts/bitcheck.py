@@ -47,6 +47,8 @@ STRUCTURAL_CHANNELS = {
     "YawBrTAyp",
     "Q_DrTr",
     "generator_speed_lss",
+    "RootMxb1",
+    "RootMyb1",
 }
 
 

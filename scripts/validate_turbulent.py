@@ -23,7 +23,7 @@ from turbo.envs.evaluation import play
 from turbo.plant import EnvSpec, WindSeries
 
 RPM = np.pi / 30.0
-CHANNELS = ("TwrBsMyt", "TwrBsMxt", "LSShftTq")
+CHANNELS = ("TwrBsMyt", "TwrBsMxt", "LSShftTq", "RootMyb1", "RootMxb1")
 
 
 def run(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> tuple[float, dict[str, float], float]:

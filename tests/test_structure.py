@@ -19,7 +19,18 @@ from turbo.plant import BatchEnv, EnvSpec, WindSeries, rollout
 DATA = Path(__file__).parent / "data" / "openfast"
 RPM = np.pi / 30.0
 GEARBOX = 97.0
-STRUCTURAL = ["TwrBsMyt", "TwrBsMxt", "LSShftTq", "TTDspFA", "TTDspSS", "YawBrTAxp", "YawBrTAyp", "Q_DrTr"]
+STRUCTURAL = [
+    "TwrBsMyt",
+    "TwrBsMxt",
+    "LSShftTq",
+    "TTDspFA",
+    "TTDspSS",
+    "YawBrTAxp",
+    "YawBrTAyp",
+    "Q_DrTr",
+    "RootMxb1",
+    "RootMyb1",
+]
 
 
 def simple_vs_torque_nm(generator_rpm: float) -> float:
@@ -154,6 +165,9 @@ MOTION = [
     "YawBrTAxp",
     "YawBrTAyp",
     "NcIMURAys",
+    "RootMyc1",
+    "RootMyc2",
+    "RootMyc3",
 ]
 
 
@@ -198,7 +212,7 @@ def test_structural_gym_env_observes_the_tower() -> None:
     env = gym.make("turbo/NREL5MW-v0", plant="structural", episode_steps=100, channels=MOTION)
     check_env(env.unwrapped, skip_render_check=True)
     obs, _ = env.reset(seed=1)
-    assert obs.shape == (11,)
+    assert obs.shape == (14,)
 
 
 def test_structural_vector_env_matches_single() -> None:

@@ -65,7 +65,7 @@ def play_rosco(case: str, aero: str, openfast: pl.DataFrame) -> pl.DataFrame:
         },
     )
     with Rosco(spec) as rosco:
-        assert sorted(rosco.motion_records) == [53, 54, 60, 83]
+        assert sorted(rosco.motion_records) == [30, 31, 32, 53, 54, 60, 83]
         log, _ = play(spec, rosco.policy, [0], label="rosco")
     return log
 
@@ -88,6 +88,14 @@ def test_rosco_cases_against_openfast(case: str, aero: str) -> None:
         theirs = openfast[name].to_numpy()
         e = np.sqrt(np.mean((at(name, scale) - theirs) ** 2)) / theirs.std()
         assert e < MISSES.get((case, aero), 0.10), (name, e)
+    if aero == "bem":
+        # Blade 1's root moments (aerodynamics, gravity, the precone's centrifugal load): the
+        # flapwise mean within 4 %, the edgewise (gravity's swing) within 20 % of its std.
+        flap = at("RootMyb1", 1e3)[last].mean()
+        assert flap == pytest.approx(openfast["RootMyb1"].to_numpy()[last].mean(), rel=0.04)
+        theirs = openfast["RootMxb1"].to_numpy()[last]
+        e = np.sqrt(np.mean((at("RootMxb1", 1e3)[last] - theirs) ** 2)) / theirs.std()
+        assert e < 0.20, e
 
 
 REFS = Path(__file__).parents[2] / "shared" / "refs" / "openfast"
@@ -99,8 +107,8 @@ REFS = Path(__file__).parents[2] / "shared" / "refs" / "openfast"
 )
 def test_turbulent_case_against_openfast() -> None:
     """turb_10p5ms_seed1 over 30-600 s (scripts/validate_turbulent.py): on the BEM path with the
-    full field at every blade node, power within 1 % and the side-side and shaft DELs within
-    10 %; the fore-aft DEL misses (-11 %, pinned at 15 %). The surface path's rotor-effective
+    full field at every blade node, power within 1 % and the side-side, shaft and blade-root
+    DELs within 10 %; the fore-aft DEL misses (-11 %, pinned at 15 %). The surface path's rotor-effective
     wind matches the shaft DEL; its fore-aft DEL is a fifth low (pinned at 25 %)."""
     sys_path = str(Path(__file__).parents[1] / "scripts")
     import sys
@@ -118,6 +126,8 @@ def test_turbulent_case_against_openfast() -> None:
     assert dels["TwrBsMxt"] == pytest.approx(theirs["TwrBsMxt"], rel=0.10)
     assert dels["LSShftTq"] == pytest.approx(theirs["LSShftTq"], rel=0.10)
     assert dels["TwrBsMyt"] == pytest.approx(theirs["TwrBsMyt"], rel=0.15)
+    assert dels["RootMyb1"] == pytest.approx(theirs["RootMyb1"], rel=0.10)
+    assert dels["RootMxb1"] == pytest.approx(theirs["RootMxb1"], rel=0.10)
     _, dels, _ = vt.run(REFS, "surface", 63.0)
     assert dels["LSShftTq"] == pytest.approx(theirs["LSShftTq"], rel=0.10)
     assert dels["TwrBsMyt"] == pytest.approx(theirs["TwrBsMyt"], rel=0.25)

@@ -64,10 +64,15 @@ _MSG_LEN, _INFILE_LEN, _OUTNAME_LEN, _CHAR_BUFFER = 48, 49, 50, 51
 _N_BLADES = 60
 _PITCH_DEMAND, _TORQUE_DEMAND = 44, 46
 _TOWER_ACC_FA, _TOWER_ACC_SS, _AZIMUTH, _NACELLE_PITCH_ACC = 52, 53, 59, 82
+_ROOT_MOOP = (29, 30, 31)
 #: The motion channels of an observation (`turbo.plant.EnvSpec`'s ``channels``) that ROSCO
-#: reads where the env observes them, with their avrSWAP entries (records 53, 54, 60 and 83:
-#: tower-top fore-aft and side-side accelerations, rotor azimuth, nacelle pitch acceleration).
+#: reads where the env observes them, with their avrSWAP entries (records 30-32, 53, 54, 60 and
+#: 83: blade-root out-of-plane moments, tower-top fore-aft and side-side accelerations, rotor
+#: azimuth, nacelle pitch acceleration).
 MOTION_INPUTS: dict[str, int] = {
+    "RootMyc1": _ROOT_MOOP[0],
+    "RootMyc2": _ROOT_MOOP[1],
+    "RootMyc3": _ROOT_MOOP[2],
     "YawBrTAxp": _TOWER_ACC_FA,
     "YawBrTAyp": _TOWER_ACC_SS,
     "azimuth": _AZIMUTH,

@@ -117,11 +117,14 @@ proptest! {
         let mut warm = vec![NodeState::default(); n];
         rotor.solve_blade(&before, az, &mut warm).unwrap();
         rotor.solve_blade_warm(&op, az + daz, &mut warm).unwrap();
+        // Loads to 1e-8 of the blade's largest: at a root node carrying almost nothing (0.08 N/m
+        // on the cylinder) the same phi to 1e-10 still moves its load by 2e-8 N/m.
+        let scale = 1.0 + cold.iter().map(|c| c.np_n_m.abs().max(c.tp_n_m.abs())).fold(0.0, f64::max);
         for (c, w) in cold.iter().zip(&warm) {
             prop_assert!(w.converged);
             prop_assert!((c.phi_rad - w.phi_rad).abs() < 1e-10, "{} vs {}", c.phi_rad, w.phi_rad);
-            prop_assert!((c.np_n_m - w.np_n_m).abs() <= 1e-8 * (1.0 + c.np_n_m.abs()), "{} vs {}", c.np_n_m, w.np_n_m);
-            prop_assert!((c.tp_n_m - w.tp_n_m).abs() <= 1e-8 * (1.0 + c.tp_n_m.abs()), "{} vs {}", c.tp_n_m, w.tp_n_m);
+            prop_assert!((c.np_n_m - w.np_n_m).abs() <= 1e-8 * scale, "{} vs {}", c.np_n_m, w.np_n_m);
+            prop_assert!((c.tp_n_m - w.tp_n_m).abs() <= 1e-8 * scale, "{} vs {}", c.tp_n_m, w.tp_n_m);
         }
     }
 }

@@ -55,6 +55,9 @@ pub struct AeroLoads {
     /// Rotor tilt and yaw moments `(My, Mz)` in the hub frame from the blade-root out-of-plane
     /// moments, `sum_k M_flap,k (cos psi_k, sin psi_k)`, N m (BEM only, else 0).
     pub rotor_moment_nm: [f64; 2],
+    /// Blades 1-3's aerodynamic root moments `(flap, edge)` in the coned frame, N m (BEM only,
+    /// else 0).
+    pub blade_root_nm: [[f64; 2]; 3],
 }
 
 /// Per-plant scratch of the BEM path: node states of every blade, kept for warm starts.
@@ -218,6 +221,7 @@ impl Aero {
                 let mut reference = None;
                 let mut force = [0.0; 3];
                 let mut moment = [0.0; 2];
+                let mut blade_root_nm = [[0.0; 2]; 3];
                 for k in 0..b {
                     let az = azimuth_rad + 2.0 * PI * k as f64 / b as f64;
                     // With one solve, every blade carries the reference blade's loads.
@@ -264,6 +268,9 @@ impl Aero {
                     let (s, c) = az.sin_cos();
                     moment[0] += i.flap_moment_nm * c;
                     moment[1] += i.flap_moment_nm * s;
+                    if let Some(slot) = blade_root_nm.get_mut(k) {
+                        *slot = [i.flap_moment_nm, i.edge_moment_nm];
+                    }
                 }
                 scratch.warm = true;
                 let scale = b as f64 / solves as f64;
@@ -282,6 +289,7 @@ impl Aero {
                     blade_force_n,
                     rotor_force_n: force,
                     rotor_moment_nm: moment,
+                    blade_root_nm,
                 })
             }
         }

@@ -142,9 +142,10 @@ impl ActionForm {
 /// The motion channels an observation may add (after the other optional ones, in this order),
 /// with their units: the generator speed referred to the low-speed shaft, the rotor azimuth
 /// (0 = blade 1 up), and the structural plant's tower-top deflections, velocities and
-/// accelerations and nacelle pitch acceleration (OpenFAST's names and signs; the accelerations
-/// are the last step's, 0 before the first).
-pub const MOTION_CHANNELS: [(&str, &str); 9] = [
+/// accelerations, nacelle pitch acceleration and blade-root out-of-plane moments (coned frame;
+/// OpenFAST's names and signs; the accelerations and moments are the last step's, 0 before the
+/// first; the moments' aerodynamics from BEM only).
+pub const MOTION_CHANNELS: [(&str, &str); 12] = [
     ("generator_speed_lss", "rad/s"),
     ("azimuth", "rad"),
     ("TTDspFA", "m"),
@@ -154,6 +155,9 @@ pub const MOTION_CHANNELS: [(&str, &str); 9] = [
     ("YawBrTAxp", "m/s^2"),
     ("YawBrTAyp", "m/s^2"),
     ("NcIMURAys", "rad/s^2"),
+    ("RootMyc1", "N m"),
+    ("RootMyc2", "N m"),
+    ("RootMyc3", "N m"),
 ];
 /// The motion channels that only the structural plant moves (all but the first two).
 pub const STRUCTURAL_MOTION: usize = 2;
@@ -297,7 +301,7 @@ pub fn check_num_envs(num_envs: usize) -> Result<usize> {
 pub(crate) const MAX_BATCH_WIND_SAMPLES: usize = 1 << 28;
 
 /// Per-step info channels, in the order of [`INFO_CHANNELS`].
-pub const INFO_CHANNELS: [&str; 34] = [
+pub const INFO_CHANNELS: [&str; 36] = [
     "power",
     "aero_power",
     "tsr",
@@ -333,6 +337,8 @@ pub const INFO_CHANNELS: [&str; 34] = [
     "YawBrTAyp",
     "Q_DrTr",
     "generator_speed_lss",
+    "RootMxb1",
+    "RootMyb1",
 ];
 
 impl EnvConfig {
@@ -918,6 +924,9 @@ fn motion_values(cfg: &EnvConfig, state: &PlantState) -> [f64; MOTION_CHANNELS.l
         s.qdd[FA],
         s.qdd[SS],
         structure.nacelle_pitch_acc_rad_s2(s),
+        s.root_myc_nm[0],
+        s.root_myc_nm[1],
+        s.root_myc_nm[2],
     ]
 }
 
@@ -1151,6 +1160,8 @@ impl Outcome {
             st.tower_top_ss_acc_m_s2,
             st.twist_rad,
             st.generator_speed_lss_rad_s,
+            st.root_mxb1_nm,
+            st.root_myb1_nm,
         ];
         out[..vals.len()].copy_from_slice(&vals);
     }

@@ -294,6 +294,7 @@ impl PlantConfig {
         let h = self.dt_s / n as f64;
         let tau_gen_lss = p.gearbox_ratio * act.torque_nm;
         let mut first = None;
+        let mut last = None;
         let mut inputs = [0.0; N_INPUT];
         let mut inc = Increment::default();
         for k in 0..n {
@@ -315,6 +316,7 @@ impl PlantConfig {
                 &mut state.scratch,
             )?;
             inputs = structural_inputs(&loads, tau_gen_lss);
+            last = Some(loads);
             let (w_mean, wg_mean) = structure.advance(s, &inputs);
             inc.aero_energy_j += h * loads.torque_nm * w_mean;
             inc.generator_energy_j += h * tau_gen_lss * wg_mean;
@@ -330,6 +332,16 @@ impl PlantConfig {
         let mut info = self.step_info(&act, loads, &inc);
         info.structure = structure.loads(&state.structure, &inputs);
         state.structure.qdd = structure.accelerations(&state.structure, &inputs);
+        let last = last.unwrap_or_default();
+        let (pitched, coned) = structure.blade_root(
+            &state.structure,
+            &last.blade_root_nm,
+            state.azimuth_rad,
+            state.pitch_rad,
+        );
+        [info.structure.root_mxb1_nm, info.structure.root_myb1_nm] = pitched;
+        info.structure.root_myc_nm = coned;
+        state.structure.root_myc_nm = coned;
         Ok(info)
     }
 

@@ -182,14 +182,23 @@ pub struct StructuralLoads {
     /// `Q_DrTr`, `QD_DrTr`: drivetrain twist, rad, and its rate, rad/s.
     pub twist_rad: f64,
     pub twist_rate_rad_s: f64,
+    /// `RootMxb1`, `RootMyb1`: blade 1's root edgewise and flapwise moments in the pitched
+    /// frame, N m (aerodynamics from BEM only).
+    pub root_mxb1_nm: f64,
+    pub root_myb1_nm: f64,
+    /// `RootMyc1-3`: blades 1-3's root out-of-plane moments in the coned frame, N m.
+    pub root_myc_nm: [f64; 3],
 }
 
-/// The structure's state: `[q; q']`, and the accelerations `q''` at the end of the last plant
-/// step (what an accelerometer reads; 0 before the first).
+/// The structure's state: `[q; q']`, and what its sensors read at the end of the last plant
+/// step: the accelerations `q''` and the blade-root moments (0 before the first).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StructuralState {
     pub x: [f64; N_STATE],
     pub qdd: [f64; N_DOF],
+    /// Blades 1-3's root out-of-plane moments at the end of the last step, N m (what root
+    /// strain gauges read; 0 before the first).
+    pub root_myc_nm: [f64; 3],
 }
 
 impl StructuralState {
@@ -250,6 +259,9 @@ pub struct Structure {
     /// `int m phi dh`, `int m h phi dh` per tower mode.
     tower_mass_moment: [(f64, f64); 2],
     slope: [f64; 2],
+    /// One blade's `int m s ds` and `int m r s ds` about its root (`s` from the root, `r` from
+    /// the apex along the coned axis), kg m and kg m^2.
+    blade_moments: (f64, f64),
 }
 
 /// Gauss-Legendre points per tower or blade segment.
@@ -510,6 +522,12 @@ impl Structure {
         ];
         let (cone_s, cone_c) = nr.precone_rad.sin_cos();
         let nb = nr.n_blades;
+        let mut blade_moments = (0.0, 0.0);
+        integrate_over(&nr.blade_station_m, |s, w| {
+            let m = interp(&nr.blade_station_m, &nr.blade_mass_density_kg_m, s);
+            blade_moments.0 += w * m * s;
+            blade_moments.1 += w * m * (nr.hub_radius_m + s) * s;
+        });
         // The blades' spin inertia about the shaft, from the same point masses.
         let mut blade_polar = 0.0;
         for b in 0..nb {
@@ -660,6 +678,7 @@ impl Structure {
             spin_extra_kg_m2: spin_extra,
             tower_mass_moment,
             slope,
+            blade_moments,
         };
         s.discretise()?;
         Ok(s)
@@ -843,6 +862,57 @@ impl Structure {
         [a[0], a[1], a[2], a[3]]
     }
 
+    /// Blade-root moments (`RootMxb1`, `RootMyb1`, `RootMyc1-3`) at state `s` (its `qdd` the
+    /// step's accelerations): the aerodynamic moments `aero` (`(flap, edge)` per blade, coned
+    /// frame) plus gravity, the centrifugal load of the precone and the blades' inertia under
+    /// the apex's acceleration and the rotor's, for blade 1 at `azimuth_rad` (0 up) and
+    /// collective `pitch_rad`. In the coned frame the flapwise moment is about the in-plane
+    /// axis (downwind loads positive), the edgewise about the out-of-plane axis (loads along
+    /// the blade's motion positive); the pitched frame turns them by the pitch.
+    pub fn blade_root(
+        &self,
+        s: &StructuralState,
+        aero: &[[f64; 2]; 3],
+        azimuth_rad: f64,
+        pitch_rad: f64,
+    ) -> ([f64; 2], [f64; 3]) {
+        let nr = &self.props.nacelle_rotor;
+        let (cone_s, cone_c) = nr.precone_rad.sin_cos();
+        let hub_z = self.hub_to_top.column(2).into_owned();
+        let x_a = self.shaft_axis;
+        let (first, radial_moment) = self.blade_moments;
+        let qdd = SVector::<f64, N_DOF>::from_column_slice(&s.qdd);
+        let a6 = self.top_partials * qdd;
+        let alpha_top = Vector3::new(a6[3], a6[4], a6[5]);
+        let apex_acc = Vector3::new(a6[0], a6[1], a6[2]) + alpha_top.cross(&self.apex_m);
+        let spin = self.aero_rotor_speed_rad_s(s);
+        let spin_acc = s.qdd[GEN]
+            + s.qdd[TWIST]
+            + (0..2)
+                .map(|i| self.spin_per_rate[i] * s.qdd[i])
+                .sum::<f64>();
+        // Gravity less the apex's acceleration: the blade's apparent weight per unit mass.
+        let g = Vector3::new(0.0, 0.0, -self.props.gravity_m_s2) - apex_acc;
+        let nb = nr.n_blades.max(1) as f64;
+        let mut coned = [[0.0; 2]; 3];
+        for (k, c) in coned.iter_mut().enumerate() {
+            let az = azimuth_rad + std::f64::consts::TAU * k as f64 / nb;
+            let radial = hub_z * az.cos() - Vector3::y() * az.sin();
+            let motion = -hub_z * az.sin() - Vector3::y() * az.cos();
+            let normal = cone_c * x_a - cone_s * radial;
+            let flap =
+                aero[k][0] + first * g.dot(&normal) - spin * spin * cone_c * cone_s * radial_moment;
+            let edge = aero[k][1] + first * g.dot(&motion) - spin_acc * cone_c * radial_moment;
+            *c = [flap, edge];
+        }
+        let (sp, cp) = pitch_rad.sin_cos();
+        let [flap, edge] = coned[0];
+        (
+            [edge * cp - flap * sp, edge * sp + flap * cp],
+            [coned[0][0], coned[1][0], coned[2][0]],
+        )
+    }
+
     /// The load and motion channels at state `s` under `inputs`.
     pub fn loads(&self, s: &StructuralState, inputs: &[f64; N_INPUT]) -> StructuralLoads {
         let acc = self.accelerations(s, inputs);
@@ -889,6 +959,8 @@ impl Structure {
             generator_speed_lss_rad_s: s.x[N_DOF + GEN],
             twist_rad: s.x[TWIST],
             twist_rate_rad_s: s.x[N_DOF + TWIST],
+            // The blades' are `blade_root`'s: they need each blade's aerodynamics.
+            ..StructuralLoads::default()
         }
     }
 }

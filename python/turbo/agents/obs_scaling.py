@@ -38,6 +38,10 @@ CHANNEL_SCALING: dict[str, tuple[float, float]] = {
     "YawBrTAxp": (0.0, 0.3),  # m/s^2
     "YawBrTAyp": (0.0, 0.07),  # m/s^2
     "NcIMURAys": (0.0, 0.005),  # rad/s^2
+    # The OpenFAST references' steady 10.5 m/s mean of RootMyb1 (9.1 MN m) and its swing.
+    "RootMyc1": (9e6, 3e6),  # N m
+    "RootMyc2": (9e6, 3e6),  # N m
+    "RootMyc3": (9e6, 3e6),  # N m
 }
 #: The ``tsr`` channel's scale, around the rotor's own optimum (`ObsScaling.for_channels`).
 TSR_SCALE = 0.5

@@ -17,7 +17,8 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
     The bounds are physical envelopes, wide enough for any wind a user supplies: wind +-100 m/s,
     rotor speed 0..100 rad/s, pitch 0..90 deg, torque 0..max, tsr 0..1000; the motion channels:
     generator speed +-100 rad/s, azimuth 0..2 pi, tower-top deflections +-50 m, velocities
-    +-50 m/s, accelerations +-1000 m/s^2 and the nacelle's +-1000 rad/s^2.
+    +-50 m/s, accelerations +-1000 m/s^2, the nacelle's +-1000 rad/s^2 and blade-root moments
+    +-1e10 N m.
     """
     bounds = {
         "wind_filtered": (-100.0, 100.0),
@@ -35,6 +36,9 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
         "YawBrTAxp": (-1000.0, 1000.0),
         "YawBrTAyp": (-1000.0, 1000.0),
         "NcIMURAys": (-1000.0, 1000.0),
+        "RootMyc1": (-1e10, 1e10),
+        "RootMyc2": (-1e10, 1e10),
+        "RootMyc3": (-1e10, 1e10),
     }
     low, high = zip(*(bounds[c] for c in spec.observation_channels))
     return spaces.Box(
