@@ -131,3 +131,31 @@ def test_turbulent_case_against_openfast() -> None:
     _, dels, _ = vt.run(REFS, "surface", 63.0)
     assert dels["LSShftTq"] == pytest.approx(theirs["LSShftTq"], rel=0.10)
     assert dels["TwrBsMyt"] == pytest.approx(theirs["TwrBsMyt"], rel=0.25)
+
+
+TOOLS = Path(__file__).parents[2] / "shared" / "tools" / "openfast"
+
+
+@pytest.mark.skipif(
+    not (TOOLS / "install").is_file() or not (REFS / "deck").is_dir(),
+    reason="needs TurbSim (shared/tools/openfast) and the shared OpenFAST deck",
+)
+def test_tower_damper_changes_the_fore_aft_del_as_in_openfast(tmp_path: Path) -> None:
+    """ROSCO's fore-aft damper (scripts/validate_tower_damper.py: 16 m/s, TurbSim seed 2) lowers
+    turbo's tower-base fore-aft DEL as it lowers OpenFAST's: the same sign, and a change within
+    a third of OpenFAST's (-10.6 %, from its run of the same case)."""
+    import sys
+
+    sys_path = str(Path(__file__).parents[1] / "scripts")
+    sys.path.insert(0, sys_path)
+    try:
+        import validate_tower_damper as vd
+    finally:
+        sys.path.remove(sys_path)
+    vd.make_case(tmp_path / "case")
+    ours = vd.turbo_dels(tmp_path / "case")
+    theirs = vd.OPENFAST_DELS
+    change, wanted = ours["on"] / ours["off"] - 1.0, theirs["on"] / theirs["off"] - 1.0
+    assert change < 0.0
+    assert abs(change - wanted) < abs(wanted) / 3.0, (change, wanted)
+    assert ours["off"] == pytest.approx(theirs["off"], rel=0.10)

@@ -130,6 +130,9 @@ class Turbine:
     #: The DISCON.IN that the deck's ServoDyn passes to its controller (``DLL_InFile``): what
     #: `turbo.controllers.Rosco` runs on this turbine. None for a turbine not read from a deck.
     discon_path: pathlib.Path | None = None
+    #: The structural plant's properties (`EnvSpec(plant="structural")`), from the deck's
+    #: ElastoDyn tower, blade and main files (`_structure`); None: the rigid plant only.
+    structure: Mapping[str, Any] | None = None
 
     @property
     def n_blades(self) -> int:
@@ -305,9 +308,19 @@ def _read(fst: pathlib.Path) -> _Deck:
                     files["BeamDyn"], "BldFile", f"names {e.__cause__.filename}, which does not exist"
                 ) from e
             unread = str(e)
+        # ElastoDyn still names a blade file; where it is there, its mass is the structural
+        # plant's when BeamDyn's blade is unread (`_structure`).
+        named = pathlib.Path(files["ElastoDyn"]).parent / str(ed.get("BldFile1", ""))
+        if unread and ed.get("BldFile1") and named.is_file():
+            files["ElastoDynBlade"] = str(named)
+            _run(files["ElastoDynBlade"], lambda: reader.read_ElastoDynBlade(files["ElastoDynBlade"]))
     for key in ("ElastoDynBlade", "BeamDyn", "BeamDynBlade"):
         if isinstance(vt[key], list):
             vt[key] = vt[key][0]
+    tower = pathlib.Path(files["ElastoDyn"]).parent / str(ed.get("TwrFile", ""))
+    if ed.get("TwrFile") and tower.is_file():
+        files["ElastoDynTower"] = str(tower)
+        _run(files["ElastoDynTower"], lambda: reader.read_ElastoDynTower(files["ElastoDynTower"]))
 
     files["AeroDyn"] = _exists(fst.parent / main["AeroFile"], fst, "AeroFile")
     _check_aerodyn_references(reader, files["AeroDyn"])
@@ -413,6 +426,26 @@ def _blade_inertia(deck: _Deck) -> tuple[float, str]:
         return blades, f"DISCON.IN WE_Jtot; BeamDyn's blade is unread ({deck.unread_blade})"
     n_blades = _integer(ed, "NumBl", ed_file)
     hub_r, tip_r = _number(ed, "HubRad", ed_file), _number(ed, "TipRad", ed_file)
+    length, eta, density, tip_mass, source = _blade_mass(deck)
+    n_el = _integer(ed, "BldNodes", ed_file)
+    node = (np.arange(n_el) + 0.5) * (length / n_el)
+    mass = np.interp(node / length, eta, density) * (length / n_el)
+    second = float(np.sum(mass * (node + hub_r) ** 2))
+    total = 0.0
+    for k in range(1, n_blades + 1):
+        cone = math.radians(_number(ed, f"PreCone({k})", ed_file))
+        total += (second + tip_mass[k - 1] * tip_r**2) * math.cos(cone) ** 2
+    return total, source
+
+
+def _blade_mass(deck: _Deck) -> tuple[float, np.ndarray, np.ndarray, list[float], str]:
+    """One blade's length, m, its stations as fractions of it, the mass per length there, kg/m
+    (ElastoDyn's ``BMassDen * AdjBlMs``, or BeamDyn's along its reference axis), the blades' tip
+    masses, kg, and which file they come from."""
+    ed, files = deck.vt["ElastoDyn"], deck.files
+    ed_file = files["ElastoDyn"]
+    n_blades = _integer(ed, "NumBl", ed_file)
+    hub_r, tip_r = _number(ed, "HubRad", ed_file), _number(ed, "TipRad", ed_file)
     if "BeamDynBlade" in files:
         bd_file, bl_file = files["BeamDyn"], files["BeamDynBlade"]
         kp = np.concatenate(
@@ -431,22 +464,101 @@ def _blade_inertia(deck: _Deck) -> tuple[float, str]:
         blade = deck.vt["ElastoDynBlade"]
         length = tip_r - hub_r
         eta = _array(blade, "BlFract", bl_file)
-        density = _array(blade, "BMassDen", bl_file) * _positive(blade, "AdjBlMs", bl_file)
+        density = _blade_column(bl_file, "BMassDen", _array(blade, "BMassDen", bl_file))
+        density = density * _positive(blade, "AdjBlMs", bl_file)
         tip_mass = [_number(ed, f"TipMass({k})", ed_file) for k in range(1, n_blades + 1)]
         source = "ElastoDyn blade"
     if eta.size != density.size or np.any(np.diff(eta) < 0):
         raise DeckError(bl_file, "BlFract", "stations must not decrease, with one mass density at each")
     if not np.all(density >= 0):
         raise DeckError(bl_file, "BMassDen", "must be >= 0")
-    n_el = _integer(ed, "BldNodes", ed_file)
-    node = (np.arange(n_el) + 0.5) * (length / n_el)
-    mass = np.interp(node / length, eta, density) * (length / n_el)
-    second = float(np.sum(mass * (node + hub_r) ** 2))
-    total = 0.0
-    for k in range(1, n_blades + 1):
-        cone = math.radians(_number(ed, f"PreCone({k})", ed_file))
-        total += (second + tip_mass[k - 1] * tip_r**2) * math.cos(cone) ** 2
-    return total, source
+    return length, eta, density, tip_mass, source
+
+
+def _blade_column(file: str, name: str, read: np.ndarray) -> np.ndarray:
+    """Column ``name`` of an ElastoDyn blade file's distributed properties. openfast_io reads
+    the v5 layout (``BlFract StrcTwst BMassDen ...``); a file in the older layout, with a
+    ``PitchAxis`` column second, is read here by its header (``read``: openfast_io's column)."""
+    lines = pathlib.Path(file).read_text(errors="replace").splitlines()
+    for i, line in enumerate(lines):
+        names = line.split()
+        if names[:1] == ["BlFract"] and "PitchAxis" in names and name in names:
+            k = names.index(name)
+            rows = [ln.split() for ln in lines[i + 2 : i + 2 + read.size]]
+            try:
+                return np.array([float(r[k]) for r in rows])
+            except (IndexError, ValueError) as e:
+                raise DeckError(
+                    file, name, f"the table under line {i + 1} has no number in column {k + 1}"
+                ) from e
+    return read
+
+
+def _structure(deck: _Deck) -> dict[str, Any] | None:
+    """The structural plant's properties from the deck's ElastoDyn files (the tower file with
+    its adjustment factors applied, the nacelle, hub and yaw-bearing masses, the blades' mass
+    from `_blade_mass`, the drivetrain's spring and damper), in the core's layout
+    (`StructuralProperties`, docs/structure.md). The tower is the flexible length above
+    ``TowerBsHt``: a substructure below it (a monopile's) is rigid. Where BeamDyn's blade is
+    unread, the ElastoDyn blade file the deck names gives the mass. None where the deck has no
+    tower file, or no blade mass at all."""
+    if "ElastoDynTower" not in deck.files or (deck.unread_blade and "ElastoDynBlade" not in deck.files):
+        return None
+    vt, files = deck.vt, deck.files
+    ed, ed_file = vt["ElastoDyn"], files["ElastoDyn"]
+    tw, tw_file = vt["ElastoDynTower"], files["ElastoDynTower"]
+    length, eta, density, _, _ = _blade_mass(deck)
+    cone = {_number(ed, f"PreCone({k})", ed_file) for k in range(1, _integer(ed, "NumBl", ed_file) + 1)}
+    if len(cone) > 1:
+        raise DeckError(ed_file, "PreCone(2)", "blades coned differently; turbo's rotor has one cone")
+
+    def shape(key: str) -> list[float]:
+        coefficients = _array(tw, key, tw_file)
+        if coefficients.size != 5:
+            raise DeckError(tw_file, key, f"has {coefficients.size} coefficients; x^2 to x^6 are 5")
+        return [float(c) for c in coefficients]
+
+    fa_tune, ss_tune = _positive(tw, "FAStTunr1", tw_file), _positive(tw, "SSStTunr1", tw_file)
+    height = _number(ed, "TowerHt", ed_file) - _number(ed, "TowerBsHt", ed_file)
+    if not height > 0:
+        raise DeckError(ed_file, "TowerHt", "must be above TowerBsHt")
+    return {
+        "tower": {
+            "height_m": height,
+            "station_fraction": _array(tw, "HtFract", tw_file).tolist(),
+            "mass_density_kg_m": (
+                _array(tw, "TMassDen", tw_file) * _positive(tw, "AdjTwMa", tw_file)
+            ).tolist(),
+            "fa_stiffness_n_m2": (
+                _array(tw, "TwFAStif", tw_file) * _positive(tw, "AdjFASt", tw_file) * fa_tune
+            ).tolist(),
+            "ss_stiffness_n_m2": (
+                _array(tw, "TwSSStif", tw_file) * _positive(tw, "AdjSSSt", tw_file) * ss_tune
+            ).tolist(),
+            "fa_mode_shape": shape("TwFAM1Sh"),
+            "ss_mode_shape": shape("TwSSM1Sh"),
+            "fa_damping_ratio": _number(tw, "TwrFADmp1", tw_file) / 100.0,
+            "ss_damping_ratio": _number(tw, "TwrSSDmp1", tw_file) / 100.0,
+        },
+        "nacelle_rotor": {
+            "tower_top_to_shaft_m": _number(ed, "Twr2Shft", ed_file),
+            "overhang_m": _number(ed, "OverHang", ed_file),
+            "shaft_tilt_rad": math.radians(_number(ed, "ShftTilt", ed_file)),
+            "precone_rad": math.radians(cone.pop()),
+            "hub_radius_m": _number(ed, "HubRad", ed_file),
+            "hub_mass_kg": _number(ed, "HubMass", ed_file),
+            "hub_cm_m": _number(ed, "HubCM", ed_file),
+            "nacelle_mass_kg": _number(ed, "NacMass", ed_file),
+            "nacelle_cm_m": [_number(ed, f"NacCM{a}n", ed_file) for a in "xyz"],
+            "yaw_bearing_mass_kg": _number(ed, "YawBrMass", ed_file),
+            "n_blades": _integer(ed, "NumBl", ed_file),
+            "blade_station_m": (np.asarray(eta) * length).tolist(),
+            "blade_mass_density_kg_m": np.asarray(density).tolist(),
+        },
+        "drivetrain_stiffness_nm_rad": _positive(ed, "DTTorSpr", ed_file),
+        "drivetrain_damping_nm_s_rad": _number(ed, "DTTorDmp", ed_file),
+        "gravity_m_s2": _positive(vt["Fst"], "Gravity", str(deck.fst)),
+    }
 
 
 def _rotor(
@@ -625,6 +737,7 @@ def _turbine_fields(deck: _Deck, polar_fit: str, overrides: dict[str, Any]) -> d
         "min_generator_speed_rad_s": _min_generator_speed(deck),
         "fine_pitch_rad": _fine_pitch(deck),
         "discon_path": pathlib.Path(deck.files["DISCON"]),
+        "structure": _structure(deck),
         **extra,
     }
 

@@ -349,6 +349,14 @@ fn check_table(name: &'static str, xs: &[f64], ys: &[&[f64]]) -> Result<()> {
 }
 
 impl StructuralProperties {
+    /// From JSON in this struct's layout (the fields' names), checked.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let props: Self = serde_json::from_str(text)
+            .map_err(|e| PlantError::Unsupported(format!("structural properties: {e}")))?;
+        props.validate()?;
+        Ok(props)
+    }
+
     /// Checks every value once.
     pub fn validate(&self) -> Result<()> {
         let t = &self.tower;
@@ -771,7 +779,9 @@ impl Structure {
         let eig = a.complex_eigenvalues();
         let mut modes: Vec<Mode> = eig
             .iter()
-            .filter(|l| l.im > 1e-6)
+            // Oscillatory, and not the free generator's rigid turn (a zero pair, which round-off
+            // can split by 1e-5 rad/s).
+            .filter(|l| l.im > 1e-6 && l.norm() > 1e-3)
             .map(|l| {
                 let wn = l.norm();
                 Mode {

@@ -468,8 +468,9 @@ impl Turbine {
         &self,
     ) -> std::result::Result<crate::structure::StructuralProperties, String> {
         self.structure.clone().ok_or_else(|| {
-            "plant='structural' needs the turbine's tower, nacelle and drivetrain properties; \
-             this release has them for the built-in NREL 5-MW only"
+            "plant='structural' needs the turbine's tower, nacelle and drivetrain properties: \
+             the built-in NREL 5-MW has them, and a turbine read from an OpenFAST deck with an \
+             ElastoDyn tower file and a readable blade (turbo.turbines.Turbine.structure)"
                 .to_owned()
         })
     }

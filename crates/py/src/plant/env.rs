@@ -14,6 +14,7 @@ use turbo_plant::reward::{
     LoadMitigation, LoadReference, LoadSet, Reward, SpeedConstraint, Tracking,
 };
 use turbo_plant::rollout::{pi_reference, LOG_START_COLUMNS};
+use turbo_plant::structure::StructuralProperties;
 use turbo_plant::summary::{summary_columns, ROLLOUT_ONLY_COLUMNS, SUMMARY_INPUTS};
 use turbo_plant::turbine::{Tuning, Turbine, TurbineFacts, CUT_IN_WIND_M_S, CUT_OUT_WIND_M_S};
 use turbo_plant::wind::MeanWind;
@@ -96,6 +97,19 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
     })
 }
 
+/// A turbine's `structure` (a mapping in `StructuralProperties`' layout, through JSON), or
+/// `None` where it has none.
+fn turbine_structure(t: &Bound<'_, PyAny>) -> PyResult<Option<StructuralProperties>> {
+    match t.getattr("structure") {
+        Ok(v) if !v.is_none() => {
+            let json = t.py().import("json")?.call_method1("dumps", (v,))?;
+            let text: String = json.extract()?;
+            core(StructuralProperties::from_json(&text)).map(Some)
+        }
+        _ => Ok(None),
+    }
+}
+
 /// What `EnvSpec(turbine=...)` reads from a turbine: `rotor` (a `Rotor`) and `params` (a
 /// `TurbineParams`), and where present `hub_height_m`, `min_generator_speed_rad_s`,
 /// `cut_in_wind_m_s`, `cut_out_wind_m_s`, `pitch_natural_frequency_rad_s` and
@@ -162,8 +176,16 @@ fn base_turbine(
         ));
     }
     let (rotor, core_params, facts, tuning) = turbine_parts(t)?;
-    run(py, move || {
+    let structure = turbine_structure(t)?;
+    let shared = run(py, move || {
         Turbine::shared(&rotor, &core_params, &facts, &tuning)
+    })?;
+    Ok(match structure {
+        Some(props) => Arc::new(Turbine {
+            structure: Some(props),
+            ..(*shared).clone()
+        }),
+        None => shared,
     })
 }
 
@@ -595,6 +617,26 @@ impl EnvSpec {
     #[getter]
     fn structural_substeps(&self) -> usize {
         self.inner.plant.structural_substeps()
+    }
+    /// The structural plant's free modes (generator free, no aerodynamics), lowest first: dicts
+    /// of `frequency_hz`, `damped_frequency_hz` and `damping_ratio`; `[]` on the rigid plant.
+    fn structural_modes(&self) -> Vec<HashMap<&'static str, f64>> {
+        self.inner
+            .plant
+            .structure
+            .as_ref()
+            .map_or_else(Vec::new, |s| {
+                s.modes()
+                    .into_iter()
+                    .map(|m| {
+                        HashMap::from([
+                            ("frequency_hz", m.frequency_hz),
+                            ("damped_frequency_hz", m.damped_frequency_hz),
+                            ("damping_ratio", m.damping_ratio),
+                        ])
+                    })
+                    .collect()
+            })
     }
     /// r2's load set (case B; also reported for case A).
     #[getter]
