@@ -254,6 +254,23 @@ def test_evaluate_on_the_structural_plant_prints_its_dels(tmp_path: pathlib.Path
     assert run("evaluate", "baseline", "--plant", "flexible").exit_code != 0
 
 
+def test_evaluate_a_deck_from_its_own_initial_state(tmp_path: pathlib.Path, bts: pathlib.Path) -> None:
+    """`--turbine DECK --initial-state deck` starts from the deck's ElastoDyn initial conditions
+    (the NREL 5-MW's: 12.1 rpm, pitch 0), as OpenFAST does; `--aero bem` on the structural plant
+    plays the .bts field at every blade node."""
+    pytest.importorskip("openfast_io", reason="reading decks needs the rosco extra (openfast_io)")
+    log = tmp_path / "deck.parquet"
+    args = ["evaluate", "baseline", "--turbine", "NREL-5MW", "--plant", "structural", "--aero", "bem"]
+    result = run(*args, "--initial-state", "deck", "--wind", bts, "--log", log)
+    assert result.exit_code == 0, result.output
+    assert "flap_del_nm" in result.output and "tower_base_my_del_nm" in result.output
+    frame = pl.read_parquet(log)
+    assert frame["initial_rotor_speed"][0] == pytest.approx(12.1 * np.pi / 30)
+    assert frame["initial_pitch"][0] == 0.0
+    alone = run("evaluate", "baseline", "--initial-state", "deck")
+    assert alone.exit_code != 0 and "give --turbine" in alone.output
+
+
 def test_evaluate_case_b_prints_its_load_columns(tmp_path: pathlib.Path) -> None:
     config = edited(tmp_path, "case_b", episode_steps="80", evaluate="[1000]")
     result = run("evaluate", "baseline", "--config", config, "--wind-mean", 9, "--turbulence-class", "A")

@@ -321,6 +321,22 @@ CASE_OPTION = shared_option(
     default=None,
     help="Shortcut for the shipped configs: A is --config case_a, B is --config case_b.",
 )
+AERO_OPTION = shared_option(
+    "--aero",
+    type=click.Choice(["surface", "bem"]),
+    default=None,
+    help="The aerodynamics: surface (the Cp/Ct lookup) or bem (every blade at its azimuth; on the "
+    "structural plant with a .bts, every node in the full field) [default: the config's].",
+)
+INITIAL_STATE_OPTION = shared_option(
+    "--initial-state",
+    "initial_state",
+    type=click.Choice(["trim", "deck"]),
+    default=None,
+    help="Where episodes start: trim (the baseline's steady state at the episode's first wind) "
+    "or deck (the --turbine deck's ElastoDyn initial conditions: rotor speed, pitch, tower-top "
+    "deflections, as OpenFAST starts) [default: the config's, trim].",
+)
 PLANT_OPTION = shared_option(
     "--plant",
     type=click.Choice(["rigid", "structural"]),
@@ -958,6 +974,8 @@ def printed_columns(case: str, loads: str, aero: str, plant: str = "rigid") -> l
     "wind of its region 2.5 unless --wind-mean is given [default: the config's].",
 )
 @PLANT_OPTION
+@AERO_OPTION
+@INITIAL_STATE_OPTION
 @verbosity
 def evaluate(
     controller: str,
@@ -973,6 +991,8 @@ def evaluate(
     log_path: pathlib.Path | None,
     turbine_name: str | None,
     plant: str | None,
+    aero: str | None,
+    initial_state: str | None,
 ) -> None:
     """Play one controller on an experiment's winds, or on a wind file, and print one summary
     row per episode: the columns of the config's case (case B's loads included). ``rosco`` is
@@ -995,6 +1015,8 @@ def evaluate(
         cfg = cfg.with_turbine(_turbine_key(turbine_name))
     if plant is not None:
         cfg = cfg.with_plant(plant)
+    if initial_state == "deck" and turbine_name is None:
+        raise click.UsageError("--initial-state deck starts from a deck's initial conditions: give --turbine")
     # Case B's reference loads come from the config's own winds, so that returns stay
     # comparable whatever wind is played.
     env = resolved_env(cfg)
@@ -1003,6 +1025,10 @@ def evaluate(
         env["wind_mean_m_s"] = wind_mean_m_s
     if turbulence_class is not None:
         env["turbulence_class"] = turbulence_class
+    if initial_state is not None:
+        env["initial"] = initial_state
+    if aero is not None:
+        env["aero"] = aero
     what = f"{cfg.name} winds"
     if wind_path is not None:
         series = read_wind(wind_path, "--wind", rotor_radius_m=env_spec(env).radius_m)

@@ -133,6 +133,10 @@ class Turbine:
     #: The structural plant's properties (`EnvSpec(plant="structural")`), from the deck's
     #: ElastoDyn tower, blade and main files (`_structure`); None: the rigid plant only.
     structure: Mapping[str, Any] | None = None
+    #: The deck's ElastoDyn initial conditions as `EnvSpec(initial="given")`'s
+    #: ``initial_conditions`` (rotor speed, pitch, tower-top deflections): what
+    #: ``initial="deck"`` starts from (`spec_with_turbine`). None for a turbine not read from a deck.
+    initial_conditions: Mapping[str, float] | None = None
 
     @property
     def n_blades(self) -> int:
@@ -206,9 +210,25 @@ def resolve_turbine(turbine: str | os.PathLike[str] | Turbine) -> Turbine:
 def spec_with_turbine(**kwargs: Any) -> EnvSpec:
     """`turbo.plant.spec_from_keywords`, with ``turbine`` also accepted as a deck's name or path
     (`resolve_turbine`): what the Gymnasium envs and the configs call, so that
-    ``gym.make("turbo/Turbine-v0", turbine="IEA-15-240-RWT")`` keeps picklable keywords."""
+    ``gym.make("turbo/Turbine-v0", turbine="IEA-15-240-RWT")`` keeps picklable keywords. With
+    ``initial="deck"``, episodes start from the deck's ElastoDyn initial conditions
+    (`Turbine.initial_conditions`)."""
     if kwargs.get("turbine") is not None:
         kwargs["turbine"] = resolve_turbine(kwargs["turbine"])
+    if kwargs.get("initial") == "deck":
+        # The deck's ElastoDyn initial state, as `EnvSpec(initial="given")` takes it.
+        turbine = kwargs.get("turbine")
+        conditions = getattr(turbine, "initial_conditions", None)
+        if conditions is None:
+            raise ConfigError(
+                "initial='deck' starts from an OpenFAST deck's ElastoDyn initial conditions: give "
+                "turbine= a deck (a .fst path or a shipped deck's name)"
+            )
+        if kwargs.get("initial_conditions") is not None:
+            raise ConfigError(
+                "initial='deck' takes the deck's initial conditions; give no initial_conditions"
+            )
+        kwargs["initial"], kwargs["initial_conditions"] = "given", dict(conditions)
     return spec_from_keywords(**kwargs)
 
 
@@ -475,6 +495,22 @@ def _blade_mass(deck: _Deck) -> tuple[float, np.ndarray, np.ndarray, list[float]
     return length, eta, density, tip_mass, source
 
 
+def _initial_conditions(deck: _Deck) -> dict[str, float]:
+    """ElastoDyn's initial conditions (``RotSpeed``, ``BlPitch(1)``, ``TTDspFA``, ``TTDspSS``) in
+    `EnvSpec`'s ``initial_conditions`` keys; the tower-top ones only where they are not zero
+    (the rigid plant refuses them)."""
+    ed, ed_file = deck.vt["ElastoDyn"], deck.files["ElastoDyn"]
+    out = {
+        "rotor_speed_rad_s": _number(ed, "RotSpeed", ed_file) * math.pi / 30.0,
+        "pitch_deg": _number(ed, "BlPitch1", ed_file),
+    }
+    for key, name in (("tower_top_fa_m", "TTDspFA"), ("tower_top_ss_m", "TTDspSS")):
+        value = _number(ed, name, ed_file)
+        if value != 0.0:
+            out[key] = value
+    return out
+
+
 def _blade_column(file: str, name: str, read: np.ndarray) -> np.ndarray:
     """Column ``name`` of an ElastoDyn blade file's distributed properties. openfast_io reads
     the v5 layout (``BlFract StrcTwst BMassDen ...``); a file in the older layout, with a
@@ -738,6 +774,7 @@ def _turbine_fields(deck: _Deck, polar_fit: str, overrides: dict[str, Any]) -> d
         "fine_pitch_rad": _fine_pitch(deck),
         "discon_path": pathlib.Path(deck.files["DISCON"]),
         "structure": _structure(deck),
+        "initial_conditions": _initial_conditions(deck),
         **extra,
     }
 
