@@ -49,6 +49,7 @@ STRUCTURAL_CHANNELS = {
     "generator_speed_lss",
     "RootMxb1",
     "RootMyb1",
+    "mean_abs_tower_my_rate_nm_s",
 }
 
 

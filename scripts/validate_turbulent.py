@@ -26,13 +26,14 @@ RPM = np.pi / 30.0
 CHANNELS = ("TwrBsMyt", "TwrBsMxt", "LSShftTq", "RootMyb1", "RootMxb1")
 
 
-def run(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> tuple[float, dict[str, float], float]:
-    """turbo's run of the case from OpenFAST's initial state: (mean power kW, DELs kN m, wall s)."""
-    openfast = pl.read_csv(refs / "turb_10p5ms_seed1.csv", infer_schema_length=None)
+def spec(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> EnvSpec:
+    """turbo's env for the case: the `.bts` (its disc mean, or the hub point, as the record; the
+    full field at the BEM nodes), from OpenFAST's initial state."""
+    first = pl.read_csv(refs / "turb_10p5ms_seed1.csv", infer_schema_length=None, n_rows=2)
     wind = WindSeries.from_turbsim(
         refs / "deck" / "Wind" / "turb_10p5ms_seed1.bts", disc_radius_m=disc_radius_m
     )
-    spec = EnvSpec(
+    return EnvSpec(
         plant="structural",
         aero=aero,
         wind=wind,
@@ -43,14 +44,20 @@ def run(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> tuple[flo
         channels=["pitch", "torque", "wind_raw", "generator_speed_lss", *MOTION_INPUTS],
         initial="given",
         initial_conditions={
-            "rotor_speed_rad_s": float(openfast["RotSpeed"][0]) * RPM,
-            "pitch_deg": float(openfast["BldPitch1"][0]),
-            "generator_torque_nm": float(openfast["GenTq"][0]) * 1e3,
+            "rotor_speed_rad_s": float(first["RotSpeed"][0]) * RPM,
+            "pitch_deg": float(first["BldPitch1"][0]),
+            "generator_torque_nm": float(first["GenTq"][0]) * 1e3,
         },
     )
+
+
+def run(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> tuple[float, dict[str, float], float]:
+    """turbo's run of the case: (mean power kW, DELs kN m, wall s), over 30-600 s."""
+    openfast = pl.read_csv(refs / "turb_10p5ms_seed1.csv", infer_schema_length=None)
+    env = spec(refs, aero, disc_radius_m)
     t0 = time.perf_counter()
-    with Rosco(spec) as rosco:
-        log, _ = play(spec, rosco.policy, [0], label="rosco")
+    with Rosco(env) as rosco:
+        log, _ = play(env, rosco.policy, [0], label="rosco")
     wall = time.perf_counter() - t0
     t = openfast["Time"].to_numpy()
     ours = {"Time": t, **{c: np.interp(t, log["time"].to_numpy(), log[c].to_numpy()) / 1e3 for c in CHANNELS}}

@@ -122,7 +122,7 @@ BROKEN = [
     ("env", "trip", "1", "must be true or false"),
     ("env", "episode_steps", "0", "episode_steps = 0 is out of range"),
     ("env", "weight_tsr", "-1.0", "weight_tsr = -1 is out of range"),
-    ("env", "loads", '"tower"', "loads must be 'thrust', 'blade' or 'thrust_rate'"),
+    ("env", "loads", '"tower"', "loads must be 'thrust', 'blade', 'thrust_rate' or 'tower_rate'"),
     ("env", "channels", '"pitch"', "must be an array"),
     ("env", "channels", '["x"]', "unknown observation channel"),
     ("env", "tsr_weight", "1.0", "unknown key in \\[env\\] \\(did you mean 'weight_tsr'\\?\\)"),

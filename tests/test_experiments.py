@@ -42,7 +42,7 @@ def test_shipped_configs_hold_the_seeds_settings() -> None:
         ("weight_tsr = -0.5", "weight_tsr = -0.5 is out of range"),
         ("trip_speed_rad_s = 1.0", "trip speed .max_rotor_speed_rad_s. = 1 is out of range: above the rated"),
         ("wind_mean = 9.0", "renamed with their units: wind_mean -> wind_mean_m_s"),
-        ('loads = "tower"', "loads must be 'thrust', 'blade' or 'thrust_rate'"),
+        ('loads = "tower"', "loads must be 'thrust', 'blade', 'thrust_rate' or 'tower_rate'"),
         ("tsr_weight = 1.0", "unknown key in \\[env\\] \\(did you mean 'weight_tsr'\\?\\)"),
         ("trip_penalty = nan", "must be finite, got nan"),
     ],

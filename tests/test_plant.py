@@ -235,7 +235,15 @@ def test_load_case_with_bem() -> None:
 def test_case_b_resolves_the_pis_reference_loads_on_its_own_winds() -> None:
     spec = EnvSpec(case="B", aero="bem", episode_steps=200)
     ref = spec.reference_loads
-    assert ref is not None and set(ref) == {"power", "fx", "blade_fx", "blade_fy", "blade_fz", "fx_rate"}
+    assert ref is not None and set(ref) == {
+        "power",
+        "fx",
+        "blade_fx",
+        "blade_fy",
+        "blade_fz",
+        "fx_rate",
+        "tower_my_rate",
+    }
     assert 2e5 < ref["fx"] < 1e6 and 1e6 < ref["power"] < 5.1e6
     # Computed once per process: a second spec with the same settings gets the same numbers.
     assert EnvSpec(case="B", aero="bem", episode_steps=200).reference_loads == ref

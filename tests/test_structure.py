@@ -239,9 +239,34 @@ def test_structural_vector_env_matches_single() -> None:
         ({"initial": "given", "initial_conditions": {"tower_top_fa_m": float("nan")}}, "tower_top_fa_m"),
         ({"initial": "given", "initial_conditions": {"tower_top_fa_m": 0.5}}, "need plant='structural'"),
         ({"channels": ["YawBrTAxp"]}, "needs plant='structural'"),
+        ({"case": "B", "loads": "tower_rate"}, "need plant='structural'"),
         ({"channels": ["TTDspFA_m"]}, "unknown observation channel"),
     ],
 )
 def test_structural_settings_are_checked(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises((ConfigError, ValueError), match=message):
         EnvSpec(**kwargs)  # type: ignore[arg-type]
+
+
+def test_tower_rate_reward_is_power_against_the_tower_moments_rate() -> None:
+    """Case B with loads='tower_rate': each step's r2 is power over the PI's mean power less
+    weight_loads times |dTwrBsMyt/dt| over the PI's mean of it (0 on the first step), the speed
+    penalty aside; the summary's mean |dTwrBsMyt/dt| is the same from a rollout and from its log."""
+    spec = EnvSpec(
+        case="B", plant="structural", loads="tower_rate", weight_loads=0.5, episode_steps=300, trip=False
+    )
+    ref = spec.reference_loads
+    assert ref is not None and ref["tower_my_rate"] > 1e6
+    summaries, logs = rollout(spec, "baseline", seeds=[3], log=True)
+    assert logs is not None
+    log = logs[0]
+    rate = np.abs(np.diff(log["TwrBsMyt"].to_numpy(), prepend=np.nan)) / spec.dt_s
+    rate[0] = 0.0
+    want = log["power"].to_numpy() / ref["power"] - 0.5 * rate / ref["tower_my_rate"]
+    above = log["rotor_speed"].to_numpy() > spec.rated_rotor_speed_rad_s
+    np.testing.assert_allclose(log["reward"].to_numpy()[~above], want[~above], rtol=1e-9, atol=1e-12)
+    assert summaries["mean_abs_tower_my_rate_nm_s"][0] == pytest.approx(rate.mean(), rel=1e-12)
+    from turbo.plant import summarise
+
+    again = summarise(spec, log)
+    assert again["mean_abs_tower_my_rate_nm_s"][0] == summaries["mean_abs_tower_my_rate_nm_s"][0]

@@ -887,6 +887,7 @@ LOAD_COLUMNS = {
     "thrust": ("mean_abs_fx_n", "max_thrust_n"),
     "blade": ("mean_abs_blade_fx_n", "mean_abs_blade_fy_n", "mean_abs_blade_fz_n"),
     "thrust_rate": ("mean_abs_fx_rate_n_s", "mean_abs_fx_n"),
+    "tower_rate": ("mean_abs_tower_my_rate_nm_s",),
 }
 SPEED_COLUMNS = ("max_rotor_speed_rad_s", "time_above_rated_s", "tripped")
 

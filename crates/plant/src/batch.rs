@@ -154,6 +154,7 @@ struct Block {
     records: Vec<WindRecord>,
     /// Rotor thrust of each lane's last step, N (NaN at an episode's start).
     last_thrust_n: Vec<f64>,
+    last_tower_my_nm: Vec<f64>,
     noise: Vec<ChaCha8Rng>,
     seeds: Vec<ChaCha8Rng>,
     /// The seed each lane's sequence was last seeded with, and its episode in that sequence.
@@ -192,6 +193,7 @@ impl Block {
             wind: vec![0.0; len * (cfg.episode_steps + 1)],
             records: vec![WindRecord::new(cfg); if cfg.episodes_per_record > 1 { len } else { 1 }],
             last_thrust_n: vec![f64::NAN; len],
+            last_tower_my_nm: vec![f64::NAN; len],
             noise: vec![ChaCha8Rng::seed_from_u64(0); len],
             seeds: vec![ChaCha8Rng::seed_from_u64(0); len],
             env_seed: vec![0; len],
@@ -245,6 +247,7 @@ impl Block {
         self.scratch[i].reset();
         self.structure[i] = start.state.structure;
         self.last_thrust_n[i] = f64::NAN;
+        self.last_tower_my_nm[i] = f64::NAN;
         self.wind_raw[i] = start.wind_raw;
         self.wind_filtered[i] = start.wind_raw;
         self.step_index[i] = 0;
@@ -377,6 +380,9 @@ impl Block {
             let thrust = o.info.loads.thrust_n;
             o.thrust_rate_n_s = thrust_rate(self.last_thrust_n[i], thrust, cfg.plant.dt_s);
             self.last_thrust_n[i] = thrust;
+            let tower = o.info.structure.tower_base_my_nm;
+            let tower_my_rate_nm_s = thrust_rate(self.last_tower_my_nm[i], tower, cfg.plant.dt_s);
+            self.last_tower_my_nm[i] = tower;
             (o.reward, o.terminated, o.truncated) = cfg.end_step(
                 ctx,
                 &o.info,
@@ -388,6 +394,7 @@ impl Block {
                     thrust_n: thrust,
                     thrust_rate_n_s: o.thrust_rate_n_s,
                     blade_force_n: o.info.loads.blade_force_n,
+                    tower_my_rate_nm_s,
                 },
                 self.step_index[i],
             );

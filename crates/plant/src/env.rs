@@ -443,6 +443,13 @@ impl EnvConfig {
     pub fn validate(&self) -> Result<()> {
         self.plant.params.validate()?;
         crate::plant::check_dt(self.plant.dt_s)?;
+        if self.reward.needs_structure() && self.plant.structure.is_none() {
+            return Err(PlantError::OutOfRange {
+                name: "loads",
+                value: 0.0,
+                expected: "the tower's loads ('tower_rate') need plant='structural'",
+            });
+        }
         if self.reward.needs_blade_loads() && !self.plant.aero.is_bem() {
             return Err(PlantError::OutOfRange {
                 name: "loads",
@@ -677,6 +684,8 @@ pub struct Env {
     wind_filtered: f64,
     /// Rotor thrust of the last step, N (NaN at an episode's start).
     last_thrust_n: f64,
+    /// The last step's tower-base fore-aft moment, N m (NaN before the first).
+    last_tower_my_nm: f64,
     /// The PI of [`ActionForm::PiResidual`].
     pi: SeedPi,
 }
@@ -953,6 +962,7 @@ impl Env {
             wind_raw: 0.0,
             wind_filtered: 0.0,
             last_thrust_n: f64::NAN,
+            last_tower_my_nm: f64::NAN,
             pi: SeedPi::for_config(&cfg),
             cfg,
         };
@@ -996,6 +1006,7 @@ impl Env {
         self.step_index = 0;
         self.needs_reset = false;
         self.last_thrust_n = f64::NAN;
+        self.last_tower_my_nm = f64::NAN;
         self.pi.reset(&pi_measurement(
             &self.cfg,
             self.state.measured(),
@@ -1075,6 +1086,9 @@ impl Env {
         let tsr = self.state.rotor_speed_rad_s * (cfg.plant.aero.radius_m() / u.max(0.1));
         let thrust_rate_n_s = thrust_rate(self.last_thrust_n, info.loads.thrust_n, cfg.plant.dt_s);
         self.last_thrust_n = info.loads.thrust_n;
+        let tower = info.structure.tower_base_my_nm;
+        let tower_my_rate_nm_s = thrust_rate(self.last_tower_my_nm, tower, cfg.plant.dt_s);
+        self.last_tower_my_nm = tower;
         let (reward, terminated, truncated) = cfg.end_step(
             &self.ctx,
             &info,
@@ -1086,6 +1100,7 @@ impl Env {
                 thrust_n: info.loads.thrust_n,
                 thrust_rate_n_s,
                 blade_force_n: info.loads.blade_force_n,
+                tower_my_rate_nm_s,
             },
             self.step_index,
         );

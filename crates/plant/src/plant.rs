@@ -297,13 +297,18 @@ impl PlantConfig {
         let mut last = None;
         let mut inputs = [0.0; N_INPUT];
         let mut inc = Increment::default();
+        // The rotor stands upwind of the tower (the overhang): the frozen field reaches it
+        // that much earlier than the tower's line, where the record is timed.
+        let upwind_s = self.wind_field.as_deref().map_or(0.0, |f| {
+            (-structure.apex_m()[0]).max(0.0) / f.mean_speed_m_s()
+        });
         for k in 0..n {
             let u = u_now + (u_next - u_now) * (k as f64 / n as f64);
             let s = &mut state.structure;
             let w_aero = structure.aero_rotor_speed_rad_s(s);
             let field = self.wind_field.as_deref().map(|field| FieldAt {
                 field,
-                time_s: state.time_s + k as f64 * h,
+                time_s: state.time_s + k as f64 * h + upwind_s,
             });
             let loads = self.aero.evaluate_moving(
                 u,

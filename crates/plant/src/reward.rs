@@ -31,6 +31,9 @@ pub enum LoadSet {
     Blade,
     /// `|dFx/dt|`, the rotor thrust's rate, against power over the PI's mean power.
     ThrustRate,
+    /// `|dTwrBsMyt/dt|`, the tower-base fore-aft moment's rate (the structural plant's), against
+    /// power over the PI's mean power: the tower's fatigue, whose cycles it counts.
+    TowerRate,
 }
 
 impl std::str::FromStr for LoadSet {
@@ -40,8 +43,9 @@ impl std::str::FromStr for LoadSet {
             "thrust" => Ok(Self::Thrust),
             "blade" => Ok(Self::Blade),
             "thrust_rate" => Ok(Self::ThrustRate),
+            "tower_rate" => Ok(Self::TowerRate),
             other => Err(format!(
-                "loads must be 'thrust', 'blade' or 'thrust_rate', got {other:?}"
+                "loads must be 'thrust', 'blade', 'thrust_rate' or 'tower_rate', got {other:?}"
             )),
         }
     }
@@ -58,6 +62,8 @@ pub struct LoadReference {
     pub blade_force_n: [f64; 3],
     /// Mean |dFx/dt| of the rotor, N/s.
     pub fx_rate_n_s: f64,
+    /// Mean |dTwrBsMyt/dt| of the tower base, N m/s (the structural plant's; 0 on the rigid).
+    pub tower_my_rate_nm_s: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,6 +146,8 @@ pub struct RewardInput {
     pub thrust_rate_n_s: f64,
     /// The reference blade's hub-frame force, N.
     pub blade_force_n: [f64; 3],
+    /// The tower-base fore-aft moment's rate over the last step, N m/s (0 on the rigid plant).
+    pub tower_my_rate_nm_s: f64,
 }
 
 /// The largest reward weight or penalty: the terms they scale are of order 1, so a larger
@@ -195,6 +203,10 @@ impl Reward {
                         reference("reference power", r.power_w)?;
                         reference("reference fx_rate", r.fx_rate_n_s)?;
                     }
+                    LoadSet::TowerRate => {
+                        reference("reference power", r.power_w)?;
+                        reference("reference tower_my_rate", r.tower_my_rate_nm_s)?;
+                    }
                 }
             }
         }
@@ -208,6 +220,17 @@ impl Reward {
             self,
             Self::LoadMitigation(LoadMitigation {
                 loads: LoadSet::Blade,
+                ..
+            })
+        )
+    }
+
+    /// Needs the structural plant's tower (only [`LoadSet::TowerRate`]).
+    pub fn needs_structure(&self) -> bool {
+        matches!(
+            self,
+            Self::LoadMitigation(LoadMitigation {
+                loads: LoadSet::TowerRate,
                 ..
             })
         )
@@ -260,6 +283,10 @@ impl Reward {
                     LoadSet::ThrustRate => {
                         l.weight_power * x.electrical_power_w / r.power_w
                             - l.weight_loads * (x.thrust_rate_n_s / r.fx_rate_n_s).abs()
+                    }
+                    LoadSet::TowerRate => {
+                        l.weight_power * x.electrical_power_w / r.power_w
+                            - l.weight_loads * (x.tower_my_rate_nm_s / r.tower_my_rate_nm_s).abs()
                     }
                 }
             }

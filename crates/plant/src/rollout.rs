@@ -196,5 +196,6 @@ pub fn pi_reference(cfg: &EnvConfig) -> Result<LoadReference> {
         fx_n: mean(&|s| s.mean_abs_rotor_force_n[0]),
         blade_force_n: [0, 1, 2].map(|k| mean(&|s| s.mean_abs_blade_force_n[k])),
         fx_rate_n_s: mean(&|s| s.mean_abs_fx_rate_n_s),
+        tower_my_rate_nm_s: mean(&|s| s.mean_abs_tower_my_rate_nm_s),
     })
 }

@@ -768,6 +768,11 @@ impl Structure {
         self.rna_mass_kg
     }
 
+    /// The rotor apex relative to the tower top at rest `(x, y, z)`, m (x downwind).
+    pub fn apex_m(&self) -> [f64; 3] {
+        [self.apex_m.x, self.apex_m.y, self.apex_m.z]
+    }
+
     /// Hub height above the tower base at rest, m.
     pub fn apex_height_m(&self) -> f64 {
         self.props.tower.height_m + self.apex_m.z

@@ -68,6 +68,8 @@ pub struct EpisodeSummary {
     pub mean_abs_blade_force_n: [f64; 3],
     /// Mean |dFx/dt| of the rotor thrust, N/s (0 on the first step, as in the env's reward).
     pub mean_abs_fx_rate_n_s: f64,
+    /// Mean |dTwrBsMyt/dt| of the tower base, N m/s (0 on the rigid plant).
+    pub mean_abs_tower_my_rate_nm_s: f64,
 }
 
 /// One value of a summary's column.
@@ -133,6 +135,10 @@ impl EpisodeSummary {
             ("mean_abs_blade_fy_n", b(self.mean_abs_blade_force_n[1])),
             ("mean_abs_blade_fz_n", b(self.mean_abs_blade_force_n[2])),
             ("mean_abs_fx_rate_n_s", Real(self.mean_abs_fx_rate_n_s)),
+            (
+                "mean_abs_tower_my_rate_nm_s",
+                Real(self.mean_abs_tower_my_rate_nm_s),
+            ),
         ]
     }
 }
@@ -162,6 +168,8 @@ pub struct StepRecord {
     pub rotor_force_n: [f64; 3],
     pub rotor_moment_nm: [f64; 2],
     pub blade_force_n: [f64; 3],
+    /// `TwrBsMyt`, the tower-base fore-aft moment, N m (0 on the rigid plant).
+    pub tower_base_my_nm: f64,
     /// The true wind at the step's end, m/s.
     pub wind_m_s: f64,
     pub pitch_saturated: bool,
@@ -187,6 +195,7 @@ impl StepRecord {
             rotor_force_n: l.rotor_force_n,
             rotor_moment_nm: l.rotor_moment_nm,
             blade_force_n: l.blade_force_n,
+            tower_base_my_nm: o.info.structure.tower_base_my_nm,
             wind_m_s: o.wind_m_s,
             pitch_saturated: o.info.pitch_saturation.rate || o.info.pitch_saturation.range,
             torque_saturated: o.info.torque_saturation.rate || o.info.torque_saturation.range,
@@ -234,6 +243,8 @@ pub struct Summariser<'a> {
     sums: Sums,
     /// Pitch, torque and thrust of the last step (the start's, NaN thrust, before the first).
     last: (f64, f64, f64),
+    /// The last step's tower-base fore-aft moment (NaN before the first).
+    last_tower_my_nm: f64,
     last_rotor_speed_rad_s: f64,
     ke0: f64,
     /// `eta`, `rho` and the rotor area of the Cp_max bound.
@@ -253,6 +264,7 @@ impl<'a> Summariser<'a> {
             },
             sums: Sums::default(),
             last: (start.pitch_rad, start.torque_nm, f64::NAN),
+            last_tower_my_nm: f64::NAN,
             last_rotor_speed_rad_s: start.rotor_speed_rad_s,
             ke0,
             bound: {
@@ -314,6 +326,9 @@ impl<'a> Summariser<'a> {
         }
         // The env's thrust rate: 0 on the first step.
         s.mean_abs_fx_rate_n_s += thrust_rate(thrust0, r.thrust_n, cfg.plant.dt_s).abs();
+        s.mean_abs_tower_my_rate_nm_s +=
+            thrust_rate(self.last_tower_my_nm, r.tower_base_my_nm, cfg.plant.dt_s).abs();
+        self.last_tower_my_nm = r.tower_base_my_nm;
         self.sums.wind += r.wind_m_s;
         self.sums.wind_sq += r.wind_m_s * r.wind_m_s;
         self.sums.flap_sq += r.flap_moment_nm.powi(2);
@@ -346,6 +361,7 @@ impl<'a> Summariser<'a> {
             &mut s.mean_thrust_n,
             &mut s.mean_flap_moment_nm,
             &mut s.mean_abs_fx_rate_n_s,
+            &mut s.mean_abs_tower_my_rate_nm_s,
         ] {
             *v /= n;
         }
@@ -371,7 +387,7 @@ impl<'a> Summariser<'a> {
 
 /// The step-log columns a summary reads ([`summarise_log`]'s `columns`, in this order): the
 /// reward and info channels.
-pub const SUMMARY_INPUTS: [&str; 22] = [
+pub const SUMMARY_INPUTS: [&str; 23] = [
     "reward",
     "power",
     "tsr",
@@ -394,6 +410,7 @@ pub const SUMMARY_INPUTS: [&str; 22] = [
     "overspeed",
     "overpower",
     "invalid_action",
+    "TwrBsMyt",
 ];
 
 /// The summary of one episode's step log on `cfg` (one row per plant step, from `start`):
@@ -443,6 +460,7 @@ pub fn summarise_log(
             overspeed: flag(c(19)),
             overpower: flag(c(20)),
             invalid_action: flag(c(21)),
+            tower_base_my_nm: c(22),
         });
     });
     Ok(acc.finish(None))

@@ -339,6 +339,8 @@ pub struct FullField {
     z0_m: f64,
     hub_height_m: f64,
     lead_s: f64,
+    /// The file's mean hub-height speed, m/s (the grid's advection speed).
+    mean_speed_m_s: f64,
     /// `u = (raw - offset) / slope`, TurbSim's packing; `raw[(step * nz + iz) * ny + iy]`.
     raw: Vec<i16>,
     slope: f64,
@@ -375,6 +377,11 @@ impl FullField {
         };
         let raw = plane(it) + ft * (plane(it + 1) - plane(it));
         (raw - self.offset) / self.slope
+    }
+
+    /// The speed the grid moves at (the file's mean hub-height speed), m/s.
+    pub fn mean_speed_m_s(&self) -> f64 {
+        self.mean_speed_m_s
     }
 
     /// The grid's width and height, m.
@@ -1074,6 +1081,7 @@ pub fn read_turbsim_bts(
         } else {
             0.0
         },
+        mean_speed_m_s: uhub,
         raw,
         slope: slope[0],
         offset: offset[0],

@@ -79,7 +79,15 @@ fn cached_reference(cfg: &EnvConfig, key: &str) -> Result<LoadReference, PlantEr
     Ok(r)
 }
 
-const REFERENCE_KEYS: [&str; 6] = ["power", "fx", "blade_fx", "blade_fy", "blade_fz", "fx_rate"];
+const REFERENCE_KEYS: [&str; 7] = [
+    "power",
+    "fx",
+    "blade_fx",
+    "blade_fy",
+    "blade_fz",
+    "fx_rate",
+    "tower_my_rate",
+];
 
 fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
     if let Some(k) = d.keys().find(|k| !REFERENCE_KEYS.contains(&k.as_str())) {
@@ -94,6 +102,7 @@ fn reference_from_dict(d: &HashMap<String, f64>) -> PyResult<LoadReference> {
         fx_n: get("fx"),
         blade_force_n: [get("blade_fx"), get("blade_fy"), get("blade_fz")],
         fx_rate_n_s: get("fx_rate"),
+        tower_my_rate_nm_s: get("tower_my_rate"),
     })
 }
 
@@ -303,10 +312,11 @@ fn given_state(d: &HashMap<String, f64>) -> PyResult<GivenState> {
 ///     weight_loads (default 1.0): r2's weight on the loads.
 ///     loads (default `"thrust"`): r2's loads: `"thrust"` (rotor |Fx|), `"blade"` (reference
 ///         blade |Fx|, |Fy|, |Fz|; BEM only), `"thrust_rate"` (|dFx/dt| against power over the
-///         PI's mean power).
+///         PI's mean power), `"tower_rate"` (|dTwrBsMyt/dt|, the tower base's, against power;
+///         plant='structural' only).
 ///     reference_loads (default `None`): r2's normalisation, a dict with keys `power`, `fx`,
-///         `blade_fx`, `blade_fy`, `blade_fz`, `fx_rate`; `None`: the PI's means on 8 reference
-///         winds of the spec (env seeds 0..7), once per process.
+///         `blade_fx`, `blade_fy`, `blade_fz`, `fx_rate`, `tower_my_rate`; `None`: the PI's means
+///         on 8 reference winds of the spec (env seeds 0..7), once per process.
 ///     trip (default `True`): end the episode when the rotor exceeds `trip_speed_rad_s`.
 ///     trip_speed_rad_s (default `None`): rad/s; `None`: the turbine's, 1.2 x rated = 1.521
 ///         rad/s.
@@ -382,7 +392,8 @@ pub struct EnvSpec {
 impl EnvSpec {
     /// `case="A"`: tracking reward r1; `case="B"`: power against loads, r2, with the loads of
     /// `loads` ("thrust": the rotor's |Fx|; "blade": the reference blade's hub-frame forces,
-    /// BEM only; "thrust_rate": |dFx/dt| against power) over the PI's episode means
+    /// BEM only; "thrust_rate": |dFx/dt| against power; "tower_rate": |dTwrBsMyt/dt| against
+    /// power, on the structural plant) over the PI's episode means
     /// (`reference_loads`, computed once per process on the spec's own winds when not given).
     /// Every case trips at `trip_speed` (default 1.2 x rated) and penalises speed above rated.
     #[new]
@@ -657,6 +668,7 @@ impl EnvSpec {
                     r.blade_force_n[1],
                     r.blade_force_n[2],
                     r.fx_rate_n_s,
+                    r.tower_my_rate_nm_s,
                 ];
                 Some(REFERENCE_KEYS.into_iter().zip(vals).collect())
             }
