@@ -24,7 +24,7 @@ import numpy as np
 import polars as pl
 from turbo.analysis.rainflow import channel_dels
 from turbo.controllers import Rosco
-from turbo.controllers_rosco import MOTION_INPUTS, discon_with_overrides, rosco_library
+from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, discon_with_overrides, rosco_library
 from turbo.envs.evaluation import play
 from turbo.plant import EnvSpec, WindSeries
 
@@ -125,7 +125,7 @@ def turbo_dels(case: pathlib.Path) -> dict[str, float]:
         dt_s=0.025,
         noise_sigma_m_s=0.0,
         trip=False,
-        channels=["pitch", "torque", "wind_raw", "generator_speed_lss", *MOTION_INPUTS],
+        channels=["pitch", "torque", "wind_raw", *STRUCTURAL_OBSERVATION],
         initial="given",
         initial_conditions={
             "rotor_speed_rad_s": ROTOR_RPM * RPM,

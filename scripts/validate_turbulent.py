@@ -18,7 +18,7 @@ import numpy as np
 import polars as pl
 from turbo.analysis.rainflow import channel_dels
 from turbo.controllers import Rosco
-from turbo.controllers_rosco import MOTION_INPUTS
+from turbo.controllers_rosco import STRUCTURAL_OBSERVATION
 from turbo.envs.evaluation import play
 from turbo.plant import EnvSpec, WindSeries
 
@@ -41,7 +41,7 @@ def spec(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> EnvSpec:
         dt_s=0.025,
         noise_sigma_m_s=0.0,
         trip=False,
-        channels=["pitch", "torque", "wind_raw", "generator_speed_lss", *MOTION_INPUTS],
+        channels=["pitch", "torque", "wind_raw", *STRUCTURAL_OBSERVATION],
         initial="given",
         initial_conditions={
             "rotor_speed_rad_s": float(first["RotSpeed"][0]) * RPM,

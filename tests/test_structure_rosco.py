@@ -15,7 +15,7 @@ import pytest
 pytest.importorskip("rosco.toolbox.utilities", reason="ROSCO in the loop needs the rosco extra (rosco)")
 
 from turbo.controllers import Rosco  # noqa: E402
-from turbo.controllers_rosco import MOTION_INPUTS  # noqa: E402
+from turbo.controllers_rosco import STRUCTURAL_OBSERVATION  # noqa: E402
 from turbo.envs.evaluation import play  # noqa: E402
 from turbo.plant import EnvSpec, WindSeries  # noqa: E402
 
@@ -56,7 +56,7 @@ def play_rosco(case: str, aero: str, openfast: pl.DataFrame) -> pl.DataFrame:
         dt_s=dt,
         noise_sigma_m_s=0.0,
         trip=False,
-        channels=["pitch", "torque", "wind_raw", "generator_speed_lss", *MOTION_INPUTS],
+        channels=["pitch", "torque", "wind_raw", *STRUCTURAL_OBSERVATION],
         initial="given",
         initial_conditions={
             "rotor_speed_rad_s": rpm * RPM,

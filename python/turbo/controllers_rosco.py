@@ -42,6 +42,7 @@ from turbo.turbines import INSTALL_HINT, shipped_deck
 __all__ = [
     "MOTION_INPUTS",
     "PLANT_LIMITS",
+    "STRUCTURAL_OBSERVATION",
     "Rosco",
     "default_discon",
     "discon_with_overrides",
@@ -78,6 +79,9 @@ MOTION_INPUTS: dict[str, int] = {
     "azimuth": _AZIMUTH,
     "NcIMURAys": _NACELLE_PITCH_ACC,
 }
+#: The observation channels that give ROSCO the structural plant's signals: the generator's
+#: speed (the drivetrain twists) and `MOTION_INPUTS`; add them to ``pitch``, ``torque``.
+STRUCTURAL_OBSERVATION: tuple[str, ...] = ("generator_speed_lss", *MOTION_INPUTS)
 _INPUTS = np.array(
     [
         _STATUS,

@@ -127,7 +127,7 @@ def _evaluate_rosco(env: Mapping[str, Any], seeds: Sequence[int], path: pathlib.
     per sub-env, on rate actions at every plant step (the evaluation env's own, whatever an
     ``[env]`` table says of its actions), with the modes turbo's plant cannot run switched off
     (`turbo.controllers_rosco.plant_overrides`: the BAR 10's flaps, the NREL 2.8-127's IPC)."""
-    from turbo.controllers_rosco import MOTION_INPUTS, Rosco, plant_overrides
+    from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, Rosco, plant_overrides
     from turbo.experiments.evaluate import OBS_CHANNELS, make_spec
 
     discon = rosco_discon(env)
@@ -136,7 +136,7 @@ def _evaluate_rosco(env: Mapping[str, Any], seeds: Sequence[int], path: pathlib.
     if env.get("plant") == "structural":
         # ROSCO's structural signals: the generator's speed, the tower-top accelerations, the
         # azimuth and the nacelle's pitch acceleration.
-        rates["channels"] = [*OBS_CHANNELS, "generator_speed_lss", *MOTION_INPUTS]
+        rates["channels"] = [*OBS_CHANNELS, *STRUCTURAL_OBSERVATION]
     spec = make_spec(env, **rates)
     made: dict[int, Rosco] = {}
 
