@@ -910,7 +910,8 @@ impl Structure {
         let g = Vector3::new(0.0, 0.0, -self.props.gravity_m_s2) - apex_acc;
         let nb = nr.n_blades.max(1) as f64;
         let mut coned = [[0.0; 2]; 3];
-        for (k, c) in coned.iter_mut().enumerate() {
+        // A two-bladed rotor has no third blade: its slot stays 0.
+        for (k, c) in coned.iter_mut().enumerate().take(nr.n_blades) {
             let az = azimuth_rad + std::f64::consts::TAU * k as f64 / nb;
             let radial = hub_z * az.cos() - Vector3::y() * az.sin();
             let motion = -hub_z * az.sin() - Vector3::y() * az.cos();
