@@ -171,6 +171,13 @@ impl HubMotion {
     }
 }
 
+/// A node at `r_m` along the blade's height above the hub, m, at an azimuth of cosine `ca`, with
+/// the tilt's and the cone's `(sin, cos)` (CCBlade's windComponents).
+#[inline]
+fn node_height(r_m: f64, ca: f64, (st, ct): (f64, f64), (sc, cc): (f64, f64)) -> f64 {
+    r_m * cc * ca * ct + r_m * sc * st
+}
+
 /// One blade's loads at an azimuth, with its force resolved in the hub frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BladeLoads {
@@ -388,20 +395,11 @@ impl Rotor {
     /// included, yaw left out), the positions the shear is taken at.
     pub fn node_positions(&self, azimuth_rad: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
         let (sa, ca) = azimuth_rad.sin_cos();
-        self.sections.iter().map(move |sec| {
-            (
-                -sa * sec.r_m * self.options.precone_rad.cos(),
-                self.node_height(sec, ca),
-            )
-        })
-    }
-
-    /// A node's height above the hub at an azimuth of cosine `ca`, m (CCBlade's windComponents).
-    #[inline]
-    fn node_height(&self, sec: &Section, ca: f64) -> f64 {
-        let (st, ct) = self.options.tilt_rad.sin_cos();
-        let (sc, cc) = self.options.precone_rad.sin_cos();
-        sec.r_m * cc * ca * ct + sec.r_m * sc * st
+        let tilt = self.options.tilt_rad.sin_cos();
+        let cone = self.options.precone_rad.sin_cos();
+        self.sections
+            .iter()
+            .map(move |sec| (-sa * sec.r_m * cone.1, node_height(sec.r_m, ca, tilt, cone)))
     }
 
     fn solve_blade_in(
@@ -462,7 +460,7 @@ impl Rotor {
             } else if o.shear_exp == 0.0 {
                 op.wind_speed_m_s
             } else {
-                let height = self.node_height(sec, ca);
+                let height = node_height(sec.r_m, ca, (st, ct), (sc, cc));
                 op.wind_speed_m_s * (1.0 + height / o.hub_height_m).powf(o.shear_exp)
             };
             let mut vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);

@@ -262,6 +262,8 @@ pub struct Structure {
     /// One blade's `int m s ds` and `int m r s ds` about its root (`s` from the root, `r` from
     /// the apex along the coned axis), kg m and kg m^2.
     blade_moments: (f64, f64),
+    /// `(sin, cos)` of blades 1-3's azimuths from blade 1's.
+    blade_offsets: [(f64, f64); 3],
 }
 
 /// Gauss-Legendre points per tower or blade segment.
@@ -687,6 +689,8 @@ impl Structure {
             tower_mass_moment,
             slope,
             blade_moments,
+            blade_offsets: [0.0, 1.0, 2.0]
+                .map(|k| (std::f64::consts::TAU * k / nb.max(1) as f64).sin_cos()),
         };
         s.discretise()?;
         Ok(s)
@@ -908,13 +912,19 @@ impl Structure {
                 .sum::<f64>();
         // Gravity less the apex's acceleration: the blade's apparent weight per unit mass.
         let g = Vector3::new(0.0, 0.0, -self.props.gravity_m_s2) - apex_acc;
-        let nb = nr.n_blades.max(1) as f64;
+        let (s0, c0) = azimuth_rad.sin_cos();
         let mut coned = [[0.0; 2]; 3];
         // A two-bladed rotor has no third blade: its slot stays 0.
-        for (k, c) in coned.iter_mut().enumerate().take(nr.n_blades) {
-            let az = azimuth_rad + std::f64::consts::TAU * k as f64 / nb;
-            let radial = hub_z * az.cos() - Vector3::y() * az.sin();
-            let motion = -hub_z * az.sin() - Vector3::y() * az.cos();
+        for ((k, c), (so, co)) in coned
+            .iter_mut()
+            .enumerate()
+            .zip(self.blade_offsets)
+            .take(nr.n_blades)
+        {
+            // The blade's azimuth, blade 1's plus its offset.
+            let (sa, ca) = (s0 * co + c0 * so, c0 * co - s0 * so);
+            let radial = hub_z * ca - Vector3::y() * sa;
+            let motion = -hub_z * sa - Vector3::y() * ca;
             let normal = cone_c * x_a - cone_s * radial;
             let flap =
                 aero[k][0] + first * g.dot(&normal) - spin * spin * cone_c * cone_s * radial_moment;
