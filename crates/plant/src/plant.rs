@@ -335,8 +335,9 @@ impl PlantConfig {
         state.generator_energy_j += inc.generator_energy_j;
         inc.rotor_speed_rad_s = state.rotor_speed_rad_s;
         let mut info = self.step_info(&act, loads, &inc);
-        info.structure = structure.loads(&state.structure, &inputs);
+        // The accelerations once: the load channels and the accelerometers both read them.
         state.structure.qdd = structure.accelerations(&state.structure, &inputs);
+        info.structure = structure.loads_at(&state.structure, &inputs, state.structure.qdd);
         let last = last.unwrap_or_default();
         let (pitched, coned) = structure.blade_root(
             &state.structure,

@@ -941,7 +941,17 @@ impl Structure {
 
     /// The load and motion channels at state `s` under `inputs`.
     pub fn loads(&self, s: &StructuralState, inputs: &[f64; N_INPUT]) -> StructuralLoads {
-        let acc = self.accelerations(s, inputs);
+        self.loads_at(s, inputs, self.accelerations(s, inputs))
+    }
+
+    /// [`loads`](Self::loads) with the coordinate accelerations `acc` there already known
+    /// (the step has them: [`accelerations`](Self::accelerations) of the same `s` and `inputs`).
+    pub fn loads_at(
+        &self,
+        s: &StructuralState,
+        inputs: &[f64; N_INPUT],
+        acc: [f64; N_DOF],
+    ) -> StructuralLoads {
         let g = self.props.gravity_m_s2;
         let (q_fa, q_ss) = (s.x[FA], s.x[SS]);
         let qdd = SVector::<f64, N_DOF>::from_column_slice(&acc);
