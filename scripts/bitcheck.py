@@ -35,22 +35,10 @@ def digest(*arrays: Any) -> str:
     return h.hexdigest()[:32]
 
 
-# The structural plant's channels (0 on the rigid plant; absent before they existed): left out,
-# so that the rigid plant's hashes compare across the release that added them.
-STRUCTURAL_CHANNELS = {
-    "TwrBsMyt",
-    "TwrBsMxt",
-    "LSShftTq",
-    "TTDspFA",
-    "TTDspSS",
-    "YawBrTAxp",
-    "YawBrTAyp",
-    "Q_DrTr",
-    "generator_speed_lss",
-    "RootMxb1",
-    "RootMyb1",
-    "mean_abs_tower_my_rate_nm_s",
-}
+# The structural plant's info channels and the summary column only it moves (0 on the rigid
+# plant; absent before they existed): left out, so that the rigid plant's hashes compare across
+# the release that added them.
+STRUCTURAL_CHANNELS = {*EnvSpec.structural_info_channels(), "mean_abs_tower_my_rate_nm_s"}
 
 
 def frame_digest(df: pl.DataFrame) -> str:

@@ -123,6 +123,7 @@ def test_tower_del_converges_in_substeps() -> None:
 
 
 def test_rigid_plant_reports_no_structure() -> None:
+    assert EnvSpec.structural_info_channels() == [*STRUCTURAL[:-2], "generator_speed_lss", *STRUCTURAL[-2:]]
     summaries, logs = rollout(EnvSpec(episode_steps=200), "baseline", seeds=[0], log=True)
     assert logs is not None
     for name in STRUCTURAL:

@@ -341,6 +341,9 @@ pub const INFO_CHANNELS: [&str; 36] = [
     "RootMyb1",
 ];
 
+/// Where the structural plant's channels start in [`INFO_CHANNELS`] (they run to its end).
+pub const STRUCTURAL_INFO_START: usize = 25;
+
 impl EnvConfig {
     /// The seed's setup around `plant`: measurement noise 0.1 m/s, the 5th-order Butterworth at
     /// 0.25 Hz, 100-s episodes, no extra channels, the default speed constraint, episodes from

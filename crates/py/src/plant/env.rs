@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use turbo_plant::controller::{Linear, LinearScales, NativeController};
 use turbo_plant::env::{
     ActionForm, Channels, EnvConfig, GivenState, InitialState, WindSource, INFO_CHANNELS,
+    STRUCTURAL_INFO_START,
 };
 use turbo_plant::plant::{Integrator, PlantConfig};
 use turbo_plant::reward::{
@@ -817,6 +818,12 @@ impl EnvSpec {
     #[staticmethod]
     fn info_channels() -> Vec<&'static str> {
         INFO_CHANNELS.to_vec()
+    }
+    /// The info channels of the structural plant (0 on the rigid plant but
+    /// `generator_speed_lss`, the rotor speed there): the tail of `info_channels()`.
+    #[staticmethod]
+    fn structural_info_channels() -> Vec<&'static str> {
+        INFO_CHANNELS[STRUCTURAL_INFO_START..].to_vec()
     }
     /// Names of the summary columns, in order, of `rollout`'s summaries (after `controller`,
     /// `seed`, `episode`) and `summarise_episode`'s rows.
