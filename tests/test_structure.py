@@ -239,6 +239,10 @@ def test_structural_vector_env_matches_single() -> None:
         ({"initial": "given", "initial_conditions": {"rotor_speed": 1.0}}, 'unknown key "rotor_speed"'),
         ({"initial": "given", "initial_conditions": {"tower_top_fa_m": float("nan")}}, "tower_top_fa_m"),
         ({"initial": "given", "initial_conditions": {"tower_top_fa_m": 0.5}}, "need plant='structural'"),
+        (
+            {"plant": "structural", "initial": "given", "initial_conditions": {"tower_top_ss_m": 1e9}},
+            "tower_top_ss_m",
+        ),
         ({"channels": ["YawBrTAxp"]}, "needs plant='structural'"),
         ({"case": "B", "loads": "tower_rate"}, "need plant='structural'"),
         ({"channels": ["TTDspFA_m"]}, "unknown observation channel"),

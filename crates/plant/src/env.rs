@@ -443,6 +443,42 @@ impl EnvConfig {
             + c.motion.iter().filter(|on| **on).count()
     }
 
+    /// The tower-top deflections of `initial="given"`: only on the structural plant, and within
+    /// a tenth of its tower's height.
+    fn validate_given_state(&self) -> Result<()> {
+        if let InitialState::Given(g) = &self.initial {
+            if self.plant.structure.is_none()
+                && (g.tower_top_fa_m != 0.0 || g.tower_top_ss_m != 0.0)
+            {
+                return Err(PlantError::Unsupported(
+                    "initial_conditions: tower-top deflections need plant='structural' (the rigid \
+                     plant has no tower)"
+                        .to_owned(),
+                ));
+            }
+            if let Some(structure) = &self.plant.structure {
+                // The first modes are linear: a tenth of the tower's height is far past them.
+                let h = 0.1 * structure.properties().tower.height_m;
+                let expected = "within a tenth of the tower's height of 0";
+                within(
+                    "initial_conditions.tower_top_fa_m",
+                    g.tower_top_fa_m,
+                    -h,
+                    h,
+                    expected,
+                )?;
+                within(
+                    "initial_conditions.tower_top_ss_m",
+                    g.tower_top_ss_m,
+                    -h,
+                    h,
+                    expected,
+                )?;
+            }
+        }
+        Ok(())
+    }
+
     pub fn validate(&self) -> Result<()> {
         self.plant.params.validate()?;
         crate::plant::check_dt(self.plant.dt_s)?;
@@ -474,17 +510,7 @@ impl EnvConfig {
                 )));
             }
         }
-        if let InitialState::Given(g) = &self.initial {
-            if self.plant.structure.is_none()
-                && (g.tower_top_fa_m != 0.0 || g.tower_top_ss_m != 0.0)
-            {
-                return Err(PlantError::Unsupported(
-                    "initial_conditions: tower-top deflections need plant='structural' (the rigid \
-                     plant has no tower)"
-                        .to_owned(),
-                ));
-            }
-        }
+        self.validate_given_state()?;
         within(
             "noise_sigma_m_s",
             self.noise_sigma_m_s,
