@@ -116,7 +116,8 @@ def openfast_dels(case: pathlib.Path) -> dict[str, float]:
 def turbo_dels(case: pathlib.Path) -> dict[str, float]:
     """turbo's runs (structural plant, BEM on the full field, ROSCO on each DISCON.IN), from
     OpenFAST's initial state; their `TwrBsMyt` DELs, kN m."""
-    wind = WindSeries.from_turbsim(case / WIND, disc_radius_m=63.0)
+    # The full field at the BEM nodes; the hub point to ROSCO (record 27), as ServoDyn fills it.
+    wind = WindSeries.from_turbsim(case / WIND)
     spec = EnvSpec(
         plant="structural",
         aero="bem",

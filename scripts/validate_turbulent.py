@@ -2,41 +2,148 @@
 600 s, 10.5 m/s, class B, shear 0.2), against OpenFAST v5.0 with ROSCO 2.10.6: mean power and
 the DELs of 30-600 s, counted as the references count them (pCrunch's 100 bins, T = 570 s).
 
-    python scripts/validate_turbulent.py [REFS]    # REFS: the shared refs/openfast folder
+    python scripts/validate_turbulent.py [REFS] [--seeds CASE [--pin]]
 
-Prints one markdown row per wind reduction (hub point, rotor-effective disc mean) and
-aerodynamics; docs/structure.md has the table. It times each run.
+REFS is the shared refs/openfast folder. Prints one markdown row per wind reduction (hub point,
+rotor-effective), aerodynamics and control: ROSCO in the loop, and a replay of the pitch and
+generator torque that OpenFAST applied (open loop, so that the plant is compared without the
+controller's own divergence). With ``--seeds CASE`` it also runs the same case on TurbSim seeds
+`SEEDS` in OpenFAST (made in the folder CASE, about 100 s a seed; reused when there) and in
+turbo, and prints each seed's ratios; ``--pin`` writes OpenFAST's results of those seeds, with
+each `.bts`'s SHA-256, to `PINNED` (what tests/test_structure_rosco.py compares with).
+docs/validation.md has the tables.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 import pathlib
+import re
+import shutil
+import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import polars as pl
-from turbo.analysis.rainflow import channel_dels
+from turbo.analysis.rainflow import CHANNEL_WOHLER_M, channel_dels
 from turbo.controllers import Rosco
-from turbo.controllers_rosco import STRUCTURAL_OBSERVATION
-from turbo.envs.evaluation import play
+from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, rosco_library, setpoint_actions
+from turbo.envs.evaluation import Policy, play
 from turbo.plant import EnvSpec, WindSeries
+from validate_tower_damper import tools
 
 RPM = np.pi / 30.0
 CHANNELS = ("TwrBsMyt", "TwrBsMxt", "LSShftTq", "RootMyb1", "RootMxb1")
+#: The NREL 5-MW's rotor radius, m: the disc of the rotor-effective wind.
+RADIUS_M = 63.0
+#: The BEM path's wind: the full field at the nodes, and the hub point as the record (what
+#: ROSCO reads as its hub wind, record 27, as ServoDyn fills it).
+FIELD = "full field (hub point to ROSCO)"
+#: The further TurbSim seeds of ``--seeds`` (the references' case is seed 1).
+SEEDS = (2, 3, 4, 5, 6, 7)
+#: OpenFAST's results on `SEEDS` (``--pin``): seed, the `.bts`'s SHA-256, mean power (kW) and
+#: the DELs of `CHANNELS` (kN m), over 30-600 s.
+PINNED = pathlib.Path(__file__).resolve().parents[1] / "tests" / "data" / "openfast" / "turb_10p5ms_seeds.csv"
 
 
-def spec(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> EnvSpec:
-    """turbo's env for the case: the `.bts` (its disc mean, or the hub point, as the record; the
-    full field at the BEM nodes), from OpenFAST's initial state."""
-    first = pl.read_csv(refs / "turb_10p5ms_seed1.csv", infer_schema_length=None, n_rows=2)
-    wind = WindSeries.from_turbsim(
-        refs / "deck" / "Wind" / "turb_10p5ms_seed1.bts", disc_radius_m=disc_radius_m
-    )
+#: OpenFAST's output times of these cases, s (20 Hz over 600 s): where the DELs are counted.
+TIMES_S = np.arange(12_001) * 0.05
+
+
+@dataclass(frozen=True)
+class Case:
+    """One turbulent case: its `.bts`, OpenFAST's initial state (``RotSpeed`` rpm,
+    ``BldPitch1`` deg, ``GenTq`` kN m), and, where run, OpenFAST's record of it (``Time``,
+    `CHANNELS`, ``GenPwr``, ``BldPitch1``, ``GenTq``, ``RotSpeed``, in OpenFAST's units)."""
+
+    bts: pathlib.Path
+    initial: dict[str, float]
+    openfast: pl.DataFrame | None = None
+
+
+def first_row(frame: pl.DataFrame) -> dict[str, float]:
+    return {k: float(frame[k][0]) for k in ("RotSpeed", "BldPitch1", "GenTq")}
+
+
+def reference_case(refs: pathlib.Path) -> Case:
+    """The references' own case, seed 1."""
+    frame = pl.read_csv(refs / "turb_10p5ms_seed1.csv", infer_schema_length=None)
+    return Case(refs / "deck" / "Wind" / "turb_10p5ms_seed1.bts", first_row(frame), frame)
+
+
+def pinned_case(refs: pathlib.Path, folder: pathlib.Path, seed: int) -> Case:
+    """The case on TurbSim seed ``seed`` (its wind made in ``folder``) without OpenFAST's
+    record: `PINNED` holds OpenFAST's results. Every seed starts from the references' state."""
+    return Case(make_wind(refs, folder, seed), reference_case(refs).initial)
+
+
+def seed_case(refs: pathlib.Path, folder: pathlib.Path, seed: int) -> Case:
+    """The references' case on TurbSim seed ``seed``, run in OpenFAST in ``folder`` (a copy of
+    the references' deck; the wind and the run are reused when there)."""
+    from openfast_io.FAST_output_reader import FASTOutputFile
+
+    name = f"turb_10p5ms_seed{seed}"
+    if not (folder / "DISCON.IN").is_file():
+        shutil.copytree(refs / "deck", folder, dirs_exist_ok=True, ignore=shutil.ignore_patterns("*.bts"))
+        for p in folder.rglob("*"):
+            p.chmod(0o644 if p.is_file() else 0o755)
+        shutil.copy2(rosco_library(), folder / "libdiscon.so")
+    bts = make_wind(refs, folder, seed)
+    out = folder / f"{name}.out"
+    if not out.is_file():
+        ifw = (folder / "IfW_turb_10p5ms_seed1.dat").read_text().replace("turb_10p5ms_seed1.bts", bts.name)
+        (folder / f"IfW_{name}.dat").write_text(ifw)
+        fst = (
+            (folder / "turb_10p5ms_seed1.fst")
+            .read_text()
+            .replace("IfW_turb_10p5ms_seed1.dat", f"IfW_{name}.dat")
+        )
+        (folder / f"{name}.fst").write_text(fst)
+        libs = pathlib.Path(rosco_library()).parents[2] / "rosco.libs"
+        env = {**os.environ, "LD_LIBRARY_PATH": str(libs)}
+        subprocess.run(
+            [str(tools() / "openfast"), f"{name}.fst"], cwd=folder, env=env, check=True, capture_output=True
+        )
+    frame = FASTOutputFile(str(out)).toDataFrame()
+    frame.columns = [c.split("_[")[0] for c in frame.columns]
+    return Case(bts, first_row(pl.from_pandas(frame)), pl.from_pandas(frame))
+
+
+def make_wind(refs: pathlib.Path, folder: pathlib.Path, seed: int) -> pathlib.Path:
+    """The references' TurbSim input on seed ``seed``, run in ``folder``'s ``Wind``: its `.bts`
+    (reused when there)."""
+    name = f"turb_10p5ms_seed{seed}"
+    wind = folder / "Wind"
+    wind.mkdir(parents=True, exist_ok=True)
+    bts = wind / f"{name}.bts"
+    if not bts.is_file():
+        inp = (refs / "deck" / "Wind" / "turb_10p5ms_seed1.inp").read_text()
+        (wind / f"{name}.inp").write_text(re.sub(r"^1(\s+RandSeed1)", rf"{seed}\1", inp, flags=re.M))
+        subprocess.run([str(tools() / "turbsim"), f"{name}.inp"], cwd=wind, check=True, capture_output=True)
+    return bts
+
+
+def sha256(path: pathlib.Path) -> str:
+    """A `.bts`'s SHA-256 without its description (TurbSim writes the time of the run there):
+    the grid's header and its velocities."""
+    data = path.read_bytes()
+    header = 70  # the id, the grid, the scales, and the description's length (TurbSim's layout)
+    text = int.from_bytes(data[header - 4 : header], "little", signed=True)
+    return hashlib.sha256(data[: header - 4] + data[header + text :]).hexdigest()
+
+
+def spec(case: Case, aero: str, disc_radius_m: float | None) -> EnvSpec:
+    """turbo's env for the case: the `.bts` (the hub point, or with ``disc_radius_m`` the
+    rotor-effective wind, as the record; the full field at the BEM nodes), from OpenFAST's
+    initial state."""
+    first = case.initial
     return EnvSpec(
         plant="structural",
         aero=aero,
-        wind=wind,
+        wind=WindSeries.from_turbsim(case.bts, disc_radius_m=disc_radius_m),
         episode_steps=24_000,
         dt_s=0.025,
         noise_sigma_m_s=0.0,
@@ -44,47 +151,112 @@ def spec(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> EnvSpec:
         channels=["pitch", "torque", "wind_raw", *STRUCTURAL_OBSERVATION],
         initial="given",
         initial_conditions={
-            "rotor_speed_rad_s": float(first["RotSpeed"][0]) * RPM,
-            "pitch_deg": float(first["BldPitch1"][0]),
-            "generator_torque_nm": float(first["GenTq"][0]) * 1e3,
+            "rotor_speed_rad_s": float(first["RotSpeed"]) * RPM,
+            "pitch_deg": float(first["BldPitch1"]),
+            "generator_torque_nm": float(first["GenTq"]) * 1e3,
         },
     )
 
 
-def run(refs: pathlib.Path, aero: str, disc_radius_m: float | None) -> tuple[float, dict[str, float], float]:
-    """turbo's run of the case: (mean power kW, DELs kN m, wall s), over 30-600 s."""
-    openfast = pl.read_csv(refs / "turb_10p5ms_seed1.csv", infer_schema_length=None)
-    env = spec(refs, aero, disc_radius_m)
-    t0 = time.perf_counter()
-    with Rosco(env) as rosco:
-        log, _ = play(env, rosco.policy, [0], label="rosco")
-    wall = time.perf_counter() - t0
+def replay(env: EnvSpec, openfast: pl.DataFrame) -> Policy:
+    """A policy that demands, at each step's end, the pitch and generator torque that OpenFAST
+    applied then (its 20-Hz record, interpolated)."""
     t = openfast["Time"].to_numpy()
+    pitch = np.deg2rad(openfast["BldPitch1"].to_numpy())
+    torque = openfast["GenTq"].to_numpy() * 1e3
+    step = [0]
+
+    def policy(obs: np.ndarray, first: bool) -> np.ndarray:
+        step[0] = 1 if first else step[0] + 1
+        end = step[0] * env.dt_s
+        demand = np.array([[np.interp(end, t, pitch), np.interp(end, t, torque)]])
+        return setpoint_actions(env, obs, demand)
+
+    return policy
+
+
+def openfast_result(case: Case) -> tuple[float, dict[str, float]]:
+    """OpenFAST's mean power (kW) and DELs (kN m) over 30-600 s."""
+    frame = case.openfast
+    assert frame is not None, "the case was not run in OpenFAST"
+    power = float(frame.filter(pl.col("Time") >= 30.0)["GenPwr"].mean())  # type: ignore[arg-type]
+    return power, channel_dels(frame.select("Time", *CHANNELS), 570.0, start_s=30.0)
+
+
+def run(
+    case: Case, aero: str, disc_radius_m: float | None, control: str = "rosco"
+) -> tuple[float, dict[str, float], float]:
+    """turbo's run of the case, with ROSCO in the loop or OpenFAST's controls replayed:
+    (mean power kW, DELs kN m, wall s), over 30-600 s."""
+    env = spec(case, aero, disc_radius_m)
+    t0 = time.perf_counter()
+    if control == "replay":
+        assert case.openfast is not None, "a replay needs OpenFAST's record"
+        log, _ = play(env, replay(env, case.openfast), [0], label="replay")
+    else:
+        with Rosco(env) as rosco:
+            log, _ = play(env, rosco.policy, [0], label="rosco")
+    wall = time.perf_counter() - t0
+    t = TIMES_S
     ours = {"Time": t, **{c: np.interp(t, log["time"].to_numpy(), log[c].to_numpy()) / 1e3 for c in CHANNELS}}
     power = np.interp(t, log["time"].to_numpy(), log["power"].to_numpy())[t >= 30.0].mean() / 1e3
     return float(power), channel_dels(pl.DataFrame(ours), 570.0, start_s=30.0), wall
 
 
 def main() -> None:
-    refs = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "../shared/refs/openfast")
-    openfast = pl.read_csv(refs / "turb_10p5ms_seed1.csv", infer_schema_length=None)
-    theirs = channel_dels(openfast.select("Time", *CHANNELS), 570.0, start_s=30.0)
-    power_of = float(openfast.filter(pl.col("Time") >= 30.0)["GenPwr"].mean())  # type: ignore[arg-type]
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    refs = pathlib.Path(args[0] if args else "../shared/refs/openfast")
+    case = reference_case(refs)
+    power_of, theirs = openfast_result(case)
     print(f"OpenFAST: {power_of:,.0f} kW, DELs " + ", ".join(f"{c} {theirs[c]:,.0f}" for c in CHANNELS))
     print(
-        "| wind into turbo | aero | mean power | " + " | ".join(f"`{c}` DEL" for c in CHANNELS) + " | wall |"
+        "| wind into turbo | aero | control | mean power | "
+        + " | ".join(f"`{c}` DEL" for c in CHANNELS)
+        + " | wall |"
     )
-    print("|---|---|---|" + "---|" * (len(CHANNELS) + 1))
-    for label, radius, aero in [
-        ("hub point", None, "surface"),
-        ("rotor-effective (disc mean)", 63.0, "surface"),
-        ("rotor-effective (disc mean)", 63.0, "bem"),
+    print("|---|---|---|---|" + "---|" * (len(CHANNELS) + 1))
+    for label, radius, aero, control in [
+        ("hub point", None, "surface", "rosco"),
+        ("rotor-effective", RADIUS_M, "surface", "rosco"),
+        (FIELD, None, "bem", "rosco"),
+        ("rotor-effective", RADIUS_M, "surface", "replay"),
+        (FIELD, None, "bem", "replay"),
     ]:
-        power, ours, wall = run(refs, aero, radius)
+        power, ours, wall = run(case, aero, radius, control)
         cells = " | ".join(f"{100 * (ours[c] / theirs[c] - 1):+.1f} %" for c in CHANNELS)
         print(
-            f"| {label} | {aero} | {power:,.0f} kW ({100 * (power / power_of - 1):+.1f} %) | {cells} | {wall:.1f} s |"
+            f"| {label} | {aero} | {control} | {power:,.0f} kW ({100 * (power / power_of - 1):+.1f} %) "
+            f"| {cells} | {wall:.1f} s |"
         )
+    if "--seeds" in sys.argv:
+        folder = pathlib.Path(sys.argv[sys.argv.index("--seeds") + 1])
+        print("\n| seed | aero | control | mean power | " + " | ".join(f"`{c}` DEL" for c in CHANNELS) + " |")
+        print("|---|---|---|---|" + "---|" * len(CHANNELS))
+        pinned = []
+        runs = (("bem", None, "rosco"), ("bem", None, "replay"), ("surface", RADIUS_M, "rosco"))
+        dels: dict[tuple[str, str], list[tuple[float, float]]] = {}
+        for seed in (1, *SEEDS):
+            each = case if seed == 1 else seed_case(refs, folder, seed)
+            power_of, theirs = openfast_result(each)
+            pinned.append({"seed": seed, "bts_sha256": sha256(each.bts), "mean_power_kw": power_of, **theirs})
+            for aero, radius, control in runs:
+                power, ours, _ = run(each, aero, radius, control)
+                for c in CHANNELS:
+                    dels.setdefault((f"{aero}, {control}", c), []).append((ours[c], theirs[c]))
+                cells = " | ".join(f"{100 * (ours[c] / theirs[c] - 1):+.1f} %" for c in CHANNELS)
+                print(
+                    f"| {seed} | {aero} | {control} | {100 * (power / power_of - 1):+.1f} % | {cells} |",
+                    flush=True,
+                )
+        print("\n| run | channel | seeds within 10 % | Miner-pooled DEL, (mean DEL^m)^(1/m) |")
+        print("|---|---|---|---|")
+        for (label, c), pairs in dels.items():
+            m = CHANNEL_WOHLER_M[c]
+            k = sum(abs(o / t - 1.0) <= 0.10 for o, t in pairs)
+            pooled = (np.mean([o**m for o, _ in pairs]) / np.mean([t**m for _, t in pairs])) ** (1 / m)
+            print(f"| {label} | `{c}` | {k} of {len(pairs)} | {100 * (pooled - 1):+.1f} % |")
+        if "--pin" in sys.argv:
+            pl.DataFrame(pinned).filter(pl.col("seed") > 1).write_csv(PINNED, float_precision=3)
 
 
 if __name__ == "__main__":

@@ -219,11 +219,12 @@ def test_evaluate_on_a_users_bts_file_and_plot_the_episode(tmp_path: pathlib.Pat
     assert "total_reward" in result.output and "capture_fraction" in result.output
     frame = pl.read_parquet(log)
     assert frame.height == steps and frame["controller"].unique().to_list() == ["pi"]
-    # The rotor-effective wind: the mean over the grid points within the rotor disc (all nine
-    # here, the top row 1 m/s faster), met `lead` seconds early; a log row holds the state after
-    # its step, at time + dt.
+    # The rotor-effective wind: the root mean square over the grid points within the rotor disc
+    # (all nine here, the top row 1 m/s faster), met `lead` seconds early; a log row holds the
+    # state after its step, at time + dt.
     t = frame["time"].to_numpy() + 0.025
-    want = 9.0 + 1.0 / 3.0 + 1.5 * np.sin(0.6 * (t + lead))
+    u = 9.0 + 1.5 * np.sin(0.6 * (t + lead))
+    want = np.sqrt((2.0 * u**2 + (u + 1.0) ** 2) / 3.0)
     assert np.max(np.abs(frame["wind"].to_numpy() - want)) < 0.01
     # The linear law with given gains (as `turbo train bo` finds them) on the same file.
     law = run("evaluate", "bo", "--wind", bts, "--w", "0", "0", "0", "0", "-q")

@@ -484,8 +484,8 @@ WIND_SUFFIXES = (".bts", ".hh", ".wnd", ".csv")
 def read_wind(path: pathlib.Path, option: str, *, rotor_radius_m: float | None = None) -> WindSeries:
     """A wind file by its suffix (`WIND_SUFFIXES`); a bad suffix names ``option``. A ``.bts``
     full field is timed as InflowWind plays it and, with ``rotor_radius_m``, reduced to the
-    rotor-effective wind (the mean over its grid points within the rotor disc), else to the
-    hub point."""
+    rotor-effective wind (the root mean square over its grid points within the rotor disc),
+    else to the hub point."""
     from turbo.plant import WindSeries
 
     readers = {
@@ -941,8 +941,9 @@ def printed_columns(case: str, loads: str, aero: str, plant: str = "rigid") -> l
     "wind_path",
     type=IN_FILE,
     default=None,
-    help="Play this wind file (.bts: the rotor-effective wind, the full field's mean over the "
-    "rotor disc, timed as OpenFAST's InflowWind plays it; .hh/.wnd, .csv) instead of turbulent winds; "
+    help="Play this wind file (.bts: timed as OpenFAST's InflowWind plays it; the structural plant's "
+    "BEM meets the full field at its nodes, elsewhere the rotor-effective wind, the field's root mean "
+    "square over the rotor disc, is played; .hh/.wnd, .csv) instead of turbulent winds; "
     "the episode lasts as long as the record.",
 )
 @click.option(
@@ -1032,7 +1033,11 @@ def evaluate(
         env["aero"] = aero
     what = f"{cfg.name} winds"
     if wind_path is not None:
-        series = read_wind(wind_path, "--wind", rotor_radius_m=env_spec(env).radius_m)
+        played = env_spec(env)
+        # The structural plant's BEM meets the full field at its nodes; the record is then what
+        # a hub anemometer reads (ServoDyn's record 27). Elsewhere the record is the rotor's wind.
+        field_driven = played.plant == "structural" and played.aero == "bem"
+        series = read_wind(wind_path, "--wind", rotor_radius_m=None if field_driven else played.radius_m)
         t = np.asarray(series.time)
         steps = int(math.floor(float(t[-1]) / dt_s + 1e-9))
         if steps < 1:

@@ -359,14 +359,15 @@ impl Rotor {
 
     /// As [`solve_blade`](Self::solve_blade) (or, with `warm`, [`solve_blade_warm`]
     /// (Self::solve_blade_warm)) on a hub moving with `motion`, and with `winds`, each node's
-    /// free wind (m/s, horizontal, at [`node_positions`](Self::node_positions); it replaces the
-    /// operating point's wind and the shear).
+    /// free wind `(u, v, w)` at [`node_positions`](Self::node_positions) (m/s: `u` downwind,
+    /// `v` to the left looking downwind, `w` up; it replaces the operating point's wind and the
+    /// shear).
     pub fn solve_blade_moving(
         &self,
         op: &OperatingPoint,
         azimuth_rad: f64,
         motion: &HubMotion,
-        winds: Option<&[f64]>,
+        winds: Option<&[[f64; 3]]>,
         nodes: &mut [NodeState],
         warm: bool,
     ) -> Result<()> {
@@ -407,7 +408,7 @@ impl Rotor {
         op: &OperatingPoint,
         azimuth_rad: f64,
         motion: &HubMotion,
-        winds: Option<&[f64]>,
+        winds: Option<&[[f64; 3]]>,
         nodes: &mut [NodeState],
         start: fn(&NodeState) -> Start,
     ) -> Result<()> {
@@ -426,7 +427,7 @@ impl Rotor {
                     got: w.len(),
                 });
             }
-            for &u in w {
+            for &[u, v, w] in w {
                 let u = finite("node wind_speed_m_s", u)?;
                 if !(0.0..=MAX_WIND_SPEED_M_S).contains(&u) {
                     return Err(BemError::OutOfRange {
@@ -434,6 +435,15 @@ impl Rotor {
                         value: u,
                         expected: "0 to 100 m/s",
                     });
+                }
+                for (name, c) in [("node lateral wind_m_s", v), ("node vertical wind_m_s", w)] {
+                    if finite(name, c)?.abs() > MAX_WIND_SPEED_M_S {
+                        return Err(BemError::OutOfRange {
+                            name,
+                            value: c,
+                            expected: "-100 to 100 m/s",
+                        });
+                    }
                 }
             }
         }
@@ -455,16 +465,25 @@ impl Rotor {
             // CCBlade's windComponents, without precurve or presweep.
             let x_az = -sec.r_m * sc;
             let z_az = sec.r_m * cc;
-            let v = if let Some(w) = winds {
-                w[i]
-            } else if o.shear_exp == 0.0 {
-                op.wind_speed_m_s
+            let (mut vx, mut vy) = if let Some(w) = winds {
+                // (u, v, w) turned by the yaw, then the tilt, into the hub frame, then about x
+                // by the azimuth; its part along the blade normal, and its in-plane part.
+                let [u, v, w] = w[i];
+                let (yx, yy) = (cy * u + sy * v, cy * v - sy * u);
+                let az = to_az([ct * yx - st * w, yy, st * yx + ct * w]);
+                (az[0] * cc + az[2] * sc, az[1] + op.rotor_speed_rad_s * z_az)
             } else {
-                let height = node_height(sec.r_m, ca, (st, ct), (sc, cc));
-                op.wind_speed_m_s * (1.0 + height / o.hub_height_m).powf(o.shear_exp)
+                let v = if o.shear_exp == 0.0 {
+                    op.wind_speed_m_s
+                } else {
+                    let height = node_height(sec.r_m, ca, (st, ct), (sc, cc));
+                    op.wind_speed_m_s * (1.0 + height / o.hub_height_m).powf(o.shear_exp)
+                };
+                (
+                    v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc),
+                    v * (cy * st * sa - sy * ca) + op.rotor_speed_rad_s * z_az,
+                )
             };
-            let mut vx = v * ((cy * st * ca + sy * sa) * sc + cy * ct * cc);
-            let mut vy = v * (cy * st * sa - sy * ca) + op.rotor_speed_rad_s * z_az;
             if moving {
                 // omega x (x_az, 0, z_az)
                 let node_v = [

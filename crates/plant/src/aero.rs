@@ -65,7 +65,7 @@ pub struct AeroLoads {
 pub struct AeroScratch {
     nodes: Vec<NodeState>,
     /// One blade's node winds from a full field.
-    winds: Vec<f64>,
+    winds: Vec<[f64; 3]>,
     warm: bool,
 }
 
@@ -229,11 +229,10 @@ impl Aero {
                         let nodes = &mut scratch.nodes[k * n..(k + 1) * n];
                         if let Some(f) = field {
                             scratch.winds.clear();
-                            scratch.winds.extend(
-                                rotor
-                                    .node_positions(az)
-                                    .map(|(y, h)| f.field.sample(f.time_s, y, h).max(0.0)),
-                            );
+                            scratch.winds.extend(rotor.node_positions(az).map(|(y, h)| {
+                                let [u, v, w] = f.field.velocity(f.time_s, y, h);
+                                [u.max(0.0), v, w]
+                            }));
                             let winds = Some(scratch.winds.as_slice());
                             rotor.solve_blade_moving(
                                 &op,

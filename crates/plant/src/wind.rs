@@ -341,42 +341,58 @@ pub struct FullField {
     lead_s: f64,
     /// The file's mean hub-height speed, m/s (the grid's advection speed).
     mean_speed_m_s: f64,
-    /// `u = (raw - offset) / slope`, TurbSim's packing; `raw[(step * nz + iz) * ny + iy]`.
+    /// The velocity `(u, v, w)[c] = (raw - offset[c]) / slope[c]`, TurbSim's packing;
+    /// `raw[((step * nz + iz) * ny + iy) * 3 + c]`.
     raw: Vec<i16>,
-    slope: f64,
-    offset: f64,
+    slope: [f64; 3],
+    offset: [f64; 3],
 }
 
 impl FullField {
     /// The longitudinal wind at time `t_s` of the record, `y_m` to the left of the hub
-    /// (looking downwind) and `height_m` above the hub, m/s: bilinear in the grid, linear in
-    /// time, held at the grid's edges and ends.
+    /// (looking downwind) and `height_m` above the hub, m/s (`velocity`'s first component).
     #[inline]
     pub fn sample(&self, t_s: f64, y_m: f64, height_m: f64) -> f64 {
-        let cell = |x: f64, n: usize| -> (usize, f64) {
+        self.velocity(t_s, y_m, height_m)[0]
+    }
+
+    /// The wind `(u, v, w)` at time `t_s` of the record, `y_m` to the left of the hub (looking
+    /// downwind) and `height_m` above the hub, m/s: `u` downwind, `v` to the left, `w` up;
+    /// bilinear in the grid, linear in time, held at the grid's edges and ends.
+    #[inline]
+    pub fn velocity(&self, t_s: f64, y_m: f64, height_m: f64) -> [f64; 3] {
+        let cell = |x: f64, n: usize| -> (usize, usize, f64) {
             let x = x.clamp(0.0, (n - 1) as f64);
             let i = (x.floor() as usize).min(n.saturating_sub(2));
-            (i, if n > 1 { x - i as f64 } else { 0.0 })
+            // the cell's two indices (one where the grid has one point) and the weight of the
+            // second
+            (
+                i,
+                (i + 1).min(n - 1),
+                if n > 1 { x - i as f64 } else { 0.0 },
+            )
         };
-        let (it, ft) = cell((t_s + self.lead_s) / self.dt_s, self.nt);
-        let (iy, fy) = cell(y_m / self.dy_m + 0.5 * (self.ny as f64 - 1.0), self.ny);
-        let (iz, fz) = cell(
+        let (t0, t1, ft) = cell((t_s + self.lead_s) / self.dt_s, self.nt);
+        let (y0, y1, fy) = cell(y_m / self.dy_m + 0.5 * (self.ny as f64 - 1.0), self.ny);
+        let (z0, z1, fz) = cell(
             (self.hub_height_m + height_m - self.z0_m) / self.dz_m,
             self.nz,
         );
         let (ny, nz) = (self.ny, self.nz);
-        let at = |step: usize, z: usize, y: usize| {
-            let step = step.min(self.nt - 1);
-            let (z, y) = (z.min(nz - 1), y.min(ny - 1));
-            f64::from(self.raw[(step * nz + z) * ny + y])
-        };
-        let plane = |step: usize| {
-            let lo = at(step, iz, iy) + fy * (at(step, iz, iy + 1) - at(step, iz, iy));
-            let hi = at(step, iz + 1, iy) + fy * (at(step, iz + 1, iy + 1) - at(step, iz + 1, iy));
-            lo + fz * (hi - lo)
-        };
-        let raw = plane(it) + ft * (plane(it + 1) - plane(it));
-        (raw - self.offset) / self.slope
+        let mut sum = [0.0; 3];
+        for (step, wt) in [(t0, 1.0 - ft), (t1, ft)] {
+            for (z, wz) in [(z0, 1.0 - fz), (z1, fz)] {
+                let row = (step * nz + z) * ny;
+                for (y, wy) in [(y0, 1.0 - fy), (y1, fy)] {
+                    let w = wt * wz * wy;
+                    let k = (row + y) * 3;
+                    for (c, acc) in sum.iter_mut().enumerate() {
+                        *acc += w * f64::from(self.raw[k + c]);
+                    }
+                }
+            }
+        }
+        std::array::from_fn(|c| (sum[c] - self.offset[c]) / self.slope[c])
     }
 
     /// The speed the grid moves at (the file's mean hub-height speed), m/s.
@@ -920,8 +936,11 @@ fn line_err(path: &Path, i: usize, message: String) -> PlantError {
 pub enum FieldReduction {
     /// The grid point nearest the hub.
     HubPoint,
-    /// The mean over grid points within `radius_m` of the hub.
-    DiscAverage { radius_m: f64 },
+    /// The rotor-effective speed: the root mean square of `u` over the grid points within
+    /// `radius_m` of the hub. Thrust and, at a given rotor speed and pitch, torque scale with
+    /// `u^2`; on the OpenFAST turbulent reference, played open loop, it gives the power to
+    /// 0.5 % where the plain mean gives it 3.1 % low (docs/validation.md).
+    RotorEffective { radius_m: f64 },
 }
 
 /// Reads the longitudinal velocity of a TurbSim binary full field (`.bts`) and reduces it to
@@ -971,13 +990,17 @@ pub fn read_turbsim_bts(
         slope[k] = f64::from(r.f32()?);
         offset[k] = f64::from(r.f32()?);
     }
-    if !(dt > 0.0) || slope[0] == 0.0 || !(dy > 0.0) || !(dz > 0.0) {
+    let bad_scale = slope.iter().any(|k| !(k.is_finite() && *k != 0.0))
+        || offset.iter().any(|k| !k.is_finite());
+    if !(dt > 0.0) || bad_scale || !(dy > 0.0) || !(dz > 0.0) {
         return Err(r.err(
             r.pos as u64,
             format!(
-                "invalid header (dt = {}, u scale = {}, dy = {}, dz = {})",
+                "invalid header (dt = {}, u, v, w scales = {}, {}, {}, dy = {}, dz = {})",
                 Num(dt),
                 Num(slope[0]),
+                Num(slope[1]),
+                Num(slope[2]),
                 Num(dy),
                 Num(dz)
             ),
@@ -1009,7 +1032,7 @@ pub fn read_turbsim_bts(
             }
             vec![best.1]
         }
-        FieldReduction::DiscAverage { radius_m } => {
+        FieldReduction::RotorEffective { radius_m } => {
             positive("disc radius", radius_m)?;
             let pts: Vec<usize> = (0..nz)
                 .flat_map(|i| (0..ny).map(move |j| (i, j)))
@@ -1032,7 +1055,13 @@ pub fn read_turbsim_bts(
         (f64::from(raw) - offset[0]) / slope[0]
     };
     let mut speed: Vec<f64> = (0..nt)
-        .map(|s| points.iter().map(|&p| u_at(s, p)).sum::<f64>() / points.len() as f64)
+        .map(|s| match reduction {
+            FieldReduction::HubPoint => u_at(s, points[0]),
+            FieldReduction::RotorEffective { .. } => {
+                (points.iter().map(|&p| u_at(s, p).powi(2)).sum::<f64>() / points.len() as f64)
+                    .sqrt()
+            }
+        })
         .collect();
     let mut time: Vec<f64> = (0..nt).map(|s| s as f64 * dt).collect();
     if inflowwind_time {
@@ -1061,9 +1090,9 @@ pub fn read_turbsim_bts(
     }
     let mut series = WindSeries::new(time, speed).map_err(|e| e.in_file(path, 0))?;
     let raw = (0..nt)
-        .flat_map(|step| (0..nz * ny).map(move |p| (step, p)))
+        .flat_map(|step| (0..nz * ny * 3).map(move |p| (step, p)))
         .map(|(step, p)| {
-            let k = 2 * (step * per_step + p * 3);
+            let k = 2 * (step * per_step + p);
             i16::from_le_bytes([data[k], data[k + 1]])
         })
         .collect();
@@ -1083,8 +1112,8 @@ pub fn read_turbsim_bts(
         },
         mean_speed_m_s: uhub,
         raw,
-        slope: slope[0],
-        offset: offset[0],
+        slope,
+        offset,
     }));
     Ok(series)
 }

@@ -13,6 +13,11 @@ fn tmp(name: &str) -> PathBuf {
 
 /// A TurbSim full field with `u = 10 + 0.1 * step + 0.01 * z_index` on a 3 x 3 grid.
 fn write_bts(path: &PathBuf, nt: usize, truncate: usize) {
+    write_sheared_bts(path, nt, truncate, 0.01);
+}
+
+/// As `write_bts`, with `u = 10 + 0.1 * step + shear * z_index`.
+fn write_sheared_bts(path: &PathBuf, nt: usize, truncate: usize, shear: f32) {
     let (nz, ny, ntwr) = (3i32, 3i32, 1i32);
     let (dz, dy, dt, uhub, zhub, z0) = (10.0f32, 10.0f32, 0.05f32, 10.0f32, 90.0f32, 80.0f32);
     let (slope, offset) = (1000.0f32, -10_000.0f32);
@@ -34,7 +39,7 @@ fn write_bts(path: &PathBuf, nt: usize, truncate: usize) {
     for it in 0..nt {
         for iz in 0..nz {
             for _iy in 0..ny {
-                let u = 10.0 + 0.1 * it as f32 + 0.01 * iz as f32;
+                let u = 10.0 + 0.1 * it as f32 + shear * iz as f32;
                 for k in 0..3 {
                     let v = if k == 0 { u } else { 0.0 };
                     b.extend_from_slice(&((v * slope + offset).round() as i16).to_le_bytes());
@@ -62,10 +67,23 @@ fn turbsim_hub_point_and_disc_average() {
         "{}",
         hub.speeds()[3]
     );
-    let disc =
-        read_turbsim_bts(&path, FieldReduction::DiscAverage { radius_m: 10.5 }, false).unwrap();
-    // Within 10.5 m: the centre and its four neighbours; rows 0 and 2 average to row 1.
-    assert!((disc.speeds()[3] - hub.speeds()[3]).abs() < 2e-3);
+    // Within 10.5 m: the centre and its four neighbours (three in row 1, one each in rows 0
+    // and 2). With a shear of 3 m/s per row they are u - 3, u, u, u, u + 3 (u at the hub), whose
+    // root mean square is sqrt(u^2 + 18 / 5), 0.17 m/s above their mean.
+    let sheared = tmp("sheared.bts");
+    write_sheared_bts(&sheared, 20, 0, 3.0);
+    let disc = read_turbsim_bts(
+        &sheared,
+        FieldReduction::RotorEffective { radius_m: 10.5 },
+        false,
+    )
+    .unwrap();
+    let u: f64 = 10.0 + 0.3 + 3.0;
+    assert!(
+        (disc.speeds()[3] - (u * u + 18.0 / 5.0).sqrt()).abs() < 2e-3,
+        "{}",
+        disc.speeds()[3]
+    );
 }
 
 /// InflowWind's timing: the rotor starts at the middle of a 20-m-wide grid moving at 10 m/s,

@@ -132,8 +132,8 @@ impl WindSeries {
     }
 
     /// Reads `path`, a TurbSim `.bts` full field, reduced to the hub point, or (with
-    /// `disc_radius_m`, m) the mean over the grid points within that radius of the hub (a
-    /// rotor-effective wind). With `inflowwind_time` (default), timed as OpenFAST's InflowWind
+    /// `disc_radius_m`, m) the rotor-effective speed: the root mean square of `u` over the grid
+    /// points within that radius of the hub (thrust and torque scale with `u^2`). With `inflowwind_time` (default), timed as OpenFAST's InflowWind
     /// plays the file: the rotor starts at the grid's middle, so slice `k` reaches it at
     /// `k dt - W / (2 U)`, W the grid's width and U its mean hub speed (6.9 s for a 145-m grid
     /// at 10.5 m/s); else at `k dt`. The record carries the field, which the structural
@@ -147,7 +147,7 @@ impl WindSeries {
         inflowwind_time: bool,
     ) -> PyResult<Self> {
         let red = disc_radius_m.map_or(FieldReduction::HubPoint, |radius_m| {
-            FieldReduction::DiscAverage { radius_m }
+            FieldReduction::RotorEffective { radius_m }
         });
         Ok(Self {
             inner: Arc::new(run(py, || read_turbsim_bts(&path, red, inflowwind_time))?),
