@@ -24,7 +24,7 @@ import numpy as np
 import polars as pl
 from turbo.analysis.rainflow import channel_dels
 from turbo.controllers import Rosco
-from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, discon_with_overrides, rosco_library
+from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, TOWER_DAMPER, discon_with_overrides, rosco_library
 from turbo.envs.evaluation import play
 from turbo.plant import EnvSpec, WindSeries
 
@@ -34,12 +34,8 @@ TOOLS = ROOT.parent / "shared" / "tools" / "openfast"
 RPM = np.pi / 30.0
 #: The case's start (OpenFAST's initial state, the references' 16 m/s one).
 ROTOR_RPM, PITCH_DEG, RATED_TORQUE_NM = 12.1, 12.06, 43_093.55
-#: The damper's gains, on the deck's DISCON.IN (whose FA_KI, FA_HPFCornerFreq and FA_IntSat are
-#: 0): pitch = FA_KI times the high-passed, integrated tower-top acceleration (the top's
-#: velocity), with FA_KI sized for about 3 % of added damping on FA1 (its modal mass 4.4e5 kg
-#: at 2.05 rad/s, the thrust's pitch sensitivity about 2.9e6 N/rad at 16 m/s), the high-pass
-#: at 0.1 rad/s (well below FA1's 2.05), and the pitch it adds held within 5 deg.
-DAMPER = {"TD_Mode": 1, "FA_KI": 0.03, "FA_HPFCornerFreq": 0.1, "FA_IntSat": 0.0873}
+#: The damper's gains (`turbo.controllers_rosco.TOWER_DAMPER`, where they are explained).
+DAMPER = TOWER_DAMPER
 #: OpenFAST v5.0's DELs of this case (kN m, 30-600 s), damper off and on (``--openfast``).
 OPENFAST_DELS = {"off": 13688.4, "on": 12242.0}
 WIND = "Wind/turb_16ms_seed2.bts"

@@ -1071,6 +1071,185 @@ def evaluate(
 
 
 # ----------------------------------------------------------------------------------------------
+# campaign
+
+
+@main.command()
+@click.option(
+    "--controller",
+    "controllers",
+    type=click.Choice(["pi", "baseline", "rosco", "rosco-damper", "bo", "ddpg"]),
+    multiple=True,
+    required=True,
+    help="A controller to play (repeat for several): the seed's PI, the NREL baseline, ROSCO with "
+    "its tower damper off or on (the rosco extra), the linear law with --w, DDPG with --checkpoint.",
+)
+@click.option(
+    "--turbine",
+    "turbine_name",
+    default=None,
+    metavar="DECK_OR_NAME",
+    help="The turbine (a deck's .fst or a built-in deck's name; the rosco extra) [default: the "
+    "built-in NREL 5-MW].",
+)
+@RESUMABLE_OUT
+@click.option(
+    "--aero",
+    type=click.Choice(["surface", "bem"]),
+    default="surface",
+    show_default=True,
+    help="The aerodynamics: the Cp/Ct surface on the rotor-effective wind, or BEM (every blade; on "
+    "--wind-dir's full fields, every node where it is).",
+)
+@click.option(
+    "--wind-dir",
+    type=click.Path(file_okay=False, exists=True, path_type=pathlib.Path),
+    default=None,
+    help="Play TurbSim full fields from this folder, turb_<bin>ms_seed<k>.bts (k = 1 .. "
+    "--seeds-per-bin) [default: turbo's own Kaimal records].",
+)
+@click.option("--seeds-per-bin", type=click.IntRange(1, 1000), default=6, show_default=True)
+@click.option(
+    "--bin-width",
+    "bin_width_m_s",
+    type=FiniteFloat(min=0.1, max=30.0),
+    default=2.0,
+    show_default=True,
+    help="m/s",
+)
+@click.option(
+    "--duration",
+    "duration_s",
+    type=FiniteFloat(min=1.0, max=36_000.0),
+    default=600.0,
+    show_default=True,
+    help="Each record, s.",
+)
+@click.option(
+    "--transient",
+    "transient_s",
+    type=FiniteFloat(min=0.0, max=3600.0),
+    default=30.0,
+    show_default=True,
+    help="The start each statistic leaves out, s.",
+)
+@click.option("--turbulence-category", type=click.Choice(["A", "B", "C"]), default="B", show_default=True)
+@click.option("--wind-class", type=click.Choice(["I", "II", "III"]), default="I", show_default=True)
+@click.option(
+    "--weibull-scale",
+    "weibull_scale_m_s",
+    type=FiniteFloat(min=0.1, max=MAX_WIND_M_S),
+    default=None,
+    help="Weibull A, m/s [default: from the wind class's mean].",
+)
+@click.option(
+    "--weibull-shape", type=FiniteFloat(min=0.1, max=20.0), default=2.0, show_default=True, help="Weibull k."
+)
+@click.option(
+    "--lifetime",
+    "lifetime_years",
+    type=FiniteFloat(min=0.01, max=1000.0),
+    default=20.0,
+    show_default=True,
+    help="years",
+)
+@click.option("--availability", type=FiniteFloat(min=0.001, max=1.0), default=1.0, show_default=True)
+@click.option(
+    "--w", "gains", type=FiniteFloat(), nargs=4, default=None, help="Gains of the linear law (controller bo)."
+)
+@click.option("--checkpoint", type=IN_FILE, default=None, help="DDPG checkpoint.pt (controller ddpg).")
+@click.option(
+    "--backend",
+    type=click.Choice(["process", "ray", "serial"]),
+    default="process",
+    show_default=True,
+    help="Where the runs go: a local process pool, Ray (local, or --ray-address), or this process.",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1, max=MAX_WORKERS),
+    default=None,
+    help="Process-pool size [default: the number of CPUs].",
+)
+@click.option("--ray-address", default=None, help="Ray cluster address (backend ray).")
+@click.option("--quick", is_flag=True, help="2 seeds of 120 s per bin: a check of the set-up.")
+@_holds_out
+@verbosity
+def campaign(
+    controllers: tuple[str, ...],
+    turbine_name: str | None,
+    out_dir: pathlib.Path,
+    aero: str,
+    wind_dir: pathlib.Path | None,
+    seeds_per_bin: int,
+    bin_width_m_s: float,
+    duration_s: float,
+    transient_s: float,
+    turbulence_category: str,
+    wind_class: str,
+    weibull_scale_m_s: float | None,
+    weibull_shape: float,
+    lifetime_years: float,
+    availability: float,
+    gains: tuple[float, ...] | None,
+    checkpoint: pathlib.Path | None,
+    backend: str,
+    workers: int | None,
+    ray_address: str | None,
+    quick: bool,
+) -> None:
+    """An IEC 61400-1 DLC 1.2 campaign on the structural plant: AEP against lifetime DELs.
+
+    Every controller plays the same turbulent winds, in bins from cut-in to cut-out, several seeds
+    each, weighted by a Weibull distribution (docs/campaign.md). Writes runs.parquet, bins.parquet,
+    summary.json and campaign.png to --out; --quick plays 2 seeds of 120 s per bin.
+    """
+    from turbo.experiments.campaign import CampaignSettings, run_campaign
+
+    out = output()
+    if quick:
+        seeds_per_bin, duration_s, transient_s = 2, 120.0, min(transient_s, 20.0)
+    settings = CampaignSettings(
+        turbine=None if turbine_name is None else _turbine_key(turbine_name),
+        bin_width_m_s=bin_width_m_s,
+        seeds_per_bin=seeds_per_bin,
+        duration_s=duration_s,
+        transient_s=transient_s,
+        turbulence_category=turbulence_category,
+        wind_class=wind_class,
+        weibull_scale_m_s=weibull_scale_m_s,
+        weibull_shape=weibull_shape,
+        aero=aero,
+        wind_dir=None if wind_dir is None else str(wind_dir.resolve()),
+        lifetime_years=lifetime_years,
+        availability=availability,
+    )
+    table, summary = run_campaign(
+        settings,
+        list(controllers),
+        out_dir,
+        backend=backend,
+        workers=workers,
+        ray_address=ray_address,
+        gains=None if gains is None else list(gains),
+        checkpoint=None if checkpoint is None else str(checkpoint),
+        progress=out.progress,
+    )
+    bins = summary["bins_m_s"]
+    runs = len(controllers) * len(bins) * settings.seeds_per_bin
+    out.status(
+        f"DLC 1.2: {len(bins)} bins ({bins[0]:g}..{bins[-1]:g} m/s) x {settings.seeds_per_bin} seeds x "
+        f"{settings.duration_s:g} s, {len(controllers)} controller(s): {runs} runs in {summary['wall_s']:.1f} s"
+    )
+    out.status(f"wind: {summary['wind_model']}")
+    with pl.Config(tbl_cols=-1, tbl_rows=-1, tbl_width_chars=250, tbl_hide_dataframe_shape=True):
+        click.echo(pl.DataFrame([{"controller": c, **v} for c, v in summary["controllers"].items()]))
+        if out.verbose:
+            click.echo(table)
+    out.status(f"wrote {out_dir / 'summary.json'}, bins.parquet, runs.parquet, campaign.png")
+
+
+# ----------------------------------------------------------------------------------------------
 # powercurve
 
 

@@ -43,6 +43,7 @@ __all__ = [
     "MOTION_INPUTS",
     "PLANT_LIMITS",
     "STRUCTURAL_OBSERVATION",
+    "TOWER_DAMPER",
     "Rosco",
     "default_discon",
     "discon_with_overrides",
@@ -82,6 +83,13 @@ MOTION_INPUTS: dict[str, int] = {
 #: The observation channels that give ROSCO the structural plant's signals: the generator's
 #: speed (the drivetrain twists) and `MOTION_INPUTS`; add them to ``pitch``, ``torque``.
 STRUCTURAL_OBSERVATION: tuple[str, ...] = ("generator_speed_lss", *MOTION_INPUTS)
+#: ROSCO's fore-aft tower damper switched on, for the NREL 5-MW DISCON.IN (whose FA_KI,
+#: FA_HPFCornerFreq and FA_IntSat are 0): pitch = FA_KI times the high-passed, integrated
+#: tower-top acceleration (the top's velocity), FA_KI sized for about 3 % of added damping on
+#: FA1 (its modal mass 4.4e5 kg at 2.05 rad/s, the thrust's pitch sensitivity about 2.9e6 N/rad
+#: at 16 m/s), the high-pass at 0.1 rad/s (well below FA1's 2.05), the pitch it adds held within
+#: 5 deg. Checked against OpenFAST in docs/validation.md (scripts/validate_tower_damper.py).
+TOWER_DAMPER: dict[str, float] = {"TD_Mode": 1, "FA_KI": 0.03, "FA_HPFCornerFreq": 0.1, "FA_IntSat": 0.0873}
 _INPUTS = np.array(
     [
         _STATUS,

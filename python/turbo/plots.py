@@ -42,6 +42,7 @@ from turbo.atomic_io import write_atomic
 from turbo.errors import InputError, ShapeError
 
 __all__ = [
+    "campaign",
     "FORMATS",
     "LOAD_PANELS",
     "cp_contour",
@@ -965,4 +966,50 @@ def wind_record(
         ax.grid(alpha=0.3, which="both")
     if title:
         fig.suptitle(title, fontsize=10)
+    return _done(fig, path)
+
+
+def campaign(table: pl.DataFrame, summary: Mapping[str, object], path: _Path | None = None) -> Figure:
+    """A DLC 1.2 campaign (`turbo.experiments.campaign.combine`'s table and summary): mean power
+    and the tower-base fore-aft and shaft DELs per wind bin for each controller, and AEP against
+    lifetime tower-base fore-aft DEL."""
+    _require(
+        table,
+        ["controller", "wind_bin_m_s", "mean_power_w", "tower_base_my_del_nm", "shaft_torque_del_nm"],
+        "table",
+    )
+    controllers = summary.get("controllers")
+    if not isinstance(controllers, Mapping) or not controllers:
+        raise InputError("summary has no controllers")
+    fig = Figure(figsize=(13.0, 3.6), layout="constrained")
+    axes = fig.subplots(1, 4)
+    panels = [
+        ("mean_power_w", 1e-6, "mean power [MW]"),
+        ("tower_base_my_del_nm", 1e-6, "tower-base fore-aft DEL [MN m]"),
+        ("shaft_torque_del_nm", 1e-6, "shaft torque DEL [MN m]"),
+    ]
+    for (controller,), rows in table.sort("wind_bin_m_s").group_by(["controller"], maintain_order=True):
+        for ax, (column, scale, label) in zip(axes[:3], panels, strict=True):
+            ax.plot(
+                rows["wind_bin_m_s"].to_numpy(),
+                rows[column].to_numpy() * scale,
+                marker="o",
+                label=str(controller),
+            )
+            ax.set_xlabel("wind bin [m/s]")
+            ax.set_ylabel(label)
+    for name, entry in controllers.items():
+        if isinstance(entry, Mapping):
+            axes[3].scatter(
+                [float(entry["lifetime_tower_base_my_del_nm"]) * 1e-6], [float(entry["aep_mwh"]) * 1e-3]
+            )
+            axes[3].annotate(
+                str(name),
+                (float(entry["lifetime_tower_base_my_del_nm"]) * 1e-6, float(entry["aep_mwh"]) * 1e-3),
+            )
+    axes[3].set_xlabel("lifetime tower-base fore-aft DEL [MN m]")
+    axes[3].set_ylabel("AEP [GWh]")
+    axes[0].legend(fontsize="small")
+    for ax in axes:
+        ax.grid(alpha=0.3)
     return _done(fig, path)

@@ -16,6 +16,7 @@ from __future__ import annotations
 from turbo._core import EnvSpec
 
 __all__ = [
+    "CAMPAIGN_DELS",
     "COLUMNS",
     "EPISODE_KEYS",
     "EVALUATION_COLUMNS",
@@ -41,6 +42,13 @@ STRUCTURAL_DELS: dict[str, str] = {
     "tower_base_my_del_nm": "TwrBsMyt",
     "tower_base_mx_del_nm": "TwrBsMxt",
     "shaft_torque_del_nm": "LSShftTq",
+}
+#: The DELs of a DLC 1.2 campaign (`turbo.experiments.campaign`), N m, by the channel each counts:
+#: `STRUCTURAL_DELS` and the blade-root moments (Wöhler m = 10), 1-Hz equivalents.
+CAMPAIGN_DELS: dict[str, str] = {
+    **STRUCTURAL_DELS,
+    "blade_root_my_del_nm": "RootMyb1",
+    "blade_root_mx_del_nm": "RootMxb1",
 }
 #: The evaluations' summaries: the keys, `COLUMNS` but `ROLLOUT_ONLY`, `FLAP_DEL` and
 #: `STRUCTURAL_DELS`.

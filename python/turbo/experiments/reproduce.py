@@ -35,7 +35,14 @@ from turbo.experiments.evaluate import evaluate_policy, zero_policy
 from turbo.experiments.sweep import Task, run_tasks
 from turbo.experiments.train import bo_gains, resolved_env, training_winds
 
-__all__ = ["evaluate_task", "rosco_discon", "rosco_installed", "run_experiment", "run_experiments"]
+__all__ = [
+    "evaluate_task",
+    "play_controller",
+    "rosco_discon",
+    "rosco_installed",
+    "run_experiment",
+    "run_experiments",
+]
 
 #: Controllers in the order of the tables (``rosco`` where the ``rosco`` extra is installed).
 CONTROLLERS = ("none", "baseline", "pi", "rosco", "bo", "ddpg")
@@ -89,6 +96,29 @@ def evaluate_task(
     path = pathlib.Path(out_path)
     if path.exists():
         return summarise(pl.read_parquet(path), make_spec(env))
+    logs, summaries = play_controller(
+        env, controller, seeds, train_seed=train_seed, gains=gains, checkpoint=checkpoint
+    )
+    write_parquet_atomic(logs, path)
+    return summaries
+
+
+def play_controller(
+    env: Mapping[str, Any],
+    controller: str,
+    seeds: Sequence[int],
+    *,
+    train_seed: int | None = None,
+    gains: Sequence[float] | None = None,
+    checkpoint: str | None = None,
+    discon_overrides: Mapping[str, float] | None = None,
+) -> tuple[pl.DataFrame, pl.DataFrame]:
+    """One controller (`CONTROLLERS`) on an ``[env]`` table's winds ``seeds``: its step logs and
+    summaries (`turbo.experiments.evaluate.evaluate_policy`). ``gains`` are the BO law's,
+    ``checkpoint`` DDPG's; ``discon_overrides`` are DISCON.IN values ROSCO runs with besides
+    those that switch off what the plant cannot run (`turbo.controllers_rosco.plant_overrides`)."""
+    from turbo.experiments.evaluate import make_spec
+
     spec = make_spec(env)
     policy: Any
     overrides: dict[str, Any] = {}
@@ -112,26 +142,25 @@ def evaluate_task(
         policy = agent.plant_step_policy(spec.observation_channels)
 
     elif controller == "rosco":
-        return _evaluate_rosco(env, seeds, path)
+        return _play_rosco(env, seeds, discon_overrides or {})
     else:
         raise ConfigError(f"unknown controller {controller!r} ({', '.join(CONTROLLERS)})")
-    logs, summaries = evaluate_policy(
-        env, policy, seeds, label=controller, train_seed=train_seed, overrides=overrides
-    )
-    write_parquet_atomic(logs, path)
-    return summaries
+    return evaluate_policy(env, policy, seeds, label=controller, train_seed=train_seed, overrides=overrides)
 
 
-def _evaluate_rosco(env: Mapping[str, Any], seeds: Sequence[int], path: pathlib.Path) -> pl.DataFrame:
+def _play_rosco(
+    env: Mapping[str, Any], seeds: Sequence[int], discon_overrides: Mapping[str, float]
+) -> tuple[pl.DataFrame, pl.DataFrame]:
     """ROSCO's libdiscon (`turbo.controllers.Rosco`) on the turbine's DISCON.IN, one instance
     per sub-env, on rate actions at every plant step (the evaluation env's own, whatever an
     ``[env]`` table says of its actions), with the modes turbo's plant cannot run switched off
-    (`turbo.controllers_rosco.plant_overrides`: the BAR 10's flaps, the NREL 2.8-127's IPC)."""
+    (`turbo.controllers_rosco.plant_overrides`: the BAR 10's flaps, the NREL 2.8-127's IPC) and
+    ``discon_overrides``."""
     from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, Rosco, plant_overrides
     from turbo.experiments.evaluate import OBS_CHANNELS, make_spec
 
     discon = rosco_discon(env)
-    switched_off = plant_overrides(discon)
+    switched_off = {**plant_overrides(discon), **discon_overrides}
     rates: dict[str, Any] = {"action": "rate", "action_repeat": 1}
     if env.get("plant") == "structural":
         # ROSCO's structural signals: the generator's speed, the tower-top accelerations, the
@@ -147,12 +176,10 @@ def _evaluate_rosco(env: Mapping[str, Any], seeds: Sequence[int], path: pathlib.
         return made[k].policy(obs, first)
 
     try:
-        logs, summaries = evaluate_policy(env, policy, seeds, label="rosco", overrides=rates)
+        return evaluate_policy(env, policy, seeds, label="rosco", overrides=rates)
     finally:
         for r in made.values():
             r.close()
-    write_parquet_atomic(logs, path)
-    return summaries
 
 
 def _bo_task(env: Mapping[str, Any], cfg: ExperimentConfig, seed: int, out: pathlib.Path) -> Task:

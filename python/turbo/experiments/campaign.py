@@ -1,0 +1,419 @@
+"""An IEC 61400-1 DLC 1.2 power-production campaign: energy against lifetime fatigue.
+
+Wind bins from cut-in to cut-out, several turbulent seeds per bin, every controller on the same
+winds and the same structural plant; each bin weighted by a Weibull distribution of the mean
+wind. `run_campaign` plays them (one task per controller and bin, on `turbo.experiments.sweep`'s
+backends) and `combine` reduces the runs:
+
+- each bin's probability is the difference of the Weibull CDF at its edges, with no
+  renormalisation; there is no power outside cut-in to cut-out;
+- ``AEP = availability * 8760 h * sum_j p_j * mean power_j`` (the mean over the bin's seeds);
+- each channel's lifetime DEL is Miner-consistent,
+  ``DEL_life = (availability * sum_j p_j * mean over seeds of DEL_j^m)^(1/m)``, with each run's
+  DEL a 1-Hz equivalent over its counted window, so ``DEL_life`` is the 1-Hz equivalent over the
+  whole life: ``N_ref = lifetime_years * 365 * 24 * 3600`` cycles (6.3e8 in 20 years).
+
+>>> from turbo.experiments.campaign import CampaignSettings, bin_probabilities
+>>> s = CampaignSettings()
+>>> [float(v) for v in s.bin_centres_m_s()][:3], len(s.bin_centres_m_s())
+([4.0, 6.0, 8.0], 11)
+>>> round(float(bin_probabilities(s).sum()), 4)  # class I: Weibull mean 10 m/s, k = 2
+0.9207
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import polars as pl
+
+from turbo.analysis.rainflow import CHANNEL_WOHLER_M, channel_dels
+from turbo.atomic_io import write_parquet_atomic, write_text_atomic
+from turbo.errors import ConfigError, OutOfRangeError
+from turbo.summary import CAMPAIGN_DELS
+
+__all__ = [
+    "CAMPAIGN_CONTROLLERS",
+    "HOURS_PER_YEAR",
+    "TURBULENCE_CATEGORIES",
+    "WIND_CLASSES",
+    "CampaignSettings",
+    "bin_probabilities",
+    "combine",
+    "run_bin",
+    "run_campaign",
+    "weibull_cdf",
+]
+
+#: IEC 61400-1 (ed. 3) turbulence categories: the reference intensity ``I_ref``.
+TURBULENCE_CATEGORIES: dict[str, float] = {"A": 0.16, "B": 0.14, "C": 0.12}
+#: IEC 61400-1 wind classes: the annual mean wind at hub height, m/s.
+WIND_CLASSES: dict[str, float] = {"I": 10.0, "II": 8.5, "III": 7.5}
+#: Hours in a year (IEC 61400-12-1's N_h).
+HOURS_PER_YEAR = 8760.0
+#: The controllers a campaign plays: `turbo.experiments.reproduce.play_controller`'s, and ROSCO
+#: with its fore-aft tower damper on (`turbo.controllers_rosco.TOWER_DAMPER`).
+CAMPAIGN_CONTROLLERS = ("pi", "baseline", "rosco", "rosco-damper", "bo", "ddpg")
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignSettings:
+    """A DLC 1.2 campaign's settings (every one of them a `turbo campaign` option).
+
+    Attributes:
+        turbine: a shipped deck's name or a ``.fst`` path; None: the built-in NREL 5-MW.
+        bin_width_m_s: the wind bins' width; bins are centred from cut-in plus half a width up
+            to cut-out (4, 6, ..., 24 m/s for the NREL 5-MW).
+        seeds_per_bin: turbulent seeds per bin.
+        duration_s: each record's length.
+        transient_s: the start left out of every statistic (the plant settles from its trim).
+        turbulence_category: IEC ``"A"``, ``"B"`` or ``"C"`` (I_ref 0.16, 0.14, 0.12), the
+            normal turbulence model's sigma1 = I_ref (0.75 V + 5.6 m/s).
+        wind_class: IEC ``"I"``, ``"II"`` or ``"III"`` (annual mean 10, 8.5, 7.5 m/s).
+        weibull_scale_m_s, weibull_shape: the mean wind's Weibull ``A`` and ``k``; without
+            ``A``, the class's mean with ``k`` (2: Rayleigh).
+        aero: ``"surface"`` (the Cp/Ct surface on the rotor-effective wind) or ``"bem"`` (every
+            blade solved; on a full field, every node where it is).
+        wind_dir: a folder of TurbSim full fields, ``turb_{centre:g}ms_seed{k}.bts`` for
+            ``k = 1 .. seeds_per_bin``; None: turbo's own Kaimal records (see `wind_model`).
+        first_seed: the first synthesised wind's seed (held out from training's seeds).
+        lifetime_years, availability: the life the lifetime DELs are for, and the fraction of
+            it in production.
+        dt_s: the control step.
+    """
+
+    turbine: str | None = None
+    bin_width_m_s: float = 2.0
+    seeds_per_bin: int = 6
+    duration_s: float = 600.0
+    transient_s: float = 30.0
+    turbulence_category: str = "B"
+    wind_class: str = "I"
+    weibull_scale_m_s: float | None = None
+    weibull_shape: float = 2.0
+    aero: str = "surface"
+    wind_dir: str | None = None
+    first_seed: int = 50_000
+    lifetime_years: float = 20.0
+    availability: float = 1.0
+    dt_s: float = 0.025
+
+    def __post_init__(self) -> None:
+        def positive(name: str, value: float) -> None:
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise OutOfRangeError(f"{name} must be a positive number, got {value!r}")
+
+        for name in ("bin_width_m_s", "duration_s", "weibull_shape", "lifetime_years", "dt_s"):
+            positive(name, getattr(self, name))
+        if self.weibull_scale_m_s is not None:
+            positive("weibull_scale_m_s", self.weibull_scale_m_s)
+        if not (isinstance(self.seeds_per_bin, int) and 1 <= self.seeds_per_bin <= 1000):
+            raise OutOfRangeError(f"seeds_per_bin must be an integer in 1..1000, got {self.seeds_per_bin!r}")
+        if not 0.0 <= self.transient_s < self.duration_s:
+            raise OutOfRangeError(
+                f"transient_s must be in 0..duration_s ({self.duration_s:g} s), got {self.transient_s!r}"
+            )
+        if not 0.0 < self.availability <= 1.0:
+            raise OutOfRangeError(f"availability must be in (0, 1], got {self.availability!r}")
+        if self.turbulence_category not in TURBULENCE_CATEGORIES:
+            raise ConfigError(
+                f"turbulence_category must be one of {', '.join(TURBULENCE_CATEGORIES)}, "
+                f"got {self.turbulence_category!r}"
+            )
+        if self.wind_class not in WIND_CLASSES:
+            raise ConfigError(f"wind_class must be one of {', '.join(WIND_CLASSES)}, got {self.wind_class!r}")
+        if self.aero not in ("surface", "bem"):
+            raise ConfigError(f"aero must be 'surface' or 'bem', got {self.aero!r}")
+        steps = self.duration_s / self.dt_s
+        if abs(steps - round(steps)) > 1e-6:
+            raise OutOfRangeError(
+                f"duration_s ({self.duration_s:g}) must be a whole number of dt_s ({self.dt_s:g})"
+            )
+
+    @property
+    def weibull_scale(self) -> float:
+        """The Weibull ``A``, m/s: given, or the class's mean over ``Gamma(1 + 1/k)``."""
+        if self.weibull_scale_m_s is not None:
+            return self.weibull_scale_m_s
+        return WIND_CLASSES[self.wind_class] / math.gamma(1.0 + 1.0 / self.weibull_shape)
+
+    def operating_range_m_s(self) -> tuple[float, float]:
+        """The turbine's cut-in and cut-out winds, m/s."""
+        from turbo.turbines import spec_with_turbine
+
+        lo, hi = spec_with_turbine(turbine=self.turbine).operating_range_m_s
+        return float(lo), float(hi)
+
+    def bin_centres_m_s(self) -> npt.NDArray[np.float64]:
+        """The bins' centres, m/s: from cut-in plus half a width, a width apart, to the last whose
+        upper edge is within cut-out."""
+        lo, hi = self.operating_range_m_s()
+        n = math.floor((hi - lo) / self.bin_width_m_s + 1e-9)
+        if n < 1:
+            raise OutOfRangeError(
+                f"bin_width_m_s = {self.bin_width_m_s:g} is wider than the operating range {lo:g}..{hi:g} m/s"
+            )
+        return lo + self.bin_width_m_s * (np.arange(n) + 0.5)
+
+    def seeds(self, bin_index: int) -> list[int]:
+        """The synthesised winds' seeds of one bin: consecutive, a bin's apart."""
+        return [self.first_seed + 1000 * bin_index + k for k in range(self.seeds_per_bin)]
+
+    def wind_model(self) -> str:
+        """What the winds are, and the DELs they bias: named in the report."""
+        if self.wind_dir is not None:
+            return "TurbSim full fields"
+        if self.aero == "surface":
+            return (
+                "turbo's rotor-effective Kaimal records (one wind for the whole rotor: no shear "
+                "or rotational sampling, so the blade-root and side-side DELs are biased low)"
+            )
+        return (
+            "turbo's hub-point Kaimal records (uniform over the rotor: no shear or rotational "
+            "sampling, so the blade-root and side-side DELs are biased low)"
+        )
+
+
+def weibull_cdf(v_m_s: npt.ArrayLike, scale_m_s: float, shape: float) -> npt.NDArray[np.float64]:
+    """``F(v) = 1 - exp(-(v / A)^k)``."""
+    v = np.asarray(v_m_s, dtype=np.float64)
+    return 1.0 - np.exp(-((np.maximum(v, 0.0) / scale_m_s) ** shape))
+
+
+def bin_probabilities(settings: CampaignSettings) -> npt.NDArray[np.float64]:
+    """Each bin's probability: the Weibull CDF's difference at its edges (not renormalised)."""
+    centres = settings.bin_centres_m_s()
+    half = 0.5 * settings.bin_width_m_s
+    cdf = lambda v: weibull_cdf(v, settings.weibull_scale, settings.weibull_shape)  # noqa: E731
+    return cdf(centres + half) - cdf(centres - half)
+
+
+def _env(settings: CampaignSettings, centre_m_s: float) -> dict[str, Any]:
+    """The ``[env]`` table of one bin: the structural plant on the bin's turbulent winds."""
+    env: dict[str, Any] = {
+        "plant": "structural",
+        "aero": settings.aero,
+        "dt_s": settings.dt_s,
+        "episode_steps": round(settings.duration_s / settings.dt_s),
+        "wind_mean_m_s": float(centre_m_s),
+        "turbulence_class": settings.turbulence_category,
+        "rotor_effective_wind": settings.aero == "surface",
+        "trip": False,
+    }
+    if settings.turbine is not None:
+        env["turbine"] = settings.turbine
+    return env
+
+
+def _run_metrics(log: pl.DataFrame, settings: CampaignSettings) -> pl.DataFrame:
+    """One row per episode of a step log: mean power (W), maximum rotor speed (rad/s), pitch
+    travel (rad) and the DELs of `CAMPAIGN_DELS` (N m), over the record after its transient."""
+    rows = []
+    window = settings.duration_s - settings.transient_s
+    for (seed,), episode in log.sort("eval_seed", "step").group_by(["eval_seed"], maintain_order=True):
+        kept = episode.filter(pl.col("time") >= settings.transient_s - 1e-9)
+        if kept.height < 2:
+            raise ConfigError(f"seed {seed}: the episode ended within its transient ({episode.height} steps)")
+        pitch = kept["pitch"].to_numpy()
+        dels = channel_dels(
+            {"Time": kept["time"].to_numpy(), **{c: kept[c].to_numpy() for c in CAMPAIGN_DELS.values()}},
+            min(window, float(kept["time"][-1] - kept["time"][0]) + settings.dt_s),
+            start_s=settings.transient_s - 1e-9,
+        )
+        rows.append(
+            {
+                "eval_seed": int(seed),
+                "steps": episode.height,
+                "mean_power_w": float(kept["power"].mean()),  # type: ignore[arg-type]
+                "max_rotor_speed_rad_s": float(kept["rotor_speed"].max()),  # type: ignore[arg-type]
+                "pitch_travel_rad": float(np.abs(np.diff(pitch)).sum()),
+                **{name: dels[channel] for name, channel in CAMPAIGN_DELS.items()},
+            }
+        )
+    return pl.DataFrame(rows)
+
+
+def run_bin(
+    settings: Mapping[str, Any],
+    controller: str,
+    bin_index: int,
+    out_path: str,
+    gains: Sequence[float] | None = None,
+    checkpoint: str | None = None,
+) -> pl.DataFrame:
+    """One controller on one bin's seeds (a `turbo.experiments.sweep.Task`): one row per run,
+    written to ``out_path`` (parquet) and reused when it is there."""
+    from turbo.controllers_rosco import TOWER_DAMPER
+    from turbo.experiments.reproduce import play_controller
+
+    path = pathlib.Path(out_path)
+    if path.exists():
+        return pl.read_parquet(path)
+    s = CampaignSettings(**settings)
+    centre = float(s.bin_centres_m_s()[bin_index])
+    env = _env(s, centre)
+    name, overrides = ("rosco", TOWER_DAMPER) if controller == "rosco-damper" else (controller, None)
+    kwargs: dict[str, Any] = {"gains": gains, "checkpoint": checkpoint, "discon_overrides": overrides}
+    if s.wind_dir is None:
+        logs, _ = play_controller(env, name, s.seeds(bin_index), **kwargs)
+        frames = [_run_metrics(logs, s)]
+    else:
+        from turbo.plant import WindSeries
+
+        frames = []
+        for k in range(1, s.seeds_per_bin + 1):
+            bts = pathlib.Path(s.wind_dir) / f"turb_{centre:g}ms_seed{k}.bts"
+            if not bts.is_file():
+                raise ConfigError(f"wind_dir: no {bts.name} in {s.wind_dir} (bin {centre:g} m/s, seed {k})")
+            # The BEM nodes meet the field; the record is the hub point there (ServoDyn's hub
+            # wind) and the rotor-effective wind on the surface path.
+            radius = None if s.aero == "bem" else _rotor_radius_m(s)
+            wind = WindSeries.from_turbsim(bts, disc_radius_m=radius)
+            logs, _ = play_controller({**env, "wind": wind}, name, [k], **kwargs)
+            frames.append(_run_metrics(logs, s))
+    runs = pl.concat(frames).with_columns(
+        pl.lit(controller).alias("controller"),
+        pl.lit(bin_index).alias("bin"),
+        pl.lit(centre).alias("wind_bin_m_s"),
+    )
+    runs = runs.select(
+        "controller",
+        "bin",
+        "wind_bin_m_s",
+        *[c for c in runs.columns if c not in ("controller", "bin", "wind_bin_m_s")],
+    )
+    write_parquet_atomic(runs, path)
+    return runs
+
+
+def _rotor_radius_m(settings: CampaignSettings) -> float:
+    from turbo.turbines import spec_with_turbine
+
+    return float(spec_with_turbine(turbine=settings.turbine).radius_m)
+
+
+def combine(runs: pl.DataFrame, settings: CampaignSettings) -> tuple[pl.DataFrame, dict[str, Any]]:
+    """The campaign's per-bin table and its summary from every run (`run_bin`'s rows).
+
+    Returns:
+        The table: one row per controller and bin, with the bin's probability, the seeds' mean
+        power, the maximum rotor speed, the mean pitch travel and the bin's DELs (each the
+        seeds' Miner mean, ``(mean DEL^m)^(1/m)``); and the summary: per controller, ``aep_mwh``
+        and each channel's ``lifetime_*_del_nm`` (module docstring), with the settings.
+    """
+    p = bin_probabilities(settings)
+    names = list(CAMPAIGN_DELS)
+    m = {name: CHANNEL_WOHLER_M[CAMPAIGN_DELS[name]] for name in names}
+    table = (
+        runs.group_by("controller", "bin", "wind_bin_m_s")
+        .agg(
+            pl.len().alias("seeds"),
+            pl.col("mean_power_w").mean(),
+            pl.col("max_rotor_speed_rad_s").max(),
+            pl.col("pitch_travel_rad").mean(),
+            *[(pl.col(n) ** m[n]).mean().pow(1.0 / m[n]).alias(n) for n in names],
+        )
+        .with_columns(
+            pl.col("bin").map_elements(lambda j: float(p[j]), return_dtype=pl.Float64).alias("probability")
+        )
+        .sort("controller", "bin")
+    )
+    summary: dict[str, Any] = {
+        "settings": dataclasses.asdict(settings),
+        "bins_m_s": [float(v) for v in settings.bin_centres_m_s()],
+        "bin_probabilities": [float(x) for x in p],
+        "wind_model": settings.wind_model(),
+        "reference_cycles_1hz": settings.lifetime_years * 365.0 * 24.0 * 3600.0,
+        "controllers": {},
+    }
+    for (controller,), rows in table.group_by(["controller"], maintain_order=True):
+        if rows.height != len(p):
+            missing = sorted(set(range(len(p))) - set(rows["bin"].to_list()))
+            raise ConfigError(f"{controller}: no runs for bins {missing}")
+        pj = rows["probability"].to_numpy()
+        power = rows["mean_power_w"].to_numpy()
+        entry: dict[str, Any] = {
+            "aep_mwh": float(settings.availability * HOURS_PER_YEAR * np.dot(pj, power) / 1e6),
+            "max_rotor_speed_rad_s": float(rows["max_rotor_speed_rad_s"].max()),  # type: ignore[arg-type]
+        }
+        for n in names:
+            mean_m = rows[n].to_numpy() ** m[n]
+            entry[f"lifetime_{n}"] = float((settings.availability * np.dot(pj, mean_m)) ** (1.0 / m[n]))
+        summary["controllers"][str(controller)] = entry
+    return table, summary
+
+
+def run_campaign(
+    settings: CampaignSettings,
+    controllers: Sequence[str],
+    out: str | pathlib.Path,
+    *,
+    backend: str = "process",
+    workers: int | None = None,
+    ray_address: str | None = None,
+    gains: Sequence[float] | None = None,
+    checkpoint: str | None = None,
+    progress: bool = True,
+) -> tuple[pl.DataFrame, dict[str, Any]]:
+    """Plays every controller on every bin (`run_bin`, one task each, kept in ``out/runs``, so a
+    rerun redoes only what is missing), then writes ``out/runs.parquet`` (every run),
+    ``out/bins.parquet`` (`combine`'s table), ``out/summary.json`` and ``out/campaign.png``.
+
+    Returns:
+        `combine`'s table and summary, the summary with the wall time (``wall_s``).
+    """
+    from turbo.experiments.sweep import Task, run_tasks
+
+    unknown = [c for c in controllers if c not in CAMPAIGN_CONTROLLERS]
+    if unknown or not controllers:
+        raise ConfigError(f"unknown controller(s) {unknown} ({', '.join(CAMPAIGN_CONTROLLERS)})")
+    if "bo" in controllers and gains is None:
+        raise ConfigError("the BO law needs its gains (gains=, `turbo campaign --w`)")
+    if "ddpg" in controllers and checkpoint is None:
+        raise ConfigError("DDPG needs a checkpoint (checkpoint=, `turbo campaign --checkpoint`)")
+    folder = pathlib.Path(out)
+    (folder / "runs").mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    n_bins = len(settings.bin_centres_m_s())
+    tasks = [
+        Task(
+            "turbo.experiments.campaign:run_bin",
+            {
+                "settings": dataclasses.asdict(settings),
+                "controller": c,
+                "bin_index": j,
+                "out_path": str(folder / "runs" / f"{c}_bin{j:02d}.parquet"),
+                "gains": None if gains is None else list(gains),
+                "checkpoint": checkpoint,
+            },
+            label=f"{c} {float(settings.bin_centres_m_s()[j]):g} m/s",
+        )
+        for c in controllers
+        for j in range(n_bins)
+    ]
+    frames = run_tasks(
+        tasks,
+        backend=backend,
+        max_workers=workers,
+        ray_address=ray_address,
+        progress=progress,
+        description="campaign",
+    )
+    runs = pl.concat(frames)
+    table, summary = combine(runs, settings)
+    summary["wall_s"] = time.perf_counter() - t0
+    write_parquet_atomic(runs, folder / "runs.parquet")
+    write_parquet_atomic(table, folder / "bins.parquet")
+    write_text_atomic(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
+    from turbo.plots import campaign as plot_campaign
+
+    plot_campaign(table, summary, folder / "campaign.png")
+    return table, summary
