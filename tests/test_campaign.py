@@ -1,0 +1,201 @@
+"""The DLC 1.2 campaign (turbo.experiments.campaign): its settings, the Weibull bins, the
+combination of bins (against hand sums and against pCrunch on the same per-bin data), and
+`turbo campaign` end to end on a short campaign."""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+
+import numpy as np
+import polars as pl
+import pytest
+from click.testing import CliRunner
+
+from turbo.analysis.rainflow import CHANNEL_WOHLER_M, channel_dels
+from turbo.cli import main
+from turbo.errors import ConfigError, OutOfRangeError
+from turbo.experiments.campaign import (
+    HOURS_PER_YEAR,
+    CampaignSettings,
+    bin_probabilities,
+    combine,
+    run_campaign,
+    weibull_cdf,
+)
+from turbo.summary import CAMPAIGN_DELS
+
+
+def test_bins_span_cut_in_to_cut_out() -> None:
+    s = CampaignSettings()
+    np.testing.assert_allclose(s.bin_centres_m_s(), np.arange(4.0, 25.0, 2.0))
+    assert CampaignSettings(bin_width_m_s=11.0).bin_centres_m_s().tolist() == [8.5, 19.5]
+    with pytest.raises(OutOfRangeError, match="bin_width_m_s"):
+        CampaignSettings(bin_width_m_s=30.0).bin_centres_m_s()
+
+
+def test_bin_probabilities_are_weibull_cdf_differences() -> None:
+    scipy_stats = pytest.importorskip("scipy.stats")
+    s = CampaignSettings(wind_class="II", weibull_shape=2.0)
+    # Class II: mean 8.5 m/s, so A = 8.5 / Gamma(1.5).
+    assert s.weibull_scale == pytest.approx(8.5 / math.gamma(1.5))
+    edges = np.arange(3.0, 25.001, 2.0)
+    want = np.diff(scipy_stats.weibull_min.cdf(edges, 2.0, scale=s.weibull_scale))
+    np.testing.assert_allclose(bin_probabilities(s), want, rtol=1e-12)
+    # No renormalisation: the time below cut-in and above cut-out is left out.
+    assert bin_probabilities(s).sum() == pytest.approx(
+        weibull_cdf(25.0, s.weibull_scale, 2.0) - weibull_cdf(3.0, s.weibull_scale, 2.0)
+    )
+    given = CampaignSettings(weibull_scale_m_s=11.0, weibull_shape=2.5)
+    assert given.weibull_scale == 11.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "name"),
+    [
+        ({"turbulence_category": "D"}, ConfigError, "turbulence_category"),
+        ({"wind_class": "IV"}, ConfigError, "wind_class"),
+        ({"seeds_per_bin": 0}, OutOfRangeError, "seeds_per_bin"),
+        ({"transient_s": 600.0}, OutOfRangeError, "transient_s"),
+        ({"availability": 0.0}, OutOfRangeError, "availability"),
+        ({"duration_s": float("nan")}, OutOfRangeError, "duration_s"),
+        ({"duration_s": 600.01}, OutOfRangeError, "duration_s"),
+        ({"aero": "vortex"}, ConfigError, "aero"),
+        ({"weibull_scale_m_s": -1.0}, OutOfRangeError, "weibull_scale_m_s"),
+    ],
+)
+def test_bad_settings_name_the_setting(kwargs: dict[str, object], error: type[Exception], name: str) -> None:
+    with pytest.raises(error, match=name):
+        CampaignSettings(**kwargs)  # type: ignore[arg-type]
+
+
+def _runs(rng: np.random.Generator, centres: list[float], seeds: int) -> pl.DataFrame:
+    rows = []
+    for j, v in enumerate(centres):
+        for k in range(seeds):
+            rows.append(
+                {
+                    "controller": "law",
+                    "bin": j,
+                    "wind_bin_m_s": v,
+                    "eval_seed": k,
+                    "mean_power_w": 1e6 * (j + 1) + 1e5 * k,
+                    "max_rotor_speed_rad_s": 1.2 + 0.01 * k,
+                    "pitch_travel_rad": 0.5,
+                    **{n: float(rng.uniform(1e5, 1e7)) for n in CAMPAIGN_DELS},
+                }
+            )
+    return pl.DataFrame(rows)
+
+
+def test_combine_is_the_documented_sums() -> None:
+    s = CampaignSettings(bin_width_m_s=11.0, seeds_per_bin=3, availability=0.97)
+    runs = _runs(np.random.default_rng(1), [8.5, 19.5], 3)
+    table, summary = combine(runs, s)
+    p = bin_probabilities(s)
+    entry = summary["controllers"]["law"]
+    power = runs.group_by("bin").agg(pl.col("mean_power_w").mean()).sort("bin")["mean_power_w"].to_numpy()
+    assert entry["aep_mwh"] == pytest.approx(0.97 * HOURS_PER_YEAR * float(p @ power) / 1e6, rel=1e-12)
+    for name, channel in CAMPAIGN_DELS.items():
+        m = CHANNEL_WOHLER_M[channel]
+        per_bin = [np.mean(runs.filter(pl.col("bin") == j)[name].to_numpy() ** m) for j in range(2)]
+        want = (0.97 * float(p @ np.array(per_bin))) ** (1.0 / m)
+        assert entry[f"lifetime_{name}"] == pytest.approx(want, rel=1e-12)
+        # A bin's DEL is its seeds' Miner mean, not their arithmetic mean.
+        assert table.filter(pl.col("bin") == 0)[name][0] == pytest.approx(per_bin[0] ** (1.0 / m), rel=1e-12)
+    assert summary["reference_cycles_1hz"] == pytest.approx(20 * 365 * 24 * 3600)
+    with pytest.raises(ConfigError, match=r"no runs for bins \[1\]"):
+        combine(runs.filter(pl.col("bin") == 0), s)
+
+
+def test_combination_matches_pcrunch_on_the_same_runs() -> None:
+    """pCrunch 2.1.5 on the same per-bin records (two bins, two seeds, 20 Hz): its damage total
+    (lifetime 20 years, availability 1, S-N curve through S_intercept with N_c = 1) and its
+    weighted AEP (the bins' probabilities given per record, which it renormalises) against
+    turbo's lifetime DEL and AEP, whose probabilities are not renormalised:
+    ``DEL_life^m = D_life * S^m * sum(p) / (20 y in s)`` and ``AEP = AEP_pCrunch * sum(p)``."""
+    pcrunch = pytest.importorskip("pCrunch", reason="pCrunch (the test extra) is not installed")
+    s = CampaignSettings(bin_width_m_s=11.0, seeds_per_bin=2)
+    centres = s.bin_centres_m_s().tolist()
+    p = bin_probabilities(s)
+    rng = np.random.default_rng(7)
+    t = np.arange(0.0, 120.0 + 1e-9, 0.05)
+    span = float(t[-1] - t[0])
+    s_intercept = 1e8
+    outputs, probability, rows = [], [], []
+    for j, v in enumerate(centres):
+        for k in range(2):
+            load = 5e6 * v + np.cumsum(rng.normal(0.0, 2e5, t.size))
+            power = 1e3 * (v + rng.normal(0.0, 0.5, t.size))  # kW
+            outputs.append(pcrunch.AeroelasticOutput({"Time": t, "TwrBsMyt": load, "GenPwr": power}))
+            probability.append(p[j])
+            dels = channel_dels({"Time": t, "TwrBsMyt": load}, span)
+            rows.append(
+                {
+                    "controller": "law",
+                    "bin": j,
+                    "wind_bin_m_s": v,
+                    "eval_seed": k,
+                    # pCrunch's energy is the trapezoidal integral over the record.
+                    "mean_power_w": 1e3 * float(np.trapezoid(power, t)) / span,
+                    "max_rotor_speed_rad_s": 1.0,
+                    "pitch_travel_rad": 0.0,
+                    **{n: dels["TwrBsMyt"] for n in CAMPAIGN_DELS},
+                }
+            )
+    m = CHANNEL_WOHLER_M["TwrBsMyt"]
+    crunch = pcrunch.Crunch(
+        outputs,
+        fatigue_channels={"TwrBsMyt": pcrunch.FatigueParams(slope=m, S_intercept=s_intercept, bins=100)},
+    )
+    crunch.process_outputs()
+    crunch.set_probability_wind_distribution(
+        [v for v in centres for _ in range(2)], 10.0, kind="user", v_prob=centres, probability=list(p)
+    )
+    # pCrunch's per-record DELs are turbo's (the same count).
+    np.testing.assert_allclose(crunch.dels["TwrBsMyt"].to_numpy(), [r["tower_base_my_del_nm"] for r in rows], rtol=1e-9)
+    _, damage = crunch.compute_total_fatigue(lifetime=20.0, availability=1.0)
+    aep_kwh, _ = crunch.compute_aep("GenPwr")
+    _, summary = combine(pl.DataFrame(rows), s)
+    entry = summary["controllers"]["law"]
+    life_s = 20.0 * 365.0 * 24.0 * 3600.0
+    want = (float(damage.loc["Weighted", "TwrBsMyt"]) * s_intercept**m * float(p.sum()) / life_s) ** (1.0 / m)
+    assert entry["lifetime_tower_base_my_del_nm"] == pytest.approx(want, rel=1e-9)
+    assert entry["aep_mwh"] == pytest.approx(aep_kwh / 1e3 * float(p.sum()), rel=1e-9)
+
+
+def test_a_short_campaign_end_to_end(tmp_path: pathlib.Path) -> None:
+    s = CampaignSettings(bin_width_m_s=11.0, seeds_per_bin=2, duration_s=40.0, transient_s=10.0)
+    table, summary = run_campaign(s, ["baseline", "pi"], tmp_path, backend="serial", progress=False)
+    assert table.height == 4 and set(table["controller"]) == {"baseline", "pi"}
+    runs = pl.read_parquet(tmp_path / "runs.parquet")
+    assert runs.height == 8 and runs["eval_seed"].n_unique() == 4
+    # The same winds for every controller.
+    assert sorted(runs.filter(pl.col("controller") == "pi")["eval_seed"]) == sorted(
+        runs.filter(pl.col("controller") == "baseline")["eval_seed"]
+    )
+    written = json.loads((tmp_path / "summary.json").read_text())
+    assert set(written["controllers"]) == {"baseline", "pi"}
+    for entry in written["controllers"].values():
+        assert entry["aep_mwh"] > 0 and all(entry[f"lifetime_{n}"] > 0 for n in CAMPAIGN_DELS)
+    assert (tmp_path / "campaign.png").stat().st_size > 0
+    # A rerun reuses every finished run (the files are not rewritten).
+    stamps = {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").iterdir()}
+    run_campaign(s, ["baseline", "pi"], tmp_path, backend="serial", progress=False)
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").iterdir()} == stamps
+
+
+def test_campaign_cli(tmp_path: pathlib.Path) -> None:
+    args = ["campaign", "--controller", "baseline", "--bin-width", "11", "--seeds-per-bin", "1"]
+    args += ["--duration", "30", "--transient", "5", "--backend", "serial", "--out", str(tmp_path)]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    assert "DLC 1.2: 2 bins (8.5..19.5 m/s) x 1 seeds x 30 s" in result.output
+    assert "aep_mwh" in result.output and "biased" in result.output
+    bad = CliRunner().invoke(main, ["campaign", "--controller", "bo", "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 2 and "--w" in bad.output
+    wind = CliRunner().invoke(
+        main, [*args[:-2], "--out", str(tmp_path / "y"), "--wind-dir", str(tmp_path), "--aero", "bem"]
+    )
+    assert wind.exit_code == 2 and "turb_8.5ms_seed1.bts" in wind.output
