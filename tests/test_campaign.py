@@ -12,7 +12,6 @@ import numpy as np
 import polars as pl
 import pytest
 from click.testing import CliRunner
-
 from turbo.analysis.rainflow import CHANNEL_WOHLER_M, channel_dels
 from turbo.cli import main
 from turbo.errors import ConfigError, OutOfRangeError
@@ -154,7 +153,9 @@ def test_combination_matches_pcrunch_on_the_same_runs() -> None:
         [v for v in centres for _ in range(2)], 10.0, kind="user", v_prob=centres, probability=list(p)
     )
     # pCrunch's per-record DELs are turbo's (the same count).
-    np.testing.assert_allclose(crunch.dels["TwrBsMyt"].to_numpy(), [r["tower_base_my_del_nm"] for r in rows], rtol=1e-9)
+    np.testing.assert_allclose(
+        crunch.dels["TwrBsMyt"].to_numpy(), [r["tower_base_my_del_nm"] for r in rows], rtol=1e-9
+    )
     _, damage = crunch.compute_total_fatigue(lifetime=20.0, availability=1.0)
     aep_kwh, _ = crunch.compute_aep("GenPwr")
     _, summary = combine(pl.DataFrame(rows), s)
@@ -199,3 +200,85 @@ def test_campaign_cli(tmp_path: pathlib.Path) -> None:
         main, [*args[:-2], "--out", str(tmp_path / "y"), "--wind-dir", str(tmp_path), "--aero", "bem"]
     )
     assert wind.exit_code == 2 and "turb_8.5ms_seed1.bts" in wind.output
+
+
+def test_turbsim_inputs_follow_the_template() -> None:
+    from turbo.experiments.campaign import turbsim_input
+
+    s = CampaignSettings(turbulence_category="A", shear_exp=0.14, duration_s=300.0)
+    lines = turbsim_input(s, 12.0, 3).splitlines()
+    # TurbSim reads its input by line: the keys sit on the lines its own template has them on.
+    at = {line.split()[-1]: n + 1 for n, line in enumerate(lines) if line and not line.startswith(("-", "="))}
+    assert (at["RandSeed1"], at["NumGrid_Z"], at["URef"], at["PLExp"], at["SCMod1"], at["CTStartTime"]) == (
+        5,
+        19,
+        40,
+        42,
+        55,
+        70,
+    )
+    values = {line.split()[-1]: line.split()[0] for line in lines if line and not line.startswith(("-", "="))}
+    assert values["URef"] == "12" and values["IECturbc"] == '"A"' and values["PLExp"] == "0.14"
+    assert (
+        values["UsableTime"] == "300"
+        and values["HubHt"] == "90"
+        and values["RandSeed1"] == str(50_000 + 4000 + 3)
+    )
+
+
+TOOLS = pathlib.Path(__file__).parents[2] / "shared" / "tools" / "openfast"
+
+
+@pytest.mark.skipif(not (TOOLS / "install").is_file(), reason="needs TurbSim (shared/tools/openfast)")
+def test_a_campaign_on_turbsim_boxes(tmp_path: pathlib.Path) -> None:
+    import subprocess
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "scripts"))
+    try:
+        from validate_tower_damper import tools
+    finally:
+        sys.path.pop(0)
+    try:
+        turbsim = tools() / "turbsim"
+    except (subprocess.CalledProcessError, OSError) as e:
+        pytest.skip(f"TurbSim could not be installed here: {e}")
+    s = CampaignSettings(
+        bin_width_m_s=11.0,
+        seeds_per_bin=1,
+        duration_s=40.0,
+        transient_s=10.0,
+        aero="bem",
+        wind_dir=str(tmp_path / "wind"),
+    )
+    _, summary = run_campaign(
+        s, ["baseline"], tmp_path / "out", backend="serial", turbsim=str(turbsim), progress=False
+    )
+    assert sorted(p.name for p in (tmp_path / "wind").glob("*.bts")) == [
+        "turb_19.5ms_seed1.bts",
+        "turb_8.5ms_seed1.bts",
+    ]
+    assert summary["wind_model"] == "TurbSim full fields, at every blade node"
+    # The full field's shear and rotational sampling load the blades as no single wind can.
+    flat = CampaignSettings(
+        bin_width_m_s=11.0, seeds_per_bin=1, duration_s=40.0, transient_s=10.0, aero="bem"
+    )
+    _, uniform = run_campaign(flat, ["baseline"], tmp_path / "flat", backend="serial", progress=False)
+    field = summary["controllers"]["baseline"]["lifetime_blade_root_my_del_nm"]
+    assert field > 2.0 * uniform["controllers"]["baseline"]["lifetime_blade_root_my_del_nm"]
+
+
+def test_render_is_computed_from_the_summary() -> None:
+    from turbo.experiments.campaign import render
+
+    s = CampaignSettings(bin_width_m_s=11.0, seeds_per_bin=3)
+    runs = _runs(np.random.default_rng(2), [8.5, 19.5], 3)
+    both = pl.concat(
+        [runs, runs.with_columns(pl.lit("rosco").alias("controller"), pl.col("mean_power_w") * 0.99)]
+    )
+    _, summary = combine(both, s)
+    text = render(summary)
+    assert "changes are against rosco" in text and "biased low" in text
+    law = next(line for line in text.splitlines() if line.startswith("| law |"))
+    aep = summary["controllers"]["law"]["aep_mwh"]
+    assert f"{aep:,.0f} (+{100 * (1 / 0.99 - 1):.2f} %)" in law

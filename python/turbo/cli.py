@@ -1103,19 +1103,32 @@ def evaluate(
 )
 @click.option(
     "--wind-dir",
-    type=click.Path(file_okay=False, exists=True, path_type=pathlib.Path),
+    type=click.Path(file_okay=False, path_type=pathlib.Path),
     default=None,
     help="Play TurbSim full fields from this folder, turb_<bin>ms_seed<k>.bts (k = 1 .. "
-    "--seeds-per-bin) [default: turbo's own Kaimal records].",
+    "--seeds-per-bin) [default: turbo's own Kaimal records; with --turbsim, --out/wind].",
 )
-@click.option("--seeds-per-bin", type=click.IntRange(1, 1000), default=6, show_default=True)
+@click.option(
+    "--turbsim",
+    type=IN_FILE,
+    default=None,
+    help="The TurbSim executable: make the --wind-dir boxes that are missing with it first (IEC "
+    "NTM, shear 0.2, 13 x 13 points over 1.15 rotor diameters, 20 Hz).",
+)
+@click.option(
+    "--seeds-per-bin",
+    type=click.IntRange(1, 1000),
+    default=6,
+    show_default=True,
+    help="Turbulent seeds per wind bin.",
+)
 @click.option(
     "--bin-width",
     "bin_width_m_s",
     type=FiniteFloat(min=0.1, max=30.0),
     default=2.0,
     show_default=True,
-    help="m/s",
+    help="The wind bins' width, m/s: bins centred from cut-in plus half a width to cut-out.",
 )
 @click.option(
     "--duration",
@@ -1133,8 +1146,20 @@ def evaluate(
     show_default=True,
     help="The start each statistic leaves out, s.",
 )
-@click.option("--turbulence-category", type=click.Choice(["A", "B", "C"]), default="B", show_default=True)
-@click.option("--wind-class", type=click.Choice(["I", "II", "III"]), default="I", show_default=True)
+@click.option(
+    "--turbulence-category",
+    type=click.Choice(["A", "B", "C"]),
+    default="B",
+    show_default=True,
+    help="IEC turbulence category (I_ref 0.16, 0.14, 0.12).",
+)
+@click.option(
+    "--wind-class",
+    type=click.Choice(["I", "II", "III"]),
+    default="I",
+    show_default=True,
+    help="IEC wind class (annual mean 10, 8.5, 7.5 m/s): the Weibull's mean.",
+)
 @click.option(
     "--weibull-scale",
     "weibull_scale_m_s",
@@ -1151,9 +1176,15 @@ def evaluate(
     type=FiniteFloat(min=0.01, max=1000.0),
     default=20.0,
     show_default=True,
-    help="years",
+    help="The life the lifetime DELs are for, years.",
 )
-@click.option("--availability", type=FiniteFloat(min=0.001, max=1.0), default=1.0, show_default=True)
+@click.option(
+    "--availability",
+    type=FiniteFloat(min=0.001, max=1.0),
+    default=1.0,
+    show_default=True,
+    help="The fraction of the life in production.",
+)
 @click.option(
     "--w", "gains", type=FiniteFloat(), nargs=4, default=None, help="Gains of the linear law (controller bo)."
 )
@@ -1181,6 +1212,7 @@ def campaign(
     out_dir: pathlib.Path,
     aero: str,
     wind_dir: pathlib.Path | None,
+    turbsim: pathlib.Path | None,
     seeds_per_bin: int,
     bin_width_m_s: float,
     duration_s: float,
@@ -1209,6 +1241,10 @@ def campaign(
     out = output()
     if quick:
         seeds_per_bin, duration_s, transient_s = 2, 120.0, min(transient_s, 20.0)
+    if turbsim is not None and wind_dir is None:
+        wind_dir = out_dir / "wind"
+    if wind_dir is not None and turbsim is None and not wind_dir.is_dir():
+        raise click.BadParameter(f"no such folder {str(wind_dir)!r}", param_hint="'--wind-dir'")
     settings = CampaignSettings(
         turbine=None if turbine_name is None else _turbine_key(turbine_name),
         bin_width_m_s=bin_width_m_s,
@@ -1233,6 +1269,7 @@ def campaign(
         ray_address=ray_address,
         gains=None if gains is None else list(gains),
         checkpoint=None if checkpoint is None else str(checkpoint),
+        turbsim=None if turbsim is None else str(turbsim.resolve()),
         progress=out.progress,
     )
     bins = summary["bins_m_s"]
@@ -1241,6 +1278,8 @@ def campaign(
         f"DLC 1.2: {len(bins)} bins ({bins[0]:g}..{bins[-1]:g} m/s) x {settings.seeds_per_bin} seeds x "
         f"{settings.duration_s:g} s, {len(controllers)} controller(s): {runs} runs in {summary['wall_s']:.1f} s"
     )
+    if "turbsim_wall_s" in summary:
+        out.status(f"TurbSim made the missing boxes in {summary['turbsim_wall_s']:.1f} s (not counted above)")
     out.status(f"wind: {summary['wind_model']}")
     with pl.Config(tbl_cols=-1, tbl_rows=-1, tbl_width_chars=250, tbl_hide_dataframe_shape=True):
         click.echo(pl.DataFrame([{"controller": c, **v} for c, v in summary["controllers"].items()]))

@@ -931,6 +931,11 @@ fn line_err(path: &Path, i: usize, message: String) -> PlantError {
     }
 }
 
+/// The floor of a record reduced from a full field, m/s: a turbulent field's hub point can
+/// dip below zero for a moment (at 4 m/s in class B, sigma is 1.2 m/s), and a record's speeds
+/// are positive. The field itself keeps its values.
+pub const MIN_RECORD_SPEED_M_S: f64 = 0.1;
+
 /// Which velocity a TurbSim full field reduces to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FieldReduction {
@@ -1062,6 +1067,7 @@ pub fn read_turbsim_bts(
                     .sqrt()
             }
         })
+        .map(|u| u.max(MIN_RECORD_SPEED_M_S))
         .collect();
     let mut time: Vec<f64> = (0..nt).map(|s| s as f64 * dt).collect();
     if inflowwind_time {

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use turbo_plant::wind::{read_turbsim_bts, FieldReduction, WindSeries};
+use turbo_plant::wind::{read_turbsim_bts, FieldReduction, WindSeries, MIN_RECORD_SPEED_M_S};
 use turbo_plant::PlantError;
 
 fn tmp(name: &str) -> PathBuf {
@@ -164,4 +164,18 @@ fn uniform_wind_and_csv() {
         err.contains("line 2") && err.contains("does not increase"),
         "{err}"
     );
+}
+
+/// A hub point below zero (reverse flow for a moment) is floored in the record; the field keeps
+/// its value.
+#[test]
+fn turbsim_record_is_floored_where_the_hub_point_reverses() {
+    let path = tmp("reversed.bts");
+    // u = 10 + 0.1 step - 11 z_index: the hub row (z index 1) is -1 m/s at the start.
+    write_sheared_bts(&path, 20, 0, -11.0);
+    let hub = read_turbsim_bts(&path, FieldReduction::HubPoint, false).unwrap();
+    assert_eq!(hub.speeds()[0], MIN_RECORD_SPEED_M_S);
+    assert!((hub.speeds()[19] - (10.0 + 1.9 - 11.0)).abs() < 2e-3);
+    let field = hub.field().unwrap();
+    assert!((field.sample(0.0, 0.0, 0.0) + 1.0).abs() < 2e-3);
 }

@@ -47,9 +47,13 @@ __all__ = [
     "WIND_CLASSES",
     "CampaignSettings",
     "bin_probabilities",
+    "box_name",
     "combine",
+    "make_turbsim_box",
+    "render",
     "run_bin",
     "run_campaign",
+    "turbsim_input",
     "weibull_cdf",
 ]
 
@@ -84,7 +88,9 @@ class CampaignSettings:
             blade solved; on a full field, every node where it is).
         wind_dir: a folder of TurbSim full fields, ``turb_{centre:g}ms_seed{k}.bts`` for
             ``k = 1 .. seeds_per_bin``; None: turbo's own Kaimal records (see `wind_model`).
-        first_seed: the first synthesised wind's seed (held out from training's seeds).
+        first_seed: the first synthesised wind's seed (held out from training's seeds), and the
+            first TurbSim box's `RandSeed1` (`turbsim_input`).
+        shear_exp: the power-law shear of the TurbSim boxes (IEC's 0.2).
         lifetime_years, availability: the life the lifetime DELs are for, and the fraction of
             it in production.
         dt_s: the control step.
@@ -102,6 +108,7 @@ class CampaignSettings:
     aero: str = "surface"
     wind_dir: str | None = None
     first_seed: int = 50_000
+    shear_exp: float = 0.2
     lifetime_years: float = 20.0
     availability: float = 1.0
     dt_s: float = 0.025
@@ -115,6 +122,8 @@ class CampaignSettings:
             positive(name, getattr(self, name))
         if self.weibull_scale_m_s is not None:
             positive("weibull_scale_m_s", self.weibull_scale_m_s)
+        if not (isinstance(self.shear_exp, int | float) and 0.0 <= self.shear_exp <= 1.0):
+            raise OutOfRangeError(f"shear_exp must be in 0..1, got {self.shear_exp!r}")
         if not (isinstance(self.seeds_per_bin, int) and 1 <= self.seeds_per_bin <= 1000):
             raise OutOfRangeError(f"seeds_per_bin must be an integer in 1..1000, got {self.seeds_per_bin!r}")
         if not 0.0 <= self.transient_s < self.duration_s:
@@ -170,15 +179,11 @@ class CampaignSettings:
     def wind_model(self) -> str:
         """What the winds are, and the DELs they bias: named in the report."""
         if self.wind_dir is not None:
-            return "TurbSim full fields"
-        if self.aero == "surface":
-            return (
-                "turbo's rotor-effective Kaimal records (one wind for the whole rotor: no shear "
-                "or rotational sampling, so the blade-root and side-side DELs are biased low)"
-            )
+            where = "at every blade node" if self.aero == "bem" else "reduced to the rotor-effective wind"
+            return f"TurbSim full fields, {where}"
         return (
-            "turbo's hub-point Kaimal records (uniform over the rotor: no shear or rotational "
-            "sampling, so the blade-root and side-side DELs are biased low)"
+            "turbo's rotor-effective Kaimal records (one wind for the whole rotor: no shear or "
+            "rotational sampling, so the blade-root and side-side DELs are biased low)"
         )
 
 
@@ -192,8 +197,120 @@ def bin_probabilities(settings: CampaignSettings) -> npt.NDArray[np.float64]:
     """Each bin's probability: the Weibull CDF's difference at its edges (not renormalised)."""
     centres = settings.bin_centres_m_s()
     half = 0.5 * settings.bin_width_m_s
-    cdf = lambda v: weibull_cdf(v, settings.weibull_scale, settings.weibull_shape)  # noqa: E731
-    return cdf(centres + half) - cdf(centres - half)
+    a, k = settings.weibull_scale, settings.weibull_shape
+    return weibull_cdf(centres + half, a, k) - weibull_cdf(centres - half, a, k)
+
+
+def box_name(centre_m_s: float, k: int) -> str:
+    """The TurbSim box of bin ``centre_m_s`` and seed ``k`` (1-based) in a ``wind_dir``."""
+    return f"turb_{centre_m_s:g}ms_seed{k}.bts"
+
+
+def turbsim_input(settings: CampaignSettings, centre_m_s: float, k: int) -> str:
+    """A TurbSim input for bin ``centre_m_s``'s seed ``k``: IEC 61400-1 ed. 3 NTM (Kaimal) of the
+    settings' category, the bin's mean at hub height, the settings' shear, a 13 x 13 grid 1.15
+    rotor diameters wide at 20 Hz, the record's length usable, `RandSeed1` from `first_seed`."""
+    from turbo.turbines import spec_with_turbine
+
+    spec = spec_with_turbine(turbine=settings.turbine)
+    hub, grid = spec.turbine_hub_height_m, round(2.3 * spec.radius_m, 1)
+    seed = settings.first_seed + 1000 * int(np.searchsorted(settings.bin_centres_m_s(), centre_m_s)) + k
+    lines = [
+        "---------TurbSim v2 input (turbo campaign)---------",
+        f"DLC 1.2 bin {centre_m_s:g} m/s, seed {k}: IEC NTM {settings.turbulence_category}",
+        "---------Runtime Options---------",
+        "False Echo",
+        f"{seed} RandSeed1",
+        '"RanLux" RandSeed2',
+        "False WrBHHTP",
+        "False WrFHHTP",
+        "False WrADHH",
+        "True WrADFF",
+        "False WrBLFF",
+        "False WrADTWR",
+        "False WrHAWCFF",
+        "False WrFMTFF",
+        "False WrACT",
+        "0 ScaleIEC",
+        "",
+        "---------Turbine/Model Specifications---------",
+        "13 NumGrid_Z",
+        "13 NumGrid_Y",
+        "0.05 TimeStep",
+        f"{settings.duration_s + 30.0:g} AnalysisTime",
+        f"{settings.duration_s:g} UsableTime",
+        f"{hub:g} HubHt",
+        f"{grid:g} GridHeight",
+        f"{grid:g} GridWidth",
+        "0 VFlowAng",
+        "0 HFlowAng",
+        "",
+        "---------Meteorological Boundary Conditions---------",
+        '"IECKAI" TurbModel',
+        '"unused.spectra", "unused.timeSeriesInput" UserFile',
+        '"1-ED3" IECstandard',
+        f'"{settings.turbulence_category}" IECturbc',
+        '"NTM" IEC_WindType',
+        '"default" ETMc',
+        '"PL" WindProfileType',
+        '"unused" ProfileFile',
+        f"{hub:g} RefHt",
+        f"{centre_m_s:g} URef",
+        "350 ZJetMax",
+        f"{settings.shear_exp:g} PLExp",
+        '"default" Z0',
+        "",
+        "---------Non-IEC Meteorological Boundary Conditions---------",
+        '"default" Latitude',
+        "0.05 RICH_NO",
+        '"default" UStar',
+        '"default" ZI',
+        '"default" PC_UW',
+        '"default" PC_UV',
+        '"default" PC_VW',
+        "",
+        "---------Spatial Coherence Parameters---------",
+        *[
+            f'"default" {k}'
+            for k in ("SCMod1", "SCMod2", "SCMod3", "InCDec1", "InCDec2", "InCDec3", "CohExp")
+        ],
+        "",
+        "---------Coherent Turbulence Scaling Parameters---------",
+        '"." CTEventPath',
+        '"les" CTEventFile',
+        "true Randomize",
+        "1 DistScl",
+        "0.5 CTLy",
+        "0.5 CTLz",
+        "10 CTStartTime",
+        "",
+        "=====",
+        "! Do not add or remove any lines in this file.",
+        "=====",
+    ]
+    if grid / 2.0 >= hub:
+        raise ConfigError(f"the TurbSim grid ({grid:g} m) reaches below the ground (hub height {hub:g} m)")
+    return "\n".join(lines) + "\n"
+
+
+def make_turbsim_box(settings: Mapping[str, Any], bin_index: int, k: int, turbsim: str) -> str:
+    """Runs ``turbsim`` on `turbsim_input` in the settings' ``wind_dir`` unless the box is there
+    (a `turbo.experiments.sweep.Task`); returns its path."""
+    import subprocess
+
+    s = CampaignSettings(**settings)
+    if s.wind_dir is None:
+        raise ConfigError("make_turbsim_box needs the settings' wind_dir")
+    centre = float(s.bin_centres_m_s()[bin_index])
+    bts = pathlib.Path(s.wind_dir) / box_name(centre, k)
+    if not bts.is_file():
+        inp = bts.with_suffix(".inp")
+        write_text_atomic(inp, turbsim_input(s, centre, k))
+        done = subprocess.run([turbsim, inp.name], cwd=bts.parent, capture_output=True, text=True)
+        if done.returncode != 0 or not bts.is_file():
+            tail = (done.stdout + done.stderr).strip().splitlines()[-3:]
+            raise ConfigError(f"turbsim failed on {inp}: {' / '.join(tail)}")
+    return str(bts)
 
 
 def _env(settings: CampaignSettings, centre_m_s: float) -> dict[str, Any]:
@@ -205,7 +322,9 @@ def _env(settings: CampaignSettings, centre_m_s: float) -> dict[str, Any]:
         "episode_steps": round(settings.duration_s / settings.dt_s),
         "wind_mean_m_s": float(centre_m_s),
         "turbulence_class": settings.turbulence_category,
-        "rotor_effective_wind": settings.aero == "surface",
+        # Without a full field, both aerodynamics play the rotor-effective record (a hub point's
+        # turbulence would drive the whole rotor: about three times the tower's fore-aft DEL).
+        "rotor_effective_wind": True,
         "trip": False,
     }
     if settings.turbine is not None:
@@ -270,14 +389,15 @@ def run_bin(
 
         frames = []
         for k in range(1, s.seeds_per_bin + 1):
-            bts = pathlib.Path(s.wind_dir) / f"turb_{centre:g}ms_seed{k}.bts"
+            bts = pathlib.Path(s.wind_dir) / box_name(centre, k)
             if not bts.is_file():
                 raise ConfigError(f"wind_dir: no {bts.name} in {s.wind_dir} (bin {centre:g} m/s, seed {k})")
             # The BEM nodes meet the field; the record is the hub point there (ServoDyn's hub
             # wind) and the rotor-effective wind on the surface path.
             radius = None if s.aero == "bem" else _rotor_radius_m(s)
             wind = WindSeries.from_turbsim(bts, disc_radius_m=radius)
-            logs, _ = play_controller({**env, "wind": wind}, name, [k], **kwargs)
+            played = {**env, "wind": wind, "rotor_effective_wind": False}
+            logs, _ = play_controller(played, name, [k], **kwargs)
             frames.append(_run_metrics(logs, s))
     runs = pl.concat(frames).with_columns(
         pl.lit(controller).alias("controller"),
@@ -351,6 +471,35 @@ def combine(runs: pl.DataFrame, settings: CampaignSettings) -> tuple[pl.DataFram
     return table, summary
 
 
+#: The controller the others are measured against, the first of these that a campaign plays
+#: (the strongest classical baseline first).
+REFERENCE_ORDER = ("rosco-damper", "rosco", "baseline", "pi")
+
+
+def render(summary: Mapping[str, Any]) -> str:
+    """`combine`'s summary as markdown: each controller's AEP and lifetime DELs, and each one's
+    change against the reference (`REFERENCE_ORDER`), computed from the summary alone."""
+    controllers: Mapping[str, Mapping[str, float]] = summary["controllers"]
+    reference = next((c for c in REFERENCE_ORDER if c in controllers), next(iter(controllers)))
+    ref = controllers[reference]
+    keys = [f"lifetime_{n}" for n in CAMPAIGN_DELS]
+    head = ["controller", "AEP, MWh", *[f"`{c}` DEL, MN m" for c in CAMPAIGN_DELS.values()]]
+    lines = [
+        f"DLC 1.2: {len(summary['bins_m_s'])} bins ({summary['bins_m_s'][0]:g}..{summary['bins_m_s'][-1]:g} m/s), "
+        f"{summary['settings']['seeds_per_bin']} seeds x {summary['settings']['duration_s']:g} s each; "
+        f"wind: {summary['wind_model']}. Lifetime DELs are 1-Hz equivalents over "
+        f"{summary['settings']['lifetime_years']:g} years; changes are against {reference}.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for name, entry in controllers.items():
+        cells = [name, f"{entry['aep_mwh']:,.0f} ({100 * (entry['aep_mwh'] / ref['aep_mwh'] - 1):+.2f} %)"]
+        cells += [f"{entry[k] / 1e6:.3f} ({100 * (entry[k] / ref[k] - 1):+.1f} %)" for k in keys]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def run_campaign(
     settings: CampaignSettings,
     controllers: Sequence[str],
@@ -361,14 +510,18 @@ def run_campaign(
     ray_address: str | None = None,
     gains: Sequence[float] | None = None,
     checkpoint: str | None = None,
+    turbsim: str | None = None,
     progress: bool = True,
 ) -> tuple[pl.DataFrame, dict[str, Any]]:
     """Plays every controller on every bin (`run_bin`, one task each, kept in ``out/runs``, so a
-    rerun redoes only what is missing), then writes ``out/runs.parquet`` (every run),
-    ``out/bins.parquet`` (`combine`'s table), ``out/summary.json`` and ``out/campaign.png``.
+    rerun redoes only what is missing), first making the settings' ``wind_dir`` boxes with the
+    TurbSim executable ``turbsim`` where given (`make_turbsim_box`), then writes ``out/runs.parquet`` (every run),
+    ``out/bins.parquet`` (`combine`'s table), ``out/summary.json``, ``out/campaign.md``
+    (`render`) and ``out/campaign.png``.
 
     Returns:
-        `combine`'s table and summary, the summary with the wall time (``wall_s``).
+        `combine`'s table and summary, the summary with the runs' wall time (``wall_s``) and,
+        where TurbSim made boxes, its own (``turbsim_wall_s``).
     """
     from turbo.experiments.sweep import Task, run_tasks
 
@@ -382,6 +535,7 @@ def run_campaign(
     folder = pathlib.Path(out)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    summary_extra: dict[str, float] = {}
     n_bins = len(settings.bin_centres_m_s())
     tasks = [
         Task(
@@ -399,6 +553,29 @@ def run_campaign(
         for c in controllers
         for j in range(n_bins)
     ]
+    if turbsim is not None:
+        if settings.wind_dir is None:
+            raise ConfigError("turbsim makes the boxes of wind_dir: give the settings a wind_dir")
+        pathlib.Path(settings.wind_dir).mkdir(parents=True, exist_ok=True)
+        boxes = [
+            Task(
+                "turbo.experiments.campaign:make_turbsim_box",
+                {"settings": dataclasses.asdict(settings), "bin_index": j, "k": k, "turbsim": turbsim},
+            )
+            for j in range(n_bins)
+            for k in range(1, settings.seeds_per_bin + 1)
+        ]
+        t_boxes = time.perf_counter()
+        run_tasks(
+            boxes,
+            backend=backend,
+            max_workers=workers,
+            ray_address=ray_address,
+            progress=progress,
+            description="TurbSim",
+        )
+        summary_extra["turbsim_wall_s"] = time.perf_counter() - t_boxes
+        t0 = time.perf_counter()
     frames = run_tasks(
         tasks,
         backend=backend,
@@ -410,9 +587,11 @@ def run_campaign(
     runs = pl.concat(frames)
     table, summary = combine(runs, settings)
     summary["wall_s"] = time.perf_counter() - t0
+    summary.update(summary_extra)
     write_parquet_atomic(runs, folder / "runs.parquet")
     write_parquet_atomic(table, folder / "bins.parquet")
     write_text_atomic(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_text_atomic(folder / "campaign.md", render(summary))
     from turbo.plots import campaign as plot_campaign
 
     plot_campaign(table, summary, folder / "campaign.png")
