@@ -4,6 +4,7 @@ combination of bins (against hand sums and against pCrunch on the same per-bin d
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import pathlib
@@ -266,6 +267,23 @@ def test_a_campaign_on_turbsim_boxes(tmp_path: pathlib.Path) -> None:
     _, uniform = run_campaign(flat, ["baseline"], tmp_path / "flat", backend="serial", progress=False)
     field = summary["controllers"]["baseline"]["lifetime_blade_root_my_del_nm"]
     assert field > 2.0 * uniform["controllers"]["baseline"]["lifetime_blade_root_my_del_nm"]
+    # A box shorter than the records is refused, naming it (it would be held at its end).
+    swapped = tmp_path / "swapped"
+    swapped.mkdir()
+    (swapped / "turb_8.5ms_seed1.bts").symlink_to(tmp_path / "wind" / "turb_19.5ms_seed1.bts")
+    with pytest.raises(
+        ConfigError, match=r"turb_8.5ms_seed1.bts has a mean of 1[89].* outside its bin 3..14 m/s"
+    ):
+        run_campaign(
+            dataclasses.replace(s, wind_dir=str(swapped)),
+            ["baseline"],
+            tmp_path / "sw",
+            backend="serial",
+            progress=False,
+        )
+    longer = dataclasses.replace(s, duration_s=400.0)
+    with pytest.raises(ConfigError, match=r"turb_8.5ms_seed1.bts lasts .* shorter than the records' 400 s"):
+        run_campaign(longer, ["baseline"], tmp_path / "longer", backend="serial", progress=False)
 
 
 def test_render_is_computed_from_the_summary() -> None:

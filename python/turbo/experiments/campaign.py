@@ -396,6 +396,18 @@ def run_bin(
             # wind) and the rotor-effective wind on the surface path.
             radius = None if s.aero == "bem" else _rotor_radius_m(s)
             wind = WindSeries.from_turbsim(bts, disc_radius_m=radius)
+            mean_m_s = float(np.mean(wind.speed))
+            if abs(mean_m_s - centre) > 0.5 * s.bin_width_m_s:
+                raise ConfigError(
+                    f"wind_dir: {bts} has a mean of {mean_m_s:.2f} m/s, outside its bin "
+                    f"{centre - 0.5 * s.bin_width_m_s:g}..{centre + 0.5 * s.bin_width_m_s:g} m/s"
+                )
+            lasts_s = float(wind.time[-1])
+            if lasts_s < s.duration_s - 1e-9:
+                raise ConfigError(
+                    f"wind_dir: {bts} lasts {lasts_s:g} s as InflowWind plays it, shorter than the "
+                    f"records' {s.duration_s:g} s (duration_s); make it with a longer UsableTime"
+                )
             played = {**env, "wind": wind, "rotor_effective_wind": False}
             logs, _ = play_controller(played, name, [k], **kwargs)
             frames.append(_run_metrics(logs, s))
