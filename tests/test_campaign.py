@@ -169,7 +169,9 @@ def test_combination_matches_pcrunch_on_the_same_runs() -> None:
 
 def test_a_short_campaign_end_to_end(tmp_path: pathlib.Path) -> None:
     s = CampaignSettings(bin_width_m_s=11.0, seeds_per_bin=2, duration_s=40.0, transient_s=10.0)
-    table, summary = run_campaign(s, ["baseline", "pi"], tmp_path, backend="serial", progress=False)
+    table, summary = run_campaign(
+        s, ["baseline", "pi", "baseline"], tmp_path, backend="serial", progress=False
+    )
     assert table.height == 4 and set(table["controller"]) == {"baseline", "pi"}
     runs = pl.read_parquet(tmp_path / "runs.parquet")
     assert runs.height == 8 and runs["eval_seed"].n_unique() == 4

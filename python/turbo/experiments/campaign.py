@@ -537,6 +537,7 @@ def run_campaign(
     """
     from turbo.experiments.sweep import Task, run_tasks
 
+    controllers = list(dict.fromkeys(controllers))  # once each: a task per controller and bin
     unknown = [c for c in controllers if c not in CAMPAIGN_CONTROLLERS]
     if unknown or not controllers:
         raise ConfigError(f"unknown controller(s) {unknown} ({', '.join(CAMPAIGN_CONTROLLERS)})")
