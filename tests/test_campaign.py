@@ -302,3 +302,24 @@ def test_render_is_computed_from_the_summary() -> None:
     law = next(line for line in text.splitlines() if line.startswith("| law |"))
     aep = summary["controllers"]["law"]["aep_mwh"]
     assert f"{aep:,.0f} (+{100 * (1 / 0.99 - 1):.2f} %)" in law
+
+
+def test_goal_counts_pair_the_seed_sets() -> None:
+    from turbo.experiments.campaign import goal_counts, seed_sets
+
+    s = CampaignSettings(bin_width_m_s=11.0, seeds_per_bin=4)
+    ref = _runs(np.random.default_rng(3), [8.5, 19.5], 4).with_columns(pl.lit("ref").alias("controller"))
+    # 8 % less fore-aft DEL on every run, the same power: the goal on every seed set.
+    better = ref.with_columns(pl.lit("better").alias("controller"), pl.col("tower_base_my_del_nm") * 0.92)
+    # 1 % less power: outside the AEP allowance on every set, whatever its loads.
+    poorer = better.with_columns(pl.lit("poorer").alias("controller"), pl.col("mean_power_w") * 0.99)
+    sets = seed_sets(pl.concat([ref, better, poorer]), s)
+    assert sets.filter(pl.col("controller") == "ref").height == 4
+    goals = {r["controller"]: r for r in goal_counts(sets, "ref").iter_rows(named=True)}
+    assert set(goals) == {"better", "poorer"}
+    assert goals["better"]["goal_met"] == 4 and goals["poorer"]["goal_met"] == 0
+    assert goals["better"]["mean_del_change"] == pytest.approx(-0.08)
+    assert goals["poorer"]["mean_aep_change"] == pytest.approx(-0.01)
+    # Clopper-Pearson, 95 %: 4 of 4 gives (0.40, 1), 0 of 4 gives (0, 0.60).
+    assert goals["better"]["goal_ci_low"] == pytest.approx(0.3976, abs=1e-4)
+    assert goals["poorer"]["goal_ci_high"] == pytest.approx(0.6024, abs=1e-4)

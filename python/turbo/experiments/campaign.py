@@ -49,10 +49,12 @@ __all__ = [
     "bin_probabilities",
     "box_name",
     "combine",
+    "goal_counts",
     "make_turbsim_box",
     "render",
     "run_bin",
     "run_campaign",
+    "seed_sets",
     "turbsim_input",
     "weibull_cdf",
 ]
@@ -483,14 +485,79 @@ def combine(runs: pl.DataFrame, settings: CampaignSettings) -> tuple[pl.DataFram
     return table, summary
 
 
+#: The issue's goal for a controller against the reference: AEP within this fraction below it...
+GOAL_AEP_LOSS = 0.005
+#: ...and the lifetime tower-base fore-aft DEL lower by at least this fraction.
+GOAL_DEL_CUT = 0.05
+
+
+def seed_sets(runs: pl.DataFrame, settings: CampaignSettings) -> pl.DataFrame:
+    """The campaign cut into its seeds: set ``k`` is every bin's ``k``-th wind, one realisation
+    of the turbine's life. One row per controller and set: ``aep_mwh`` and the lifetime
+    tower-base fore-aft DEL, combined as `combine` does over the bins."""
+    ranked = runs.with_columns(
+        pl.col("eval_seed").rank("ordinal").over("controller", "bin").cast(pl.Int64).alias("seed_set")
+    )
+    rows = []
+    for (k,), part in ranked.group_by(["seed_set"], maintain_order=True):
+        _, summary = combine(part, settings)
+        for c, entry in summary["controllers"].items():
+            rows.append(
+                {
+                    "controller": c,
+                    "seed_set": int(k),
+                    "aep_mwh": entry["aep_mwh"],
+                    "lifetime_tower_base_my_del_nm": entry["lifetime_tower_base_my_del_nm"],
+                }
+            )
+    return pl.DataFrame(rows).sort("controller", "seed_set")
+
+
+def goal_counts(sets: pl.DataFrame, reference: str) -> pl.DataFrame:
+    """Each controller against ``reference`` on the same seed sets (`seed_sets`): in how many
+    its AEP is within `GOAL_AEP_LOSS` of the reference's and its lifetime fore-aft DEL at least
+    `GOAL_DEL_CUT` lower, with the 95 % Clopper-Pearson interval of that share, and the mean
+    changes."""
+    from scipy.stats import binomtest
+
+    ref = sets.filter(pl.col("controller") == reference).select(
+        "seed_set",
+        pl.col("aep_mwh").alias("ref_aep"),
+        pl.col("lifetime_tower_base_my_del_nm").alias("ref_del"),
+    )
+    paired = sets.join(ref, on="seed_set").with_columns(
+        (pl.col("aep_mwh") / pl.col("ref_aep") - 1).alias("d_aep"),
+        (pl.col("lifetime_tower_base_my_del_nm") / pl.col("ref_del") - 1).alias("d_del"),
+    )
+    rows = []
+    for (c,), part in paired.group_by(["controller"], maintain_order=True):
+        if c == reference:
+            continue
+        met = part.filter((pl.col("d_aep") >= -GOAL_AEP_LOSS) & (pl.col("d_del") <= -GOAL_DEL_CUT)).height
+        ci = binomtest(met, part.height).proportion_ci(confidence_level=0.95, method="exact")
+        rows.append(
+            {
+                "controller": c,
+                "seed_sets": part.height,
+                "goal_met": met,
+                "goal_ci_low": float(ci.low),
+                "goal_ci_high": float(ci.high),
+                "mean_aep_change": float(part["d_aep"].mean()),  # type: ignore[arg-type]
+                "mean_del_change": float(part["d_del"].mean()),  # type: ignore[arg-type]
+            }
+        )
+    return pl.DataFrame(rows)
+
+
 #: The controller the others are measured against, the first of these that a campaign plays
 #: (the strongest classical baseline first).
 REFERENCE_ORDER = ("rosco-damper", "rosco", "baseline", "pi")
 
 
-def render(summary: Mapping[str, Any]) -> str:
+def render(summary: Mapping[str, Any], goals: pl.DataFrame | None = None) -> str:
     """`combine`'s summary as markdown: each controller's AEP and lifetime DELs, and each one's
-    change against the reference (`REFERENCE_ORDER`), computed from the summary alone."""
+    change against the reference (`REFERENCE_ORDER`), and with ``goals`` (`goal_counts`) where
+    each stands against the goal, computed from the summary and the counts alone."""
     controllers: Mapping[str, Mapping[str, float]] = summary["controllers"]
     reference = next((c for c in REFERENCE_ORDER if c in controllers), next(iter(controllers)))
     ref = controllers[reference]
@@ -509,6 +576,24 @@ def render(summary: Mapping[str, Any]) -> str:
         cells = [name, f"{entry['aep_mwh']:,.0f} ({100 * (entry['aep_mwh'] / ref['aep_mwh'] - 1):+.2f} %)"]
         cells += [f"{entry[k] / 1e6:.3f} ({100 * (entry[k] / ref[k] - 1):+.1f} %)" for k in keys]
         lines.append("| " + " | ".join(cells) + " |")
+    if goals is not None and goals.height:
+        lines += [
+            "",
+            f"The goal: AEP within {100 * GOAL_AEP_LOSS:g} % of {reference}'s and the lifetime "
+            f"`TwrBsMyt` DEL at least {100 * GOAL_DEL_CUT:g} % lower, on each seed set (every "
+            "bin's k-th wind):",
+            "",
+            "| controller | seed sets meeting the goal | 95 % Clopper-Pearson | mean AEP change | mean `TwrBsMyt` DEL change |",
+            "|---|---|---|---|---|",
+        ]
+        for row in goals.iter_rows(named=True):
+            lines.append(
+                f"| {row['controller']} | {row['goal_met']} of {row['seed_sets']} | "
+                f"{row['goal_ci_low']:.2f}-{row['goal_ci_high']:.2f} | {100 * row['mean_aep_change']:+.2f} % | "
+                f"{100 * row['mean_del_change']:+.1f} % |"
+            )
+        if goals["goal_met"].sum() == 0:
+            lines += ["", f"No controller meets the goal against {reference} on any seed set."]
     return "\n".join(lines) + "\n"
 
 
@@ -604,7 +689,10 @@ def run_campaign(
     write_parquet_atomic(runs, folder / "runs.parquet")
     write_parquet_atomic(table, folder / "bins.parquet")
     write_text_atomic(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
-    write_text_atomic(folder / "campaign.md", render(summary))
+    reference = next((c for c in REFERENCE_ORDER if c in summary["controllers"]), controllers[0])
+    goals = goal_counts(seed_sets(runs, settings), reference)
+    write_parquet_atomic(goals, folder / "goals.parquet")
+    write_text_atomic(folder / "campaign.md", render(summary, goals))
     from turbo.plots import campaign as plot_campaign
 
     plot_campaign(table, summary, folder / "campaign.png")
