@@ -262,12 +262,17 @@ def test_a_campaign_on_turbsim_boxes(tmp_path: pathlib.Path) -> None:
         "turb_8.5ms_seed1.bts",
     ]
     assert summary["wind_model"] == "TurbSim full fields, at every blade node"
-    # The full field's shear and rotational sampling load the blades as no single wind can.
-    flat = CampaignSettings(
-        bin_width_m_s=11.0, seeds_per_bin=1, duration_s=40.0, transient_s=10.0, aero="bem"
-    )
-    _, uniform = run_campaign(flat, ["baseline"], tmp_path / "flat", backend="serial", progress=False)
+    # turbo's own IEC fields (no wind_dir) load the blades as TurbSim's do: the flapwise DEL,
+    # mostly the shear's once-per-revolution, within a third on these two 30-s windows (over the
+    # whole DLC, 1.0 %: docs/campaign.md); the rotor-effective records on the surface, with no
+    # shear, carry less than half of it.
+    own = dataclasses.replace(s, wind_dir=None)
+    _, ours = run_campaign(own, ["baseline"], tmp_path / "own", backend="serial", progress=False)
+    assert ours["wind_model"].startswith("turbo's IEC full fields")
     field = summary["controllers"]["baseline"]["lifetime_blade_root_my_del_nm"]
+    assert ours["controllers"]["baseline"]["lifetime_blade_root_my_del_nm"] == pytest.approx(field, rel=0.35)
+    flat = dataclasses.replace(own, aero="surface")
+    _, uniform = run_campaign(flat, ["baseline"], tmp_path / "flat", backend="serial", progress=False)
     assert field > 2.0 * uniform["controllers"]["baseline"]["lifetime_blade_root_my_del_nm"]
     # A box shorter than the records is refused, naming it (it would be held at its end).
     swapped = tmp_path / "swapped"

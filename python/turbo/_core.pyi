@@ -226,6 +226,22 @@ class WindSeries:
         rotor_radius_m: float | None = None,
     ) -> WindSeries: ...
     @staticmethod
+    def iec_field(
+        *,
+        mean_m_s: float,
+        turbulence_class: str = "B",
+        hub_height_m: float = 90.0,
+        width_m: float = 145.0,
+        points: int = 13,
+        duration_s: float = 600.0,
+        dt_s: float = 0.05,
+        shear_exp: float = 0.2,
+        seed: int = 0,
+    ) -> WindSeries: ...
+    @property
+    def has_field(self) -> bool: ...
+    def field_at(self, t_s: float, y_m: float, height_m: float) -> tuple[float, float, float] | None: ...
+    @staticmethod
     def steady(speed_m_s: float) -> WindSeries: ...
     @staticmethod
     def step(before_m_s: float, after_m_s: float, at_s: float) -> WindSeries: ...

@@ -8,6 +8,7 @@ pub mod batch;
 pub mod controller;
 pub mod env;
 pub mod error;
+pub mod field_synthesis;
 pub mod filter;
 pub mod nrel5mw;
 pub mod params;

@@ -395,6 +395,55 @@ impl FullField {
         std::array::from_fn(|c| (sum[c] - self.offset[c]) / self.slope[c])
     }
 
+    /// A field from velocities on a grid: `velocity[c][(step * nz + iz) * ny + iy]`, m/s
+    /// (`u`, `v`, `w`), quantised as TurbSim packs them (16 bits a value, each component on its
+    /// own scale); `y` centred on the hub, rows from `z0_m` up, met on InflowWind's clock
+    /// (`lead_s`) by a grid moving at `mean_speed_m_s`.
+    #[allow(clippy::too_many_arguments)] // a grid's whole description
+    pub(crate) fn from_grid(
+        (ny, nz, nt): (usize, usize, usize),
+        (dy_m, dz_m, dt_s): (f64, f64, f64),
+        z0_m: f64,
+        hub_height_m: f64,
+        lead_s: f64,
+        mean_speed_m_s: f64,
+        velocity: [&[f64]; 3],
+    ) -> Self {
+        let mut slope = [1.0; 3];
+        let mut offset = [0.0; 3];
+        for c in 0..3 {
+            let (lo, hi) = velocity[c]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let half = (0.5 * (hi - lo)).max(1e-6);
+            slope[c] = 32_000.0 / half;
+            offset[c] = -0.5 * (hi + lo) * slope[c];
+        }
+        let mut raw = vec![0i16; nt * nz * ny * 3];
+        for (k, chunk) in raw.chunks_exact_mut(3).enumerate() {
+            for c in 0..3 {
+                chunk[c] = (velocity[c][k] * slope[c] + offset[c]).round() as i16;
+            }
+        }
+        Self {
+            ny,
+            nz,
+            nt,
+            dy_m,
+            dz_m,
+            dt_s,
+            z0_m,
+            hub_height_m,
+            lead_s,
+            mean_speed_m_s,
+            raw,
+            slope,
+            offset,
+        }
+    }
+
     /// The speed the grid moves at (the file's mean hub-height speed), m/s.
     pub fn mean_speed_m_s(&self) -> f64 {
         self.mean_speed_m_s
@@ -1124,9 +1173,17 @@ pub fn read_turbsim_bts(
     Ok(series)
 }
 
+impl WindSeries {
+    /// This record carrying `field`.
+    pub(crate) fn with_field(mut self, field: FullField) -> Self {
+        self.field = Some(Arc::new(field));
+        self
+    }
+}
+
 /// The record `(time, speed)` met `lead` seconds early, from t = 0 (interpolated there); `lead`
 /// is less than the last time.
-fn led_by(time: &[f64], speed: &[f64], lead: f64) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn led_by(time: &[f64], speed: &[f64], lead: f64) -> (Vec<f64>, Vec<f64>) {
     let first = time.partition_point(|t| *t < lead);
     let at_lead = if first == 0 {
         speed[0]

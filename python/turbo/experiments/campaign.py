@@ -89,7 +89,9 @@ class CampaignSettings:
         aero: ``"surface"`` (the Cp/Ct surface on the rotor-effective wind) or ``"bem"`` (every
             blade solved; on a full field, every node where it is).
         wind_dir: a folder of TurbSim full fields, ``turb_{centre:g}ms_seed{k}.bts`` for
-            ``k = 1 .. seeds_per_bin``; None: turbo's own Kaimal records (see `wind_model`).
+            ``k = 1 .. seeds_per_bin``; None: turbo's own winds, its IEC full fields
+            (`turbo.plant.WindSeries.iec_field`) with ``aero="bem"`` and its rotor-effective
+            Kaimal records on the surface (see `wind_model`).
         first_seed: the first synthesised wind's seed (held out from training's seeds), and the
             first TurbSim box's `RandSeed1` (`turbsim_input`).
         shear_exp: the power-law shear of the TurbSim boxes (IEC's 0.2).
@@ -183,6 +185,8 @@ class CampaignSettings:
         if self.wind_dir is not None:
             where = "at every blade node" if self.aero == "bem" else "reduced to the rotor-effective wind"
             return f"TurbSim full fields, {where}"
+        if self.aero == "bem":
+            return "turbo's IEC full fields (Kaimal u, v, w; IEC coherence on u), at every blade node"
         return (
             "turbo's rotor-effective Kaimal records (one wind for the whole rotor: no shear or "
             "rotational sampling, so the blade-root and side-side DELs are biased low)"
@@ -203,6 +207,14 @@ def bin_probabilities(settings: CampaignSettings) -> npt.NDArray[np.float64]:
     return weibull_cdf(centres + half, a, k) - weibull_cdf(centres - half, a, k)
 
 
+def _grid(settings: CampaignSettings) -> tuple[float, float]:
+    """The full fields' hub height and square grid's side, m: 1.15 rotor diameters."""
+    from turbo.turbines import spec_with_turbine
+
+    spec = spec_with_turbine(turbine=settings.turbine)
+    return float(spec.turbine_hub_height_m), round(2.3 * float(spec.radius_m), 1)
+
+
 def box_name(centre_m_s: float, k: int) -> str:
     """The TurbSim box of bin ``centre_m_s`` and seed ``k`` (1-based) in a ``wind_dir``."""
     return f"turb_{centre_m_s:g}ms_seed{k}.bts"
@@ -212,10 +224,7 @@ def turbsim_input(settings: CampaignSettings, centre_m_s: float, k: int) -> str:
     """A TurbSim input for bin ``centre_m_s``'s seed ``k``: IEC 61400-1 ed. 3 NTM (Kaimal) of the
     settings' category, the bin's mean at hub height, the settings' shear, a 13 x 13 grid 1.15
     rotor diameters wide at 20 Hz, the record's length usable, `RandSeed1` from `first_seed`."""
-    from turbo.turbines import spec_with_turbine
-
-    spec = spec_with_turbine(turbine=settings.turbine)
-    hub, grid = spec.turbine_hub_height_m, round(2.3 * spec.radius_m, 1)
+    hub, grid = _grid(settings)
     seed = settings.first_seed + 1000 * int(np.searchsorted(settings.bin_centres_m_s(), centre_m_s)) + k
     lines = [
         "---------TurbSim v2 input (turbo campaign)---------",
@@ -383,9 +392,27 @@ def run_bin(
     env = _env(s, centre)
     name, overrides = ("rosco", TOWER_DAMPER) if controller == "rosco-damper" else (controller, None)
     kwargs: dict[str, Any] = {"gains": gains, "checkpoint": checkpoint, "discon_overrides": overrides}
-    if s.wind_dir is None:
+    if s.wind_dir is None and s.aero == "surface":
         logs, _ = play_controller(env, name, s.seeds(bin_index), **kwargs)
         frames = [_run_metrics(logs, s)]
+    elif s.wind_dir is None:
+        from turbo.plant import WindSeries
+
+        hub_m, width_m = _grid(s)
+        frames = []
+        for seed in s.seeds(bin_index):
+            wind = WindSeries.iec_field(
+                mean_m_s=centre,
+                turbulence_class=s.turbulence_category,
+                hub_height_m=hub_m,
+                width_m=width_m,
+                duration_s=s.duration_s,
+                shear_exp=s.shear_exp,
+                seed=seed,
+            )
+            played = {**env, "wind": wind, "rotor_effective_wind": False}
+            logs, _ = play_controller(played, name, [seed], **kwargs)
+            frames.append(_run_metrics(logs, s))
     else:
         from turbo.plant import WindSeries
 

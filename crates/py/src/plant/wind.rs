@@ -5,10 +5,11 @@ use std::sync::Arc;
 
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
+use turbo_plant::field_synthesis::FieldSpec;
 use turbo_plant::wind::{read_turbsim_bts, FieldReduction, Kaimal, WindSeries as CoreWind};
 
 use super::parse;
-use crate::args::{count_u64, flag, path, real, real_opt, text, Vector};
+use crate::args::{count_u64, count_usize, flag, path, real, real_opt, text, Vector};
 use crate::boundary::{core, run};
 use crate::errors::shape_error;
 
@@ -60,6 +61,63 @@ impl WindSeries {
         };
         Ok(Self {
             inner: Arc::new(run(py, || k.generate(seed))?),
+        })
+    }
+
+    /// A full field of IEC 61400-1 (ed. 3) normal turbulence (TurbSim's `IECKAI`: Kaimal
+    /// spectra for u, v and w, IEC's exponential coherence on u), a square grid of `points` x
+    /// `points` over `width_m` centred at `hub_height_m`, at `dt_s`, the mean a power law of
+    /// exponent `shear_exp` through `mean_m_s` at the hub; the record is the hub point, timed
+    /// as InflowWind plays a TurbSim file, `duration_s` long. The same `seed` gives the same
+    /// field on every machine.
+    #[staticmethod]
+    #[pyo3(signature = (*, mean_m_s, turbulence_class = "B", hub_height_m = 90.0, width_m = 145.0, points = 13, duration_s = 600.0, dt_s = 0.05, shear_exp = 0.2, seed = 0))]
+    #[allow(clippy::too_many_arguments)] // a field's whole description
+    fn iec_field(
+        py: Python<'_>,
+        #[pyo3(from_py_with = real)] mean_m_s: f64,
+        #[pyo3(from_py_with = text)] turbulence_class: &str,
+        #[pyo3(from_py_with = real)] hub_height_m: f64,
+        #[pyo3(from_py_with = real)] width_m: f64,
+        #[pyo3(from_py_with = count_usize)] points: usize,
+        #[pyo3(from_py_with = real)] duration_s: f64,
+        #[pyo3(from_py_with = real)] dt_s: f64,
+        #[pyo3(from_py_with = real)] shear_exp: f64,
+        #[pyo3(from_py_with = count_u64)] seed: u64,
+    ) -> PyResult<Self> {
+        let spec = FieldSpec {
+            mean_m_s,
+            class: parse(turbulence_class)?,
+            hub_height_m,
+            width_m,
+            points,
+            dt_s,
+            duration_s,
+            shear_exp,
+        };
+        Ok(Self {
+            inner: Arc::new(run(py, || spec.generate(seed))?),
+        })
+    }
+
+    /// Whether the record carries a full field (a TurbSim file's, or `iec_field`'s).
+    #[getter]
+    fn has_field(&self) -> bool {
+        self.inner.field().is_some()
+    }
+
+    /// The full field's `(u, v, w)` at record time `t_s`, `y_m` to the left of the hub (looking
+    /// downwind) and `height_m` above it, m/s, as the structural plant's BEM nodes meet it; None
+    /// without a field.
+    fn field_at(
+        &self,
+        #[pyo3(from_py_with = real)] t_s: f64,
+        #[pyo3(from_py_with = real)] y_m: f64,
+        #[pyo3(from_py_with = real)] height_m: f64,
+    ) -> Option<(f64, f64, f64)> {
+        self.inner.field().map(|f| {
+            let [u, v, w] = f.velocity(t_s, y_m, height_m);
+            (u, v, w)
         })
     }
 
