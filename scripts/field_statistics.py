@@ -50,7 +50,7 @@ def coherency(rows: list[np.ndarray], sep: int) -> list[float]:
 def main() -> None:
     case = pathlib.Path(sys.argv[1])
     theirs = [WindSeries.from_turbsim(make_wind(REFS, case, s)) for s in range(1, 5)]
-    ours = [WindSeries.iec_field(mean_m_s=10.5, seed=s) for s in range(1, 5)]
+    ours = [WindSeries.iec_field(mean_m_s=10.5, duration_s=600.0, seed=s) for s in range(1, 5)]
     names = ["std u", "std v", "std w", "PSD u 0.005-0.05 Hz", "PSD u 0.5-2 Hz"]
     a = np.mean([hub_stats(w) for w in ours], axis=0)
     b = np.mean([hub_stats(w) for w in theirs], axis=0)

@@ -32,7 +32,7 @@ def _series(w: WindSeries, y: float, h: float) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def fields() -> list[WindSeries]:
-    return [WindSeries.iec_field(mean_m_s=10.5, seed=s) for s in range(1, 5)]
+    return [WindSeries.iec_field(mean_m_s=10.5, duration_s=600.0, seed=s) for s in range(1, 5)]
 
 
 def test_a_seed_gives_one_field() -> None:
@@ -97,4 +97,4 @@ def test_against_turbsims_field_of_the_same_inputs(fields: list[WindSeries]) -> 
 )
 def test_bad_fields_name_the_argument(kwargs: dict[str, float], name: str) -> None:
     with pytest.raises(OutOfRangeError, match=name):
-        WindSeries.iec_field(**{"mean_m_s": 10.0, **kwargs})  # type: ignore[arg-type]
+        WindSeries.iec_field(**{"mean_m_s": 10.0, "duration_s": 60.0, **kwargs})  # type: ignore[arg-type]

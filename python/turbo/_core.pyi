@@ -229,12 +229,12 @@ class WindSeries:
     def iec_field(
         *,
         mean_m_s: float,
+        duration_s: float,
         turbulence_class: str = "B",
         hub_height_m: float = 90.0,
         width_m: float = 145.0,
         points: int = 13,
-        duration_s: float = 600.0,
-        dt_s: float = 0.05,
+        field_dt_s: float = 0.05,
         shear_exp: float = 0.2,
         seed: int = 0,
     ) -> WindSeries: ...

@@ -64,24 +64,25 @@ impl WindSeries {
         })
     }
 
-    /// A full field of IEC 61400-1 (ed. 3) normal turbulence (TurbSim's `IECKAI`: Kaimal
-    /// spectra for u, v and w, IEC's exponential coherence on u), a square grid of `points` x
-    /// `points` over `width_m` centred at `hub_height_m`, at `dt_s`, the mean a power law of
+    /// A full field of IEC 61400-1 (ed. 3) normal turbulence of category `turbulence_class`
+    /// (TurbSim's `IECKAI`: Kaimal spectra for u, v and w, IEC's exponential coherence on u),
+    /// a square grid of `points` x
+    /// `points` over `width_m` centred at `hub_height_m`, at `field_dt_s`, the mean a power law of
     /// exponent `shear_exp` through `mean_m_s` at the hub; the record is the hub point, timed
     /// as InflowWind plays a TurbSim file, `duration_s` long. The same `seed` gives the same
     /// field on every machine.
     #[staticmethod]
-    #[pyo3(signature = (*, mean_m_s, turbulence_class = "B", hub_height_m = 90.0, width_m = 145.0, points = 13, duration_s = 600.0, dt_s = 0.05, shear_exp = 0.2, seed = 0))]
+    #[pyo3(signature = (*, mean_m_s, duration_s, turbulence_class = "B", hub_height_m = 90.0, width_m = 145.0, points = 13, field_dt_s = 0.05, shear_exp = 0.2, seed = 0))]
     #[allow(clippy::too_many_arguments)] // a field's whole description
     fn iec_field(
         py: Python<'_>,
         #[pyo3(from_py_with = real)] mean_m_s: f64,
+        #[pyo3(from_py_with = real)] duration_s: f64,
         #[pyo3(from_py_with = text)] turbulence_class: &str,
         #[pyo3(from_py_with = real)] hub_height_m: f64,
         #[pyo3(from_py_with = real)] width_m: f64,
         #[pyo3(from_py_with = count_usize)] points: usize,
-        #[pyo3(from_py_with = real)] duration_s: f64,
-        #[pyo3(from_py_with = real)] dt_s: f64,
+        #[pyo3(from_py_with = real)] field_dt_s: f64,
         #[pyo3(from_py_with = real)] shear_exp: f64,
         #[pyo3(from_py_with = count_u64)] seed: u64,
     ) -> PyResult<Self> {
@@ -91,7 +92,7 @@ impl WindSeries {
             hub_height_m,
             width_m,
             points,
-            dt_s,
+            dt_s: field_dt_s,
             duration_s,
             shear_exp,
         };
