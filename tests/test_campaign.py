@@ -328,3 +328,11 @@ def test_goal_counts_pair_the_seed_sets() -> None:
     # Clopper-Pearson, 95 %: 4 of 4 gives (0.40, 1), 0 of 4 gives (0, 0.60).
     assert goals["better"]["goal_ci_low"] == pytest.approx(0.3976, abs=1e-4)
     assert goals["poorer"]["goal_ci_high"] == pytest.approx(0.6024, abs=1e-4)
+
+
+def test_ray_plays_the_same_campaign(tmp_path: pathlib.Path) -> None:
+    pytest.importorskip("ray", reason="Ray (the ray extra) is not installed")
+    s = CampaignSettings(bin_width_m_s=11.0, seeds_per_bin=1, duration_s=30.0, transient_s=5.0)
+    _, serial = run_campaign(s, ["baseline"], tmp_path / "serial", backend="serial", progress=False)
+    _, ray = run_campaign(s, ["baseline"], tmp_path / "ray", backend="ray", progress=False)
+    assert ray["controllers"] == serial["controllers"]
