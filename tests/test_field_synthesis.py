@@ -90,6 +90,8 @@ def test_against_turbsims_field_of_the_same_inputs(fields: list[WindSeries]) -> 
     ("kwargs", "name"),
     [
         ({"points": 12}, "points"),
+        ({"points": 41}, "points"),
+        ({"points": 25, "duration_s": 36_000.0}, "grid values"),
         ({"width_m": 200.0}, "width_m"),
         ({"mean_m_s": float("nan")}, "mean_m_s"),
         ({"shear_exp": 2.0}, "shear_exp"),

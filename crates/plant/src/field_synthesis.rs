@@ -24,6 +24,8 @@ use crate::wind::{led_by, FullField, TurbulenceClass, WindSeries, MIN_RECORD_SPE
 /// Off-diagonal coherence below which a frequency's points are taken as independent (the
 /// Cholesky factor is then the identity to this accuracy).
 const COHERENCE_FLOOR: f64 = 1e-6;
+/// The most grid values (points per side squared times time steps) a field is made of.
+const MAX_VALUES: f64 = 8e7;
 
 /// A full field to synthesise.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,11 +77,13 @@ impl FieldSpec {
             self.width_m > 0.0 && self.width_m < 2.0 * self.hub_height_m,
             "> 0 and below twice the hub height (the grid stays above the ground)",
         )?;
+        // A coherence matrix of points^2 rows is factored at each coherent frequency: 25 x 25
+        // points take about 30 s.
         check(
             "points",
             self.points as f64,
-            (3..=41).contains(&self.points) && self.points % 2 == 1,
-            "odd, 3 to 41",
+            (3..=25).contains(&self.points) && self.points % 2 == 1,
+            "odd, 3 to 25",
         )?;
         check(
             "dt_s",
@@ -98,6 +102,14 @@ impl FieldSpec {
             self.shear_exp,
             (0.0..=1.0).contains(&self.shear_exp),
             "0 to 1",
+        )?;
+        // About 48 bytes a value while it is made (the spectra and the velocities).
+        let values = (self.points * self.points) as f64 * self.duration_s / self.dt_s;
+        check(
+            "points^2 x duration_s / dt_s (grid values)",
+            values,
+            values <= MAX_VALUES,
+            "at most 8e7 grid values (about 4 GB while the field is made)",
         )
     }
 
