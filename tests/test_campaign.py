@@ -185,9 +185,18 @@ def test_a_short_campaign_end_to_end(tmp_path: pathlib.Path) -> None:
         assert entry["aep_mwh"] > 0 and all(entry[f"lifetime_{n}"] > 0 for n in CAMPAIGN_DELS)
     assert (tmp_path / "campaign.png").stat().st_size > 0
     # A rerun reuses every finished run (the files are not rewritten).
-    stamps = {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").iterdir()}
+    stamps = {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").glob("*.parquet")}
     run_campaign(s, ["baseline", "pi"], tmp_path, backend="serial", progress=False)
-    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").iterdir()} == stamps
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").glob("*.parquet")} == stamps
+    # Another campaign into the same folder is refused, naming what differs: its runs are
+    # not this one's.
+    with pytest.raises(ConfigError, match="other duration_s"):
+        run_campaign(
+            dataclasses.replace(s, duration_s=50.0), ["pi"], tmp_path, backend="serial", progress=False
+        )
+    with pytest.raises(ConfigError, match="other bo"):
+        run_campaign(s, ["bo"], tmp_path / "law", backend="serial", progress=False, gains=[0, 0, 0, 0])
+        run_campaign(s, ["bo"], tmp_path / "law", backend="serial", progress=False, gains=[1, 0, 0, 0])
 
 
 def test_campaign_cli(tmp_path: pathlib.Path) -> None:

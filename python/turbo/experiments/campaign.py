@@ -624,6 +624,37 @@ def render(summary: Mapping[str, Any], goals: pl.DataFrame | None = None) -> str
     return "\n".join(lines) + "\n"
 
 
+def _claim_runs(
+    path: pathlib.Path,
+    settings: CampaignSettings,
+    controllers: Sequence[str],
+    gains: Sequence[float] | None,
+    checkpoint: str | None,
+) -> None:
+    """Records what the runs in ``path``'s folder were played with, or refuses a campaign that
+    differs from a recorded one: a finished run is reused only for the campaign that made it."""
+    made = {"bo": {"gains": None if gains is None else list(gains)}, "ddpg": {"checkpoint": checkpoint}}
+    claim = {
+        "settings": dataclasses.asdict(settings),
+        "controllers": {c: made.get(c, {}) for c in controllers},
+    }
+    if path.is_file():
+        before = json.loads(path.read_text())
+        changed = [k for k, v in claim["settings"].items() if before["settings"].get(k) != v]
+        changed += [
+            c
+            for c, v in claim["controllers"].items()
+            if c in before["controllers"] and before["controllers"][c] != v
+        ]
+        if changed:
+            raise ConfigError(
+                f"{path.parent} holds the runs of a campaign with other {', '.join(changed)}: give another "
+                "out folder, or remove it to start again"
+            )
+        claim["controllers"] = {**before["controllers"], **claim["controllers"]}
+    write_text_atomic(path, json.dumps(claim, indent=2) + "\n")
+
+
 def run_campaign(
     settings: CampaignSettings,
     controllers: Sequence[str],
@@ -659,6 +690,7 @@ def run_campaign(
         raise ConfigError("DDPG needs a checkpoint (checkpoint=, `turbo campaign --checkpoint`)")
     folder = pathlib.Path(out)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
+    _claim_runs(folder / "runs" / "campaign.json", settings, controllers, gains, checkpoint)
     t0 = time.perf_counter()
     summary_extra: dict[str, float] = {}
     n_bins = len(settings.bin_centres_m_s())
