@@ -24,11 +24,12 @@ backends) and `combine` reduces the runs:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import pathlib
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -38,6 +39,7 @@ import polars as pl
 from turbo.analysis.rainflow import CHANNEL_WOHLER_M, channel_dels
 from turbo.atomic_io import write_parquet_atomic, write_text_atomic
 from turbo.errors import ConfigError, OutOfRangeError
+from turbo.plant import WindSeries
 from turbo.summary import CAMPAIGN_DELS
 
 __all__ = [
@@ -68,6 +70,15 @@ HOURS_PER_YEAR = 8760.0
 #: The controllers a campaign plays: `turbo.experiments.reproduce.play_controller`'s, and ROSCO
 #: with its fore-aft tower damper on (`turbo.controllers_rosco.TOWER_DAMPER`).
 CAMPAIGN_CONTROLLERS = ("pi", "baseline", "rosco", "rosco-damper", "bo", "ddpg")
+
+
+@functools.lru_cache(maxsize=8)
+def _turbine_spec(turbine: str | None) -> Any:
+    """The `EnvSpec` of a campaign's turbine, built once a process: its operating range, hub
+    height and radius are read for every bin and seed, and a deck takes seconds to read."""
+    from turbo.turbines import spec_with_turbine
+
+    return spec_with_turbine(turbine=turbine)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -160,9 +171,7 @@ class CampaignSettings:
 
     def operating_range_m_s(self) -> tuple[float, float]:
         """The turbine's cut-in and cut-out winds, m/s."""
-        from turbo.turbines import spec_with_turbine
-
-        lo, hi = spec_with_turbine(turbine=self.turbine).operating_range_m_s
+        lo, hi = _turbine_spec(self.turbine).operating_range_m_s
         return float(lo), float(hi)
 
     def bin_centres_m_s(self) -> npt.NDArray[np.float64]:
@@ -209,9 +218,7 @@ def bin_probabilities(settings: CampaignSettings) -> npt.NDArray[np.float64]:
 
 def _grid(settings: CampaignSettings) -> tuple[float, float]:
     """The full fields' hub height and square grid's side, m: 1.15 rotor diameters."""
-    from turbo.turbines import spec_with_turbine
-
-    spec = spec_with_turbine(turbine=settings.turbine)
+    spec = _turbine_spec(settings.turbine)
     return float(spec.turbine_hub_height_m), round(2.3 * float(spec.radius_m), 1)
 
 
@@ -395,50 +402,13 @@ def run_bin(
     if s.wind_dir is None and s.aero == "surface":
         logs, _ = play_controller(env, name, s.seeds(bin_index), **kwargs)
         frames = [_run_metrics(logs, s)]
-    elif s.wind_dir is None:
-        from turbo.plant import WindSeries
-
-        hub_m, width_m = _grid(s)
+    else:
+        # One full field a seed: turbo's own, or the folder's TurbSim boxes.
+        fields = _own_fields(s, bin_index) if s.wind_dir is None else _turbsim_fields(s, bin_index)
         frames = []
-        for seed in s.seeds(bin_index):
-            wind = WindSeries.iec_field(
-                mean_m_s=centre,
-                turbulence_class=s.turbulence_category,
-                hub_height_m=hub_m,
-                width_m=width_m,
-                duration_s=s.duration_s,
-                shear_exp=s.shear_exp,
-                seed=seed,
-            )
+        for seed, wind in fields:
             played = {**env, "wind": wind, "rotor_effective_wind": False}
             logs, _ = play_controller(played, name, [seed], **kwargs)
-            frames.append(_run_metrics(logs, s))
-    else:
-        from turbo.plant import WindSeries
-
-        frames = []
-        for k in range(1, s.seeds_per_bin + 1):
-            bts = pathlib.Path(s.wind_dir) / box_name(centre, k)
-            if not bts.is_file():
-                raise ConfigError(f"wind_dir: no {bts.name} in {s.wind_dir} (bin {centre:g} m/s, seed {k})")
-            # The BEM nodes meet the field; the record is the hub point there (ServoDyn's hub
-            # wind) and the rotor-effective wind on the surface path.
-            radius = None if s.aero == "bem" else _rotor_radius_m(s)
-            wind = WindSeries.from_turbsim(bts, disc_radius_m=radius)
-            mean_m_s = float(np.mean(wind.speed))
-            if abs(mean_m_s - centre) > 0.5 * s.bin_width_m_s:
-                raise ConfigError(
-                    f"wind_dir: {bts} has a mean of {mean_m_s:.2f} m/s, outside its bin "
-                    f"{centre - 0.5 * s.bin_width_m_s:g}..{centre + 0.5 * s.bin_width_m_s:g} m/s"
-                )
-            lasts_s = float(wind.time[-1])
-            if lasts_s < s.duration_s - 1e-9:
-                raise ConfigError(
-                    f"wind_dir: {bts} lasts {lasts_s:g} s as InflowWind plays it, shorter than the "
-                    f"records' {s.duration_s:g} s (duration_s); make it with a longer UsableTime"
-                )
-            played = {**env, "wind": wind, "rotor_effective_wind": False}
-            logs, _ = play_controller(played, name, [k], **kwargs)
             frames.append(_run_metrics(logs, s))
     runs = pl.concat(frames).with_columns(
         pl.lit(controller).alias("controller"),
@@ -455,10 +425,49 @@ def run_bin(
     return runs
 
 
-def _rotor_radius_m(settings: CampaignSettings) -> float:
-    from turbo.turbines import spec_with_turbine
+def _own_fields(s: CampaignSettings, bin_index: int) -> Iterator[tuple[int, WindSeries]]:
+    """turbo's IEC full fields of one bin, on the TurbSim boxes' grid: (seed, field)."""
+    hub_m, width_m = _grid(s)
+    for seed in s.seeds(bin_index):
+        yield (
+            seed,
+            WindSeries.iec_field(
+                mean_m_s=float(s.bin_centres_m_s()[bin_index]),
+                turbulence_class=s.turbulence_category,
+                hub_height_m=hub_m,
+                width_m=width_m,
+                duration_s=s.duration_s,
+                shear_exp=s.shear_exp,
+                seed=seed,
+            ),
+        )
 
-    return float(spec_with_turbine(turbine=settings.turbine).radius_m)
+
+def _turbsim_fields(s: CampaignSettings, bin_index: int) -> Iterator[tuple[int, WindSeries]]:
+    """The ``wind_dir`` boxes of one bin, checked against it: (k, field), k = 1 .. seeds. The BEM
+    nodes meet the field; the record is the hub point there (ServoDyn's hub wind) and the
+    rotor-effective wind on the surface path."""
+    assert s.wind_dir is not None
+    centre = float(s.bin_centres_m_s()[bin_index])
+    radius = None if s.aero == "bem" else float(_turbine_spec(s.turbine).radius_m)
+    for k in range(1, s.seeds_per_bin + 1):
+        bts = pathlib.Path(s.wind_dir) / box_name(centre, k)
+        if not bts.is_file():
+            raise ConfigError(f"wind_dir: no {bts.name} in {s.wind_dir} (bin {centre:g} m/s, seed {k})")
+        wind = WindSeries.from_turbsim(bts, disc_radius_m=radius)
+        mean_m_s = float(np.mean(wind.speed))
+        if abs(mean_m_s - centre) > 0.5 * s.bin_width_m_s:
+            raise ConfigError(
+                f"wind_dir: {bts} has a mean of {mean_m_s:.2f} m/s, outside its bin "
+                f"{centre - 0.5 * s.bin_width_m_s:g}..{centre + 0.5 * s.bin_width_m_s:g} m/s"
+            )
+        lasts_s = float(wind.time[-1])
+        if lasts_s < s.duration_s - 1e-9:
+            raise ConfigError(
+                f"wind_dir: {bts} lasts {lasts_s:g} s as InflowWind plays it, shorter than the "
+                f"records' {s.duration_s:g} s (duration_s); make it with a longer UsableTime"
+            )
+        yield k, wind
 
 
 def combine(runs: pl.DataFrame, settings: CampaignSettings) -> tuple[pl.DataFrame, dict[str, Any]]:
