@@ -22,15 +22,15 @@ import tempfile
 
 import numpy as np
 import polars as pl
+import validate_turbulent
 from turbo.analysis.rainflow import channel_dels
 from turbo.controllers import Rosco
-from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, TOWER_DAMPER, discon_with_overrides, rosco_library
+from turbo.controllers_rosco import TOWER_DAMPER, discon_with_overrides, rosco_library
 from turbo.envs.evaluation import play
-from turbo.plant import EnvSpec, WindSeries
+from validate_turbulent import tools
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REFS = ROOT.parent / "shared" / "refs" / "openfast"
-TOOLS = ROOT.parent / "shared" / "tools" / "openfast"
 RPM = np.pi / 30.0
 #: The case's start (OpenFAST's initial state, the references' 16 m/s one).
 ROTOR_RPM, PITCH_DEG, RATED_TORQUE_NM = 12.1, 12.06, 43_093.55
@@ -39,15 +39,6 @@ DAMPER = TOWER_DAMPER
 #: OpenFAST v5.0's DELs of this case (kN m, 30-600 s), damper off and on (``--openfast``).
 OPENFAST_DELS = {"off": 13688.4, "on": 12242.0}
 WIND = "Wind/turb_16ms_seed2.bts"
-
-
-def tools() -> pathlib.Path:
-    """The folder holding ``turbsim`` and ``openfast``: installed once (the shared install
-    script) into ``~/.cache/turbo/openfast``, then reused."""
-    folder = pathlib.Path.home() / ".cache" / "turbo" / "openfast"
-    if not ((folder / "turbsim").is_file() and (folder / "openfast").is_file()):
-        subprocess.run([str(TOOLS / "install"), str(folder)], check=True, capture_output=True)
-    return folder
 
 
 def make_case(case: pathlib.Path) -> None:
@@ -113,25 +104,14 @@ def turbo_dels(case: pathlib.Path) -> dict[str, float]:
     """turbo's runs (structural plant, BEM on the full field, ROSCO on each DISCON.IN), from
     OpenFAST's initial state; their `TwrBsMyt` DELs, kN m."""
     # The full field at the BEM nodes; the hub point to ROSCO (record 27), as ServoDyn fills it.
-    wind = WindSeries.from_turbsim(case / WIND)
-    spec = EnvSpec(
-        plant="structural",
-        aero="bem",
-        wind=wind,
-        episode_steps=24_000,
-        dt_s=0.025,
-        noise_sigma_m_s=0.0,
-        trip=False,
-        channels=["pitch", "torque", "wind_raw", *STRUCTURAL_OBSERVATION],
-        initial="given",
-        initial_conditions={
-            "rotor_speed_rad_s": ROTOR_RPM * RPM,
-            "pitch_deg": PITCH_DEG,
-            "generator_torque_nm": RATED_TORQUE_NM,
-        },
-    )
+    initial = {
+        "rotor_speed_rad_s": ROTOR_RPM * RPM,
+        "pitch_deg": PITCH_DEG,
+        "generator_torque_nm": RATED_TORQUE_NM,
+    }
+    spec = validate_turbulent.spec(validate_turbulent.Case(case / WIND, initial), "bem", None)
     out = {}
-    t = np.arange(12_001) * 0.05
+    t = validate_turbulent.TIMES_S
     for v, overrides in (("off", {}), ("on", DAMPER)):
         with Rosco(spec, discon=case / "DISCON.IN", discon_overrides=overrides or None) as rosco:
             log, _ = play(spec, rosco.policy, [0], label="rosco")

@@ -33,7 +33,6 @@ from turbo.controllers import Rosco
 from turbo.controllers_rosco import STRUCTURAL_OBSERVATION, rosco_library, setpoint_actions
 from turbo.envs.evaluation import Policy, play
 from turbo.plant import EnvSpec, WindSeries
-from validate_tower_damper import tools
 
 RPM = np.pi / 30.0
 CHANNELS = ("TwrBsMyt", "TwrBsMxt", "LSShftTq", "RootMyb1", "RootMxb1")
@@ -49,15 +48,28 @@ SEEDS = (2, 3, 4, 5, 6, 7)
 PINNED = pathlib.Path(__file__).resolve().parents[1] / "tests" / "data" / "openfast" / "turb_10p5ms_seeds.csv"
 
 
+#: The shared OpenFAST and TurbSim executables' install script.
+TOOLS = pathlib.Path(__file__).resolve().parents[2] / "shared" / "tools" / "openfast"
+
+
+def tools() -> pathlib.Path:
+    """The folder holding ``turbsim`` and ``openfast``: installed once (the shared install
+    script) into ``~/.cache/turbo/openfast``, then reused."""
+    folder = pathlib.Path.home() / ".cache" / "turbo" / "openfast"
+    if not ((folder / "turbsim").is_file() and (folder / "openfast").is_file()):
+        subprocess.run([str(TOOLS / "install"), str(folder)], check=True, capture_output=True)
+    return folder
+
+
 #: OpenFAST's output times of these cases, s (20 Hz over 600 s): where the DELs are counted.
 TIMES_S = np.arange(12_001) * 0.05
 
 
 @dataclass(frozen=True)
 class Case:
-    """One turbulent case: its `.bts`, OpenFAST's initial state (``RotSpeed`` rpm,
-    ``BldPitch1`` deg, ``GenTq`` kN m), and, where run, OpenFAST's record of it (``Time``,
-    `CHANNELS`, ``GenPwr``, ``BldPitch1``, ``GenTq``, ``RotSpeed``, in OpenFAST's units)."""
+    """One turbulent case: its `.bts`, OpenFAST's initial state (`EnvSpec`'s
+    ``initial_conditions``), and, where run, OpenFAST's record of it (``Time``, `CHANNELS`,
+    ``GenPwr``, ``BldPitch1``, ``GenTq``, ``RotSpeed``, in OpenFAST's units)."""
 
     bts: pathlib.Path
     initial: dict[str, float]
@@ -65,7 +77,12 @@ class Case:
 
 
 def first_row(frame: pl.DataFrame) -> dict[str, float]:
-    return {k: float(frame[k][0]) for k in ("RotSpeed", "BldPitch1", "GenTq")}
+    """The initial state of an OpenFAST record (rpm, deg, kN m) as `EnvSpec` takes it."""
+    return {
+        "rotor_speed_rad_s": float(frame["RotSpeed"][0]) * RPM,
+        "pitch_deg": float(frame["BldPitch1"][0]),
+        "generator_torque_nm": float(frame["GenTq"][0]) * 1e3,
+    }
 
 
 def reference_case(refs: pathlib.Path) -> Case:
@@ -139,7 +156,6 @@ def spec(case: Case, aero: str, disc_radius_m: float | None) -> EnvSpec:
     """turbo's env for the case: the `.bts` (the hub point, or with ``disc_radius_m`` the
     rotor-effective wind, as the record; the full field at the BEM nodes), from OpenFAST's
     initial state."""
-    first = case.initial
     return EnvSpec(
         plant="structural",
         aero=aero,
@@ -150,11 +166,7 @@ def spec(case: Case, aero: str, disc_radius_m: float | None) -> EnvSpec:
         trip=False,
         channels=["pitch", "torque", "wind_raw", *STRUCTURAL_OBSERVATION],
         initial="given",
-        initial_conditions={
-            "rotor_speed_rad_s": float(first["RotSpeed"]) * RPM,
-            "pitch_deg": float(first["BldPitch1"]),
-            "generator_torque_nm": float(first["GenTq"]) * 1e3,
-        },
+        initial_conditions=case.initial,
     )
 
 

@@ -248,7 +248,7 @@ def test_a_campaign_on_turbsim_boxes(tmp_path: pathlib.Path) -> None:
 
     sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "scripts"))
     try:
-        from validate_tower_damper import tools
+        from validate_turbulent import tools
     finally:
         sys.path.pop(0)
     try:
