@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::aero::{AeroLoads, AeroScratch};
-use crate::controller::{Controller, SeedPi};
+use crate::controller::{Controller, ResidualBase};
 use crate::env::{
     action_rates, episode_start, noisy, pi_measurement, thrust_rate, write_obs, EnvConfig, Outcome,
     WindRecord, INFO_CHANNELS, MAX_BATCH_WIND_SAMPLES,
@@ -163,7 +163,7 @@ struct Block {
     /// Each lane's state at its episode's start.
     start: Vec<EpisodeStart>,
     /// Each lane's PI, for [`ActionForm::PiResidual`](crate::env::ActionForm::PiResidual).
-    pi: Vec<SeedPi>,
+    pi: Vec<ResidualBase>,
     /// Reward summed over the plant steps of the current env step.
     reward_sum: Vec<f64>,
     step_index: Vec<usize>,
@@ -199,7 +199,7 @@ impl Block {
             env_seed: vec![0; len],
             episode: vec![0; len],
             start: vec![EpisodeStart::default(); len],
-            pi: vec![SeedPi::for_config(cfg); len],
+            pi: vec![ResidualBase::for_config(cfg); len],
             reward_sum: z.clone(),
             step_index: vec![0; len],
             needs_reset: vec![false; len],
@@ -252,7 +252,12 @@ impl Block {
         self.wind_filtered[i] = start.wind_raw;
         self.step_index[i] = 0;
         self.needs_reset[i] = false;
-        self.pi[i].reset(&pi_measurement(cfg, start.state.measured(), start.wind_raw));
+        self.pi[i].reset(&pi_measurement(
+            cfg,
+            start.state.measured(),
+            start.wind_raw,
+            &start.state.structure,
+        ));
         Ok(())
     }
 
@@ -348,7 +353,7 @@ impl Block {
                 self.pitch_rad[i],
                 self.torque_nm[i],
             ];
-            let m = pi_measurement(cfg, x, self.wind_filtered[i]);
+            let m = pi_measurement(cfg, x, self.wind_filtered[i], &self.structure[i]);
             let rates = action_rates(cfg, &mut self.pi[i], [clean(a0), clean(a1)], &m);
             let info = self.plant_step(cfg, i, rates)?;
             self.step_index[i] += 1;

@@ -11,6 +11,9 @@ pub struct Measurement {
     pub generator_torque_nm: f64,
     /// Filtered wind measurement, m/s.
     pub wind_m_s: f64,
+    /// Tower-top fore-aft acceleration (`YawBrTAxp`, DISCON's avrSWAP record 53), m/s^2,
+    /// positive downwind; 0 on the rigid plant.
+    pub tower_top_fa_acc_m_s2: f64,
     pub dt_s: f64,
 }
 
@@ -50,6 +53,13 @@ impl Measurement {
                 -1000.0,
                 1000.0,
                 "-1000 to 1000 m/s",
+            ),
+            (
+                "observed tower-top acceleration",
+                self.tower_top_fa_acc_m_s2,
+                -1000.0,
+                1000.0,
+                "-1000 to 1000 m/s^2",
             ),
         ] {
             if !v.is_finite() {
@@ -293,6 +303,62 @@ impl Controller for Baseline {
     }
 }
 
+/// The NREL baseline with a tower fore-aft feedback on pitch, the law case C's BO tunes: the
+/// tower-top fore-aft acceleration `a` (avrSWAP 53) is integrated into a velocity estimate
+/// `v` through a leaky integrator (a high-pass at `corner_rad_s`, so that the static deflection
+/// and sensor bias leave no drift), and the baseline's pitch command gains
+/// `clamp(k_v v + k_a a, -limit, limit)`. A positive `k_v` pitches to feather while the tower
+/// moves downwind, lowering the thrust then: aerodynamic damping added to the first fore-aft
+/// mode, as ROSCO's fore-aft damper does (its `FA_KI`). The baseline's own gain schedule and
+/// torque law keep its command without the offset.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TowerFeedback {
+    pub base: Baseline,
+    /// `[k_v rad/(m/s), k_a rad/(m/s^2), corner rad/s, limit rad]`.
+    pub gains: [f64; 4],
+    velocity_m_s: f64,
+}
+
+impl TowerFeedback {
+    /// `gains` as [`TowerFeedback::gains`]: the gains finite, the corner and the limit >= 0.
+    pub fn new(base: Baseline, gains: [f64; 4]) -> Result<Self, String> {
+        if !gains.iter().all(|v| v.is_finite()) || gains[2] < 0.0 || gains[3] < 0.0 {
+            return Err(format!(
+                "tower_feedback's w = [k_v, k_a, corner_rad_s, limit_rad] must be finite with the \
+                 corner and the limit >= 0, got {gains:?}"
+            ));
+        }
+        Ok(Self {
+            base,
+            gains,
+            velocity_m_s: 0.0,
+        })
+    }
+
+    /// The pitch offset, rad, after one step of the velocity estimate on `m`.
+    fn offset(&mut self, m: &Measurement) -> f64 {
+        let [k_v, k_a, corner, limit] = self.gains;
+        let a = m.tower_top_fa_acc_m_s2;
+        self.velocity_m_s = (-corner * m.dt_s).exp() * self.velocity_m_s + a * m.dt_s;
+        (k_v * self.velocity_m_s + k_a * a).clamp(-limit, limit)
+    }
+}
+
+impl Controller for TowerFeedback {
+    fn reset(&mut self, m: &Measurement) {
+        self.base.reset(m);
+        self.velocity_m_s = 0.0;
+    }
+
+    fn act(&mut self, m: &Measurement) -> (f64, f64) {
+        let (_, rate_torque) = self.base.act(m);
+        let offset = self.offset(m);
+        let target =
+            (self.base.pitch_cmd + offset).clamp(self.base.min_pitch_rad, self.base.max_pitch_rad);
+        ((target - m.pitch_rad) / m.dt_s, rate_torque)
+    }
+}
+
 /// The seed's PI (its Table 1): pitch PI on the speed error, torque held by the region-2 law
 /// `tau_g = K (N omega)^2`. The gains are the DISCON gains, so the error is taken in generator
 /// speed (rad/s), as DISCON does.
@@ -496,7 +562,45 @@ pub struct LinearScales {
     pub setpoint_scale: Option<[f64; 2]>,
 }
 
-/// A native controller chosen by name ("baseline", "pi" or "linear") for an environment, its
+/// The controller a residual action acts around: the seed's PI (`"pi_residual"`) or the NREL
+/// baseline (`"baseline_residual"`); the PI for rate actions, where it does not run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ResidualBase {
+    Pi(SeedPi),
+    Baseline(Box<Baseline>),
+}
+
+impl ResidualBase {
+    pub fn for_config(cfg: &crate::env::EnvConfig) -> Self {
+        match cfg.action {
+            crate::env::ActionForm::BaselineResidual { .. } => {
+                Self::Baseline(Box::new(cfg.baseline.clone()))
+            }
+            _ => Self::Pi(SeedPi::for_config(cfg)),
+        }
+    }
+}
+
+impl Controller for ResidualBase {
+    fn reset(&mut self, m: &Measurement) {
+        match self {
+            Self::Pi(c) => c.reset(m),
+            Self::Baseline(c) => c.reset(m),
+        }
+    }
+
+    fn act(&mut self, m: &Measurement) -> (f64, f64) {
+        match self {
+            Self::Pi(c) => c.act(m),
+            Self::Baseline(c) => c.act(m),
+        }
+    }
+}
+
+/// Where the tower-top fore-aft acceleration sits in [`crate::env::MOTION_CHANNELS`].
+pub const TOWER_TOP_FA_ACC: usize = 6;
+
+/// A native controller chosen by name ("baseline", "pi", "linear" or "tower_feedback") for an environment, its
 /// name and gains checked once; [`make`](Self::make) gives fresh controllers from it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NativeController {
@@ -507,6 +611,8 @@ pub enum NativeController {
     Pi(SeedPi),
     /// The linear law around the environment's optimum, with any overrides applied.
     Linear(Linear),
+    /// The environment's baseline with the tower fore-aft feedback of gains `w`.
+    TowerFeedback(Box<TowerFeedback>),
 }
 
 impl NativeController {
@@ -563,9 +669,23 @@ impl NativeController {
                 }
                 Self::Linear(l)
             }
+            "tower_feedback" => {
+                let w = scales.w.ok_or_else(|| {
+                    "controller 'tower_feedback' needs w = [k_v, k_a, corner_rad_s, limit_rad]"
+                        .to_owned()
+                })?;
+                if !cfg.channels.motion[TOWER_TOP_FA_ACC] {
+                    return Err(
+                        "controller 'tower_feedback' reads the tower-top acceleration: make the \
+                         EnvSpec with plant=\"structural\" and the channel \"YawBrTAxp\""
+                            .to_owned(),
+                    );
+                }
+                Self::TowerFeedback(Box::new(TowerFeedback::new(cfg.baseline.clone(), w)?))
+            }
             other => {
                 return Err(format!(
-                    "controller must be 'baseline', 'pi' or 'linear', got {other:?}"
+                    "controller must be 'baseline', 'pi', 'linear' or 'tower_feedback', got {other:?}"
                 ))
             }
         })
@@ -577,6 +697,7 @@ impl NativeController {
             Self::Baseline(b) => Box::new((**b).clone()),
             Self::Pi(pi) => Box::new(pi.clone()),
             Self::Linear(l) => Box::new(*l),
+            Self::TowerFeedback(t) => Box::new((**t).clone()),
         }
     }
 }
@@ -584,6 +705,37 @@ impl NativeController {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tower_feedback_with_zero_gains_is_the_baseline_and_feathers_moving_downwind() {
+        let m = Measurement {
+            rotor_speed_rad_s: 1.25,
+            pitch_rad: 0.1,
+            generator_torque_nm: 43_000.0,
+            wind_m_s: 15.0,
+            tower_top_fa_acc_m_s2: 0.4,
+            dt_s: 0.025,
+        };
+        let mut base = Baseline::nrel5mw();
+        let mut zero = TowerFeedback::new(Baseline::nrel5mw(), [0.0, 0.0, 0.1, 0.1]).unwrap();
+        let mut damped = TowerFeedback::new(Baseline::nrel5mw(), [0.03, 0.0, 0.1, 0.1]).unwrap();
+        for c in [&mut base as &mut dyn Controller, &mut zero, &mut damped] {
+            c.reset(&m);
+        }
+        for _ in 0..20 {
+            let b = base.act(&m);
+            assert_eq!(zero.act(&m), b);
+            // Accelerating downwind: the velocity estimate grows, and so does the pitch.
+            assert!(damped.act(&m).0 > b.0);
+        }
+        assert_eq!(
+            TowerFeedback::new(Baseline::nrel5mw(), [0.0, 0.0, -1.0, 0.1]).map(|_| ()),
+            Err("tower_feedback's w = [k_v, k_a, corner_rad_s, limit_rad] must be finite with the \
+                 corner and the limit >= 0, got [0.0, 0.0, -1.0, 0.1]"
+                .to_owned())
+        );
+        assert_eq!(crate::env::MOTION_CHANNELS[TOWER_TOP_FA_ACC].0, "YawBrTAxp");
+    }
 
     #[test]
     fn baseline_torque_law_regions() {
@@ -615,6 +767,7 @@ mod tests {
             pitch_rad: 0.1,
             generator_torque_nm: 1500.0,
             wind_m_s: 10.0,
+            tower_top_fa_acc_m_s2: 0.0,
             dt_s: 0.5,
         };
         assert_eq!(l.act(&m), (-0.2, 1000.0));
@@ -723,14 +876,21 @@ mod tests {
         );
         assert_eq!(
             NativeController::new("bo", &cfg, &none),
-            Err("controller must be 'baseline', 'pi' or 'linear', got \"bo\"".to_owned())
+            Err(
+                "controller must be 'baseline', 'pi', 'linear' or 'tower_feedback', got \"bo\""
+                    .to_owned()
+            )
         );
+        assert!(NativeController::new("tower_feedback", &cfg, &scales)
+            .unwrap_err()
+            .contains("YawBrTAxp"));
         // Each controller made is fresh: the same measurements give the same actions.
         let m = Measurement {
             rotor_speed_rad_s: 1.2,
             pitch_rad: 0.01,
             generator_torque_nm: 30_000.0,
             wind_m_s: 11.0,
+            tower_top_fa_acc_m_s2: 0.0,
             dt_s: 0.025,
         };
         let pi = NativeController::new("pi", &cfg, &none).unwrap();

@@ -20,13 +20,15 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::controller::{optimal_torque_gain, Baseline, Controller, Measurement, SeedPi};
+use crate::controller::{
+    optimal_torque_gain, Baseline, Controller, Measurement, ResidualBase, SeedPi,
+};
 use crate::error::{finite, within, PlantError, Result};
 use crate::filter::Sos;
 use crate::nrel5mw;
 use crate::plant::{PlantConfig, PlantState, StepInfo};
 use crate::reward::{Reward, RewardContext, RewardInput, SpeedConstraint};
-use crate::structure::{FA, GEN, N_DOF, SS};
+use crate::structure::{StructuralState, FA, GEN, N_DOF, SS};
 use crate::trim::baseline_trim;
 use crate::wind::{Kaimal, MeanWind, TurbulenceClass, WindSeries};
 
@@ -103,6 +105,9 @@ pub enum ActionForm {
     /// actuators driven toward them through their rate limits, with `a` clipped to [-1, 1].
     /// `a = 0` is the PI itself, so the default action is a stable controller.
     PiResidual { pitch_rad: f64, torque_nm: f64 },
+    /// The same residual around the NREL baseline (`cfg.baseline`), its pitch PI and torque law
+    /// run inside the env: `a = 0` is the baseline, over the whole wind range.
+    BaselineResidual { pitch_rad: f64, torque_nm: f64 },
 }
 
 impl ActionForm {
@@ -118,8 +123,12 @@ impl ActionForm {
                 pitch_rad,
                 torque_nm,
             }),
+            "baseline_residual" => Ok(Self::BaselineResidual {
+                pitch_rad,
+                torque_nm,
+            }),
             other => Err(format!(
-                "action must be 'rate' or 'pi_residual', got {other:?}"
+                "action must be 'rate', 'pi_residual' or 'baseline_residual', got {other:?}"
             )),
         }
     }
@@ -135,6 +144,22 @@ impl ActionForm {
         match self {
             Self::Rate => "rate",
             Self::PiResidual { .. } => "pi_residual",
+            Self::BaselineResidual { .. } => "baseline_residual",
+        }
+    }
+
+    /// The residual's scales `(pitch rad, torque N m)`; `None` for rate actions.
+    pub fn residual_scales(&self) -> Option<(f64, f64)> {
+        match *self {
+            Self::Rate => None,
+            Self::PiResidual {
+                pitch_rad,
+                torque_nm,
+            }
+            | Self::BaselineResidual {
+                pitch_rad,
+                torque_nm,
+            } => Some((pitch_rad, torque_nm)),
         }
     }
 }
@@ -533,11 +558,7 @@ impl EnvConfig {
                 expected: "1 to 100,000 plant steps",
             });
         }
-        if let ActionForm::PiResidual {
-            pitch_rad,
-            torque_nm,
-        } = self.action
-        {
+        if let Some((pitch_rad, torque_nm)) = self.action.residual_scales() {
             for (name, v) in [
                 ("residual_pitch", pitch_rad),
                 ("residual_torque", torque_nm),
@@ -716,7 +737,7 @@ pub struct Env {
     /// The last step's tower-base fore-aft moment, N m (NaN before the first).
     last_tower_my_nm: f64,
     /// The PI of [`ActionForm::PiResidual`].
-    pi: SeedPi,
+    pi: ResidualBase,
 }
 
 /// The start of an episode: its noise stream, initial plant state, first measured wind, and
@@ -865,22 +886,35 @@ pub(crate) fn pi_measurement(
     cfg: &EnvConfig,
     [rotor_speed_rad_s, pitch_rad, generator_torque_nm]: [f64; 3],
     wind_filtered: f64,
+    structure: &StructuralState,
 ) -> Measurement {
     Measurement {
         rotor_speed_rad_s,
         pitch_rad,
         generator_torque_nm,
         wind_m_s: wind_filtered,
+        tower_top_fa_acc_m_s2: tower_top_fa_acc_m_s2(cfg, structure),
         dt_s: cfg.plant.dt_s,
     }
 }
 
-/// The actuator rates (rad/s, N m/s) of a NaN-free action under `cfg.action`; the PI runs one
-/// step only for [`ActionForm::PiResidual`].
+/// The tower-top fore-aft acceleration a controller measures (`YawBrTAxp`, the last step's),
+/// m/s^2; 0 on the rigid plant.
+#[inline]
+pub fn tower_top_fa_acc_m_s2(cfg: &EnvConfig, structure: &StructuralState) -> f64 {
+    if cfg.plant.structure.is_some() {
+        structure.qdd[FA]
+    } else {
+        0.0
+    }
+}
+
+/// The actuator rates (rad/s, N m/s) of a NaN-free action under `cfg.action`; the residual's
+/// base controller runs one step only for the residual forms.
 #[inline]
 pub(crate) fn action_rates(
     cfg: &EnvConfig,
-    pi: &mut SeedPi,
+    pi: &mut ResidualBase,
     a: [f64; 2],
     m: &Measurement,
 ) -> [f64; 2] {
@@ -891,6 +925,10 @@ pub(crate) fn action_rates(
             a[1] * p.max_generator_torque_rate_nm_s,
         ],
         ActionForm::PiResidual {
+            pitch_rad,
+            torque_nm,
+        }
+        | ActionForm::BaselineResidual {
             pitch_rad,
             torque_nm,
         } => {
@@ -992,7 +1030,7 @@ impl Env {
             wind_filtered: 0.0,
             last_thrust_n: f64::NAN,
             last_tower_my_nm: f64::NAN,
-            pi: SeedPi::for_config(&cfg),
+            pi: ResidualBase::for_config(&cfg),
             cfg,
         };
         env.reset_at(seed, index)?;
@@ -1040,6 +1078,7 @@ impl Env {
             &self.cfg,
             self.state.measured(),
             self.wind_filtered,
+            &self.state.structure,
         ));
         Ok(())
     }
@@ -1101,7 +1140,12 @@ impl Env {
     fn plant_step(&mut self, a: [f64; 2]) -> Result<Outcome> {
         let cfg: &EnvConfig = &self.cfg;
         // Out-of-range rate actions reach the actuators, which clip them and flag the saturation.
-        let m = pi_measurement(cfg, self.state.measured(), self.wind_filtered);
+        let m = pi_measurement(
+            cfg,
+            self.state.measured(),
+            self.wind_filtered,
+            &self.state.structure,
+        );
         let [rate_pitch, rate_torque] = action_rates(cfg, &mut self.pi, a, &m);
         let k = self.offset + self.step_index;
         let (u_now, u) = (self.record.samples[k], self.record.samples[k + 1]);

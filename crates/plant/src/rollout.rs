@@ -65,6 +65,7 @@ fn play(
             pitch_rad: s.pitch_rad,
             generator_torque_nm: s.generator_torque_nm,
             wind_m_s: obs[0],
+            tower_top_fa_acc_m_s2: crate::env::tower_top_fa_acc_m_s2(&cfg, &s.structure),
             dt_s: dt,
         }
     };

@@ -199,6 +199,7 @@ fn setpoint_actions_reach_setpoints_within_the_rate_limits() {
             pitch_rad,
             generator_torque_nm,
             wind_m_s: 10.0,
+            tower_top_fa_acc_m_s2: 0.0,
             dt_s,
         }
     };
@@ -232,6 +233,7 @@ fn measurements_the_plant_cannot_make_are_refused() {
         pitch_rad: 0.0,
         generator_torque_nm: 40_000.0,
         wind_m_s: 10.0,
+        tower_top_fa_acc_m_s2: 0.0,
         dt_s: 0.025,
     };
     assert!(good.validate(&p).is_ok());
@@ -254,6 +256,10 @@ fn measurements_the_plant_cannot_make_are_refused() {
         },
         turbo_plant::controller::Measurement {
             wind_m_s: f64::NAN,
+            ..good
+        },
+        turbo_plant::controller::Measurement {
+            tower_top_fa_acc_m_s2: 1e300,
             ..good
         },
     ] {

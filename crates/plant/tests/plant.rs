@@ -761,3 +761,41 @@ fn episodes_per_record_is_checked() {
     series.episodes_per_record = 2;
     assert!(series.validate().is_err());
 }
+
+#[test]
+fn a_zero_baseline_residual_is_the_baseline() {
+    let cfg = config(surface_aero(), kaimal(400), 400, tracking());
+    let (base, _) = rollout(&cfg, &mut cfg.baseline.clone(), 7, 0, false).unwrap();
+    let mut residual = (*cfg).clone();
+    residual.action = ActionForm::BaselineResidual {
+        pitch_rad: 0.05,
+        torque_nm: 5000.0,
+    };
+    let mut env = Env::new(Arc::new(residual), 7).unwrap();
+    let mut obs = vec![0.0; 2];
+    let mut total = 0.0;
+    loop {
+        let o = env.step([0.0, 0.0], &mut obs).unwrap();
+        total += o.reward;
+        if o.terminated || o.truncated {
+            break;
+        }
+    }
+    assert!(
+        (total - base.total_reward).abs() < 1e-9 * base.total_reward.abs(),
+        "{total} {}",
+        base.total_reward
+    );
+}
+
+#[test]
+fn batch_equals_single_envs_with_baseline_residual_actions() {
+    let mut cfg = (*config(surface_aero(), kaimal(95), 95, tracking())).clone();
+    cfg.action = ActionForm::BaselineResidual {
+        pitch_rad: 2f64.to_radians(),
+        torque_nm: 4000.0,
+    };
+    cfg.action_repeat = 10;
+    let resets = assert_batch_equals_singles(&Arc::new(cfg), 5, 25);
+    assert_eq!(resets, 2 * 5);
+}

@@ -6,24 +6,29 @@ use std::sync::Arc;
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 use turbo_plant::controller::{normalised_action, setpoint_action, Controller, Measurement};
-use turbo_plant::env::EnvConfig;
+use turbo_plant::controller::TOWER_TOP_FA_ACC;
+use turbo_plant::env::{EnvConfig, MOTION_CHANNELS};
 
 use crate::args::{instance, text, Count, Fixed, Matrix};
 use crate::boundary::{core, guard, matrix};
 use crate::errors::{config_error, shape_error};
 use crate::plant::EnvSpec;
 
-/// A native controller per sub-env ("baseline", "pi" or "linear"), acting on observation
-/// arrays `(n, obs_dim)` that include the pitch and torque channels. Actions come back
+/// A native controller per sub-env ("baseline", "pi", "linear" or "tower_feedback"), acting on
+/// observation arrays `(n, obs_dim)` that include the pitch and torque channels. Actions come back
 /// normalised by the rate limits and clipped to [-1, 1], as the environments take them; `act` on a native rollout's
 /// observations gives the rollout's actions bit for bit.
 ///
 /// Args:
 ///     spec: the `EnvSpec` the controllers run in (rate actions, one plant step per step).
-///     controller: "baseline" (NREL 5-MW), "pi" (the seed's) or "linear".
+///     controller: "baseline" (NREL 5-MW), "pi" (the seed's), "linear" or "tower_feedback" (the
+///         baseline with a tower fore-aft feedback on pitch; needs the `YawBrTAxp` channel).
 ///     num_envs: how many sub-envs (one controller each).
 ///     w: the linear law's gains, a row-major 2x2 matrix (4 numbers) from the normalised state
-///         `(u - u0) / su, (omega - omega0) / somega` to the normalised setpoints; "linear" only.
+///         `(u - u0) / su, (omega - omega0) / somega` to the normalised setpoints ("linear");
+///         `[k_v rad/(m/s), k_a rad/(m/s^2), corner rad/s, limit rad]` ("tower_feedback": the
+///         pitch offset `clamp(k_v v + k_a a, ±limit)` on the tower-top acceleration `a` and its
+///         leaky integral `v`, high-passed at `corner`).
 ///     state_offset: `(u0 m/s, omega0 rad/s)`; default: the optimum at the spec's mean wind.
 ///     state_scale: `(su m/s, somega rad/s)`; default: `EnvSpec.linear_scales()`.
 ///     setpoint_offset: `(pitch0 rad, torque0 N m)`; default: `EnvSpec.linear_scales()`.
@@ -59,6 +64,12 @@ fn measurements(
     let d = cfg.obs_dim();
     let o = matrix("obs", obs, n, d)?;
     let dt_s = cfg.plant.dt_s;
+    // The tower-top acceleration's column, where the spec observes it.
+    let acc = cfg
+        .channels
+        .names()
+        .iter()
+        .position(|c| *c == MOTION_CHANNELS[TOWER_TOP_FA_ACC].0);
     o.chunks(d)
         .map(|row| {
             if row.iter().any(|v| !v.is_finite()) {
@@ -71,6 +82,7 @@ fn measurements(
                 pitch_rad: row[cp],
                 generator_torque_nm: row[ct],
                 wind_m_s: row[cu],
+                tower_top_fa_acc_m_s2: acc.map_or(0.0, |k| row[k]),
                 dt_s,
             };
             core(m.validate(&cfg.plant.params))?;

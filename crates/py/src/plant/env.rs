@@ -332,10 +332,11 @@ fn given_state(d: &HashMap<String, f64>) -> PyResult<GivenState> {
 ///         keys 0), the structure at rest there with no shaft twist (OpenFAST's initial state).
 ///     action (default `"rate"`): `"rate"`: pitch and torque rates as fractions of the rate
 ///         limits (the seed's); `"pi_residual"`: offsets to the seed's PI, run inside the env
-///         at every plant step (0 is the PI).
-///     residual_pitch_deg (default 2.0): `"pi_residual"`: the pitch offset at an action of ±1,
+///         at every plant step (0 is the PI); `"baseline_residual"`: the same offsets to the
+///         NREL baseline (0 is the baseline, over the whole wind range).
+///     residual_pitch_deg (default 2.0): the residual actions: the pitch offset at an action of ±1,
 ///         deg.
-///     residual_torque_nm (default `None`): `"pi_residual"`: the generator-torque offset at an
+///     residual_torque_nm (default `None`): the residual actions: the generator-torque offset at an
 ///         action of ±1, N m; `None`: 4000 N m times the turbine's rated generator torque over
 ///         the NREL 5-MW's (`size_ratios`), so 4000 N m on the 5-MW.
 ///     action_repeat (default 1): plant steps per env step, the action held and the rewards
@@ -676,7 +677,7 @@ impl EnvSpec {
             Reward::Tracking(_) => None,
         }
     }
-    /// What an action means: "rate" or "pi_residual".
+    /// What an action means: "rate", "pi_residual" or "baseline_residual".
     #[getter]
     fn action(&self) -> &'static str {
         self.inner.action.name()
@@ -686,16 +687,13 @@ impl EnvSpec {
     fn action_repeat(&self) -> usize {
         self.inner.action_repeat
     }
-    /// The residual's scales `(pitch deg, torque N m)` for action "pi_residual"; None otherwise.
+    /// The residual's scales `(pitch deg, torque N m)` for the residual actions; None otherwise.
     #[getter]
     fn residual_scales(&self) -> Option<(f64, f64)> {
-        match self.inner.action {
-            ActionForm::PiResidual {
-                pitch_rad,
-                torque_nm,
-            } => Some((pitch_rad.to_degrees(), torque_nm)),
-            ActionForm::Rate => None,
-        }
+        self.inner
+            .action
+            .residual_scales()
+            .map(|(pitch_rad, torque_nm)| (pitch_rad.to_degrees(), torque_nm))
     }
     /// Rated rotor speed, rad/s.
     #[getter]
