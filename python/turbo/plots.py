@@ -43,6 +43,7 @@ from turbo.errors import InputError, ShapeError
 
 __all__ = [
     "campaign",
+    "case_c",
     "FORMATS",
     "LOAD_PANELS",
     "cp_contour",
@@ -1012,4 +1013,53 @@ def campaign(table: pl.DataFrame, summary: Mapping[str, object], path: _Path | N
     axes[0].legend(fontsize="small")
     for ax in axes:
         ax.grid(alpha=0.3)
+    return _done(fig, path)
+
+
+def case_c(points: pl.DataFrame, reference: str, path: _Path | None = None) -> Figure:
+    """Case C's Pareto plot (`turbo.experiments.case_c`'s points): AEP against the lifetime
+    tower-base fore-aft DEL and against the shaft DEL, one point per controller and training
+    seed, each controller's mean ringed, and the non-dominated means (more AEP, less fore-aft
+    DEL) joined; ``reference`` dashed."""
+    _require(
+        points,
+        ["label", "kind", "weight", "aep_mwh", "lifetime_tower_base_my_del_nm", "lifetime_shaft_torque_del_nm"],
+        "points",
+    )
+    if points.filter(pl.col("label") == reference).height != 1:
+        raise InputError(f"points hold no single row labelled {reference!r}")
+    fig = Figure(figsize=(11.0, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
+    panels = [
+        ("lifetime_tower_base_my_del_nm", "lifetime tower-base fore-aft DEL [MN m]"),
+        ("lifetime_shaft_torque_del_nm", "lifetime shaft torque DEL [MN m]"),
+    ]
+    means = points.group_by("kind", "weight", maintain_order=True).agg(
+        pl.col("aep_mwh", "lifetime_tower_base_my_del_nm", "lifetime_shaft_torque_del_nm").mean()
+    )
+    ref = points.filter(pl.col("label") == reference).row(0, named=True)
+    for ax, (column, label) in zip(axes, panels, strict=True):
+        for i, r in enumerate(means.iter_rows(named=True)):
+            name = r["kind"] if r["weight"] is None else f"{r['kind']} λ={r['weight']:g}"
+            weight = pl.col("weight").is_null() if r["weight"] is None else pl.col("weight") == r["weight"]
+            seeds = points.filter((pl.col("kind") == r["kind"]) & weight)
+            colour = f"C{i % 10}"
+            ax.scatter(seeds[column].to_numpy() * 1e-6, seeds["aep_mwh"].to_numpy() * 1e-3, s=12, color=colour, alpha=0.5)
+            ax.scatter([r[column] * 1e-6], [r["aep_mwh"] * 1e-3], s=60, facecolors="none", edgecolors=colour, label=name)
+        ax.axvline(ref[column] * 1e-6, color="0.4", ls="--", lw=0.8)
+        ax.axhline(ref["aep_mwh"] * 1e-3, color="0.4", ls="--", lw=0.8)
+        ax.set_xlabel(label)
+        ax.grid(alpha=0.3)
+    front = means.filter(
+        pl.Series(nondominated(means["aep_mwh"].to_numpy(), means["lifetime_tower_base_my_del_nm"].to_numpy()))
+    ).sort("lifetime_tower_base_my_del_nm")
+    axes[0].plot(
+        front["lifetime_tower_base_my_del_nm"].to_numpy() * 1e-6,
+        front["aep_mwh"].to_numpy() * 1e-3,
+        color="k",
+        lw=0.8,
+        label="non-dominated",
+    )
+    axes[0].set_ylabel("AEP [GWh]")
+    axes[0].legend(fontsize="small")
     return _done(fig, path)

@@ -55,6 +55,7 @@ __all__ = [
     "make_turbsim_box",
     "render",
     "run_bin",
+    "bin_runs",
     "run_campaign",
     "seed_sets",
     "turbsim_input",
@@ -69,7 +70,7 @@ WIND_CLASSES: dict[str, float] = {"I": 10.0, "II": 8.5, "III": 7.5}
 HOURS_PER_YEAR = 8760.0
 #: The controllers a campaign plays: `turbo.experiments.reproduce.play_controller`'s, and ROSCO
 #: with its fore-aft tower damper on (`turbo.controllers_rosco.TOWER_DAMPER`).
-CAMPAIGN_CONTROLLERS = ("pi", "baseline", "rosco", "rosco-damper", "bo", "ddpg")
+CAMPAIGN_CONTROLLERS = ("pi", "baseline", "rosco", "rosco-damper", "bo", "tower-feedback", "ddpg", "td3")
 
 
 @functools.lru_cache(maxsize=8)
@@ -386,18 +387,34 @@ def run_bin(
     gains: Sequence[float] | None = None,
     checkpoint: str | None = None,
 ) -> pl.DataFrame:
-    """One controller on one bin's seeds (a `turbo.experiments.sweep.Task`): one row per run,
-    written to ``out_path`` (parquet) and reused when it is there."""
-    from turbo.controllers_rosco import TOWER_DAMPER
-    from turbo.experiments.reproduce import play_controller
-
+    """One controller on one bin's seeds (a `turbo.experiments.sweep.Task`): `bin_runs`, written
+    to ``out_path`` (parquet) and reused when it is there."""
     path = pathlib.Path(out_path)
     if path.exists():
         return pl.read_parquet(path)
-    s = CampaignSettings(**settings)
+    runs = bin_runs(CampaignSettings(**settings), controller, bin_index, gains=gains, checkpoint=checkpoint)
+    write_parquet_atomic(runs, path)
+    return runs
+
+
+def bin_runs(
+    s: CampaignSettings,
+    controller: str,
+    bin_index: int,
+    *,
+    gains: Sequence[float] | None = None,
+    checkpoint: str | None = None,
+) -> pl.DataFrame:
+    """One controller (`CAMPAIGN_CONTROLLERS`) on one bin's seeds: one row per run (`_run_metrics`)."""
+    from turbo.controllers_rosco import TOWER_DAMPER
+    from turbo.experiments.reproduce import play_controller
+
     centre = float(s.bin_centres_m_s()[bin_index])
     env = _env(s, centre)
-    name, overrides = ("rosco", TOWER_DAMPER) if controller == "rosco-damper" else (controller, None)
+    name, overrides = {
+        "rosco-damper": ("rosco", TOWER_DAMPER),
+        "tower-feedback": ("tower_feedback", None),
+    }.get(controller, (controller, None))
     kwargs: dict[str, Any] = {"gains": gains, "checkpoint": checkpoint, "discon_overrides": overrides}
     if s.wind_dir is None and s.aero == "surface":
         logs, _ = play_controller(env, name, s.seeds(bin_index), **kwargs)
@@ -415,14 +432,12 @@ def run_bin(
         pl.lit(bin_index).alias("bin"),
         pl.lit(centre).alias("wind_bin_m_s"),
     )
-    runs = runs.select(
+    return runs.select(
         "controller",
         "bin",
         "wind_bin_m_s",
         *[c for c in runs.columns if c not in ("controller", "bin", "wind_bin_m_s")],
     )
-    write_parquet_atomic(runs, path)
-    return runs
 
 
 def _own_fields(s: CampaignSettings, bin_index: int) -> Iterator[tuple[int, WindSeries]]:
@@ -642,7 +657,9 @@ def _claim_runs(
 ) -> None:
     """Records what the runs in ``path``'s folder were played with, or refuses a campaign that
     differs from a recorded one: a finished run is reused only for the campaign that made it."""
-    made = {"bo": {"gains": None if gains is None else list(gains)}, "ddpg": {"checkpoint": checkpoint}}
+    law = {"gains": None if gains is None else list(gains)}
+    agent = {"checkpoint": checkpoint}
+    made = {"bo": law, "tower-feedback": law, "ddpg": agent, "td3": agent}
     claim = {
         "settings": dataclasses.asdict(settings),
         "controllers": {c: made.get(c, {}) for c in controllers},
@@ -676,12 +693,13 @@ def run_campaign(
     checkpoint: str | None = None,
     turbsim: str | None = None,
     progress: bool = True,
+    figures: bool = True,
 ) -> tuple[pl.DataFrame, dict[str, Any]]:
     """Plays every controller on every bin (`run_bin`, one task each, kept in ``out/runs``, so a
     rerun redoes only what is missing), first making the settings' ``wind_dir`` boxes with the
     TurbSim executable ``turbsim`` where given (`make_turbsim_box`), then writes ``out/runs.parquet`` (every run),
     ``out/bins.parquet`` (`combine`'s table), ``out/summary.json``, ``out/campaign.md``
-    (`render`) and ``out/campaign.png``.
+    (`render`) and, with ``figures``, ``out/campaign.png``.
 
     Returns:
         `combine`'s table and summary, the summary with the runs' wall time (``wall_s``) and,
@@ -693,10 +711,16 @@ def run_campaign(
     unknown = [c for c in controllers if c not in CAMPAIGN_CONTROLLERS]
     if unknown or not controllers:
         raise ConfigError(f"unknown controller(s) {unknown} ({', '.join(CAMPAIGN_CONTROLLERS)})")
-    if "bo" in controllers and gains is None:
-        raise ConfigError("the BO law needs its gains (gains=, `turbo campaign --w`)")
-    if "ddpg" in controllers and checkpoint is None:
-        raise ConfigError("DDPG needs a checkpoint (checkpoint=, `turbo campaign --checkpoint`)")
+    for needs in ("bo", "tower-feedback"):
+        if needs in controllers and gains is None:
+            raise ConfigError(f"{needs} needs its gains (gains=, `turbo campaign --w`)")
+    if "bo" in controllers and "tower-feedback" in controllers:
+        raise ConfigError("bo and tower-feedback take different gains: run them in two campaigns")
+    for needs in ("ddpg", "td3"):
+        if needs in controllers and checkpoint is None:
+            raise ConfigError(f"{needs} needs a checkpoint (checkpoint=, `turbo campaign --checkpoint`)")
+    if "ddpg" in controllers and "td3" in controllers:
+        raise ConfigError("ddpg and td3 take different checkpoints: run them in two campaigns")
     folder = pathlib.Path(out)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     _claim_runs(folder / "runs" / "campaign.json", settings, controllers, gains, checkpoint)
@@ -761,7 +785,8 @@ def run_campaign(
     goals = goal_counts(seed_sets(runs, settings), reference)
     write_parquet_atomic(goals, folder / "goals.parquet")
     write_text_atomic(folder / "campaign.md", render(summary, goals))
-    from turbo.plots import campaign as plot_campaign
+    if figures:
+        from turbo.plots import campaign as plot_campaign
 
-    plot_campaign(table, summary, folder / "campaign.png")
+        plot_campaign(table, summary, folder / "campaign.png")
     return table, summary

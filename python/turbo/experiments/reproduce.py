@@ -45,7 +45,7 @@ __all__ = [
 ]
 
 #: Controllers in the order of the tables (``rosco`` where the ``rosco`` extra is installed).
-CONTROLLERS = ("none", "baseline", "pi", "rosco", "bo", "ddpg")
+CONTROLLERS = ("none", "baseline", "pi", "rosco", "bo", "ddpg", "tower_feedback", "td3")
 
 
 def rosco_installed() -> bool:
@@ -129,6 +129,15 @@ def play_controller(
 
         name = {"baseline": "baseline", "pi": "pi", "bo": "linear"}[controller]
         policy = native_policy(spec, name, gains)
+    elif controller == "tower_feedback":
+        from turbo.envs.evaluation import native_policy
+        from turbo.experiments.evaluate import OBS_CHANNELS
+
+        if gains is None:
+            raise ConfigError("the tower-feedback law needs its gains [k_v, k_a, corner_rad_s, limit_rad]")
+        # The law reads the tower-top fore-aft acceleration, as a turbine's controller does.
+        overrides = {"channels": [*OBS_CHANNELS, "YawBrTAxp"]}
+        policy = native_policy(make_spec(env, **overrides), "tower_feedback", gains)
 
     elif controller == "ddpg":
         from turbo.agents.ddpg import DDPGAgent
@@ -137,9 +146,20 @@ def play_controller(
             raise ConfigError("DDPG evaluation needs a checkpoint")
         agent = DDPGAgent.from_checkpoint(checkpoint)
         # Evaluated step by step like every controller, on the env's actions the agent trained
-        # with, each decision held for its `action_repeat` plant steps as the training env did.
+        # with, each decision held for its `action_repeat` plant steps as the training env did,
+        # observing at least what it observed.
         overrides = agent.plant_step_options()
-        policy = agent.plant_step_policy(spec.observation_channels)
+        extra = [c for c in agent.channels if c not in spec.observation_channels]
+        if extra:
+            overrides["channels"] = [*spec.observation_channels[2:], *extra]  # after wind and speed
+        policy = agent.plant_step_policy(make_spec(env, **overrides).observation_channels)
+    elif controller == "td3":
+        from turbo.agents.td3 import load_policy
+
+        if checkpoint is None:
+            raise ConfigError("TD3 evaluation needs its run's folder (checkpoint)")
+        policy, options = load_policy(checkpoint)
+        overrides = {**options, "action_repeat": 1}
 
     elif controller == "rosco":
         return _play_rosco(env, seeds, discon_overrides or {})
