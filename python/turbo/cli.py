@@ -668,9 +668,17 @@ def surface(
     "2.5; results go to --out/<turbine> unless --out is given [default: each config's turbine, "
     "the built-in NREL 5-MW].",
 )
+@click.option(
+    "--case-c/--no-case-c",
+    "case_c",
+    default=True,
+    show_default=True,
+    help="Also run case C (energy against lifetime fatigue: docs/campaign.md), on the built-in NREL 5-MW.",
+)
 @PLANT_OPTION
 @verbosity
 def reproduce(
+    case_c: bool,
     quick: bool,
     n_seeds: int | None,
     out_dir: pathlib.Path,
@@ -682,8 +690,9 @@ def reproduce(
     plant: str | None,
 ) -> None:
     """Reproduce the seed study: train BO and DDPG on test cases A and B, evaluate every controller
-    (ROSCO beside the PI where the rosco extra is installed) on held-out winds, and write tables,
-    figures and REPORT.md into --out."""
+    (ROSCO beside the PI where the rosco extra is installed) on held-out winds, run case C (energy
+    against lifetime fatigue on a held-out DLC 1.2 campaign), and write tables, figures and
+    REPORT.md into --out."""
     from turbo.experiments.report import write_report
     from turbo.experiments.reproduce import run_experiments
 
@@ -722,13 +731,34 @@ def reproduce(
                 ray_address=ray_address,
                 progress=out.progress,
             )
+            sections: list[str] = []
+            if case_c:
+                from turbo.experiments.case_c import CaseCSettings, run_case_c
+                from turbo.experiments.reproduce import rosco_installed
+
+                settings = CaseCSettings().quick() if quick else CaseCSettings()
+                out.status(
+                    f"Case C: {len(settings.train_seeds)} training seeds, a held-out campaign of "
+                    f"{settings.campaign.seeds_per_bin} seeds of {settings.campaign.duration_s:g} s per bin"
+                )
+                sections = run_case_c(
+                    settings,
+                    out_dir / "case_c",
+                    rosco=rosco_installed(),
+                    backend=backend,
+                    workers=workers,
+                    ray_address=ray_address,
+                    progress=out.progress,
+                )[3]
         except ConfigError:
             raise
         except TurboError as e:
             raise RunFailed(
                 f"a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)"
             ) from e
-        report = write_report(out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick)
+        report = write_report(
+            out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick, sections=sections
+        )
     out.status(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
 
 
@@ -1078,11 +1108,12 @@ def evaluate(
 @click.option(
     "--controller",
     "controllers",
-    type=click.Choice(["pi", "baseline", "rosco", "rosco-damper", "bo", "ddpg"]),
+    type=click.Choice(["pi", "baseline", "rosco", "rosco-damper", "bo", "tower-feedback", "ddpg", "td3"]),
     multiple=True,
     required=True,
     help="A controller to play (repeat for several): the seed's PI, the NREL baseline, ROSCO with "
-    "its tower damper off or on (the rosco extra), the linear law with --w, DDPG with --checkpoint.",
+    "its tower damper off or on (the rosco extra), the linear law or the tower-feedback law with "
+    "--w, DDPG or TD3 with --checkpoint.",
 )
 @click.option(
     "--turbine",
@@ -1186,9 +1217,20 @@ def evaluate(
     help="The fraction of the life in production.",
 )
 @click.option(
-    "--w", "gains", type=FiniteFloat(), nargs=4, default=None, help="Gains of the linear law (controller bo)."
+    "--w",
+    "gains",
+    type=FiniteFloat(),
+    nargs=4,
+    default=None,
+    help="Gains of the linear law (controller bo), or the tower-feedback law's k_v, k_a, corner "
+    "rad/s and limit rad (controller tower-feedback).",
 )
-@click.option("--checkpoint", type=IN_FILE, default=None, help="DDPG checkpoint.pt (controller ddpg).")
+@click.option(
+    "--checkpoint",
+    type=click.Path(exists=True, path_type=pathlib.Path),
+    default=None,
+    help="DDPG's checkpoint.pt (controller ddpg) or a TD3 run's folder (controller td3).",
+)
 @click.option(
     "--backend",
     type=click.Choice(["process", "ray", "serial"]),

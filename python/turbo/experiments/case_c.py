@@ -471,13 +471,14 @@ def run_case_c(
     workers: int | None = None,
     ray_address: str | None = None,
     progress: bool = True,
-) -> tuple[pl.DataFrame, pl.DataFrame, dict[str, Any]]:
+) -> tuple[pl.DataFrame, pl.DataFrame, dict[str, Any], list[str]]:
     """Trains every learned controller on every training seed, plays every controller on the
     held-out campaign, and writes ``points.parquet``, ``goals.parquet``, ``summary.json``,
     ``case_c.md`` and ``case_c.png`` into ``out``. Finished runs are kept: a rerun resumes.
 
     Returns:
-        The points (one row per evaluated controller and seed), the goal table and the summary.
+        The points (one row per evaluated controller and seed), the goal table, the summary and
+        the report's section (`render`).
     """
     folder = pathlib.Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -570,8 +571,9 @@ def run_case_c(
     from turbo.plots import case_c as plot_case_c
 
     plot_case_c(points, reference, folder / "case_c.png")
-    write_text_atomic(folder / "case_c.md", "\n".join(render(points, goals, summary)))
-    return points, goals, summary
+    section = render(points, goals, summary)
+    write_text_atomic(folder / "case_c.md", "\n".join(section))
+    return points, goals, summary, section
 
 
 

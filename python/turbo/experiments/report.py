@@ -1239,6 +1239,7 @@ def write_report(
     quick: bool = False,
     constants: Mapping[str, CaseConstants] | None = None,
     figures: bool = True,
+    sections: Sequence[str] = (),
 ) -> pathlib.Path:
     """Writes ``tables/*.csv|md``, ``figures/*.png`` and ``REPORT.md``; returns the report's path.
 
@@ -1254,6 +1255,8 @@ def write_report(
             config's `EnvSpec`.
         figures: draw the figures (needs the native module for the power curve, the Cp map
             and the BEM loads).
+        sections: markdown lines of further sections (case C's, `turbo.experiments.case_c.render`),
+            placed after the cases.
     """
     table_dir = out / "tables"
     table_dir.mkdir(parents=True, exist_ok=True)
@@ -1320,6 +1323,7 @@ def write_report(
         body += _case_tables(cfg, frames, k, table_dir)
         if figures:
             made += _case_figures(out, cfg, frames, k)
+    body += list(sections)
     ablation = ablation_table(out)
     if ablation is not None:
         body += [
