@@ -116,6 +116,7 @@ def test_reproduce_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
     out = tmp_path / "out"
     args = [
         "reproduce",
+        "--no-case-c",
         "--out",
         str(out),
         "--config",

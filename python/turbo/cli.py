@@ -732,7 +732,9 @@ def reproduce(
                 progress=out.progress,
             )
             sections: list[str] = []
-            if case_c:
+            if case_c and turbine_name is not None:
+                out.status("Case C left out: the structural plant it needs is the built-in NREL 5-MW's only")
+            elif case_c:
                 from turbo.experiments.case_c import CaseCSettings, run_case_c
                 from turbo.experiments.reproduce import rosco_installed
 

@@ -28,6 +28,7 @@ import re
 import shutil
 import sys
 import tempfile
+import warnings
 import weakref
 from collections.abc import Iterator, Mapping, Sequence
 
@@ -161,7 +162,10 @@ PLANT_LIMITS = {
 
 def _read_discon(path: pathlib.Path, shown: pathlib.Path) -> dict[str, object]:
     try:
-        from rosco.toolbox.utilities import read_DISCON
+        # Its import pulls in wisdem, whose own imports raise other packages' deprecations.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            from rosco.toolbox.utilities import read_DISCON
     except ImportError as e:
         raise DeckError(shown, "import", f"ROSCO in the loop needs rosco: {INSTALL_HINT}") from e
     try:

@@ -1023,7 +1023,14 @@ def case_c(points: pl.DataFrame, reference: str, path: _Path | None = None) -> F
     DEL) joined; ``reference`` dashed."""
     _require(
         points,
-        ["label", "kind", "weight", "aep_mwh", "lifetime_tower_base_my_del_nm", "lifetime_shaft_torque_del_nm"],
+        [
+            "label",
+            "kind",
+            "weight",
+            "aep_mwh",
+            "lifetime_tower_base_my_del_nm",
+            "lifetime_shaft_torque_del_nm",
+        ],
         "points",
     )
     if points.filter(pl.col("label") == reference).height != 1:
@@ -1044,14 +1051,29 @@ def case_c(points: pl.DataFrame, reference: str, path: _Path | None = None) -> F
             weight = pl.col("weight").is_null() if r["weight"] is None else pl.col("weight") == r["weight"]
             seeds = points.filter((pl.col("kind") == r["kind"]) & weight)
             colour = f"C{i % 10}"
-            ax.scatter(seeds[column].to_numpy() * 1e-6, seeds["aep_mwh"].to_numpy() * 1e-3, s=12, color=colour, alpha=0.5)
-            ax.scatter([r[column] * 1e-6], [r["aep_mwh"] * 1e-3], s=60, facecolors="none", edgecolors=colour, label=name)
+            ax.scatter(
+                seeds[column].to_numpy() * 1e-6,
+                seeds["aep_mwh"].to_numpy() * 1e-3,
+                s=12,
+                color=colour,
+                alpha=0.5,
+            )
+            ax.scatter(
+                [r[column] * 1e-6],
+                [r["aep_mwh"] * 1e-3],
+                s=60,
+                facecolors="none",
+                edgecolors=colour,
+                label=name,
+            )
         ax.axvline(ref[column] * 1e-6, color="0.4", ls="--", lw=0.8)
         ax.axhline(ref["aep_mwh"] * 1e-3, color="0.4", ls="--", lw=0.8)
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)
     front = means.filter(
-        pl.Series(nondominated(means["aep_mwh"].to_numpy(), means["lifetime_tower_base_my_del_nm"].to_numpy()))
+        pl.Series(
+            nondominated(means["aep_mwh"].to_numpy(), means["lifetime_tower_base_my_del_nm"].to_numpy())
+        )
     ).sort("lifetime_tower_base_my_del_nm")
     axes[0].plot(
         front["lifetime_tower_base_my_del_nm"].to_numpy() * 1e-6,

@@ -130,7 +130,9 @@ class CaseCSettings:
             if not (isinstance(v, int) and v >= 1):
                 raise OutOfRangeError(f"{name} must be an integer >= 1, got {v!r}")
         if self.bo_initial > self.bo_evaluations:
-            raise OutOfRangeError(f"bo_initial ({self.bo_initial}) exceeds bo_evaluations ({self.bo_evaluations})")
+            raise OutOfRangeError(
+                f"bo_initial ({self.bo_initial}) exceeds bo_evaluations ({self.bo_evaluations})"
+            )
         if self.rl_aero not in ("surface", "bem"):
             raise ConfigError(f"rl_aero must be 'surface' or 'bem', got {self.rl_aero!r}")
         for name in ("train_duration_s", "episode_s", "rl_weight_loads"):
@@ -212,7 +214,9 @@ def _campaign_entry(
     return entry
 
 
-def train_tower_feedback(settings: Mapping[str, Any], train_seed: int, weight: float, out_dir: str) -> list[float]:
+def train_tower_feedback(
+    settings: Mapping[str, Any], train_seed: int, weight: float, out_dir: str
+) -> list[float]:
     """GP-LCB over the tower-feedback law's gains (`TOWER_FEEDBACK_BOUNDS`) on training seed
     ``train_seed``'s campaign, minimising ``-dAEP % + weight dDEL %`` (the lifetime tower-base
     fore-aft DEL) against the baseline there; resumes from ``out_dir``. Writes ``best.json`` and
@@ -252,7 +256,9 @@ def train_tower_feedback(settings: Mapping[str, Any], train_seed: int, weight: f
     )
     write_parquet_atomic(history, folder / "history.parquet")
     gains = [float(v) for v in best]
-    write_text_atomic(best_path, json.dumps({"w": gains, "predicted_objective": float(mean)}, indent=2) + "\n")
+    write_text_atomic(
+        best_path, json.dumps({"w": gains, "predicted_objective": float(mean)}, indent=2) + "\n"
+    )
     return gains
 
 
@@ -378,9 +384,9 @@ def render(points: pl.DataFrame, goals: pl.DataFrame, summary: Mapping[str, Any]
         )
         .with_columns(
             (100 * (pl.col("aep_mwh") / ref["aep_mwh"] - 1)).alias("d_aep_pct"),
-            (100 * (pl.col("lifetime_tower_base_my_del_nm") / ref["lifetime_tower_base_my_del_nm"] - 1)).alias(
-                "d_del_pct"
-            ),
+            (
+                100 * (pl.col("lifetime_tower_base_my_del_nm") / ref["lifetime_tower_base_my_del_nm"] - 1)
+            ).alias("d_del_pct"),
         )
     )
     c = summary["settings"]["campaign"]
@@ -404,7 +410,11 @@ def render(points: pl.DataFrame, goals: pl.DataFrame, summary: Mapping[str, Any]
             f"{r['lifetime_tower_base_my_del_nm'] / 1e6:.3f} | {r['d_del_pct']:+.2f} % | "
             f"{r['lifetime_shaft_torque_del_nm'] / 1e6:.4f} | {r['max_rotor_speed_rad_s']:.3f} |"
         )
-    lines += ["", "Learned controllers against the goal, per training seed (95 % Clopper-Pearson interval):", ""]
+    lines += [
+        "",
+        "Learned controllers against the goal, per training seed (95 % Clopper-Pearson interval):",
+        "",
+    ]
     lines += [
         "| controller | goal met | 95 % CI | mean ΔAEP | mean ΔDEL | mean Δshaft DEL |",
         "|---|---|---|---|---|---|",
@@ -441,7 +451,9 @@ def render(points: pl.DataFrame, goals: pl.DataFrame, summary: Mapping[str, Any]
         names = ", ".join(_label(r["kind"], r["weight"]) for r in winners.iter_rows(named=True))
         lines.append(f"- Meets the goal in at least {needed} of {n_seeds} training seeds: {names}.")
     else:
-        lines.append(f"- No learned controller meets the goal in at least {needed} of {n_seeds} training seeds.")
+        lines.append(
+            f"- No learned controller meets the goal in at least {needed} of {n_seeds} training seeds."
+        )
     rl = goals.filter(pl.col("kind").is_in(list(AGENTS)))
     beats = rl.filter((pl.col("mean_aep_change") >= -GOAL_AEP_LOSS) & (pl.col("mean_del_change") < 0))
     if rl.height and not beats.height:
@@ -485,7 +497,9 @@ def run_case_c(
     claim = folder / "settings.json"
     d = settings.to_dict()
     if claim.is_file() and json.loads(claim.read_text()) != json.loads(json.dumps(d)):
-        raise ConfigError(f"{folder} holds a case C run with other settings: give another out folder, or remove it")
+        raise ConfigError(
+            f"{folder} holds a case C run with other settings: give another out folder, or remove it"
+        )
     write_text_atomic(claim, json.dumps(d, indent=2) + "\n")
     t0 = time.perf_counter()
 
@@ -504,7 +518,12 @@ def run_case_c(
     training = [
         Task(
             "turbo.experiments.case_c:train_tower_feedback",
-            {"settings": d, "train_seed": t, "weight": w, "out_dir": str(folder / "train" / "bo" / f"seed_{t}" / f"w_{w:g}")},
+            {
+                "settings": d,
+                "train_seed": t,
+                "weight": w,
+                "out_dir": str(folder / "train" / "bo" / f"seed_{t}" / f"w_{w:g}"),
+            },
             label=f"BO seed {t} λ={w:g}",
         )
         for t, w in bo
@@ -562,7 +581,9 @@ def run_case_c(
         "wind_model": c.wind_model(),
         "wall_s": time.perf_counter() - t0,
         "figure": "case_c/case_c.png",
-        "controllers": {r["label"]: {k: v for k, v in r.items() if k != "label"} for r in points.iter_rows(named=True)},
+        "controllers": {
+            r["label"]: {k: v for k, v in r.items() if k != "label"} for r in points.iter_rows(named=True)
+        },
         "goals": goals.to_dicts(),
     }
     write_parquet_atomic(points, folder / "points.parquet")
@@ -574,6 +595,3 @@ def run_case_c(
     section = render(points, goals, summary)
     write_text_atomic(folder / "case_c.md", "\n".join(section))
     return points, goals, summary, section
-
-
-
