@@ -111,3 +111,54 @@ def test_recommend_keeps_only_admissible_inputs() -> None:
     assert opt.recommend(admissible=[False, False, False])[0][0] == 0.0  # none admissible: all compete
     with pytest.raises(InputError, match="3 flags"):
         opt.recommend(admissible=[True])
+
+
+@pytest.mark.parametrize("length_scale_bounds", [None, (0.05, 10.0)])
+def test_the_analytic_acquisition_is_the_gps_and_its_gradient_the_finite_difference(
+    length_scale_bounds: tuple[float, float] | None,
+) -> None:
+    from turbo.agents.bo import lcb_with_gradient
+
+    rng = np.random.default_rng(4)
+    opt = GPLCB(BOConfig(seed=4, noise=0.1, warp=10.0, length_scale_bounds=length_scale_bounds))
+    for _ in range(60):
+        x = rng.uniform(-1.0, 1.0, 4)
+        opt.observe(x, quadratic(x) + 0.1 * rng.normal())
+    gp = opt._gp()
+    lcb = lcb_with_gradient(gp, 2.0)
+    for u in rng.random((5, 4)):
+        mu, sd = gp.predict(u[None, :], return_std=True)
+        value, grad = lcb(u)
+        assert value == pytest.approx(float(mu[0] - 2.0 * sd[0]), abs=1e-12)
+        step = 1e-6
+        fd = [(lcb(u + step * e)[0] - lcb(u - step * e)[0]) / (2 * step) for e in np.eye(4)]
+        np.testing.assert_allclose(grad, fd, atol=1e-7)
+
+
+def test_suggest_finds_an_acquisition_no_worse_than_a_finite_difference_search() -> None:
+    """The analytic gradient reaches what the old search (L-BFGS-B on finite differences of
+    `predict`, from the same starts) reached, to within the GP's noise."""
+    from scipy.optimize import minimize as scipy_minimize
+
+    from turbo.agents.bo import lcb_with_gradient
+
+    rng = np.random.default_rng(5)
+    opt = GPLCB(BOConfig(seed=5, noise=0.01))
+    for _ in range(40):
+        x = rng.uniform(-1.0, 1.0, 4)
+        opt.observe(x, quadratic(x))
+    gp = opt._gp()
+    lcb = lcb_with_gradient(gp, opt.config.kappa)
+    state = opt._rng.bit_generator.state
+    u_new = opt._to_unit(opt.suggest())
+    opt._rng.bit_generator.state = state
+    starts = np.vstack(
+        [opt._to_unit(np.array(opt.xs))[int(np.argmin(opt.ys))], opt._rng.random((opt.config.n_restarts - 1, 4))]
+    )
+
+    def predicted(u: np.ndarray) -> float:
+        mu, sd = gp.predict(u.reshape(1, -1), return_std=True)
+        return float(mu[0] - opt.config.kappa * sd[0])
+
+    old = min(scipy_minimize(predicted, s, method="L-BFGS-B", bounds=[(0.0, 1.0)] * 4).fun for s in starts)
+    assert lcb(u_new)[0] <= old + 0.01 * float(np.std(opt.ys))

@@ -4,7 +4,8 @@ kernel (scikit-learn) as the surrogate and a lower confidence bound as the acqui
 The objective is minimised (pass -R for a reward R). Inputs are scaled to the unit box before
 the GP sees them; outputs are standardised (``normalize_y``). The length scale is fixed at 1.0
 on the unit box by default, as the seed states; ``length_scale_bounds`` lets the GP fit it.
-The acquisition ``mu - kappa sigma`` is minimised by multi-start L-BFGS-B over the box.
+The acquisition ``mu - kappa sigma`` is minimised by multi-start L-BFGS-B over the box, on its
+analytic gradient (`lcb_with_gradient`).
 
 >>> import numpy as np
 >>> from turbo.agents.bo import BOConfig, GPLCB
@@ -39,13 +40,17 @@ from sklearn.gaussian_process.kernels import Matern
 from turbo.atomic_io import write_text_atomic
 from turbo.errors import ConfigError, InputError
 
-__all__ = ["BOConfig", "GPLCB", "minimize"]
+__all__ = ["BOConfig", "GPLCB", "lcb_with_gradient", "minimize"]
 
 
 #: The most inputs GP-LCB takes, and the largest initial design and restart count: a GP over
 #: more is not what this optimiser is for, and the limits bound what a saved state can allocate.
 MAX_DIM = 1000
 MAX_DESIGN = 100_000
+#: Random points screened for each suggestion besides the restarts, and how many of the best
+#: are polished by L-BFGS-B.
+SCREEN_POINTS = 512
+POLISHED = 4
 
 
 @dataclass(frozen=True)
@@ -83,6 +88,46 @@ class BOConfig:
             raise InputError("kappa and noise must be >= 0, length_scale > 0")
         if self.warp is not None and not (math.isfinite(self.warp) and self.warp > 0):
             raise InputError(f"warp must be a finite scale > 0 or None, got {self.warp}")
+
+
+def lcb_with_gradient(
+    gp: GaussianProcessRegressor, kappa: float
+) -> Callable[[npt.NDArray[np.float64]], tuple[float, npt.NDArray[np.float64]]]:
+    """The acquisition ``mu(u) - kappa sd(u)`` of a fitted Matérn-1.5 GP (``normalize_y``) and its
+    analytic gradient, for L-BFGS-B: with ``k_i = (1 + sqrt3 r_i) exp(-sqrt3 r_i)`` over the
+    scaled distance ``r_i = |(u - X_i) / l|``, ``dk_i/du = -3 exp(-sqrt3 r_i) (u - X_i) / l^2``,
+    ``mu = m + s k.alpha`` and ``var = s^2 (1 - k.K^-1 k)``. Equal to ``gp.predict`` to rounding
+    (tests/test_bo.py), and one call costs microseconds where a finite-difference search of
+    ``predict`` took seconds a suggestion."""
+    from scipy.linalg import solve_triangular
+
+    x_train = np.asarray(gp.X_train_, dtype=np.float64)
+    length = np.asarray(gp.kernel_.length_scale, dtype=np.float64)
+    alpha = np.asarray(gp.alpha_, dtype=np.float64).reshape(-1)
+    chol = np.asarray(gp.L_, dtype=np.float64)
+    y_mean = float(np.asarray(gp._y_train_mean).reshape(-1)[0])
+    y_std = float(np.asarray(gp._y_train_std).reshape(-1)[0])
+    sqrt3 = math.sqrt(3.0)
+
+    def f(u: npt.NDArray[np.float64]) -> tuple[float, npt.NDArray[np.float64]]:
+        diff = (u[None, :] - x_train) / length  # (n, d)
+        r = np.sqrt(np.sum(diff * diff, axis=1))
+        e = np.exp(-sqrt3 * r)
+        k = (1.0 + sqrt3 * r) * e
+        dk = -3.0 * e[:, None] * diff / length  # (n, d)
+        v = solve_triangular(chol, k, lower=True)
+        var = max(1.0 - float(v @ v), 0.0)
+        kinv_k = solve_triangular(chol.T, v, lower=False)
+        mu = y_mean + y_std * float(k @ alpha)
+        dmu = y_std * (dk.T @ alpha)
+        sd = y_std * math.sqrt(var)
+        if var > 1e-12:
+            dsd = -y_std * (dk.T @ kinv_k) / math.sqrt(var)
+        else:
+            dsd = np.zeros_like(u)
+        return mu - kappa * sd, np.asarray(dmu - kappa * dsd, dtype=np.float64)
+
+    return f
 
 
 class GPLCB:
@@ -135,20 +180,23 @@ class GPLCB:
             return np.array(self._initial[n], dtype=np.float64)
         gp = self._gp()
         kappa = self.config.kappa
-
-        def lcb(u: npt.NDArray[np.float64]) -> float:
-            mu, sd = gp.predict(u.reshape(1, -1), return_std=True)
-            return float(mu[0] - kappa * sd[0])
-
+        lcb = lcb_with_gradient(gp, kappa)
         starts = np.vstack(
             [
                 self._to_unit(np.array(self.xs))[int(np.argmin(self.ys))],
                 self._rng.random((self.config.n_restarts - 1, self.dim)),
             ]
         )
+        # Screen the starts and a batch of random points (seeded by the evaluation's index, so a
+        # resumed run draws the same) in one vectorised prediction; polish the best few, and the
+        # incumbent's start, by L-BFGS-B on the analytic gradient.
+        screen = np.random.default_rng([self.config.seed, n]).random((SCREEN_POINTS, self.dim))
+        candidates = np.vstack([starts, screen])
+        mu, sd = gp.predict(candidates, return_std=True)
+        order = [0, *(int(i) for i in np.argsort(mu - kappa * sd) if i != 0)][: POLISHED + 1]
         best_u, best_v = starts[0], math.inf
-        for s in starts:
-            res = scipy_minimize(lcb, s, method="L-BFGS-B", bounds=[(0.0, 1.0)] * self.dim)
+        for s in candidates[order]:
+            res = scipy_minimize(lcb, s, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * self.dim)
             if res.fun < best_v:
                 best_u, best_v = np.clip(res.x, 0.0, 1.0), float(res.fun)
         return self._from_unit(best_u)
