@@ -153,7 +153,10 @@ def test_suggest_finds_an_acquisition_no_worse_than_a_finite_difference_search()
     u_new = opt._to_unit(opt.suggest())
     opt._rng.bit_generator.state = state
     starts = np.vstack(
-        [opt._to_unit(np.array(opt.xs))[int(np.argmin(opt.ys))], opt._rng.random((opt.config.n_restarts - 1, 4))]
+        [
+            opt._to_unit(np.array(opt.xs))[int(np.argmin(opt.ys))],
+            opt._rng.random((opt.config.n_restarts - 1, 4)),
+        ]
     )
 
     def predicted(u: np.ndarray) -> float:

@@ -198,3 +198,36 @@ def test_case_c_end_to_end_and_resume(tmp_path: pathlib.Path) -> None:
         run_case_c(
             dataclasses.replace(s, bo_evaluations=4), out, rosco=False, backend="serial", progress=False
         )
+
+
+def test_the_velocity_estimate_follows_the_tower_tops_velocity() -> None:
+    """`YawBrTVxp_est` (the accelerometer's leaky integral) tracks `YawBrTVxp` once the start's
+    transient has decayed."""
+    spec = EnvSpec(
+        **{**STRUCTURAL, "episode_steps": 4000}, channels=["pitch", "torque", "YawBrTVxp", "YawBrTVxp_est"]
+    )
+    env, policy = BatchEnv(spec, num_envs=1, seed=2), baseline(spec, 1)
+    obs = env.reset(seed=2)
+    policy.reset(obs)
+    rows = []
+    for _ in range(3999):
+        obs, *_ = env.step(policy.act(obs))
+        rows.append(obs[0, 4:6].copy())
+    true, estimate = np.array(rows[1200:]).T
+    assert np.corrcoef(true, estimate)[0, 1] > 0.95
+    assert np.std(estimate) == pytest.approx(np.std(true), rel=0.15)
+
+
+def test_the_baseline_residual_cannot_overload_the_generator() -> None:
+    """Full positive torque residual at 16 m/s: the power stays at what the baseline's own
+    demand gives."""
+    kw = {**STRUCTURAL, "channels": ["pitch", "torque"], "action": "baseline_residual"}
+    spec = EnvSpec(**kw)
+    peak = []
+    column = EnvSpec.info_channels().index("power")
+    for a in (0.0, 1.0):
+        env = BatchEnv(spec, num_envs=1, seed=7)
+        env.reset(seed=7)
+        power = [env.step(np.array([[0.0, a]]))[4][0, column] for _ in range(399)]
+        peak.append(max(power))
+    assert peak[1] <= peak[0] * 1.005

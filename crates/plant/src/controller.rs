@@ -683,11 +683,9 @@ impl NativeController {
                 }
                 Self::TowerFeedback(Box::new(TowerFeedback::new(cfg.baseline.clone(), w)?))
             }
-            other => {
-                return Err(format!(
-                    "controller must be 'baseline', 'pi', 'linear' or 'tower_feedback', got {other:?}"
-                ))
-            }
+            other => return Err(format!(
+                "controller must be 'baseline', 'pi', 'linear' or 'tower_feedback', got {other:?}"
+            )),
         })
     }
 
@@ -730,9 +728,11 @@ mod tests {
         }
         assert_eq!(
             TowerFeedback::new(Baseline::nrel5mw(), [0.0, 0.0, -1.0, 0.1]).map(|_| ()),
-            Err("tower_feedback's w = [k_v, k_a, corner_rad_s, limit_rad] must be finite with the \
+            Err(
+                "tower_feedback's w = [k_v, k_a, corner_rad_s, limit_rad] must be finite with the \
                  corner and the limit >= 0, got [0.0, 0.0, -1.0, 0.1]"
-                .to_owned())
+                    .to_owned()
+            )
         );
         assert_eq!(crate::env::MOTION_CHANNELS[TOWER_TOP_FA_ACC].0, "YawBrTAxp");
     }

@@ -106,7 +106,9 @@ pub enum ActionForm {
     /// `a = 0` is the PI itself, so the default action is a stable controller.
     PiResidual { pitch_rad: f64, torque_nm: f64 },
     /// The same residual around the NREL baseline (`cfg.baseline`), its pitch PI and torque law
-    /// run inside the env: `a = 0` is the baseline, over the whole wind range.
+    /// run inside the env: `a = 0` is the baseline, over the whole wind range. The torque's
+    /// residual never lifts the demand above rated power at the measured speed (nor above the
+    /// baseline's own demand where that is higher).
     BaselineResidual { pitch_rad: f64, torque_nm: f64 },
 }
 
@@ -169,8 +171,10 @@ impl ActionForm {
 /// (0 = blade 1 up), and the structural plant's tower-top deflections, velocities and
 /// accelerations, nacelle pitch acceleration and blade-root out-of-plane moments (coned frame;
 /// OpenFAST's names and signs; the accelerations and moments are the last step's, 0 before the
-/// first; the moments' aerodynamics from BEM only).
-pub const MOTION_CHANNELS: [(&str, &str); 12] = [
+/// first; the moments' aerodynamics from BEM only), and `YawBrTVxp_est`, the fore-aft velocity
+/// a controller estimates from the accelerometer
+/// ([`crate::structure::StructuralState::fa_velocity_estimate_m_s`]).
+pub const MOTION_CHANNELS: [(&str, &str); 13] = [
     ("generator_speed_lss", "rad/s"),
     ("azimuth", "rad"),
     ("TTDspFA", "m"),
@@ -183,6 +187,7 @@ pub const MOTION_CHANNELS: [(&str, &str); 12] = [
     ("RootMyc1", "N m"),
     ("RootMyc2", "N m"),
     ("RootMyc3", "N m"),
+    ("YawBrTVxp_est", "m/s"),
 ];
 /// The motion channels that only the structural plant moves (all but the first two).
 pub const STRUCTURAL_MOTION: usize = 2;
@@ -934,9 +939,19 @@ pub(crate) fn action_rates(
         } => {
             let (rate_pitch, rate_torque) = pi.act(m);
             let inv_dt = 1.0 / m.dt_s;
+            let mut extra_torque = a[1].clamp(-1.0, 1.0) * torque_nm;
+            if let ResidualBase::Baseline(b) = pi {
+                // No more torque than rated power at the measured speed needs, unless the
+                // baseline itself demands it: the residual cannot buy energy by overloading
+                // the generator.
+                let base = m.generator_torque_nm + rate_torque * m.dt_s;
+                let rated = b.rated_power_w
+                    / (m.rotor_speed_rad_s * b.gearbox_ratio).max(f64::MIN_POSITIVE);
+                extra_torque = extra_torque.min((rated - base).max(0.0));
+            }
             [
                 rate_pitch + a[0].clamp(-1.0, 1.0) * pitch_rad * inv_dt,
-                rate_torque + a[1].clamp(-1.0, 1.0) * torque_nm * inv_dt,
+                rate_torque + extra_torque * inv_dt,
             ]
         }
     }
@@ -1003,6 +1018,7 @@ fn motion_values(cfg: &EnvConfig, state: &PlantState) -> [f64; MOTION_CHANNELS.l
         s.root_myc_nm[0],
         s.root_myc_nm[1],
         s.root_myc_nm[2],
+        s.fa_velocity_estimate_m_s,
     ]
 }
 

@@ -6,7 +6,8 @@ use crate::actuator::{Actuator, Saturation};
 use crate::aero::{Aero, AeroLoads, AeroScratch, FieldAt};
 use crate::error::{within, Result};
 use crate::structure::{
-    Dofs, StructuralLoads, StructuralProperties, StructuralState, Structure, N_INPUT,
+    Dofs, StructuralLoads, StructuralProperties, StructuralState, Structure,
+    FA_VELOCITY_CORNER_RAD_S, N_INPUT,
 };
 use crate::wind::FullField;
 use std::sync::Arc;
@@ -337,6 +338,9 @@ impl PlantConfig {
         let mut info = self.step_info(&act, loads, &inc);
         // The accelerations once: the load channels and the accelerometers both read them.
         state.structure.qdd = structure.accelerations(&state.structure, &inputs);
+        state.structure.fa_velocity_estimate_m_s = (-FA_VELOCITY_CORNER_RAD_S * self.dt_s).exp()
+            * state.structure.fa_velocity_estimate_m_s
+            + self.dt_s * state.structure.qdd[crate::structure::FA];
         info.structure = structure.loads_at(&state.structure, &inputs, state.structure.qdd);
         let last = last.unwrap_or_default();
         let (pitched, coned) = structure.blade_root(

@@ -199,7 +199,15 @@ pub struct StructuralState {
     /// Blades 1-3's root out-of-plane moments at the end of the last step, N m (what root
     /// strain gauges read; 0 before the first).
     pub root_myc_nm: [f64; 3],
+    /// The tower-top fore-aft velocity a controller can make of its accelerometer (avrSWAP 53):
+    /// the acceleration's leaky integral, high-passed at [`FA_VELOCITY_CORNER_RAD_S`], m/s
+    /// (0 at the start of an episode).
+    pub fa_velocity_estimate_m_s: f64,
 }
+
+/// The corner of the tower-top velocity estimate's high-pass, rad/s: ROSCO's `FA_HPFCornerFreq`
+/// on the NREL 5-MW, well below the first fore-aft mode's 2.05 rad/s.
+pub const FA_VELOCITY_CORNER_RAD_S: f64 = 0.1;
 
 impl StructuralState {
     /// At rest relative to the nacelle except for the rotor speed: tower undeflected, no twist

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
-use turbo_plant::controller::{normalised_action, setpoint_action, Controller, Measurement};
 use turbo_plant::controller::TOWER_TOP_FA_ACC;
+use turbo_plant::controller::{normalised_action, setpoint_action, Controller, Measurement};
 use turbo_plant::env::{EnvConfig, MOTION_CHANNELS};
 
 use crate::args::{instance, text, Count, Fixed, Matrix};

@@ -42,6 +42,8 @@ CHANNEL_SCALING: dict[str, tuple[float, float]] = {
     "RootMyc1": (9e6, 3e6),  # N m
     "RootMyc2": (9e6, 3e6),  # N m
     "RootMyc3": (9e6, 3e6),  # N m
+    # The accelerometer's leaky integral: the true velocity's scale.
+    "YawBrTVxp_est": (0.0, 0.14),  # m/s
 }
 #: The ``tsr`` channel's scale, around the rotor's own optimum (`ObsScaling.for_channels`).
 TSR_SCALE = 0.5

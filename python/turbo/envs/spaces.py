@@ -39,6 +39,7 @@ def observation_space(spec: EnvSpec) -> spaces.Box:
         "RootMyc1": (-1e10, 1e10),
         "RootMyc2": (-1e10, 1e10),
         "RootMyc3": (-1e10, 1e10),
+        "YawBrTVxp_est": (-1000.0, 1000.0),
     }
     low, high = zip(*(bounds[c] for c in spec.observation_channels))
     return spaces.Box(

@@ -270,7 +270,7 @@ def train_agent(settings: Mapping[str, Any], kind: str, train_seed: int, out_dir
     s = CaseCSettings.from_dict(settings)
     env = s.rl_env()
     folder = pathlib.Path(out_dir)
-    observe = ["pitch", "torque", "YawBrTAxp"]
+    observe = ["pitch", "torque", "YawBrTAxp", "YawBrTVxp_est"]
     decisions = s.rl_episodes * round(s.episode_s / s.campaign.dt_s) // s.action_repeat
     if kind == "ddpg":
         train_ddpg(

@@ -307,7 +307,9 @@ fn given_state(d: &HashMap<String, f64>) -> PyResult<GivenState> {
 ///         `wind_raw` (m/s), `tsr`, then the motion channels `generator_speed_lss` (rad/s),
 ///         `azimuth` (rad, 0 = blade 1 up) and, on the structural plant, `TTDspFA`, `TTDspSS`
 ///         (m), `YawBrTVxp`, `YawBrTVyp` (m/s), `YawBrTAxp`, `YawBrTAyp` (m/s^2, the last
-///         step's) and `NcIMURAys` (nacelle pitch acceleration, rad/s^2).
+///         step's), `NcIMURAys` (nacelle pitch acceleration, rad/s^2) and `YawBrTVxp_est` (m/s:
+///         the fore-aft velocity estimated from `YawBrTAxp`, its leaky integral high-passed at
+///         0.1 rad/s, what a turbine's controller can make of avrSWAP 53).
 ///     weight_tsr (default 1.0): r1's weight on the tip-speed-ratio error.
 ///     weight_power (default 1.0): r1's and r2's weight on power.
 ///     weight_loads (default 1.0): r2's weight on the loads.
