@@ -18,7 +18,6 @@ import time
 
 import numpy as np
 from scipy.optimize import minimize
-
 from turbo.agents.bo import GPLCB, BOConfig, lcb_with_gradient
 
 

@@ -139,7 +139,6 @@ def test_suggest_finds_an_acquisition_no_worse_than_a_finite_difference_search()
     """The analytic gradient reaches what the old search (L-BFGS-B on finite differences of
     `predict`, from the same starts) reached, to within the GP's noise."""
     from scipy.optimize import minimize as scipy_minimize
-
     from turbo.agents.bo import lcb_with_gradient
 
     rng = np.random.default_rng(5)

@@ -11,7 +11,6 @@ import numpy as np
 import polars as pl
 import pytest
 from scipy.stats import binomtest
-
 from turbo.controllers import NativePolicy, baseline
 from turbo.errors import ConfigError, OutOfRangeError
 from turbo.experiments.campaign import CampaignSettings, bin_runs
@@ -137,13 +136,13 @@ def test_render_says_when_no_learned_controller_meets_the_goal() -> None:
         "weibull_scale_m_s": 11.28,
         "wind_model": "winds",
         "wall_s": 60.0,
-        "figure": "case_c/case_c.png",
     }
     text = "\n".join(render(points, goal_table(points, "rosco-damper"), summary))
     assert "| ddpg | 0 of 2 |" in text
     assert "No learned controller meets the goal in at least 2 of 2 training seeds." in text
     assert "No reinforcement-learning agent beats rosco-damper" in text
     assert "Most energy: **rosco-damper**" in text
+    assert "No learned controller beats rosco-damper: none has a lower fore-aft DEL" in text
 
 
 @pytest.mark.parametrize(
@@ -231,3 +230,27 @@ def test_the_baseline_residual_cannot_overload_the_generator() -> None:
         power = [env.step(np.array([[0.0, a]]))[4][0, column] for _ in range(399)]
         peak.append(max(power))
     assert peak[1] <= peak[0] * 1.005
+
+
+def test_the_case_c_command_passes_its_budget(
+    tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from click.testing import CliRunner
+    from turbo.cli import main
+    from turbo.experiments import case_c
+
+    seen: list[CaseCSettings] = []
+
+    def fake(settings: CaseCSettings, out: pathlib.Path, **kw: object) -> tuple[None, None, None, list[str]]:
+        seen.append(settings)
+        return None, None, None, []
+
+    monkeypatch.setattr(case_c, "run_case_c", fake)
+    args = ["case-c", "--quick", "--out", str(tmp_path), "--train-seeds", "3", "--load-weight", "0.1"]
+    r = CliRunner().invoke(main, [*args, "--load-weight", "1", "--agent", "td3", "--seeds-per-bin", "1"])
+    assert r.exit_code == 0, r.output
+    (s,) = seen
+    assert s.train_seeds == (0, 1, 2) and s.load_weights == (0.1, 1.0) and s.agents == ("td3",)
+    assert s.campaign.seeds_per_bin == 1 and s.campaign.duration_s == 120.0
+    r = CliRunner().invoke(main, ["case-c", "--out", str(tmp_path), "--load-weight", "nan"])
+    assert r.exit_code == 2 and "--load-weight" in r.output

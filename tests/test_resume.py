@@ -307,7 +307,17 @@ ddpg_episodes = 4
 
 
 def reproduce(config: pathlib.Path, out: pathlib.Path) -> subprocess.Popen[str]:
-    args = ["reproduce", "--quick", "--config", str(config), "--out", str(out), "--workers", "2"]
+    args = [
+        "reproduce",
+        "--quick",
+        "--no-case-c",
+        "--config",
+        str(config),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+    ]
     return subprocess.Popen(
         [sys.executable, "-m", "turbo.cli", *args],
         env=ENV,

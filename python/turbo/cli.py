@@ -735,23 +735,10 @@ def reproduce(
             if case_c and turbine_name is not None:
                 out.status("Case C left out: the structural plant it needs is the built-in NREL 5-MW's only")
             elif case_c:
-                from turbo.experiments.case_c import CaseCSettings, run_case_c
-                from turbo.experiments.reproduce import rosco_installed
+                from turbo.experiments.case_c import CaseCSettings
 
                 settings = CaseCSettings().quick() if quick else CaseCSettings()
-                out.status(
-                    f"Case C: {len(settings.train_seeds)} training seeds, a held-out campaign of "
-                    f"{settings.campaign.seeds_per_bin} seeds of {settings.campaign.duration_s:g} s per bin"
-                )
-                sections = run_case_c(
-                    settings,
-                    out_dir / "case_c",
-                    rosco=rosco_installed(),
-                    backend=backend,
-                    workers=workers,
-                    ray_address=ray_address,
-                    progress=out.progress,
-                )[3]
+                sections = _run_case_c(settings, out_dir / "case_c", backend, workers, ray_address)
         except ConfigError:
             raise
         except TurboError as e:
@@ -762,6 +749,127 @@ def reproduce(
             out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick, sections=sections
         )
     out.status(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
+
+
+def _run_case_c(
+    settings: Any, out_dir: pathlib.Path, backend: str, workers: int | None, ray_address: str | None
+) -> list[str]:
+    """Case C into ``out_dir``, stating its budget first: its report section."""
+    from turbo.experiments.case_c import run_case_c
+    from turbo.experiments.reproduce import rosco_installed
+
+    out = output()
+    c = settings.campaign
+    out.status(
+        f"Case C: {len(settings.train_seeds)} training seeds, load weights "
+        f"{', '.join(f'{w:g}' for w in settings.load_weights)}, a held-out campaign of "
+        f"{len(c.bin_centres_m_s())} bins x {c.seeds_per_bin} seeds x {c.duration_s:g} s ({c.aero})"
+    )
+    section: list[str] = run_case_c(
+        settings,
+        out_dir,
+        rosco=rosco_installed(),
+        backend=backend,
+        workers=workers,
+        ray_address=ray_address,
+        progress=out.progress,
+    )[3]
+    return section
+
+
+@main.command("case-c")
+@click.option(
+    "--quick", is_flag=True, help="Case C's quick variant: 2 training seeds, one load weight, short records."
+)
+@RESUMABLE_OUT
+@click.option(
+    "--train-seeds",
+    type=click.IntRange(1, 1000),
+    default=None,
+    help="Training seeds per learned controller (0 .. N-1) [default: 10; --quick: 2].",
+)
+@click.option(
+    "--load-weight",
+    "load_weights",
+    type=FiniteFloat(min=0.0),
+    multiple=True,
+    help="The tower-feedback law's weight on the fore-aft DEL against AEP, one Pareto point each "
+    "(repeat) [default: 0.1, 0.3, 1; --quick: 0.3].",
+)
+@click.option(
+    "--bo-evaluations",
+    type=click.IntRange(2, 10_000),
+    default=None,
+    help="GP-LCB's budget per run [default: 20].",
+)
+@click.option(
+    "--seeds-per-bin", type=click.IntRange(1, 1000), default=None, help="Held-out seeds per bin [default: 6]."
+)
+@click.option(
+    "--agent",
+    "agents",
+    type=click.Choice(["ddpg", "td3"]),
+    multiple=True,
+    help="The RL agents to train (repeat) [default: both].",
+)
+@click.option(
+    "--rl-episodes",
+    type=click.IntRange(1, 100_000),
+    default=None,
+    help="Training episodes of 100 s per agent [default: 40].",
+)
+@click.option(
+    "--backend",
+    type=click.Choice(["process", "ray", "serial"]),
+    default="process",
+    show_default=True,
+    help="Where independent runs go.",
+)
+@click.option(
+    "--workers", type=click.IntRange(min=1, max=MAX_WORKERS), default=None, help="Process-pool size."
+)
+@click.option(
+    "--ray-address", default=None, help="The Ray cluster's address for --backend ray [default: a local Ray]."
+)
+@_holds_out
+@verbosity
+def case_c_command(
+    quick: bool,
+    out_dir: pathlib.Path,
+    train_seeds: int | None,
+    load_weights: tuple[float, ...],
+    bo_evaluations: int | None,
+    seeds_per_bin: int | None,
+    agents: tuple[str, ...],
+    rl_episodes: int | None,
+    backend: str,
+    workers: int | None,
+    ray_address: str | None,
+) -> None:
+    """Case C alone: the tower-feedback law tuned by BO, DDPG and TD3 trained on a fore-aft damage
+    reward, the NREL baseline and ROSCO with its damper off and on, all judged on one held-out DLC
+    1.2 campaign (AEP against lifetime DELs); writes case_c.md, case_c.png, points.parquet,
+    goals.parquet and summary.json into --out."""
+    from turbo.experiments.case_c import CaseCSettings
+
+    base = CaseCSettings().quick() if quick else CaseCSettings()
+    changes: dict[str, Any] = {}
+    if train_seeds is not None:
+        changes["train_seeds"] = tuple(range(train_seeds))
+    if load_weights:
+        changes["load_weights"] = tuple(load_weights)
+    if bo_evaluations is not None:
+        changes["bo_evaluations"] = bo_evaluations
+        changes["bo_initial"] = min(base.bo_initial, bo_evaluations)
+    if seeds_per_bin is not None:
+        changes["campaign"] = dataclasses.replace(base.campaign, seeds_per_bin=seeds_per_bin)
+    if agents:
+        changes["agents"] = tuple(dict.fromkeys(agents))
+    if rl_episodes is not None:
+        changes["rl_episodes"] = rl_episodes
+    t0 = time.perf_counter()
+    _run_case_c(dataclasses.replace(base, **changes), out_dir, backend, workers, ray_address)
+    output().status(f"wrote {out_dir / 'case_c.md'} ({time.perf_counter() - t0:.0f} s)")
 
 
 def _turbine_key(value: str) -> str:

@@ -79,16 +79,19 @@ def _scaled(venv: Any, scaling: ObsScaling) -> Any:
     offset = np.asarray(scaling.offset, dtype=np.float32)
     inv = np.asarray([1.0 / s for s in scaling.scale], dtype=np.float32)
 
-    class ScaledObs(VecEnvWrapper):  # type: ignore[misc]
+    def scale(obs: Any) -> npt.NDArray[np.float32]:
+        return np.asarray((np.asarray(obs, dtype=np.float32) - offset) * inv, dtype=np.float32)
+
+    class ScaledObs(VecEnvWrapper):
         def reset(self) -> Any:
-            return (self.venv.reset() - offset) * inv
+            return scale(self.venv.reset())
 
         def step_wait(self) -> Any:
             obs, rew, done, infos = self.venv.step_wait()
             for info in infos:
                 if "terminal_observation" in info:
-                    info["terminal_observation"] = (info["terminal_observation"] - offset) * inv
-            return (obs - offset) * inv, rew, done, infos
+                    info["terminal_observation"] = scale(info["terminal_observation"])
+            return scale(obs), rew, done, infos
 
     return ScaledObs(venv)
 
@@ -96,21 +99,20 @@ def _scaled(venv: Any, scaling: ObsScaling) -> Any:
 def train_td3(
     env: Mapping[str, Any], settings: TD3Settings, *, seed: int, out_dir: pathlib.Path
 ) -> pathlib.Path:
-    """Trains TD3 on ``env`` (an ``[env]`` table) with ``settings``; writes ``model.zip`` and
-    ``td3.json`` to ``out_dir`` and returns it. A finished run (``td3.json`` there) is kept."""
+    """Trains TD3 on ``env`` (`turbo.plant.EnvSpec` keywords, the action's and the channels'
+    from ``settings``); writes ``model.zip`` and ``td3.json`` to ``out_dir`` and returns it. A
+    finished run (``td3.json`` there) is kept."""
     import torch
     from stable_baselines3 import TD3
     from stable_baselines3.common.noise import NormalActionNoise
 
     from turbo.envs.sb3 import make_sb3_vec_env
-    from turbo.experiments.config import env_kwargs
 
     out_dir.mkdir(parents=True, exist_ok=True)
     if (out_dir / "td3.json").is_file():
         return out_dir
     options = settings.env_options()
-    kwargs = env_kwargs(env, **options)
-    venv = make_sb3_vec_env(settings.num_envs, seed=seed, **kwargs)
+    venv = make_sb3_vec_env(settings.num_envs, seed=seed, **{**env, **options})
     spec = venv.get_attr("spec_plant", [0])[0]
     scaling = ObsScaling.for_channels(spec.observation_channels, tsr_opt=spec.optimum[0])
     torch.manual_seed(seed)

@@ -104,10 +104,10 @@ class CaseCSettings:
     campaign: CampaignSettings = field(default_factory=lambda: CampaignSettings(aero="bem"))
     train_seeds: tuple[int, ...] = tuple(range(10))
     load_weights: tuple[float, ...] = (0.1, 0.3, 1.0)
-    bo_evaluations: int = 30
+    bo_evaluations: int = 20
     bo_initial: int = 8
     train_seeds_per_bin: int = 1
-    train_duration_s: float = 600.0
+    train_duration_s: float = 300.0
     agents: tuple[str, ...] = AGENTS
     rl_weight_loads: float = 1.0
     rl_episodes: int = 40
@@ -233,13 +233,11 @@ def train_tower_feedback(
     s = CaseCSettings.from_dict(settings)
     train = s.training_campaign(train_seed)
     base = _campaign_entry(train, "baseline")
-    rows: list[dict[str, float]] = []
 
     def objective(x: np.ndarray) -> float:
         e = _campaign_entry(train, "tower-feedback", [float(v) for v in x])
         d_aep = 100.0 * (e["aep_mwh"] / base["aep_mwh"] - 1.0)
         d_del = 100.0 * (e["lifetime_tower_base_my_del_nm"] / base["lifetime_tower_base_my_del_nm"] - 1.0)
-        rows.append({"d_aep_pct": d_aep, "d_del_pct": d_del, **{f"w{i}": float(v) for i, v in enumerate(x)}})
         return -d_aep + weight * d_del
 
     config = BOConfig(
@@ -369,8 +367,11 @@ def _label(kind: str, weight: float | None) -> str:
     return kind if weight is None else f"{kind} λ={weight:g}"
 
 
-def render(points: pl.DataFrame, goals: pl.DataFrame, summary: Mapping[str, Any]) -> list[str]:
-    """Case C's section of REPORT.md, every statement computed from ``points`` and ``goals``."""
+def render(
+    points: pl.DataFrame, goals: pl.DataFrame, summary: Mapping[str, Any], figure: str = "case_c.png"
+) -> list[str]:
+    """Case C's section of REPORT.md, every statement computed from ``points`` and ``goals``;
+    ``figure`` is the plot's path relative to the markdown file."""
     reference = summary["reference"]
     ref = points.filter(pl.col("label") == reference).row(0, named=True)
     mean = (
@@ -454,16 +455,37 @@ def render(points: pl.DataFrame, goals: pl.DataFrame, summary: Mapping[str, Any]
         lines.append(
             f"- No learned controller meets the goal in at least {needed} of {n_seeds} training seeds."
         )
-    rl = goals.filter(pl.col("kind").is_in(list(AGENTS)))
-    beats = rl.filter((pl.col("mean_aep_change") >= -GOAL_AEP_LOSS) & (pl.col("mean_del_change") < 0))
-    if rl.height and not beats.height:
+    # A learned controller beats a classical one when its mean AEP is within the goal's bound of
+    # it and its mean fore-aft DEL lower.
+    learned = mean.filter(pl.col("kind").is_in(["tower-feedback", *AGENTS]))
+    for classical in mean.filter(~pl.col("kind").is_in(["tower-feedback", *AGENTS])).iter_rows(named=True):
+        beat = learned.filter(
+            (pl.col("aep_mwh") >= (1 - GOAL_AEP_LOSS) * classical["aep_mwh"])
+            & (pl.col("lifetime_tower_base_my_del_nm") < classical["lifetime_tower_base_my_del_nm"])
+        )
+        if beat.height:
+            names = ", ".join(_label(r["kind"], r["weight"]) for r in beat.iter_rows(named=True))
+            lines.append(
+                f"- Beat {classical['kind']} (AEP within {100 * GOAL_AEP_LOSS:g} %, lower fore-aft DEL): {names}."
+            )
+        else:
+            lines.append(
+                f"- No learned controller beats {classical['kind']}: none has a lower fore-aft DEL with "
+                f"AEP within {100 * GOAL_AEP_LOSS:g} % of it."
+            )
+    rl = learned.filter(pl.col("kind").is_in(list(AGENTS)))
+    rl_beats = rl.filter(
+        (pl.col("aep_mwh") >= (1 - GOAL_AEP_LOSS) * ref["aep_mwh"])
+        & (pl.col("lifetime_tower_base_my_del_nm") < ref["lifetime_tower_base_my_del_nm"])
+    )
+    if rl.height and not rl_beats.height:
         lines.append(
             f"- No reinforcement-learning agent beats {reference}: none lowers the fore-aft DEL on "
             f"average with AEP within {100 * GOAL_AEP_LOSS:g} %."
         )
     lines += [
         "",
-        f"![Case C: AEP against the lifetime DELs]({summary['figure']})",
+        f"![Case C: AEP against the lifetime DELs]({figure})",
         "",
         f"*Case C: AEP against the lifetime tower-base fore-aft DEL and the shaft DEL, one point per "
         f"controller and training seed, each controller's mean ringed and the non-dominated means joined; dashed: "
@@ -490,7 +512,7 @@ def run_case_c(
 
     Returns:
         The points (one row per evaluated controller and seed), the goal table, the summary and
-        the report's section (`render`).
+        the section of a report in ``out``'s parent folder (`render`).
     """
     folder = pathlib.Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -580,7 +602,6 @@ def run_case_c(
         "weibull_scale_m_s": c.weibull_scale,
         "wind_model": c.wind_model(),
         "wall_s": time.perf_counter() - t0,
-        "figure": "case_c/case_c.png",
         "controllers": {
             r["label"]: {k: v for k, v in r.items() if k != "label"} for r in points.iter_rows(named=True)
         },
@@ -592,6 +613,5 @@ def run_case_c(
     from turbo.plots import case_c as plot_case_c
 
     plot_case_c(points, reference, folder / "case_c.png")
-    section = render(points, goals, summary)
-    write_text_atomic(folder / "case_c.md", "\n".join(section))
-    return points, goals, summary, section
+    write_text_atomic(folder / "case_c.md", "\n".join(render(points, goals, summary)))
+    return points, goals, summary, render(points, goals, summary, figure=f"{folder.name}/case_c.png")
