@@ -1035,3 +1035,75 @@ def test_train_with_a_huge_episode_budget_is_a_usage_error(tmp_path: pathlib.Pat
     p.write_text(re.sub(r"^episodes = .*$", "episodes = 100001", shipped.read_text(), count=1, flags=re.M))
     with pytest.raises(errors.ConfigError, match=r"\[bo\] episodes"):
         load_config(p)
+
+
+# --- issue 27's fuzz pass: the vector envs and copies --------------------------------------
+
+
+def test_sub_env_seeds_that_would_wrap_are_refused() -> None:
+    import gymnasium as gym
+
+    import turbo.envs  # noqa: F401
+
+    v = gym.make_vec("turbo/NREL5MW-v0", num_envs=2, episode_steps=10)
+    with pytest.raises(errors.OutOfRangeError, match="2\\^64 - num_envs"):
+        v.reset(seed=2**64 - 1)  # sub-env 1 would replay seed 0's wind
+    assert v.reset(seed=2**64 - 2)[0].shape == (2, 2)
+
+
+def test_a_closed_vector_env_refuses_to_step_and_num_envs_must_be_an_integer() -> None:
+    import gymnasium as gym
+
+    import turbo.envs  # noqa: F401
+    from turbo.errors import ArgumentError, TurboError
+
+    v = gym.make_vec("turbo/NREL5MW-v0", num_envs=2, episode_steps=10)
+    v.reset(seed=0)
+    v.close()
+    with pytest.raises(TurboError, match="closed"):
+        v.step(np.zeros((2, 2), dtype=np.float32))
+    with pytest.raises(TurboError, match="closed"):
+        v.reset(seed=0)
+    with pytest.raises(ArgumentError, match="num_envs must be an integer"):
+        gym.make_vec("turbo/NREL5MW-v0", num_envs=True)
+
+
+def test_sb3_seeds_are_checked_and_a_huge_batch_fails_at_once() -> None:
+    from turbo.envs.sb3 import TurbineSB3VecEnv
+    from turbo.errors import ArgumentError
+
+    venv = TurbineSB3VecEnv(2, episode_steps=10)
+    with pytest.raises(ArgumentError, match="seed must be an integer"):
+        venv.seed(1.5)  # type: ignore[arg-type]
+    with pytest.raises(errors.OutOfRangeError, match="seed must lie in"):
+        venv.seed(2**64 - 1)
+    assert venv.seed(3) == [3, 4]
+    with pytest.raises(errors.OutOfRangeError, match="num_envs"):
+        TurbineSB3VecEnv(2**40, episode_steps=10)  # before 2**40 lanes are listed
+
+
+def test_specs_and_batches_copy_and_refuse_pickling_with_a_message() -> None:
+    import copy
+    import pickle
+
+    import gymnasium as gym
+
+    import turbo.envs  # noqa: F401
+    from turbo.plant import BatchEnv, EnvSpec
+
+    spec = EnvSpec(episode_steps=20)
+    assert copy.copy(spec) is spec and copy.deepcopy(spec) is spec
+    with pytest.raises(TypeError, match="EnvSpec cannot be pickled: send its keywords"):
+        pickle.dumps(spec)
+    batch = BatchEnv(spec, 2)
+    batch.reset(seed=4)
+    twin = copy.deepcopy(batch)
+    a = np.full((2, 2), 0.3)
+    np.testing.assert_array_equal(batch.step(a)[0], twin.step(a)[0])
+    with pytest.raises(TypeError, match="BatchEnv cannot be pickled"):
+        pickle.dumps(batch.native)
+    env = gym.make("turbo/NREL5MW-v0", episode_steps=20)
+    env.reset(seed=1)
+    other = copy.deepcopy(env)
+    zero = np.zeros(2, dtype=np.float32)
+    np.testing.assert_array_equal(env.step(zero)[0], other.step(zero)[0])

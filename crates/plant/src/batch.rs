@@ -569,11 +569,21 @@ impl BatchEnv {
     }
 
     fn reset_all(&mut self, seed: Option<u64>, obs: Option<&mut [f64]>) -> Result<()> {
+        if let Some(s) = seed {
+            // Sub-env i gets seed + i: past 2^64 the seeds would wrap onto those of seed 0.
+            if s.checked_add(self.n as u64 - 1).is_none() {
+                return Err(PlantError::OutOfRange {
+                    name: "seed",
+                    value: s as f64,
+                    expected: "0 to 2^64 - num_envs (sub-env i gets seed + i, which must not wrap)",
+                });
+            }
+        }
         let cfg = &*self.cfg;
         let d = cfg.obs_dim();
         let reset_block = |(b, block): (usize, &mut Block), obs: Option<&mut [f64]>| {
             for i in 0..block.len {
-                let lane_seed = seed.map(|s| s.wrapping_add((b * LANES + i) as u64));
+                let lane_seed = seed.map(|s| s + (b * LANES + i) as u64);
                 block.reset_lane(cfg, i, lane_seed)?;
             }
             if let Some(o) = obs {

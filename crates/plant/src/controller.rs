@@ -683,9 +683,11 @@ impl NativeController {
                 }
                 Self::TowerFeedback(Box::new(TowerFeedback::new(cfg.baseline.clone(), w)?))
             }
-            other => return Err(format!(
+            other => {
+                return Err(format!(
                 "controller must be 'baseline', 'pi', 'linear' or 'tower_feedback', got {other:?}"
-            )),
+            ))
+            }
         })
     }
 

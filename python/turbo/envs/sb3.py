@@ -29,7 +29,15 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from turbo.envs.spaces import action_space, observation_space
-from turbo.errors import ConfigError, InputError, NonFiniteError, OutOfRangeError, ShapeError, TurboError
+from turbo.errors import (
+    ArgumentError,
+    ConfigError,
+    InputError,
+    NonFiniteError,
+    OutOfRangeError,
+    ShapeError,
+    TurboError,
+)
 from turbo.plant import BatchEnv, EnvSpec
 from turbo.turbines import spec_with_turbine
 
@@ -87,10 +95,12 @@ class TurbineSB3VecEnv(VecEnv):
         if num_envs < 1:
             raise OutOfRangeError(f"num_envs must be >= 1, got {num_envs}")
         self.spec_plant = spec_with_turbine(**kwargs)
+        # The native batch first: it refuses a batch too large for memory before any lane exists.
+        batch = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0).native
         obs_space, act_space = observation_space(self.spec_plant), action_space()
         self._lanes = [SubEnv(i, self.spec_plant, obs_space, act_space) for i in range(num_envs)]
         super().__init__(num_envs, obs_space, act_space)
-        self._batch = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0).native
+        self._batch = batch
         self._channels = tuple(EnvSpec.info_channels())
         n, d, m = num_envs, self.spec_plant.obs_dim, len(self._channels)
         self._action_shape = (n, *act_space.shape)
@@ -151,6 +161,19 @@ class TurbineSB3VecEnv(VecEnv):
                 self.reset_infos[i] = {}
             self._batch.reset_lanes(dones, obs)
         return obs.astype(np.float32), rew.astype(np.float32), dones, infos
+
+    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+        """Seeds sub-env i with ``seed + i`` at the next reset (SB3's convention); ``seed`` an
+        integer in 0..2^64 - num_envs, or None."""
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+                raise ArgumentError(f"seed must be an integer or None, got {seed!r}")
+            if not 0 <= int(seed) <= _U64 - self.num_envs:
+                raise OutOfRangeError(
+                    f"seed must lie in 0..2^64 - num_envs ({_U64 - self.num_envs}), got {seed}"
+                )
+            seed = int(seed)
+        return super().seed(seed)
 
     def _consecutive_seed(self, seeds: Sequence[int | None]) -> int:
         """The base of the seeds ``seed + i`` that `seed` sets (the batch takes one seed)."""

@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from turbo.envs.spaces import action_space, info_selection, observation_space
-from turbo.errors import ShapeError
+from turbo.errors import ArgumentError, ShapeError, TurboError
 from turbo.plant import BatchEnv
 from turbo.turbines import spec_with_turbine
 
@@ -42,8 +42,10 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         info_channels: Sequence[str] | None = None,
         **kwargs: Any,
     ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            raise ArgumentError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.spec_plant = spec_with_turbine(**kwargs)
-        self.num_envs = num_envs
+        self.num_envs = int(num_envs)
         self.copy = copy
         self._env = BatchEnv(self.spec_plant, num_envs=num_envs, seed=0)
         self._native = self._env.native
@@ -54,6 +56,10 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         self._info_channels, self._info_rows = info_selection(info_channels)
         self._every_channel = len(self._info_rows) == len(self._env.info_channels)
         self._buffers = self._new_buffers()
+
+    def _check_open(self) -> None:
+        if self.closed:
+            raise TurboError("this TurbineVectorEnv is closed: make a new one")
 
     def _new_buffers(
         self,
@@ -78,6 +84,7 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        self._check_open()
         if isinstance(seed, list):
             raise ShapeError("TurbineVectorEnv.reset takes one seed (sub-env i gets seed + i), not a list")
         super().reset(seed=seed)
@@ -93,6 +100,7 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         npt.NDArray[np.bool_],
         dict[str, Any],
     ]:
+        self._check_open()
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise ShapeError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")

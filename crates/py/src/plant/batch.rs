@@ -60,6 +60,26 @@ impl BatchEnv {
         self.inner.len()
     }
 
+    /// An independent batch in the same state: each sub-env plays on exactly as this one would.
+    fn __copy__(&self) -> Self {
+        Self {
+            inner: self.inner.clone(),
+            obs_dim: self.obs_dim,
+        }
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.__copy__()
+    }
+
+    /// Refused with a message: a batch lives in this process (copy it with `copy.deepcopy`).
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(pyo3::exceptions::PyTypeError::new_err(
+            "a BatchEnv cannot be pickled: it lives in this process; build one from its EnvSpec \
+             keywords in the other process, or copy it here with copy.deepcopy",
+        ))
+    }
+
     /// Resets every sub-env; returns observations `(num_envs, obs_dim)`. With `seed`, sub-env
     /// `i` restarts its sequence from `seed + i`; without, each plays its next episode.
     #[pyo3(signature = (seed = None))]

@@ -743,6 +743,20 @@ impl EnvSpec {
     fn case(&self) -> &str {
         &self.case
     }
+    /// The spec itself: it is immutable, so a copy may share it.
+    fn __copy__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+    fn __deepcopy__(slf: Py<Self>, _memo: &Bound<'_, PyAny>) -> Py<Self> {
+        slf
+    }
+    /// Refused with a message: the spec holds the assembled turbine, not its keywords.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(pyo3::exceptions::PyTypeError::new_err(
+            "an EnvSpec cannot be pickled: send its keywords to the other process and build it \
+             there (turbo.plant.EnvSpec(**keywords)); copy.copy and copy.deepcopy share it",
+        ))
+    }
     /// The rotor's pitch-0 optimum `(tsr, cp)` used by the reward and the Cp_max bound.
     #[getter]
     fn optimum(&self) -> (f64, f64) {
