@@ -1042,7 +1042,6 @@ def test_train_with_a_huge_episode_budget_is_a_usage_error(tmp_path: pathlib.Pat
 
 def test_sub_env_seeds_that_would_wrap_are_refused() -> None:
     import gymnasium as gym
-
     import turbo.envs  # noqa: F401
 
     v = gym.make_vec("turbo/NREL5MW-v0", num_envs=2, episode_steps=10)
@@ -1053,7 +1052,6 @@ def test_sub_env_seeds_that_would_wrap_are_refused() -> None:
 
 def test_a_closed_vector_env_refuses_to_step_and_num_envs_must_be_an_integer() -> None:
     import gymnasium as gym
-
     import turbo.envs  # noqa: F401
     from turbo.errors import ArgumentError, TurboError
 
@@ -1087,7 +1085,6 @@ def test_specs_and_batches_copy_and_refuse_pickling_with_a_message() -> None:
     import pickle
 
     import gymnasium as gym
-
     import turbo.envs  # noqa: F401
     from turbo.plant import BatchEnv, EnvSpec
 
