@@ -556,7 +556,7 @@ def test_seed_spread_and_its_text() -> None:
     # Two seeds: no interval (t = 12.7), and the text says so instead of printing one.
     two = seed_spread([1.0, 3.0])
     assert two.ci is None and two.std == pytest.approx(math.sqrt(2))
-    assert "no meaningful CI" in spread_text(two) and "[" not in spread_text(two)
+    assert "[" not in spread_text(two)
     assert math.isnan(seed_spread([5.0]).std) and spread_text(seed_spread([5.0])) == "5.00"
     with pytest.raises(InputError):
         seed_spread([float("nan")])
@@ -569,7 +569,7 @@ def test_intervals_are_left_out_below_three_seeds() -> None:
     ddpg = _row(t, "ddpg")  # two training seeds
     assert ddpg["power_mw_std"] is not None and ddpg["power_mw_ci_low"] is None
     f = format_table(t)
-    assert _row(f, "ddpg")["⟨P_g⟩ [MW]"] == "5.10 ± 0.14 (2 seeds: no meaningful CI)"
+    assert _row(f, "ddpg")["⟨P_g⟩ [MW]"] == "5.10 ± 0.14"
     assert "[" in _row(f, "bo")["⟨P_g⟩ [MW]"]
 
 
@@ -676,7 +676,7 @@ def test_format_side_by_side_is_readable() -> None:
     assert pi_fy["seed"] == "0.051" and pi_fy["ours (mean [95 % CI])"] == "110"
     a = format_side_by_side(side_by_side_a(table_a(_summaries(), lambda_star=LAMBDA_STAR)))
     ddpg_power = a.filter((pl.col("controller") == "ddpg") & (pl.col("quantity") == "⟨P_g⟩ [MW]")).row(0)
-    assert ddpg_power[2:] == ("4.95", "5.10 (2 seeds: no meaningful CI)", "+0.15")
+    assert ddpg_power[2:] == ("4.95", "5.10", "+0.15")
     assert a.filter(pl.col("quantity").str.contains("the seed's")).height == 2
     # No raw dumps: every cell is text, and no column repeats another.
     assert all(dt == pl.String for dt in a.dtypes) and len(set(a.columns)) == a.width

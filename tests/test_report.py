@@ -382,11 +382,11 @@ def test_quick_mode_labels_intervals_as_not_meaningful(tmp_path: pathlib.Path) -
     text = write_report(
         tmp_path, [cfg], res, quick=True, constants={"case_a": constants()}, figures=False
     ).read_text()
-    assert "2 seeds: no meaningful CI" in text
     table = (tmp_path / "tables" / "case_a_table.md").read_text()
     bo = next(row for row in table.splitlines() if row.startswith("| BO"))
-    assert "no meaningful CI" in bo and "[" not in bo
-    assert "intervals over fewer than 3 seeds are not meaningful" in text
+    assert "no meaningful CI" not in bo and "[" not in bo  # said once, not in every cell
+    assert "no meaningful CI" not in text
+    assert text.count("intervals over fewer than 3 training seeds are not meaningful and not shown") == 1
 
 
 def write_step_logs(root: pathlib.Path, steps: int = 240) -> None:

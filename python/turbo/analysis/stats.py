@@ -21,7 +21,7 @@ seeds (with two seeds the t quantile is 12.7, and the interval says nothing):
 >>> spread_text(s, decimals=2)
 '4.30 [3.96, 4.64]; median 4.25, IQR 4.17–4.38; per seed 4.10, 4.30, 4.20, 4.60'
 >>> spread_text(seed_spread([4.1, 4.3]), decimals=2)
-'4.20 (2 seeds: no meaningful CI); median 4.20, IQR 4.15–4.25; per seed 4.10, 4.30'
+'4.20; median 4.20, IQR 4.15–4.25; per seed 4.10, 4.30'
 """
 
 from __future__ import annotations
@@ -37,14 +37,26 @@ from scipy import stats as scipy_stats
 
 from turbo.errors import InputError, OutOfRangeError
 
-__all__ = ["MIN_SEEDS_FOR_CI", "SeedSpread", "mean_ci", "mean_pm", "seed_spread", "spread_text", "summarise"]
+__all__ = [
+    "FEW_SEEDS_NOTE",
+    "MIN_SEEDS_FOR_CI",
+    "SeedSpread",
+    "mean_ci",
+    "mean_pm",
+    "seed_spread",
+    "spread_text",
+    "summarise",
+]
 
 #: Columns of `summarise`'s result after the group keys.
 SUMMARY_COLUMNS = ("variable", "n", "mean", "std", "ci_low", "ci_high")
 
-#: Fewest training seeds for which a t interval is printed; below it the interval is labelled as not
-#: meaningful (with n = 2 the 95 % t quantile is 12.7).
+#: Fewest training seeds for which a t interval is printed; below it the interval is left out
+#: (with n = 2 the 95 % t quantile is 12.7), and a report says so once, `FEW_SEEDS_NOTE`.
 MIN_SEEDS_FOR_CI = 3
+FEW_SEEDS_NOTE = (
+    f"intervals over fewer than {MIN_SEEDS_FOR_CI} training seeds are not meaningful and not shown"
+)
 
 
 def _names(x: str | Sequence[str]) -> list[str]:
@@ -178,8 +190,9 @@ def mean_ci(
     fmt: str | None = None,
     min_n: int = MIN_SEEDS_FOR_CI,
 ) -> str:
-    """``"4.40 [4.15, 4.65]"``: a mean and its interval, or ``"4.40 (2 seeds: no meaningful CI)"``
-    when ``1 < n < min_n``; a single value is printed alone and a missing mean as ``"–"``.
+    """``"4.40 [4.15, 4.65]"``: a mean and its interval; the mean alone when ``n < min_n`` (the
+    report says once that such intervals are not shown, `FEW_SEEDS_NOTE`) and a missing mean as
+    ``"–"``.
 
     Args:
         mean: the mean.
@@ -190,17 +203,15 @@ def mean_ci(
         min_n: fewest values for which the interval is printed.
 
     >>> mean_ci(4.4, (4.15, 4.65), n=3), mean_ci(4.4, (1.0, 7.8), n=2), mean_ci(4.4, None, n=1)
-    ('4.40 [4.15, 4.65]', '4.40 (2 seeds: no meaningful CI)', '4.40')
+    ('4.40 [4.15, 4.65]', '4.40', '4.40')
     """
     spec = fmt if fmt is not None else f".{decimals}f"
     if not _finite(mean):
         return "–"
     assert mean is not None
     text = format(mean, spec)
-    if n <= 1:
-        return text
     if n < min_n:
-        return f"{text} ({n} seeds: no meaningful CI)"
+        return text
     if ci is not None and _finite(ci[0]) and _finite(ci[1]):
         return f"{text} [{format(ci[0], spec)}, {format(ci[1], spec)}]"
     return text

@@ -6,8 +6,8 @@ with a ``controller`` column and a ``train_seed`` column (null for an untrained 
 quantity is first reduced over the evaluation episodes of one training seed (a mean, or for the
 speed envelope the max); the table then gives its mean, sample std and 95 % Student-t interval
 over the training seeds. A controller with one training seed (e.g. the PI) shows a mean and no
-spread, and with fewer than `MIN_SEEDS_FOR_CI` seeds the interval is left out (null) and the
-display form says that it is not meaningful.
+spread, and with fewer than `MIN_SEEDS_FOR_CI` seeds the interval is left out (null); the
+report says once why (`turbo.analysis.stats.FEW_SEEDS_NOTE`).
 
 Deltas are ours, in percent: ``Δ = (X - PI) / PI * 100`` per training seed, with PI the mean
 of the reference controller over its own seeds (its spread is not propagated); a positive
@@ -732,7 +732,7 @@ def format_table(
     one string column ``"mean ± std [ci_low, ci_high]"`` under a labelled header.
 
     Where the table has ``n_train_seeds`` and a row has more than one but fewer than
-    `MIN_SEEDS_FOR_CI`, the interval is replaced by a note that it is not meaningful.
+    `MIN_SEEDS_FOR_CI`, the interval is left out (the report says so once: `FEW_SEEDS_NOTE`).
 
     Args:
         df: the output of `table_a`, `table_b` or `extras_table`.
@@ -769,7 +769,7 @@ def format_table(
                 if m is None or math.isnan(m):
                     texts.append("–" if computed else missing)
                 elif n is not None and 1 < n < MIN_SEEDS_FOR_CI:
-                    texts.append(mean_pm(m, s, None, decimals=d, fmt=fmt) + f" ({n} seeds: no meaningful CI)")
+                    texts.append(mean_pm(m, s, None, decimals=d, fmt=fmt))
                 else:
                     texts.append(mean_pm(m, s, (lo, hi), decimals=d, fmt=fmt))
             exprs.append(pl.Series(label, texts, dtype=pl.String))

@@ -36,7 +36,7 @@ import numpy as np
 import polars as pl
 
 from turbo.analysis import tables
-from turbo.analysis.stats import seed_spread, spread_text
+from turbo.analysis.stats import FEW_SEEDS_NOTE, MIN_SEEDS_FOR_CI, seed_spread, spread_text
 from turbo.atomic_io import write_atomic, write_text_atomic
 from turbo.experiments.config import BOSettings, ExperimentConfig, load_config
 
@@ -1271,11 +1271,11 @@ def write_report(
     names = sorted({consts[c.name].turbine for c in cfgs})
     on = f" on the {_join(names)}" if names and names != ["NREL 5-MW"] else ""
     body: list[str] = [f"# turbo: reproduction of Schena et al. (ECCOMAS 2022){on}", ""]
-    mode = (
-        "quick mode (`--quick`: intervals over fewer than 3 seeds are not meaningful and not shown)"
-        if quick
-        else "full settings"
-    )
+    few = any(1 < len(c.train_seeds) < MIN_SEEDS_FOR_CI for c in cfgs)
+    mode = "quick mode (`--quick`)" if quick else "full settings"
+    if few:
+        mode += f"; {FEW_SEEDS_NOTE}"
+
     body.append(f"Run with {mode}" + (f", in {elapsed_s / 60:.1f} min." if elapsed_s is not None else "."))
     body.append("")
     made: list[tuple[str, str]] = []
