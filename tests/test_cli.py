@@ -215,10 +215,11 @@ def test_evaluate_on_a_users_bts_file_and_plot_the_episode(tmp_path: pathlib.Pat
     # its mean hub speed, so the record is that much shorter than the file's 9.95 s.
     lead = 10.0 / float(np.float32((9.0 + 1.5 * np.sin(0.6 * np.arange(200) * 0.05)).mean()))
     steps = int(np.floor((9.95 - lead) / 0.025 + 1e-9))
-    assert f"pi on {bts} ({steps} steps), 1 episode" in result.output
+    assert f"pi on {bts} ({steps} steps), 1 episode each" in result.output
     assert "total_reward" in result.output and "capture_fraction" in result.output
     frame = pl.read_parquet(log)
     assert frame.height == steps and frame["controller"].unique().to_list() == ["pi"]
+    assert frame["wind_file"].unique().to_list() == [bts.name]  # labelled by the file, not a seed
     # The rotor-effective wind: the root mean square over the grid points within the rotor disc
     # (all nine here, the top row 1 m/s faster), met `lead` seconds early; a log row holds the
     # state after its step, at time + dt.
@@ -240,6 +241,34 @@ def test_evaluate_on_a_users_bts_file_and_plot_the_episode(tmp_path: pathlib.Pat
     pdf = tmp_path / "pi.pdf"
     assert run("plot", "episode", log, "--controller", "pi", "--out", pdf).exit_code == 0
     assert pdf.read_bytes()[:5] == b"%PDF-"
+    # Several logs overlaid, as given.
+    overlaid = tmp_path / "overlaid.png"
+    assert run("plot", "episode", log, log2, "--out", overlaid).exit_code == 0
+    assert overlaid.read_bytes()[:8] == PNG
+
+
+def test_evaluate_compares_controllers_in_one_go_and_reads_bos_gains(
+    tmp_path: pathlib.Path, bts: pathlib.Path
+) -> None:
+    best = tmp_path / "best.json"
+    best.write_text('{"w": [0.0, 0.0, 0.0, 0.0], "predicted_return": 1.0}')
+    log = tmp_path / "all.parquet"
+    result = run("evaluate", "pi", "baseline", "bo", "--wind", bts, "--checkpoint", best, "--log", log)
+    assert result.exit_code == 0, result.output
+    assert "pi, baseline, bo on" in result.output
+    frame = pl.read_parquet(log)
+    assert frame["controller"].unique(maintain_order=True).to_list() == ["pi", "baseline", "bo"]
+    alone = run("evaluate", "bo", "--wind", bts, "--w", "0", "0", "0", "0", "--log", tmp_path / "bo.parquet")
+    assert alone.exit_code == 0
+    np.testing.assert_array_equal(
+        pl.read_parquet(tmp_path / "bo.parquet")["pitch"].to_numpy(),
+        frame.filter(pl.col("controller") == "bo")["pitch"].to_numpy(),
+    )
+    best.write_text('{"w": [1.0]}')
+    assert_input_error(
+        run("evaluate", "bo", "--wind", bts, "--checkpoint", best), "--checkpoint", "4 finite gains"
+    )
+    assert run("evaluate", "bo", "--wind", bts).exit_code == 2  # no gains at all
 
 
 def test_evaluate_on_the_structural_plant_prints_its_dels(tmp_path: pathlib.Path, bts: pathlib.Path) -> None:

@@ -1007,6 +1007,25 @@ def train(
     out.status(f"wrote {folder}")
 
 
+def _bo_gains(path: pathlib.Path) -> tuple[float, ...]:
+    """The linear law's gains from BO's ``best.json`` (``{"w": [4 numbers], ...}``)."""
+    import json as _json
+
+    try:
+        w = _json.loads(path.read_text())["w"]
+        gains = tuple(float(v) for v in w)
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise click.BadParameter(
+            f'{str(path)!r} is not BO\'s best.json (a JSON object with "w", 4 gains): {e}',
+            param_hint="'--checkpoint'",
+        ) from e
+    if len(gains) != 4 or not all(math.isfinite(v) for v in gains):
+        raise click.BadParameter(
+            f'{str(path)!r}: "w" must hold 4 finite gains, got {w}', param_hint="'--checkpoint'"
+        )
+    return gains
+
+
 #: `turbo evaluate`'s controllers -> the experiments' labels (``linear`` is ``bo``: the linear law).
 CONTROLLERS = {
     "none": "none",
@@ -1049,7 +1068,9 @@ def printed_columns(case: str, loads: str, aero: str, plant: str = "rigid") -> l
 
 
 @main.command()
-@click.argument("controller", type=click.Choice(list(CONTROLLERS)))
+@click.argument(
+    "controllers", metavar="CONTROLLER...", nargs=-1, required=True, type=click.Choice(list(CONTROLLERS))
+)
 @CONFIG_OPTION
 @CASE_OPTION
 @QUICK_OPTION
@@ -1064,9 +1085,12 @@ def printed_columns(case: str, loads: str, aero: str, plant: str = "rigid") -> l
 )
 @click.option(
     "--checkpoint",
+    "checkpoints",
     type=IN_FILE,
-    default=None,
-    help="DDPG checkpoint.pt (controller ddpg), as `turbo train ddpg` writes it.",
+    multiple=True,
+    help="A trained controller's file, by its suffix: DDPG's checkpoint.pt (controller ddpg), or "
+    "BO's best.json (controller bo: its gains, instead of --w), as `turbo train` writes them; "
+    "repeat for both.",
 )
 @click.option(
     "--seed",
@@ -1120,12 +1144,12 @@ def printed_columns(case: str, loads: str, aero: str, plant: str = "rigid") -> l
 @INITIAL_STATE_OPTION
 @verbosity
 def evaluate(
-    controller: str,
+    controllers: tuple[str, ...],
     config: str | None,
     case: str | None,
     quick: bool,
     gains: tuple[float, ...] | None,
-    checkpoint: pathlib.Path | None,
+    checkpoints: tuple[pathlib.Path, ...],
     seeds: tuple[int, ...],
     wind_path: pathlib.Path | None,
     wind_mean_m_s: float | None,
@@ -1136,20 +1160,25 @@ def evaluate(
     aero: str | None,
     initial_state: str | None,
 ) -> None:
-    """Play one controller on an experiment's winds, or on a wind file, and print one summary
-    row per episode: the columns of the config's case (case B's loads included). ``rosco`` is
-    ROSCO's compiled controller on the turbine's DISCON.IN (the NREL-5MW deck's for the built-in
-    5-MW; the rosco extra)."""
+    """Play controllers on an experiment's winds, or on a wind file, and print one summary row
+    per controller and episode: the columns of the config's case (case B's loads included), all
+    on the same winds. ``rosco`` is ROSCO's compiled controller on the turbine's DISCON.IN (the
+    NREL-5MW deck's for the built-in 5-MW; the rosco extra)."""
     from turbo.atomic_io import write_parquet_atomic
     from turbo.experiments.config import env_spec
     from turbo.experiments.reproduce import evaluate_task
     from turbo.experiments.train import resolved_env
 
     out = output()
-    if CONTROLLERS[controller] == "bo" and gains is None:
-        raise click.UsageError(f"controller {controller} needs --w (the linear law's 4 gains)")
-    if controller == "ddpg" and checkpoint is None:
-        raise click.UsageError("controller ddpg needs --checkpoint")
+    controllers = tuple(dict.fromkeys(controllers))
+    checkpoint = next((c for c in checkpoints if c.suffix != ".json"), None)
+    for c in checkpoints:
+        if c.suffix == ".json":
+            gains = _bo_gains(c)
+    if any(CONTROLLERS[c] == "bo" for c in controllers) and gains is None:
+        raise click.UsageError("controller bo needs --w (the linear law's 4 gains) or --checkpoint best.json")
+    if "ddpg" in controllers and checkpoint is None:
+        raise click.UsageError("controller ddpg needs --checkpoint (its checkpoint.pt)")
     if wind_path is not None and (wind_mean_m_s is not None or turbulence_class is not None):
         raise click.UsageError("--wind-mean and --turbulence-class shape turbulent winds, not --wind")
     cfg = _config(config, case, quick)
@@ -1190,20 +1219,34 @@ def evaluate(
     seeds = seeds or cfg.eval_seeds
     out.detail(f"config {cfg.source}: [env] {env}")
     spec = env_spec(env)
+    # A file's episodes are labelled with its name: its `eval_seed` is the noise's seed only.
+    label = [] if wind_path is None else [pl.lit(wind_path.name).alias("wind_file")]
+    summaries, logs = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        raw = pathlib.Path(tmp) / "log.parquet"
-        summary = evaluate_task(
-            env,
-            CONTROLLERS[controller],
-            list(seeds),
-            str(raw),
-            gains=gains,
-            checkpoint=None if checkpoint is None else str(checkpoint),
-        )
+        for controller in controllers:
+            raw = pathlib.Path(tmp) / f"{controller}.parquet"
+            summaries.append(
+                evaluate_task(
+                    env,
+                    CONTROLLERS[controller],
+                    list(seeds),
+                    str(raw),
+                    gains=gains,
+                    checkpoint=None if checkpoint is None else str(checkpoint),
+                ).with_columns(*label)
+            )
+            if log_path is not None:
+                logs.append(pl.read_parquet(raw).with_columns(*label))
         if log_path is not None:
-            write_parquet_atomic(pl.read_parquet(raw), log_path)
+            write_parquet_atomic(pl.concat(logs, how="diagonal_relaxed"), log_path)
+    summary = pl.concat(summaries, how="diagonal_relaxed")
     cols = summary.columns if out.verbose else printed_columns(cfg.case, spec.loads, spec.aero, spec.plant)
-    out.status(f"{controller} on {what}, {len(seeds)} episode{'s' if len(seeds) != 1 else ''}:")
+    if len(controllers) > 1 or wind_path is not None:
+        lead = [*(["controller"] if len(controllers) > 1 else []), *(["wind_file"] if label else [])]
+        cols = list(dict.fromkeys([*lead, *cols]))
+    out.status(
+        f"{', '.join(controllers)} on {what}, {len(seeds)} episode{'s' if len(seeds) != 1 else ''} each:"
+    )
     with pl.Config(tbl_cols=-1, tbl_width_chars=250, tbl_hide_dataframe_shape=True):
         click.echo(summary.select(cols))
     if log_path is not None:
@@ -1727,13 +1770,13 @@ def plot() -> None:
 
 
 @plot.command("episode")
-@click.argument("log_path", metavar="LOG", type=IN_FILE)
+@click.argument("log_paths", metavar="LOG...", nargs=-1, required=True, type=IN_FILE)
 @click.option(
     "--controller",
     "controllers",
     multiple=True,
-    help="Controller of the log to draw (its `controller` column); repeat for several "
-    "[default: every controller in the log].",
+    help="Controller of the logs to draw (their `controller` column); repeat for several "
+    "[default: every controller in the logs].",
 )
 @click.option(
     "--seed",
@@ -1751,24 +1794,30 @@ def plot() -> None:
 @FORMAT_OPTION
 @verbosity
 def plot_episode(
-    log_path: pathlib.Path,
+    log_paths: tuple[pathlib.Path, ...],
     controllers: tuple[str, ...],
     seed: int | None,
     out_path: pathlib.Path | None,
     fmt: str | None,
 ) -> None:
-    """The controls figure of one episode from a step log (`turbo evaluate --log`): wind, rotor
-    speed, pitch, torque, electrical power and loads against time, one line per controller."""
+    """The controls figure of one episode from step logs (`turbo evaluate --log`): wind, rotor
+    speed, pitch, torque, electrical power and loads against time, one line per controller, the
+    logs' controllers overlaid."""
     from turbo.plant import EnvSpec
     from turbo.plots import episode
 
+    log_path = log_paths[0]
     path, fmt = _figure_path(out_path, log_path, fmt)
+    frames = []
+    for p in log_paths:
+        try:
+            frames.append(pl.read_parquet(p))
+        except (pl.exceptions.PolarsError, OSError) as e:
+            raise click.BadParameter(f"{str(p)!r} is not a parquet step log ({e})", param_hint="'LOG'") from e
     try:
-        log = pl.read_parquet(log_path)
-    except (pl.exceptions.PolarsError, OSError) as e:
-        raise click.BadParameter(
-            f"{str(log_path)!r} is not a parquet step log ({e})", param_hint="'LOG'"
-        ) from e
+        log = pl.concat(frames, how="diagonal_relaxed")
+    except pl.exceptions.PolarsError as e:
+        raise click.BadParameter(f"the logs do not fit together: {e}", param_hint="'LOG'") from e
     spec = EnvSpec()
     try:
         fig = episode(
@@ -1779,7 +1828,7 @@ def plot_episode(
             eval_seed=seed,
         )
     except TurboError as e:
-        raise click.BadParameter(f"{log_path}: {e}", param_hint="'LOG'") from e
+        raise click.BadParameter(f"{', '.join(map(str, log_paths))}: {e}", param_hint="'LOG'") from e
     output().status(f"wrote {_save(fig, path, fmt)}")
 
 

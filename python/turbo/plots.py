@@ -492,7 +492,7 @@ def episode(
         path,
         rated_rotor_speed_rad_s=rated_rotor_speed_rad_s,
         trip_rotor_speed_rad_s=trip_rotor_speed_rad_s,
-        title=title or f"wind seed {seed}",
+        title=title or _wind_title(one, seed),
         loads=loads,
     )
 
@@ -1014,6 +1014,13 @@ def campaign(table: pl.DataFrame, summary: Mapping[str, object], path: _Path | N
     for ax in axes:
         ax.grid(alpha=0.3)
     return _done(fig, path)
+
+
+def _wind_title(log: pl.DataFrame, seed: int) -> str:
+    """An episode's wind as a title: the file it came from (``wind_file``), or its seed."""
+    if "wind_file" in log.columns and log["wind_file"].null_count() < log.height:
+        return f"wind {log['wind_file'].drop_nulls()[0]}"
+    return f"wind seed {seed}"
 
 
 def case_c(points: pl.DataFrame, reference: str, path: _Path | None = None) -> Figure:
