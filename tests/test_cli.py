@@ -567,7 +567,7 @@ def test_every_command_of_the_cli_page_runs(tmp_path: pathlib.Path, monkeypatch:
         assert result.exit_code == 0, (line, result.output)
         if target is not None:
             pathlib.Path(target).write_text(result.output)
-    for made in ("my_wind.png", "pi.svg", "cp_ct.pdf", "my_wind_spectrum.png", "out/cp_ct.png"):
+    for made in ("my_wind.png", "all.svg", "two.svg", "cp_ct.pdf", "my_wind_spectrum.png", "out/cp_ct.png"):
         assert (tmp_path / made).stat().st_size > 1000, made
     assert (tmp_path / "runs" / "case_a" / "bo" / "seed_0" / "best.json").is_file()
 
