@@ -613,3 +613,16 @@ def test_powercurve_bad_input(tmp_path: pathlib.Path, args: tuple[str, ...], nam
     assert_input_error(
         run("powercurve", "--duration", "20", "--average", "5", *args, "--out", tmp_path), *names
     )
+
+
+def test_a_wind_csv_is_read_by_its_header_and_a_short_one_warns(tmp_path: pathlib.Path) -> None:
+    headed = tmp_path / "tu.csv"
+    headed.write_text("t,u\n0,9\n10,11\n")
+    assert_input_error(run("evaluate", "pi", "--wind", headed), "tu.csv", "line 1", "time_s, wind_speed_m_s")
+    short = tmp_path / "short.csv"
+    short.write_text("time_s,wind_speed_m_s\n0,9\n0.1,9\n0.2,9\n")
+    result = run("evaluate", "pi", "--wind", short)
+    assert result.exit_code == 0, result.output
+    assert (
+        "warning: " in result.output and "less than the 6.9 s the measurement filter takes" in result.output
+    )

@@ -28,7 +28,7 @@ import polars as pl
 
 from turbo import __version__
 from turbo.atomic_io import output_folder, write_atomic, write_path_atomic
-from turbo.errors import ConfigError, TurboError
+from turbo.errors import ConfigError, ShortWindWarning, TurboError
 from turbo.experiments.config import MAX_EPISODES, SHIPPED
 
 if TYPE_CHECKING:
@@ -479,6 +479,16 @@ def _config(config: str | None, case: str | None, quick: bool) -> ExperimentConf
 
 #: Wind-file readers by suffix.
 WIND_SUFFIXES = (".bts", ".hh", ".wnd", ".csv")
+
+
+def measurement_settling_s(dt_s: float) -> float:
+    """The 2 % settling time of the envs' wind filter (`turbo.plant.lowpass`'s, the seed's
+    Butterworth) at step ``dt_s``, from its step response, s."""
+    from turbo.plant import lowpass
+
+    step = lowpass(np.ones(round(60.0 / dt_s)), fs_hz=1.0 / dt_s)
+    off = np.nonzero(np.abs(step - 1.0) > 0.02)[0]
+    return float((off[-1] + 1) * dt_s) if off.size else 0.0
 
 
 def read_wind(path: pathlib.Path, option: str, *, rotor_radius_m: float | None = None) -> WindSeries:
@@ -1215,6 +1225,14 @@ def evaluate(
             )
         env.update(wind=series, episode_steps=steps)
         what = f"{wind_path} ({steps} steps)"
+        settling_s = measurement_settling_s(dt_s)
+        if steps * dt_s < settling_s:
+            warnings.warn(
+                f"{wind_path} lasts {steps * dt_s:g} s ({steps} steps), less than the {settling_s:.1f} s "
+                "the measurement filter takes to settle (2 %): its summary says little",
+                ShortWindWarning,
+                stacklevel=1,
+            )
         seeds = seeds or (cfg.eval_seeds[0],)
     seeds = seeds or cfg.eval_seeds
     out.detail(f"config {cfg.source}: [env] {env}")

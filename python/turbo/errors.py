@@ -23,6 +23,7 @@ __all__ = [
     "InternalError",
     "OutputLockedError",
     "StaleLockWarning",
+    "ShortWindWarning",
     "DeckError",
 ]
 
@@ -107,6 +108,11 @@ class OutputLockedError(TurboError, OSError):
 
 class StaleLockWarning(UserWarning):
     """An output folder's lock left by a process that is gone, taken over."""
+
+
+class ShortWindWarning(UserWarning):
+    """A wind record shorter than the measurement filter takes to settle: the controllers see
+    a filtered wind that has not caught up with it, and its summary says little."""
 
 
 class DeckError(TurboError, ValueError):

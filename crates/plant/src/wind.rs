@@ -836,8 +836,9 @@ impl WindSeries {
         }
     }
 
-    /// CSV with columns `time_s, wind_speed_m_s` (an optional header row, `#` comments). Every
-    /// row has as many fields as the header (or the first row); further columns are ignored.
+    /// CSV with columns `time_s, wind_speed_m_s` (an optional header row naming them first, `#`
+    /// comments). Every row has as many fields as the header (or the first row); further
+    /// columns are ignored.
     pub fn read_csv(path: &Path) -> Result<Self> {
         let text = read_text(path)?;
         let mut rows = Vec::new();
@@ -869,6 +870,19 @@ impl WindSeries {
                     && width.is_none()
                     && f.first().is_some_and(|s| s.parse::<f64>().is_err()) =>
                 {
+                    // A header names the columns: they must be the ones read.
+                    let names: Vec<String> = f.iter().take(2).map(|s| s.to_lowercase()).collect();
+                    if names != ["time_s", "wind_speed_m_s"] {
+                        return Err(line_err(
+                            path,
+                            i,
+                            format!(
+                                "the header names the columns `{}`; expected `time_s, \
+                                 wind_speed_m_s` first (seconds, m/s)",
+                                f.join(", ")
+                            ),
+                        ));
+                    }
                     width = Some(f.len());
                 }
                 _ => {

@@ -158,6 +158,15 @@ fn uniform_wind_and_csv() {
     std::fs::write(&csv, "time_s,wind_speed_m_s\n0,9\n1,abc\n").unwrap();
     let err = WindSeries::read_csv(&csv).unwrap_err().to_string();
     assert!(err.contains("line 3"), "{err}");
+    // A header must name the columns it heads (issue 27: `t,u` was read as time and wind).
+    std::fs::write(&csv, "t,u\n0,9\n1,11\n").unwrap();
+    let err = WindSeries::read_csv(&csv).unwrap_err().to_string();
+    assert!(
+        err.contains("line 1") && err.contains("`t, u`") && err.contains("time_s"),
+        "{err}"
+    );
+    std::fs::write(&csv, "TIME_S,Wind_Speed_M_S,dir\n0,9,0\n1,11,0\n").unwrap();
+    assert!(WindSeries::read_csv(&csv).is_ok());
     std::fs::write(&hh, "0.0 8.0\n0.0 9.0\n").unwrap();
     let err = WindSeries::read_uniform_wind(&hh).unwrap_err().to_string();
     assert!(
