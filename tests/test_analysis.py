@@ -32,6 +32,7 @@ from turbo.analysis import (
 )
 from turbo.analysis.stats import mean_ci, seed_spread, spread_text
 from turbo.analysis.tables import (
+    ENVELOPE_SLACK_S,
     SEED_LAMBDA_STAR,
     format_side_by_side,
     format_speed_table,
@@ -606,15 +607,17 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
     ] == pytest.approx(1.10)
     assert bo["time_above_1p1_rated_s"] == pytest.approx(4.5 / 6)
     assert bo["n_train_seeds"] == 3 and pi["n_train_seeds"] == 1 and bo["n_episodes"] == 6
-    # BO peaks above the baseline's 1.35; PI stays inside; DDPG tripped once and stalled once
-    # (min 0.50 < 0.5 x 1.2671 = 0.634).
-    assert (bo["within_envelope"], pi["within_envelope"], base["within_envelope"]) == (False, True, True)
+    # BO peaks above the baseline's 1.35, but one sample does not decide: it spends 0.75 s per
+    # episode above 1.1 x rated against the baseline's 0.5 (within ENVELOPE_SLACK_S); PI stays
+    # inside; DDPG tripped once (the baseline never) and stalled once (min 0.50 < 0.5 x 1.2671).
+    assert (bo["within_envelope"], pi["within_envelope"], base["within_envelope"]) == (True, True, True)
+    assert ddpg["within_envelope"] is False
     assert (ddpg["trips"], ddpg["stalls"], bo["trips"], bo["stalls"]) == (1, 1, 0, 0)
     assert ddpg["max_over_rated"] == pytest.approx(1.52 / RATED)
-    # Time above 1.1 x rated counts too: PI at the baseline's peak speed but longer above 1.1.
+    # Time above 1.1 x rated decides: PI at the baseline's peak speed but 1.5 s longer above 1.1.
     longer = s.with_columns(
         pl.when(pl.col("controller") == "pi")
-        .then(1.0)
+        .then(0.5 + ENVELOPE_SLACK_S + 0.5)
         .otherwise(pl.col("time_above_1p1_rated_s"))
         .alias("time_above_1p1_rated_s")
     )
@@ -622,7 +625,9 @@ def test_speed_table_envelope_trips_and_stalls() -> None:
     # Without the baseline there is no envelope to judge by.
     assert speed_table(_summaries(), rated_rotor_speed_rad_s=RATED)["within_envelope"].null_count() == 3
     f = format_speed_table(t, labels={"baseline": "NREL baseline"})
-    assert _row(f, "ddpg")["trips"] == "1 of 2" and _row(f, "bo")["within the baseline's envelope"] == "no †"
+    assert (
+        _row(f, "ddpg")["trips"] == "1 of 2" and _row(f, "ddpg")["within the baseline's envelope"] == "no †"
+    )
     assert "NREL baseline" in f["controller"].to_list()
 
 

@@ -271,20 +271,29 @@ def test_the_text_follows_the_results() -> None:
     # The like-for-like rule: BO inside the baseline's envelope, DDPG outside it.
     assert "Within that envelope: PI and BO." in base["Speed envelope."]
     assert (
-        "Outside it (†): no control" in base["Speed envelope."] and "DDPG (max ω" in base["Speed envelope."]
+        "Outside it (†): no control" in base["Speed envelope."]
+        and "DDPG (4.4 s per episode above 1.1 × rated" in base["Speed envelope."]
     )
     gains = base["Gains over the PI"]
     assert re.search(r"Like for like: NREL baseline \(.*\) and BO \(ΔP_g \+[0-9.]+ %", gains)
     assert re.search(
         r"Not like for like: DDPG \(ΔP_g \+[0-9.]+ %.*\) † exceeds the baseline's speed envelope", gains
     )
-    # BO pushed past the baseline's peak speed loses its like-for-like gain.
+    # BO over 1.1 x rated for 10 s an episode loses its like-for-like gain; a higher peak alone
+    # would not.
     fast = s.with_columns(
+        pl.when(pl.col("controller") == "bo")
+        .then(10.0)
+        .otherwise(pl.col("time_above_1p1_rated_s"))
+        .alias("time_above_1p1_rated_s")
+    )
+    peak = s.with_columns(
         pl.when(pl.col("controller") == "bo")
         .then(1.40)
         .otherwise(pl.col("max_rotor_speed_rad_s"))
         .alias("max_rotor_speed_rad_s")
     )
+    assert "Not like for like: BO" not in text_a({**frames, "summaries": peak})["Gains over the PI"]
     g = text_a({**frames, "summaries": fast})["Gains over the PI"]
     like, unlike = g.split("Not like for like")
     assert "BO (ΔP_g" not in like and "BO (ΔP_g" in unlike

@@ -51,6 +51,7 @@ from turbo.errors import InputError
 
 __all__ = [
     "DELTA_CONVENTION",
+    "ENVELOPE_SLACK_S",
     "SEED_CP_MAX",
     "SEED_DELTA_NOTE",
     "SEED_LAMBDA_STAR",
@@ -333,6 +334,11 @@ def extras_table(summaries: pl.DataFrame, *, confidence: float = 0.95) -> pl.Dat
 # the speed constraint, the winds, and the spread over seeds and winds
 
 
+#: How much longer per episode than the reference a controller may run above 1.1 x rated and
+#: stay within its speed envelope, s: 1 % of the seed's 100-s episode.
+ENVELOPE_SLACK_S = 1.0
+
+
 def speed_table(
     summaries: pl.DataFrame,
     *,
@@ -342,9 +348,11 @@ def speed_table(
 ) -> pl.DataFrame:
     """The speed constraint for every controller, over all its evaluation episodes.
 
-    A controller is *within the envelope* when its max ω (the max over its episodes of
-    ``max_rotor_speed_rad_s``) and its mean time above 1.1 x rated are no worse than ``reference``'s
-    on the same winds; only such a controller's gain over the PI is like for like.
+    A controller is *within the envelope* when, on the same winds as ``reference``, it trips in
+    no larger share of its episodes and spends at most `ENVELOPE_SLACK_S` longer per episode
+    above 1.1 x rated (the mean over its episodes of ``time_above_1p1_rated_s``); only such a
+    controller's gain over the PI is like for like. The peak speed (``max_rotor_speed_rad_s``)
+    is reported but does not decide: it is one sample of one episode.
 
     Args:
         summaries: per-episode summaries with ``controller``, ``train_seed``,
@@ -362,12 +370,12 @@ def speed_table(
         ``within_envelope`` (bool; null for all when ``reference`` is missing).
 
     >>> import polars as pl
-    >>> s = pl.DataFrame({"controller": ["baseline", "bo", "bo"], "train_seed": [None, 0, 1],
-    ...     "time_above_rated_s": [2.0, 9.0, 1.0], "time_above_1p1_rated_s": [0.0, 3.0, 0.0],
-    ...     "max_rotor_speed_rad_s": [1.35, 1.45, 1.30], "min_rotor_speed_rad_s": [1.1, 0.5, 1.0],
-    ...     "tripped": [False, False, False]})
+    >>> s = pl.DataFrame({"controller": ["baseline", "bo", "bo", "pi"], "train_seed": [None, 0, 1, None],
+    ...     "time_above_rated_s": [2.0, 9.0, 1.0, 3.0], "time_above_1p1_rated_s": [0.0, 3.0, 0.0, 0.4],
+    ...     "max_rotor_speed_rad_s": [1.35, 1.45, 1.30, 1.36], "min_rotor_speed_rad_s": [1.1, 0.5, 1.0, 1.1],
+    ...     "tripped": [False, False, False, False]})
     >>> speed_table(s, rated_rotor_speed_rad_s=1.267).select("controller", "stalls", "within_envelope").rows()
-    [('baseline', 0, True), ('bo', 1, False)]
+    [('baseline', 0, True), ('bo', 1, False), ('pi', 0, True)]
     """
     cols = [
         "time_above_rated_s",
@@ -394,13 +402,13 @@ def speed_table(
     ref = out.filter(pl.col("controller") == reference)
     if ref.height == 0:
         return out.with_columns(pl.lit(None, dtype=pl.Boolean).alias("within_envelope"))
-    w_max = float(ref["max_rotor_speed_rad_s"][0])
     t_max = float(ref["time_above_1p1_rated_s"][0])
+    trip_rate = float(ref["trips"][0]) / float(ref["n_episodes"][0])
     eps = 1e-9
     return out.with_columns(
         (
-            (pl.col("max_rotor_speed_rad_s") <= w_max + eps)
-            & (pl.col("time_above_1p1_rated_s") <= t_max + eps)
+            (pl.col("time_above_1p1_rated_s") <= t_max + ENVELOPE_SLACK_S + eps)
+            & (pl.col("trips") / pl.col("n_episodes") <= trip_rate + eps)
         ).alias("within_envelope")
     )
 

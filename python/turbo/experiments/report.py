@@ -369,15 +369,17 @@ def _envelope(speeds: pl.DataFrame, k: CaseConstants) -> str:
     # Enough decimals that a peak just above the baseline's does not print as equal to it.
     d = _distinct_decimals(b["max_rotor_speed_rad_s"], [r["max_rotor_speed_rad_s"] for r in out_rows])
     outside = [
-        f"{_name(r['controller'])} (max ω {r['max_rotor_speed_rad_s']:.{d}f} rad/s, "
-        f"{r['time_above_1p1_rated_s']:.1f} s above "
-        "1.1 × rated)"
+        f"{_name(r['controller'])} ({r['time_above_1p1_rated_s']:.1f} s per episode above 1.1 × rated, "
+        f"{r['trips']} trips in {r['n_episodes']} episodes, max ω {r['max_rotor_speed_rad_s']:.{d}f} rad/s)"
         for r in out_rows
     ]
     text = (
-        f"- **Speed envelope.** The NREL baseline peaks at ω = {b['max_rotor_speed_rad_s']:.{d}f} rad/s "
-        f"({b['max_over_rated']:.2f} × rated {k.rated_rotor_speed_rad_s:.3f} rad/s) and spends "
-        f"{b['time_above_1p1_rated_s']:.1f} s per episode above 1.1 × rated. "
+        f"- **Speed envelope.** The NREL baseline spends {b['time_above_1p1_rated_s']:.1f} s per episode "
+        f"above 1.1 × rated ({1.1 * k.rated_rotor_speed_rad_s:.3f} rad/s), trips in {b['trips']} of "
+        f"{b['n_episodes']} episodes and peaks at ω = {b['max_rotor_speed_rad_s']:.{d}f} rad/s "
+        f"({b['max_over_rated']:.2f} × rated). A controller is within its envelope when it trips no "
+        f"more often and spends at most {tables.ENVELOPE_SLACK_S:g} s longer per episode above 1.1 × "
+        "rated; the peak, one sample, does not decide. "
     )
     text += f"Within that envelope: {_join(inside)}." if inside else "No other controller stays within it."
     if outside:
