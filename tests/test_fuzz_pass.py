@@ -23,6 +23,42 @@ TARGETS = [t for t in fuzz_pass.SIZES if t != "kill_resume"]
 EXAMPLES = 200
 
 
+def test_a_child_dies_with_its_parent(tmp_path: pathlib.Path) -> None:
+    """A SIGTERM to the pass (here a stand-in parent) takes its children with it."""
+    import os
+    import signal
+    import time
+
+    pid_file = tmp_path / "child.pid"
+    parent = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import subprocess, sys, importlib.util, pathlib\n"
+            f"spec = importlib.util.spec_from_file_location('f', {str(SCRIPT)!r})\n"
+            "f = importlib.util.module_from_spec(spec); spec.loader.exec_module(f)\n"
+            "c = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(600)'], preexec_fn=f.die_with_parent)\n"
+            f"pathlib.Path({str(pid_file)!r}).write_text(str(c.pid))\n"
+            "c.wait()\n",
+        ]
+    )
+    for _ in range(600):
+        if pid_file.exists() and pid_file.read_text():
+            break
+        time.sleep(0.05)
+    child = int(pid_file.read_text())
+    parent.send_signal(signal.SIGTERM)
+    parent.wait(timeout=30)
+    for _ in range(200):
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.05)
+    os.kill(child, signal.SIGKILL)
+    raise AssertionError(f"child {child} outlived its parent")
+
+
 def test_the_pass_covers_every_loader_and_category() -> None:
     categories = {fuzz_pass.CATEGORY[t] for t in fuzz_pass.SIZES}
     assert categories == {
@@ -51,7 +87,12 @@ def test_fuzz_target_finds_nothing(tmp_path: pathlib.Path, target: str) -> None:
     report = tmp_path / "report.json"
     args = ["--examples", str(EXAMPLES), "--timeout", "600", "--json", str(report), target]
     p = subprocess.run(
-        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=900, check=False
+        [sys.executable, str(SCRIPT), *args],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
+        preexec_fn=fuzz_pass.die_with_parent,
     )
     assert report.exists(), p.stdout[-2000:] + p.stderr[-2000:]
     r = json.loads(report.read_text())

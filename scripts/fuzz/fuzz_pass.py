@@ -1123,6 +1123,16 @@ CATEGORY = {
 }
 
 
+def die_with_parent() -> None:
+    """In a child, before it runs: the kernel kills it when its parent dies (Linux's
+    PR_SET_PDEATHSIG), so that a SIGTERM or a SIGINT to the pass leaves no child running."""
+    import ctypes
+    import signal
+
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("targets", nargs="*")
@@ -1151,6 +1161,7 @@ def main() -> int:
                 text=True,
                 timeout=args.timeout,
                 check=False,
+                preexec_fn=die_with_parent,
             )
             rc, tail = p.returncode, p.stderr[-1500:]
         except subprocess.TimeoutExpired:
