@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import pathlib
 import re
 import shutil
@@ -291,3 +292,25 @@ def test_deck_error_pickles() -> None:
     e = errors.DeckError("a.fst", "CompAero", "= 1")
     back = pickle.loads(pickle.dumps(e))
     assert (back.path, back.key, str(back)) == ("a.fst", "CompAero", "a.fst: CompAero: = 1")
+
+
+@pytest.mark.parametrize(
+    ("edit", "names"),
+    [
+        (lambda p: p.write_text(""), "unexpected end of file"),
+        (lambda p: _set(p, "NumAlf", "192"), "NumAlf = 192 but only"),
+        (lambda p: os.truncate(p, 20_000_000), "20,000,000 bytes"),
+    ],
+    ids=["empty", "numalf-beyond-the-rows", "oversized"],
+)
+def test_a_polar_file_openfast_io_would_hang_on_is_refused(
+    tmp_path: pathlib.Path, edit: Callable[[pathlib.Path], None], names: str
+) -> None:
+    """Issue 27's fuzz pass: openfast_io's reader loops for ever on these; turbo's reader names
+    the file first."""
+    fst = _copy("NREL-5MW", tmp_path)
+    polar = fst.parent / "Airfoils" / "DU21_A17.dat"
+    edit(polar)
+    with pytest.raises(errors.DeckError, match=names) as e:
+        Turbine.from_openfast(fst)
+    assert str(e.value).startswith(str(polar))

@@ -379,6 +379,29 @@ def _check_aerodyn_references(reader: Any, ad_file: str) -> None:
     _exists(base / str(ad["ADBlFile1"]), ad_file, "ADBlFile(1)")
     for i, af in enumerate(ad["AFNames"]):
         _exists(af, ad_file, f"AFNames({i + 1})")
+        _check_polar(af)
+
+
+#: The largest polar file read, bytes: a real one is tens of kB.
+MAX_POLAR_BYTES = 10_000_000
+
+
+def _check_polar(path: str) -> None:
+    """A polar file read by turbo's own reader before openfast_io reads it: that reader loops
+    for ever on an empty file or on fewer rows than `NumAlf` says, so a file it would hang on is
+    refused here, naming the file and the line."""
+    from turbo.errors import ParseError, PolarError
+
+    size = pathlib.Path(path).stat().st_size
+    if size > MAX_POLAR_BYTES:
+        raise DeckError(path, "(size)", f"is {size:,} bytes; a polar file is at most {MAX_POLAR_BYTES:,}")
+    try:
+        Airfoil.from_file(path)
+    except PolarError:
+        pass  # read, but not fitted as a lone polar: the deck's reading handles its tables
+    except ParseError as e:
+        msg = str(e).removeprefix(f"{path}:")
+        raise DeckError(path, "(polar)", f"line {msg}" if msg[:1].isdigit() else msg.strip()) from e
 
 
 # --- values -------------------------------------------------------------------------------
