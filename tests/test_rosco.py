@@ -251,3 +251,100 @@ def test_plant_overrides_run_every_shipped_deck(tmp_path: pathlib.Path) -> None:
             Rosco(spec, discon_overrides=bad)  # type: ignore[dict-item]
     with pytest.raises(ConfigError, match="discon_overrides must be a mapping"):
         Rosco(spec, discon_overrides=[("Flp_Mode", 0)])  # type: ignore[arg-type]
+
+
+def _edited(discon: pathlib.Path, folder: pathlib.Path, key: str, value: str) -> pathlib.Path:
+    """A copy of ``discon`` in its own folder with ``key``'s value replaced by ``value``."""
+    text = discon.read_text()
+    pattern = re.compile(rf"^\S+(\s+!\s*{key}\b)", flags=re.M)
+    new, n = pattern.subn(lambda m: f"{value}{m.group(1)}", text, count=1)
+    assert n == 1, key
+    out = discon.parent / f"{key}_{value.strip(chr(34)).replace('/', '_')}.IN"
+    out.write_text(new)
+    return out
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "says"),
+    [
+        ("VS_RtPwr", "nan", "ROSCO needs finite numbers"),
+        ("PC_RefSpd", "inf", "ROSCO needs finite numbers"),
+        ("WE_BladeRadius", "0", "the wind-speed estimator needs it > 0"),
+        ("Ext_Mode", "1", "set Ext_Mode to 0"),
+        ("OL_Mode", "1", "OL_Filename"),
+    ],
+)
+def test_inputs_that_crashed_or_misled_rosco_are_refused_naming_the_key(
+    short: tuple[EnvSpec, pathlib.Path], key: str, value: str, says: str
+) -> None:
+    """Issue 27's fuzz pass: NaN accepted in 17 of 19 keys, a zero blade radius halving the
+    power, Ext_Mode = 1 segfaulting, OL_Mode = 1 on an empty file never returning."""
+    spec, discon = short
+    with pytest.raises(DeckError, match=says) as e:
+        Rosco(spec, discon=_edited(discon, discon.parent, key, value))
+    assert e.value.key in (key, "OL_Filename")
+
+
+def test_an_empty_cp_table_and_files_removed_later_cannot_stop_the_process(
+    short: tuple[EnvSpec, pathlib.Path], tmp_path: pathlib.Path
+) -> None:
+    spec, discon = short
+    folder = tmp_path / "deck"
+    folder.mkdir()
+    text = discon.read_text()
+    perf = re.search(r'^"([^"]+)"\s+!\s*PerfFileName', text, flags=re.M)
+    assert perf is not None
+    (folder / "empty.txt").write_text("# Cp table\n")
+    (folder / "DISCON.IN").write_text(
+        text.replace(perf.group(0), perf.group(0).replace(perf.group(1), "empty.txt"))
+    )
+    with pytest.raises(DeckError, match="ROSCO cannot read") as e:
+        Rosco(spec, discon=folder / "DISCON.IN")
+    assert e.value.key == "PerfFileName"
+    # ROSCO reads its files at every episode start: it reads private copies of them.
+    shutil.copyfile(
+        pathlib.Path(perf.group(1))
+        if pathlib.Path(perf.group(1)).is_absolute()
+        else discon.parent / perf.group(1),
+        folder / "cp.txt",
+    )
+    (folder / "DISCON.IN").write_text(
+        text.replace(perf.group(0), perf.group(0).replace(perf.group(1), "cp.txt"))
+    )
+    env = BatchEnv(spec, num_envs=1, seed=0)
+    with Rosco(spec, discon=folder / "DISCON.IN") as rosco:
+        rosco.policy(env.reset(seed=0), True)
+        (folder / "DISCON.IN").unlink()
+        (folder / "cp.txt").unlink()
+        obs = env.reset(seed=1)
+        assert np.isfinite(rosco.policy(obs, True)).all()
+
+
+def test_a_refused_observation_leaves_rosco_as_it_was(short: tuple[EnvSpec, pathlib.Path]) -> None:
+    from turbo.errors import OutOfRangeError as Range
+
+    spec, discon = short
+    env = BatchEnv(spec, num_envs=1, seed=0)
+    obs = env.reset(seed=0)
+    with Rosco(spec, discon=discon) as a, Rosco(spec, discon=discon) as b:
+        a.reset(obs)
+        b.reset(obs)
+        bad = obs.copy()
+        bad[0, 2] = 5.0  # a pitch of 5 rad, beyond the turbine's range
+        with pytest.raises(Range):
+            a.act(bad)
+        np.testing.assert_array_equal(a.act(obs), b.act(obs))
+
+
+def test_a_forked_childs_close_leaves_the_parents_folders() -> None:
+    import os
+
+    spec = _spec(WindSeries(np.arange(41) * DT_S, np.full(41, 9.0)))
+    with Rosco(spec) as rosco:
+        folders = rosco.workdirs
+        pid = os.fork()
+        if pid == 0:
+            rosco.close()
+            os._exit(0)
+        os.waitpid(pid, 0)
+        assert all(f.is_dir() for f in folders)

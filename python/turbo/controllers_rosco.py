@@ -207,10 +207,30 @@ def _check_discon(path: pathlib.Path, shown: pathlib.Path) -> None:
                 key,
                 f"= {value!r}: {why}; set {key} to 0, or pass Rosco(..., discon_overrides={{{key!r}: 0}})",
             )
+    for key, value in params.items():
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            if isinstance(v, float) and not math.isfinite(v):
+                # ROSCO runs on it without a word: mean power moved from 2.53 MW to 0.41 or 4.2.
+                raise DeckError(shown, key, f"= {value!r}; ROSCO needs finite numbers")
+    if params.get("Ext_Mode", 0) not in (0, 0.0):
+        raise DeckError(
+            shown,
+            "Ext_Mode",
+            f"= {params.get('Ext_Mode')!r}: the external-library mode needs a second controller library "
+            "that turbo's host does not load (ROSCO crashes the process without one); set Ext_Mode to 0",
+        )
+    ol_mode = params.get("OL_Mode", 0)
+    if ol_mode not in (0, 0.0):
+        _check_open_loop(params, path, shown)
     mode = params.get("WE_Mode")
     if not isinstance(mode, int | float) or isinstance(mode, bool):
         raise DeckError(shown, "WE_Mode", f"= {mode!r}; an integer is needed")
     if mode > 0:
+        for key in ("WE_BladeRadius", "WE_GearboxRatio", "WE_Jtot", "WE_RhoAir"):
+            v = params.get(key)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
+                raise DeckError(shown, key, f"= {v!r}; the wind-speed estimator needs it > 0")
         perf = params.get("PerfFileName")
         if not isinstance(perf, str) or not perf:
             raise DeckError(shown, "PerfFileName", "is needed where WE_Mode > 0")
@@ -221,14 +241,59 @@ def _check_discon(path: pathlib.Path, shown: pathlib.Path) -> None:
             raise DeckError(shown, "PerfFileName", f"names {perf_path}, which does not exist")
         if len(str(perf_path)) > _MAX_PATH:
             raise DeckError(shown, "PerfFileName", f"the path is longer than ROSCO reads ({_MAX_PATH})")
+        _check_performance_table(perf_path, shown)
+
+
+def _check_performance_table(perf_path: pathlib.Path, shown: pathlib.Path) -> None:
+    """The Cp/Ct/Cq table ROSCO reads where ``WE_Mode > 0``, read first by turbo's reader of its
+    format: an empty or header-only table made ROSCO's Fortran runtime end the process."""
+    from turbo._core import CpSurface
+    from turbo.errors import TurboError
+
+    try:
+        surface = CpSurface.load(perf_path)
+    except TurboError as e:
+        raise DeckError(shown, "PerfFileName", f"names {perf_path}, which ROSCO cannot read: {e}") from e
+    if min(len(surface.tsr), len(surface.pitch_deg)) < 2:
+        raise DeckError(shown, "PerfFileName", f"names {perf_path}, whose table has fewer than 2 rows or columns")
+
+
+def _check_open_loop(params: Mapping[str, object], path: pathlib.Path, shown: pathlib.Path) -> None:
+    """ROSCO's open-loop input (``OL_Mode > 0``): an empty or missing ``OL_Filename`` made it
+    never return."""
+    name = params.get("OL_Filename")
+    if not isinstance(name, str) or not name or name == "unused":
+        raise DeckError(shown, "OL_Filename", f"= {name!r}; OL_Mode > 0 needs an open-loop input file")
+    ol = pathlib.Path(name) if pathlib.Path(name).is_absolute() else path.parent / name
+    if not ol.is_file():
+        raise DeckError(shown, "OL_Filename", f"names {ol}, which does not exist")
+    rows = 0
+    try:
+        for line in ol.read_text().splitlines():
+            fields = line.split()
+            if fields and not fields[0].startswith(("!", "#")):
+                try:
+                    [float(f) for f in fields]
+                except ValueError:
+                    continue  # a header
+                rows += 1
+    except (OSError, UnicodeDecodeError) as e:
+        raise DeckError(shown, "OL_Filename", f"names {ol}, which cannot be read: {e}") from e
+    if rows < 2:
+        raise DeckError(shown, "OL_Filename", f"names {ol}, which holds {rows} rows of numbers; ROSCO needs 2 or more")
 
 
 def discon_with_overrides(
-    source: str | os.PathLike[str], target: str | os.PathLike[str], overrides: Mapping[str, object]
+    source: str | os.PathLike[str],
+    target: str | os.PathLike[str],
+    overrides: Mapping[str, object],
+    *,
+    bundle: str | os.PathLike[str] | None = None,
 ) -> None:
     """Writes the DISCON.IN ``source`` to ``target`` (which may be ``source``) with each key of
     ``overrides`` given its value, and every quoted file name that resolves beside ``source``
-    made absolute (the copy may live elsewhere).
+    made absolute (the copy may live elsewhere); with ``bundle``, a folder, each such file is
+    copied there and the copy named instead.
 
     Raises:
         ConfigError: a key that is not a name or has no line, a value that is not a finite
@@ -252,10 +317,16 @@ def discon_with_overrides(
 
     def absolute(m: re.Match[str]) -> str:
         name = m.group(1)
-        beside = source.parent / name
-        if name and not pathlib.Path(name).is_absolute() and beside.is_file():
-            return f'"{beside.resolve()}"'
-        return m.group(0)
+        found = pathlib.Path(name) if pathlib.Path(name).is_absolute() else source.parent / name
+        if not name or not found.is_file():
+            return m.group(0)
+        if bundle is None:
+            return f'"{found.resolve()}"' if not pathlib.Path(name).is_absolute() else m.group(0)
+        folder = pathlib.Path(bundle)
+        folder.mkdir(parents=True, exist_ok=True)
+        copy = folder / f"{len(list(folder.iterdir()))}_{found.name}"
+        shutil.copy2(found, copy)
+        return f'"{copy.resolve()}"'
 
     text = re.sub(r'^"([^"\n]*)"(?=\s+!)', absolute, text, flags=re.M)
     target.write_text(text)
@@ -410,7 +481,9 @@ def _output_to(log_fd: int, libraries: Sequence[_Library]) -> Iterator[None]:
         os.close(saved)
 
 
-def _cleanup(root: pathlib.Path, libraries: list[_Library], log_fd: list[int]) -> None:
+def _cleanup(root: pathlib.Path, libraries: list[_Library], log_fd: list[int], owner: int) -> None:
+    if os.getpid() != owner:
+        return  # a forked child's copy: the folders are the parent's
     for lib in libraries:
         with contextlib.suppress(Exception):
             lib.unload()
@@ -479,7 +552,7 @@ class Rosco:
         #: The DISCON.IN keys given other values in the copy that ROSCO reads.
         self.discon_overrides = dict(discon_overrides or {})
         if not self.discon_overrides:
-            _check_discon(self.discon, self.discon)
+            _check_discon(self.discon, self.discon)  # before any library is copied
         _load_dependencies(source)
         self._dt_s = spec.dt_s
         ratio, efficiency = spec.params.gearbox_ratio, spec.generator_efficiency
@@ -506,15 +579,15 @@ class Rosco:
         self._root = pathlib.Path(tempfile.mkdtemp(prefix="turbo-rosco-"))
         self._libraries: list[_Library] = []
         self._log_fd: list[int] = []
-        self._finalizer = weakref.finalize(self, _cleanup, self._root, self._libraries, self._log_fd)
+        self._finalizer = weakref.finalize(self, _cleanup, self._root, self._libraries, self._log_fd, os.getpid())
         try:
-            infile = self.discon
-            if self.discon_overrides:
-                if not self.discon.is_file():
-                    raise DeckError(self.discon, "DISCON.IN", "no such file")
-                infile = self._root / "DISCON.IN"
-                discon_with_overrides(self.discon, infile, self.discon_overrides)
-                _check_discon(infile, self.discon)
+            # ROSCO reads its files at every episode start: it reads private copies, so that the
+            # user's DISCON.IN or Cp table removed or edited later cannot stop the process.
+            if not self.discon.is_file():
+                raise DeckError(self.discon, "DISCON.IN", "no such file")
+            infile = self._root / "DISCON.IN"
+            discon_with_overrides(self.discon, infile, self.discon_overrides, bundle=self._root / "files")
+            _check_discon(infile, self.discon)
             self._log_path = self._root / "rosco.log"
             self._log_fd.append(os.open(self._log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o600))
             for i in range(num_envs):
@@ -553,6 +626,8 @@ class Rosco:
             raise ShapeError(f"obs must have shape ({self.num_envs}, {self.spec.obs_dim}), got {o.shape}")
         if not np.isfinite(o).all():
             raise NonFiniteError("obs has a non-finite value; ROSCO is not called with it")
+        # Every check of the observation before ROSCO sees it: a refused one leaves its state as it was.
+        setpoint_actions(self.spec, o, o[:, 2:4])
         if not self._started.all():
             self.reset(o, mask=list(~self._started))
         # The `_INPUTS` per sub-env: status, time, pitch x 3, shaft power N omega_g tau_g,
