@@ -1104,3 +1104,29 @@ def test_specs_and_batches_copy_and_refuse_pickling_with_a_message() -> None:
     other = copy.deepcopy(env)
     zero = np.zeros(2, dtype=np.float32)
     np.testing.assert_array_equal(env.step(zero)[0], other.step(zero)[0])
+
+
+def test_a_deeply_nested_config_is_a_config_error(tmp_path: pathlib.Path) -> None:
+    from click.testing import CliRunner
+    from turbo.cli import main
+    from turbo.experiments.config import load_config
+
+    path = tmp_path / "nested.toml"
+    path.write_text("version = 1\n[env]\ncase = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(errors.ConfigError, match="nest too deeply"):
+        load_config(path)
+    r = CliRunner().invoke(main, ["train", "bo", "--config", str(path), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "Traceback" not in r.output and "nest too deeply" in r.output
+
+
+def test_render_mode_follows_gymnasiums_convention() -> None:
+    import gymnasium as gym
+    import turbo.envs  # noqa: F401
+
+    assert gym.make("turbo/NREL5MW-v0", render_mode=None, episode_steps=10).render_mode is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium's own warning about the mode
+        with pytest.raises(errors.InputError, match="no render modes"):
+            gym.make("turbo/NREL5MW-v0", render_mode="human")
+    with pytest.raises(errors.InputError, match="no render modes"):
+        gym.make_vec("turbo/NREL5MW-v0", num_envs=2, render_mode="rgb_array")

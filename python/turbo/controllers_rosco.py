@@ -255,7 +255,9 @@ def _check_performance_table(perf_path: pathlib.Path, shown: pathlib.Path) -> No
     except TurboError as e:
         raise DeckError(shown, "PerfFileName", f"names {perf_path}, which ROSCO cannot read: {e}") from e
     if min(len(surface.tsr), len(surface.pitch_deg)) < 2:
-        raise DeckError(shown, "PerfFileName", f"names {perf_path}, whose table has fewer than 2 rows or columns")
+        raise DeckError(
+            shown, "PerfFileName", f"names {perf_path}, whose table has fewer than 2 rows or columns"
+        )
 
 
 def _check_open_loop(params: Mapping[str, object], path: pathlib.Path, shown: pathlib.Path) -> None:
@@ -280,7 +282,9 @@ def _check_open_loop(params: Mapping[str, object], path: pathlib.Path, shown: pa
     except (OSError, UnicodeDecodeError) as e:
         raise DeckError(shown, "OL_Filename", f"names {ol}, which cannot be read: {e}") from e
     if rows < 2:
-        raise DeckError(shown, "OL_Filename", f"names {ol}, which holds {rows} rows of numbers; ROSCO needs 2 or more")
+        raise DeckError(
+            shown, "OL_Filename", f"names {ol}, which holds {rows} rows of numbers; ROSCO needs 2 or more"
+        )
 
 
 def discon_with_overrides(
@@ -579,7 +583,9 @@ class Rosco:
         self._root = pathlib.Path(tempfile.mkdtemp(prefix="turbo-rosco-"))
         self._libraries: list[_Library] = []
         self._log_fd: list[int] = []
-        self._finalizer = weakref.finalize(self, _cleanup, self._root, self._libraries, self._log_fd, os.getpid())
+        self._finalizer = weakref.finalize(
+            self, _cleanup, self._root, self._libraries, self._log_fd, os.getpid()
+        )
         try:
             # ROSCO reads its files at every episode start: it reads private copies, so that the
             # user's DISCON.IN or Cp table removed or edited later cannot stop the process.

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
-from turbo.envs.spaces import action_space, info_selection, observation_space
+from turbo.envs.spaces import action_space, check_render_mode, info_selection, observation_space
 from turbo.plant import BatchEnv
 from turbo.turbines import spec_with_turbine
 
@@ -41,7 +41,11 @@ class TurbineEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
 
     metadata: dict[str, Any] = {"render_modes": []}
 
-    def __init__(self, *, info_channels: Sequence[str] | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self, *, info_channels: Sequence[str] | None = None, render_mode: str | None = None, **kwargs: Any
+    ) -> None:
+        check_render_mode(render_mode)
+        self.render_mode = render_mode
         self.spec_plant = spec_with_turbine(**kwargs)
         self._env = BatchEnv(self.spec_plant, num_envs=1, seed=0)
         self.observation_space = observation_space(self.spec_plant)

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 from gymnasium import spaces
 
-from turbo.errors import ConfigError
+from turbo.errors import ConfigError, InputError
 from turbo.plant import EnvSpec
 
 
@@ -66,3 +66,13 @@ def info_selection(info_channels: Sequence[str] | None) -> tuple[tuple[str, ...]
         raise ConfigError(f"info_channels: unknown channels {unknown}; the channels are {every}")
     names = tuple(dict.fromkeys(info_channels))
     return names, tuple(every.index(c) for c in names)
+
+
+def check_render_mode(render_mode: str | None) -> None:
+    """Gymnasium's convention for ``render_mode``: None, or one of the env's ``render_modes``
+    (turbo's envs render nothing, so only None)."""
+    if render_mode is not None:
+        raise InputError(
+            f"render_mode={render_mode!r}: turbo's envs have no render modes (metadata['render_modes'] "
+            "is empty); draw a step log with turbo.plots.episode instead"
+        )

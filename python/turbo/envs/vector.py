@@ -10,7 +10,7 @@ import numpy.typing as npt
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from turbo.envs.spaces import action_space, info_selection, observation_space
+from turbo.envs.spaces import action_space, check_render_mode, info_selection, observation_space
 from turbo.errors import ArgumentError, ShapeError, TurboError
 from turbo.plant import BatchEnv
 from turbo.turbines import spec_with_turbine
@@ -40,8 +40,11 @@ class TurbineVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.float32
         *,
         copy: bool = True,
         info_channels: Sequence[str] | None = None,
+        render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
+        check_render_mode(render_mode)
+        self.render_mode = render_mode
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
             raise ArgumentError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.spec_plant = spec_with_turbine(**kwargs)

@@ -546,6 +546,8 @@ def load_config(name_or_path: str | pathlib.Path) -> ExperimentConfig:
         raw = tomllib.loads(text)
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise ConfigError(f"{path}: not a readable TOML file: {e}") from e
+    except RecursionError as e:  # the parser recurses once per nested array or table
+        raise ConfigError(f"{path}: not a readable TOML file: its values nest too deeply") from e
     src = _Source(path, text)
     src.unknown("", raw, {f.name for f in dataclasses.fields(_Top)} | set(_TABLES))
     top = src.settings(_Top, {k: v for k, v in raw.items() if k not in _TABLES})
