@@ -626,3 +626,34 @@ def test_a_wind_csv_is_read_by_its_header_and_a_short_one_warns(tmp_path: pathli
     assert (
         "warning: " in result.output and "less than the 6.9 s the measurement filter takes" in result.output
     )
+
+
+def test_a_step_log_as_openfast_output_reads_in_pcrunch_and_openfast_io(
+    tmp_path: pathlib.Path, bts: pathlib.Path
+) -> None:
+    """Issue 27: the field's tools read turbo's logs as they read OpenFAST's."""
+    pytest.importorskip("pCrunch")
+    from openfast_io.FAST_output_reader import load_ascii_output
+    from pCrunch import load_FAST_out
+    from turbo.openfast_out import OPENFAST_CHANNELS
+
+    out = tmp_path / "run.out"
+    parquet = tmp_path / "run.parquet"
+    args = ["evaluate", "baseline", "--plant", "structural", "--wind", bts]
+    assert run(*args, "--log", out).exit_code == 0
+    assert run(*args, "--log", parquet).exit_code == 0
+    log = pl.read_parquet(parquet)
+    data, info = load_ascii_output(out)
+    names = info["attribute_names"]
+    assert data.shape[0] == log.height
+    for column, (name, unit, factor) in OPENFAST_CHANNELS.items():
+        if column in log.columns and column != "generator_speed_lss":
+            k = names.index(name)
+            assert info["attribute_units"][k] == unit
+            np.testing.assert_allclose(data[:, k], log[column].to_numpy() * factor, rtol=1e-8, atol=1e-9)
+    (fast,) = load_FAST_out([str(out)])
+    np.testing.assert_allclose(fast["TwrBsMyt"], log["TwrBsMyt"].to_numpy() / 1e3, rtol=1e-8)
+    two = run(
+        "evaluate", "pi", "baseline", "--plant", "structural", "--wind", bts, "--log", tmp_path / "both.out"
+    )
+    assert two.exit_code == 0 and (tmp_path / "both_pi_1000.out").is_file()

@@ -1138,8 +1138,9 @@ def printed_columns(case: str, loads: str, aero: str, plant: str = "rigid") -> l
     "log_path",
     type=OutFile(),
     default=None,
-    help="Write the step log of every episode to this parquet file (replaced if present); "
-    "`turbo plot episode` draws it.",
+    help="Write the step log of every episode to this parquet file (replaced if present; "
+    "`turbo plot episode` draws it), or with a .out suffix as OpenFAST ASCII outputs that pCrunch "
+    "and openfast_io read (one file per episode: FILE_<controller>_<seed>.out for several).",
 )
 @click.option(
     "--turbine",
@@ -1255,8 +1256,13 @@ def evaluate(
             )
             if log_path is not None:
                 logs.append(pl.read_parquet(raw).with_columns(*label))
-        if log_path is not None:
+        if log_path is not None and log_path.suffix.lower() == ".out":
+            written = _write_openfast_outs(
+                pl.concat(logs, how="diagonal_relaxed"), log_path, spec.params.gearbox_ratio
+            )
+        elif log_path is not None:
             write_parquet_atomic(pl.concat(logs, how="diagonal_relaxed"), log_path)
+            written = [log_path]
     summary = pl.concat(summaries, how="diagonal_relaxed")
     cols = summary.columns if out.verbose else printed_columns(cfg.case, spec.loads, spec.aero, spec.plant)
     if len(controllers) > 1 or wind_path is not None:
@@ -1268,7 +1274,21 @@ def evaluate(
     with pl.Config(tbl_cols=-1, tbl_width_chars=250, tbl_hide_dataframe_shape=True):
         click.echo(summary.select(cols))
     if log_path is not None:
-        out.status(f"wrote {log_path}")
+        out.status(f"wrote {', '.join(map(str, written))}")
+
+
+def _write_openfast_outs(log: pl.DataFrame, path: pathlib.Path, gearbox_ratio: float) -> list[pathlib.Path]:
+    """Each episode of ``log`` as an OpenFAST ASCII output: ``path`` for one episode, else
+    ``<stem>_<controller>_<eval_seed>.out`` beside it."""
+    from turbo.openfast_out import write_out
+
+    episodes = list(log.group_by(["controller", "eval_seed"], maintain_order=True))
+    if len(episodes) == 1:
+        return [write_out(log, path, gearbox_ratio=gearbox_ratio)]
+    return [
+        write_out(ep, path.with_name(f"{path.stem}_{c}_{seed}.out"), gearbox_ratio=gearbox_ratio)
+        for (c, seed), ep in episodes
+    ]
 
 
 # ----------------------------------------------------------------------------------------------
