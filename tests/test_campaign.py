@@ -208,6 +208,13 @@ def test_campaign_cli(tmp_path: pathlib.Path) -> None:
     assert "aep_mwh" in result.output and "biased" in result.output
     bad = CliRunner().invoke(main, ["campaign", "--controller", "bo", "--out", str(tmp_path / "x")])
     assert bad.exit_code == 2 and "--w" in bad.output
+    # The tower-feedback law with its gains, beside the baseline it adds a term to.
+    law = ["--controller", "tower-feedback", "--w", "0.03", "0", "0.1", "0.0873"]
+    both = CliRunner().invoke(main, [*args[:-1], str(tmp_path / "tf"), *law])
+    assert both.exit_code == 0, both.output
+    assert "tower-feedback" in both.output and "2 controller(s)" in both.output
+    bad = CliRunner().invoke(main, ["campaign", "--controller", "td3", "--out", str(tmp_path / "z")])
+    assert bad.exit_code == 2 and "checkpoint" in bad.output
     wind = CliRunner().invoke(
         main, [*args[:-2], "--out", str(tmp_path / "y"), "--wind-dir", str(tmp_path), "--aero", "bem"]
     )
