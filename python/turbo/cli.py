@@ -345,6 +345,37 @@ PLANT_OPTION = shared_option(
     "side-side modes and drivetrain torsion, with their loads; docs/structure.md) [default: the "
     "config's, rigid].",
 )
+
+
+def BACKEND_OPTIONS(command: F) -> F:  # noqa: N802 - a decorator, named like the options above
+    """``--backend``, ``--workers`` and ``--ray-address``: where a command's independent runs go."""
+    for option in reversed(
+        [
+            shared_option(
+                "--backend",
+                type=click.Choice(["process", "ray", "serial"]),
+                default="process",
+                show_default=True,
+                help="Where independent runs go: a local process pool, Ray (local, or --ray-address), or "
+                "this process.",
+            ),
+            shared_option(
+                "--workers",
+                type=click.IntRange(min=1, max=MAX_WORKERS),
+                default=None,
+                help=f"Process-pool size, 1 to {MAX_WORKERS} [default: the number of CPUs].",
+            ),
+            shared_option(
+                "--ray-address",
+                default=None,
+                help="Ray cluster address (backend ray); a local Ray by default.",
+            ),
+        ]
+    ):
+        command = option(command)
+    return command
+
+
 RESUMABLE_OUT = shared_option(
     "--out",
     "out_dir",
@@ -652,22 +683,7 @@ def surface(
     show_default=True,
     help="The experiments to run: shipped config names or TOML paths; repeat for several.",
 )
-@click.option(
-    "--backend",
-    type=click.Choice(["process", "ray", "serial"]),
-    default="process",
-    show_default=True,
-    help="Where independent runs go: a local process pool, Ray (local, or --ray-address), or this process.",
-)
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1, max=MAX_WORKERS),
-    default=None,
-    help=f"Process-pool size, 1 to {MAX_WORKERS} [default: the number of CPUs].",
-)
-@click.option(
-    "--ray-address", default=None, help="Ray cluster address (backend ray); a local Ray by default."
-)
+@BACKEND_OPTIONS
 @click.option(
     "--turbine",
     "turbine_name",
@@ -828,19 +844,7 @@ def _run_case_c(
     default=None,
     help="Training episodes of 100 s per agent [default: 40].",
 )
-@click.option(
-    "--backend",
-    type=click.Choice(["process", "ray", "serial"]),
-    default="process",
-    show_default=True,
-    help="Where independent runs go.",
-)
-@click.option(
-    "--workers", type=click.IntRange(min=1, max=MAX_WORKERS), default=None, help="Process-pool size."
-)
-@click.option(
-    "--ray-address", default=None, help="The Ray cluster's address for --backend ray [default: a local Ray]."
-)
+@BACKEND_OPTIONS
 @_holds_out
 @verbosity
 def case_c_command(
@@ -1422,20 +1426,7 @@ def _write_openfast_outs(log: pl.DataFrame, path: pathlib.Path, gearbox_ratio: f
     default=None,
     help="DDPG's checkpoint.pt (controller ddpg) or a TD3 run's folder (controller td3).",
 )
-@click.option(
-    "--backend",
-    type=click.Choice(["process", "ray", "serial"]),
-    default="process",
-    show_default=True,
-    help="Where the runs go: a local process pool, Ray (local, or --ray-address), or this process.",
-)
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1, max=MAX_WORKERS),
-    default=None,
-    help="Process-pool size [default: the number of CPUs].",
-)
-@click.option("--ray-address", default=None, help="Ray cluster address (backend ray).")
+@BACKEND_OPTIONS
 @click.option("--quick", is_flag=True, help="2 seeds of 120 s per bin: a check of the set-up.")
 @_holds_out
 @verbosity

@@ -52,6 +52,7 @@ __all__ = [
     "box_name",
     "combine",
     "goal_counts",
+    "goal_share",
     "make_turbsim_box",
     "render",
     "run_bin",
@@ -569,8 +570,6 @@ def goal_counts(sets: pl.DataFrame, reference: str) -> pl.DataFrame:
     its AEP is within `GOAL_AEP_LOSS` of the reference's and its lifetime fore-aft DEL at least
     `GOAL_DEL_CUT` lower, with the 95 % Clopper-Pearson interval of that share, and the mean
     changes."""
-    from scipy.stats import binomtest
-
     ref = sets.filter(pl.col("controller") == reference).select(
         "seed_set",
         pl.col("aep_mwh").alias("ref_aep"),
@@ -584,20 +583,28 @@ def goal_counts(sets: pl.DataFrame, reference: str) -> pl.DataFrame:
     for (c,), part in paired.group_by(["controller"], maintain_order=True):
         if c == reference:
             continue
-        met = part.filter((pl.col("d_aep") >= -GOAL_AEP_LOSS) & (pl.col("d_del") <= -GOAL_DEL_CUT)).height
-        ci = binomtest(met, part.height).proportion_ci(confidence_level=0.95, method="exact")
-        rows.append(
-            {
-                "controller": c,
-                "seed_sets": part.height,
-                "goal_met": met,
-                "goal_ci_low": float(ci.low),
-                "goal_ci_high": float(ci.high),
-                "mean_aep_change": float(part["d_aep"].mean()),  # type: ignore[arg-type]
-                "mean_del_change": float(part["d_del"].mean()),  # type: ignore[arg-type]
-            }
-        )
+        share = goal_share(part)
+        rows.append({"controller": c, "seed_sets": share.pop("n"), **share})
     return pl.DataFrame(rows)
+
+
+def goal_share(changes: pl.DataFrame) -> dict[str, Any]:
+    """Against the goal, over the rows of ``changes`` (relative changes ``d_aep`` and
+    ``d_del`` against the reference, one row per seed set or training seed): ``n``, how many
+    meet it (``goal_met``: AEP within `GOAL_AEP_LOSS`, fore-aft DEL at least `GOAL_DEL_CUT`
+    lower), the 95 % Clopper-Pearson interval of that share and the mean changes."""
+    from scipy.stats import binomtest
+
+    met = changes.filter((pl.col("d_aep") >= -GOAL_AEP_LOSS) & (pl.col("d_del") <= -GOAL_DEL_CUT)).height
+    ci = binomtest(met, changes.height).proportion_ci(confidence_level=0.95, method="exact")
+    return {
+        "n": changes.height,
+        "goal_met": met,
+        "goal_ci_low": float(ci.low),
+        "goal_ci_high": float(ci.high),
+        "mean_aep_change": float(changes["d_aep"].mean()),  # type: ignore[arg-type]
+        "mean_del_change": float(changes["d_del"].mean()),  # type: ignore[arg-type]
+    }
 
 
 #: The controller the others are measured against, the first of these that a campaign plays

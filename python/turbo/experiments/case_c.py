@@ -53,6 +53,7 @@ from turbo.experiments.campaign import (
     CampaignSettings,
     bin_runs,
     combine,
+    goal_share,
     run_campaign,
 )
 from turbo.experiments.sweep import Task, run_tasks
@@ -335,7 +336,6 @@ def goal_table(points: pl.DataFrame, reference: str) -> pl.DataFrame:
     campaign: in how many training seeds it meets the goal (AEP within `GOAL_AEP_LOSS` of the
     reference, lifetime fore-aft DEL at least `GOAL_DEL_CUT` lower), the 95 % Clopper-Pearson
     interval of that share, and the seeds' mean changes."""
-    from scipy.stats import binomtest
 
     ref = points.filter(pl.col("label") == reference).row(0, named=True)
     learned = points.filter(pl.col("train_seed").is_not_null()).with_columns(
@@ -345,18 +345,13 @@ def goal_table(points: pl.DataFrame, reference: str) -> pl.DataFrame:
     )
     rows = []
     for (kind, weight), part in learned.group_by(["kind", "weight"], maintain_order=True):
-        met = part.filter((pl.col("d_aep") >= -GOAL_AEP_LOSS) & (pl.col("d_del") <= -GOAL_DEL_CUT)).height
-        ci = binomtest(met, part.height).proportion_ci(confidence_level=0.95, method="exact")
+        share = goal_share(part)
         rows.append(
             {
                 "kind": kind,
                 "weight": weight,
-                "seeds": part.height,
-                "goal_met": met,
-                "goal_ci_low": float(ci.low),
-                "goal_ci_high": float(ci.high),
-                "mean_aep_change": float(part["d_aep"].mean()),  # type: ignore[arg-type]
-                "mean_del_change": float(part["d_del"].mean()),  # type: ignore[arg-type]
+                "seeds": share.pop("n"),
+                **share,
                 "mean_shaft_del_change": float(part["d_shaft"].mean()),  # type: ignore[arg-type]
             }
         )
