@@ -48,7 +48,6 @@ SHIPPED: dict[str, str] = {
 #: How to install what reading decks and running ROSCO need (the ``rosco`` extra; ``decks`` is
 #: its older name, kept as an alias).
 INSTALL_HINT = "pip install 'turbo-wind[rosco]'"
-_RPM = math.pi / 30.0
 
 
 def shipped_deck(name: str) -> pathlib.Path:

@@ -85,7 +85,7 @@ pub trait Controller: Send + Sync {
     fn act(&mut self, m: &Measurement) -> (f64, f64);
 }
 
-const RPM: f64 = std::f64::consts::PI / 30.0;
+use crate::units::RPM;
 
 /// A controller's rate commands as the environments take them: normalised by the turbine's
 /// rate limits and clipped to `[-1, 1]` (the plant clips the rates there anyway).

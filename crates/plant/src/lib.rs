@@ -19,6 +19,7 @@ pub mod structure;
 pub mod summary;
 pub mod trim;
 pub mod turbine;
+pub mod units;
 pub mod wind;
 
 pub use error::{PlantError, Result};

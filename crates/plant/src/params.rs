@@ -36,7 +36,7 @@ pub struct TurbineParams {
     pub max_rotor_speed_rad_s: f64,
 }
 
-const RPM: f64 = std::f64::consts::PI / 30.0;
+use crate::units::RPM;
 
 impl TurbineParams {
     /// The NREL 5-MW reference turbine.

@@ -33,7 +33,7 @@ use crate::reward::Reward;
 use crate::wind::MeanWind;
 use crate::TurbineParams;
 
-const RPM: f64 = std::f64::consts::PI / 30.0;
+use crate::units::RPM;
 
 /// Cut-in and cut-out wind speed of the NREL 5-MW, m/s (Jonkman et al. 2009, Table 1-1); also
 /// those of the IEA 15-MW (Gaertner et al. 2020, NREL/TP-5000-75698, Table 1) and the defaults
