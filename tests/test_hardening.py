@@ -1130,3 +1130,46 @@ def test_render_mode_follows_gymnasiums_convention() -> None:
             gym.make("turbo/NREL5MW-v0", render_mode="human")
     with pytest.raises(errors.InputError, match="no render modes"):
         gym.make_vec("turbo/NREL5MW-v0", num_envs=2, render_mode="rgb_array")
+
+
+def test_a_full_disk_is_an_error_naming_the_file_not_a_traceback(
+    tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+    import os
+
+    from click.testing import CliRunner
+
+    from turbo.cli import main
+
+    sync = os.fsync
+
+    def full_for(name: str) -> Any:
+        def fsync(fd: int) -> None:
+            if name in os.readlink(f"/proc/self/fd/{fd}"):
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            sync(fd)
+
+        return fsync
+
+    monkeypatch.chdir(tmp_path)
+    plot = tmp_path / "cp.png"
+    args = [
+        "surface",
+        "--out",
+        str(tmp_path / "o"),
+        "--plot",
+        str(plot),
+        "--tsr-step",
+        "2",
+        "--pitch-step",
+        "5",
+    ]
+    monkeypatch.setattr(os, "fsync", full_for("cp.png"))
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code != 0 and "Traceback" not in r.output, r.output
+    assert "cp.png: cannot write it (No space left on device)" in r.output
+    assert not any(p.name.endswith(".tmp") for p in tmp_path.iterdir())  # no partial file left
+    monkeypatch.setattr(os, "fsync", full_for(".turbo.lock"))
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 2 and "cannot write the output folder's lock (No space left on device)" in r.output

@@ -78,10 +78,23 @@ def _temp_beside(target: pathlib.Path) -> Iterator[tuple[int, pathlib.Path]]:
     _fsync_dir(target.parent)
 
 
+@contextlib.contextmanager
+def _named_os_errors(path: str | os.PathLike[str]) -> Iterator[None]:
+    """An OSError of a write (a full disk, a read-only folder) as a `TurboFileError` naming
+    ``path``: what the CLI reports as an error, not a traceback."""
+    try:
+        yield
+    except TurboFileError:
+        raise
+    except OSError as e:
+        raise TurboFileError(f"{path}: cannot write it ({e.strerror or e})") from e
+
+
 def write_atomic(path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> None:
     """Calls ``write`` on a temporary file beside ``path``, syncs it, then moves it onto ``path``,
-    so that readers see the old file or the new one, never a part of one."""
-    with _temp_beside(pathlib.Path(path)) as (fd, _):
+    so that readers see the old file or the new one, never a part of one. An OSError becomes a
+    `TurboFileError` naming ``path``."""
+    with _named_os_errors(path), _temp_beside(pathlib.Path(path)) as (fd, _):
         with os.fdopen(fd, "wb") as f:
             write(f)
             f.flush()
@@ -91,7 +104,7 @@ def write_atomic(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
 def write_path_atomic(path: str | os.PathLike[str], write: Callable[[pathlib.Path], object]) -> None:
     """`write_atomic` for writers that take a path rather than a file (a native ``save``):
     ``write`` writes the temporary path it is given."""
-    with _temp_beside(pathlib.Path(path)) as (fd, tmp):
+    with _named_os_errors(path), _temp_beside(pathlib.Path(path)) as (fd, tmp):
         os.close(fd)
         write(tmp)
         fd = os.open(tmp, os.O_RDONLY)
@@ -198,9 +211,14 @@ def lock_output(folder: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
                 StaleLockWarning,
                 stacklevel=3,
             )
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        os.fsync(fd)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            os.fsync(fd)
+        except OSError as e:
+            raise TurboFileError(
+                f"{lock_path}: cannot write the output folder's lock ({e.strerror or e})"
+            ) from e
         with _held_guard:
             _held[key] = 1
         try:
