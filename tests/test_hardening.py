@@ -1139,7 +1139,6 @@ def test_a_full_disk_is_an_error_naming_the_file_not_a_traceback(
     import os
 
     from click.testing import CliRunner
-
     from turbo.cli import main
 
     sync = os.fsync
