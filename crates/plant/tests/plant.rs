@@ -322,9 +322,11 @@ fn batch_equals_single_envs_with_rk4_bem_loads_and_termination() {
         torque: true,
         wind_raw: true,
         tsr: true,
-        motion: [
-            true, true, false, false, false, false, false, false, false, false, false, false,
-        ],
+        motion: {
+            let mut m = [false; turbo_plant::env::MOTION_CHANNELS.len()];
+            m[..2].fill(true);
+            m
+        },
     };
     assert!(assert_batch_equals_singles(&Arc::new(cfg), 3, 40) >= 3);
     // Over-speed termination on the lookup path: a low limit ends episodes early.

@@ -73,7 +73,7 @@ impl BatchEnv {
     }
 
     /// Refused with a message: a batch lives in this process (copy it with `copy.deepcopy`).
-    fn __reduce__(&self) -> PyResult<()> {
+    fn __reduce__(_slf: &Bound<'_, Self>) -> PyResult<()> {
         Err(pyo3::exceptions::PyTypeError::new_err(
             "a BatchEnv cannot be pickled: it lives in this process; build one from its EnvSpec \
              keywords in the other process, or copy it here with copy.deepcopy",

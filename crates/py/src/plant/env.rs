@@ -751,7 +751,7 @@ impl EnvSpec {
         slf
     }
     /// Refused with a message: the spec holds the assembled turbine, not its keywords.
-    fn __reduce__(&self) -> PyResult<()> {
+    fn __reduce__(_slf: &Bound<'_, Self>) -> PyResult<()> {
         Err(pyo3::exceptions::PyTypeError::new_err(
             "an EnvSpec cannot be pickled: send its keywords to the other process and build it \
              there (turbo.plant.EnvSpec(**keywords)); copy.copy and copy.deepcopy share it",
