@@ -358,6 +358,11 @@ def goal_table(points: pl.DataFrame, reference: str) -> pl.DataFrame:
     return pl.DataFrame(rows)
 
 
+def _pct(x: float) -> str:
+    """A change in percent, signed; rounding noise prints as +0.00."""
+    return f"{(x if abs(x) >= 0.005 else 0.0):+.2f} %"
+
+
 def _label(kind: str, weight: float | None) -> str:
     return kind if weight is None else f"{kind} λ={weight:g}"
 
@@ -402,8 +407,8 @@ def render(
     ]
     for r in mean.iter_rows(named=True):
         lines.append(
-            f"| {_label(r['kind'], r['weight'])} | {r['n']} | {r['aep_mwh']:,.0f} | {r['d_aep_pct']:+.2f} % | "
-            f"{r['lifetime_tower_base_my_del_nm'] / 1e6:.3f} | {r['d_del_pct']:+.2f} % | "
+            f"| {_label(r['kind'], r['weight'])} | {r['n']} | {r['aep_mwh']:,.0f} | {_pct(r['d_aep_pct'])} | "
+            f"{r['lifetime_tower_base_my_del_nm'] / 1e6:.3f} | {_pct(r['d_del_pct'])} | "
             f"{r['lifetime_shaft_torque_del_nm'] / 1e6:.4f} | {r['max_rotor_speed_rad_s']:.3f} |"
         )
     lines += [
@@ -418,14 +423,14 @@ def render(
     for g in goals.iter_rows(named=True):
         lines.append(
             f"| {_label(g['kind'], g['weight'])} | {g['goal_met']} of {g['seeds']} | "
-            f"{g['goal_ci_low']:.2f}-{g['goal_ci_high']:.2f} | {100 * g['mean_aep_change']:+.2f} % | "
-            f"{100 * g['mean_del_change']:+.2f} % | {100 * g['mean_shaft_del_change']:+.2f} % |"
+            f"{g['goal_ci_low']:.2f}-{g['goal_ci_high']:.2f} | {_pct(100 * g['mean_aep_change'])} | "
+            f"{_pct(100 * g['mean_del_change'])} | {_pct(100 * g['mean_shaft_del_change'])} |"
         )
     lines.append("")
     best_aep = mean.sort("aep_mwh", descending=True).row(0, named=True)
     lines.append(
         f"- Most energy: **{_label(best_aep['kind'], best_aep['weight'])}**, {best_aep['aep_mwh']:,.0f} MWh "
-        f"({best_aep['d_aep_pct']:+.2f} % against {reference})."
+        f"({_pct(best_aep['d_aep_pct'])} against {reference})."
     )
     within = mean.filter(pl.col("d_aep_pct") >= -100 * GOAL_AEP_LOSS).sort("lifetime_tower_base_my_del_nm")
     if within.height:
@@ -433,12 +438,12 @@ def render(
         lines.append(
             f"- Lowest fore-aft DEL with AEP within {100 * GOAL_AEP_LOSS:g} % of {reference}: "
             f"**{_label(w['kind'], w['weight'])}**, {w['lifetime_tower_base_my_del_nm'] / 1e6:.3f} MN m "
-            f"({w['d_del_pct']:+.2f} %)."
+            f"({_pct(w['d_del_pct'])})."
         )
     lowest = mean.sort("lifetime_tower_base_my_del_nm").row(0, named=True)
     lines.append(
         f"- Lowest fore-aft DEL at any energy: **{_label(lowest['kind'], lowest['weight'])}**, "
-        f"{lowest['lifetime_tower_base_my_del_nm'] / 1e6:.3f} MN m, at {lowest['d_aep_pct']:+.2f} % AEP."
+        f"{lowest['lifetime_tower_base_my_del_nm'] / 1e6:.3f} MN m, at {_pct(lowest['d_aep_pct'])} AEP."
     )
     n_seeds = len(summary["settings"]["train_seeds"])
     needed = math.ceil(0.8 * n_seeds)
