@@ -254,3 +254,27 @@ def test_the_case_c_command_passes_its_budget(
     assert s.campaign.seeds_per_bin == 1 and s.campaign.duration_s == 120.0
     r = CliRunner().invoke(main, ["case-c", "--out", str(tmp_path), "--load-weight", "nan"])
     assert r.exit_code == 2 and "--load-weight" in r.output
+
+
+def test_an_agent_whose_library_is_missing_is_left_out_and_said_so(
+    tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """stable-baselines3 is a reference tool, not a dependency: without it case C runs without
+    TD3 and says so (the main job installs only the rl extra)."""
+    from turbo.experiments import case_c
+
+    monkeypatch.setattr(case_c, "agent_installed", lambda kind: kind != "td3")
+    s = CaseCSettings(
+        campaign=CampaignSettings(bin_width_m_s=10.0, seeds_per_bin=1, duration_s=40.0, transient_s=10.0),
+        train_seeds=(0,),
+        load_weights=(1.0,),
+        bo_evaluations=2,
+        bo_initial=2,
+        train_duration_s=40.0,
+        agents=("td3",),
+    )
+    points, goals, summary, section = run_case_c(
+        s, tmp_path / "c", rosco=False, backend="serial", progress=False
+    )
+    assert "td3" not in set(points["kind"]) and summary["left_out"] == {"td3": case_c.AGENT_NEEDS["td3"][1]}
+    assert "- Left out: td3, which needs stable-baselines3 (pip install stable-baselines3)." in section

@@ -11,7 +11,8 @@ AEP and Miner lifetime DELs over the Weibull-weighted bins, on the structural pl
   whose four gains GP-LCB tunes per training seed and per load weight ``lambda``, on its own
   training campaign (other winds), minimising ``-dAEP % + lambda dDEL %`` against the baseline
   on the same winds;
-- DDPG and SB3's TD3, each a residual on the NREL baseline (``action="baseline_residual"``)
+- DDPG and SB3's TD3 (where stable-baselines3 is installed; the report says when it is not),
+  each a residual on the NREL baseline (``action="baseline_residual"``)
   observing the tower-top acceleration, trained on case B's reward with the tower-base
   fore-aft damage surrogate ``loads="tower_rate"``: ``r = P / P_PI - w |dM_y/dt| / <|dM_y/dt|>_PI``
   per step, over Weibull-drawn mean winds; judged by the campaign's DEL, not by the surrogate.
@@ -81,6 +82,19 @@ TOWER_FEEDBACK_BOUNDS: tuple[tuple[float, float], ...] = (
 TRAIN_FIRST_SEED = 200_000
 #: The learned agents.
 AGENTS = ("ddpg", "td3")
+#: The module each agent needs, and how to install it: DDPG is turbo's own on torch (the ``rl``
+#: extra); TD3 is stable-baselines3's, a reference tool turbo does not install.
+AGENT_NEEDS = {
+    "ddpg": ("torch", "torch (pip install 'turbo-wind[rl]')"),
+    "td3": ("stable_baselines3", "stable-baselines3 (pip install stable-baselines3)"),
+}
+
+
+def agent_installed(kind: str) -> bool:
+    """Whether the library agent ``kind`` trains with is installed (`AGENT_NEEDS`)."""
+    import importlib.util
+
+    return importlib.util.find_spec(AGENT_NEEDS[kind][0]) is not None
 
 
 @dataclass(frozen=True)
@@ -483,6 +497,8 @@ def render(
             f"- No reinforcement-learning agent beats {reference}: none lowers the fore-aft DEL on "
             f"average with AEP within {100 * GOAL_AEP_LOSS:g} %."
         )
+    for agent, why in summary.get("left_out", {}).items():
+        lines.append(f"- Left out: {agent}, which needs {why}.")
     lines += [
         "",
         f"![Case C: AEP against the lifetime DELs]({figure})",
@@ -536,7 +552,8 @@ def run_case_c(
         )
 
     bo = [(t, w) for t in settings.train_seeds for w in settings.load_weights]
-    agents = [(k, t) for k in settings.agents for t in settings.train_seeds]
+    left_out = {k: AGENT_NEEDS[k][1] for k in settings.agents if not agent_installed(k)}
+    agents = [(k, t) for k in settings.agents if k not in left_out for t in settings.train_seeds]
     training = [
         Task(
             "turbo.experiments.case_c:train_tower_feedback",
@@ -606,6 +623,7 @@ def run_case_c(
             r["label"]: {k: v for k, v in r.items() if k != "label"} for r in points.iter_rows(named=True)
         },
         "goals": goals.to_dicts(),
+        "left_out": left_out,
     }
     write_parquet_atomic(points, folder / "points.parquet")
     write_parquet_atomic(goals, folder / "goals.parquet")
