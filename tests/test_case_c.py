@@ -155,6 +155,7 @@ def test_render_says_when_no_learned_controller_meets_the_goal() -> None:
         ({"bo_initial": 50}, "bo_initial"),
         ({"rl_aero": "cfd"}, "rl_aero"),
         ({"train_duration_s": 10.0}, "train_duration_s"),
+        ({"campaign": CampaignSettings(bin_width_m_s=1.0)}, "at most 20 bins"),
     ],
 )
 def test_bad_settings_are_refused_naming_them(change: dict[str, object], message: str) -> None:

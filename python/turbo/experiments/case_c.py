@@ -80,6 +80,8 @@ TOWER_FEEDBACK_BOUNDS: tuple[tuple[float, float], ...] = (
 )
 #: The first training wind's seed: training campaigns never meet the held-out winds (50_000 on).
 TRAIN_FIRST_SEED = 200_000
+#: The most bins case C's seed layout keeps apart (1000 seeds a bin, 20,000 a training seed).
+MAX_BINS = 20
 #: The learned agents.
 AGENTS = ("ddpg", "td3")
 #: The module each agent needs, and how to install it: DDPG is turbo's own on torch (the ``rl``
@@ -105,7 +107,7 @@ class CaseCSettings:
         campaign: the held-out campaign every controller is judged on.
         train_seeds: the learned controllers' training seeds.
         load_weights: the tower-feedback law's ``lambda`` (a point on the Pareto front each).
-        bo_evaluations, bo_initial: GP-LCB's budget and its initial Sobol design.
+        bo_evaluations, bo_initial: GP-LCB's budget and its initial Latin-hypercube design.
         train_seeds_per_bin, train_duration_s: each training campaign's winds (other seeds).
         agents: the RL agents trained (``"ddpg"``, ``"td3"``).
         rl_weight_loads: the agents' reward weight on the fore-aft surrogate.
@@ -154,6 +156,15 @@ class CaseCSettings:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise OutOfRangeError(f"{name} must be finite and > 0, got {v!r}")
+        # Seeds are 1000 a bin: training seed t's campaign spans 20,000 from 200,000 + 20,000 t,
+        # so that no two training campaigns, nor the held-out one below 200,000, share a wind.
+        n_bins = len(self.campaign.bin_centres_m_s())
+        if n_bins > MAX_BINS or self.campaign.first_seed + 1000 * n_bins > TRAIN_FIRST_SEED:
+            raise OutOfRangeError(
+                f"case C keeps its training winds apart from the held-out ones for at most {MAX_BINS} bins "
+                f"and a held-out first_seed below {TRAIN_FIRST_SEED - 1000 * n_bins}; the campaign has "
+                f"{n_bins} bins from seed {self.campaign.first_seed}"
+            )
         if self.train_duration_s <= self.campaign.transient_s:
             raise OutOfRangeError(
                 f"train_duration_s ({self.train_duration_s:g}) must exceed the campaign's transient_s "
