@@ -162,7 +162,7 @@ struct Block {
     episode: Vec<u64>,
     /// Each lane's state at its episode's start.
     start: Vec<EpisodeStart>,
-    /// Each lane's PI, for [`ActionForm::PiResidual`](crate::env::ActionForm::PiResidual).
+    /// Each lane's residual base (the seed's PI or the NREL baseline), run for the residual actions.
     pi: Vec<ResidualBase>,
     /// Reward summed over the plant steps of the current env step.
     reward_sum: Vec<f64>,

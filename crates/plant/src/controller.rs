@@ -339,7 +339,7 @@ impl TowerFeedback {
     fn offset(&mut self, m: &Measurement) -> f64 {
         let [k_v, k_a, corner, limit] = self.gains;
         let a = m.tower_top_fa_acc_m_s2;
-        self.velocity_m_s = (-corner * m.dt_s).exp() * self.velocity_m_s + a * m.dt_s;
+        self.velocity_m_s = crate::filter::leaky_integral(self.velocity_m_s, a, corner, m.dt_s);
         (k_v * self.velocity_m_s + k_a * a).clamp(-limit, limit)
     }
 }

@@ -741,7 +741,7 @@ pub struct Env {
     last_thrust_n: f64,
     /// The last step's tower-base fore-aft moment, N m (NaN before the first).
     last_tower_my_nm: f64,
-    /// The PI of [`ActionForm::PiResidual`].
+    /// The residual actions' base controller ([`ResidualBase`]).
     pi: ResidualBase,
 }
 

@@ -8,6 +8,14 @@ use realfft::num_complex::Complex64;
 
 use crate::error::{PlantError, Result};
 
+/// One step of a leaky integrator: `x` plus `rate` over `dt_s`, decaying toward 0 at
+/// `corner_rad_s` (the integral high-passed there). A velocity estimated from an accelerometer
+/// this way carries no drift from the static deflection or a sensor bias.
+#[inline]
+pub fn leaky_integral(x: f64, rate: f64, corner_rad_s: f64, dt_s: f64) -> f64 {
+    (-corner_rad_s * dt_s).exp() * x + rate * dt_s
+}
+
 /// Cascaded second-order sections `[b0, b1, b2, a1, a2]` (a0 = 1).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sos {

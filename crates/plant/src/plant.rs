@@ -338,9 +338,12 @@ impl PlantConfig {
         let mut info = self.step_info(&act, loads, &inc);
         // The accelerations once: the load channels and the accelerometers both read them.
         state.structure.qdd = structure.accelerations(&state.structure, &inputs);
-        state.structure.fa_velocity_estimate_m_s = (-FA_VELOCITY_CORNER_RAD_S * self.dt_s).exp()
-            * state.structure.fa_velocity_estimate_m_s
-            + self.dt_s * state.structure.qdd[crate::structure::FA];
+        state.structure.fa_velocity_estimate_m_s = crate::filter::leaky_integral(
+            state.structure.fa_velocity_estimate_m_s,
+            state.structure.qdd[crate::structure::FA],
+            FA_VELOCITY_CORNER_RAD_S,
+            self.dt_s,
+        );
         info.structure = structure.loads_at(&state.structure, &inputs, state.structure.qdd);
         let last = last.unwrap_or_default();
         let (pitched, coned) = structure.blade_root(

@@ -615,6 +615,20 @@ fn an_action_repeat_sums_the_rewards_of_its_plant_steps() {
     assert!(four.step([0.0; 2], &mut obs4).unwrap().reset);
 }
 
+/// The return of one episode of env seed `seed` played with actions of 0.
+fn zero_action_return(cfg: &Arc<EnvConfig>, seed: u64) -> f64 {
+    let mut env = Env::new(Arc::clone(cfg), seed).unwrap();
+    let mut obs = vec![0.0; cfg.obs_dim()];
+    let mut total = 0.0;
+    loop {
+        let o = env.step([0.0, 0.0], &mut obs).unwrap();
+        total += o.reward;
+        if o.terminated || o.truncated {
+            return total;
+        }
+    }
+}
+
 #[test]
 fn a_zero_pi_residual_is_the_pi() {
     let cfg = config(surface_aero(), kaimal(400), 400, tracking());
@@ -625,16 +639,7 @@ fn a_zero_pi_residual_is_the_pi() {
         torque_nm: 5000.0,
     };
     let residual = Arc::new(residual);
-    let mut env = Env::new(Arc::clone(&residual), 7).unwrap();
-    let mut obs = vec![0.0; 2];
-    let mut total = 0.0;
-    loop {
-        let o = env.step([0.0, 0.0], &mut obs).unwrap();
-        total += o.reward;
-        if o.terminated || o.truncated {
-            break;
-        }
-    }
+    let total = zero_action_return(&residual, 7);
     // The PI's rates round-trip through the normalised action in the rollout: equal to round-off.
     assert!(
         (total - pi.total_reward).abs() < 1e-9 * pi.total_reward.abs(),
@@ -773,16 +778,7 @@ fn a_zero_baseline_residual_is_the_baseline() {
         pitch_rad: 0.05,
         torque_nm: 5000.0,
     };
-    let mut env = Env::new(Arc::new(residual), 7).unwrap();
-    let mut obs = vec![0.0; 2];
-    let mut total = 0.0;
-    loop {
-        let o = env.step([0.0, 0.0], &mut obs).unwrap();
-        total += o.reward;
-        if o.terminated || o.truncated {
-            break;
-        }
-    }
+    let total = zero_action_return(&Arc::new(residual), 7);
     assert!(
         (total - base.total_reward).abs() < 1e-9 * base.total_reward.abs(),
         "{total} {}",

@@ -50,26 +50,23 @@ pub struct NativePolicy {
     cfg: Arc<EnvConfig>,
     /// Observation columns of wind, rotor speed, pitch and torque.
     columns: [usize; 4],
+    /// The tower-top acceleration's column, where the spec observes it.
+    tower_acc: Option<usize>,
     name: String,
 }
 
 /// One `Measurement` per row of `obs` `(n, obs_dim)`, from its wind, rotor-speed, pitch and torque
-/// columns; a non-finite value is refused.
+/// columns and, where `acc` names one, the tower-top acceleration's; a non-finite value is refused.
 fn measurements(
     cfg: &EnvConfig,
     obs: &PyReadonlyArray2<'_, f64>,
     n: usize,
     [cu, cw, cp, ct]: [usize; 4],
+    acc: Option<usize>,
 ) -> PyResult<Vec<Measurement>> {
     let d = cfg.obs_dim();
     let o = matrix("obs", obs, n, d)?;
     let dt_s = cfg.plant.dt_s;
-    // The tower-top acceleration's column, where the spec observes it.
-    let acc = cfg
-        .channels
-        .names()
-        .iter()
-        .position(|c| *c == MOTION_CHANNELS[TOWER_TOP_FA_ACC].0);
     o.chunks(d)
         .map(|row| {
             if row.iter().any(|v| !v.is_finite()) {
@@ -104,7 +101,13 @@ fn check_channels(cfg: &EnvConfig, who: &str) -> PyResult<()> {
 
 impl NativePolicy {
     fn measurements(&self, obs: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Measurement>> {
-        measurements(&self.cfg, obs, self.controllers.len(), self.columns)
+        measurements(
+            &self.cfg,
+            obs,
+            self.controllers.len(),
+            self.columns,
+            self.tower_acc,
+        )
     }
 }
 
@@ -140,7 +143,7 @@ pub fn setpoint_actions<'py>(
         use numpy::PyUntypedArrayMethods;
         obs.shape()[0]
     };
-    let m = measurements(cfg, &obs, n, [0, 1, 2, 3])?;
+    let m = measurements(cfg, &obs, n, [0, 1, 2, 3], None)?;
     let sp = matrix("setpoints", &setpoints, n, 2)?;
     if let Some(v) = sp.iter().find(|v| !v.is_finite()) {
         return Err(crate::errors::non_finite_error(format!(
@@ -185,6 +188,11 @@ impl NativePolicy {
             controllers: (0..num_envs).map(|_| native.make()).collect(),
             // Columns: wind, rotor speed, then pitch and torque (the first extra channels).
             columns: [0, 1, 2, 3],
+            tower_acc: cfg
+                .channels
+                .names()
+                .iter()
+                .position(|c| *c == MOTION_CHANNELS[TOWER_TOP_FA_ACC].0),
             cfg,
             name: controller.to_owned(),
         })
