@@ -1022,22 +1022,13 @@ def train(
 
 
 def _bo_gains(path: pathlib.Path) -> tuple[float, ...]:
-    """The linear law's gains from BO's ``best.json`` (``{"w": [4 numbers], ...}``)."""
-    import json as _json
+    """The linear law's 4 gains from BO's ``best.json``, ``--checkpoint``'s error if it is not one."""
+    from turbo.experiments.train import read_gains
 
     try:
-        w = _json.loads(path.read_text())["w"]
-        gains = tuple(float(v) for v in w)
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise click.BadParameter(
-            f'{str(path)!r} is not BO\'s best.json (a JSON object with "w", 4 gains): {e}',
-            param_hint="'--checkpoint'",
-        ) from e
-    if len(gains) != 4 or not all(math.isfinite(v) for v in gains):
-        raise click.BadParameter(
-            f'{str(path)!r}: "w" must hold 4 finite gains, got {w}', param_hint="'--checkpoint'"
-        )
-    return gains
+        return tuple(read_gains(path, 4))
+    except ConfigError as e:
+        raise click.BadParameter(str(e), param_hint="'--checkpoint'") from e
 
 
 #: `turbo evaluate`'s controllers -> the experiments' labels (``linear`` is ``bo``: the linear law).

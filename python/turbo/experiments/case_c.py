@@ -249,12 +249,12 @@ def train_tower_feedback(
     ``history.parquet``; returns the gains kept (the lowest posterior mean among those
     evaluated)."""
     from turbo.agents.bo import BOConfig, minimize
+    from turbo.experiments.train import read_gains
 
     folder = pathlib.Path(out_dir)
     best_path = folder / "best.json"
     if best_path.is_file():
-        w: list[float] = json.loads(best_path.read_text())["w"]
-        return w
+        return read_gains(best_path, len(TOWER_FEEDBACK_BOUNDS))
     folder.mkdir(parents=True, exist_ok=True)
     s = CaseCSettings.from_dict(settings)
     train = s.training_campaign(train_seed)

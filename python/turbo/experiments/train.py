@@ -20,6 +20,7 @@ keep evaluation winds apart from every training wind.
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 from collections.abc import Mapping
 from typing import Any
@@ -30,10 +31,11 @@ from tqdm import tqdm
 
 from turbo.agents.bo import BOConfig, minimize
 from turbo.atomic_io import write_parquet_atomic, write_text_atomic
+from turbo.errors import ConfigError
 from turbo.experiments.config import ExperimentConfig, env_kwargs, env_spec
 from turbo.plant import rollout
 
-__all__ = ["bo_gains", "resolved_env", "train_bo", "train_ddpg", "training_wind", "training_winds"]
+__all__ = ["bo_gains", "read_gains", "resolved_env", "train_bo", "train_ddpg", "training_wind", "training_winds"]
 
 
 def training_wind(train_seed: int, episode: int) -> int:
@@ -127,8 +129,24 @@ def train_bo(
 
 def bo_gains(out_dir: pathlib.Path) -> list[float]:
     """The best gains of a finished BO run."""
-    w: list[float] = json.loads((out_dir / "best.json").read_text())["w"]
-    return w
+    return read_gains(out_dir / "best.json")
+
+
+def read_gains(path: pathlib.Path, n: int | None = None) -> list[float]:
+    """The gains ``w`` of a BO run's ``best.json`` (``{"w": [...], ...}``), ``n`` of them where
+    given, every one finite.
+
+    Raises:
+        ConfigError: the file is not such a JSON object, naming it.
+    """
+    try:
+        w = json.loads(path.read_text())["w"]
+        gains = [float(v) for v in w]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ConfigError(f"{path} is not BO's best.json (a JSON object with \"w\", its gains): {e}") from e
+    if (n is not None and len(gains) != n) or not all(math.isfinite(v) for v in gains):
+        raise ConfigError(f"{path}: \"w\" must hold {n or 'its'} finite gains, got {w}")
+    return gains
 
 
 def train_ddpg(
