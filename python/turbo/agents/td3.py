@@ -76,22 +76,16 @@ def _scaled(venv: Any, scaling: ObsScaling) -> Any:
     """``venv`` with observations scaled by ``scaling`` (float32, as SB3 trains on them)."""
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
-    offset = np.asarray(scaling.offset, dtype=np.float32)
-    inv = np.asarray([1.0 / s for s in scaling.scale], dtype=np.float32)
-
-    def scale(obs: Any) -> npt.NDArray[np.float32]:
-        return np.asarray((np.asarray(obs, dtype=np.float32) - offset) * inv, dtype=np.float32)
-
     class ScaledObs(VecEnvWrapper):
         def reset(self) -> Any:
-            return scale(self.venv.reset())
+            return scaling(np.asarray(self.venv.reset()))
 
         def step_wait(self) -> Any:
             obs, rew, done, infos = self.venv.step_wait()
             for info in infos:
                 if "terminal_observation" in info:
-                    info["terminal_observation"] = scale(info["terminal_observation"])
-            return scale(obs), rew, done, infos
+                    info["terminal_observation"] = scaling(info["terminal_observation"])
+            return scaling(np.asarray(obs)), rew, done, infos
 
     return ScaledObs(venv)
 
@@ -160,12 +154,10 @@ def load_policy(
         raise ConfigError(f"{path} holds no finished TD3 run (model.zip and td3.json)")
     record = json.loads((path / "td3.json").read_text())
     model = TD3.load(path / "model.zip", device="cpu")
-    offset = np.asarray(record["scaling"]["offset"], dtype=np.float32)
-    inv = np.asarray([1.0 / s for s in record["scaling"]["scale"]], dtype=np.float32)
+    scaling = ObsScaling(tuple(record["scaling"]["offset"]), tuple(record["scaling"]["scale"]))
 
     def act(obs: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-        x = (obs.astype(np.float32) - offset) * inv
-        action, _ = model.predict(x, deterministic=True)
+        action, _ = model.predict(scaling(obs), deterministic=True)
         return np.asarray(action, dtype=np.float64)
 
     options = dict(record["env_options"])
