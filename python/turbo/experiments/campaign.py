@@ -72,6 +72,8 @@ HOURS_PER_YEAR = 8760.0
 #: The controllers a campaign plays: `turbo.experiments.reproduce.play_controller`'s, and ROSCO
 #: with its fore-aft tower damper on (`turbo.controllers_rosco.TOWER_DAMPER`).
 CAMPAIGN_CONTROLLERS = ("pi", "baseline", "rosco", "rosco-damper", "bo", "tower-feedback", "ddpg", "td3")
+#: What each trained controller is played with, one of each a campaign: its gains or its checkpoint.
+TRAINED_WITH = {"bo": "gains", "tower-feedback": "gains", "ddpg": "checkpoint", "td3": "checkpoint"}
 
 
 @functools.lru_cache(maxsize=8)
@@ -664,12 +666,10 @@ def _claim_runs(
 ) -> None:
     """Records what the runs in ``path``'s folder were played with, or refuses a campaign that
     differs from a recorded one: a finished run is reused only for the campaign that made it."""
-    law = {"gains": None if gains is None else list(gains)}
-    agent = {"checkpoint": checkpoint}
-    made = {"bo": law, "tower-feedback": law, "ddpg": agent, "td3": agent}
+    given = {"gains": None if gains is None else list(gains), "checkpoint": checkpoint}
     claim = {
         "settings": dataclasses.asdict(settings),
-        "controllers": {c: made.get(c, {}) for c in controllers},
+        "controllers": {c: {k: given[k]} if (k := TRAINED_WITH.get(c)) else {} for c in controllers},
     }
     if path.is_file():
         before = json.loads(path.read_text())
@@ -718,16 +718,15 @@ def run_campaign(
     unknown = [c for c in controllers if c not in CAMPAIGN_CONTROLLERS]
     if unknown or not controllers:
         raise ConfigError(f"unknown controller(s) {unknown} ({', '.join(CAMPAIGN_CONTROLLERS)})")
-    for needs in ("bo", "tower-feedback"):
-        if needs in controllers and gains is None:
-            raise ConfigError(f"{needs} needs its gains (gains=, `turbo campaign --w`)")
-    if "bo" in controllers and "tower-feedback" in controllers:
-        raise ConfigError("bo and tower-feedback take different gains: run them in two campaigns")
-    for needs in ("ddpg", "td3"):
-        if needs in controllers and checkpoint is None:
-            raise ConfigError(f"{needs} needs a checkpoint (checkpoint=, `turbo campaign --checkpoint`)")
-    if "ddpg" in controllers and "td3" in controllers:
-        raise ConfigError("ddpg and td3 take different checkpoints: run them in two campaigns")
+    for what, plural, value, option in (
+        ("gains", "gains", gains, "--w"),
+        ("checkpoint", "checkpoints", checkpoint, "--checkpoint"),
+    ):
+        users = [c for c in controllers if TRAINED_WITH.get(c) == what]
+        if users and value is None:
+            raise ConfigError(f"{users[0]} needs its {what} ({what}=, `turbo campaign {option}`)")
+        if len(users) > 1:
+            raise ConfigError(f"{' and '.join(users)} take different {plural}: run them in two campaigns")
     folder = pathlib.Path(out)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     _claim_runs(folder / "runs" / "campaign.json", settings, controllers, gains, checkpoint)

@@ -35,7 +35,15 @@ from turbo.errors import ConfigError
 from turbo.experiments.config import ExperimentConfig, env_kwargs, env_spec
 from turbo.plant import rollout
 
-__all__ = ["bo_gains", "read_gains", "resolved_env", "train_bo", "train_ddpg", "training_wind", "training_winds"]
+__all__ = [
+    "bo_gains",
+    "read_gains",
+    "resolved_env",
+    "train_bo",
+    "train_ddpg",
+    "training_wind",
+    "training_winds",
+]
 
 
 def training_wind(train_seed: int, episode: int) -> int:
@@ -143,9 +151,9 @@ def read_gains(path: pathlib.Path, n: int | None = None) -> list[float]:
         w = json.loads(path.read_text())["w"]
         gains = [float(v) for v in w]
     except (OSError, ValueError, KeyError, TypeError) as e:
-        raise ConfigError(f"{path} is not BO's best.json (a JSON object with \"w\", its gains): {e}") from e
+        raise ConfigError(f'{path} is not BO\'s best.json (a JSON object with "w", its gains): {e}') from e
     if (n is not None and len(gains) != n) or not all(math.isfinite(v) for v in gains):
-        raise ConfigError(f"{path}: \"w\" must hold {n or 'its'} finite gains, got {w}")
+        raise ConfigError(f'{path}: "w" must hold {n or "its"} finite gains, got {w}')
     return gains
 
 
