@@ -592,8 +592,11 @@ class Rosco:
             if not self.discon.is_file():
                 raise DeckError(self.discon, "DISCON.IN", "no such file")
             infile = self._root / "DISCON.IN"
-            discon_with_overrides(self.discon, infile, self.discon_overrides, bundle=self._root / "files")
-            _check_discon(infile, self.discon)
+            discon_with_overrides(self.discon, infile, self.discon_overrides)
+            if self.discon_overrides:  # the user's file was checked above; this copy differs
+                _check_discon(infile, self.discon)
+            # Checked while it names the user's files; then it names private copies of them.
+            discon_with_overrides(infile, infile, {}, bundle=self._root / "files")
             self._log_path = self._root / "rosco.log"
             self._log_fd.append(os.open(self._log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o600))
             for i in range(num_envs):
