@@ -748,7 +748,7 @@ def reproduce(
                 f"{cfg.title}{where}: {len(cfg.train_seeds)} training seeds, "
                 f"{len(cfg.eval_seeds)} held-out winds"
             )
-        try:
+        with _runs_kept_in(out_dir):
             results = run_experiments(
                 cfgs,
                 out_dir,
@@ -765,16 +765,22 @@ def reproduce(
 
                 settings = CaseCSettings().quick() if quick else CaseCSettings()
                 sections = _run_case_c(settings, out_dir / "case_c", backend, workers, ray_address)
-        except ConfigError:
-            raise
-        except TurboError as e:
-            raise RunFailed(
-                f"a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)"
-            ) from e
         report = write_report(
             out_dir, cfgs, results, elapsed_s=time.perf_counter() - t0, quick=quick, sections=sections
         )
     out.status(f"wrote {report} ({time.perf_counter() - t0:.0f} s)")
+
+
+@contextlib.contextmanager
+def _runs_kept_in(out_dir: pathlib.Path) -> Iterator[None]:
+    """A run that fails after it started is a `RunFailed` (exit 1) saying its finished runs are
+    kept in ``out_dir``; a `ConfigError` stays an input error (exit 2)."""
+    try:
+        yield
+    except ConfigError:
+        raise
+    except TurboError as e:
+        raise RunFailed(f"a run failed: {e} (finished runs are kept in {out_dir}; rerun to resume)") from e
 
 
 def _run_case_c(
@@ -882,7 +888,8 @@ def case_c_command(
     if rl_episodes is not None:
         changes["rl_episodes"] = rl_episodes
     t0 = time.perf_counter()
-    _run_case_c(dataclasses.replace(base, **changes), out_dir, backend, workers, ray_address)
+    with _runs_kept_in(out_dir):
+        _run_case_c(dataclasses.replace(base, **changes), out_dir, backend, workers, ray_address)
     output().status(f"wrote {out_dir / 'case_c.md'} ({time.perf_counter() - t0:.0f} s)")
 
 
